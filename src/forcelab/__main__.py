@@ -1,0 +1,3 @@
+from forcelab.cli import main
+
+main()

@@ -1,0 +1,52 @@
+"""What the plant asks of an environment.
+
+Two kinds exist, because they enter the dynamics differently:
+
+- a *compliant* environment returns a contact force from the end-effector state; the plant
+  adds ``−Jᵀ f`` to the joint torques (:class:`CompliantEnvironment`);
+- a *constraint* is solved at the acceleration level with the arm's dynamics, as a Lagrange
+  multiplier (:class:`forcelab.environments.HolonomicConstraint`).
+
+Sign convention for every environment: ``f_contact`` is the force the robot exerts **on**
+the environment. For a compliant environment it is a task-frame vector [N]; for a
+constraint it is one multiplier per constraint row, positive along ``∇φ``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Environment:
+    """Base class. ``kind`` is ``"compliant"`` or ``"constraint"``."""
+
+    kind = "compliant"
+
+    def force_dim(self, robot) -> int:
+        """Length of the ``f_contact`` vector this environment reports."""
+        return robot.task_dim
+
+    def check(self, robot) -> None:
+        """Validate against a robot (dimensions); raise ``ValueError`` on mismatch."""
+
+
+class CompliantEnvironment(Environment):
+    """An environment whose force depends on the end-effector state (and time)."""
+
+    kind = "compliant"
+
+    def force(self, t: float, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
+        """Force the robot exerts on the environment, task frame [N]."""
+        raise NotImplementedError
+
+
+class FreeSpace(CompliantEnvironment):
+    """No contact: the force is always zero."""
+
+    def __init__(self, dim: int | None = None):
+        self._zero = None if dim is None else np.zeros(dim)
+
+    def force(self, t, x, xd):
+        if self._zero is None or self._zero.shape != x.shape:
+            self._zero = np.zeros_like(x)
+        return self._zero

@@ -1,0 +1,93 @@
+"""Rigid, bilateral holonomic constraints ``φ(q) = 0``, solved as Lagrange multipliers."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from forcelab.environments.base import Environment
+from forcelab.validation import as_vector, positive
+
+_FD_STEP = 1e-6
+
+
+class HolonomicConstraint(Environment):
+    """A bilateral rigid constraint ``φ(q) = 0`` with Baumgarte stabilisation.
+
+    The plant solves the KKT system
+
+    ``[[M, J_φᵀ], [J_φ, 0]] [a; λ] = [τ − C v − G; −J̇_φ v − 2α φ̇ − β² φ]``
+
+    so that the constraint applies ``−J_φᵀ λ`` to the robot and ``λ`` is the force the robot
+    exerts on the constraint, positive along ``∇φ`` (the logged ``f_contact``). With ``φ`` a
+    distance [m], ``λ`` is in newtons. Paper B, Eqs. (16)–(18), writes the same dynamics as
+    ``M q̈ + C q̇ + G = u + τ_c`` with ``τ_c = J_φᵀ f``, i.e. ``f = −λ`` in our sign.
+
+    Parameters
+    ----------
+    phi : callable ``q -> (m,)``
+        Constraint function.
+    jacobian : callable ``q -> (m, nq)``, optional
+        ``∂φ/∂q``; central finite differences of ``phi`` if omitted.
+    jdot_v : callable ``(q, v) -> (m,)``, optional
+        ``J̇_φ(q, v) v``; finite differences of ``jacobian`` along ``v`` if omitted.
+    alpha, beta : float
+        Baumgarte gains [1/s]: constraint drift obeys ``φ̈ + 2α φ̇ + β² φ = 0``.
+    """
+
+    kind = "constraint"
+
+    def __init__(self, phi: Callable, jacobian: Callable | None = None,
+                 jdot_v: Callable | None = None, alpha: float = 20.0, beta: float = 20.0,
+                 name: str = "constraint"):
+        if not callable(phi):
+            raise ValueError("phi must be a callable q -> constraint values")
+        self.phi_fn = phi
+        self.jac_fn = jacobian
+        self.jdv_fn = jdot_v
+        self.alpha = positive(alpha, "Baumgarte alpha", allow_zero=True)
+        self.beta = positive(beta, "Baumgarte beta", allow_zero=True)
+        self.name = name
+
+    def force_dim(self, robot) -> int:
+        return int(np.atleast_1d(self.phi_fn(robot.neutral())).shape[0])
+
+    def phi(self, q) -> np.ndarray:
+        return np.atleast_1d(np.asarray(self.phi_fn(q), float))
+
+    def jacobian(self, q) -> np.ndarray:
+        if self.jac_fn is not None:
+            return np.atleast_2d(np.asarray(self.jac_fn(q), float))
+        n = q.shape[0]
+        cols = []
+        for i in range(n):
+            dq = np.zeros(n)
+            dq[i] = _FD_STEP
+            cols.append((self.phi(q + dq) - self.phi(q - dq)) / (2 * _FD_STEP))
+        return np.column_stack(cols)
+
+    def jdot_v(self, q, v) -> np.ndarray:
+        if self.jdv_fn is not None:
+            return np.atleast_1d(np.asarray(self.jdv_fn(q, v), float))
+        h = _FD_STEP
+        return (self.jacobian(q + h * v) - self.jacobian(q - h * v)) @ v / (2 * h)
+
+    def solve(self, M, rhs_tau, q, v):
+        """Accelerations and multipliers of the KKT system; see the class docstring."""
+        J = self.jacobian(q)
+        phi = self.phi(q)
+        m = J.shape[0]
+        gamma = -self.jdot_v(q, v) - 2.0 * self.alpha * (J @ v) - self.beta**2 * phi
+        K = np.block([[M, J.T], [J, np.zeros((m, m))]])
+        sol = np.linalg.solve(K, np.concatenate([rhs_tau, gamma]))
+        return sol[:-m], sol[-m:]
+
+    @classmethod
+    def plane(cls, robot, normal, offset: float, **kw) -> "HolonomicConstraint":
+        """End effector held on the task-frame plane ``nᵀx = offset`` (rigid, bilateral)."""
+        n = as_vector(normal, robot.task_dim, "plane normal")
+        n = n / np.linalg.norm(n)
+        return cls(lambda q: np.array([n @ robot.fk(q) - offset]),
+                   lambda q: (n @ robot.jacobian(q))[None, :],
+                   lambda q, v: np.array([n @ robot.jacobian_dot_v(q, v)]), name="plane", **kw)

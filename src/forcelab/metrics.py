@@ -1,0 +1,101 @@
+"""Performance metrics of logged signals. Errors are always computed from true signals.
+
+All functions take a time vector ``t`` (T,) [s] where needed and an error ``e`` of shape (T,)
+or (T, k); vector errors are reduced by the Euclidean norm per sample unless stated.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _norm(e) -> np.ndarray:
+    e = np.asarray(e, float)
+    return np.abs(e) if e.ndim == 1 else np.linalg.norm(e, axis=1)
+
+
+def _window(t, mask_from: float | None, mask_to: float | None = None):
+    t = np.asarray(t, float)
+    lo = t[0] if mask_from is None else mask_from
+    hi = t[-1] if mask_to is None else mask_to
+    return (t >= lo - 1e-12) & (t <= hi + 1e-12)
+
+
+def iae(t, e, t_from: float | None = None, t_to: float | None = None) -> float:
+    """Integral of the absolute error, ``∫ |e| dt`` (trapezoidal) [unit·s]."""
+    m = _window(t, t_from, t_to)
+    return float(np.trapezoid(_norm(e)[m], np.asarray(t)[m]))
+
+
+def rms(e, t=None, t_from: float | None = None) -> float:
+    """Root mean square of ``|e|`` (over samples at or after ``t_from`` if given)."""
+    a = _norm(e)
+    if t is not None and t_from is not None:
+        a = a[_window(t, t_from)]
+    return float(np.sqrt(np.mean(a**2)))
+
+
+def max_abs(e) -> float:
+    """Largest ``|e|``."""
+    return float(np.max(_norm(e)))
+
+
+def final_window_max(t, e, window: float) -> float:
+    """Largest ``|e|`` over the last ``window`` seconds (the ultimate bound)."""
+    t = np.asarray(t, float)
+    return float(np.max(_norm(e)[t >= t[-1] - window - 1e-12]))
+
+
+def control_effort(t, tau) -> float:
+    """``∫ ‖τ‖² dt`` [N² m² s]."""
+    return float(np.trapezoid(_norm(tau) ** 2, np.asarray(t, float)))
+
+
+def chattering_index(t, tau) -> float:
+    """Total variation of the command per second, ``Σ_k ‖τ_k − τ_{k−1}‖₁ / T`` [N m/s].
+
+    A smooth command at a fixed rate has an index close to ``∫‖τ̇‖₁ dt / T``; a switching
+    command adds twice its switching amplitude at every sign change.
+    """
+    tau = np.asarray(tau, float)
+    tau = tau[:, None] if tau.ndim == 1 else tau
+    t = np.asarray(t, float)
+    T = t[-1] - t[0]
+    return float(np.sum(np.abs(np.diff(tau, axis=0))) / T) if T > 0 else 0.0
+
+
+def settle_time(t, e, band: float) -> float:
+    """First time after which ``|e|`` stays within ``band`` (``inf`` if never)."""
+    a = _norm(e)
+    outside = np.nonzero(a > band)[0]
+    t = np.asarray(t, float)
+    if outside.size == 0:
+        return float(t[0])
+    i = outside[-1] + 1
+    return float(t[i]) if i < t.size else float("inf")
+
+
+def task_errors(result, motion_axes=None, force_axes=None):
+    """True position and force errors of a run, on its motion- and force-controlled axes.
+
+    ``e_x = x − x_des`` on ``motion_axes`` and ``e_f = f_contact − f_des`` on ``force_axes``
+    (defaults from ``result.meta``). Both come from the plant's *true* signals.
+    """
+    ma = result.meta.get("motion_axes") if motion_axes is None else motion_axes
+    fa = result.meta.get("force_axes") if force_axes is None else force_axes
+    ma = list(range(result.x.shape[1])) if ma is None else list(ma)
+    fa = [] if fa is None else list(fa)
+    e_x = result.x[:, ma] - result.x_des[:, ma]
+    e_f = result.f_contact[:, fa] - result.f_des[:, fa]
+    return e_x, e_f
+
+
+def summary(result, t_from: float = 0.0) -> dict:
+    """IAE and RMS of the true position and force errors, and the chattering index."""
+    t = result.t
+    e_x, e_f = task_errors(result)
+    out = {"iae_position": iae(t, e_x, t_from), "rms_position": rms(e_x, t, t_from)}
+    if e_f.shape[1]:
+        out |= {"iae_force": iae(t, e_f, t_from), "rms_force": rms(e_f, t, t_from)}
+    out["chattering"] = chattering_index(t, result.tau)
+    return out

@@ -1,0 +1,148 @@
+"""The model plant: rigid-body arm + transmission + environment + friction and disturbances."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from forcelab.environments.base import Environment, FreeSpace
+from forcelab.plants.friction import JointFriction, SinusoidalDisturbance
+from forcelab.robots.model import RobotModel
+from forcelab.signals import Truth
+from forcelab.transmissions.rigid import RigidTransmission, Transmission
+from forcelab.validation import as_vector, positive
+
+
+class ModelPlant:
+    """The *true* plant, integrated in fixed RK4 substeps with the command held.
+
+    Dynamics (joint space)::
+
+        M(q) a + C(q, v) v + G(q) + τ_f(v) + d(t) = τ_link − Jᵀ f        (compliant)
+        M(q) a + C(q, v) v + G(q) + τ_f(v) + d(t) = τ_link − J_φᵀ λ,  φ(q) = 0  (constraint)
+
+    where ``τ_link`` comes from the transmission (the command itself for a rigid joint), ``f``
+    is the force the robot exerts on a compliant environment and ``λ`` the multiplier of a
+    rigid constraint (see :mod:`forcelab.environments`).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The arm. ``payload_mass`` is added to *this* model only: controllers keep their own
+        nominal model.
+    environment : Environment, optional
+        Default: free space.
+    transmission : Transmission, optional
+        Default: rigid joints.
+    friction : JointFriction, optional
+    disturbance : callable ``(t, nq) -> (nq,)``, optional
+    payload_mass : float
+        Point mass at the end effector [kg], true plant only.
+    """
+
+    def __init__(self, robot: RobotModel, environment: Environment | None = None,
+                 transmission: Transmission | None = None, friction: JointFriction | None = None,
+                 disturbance=None, payload_mass: float = 0.0):
+        positive(payload_mass, "payload_mass [kg]", allow_zero=True)
+        self.nominal_robot = robot
+        self.robot = robot.with_payload(payload_mass)
+        self.environment = environment if environment is not None else FreeSpace()
+        self.environment.check(self.robot)
+        self.transmission = transmission or RigidTransmission()
+        self.transmission.bind(robot.nq)
+        self.friction = friction if friction is not None and friction.active else None
+        self.disturbance = disturbance if disturbance is not None and getattr(
+            disturbance, "active", True) else None
+        self.nq = robot.nq
+        self._constraint = self.environment.kind == "constraint"
+        self._fdim = self.environment.force_dim(self.robot)
+        self.t = 0.0
+        self.y = np.zeros(2 * self.nq + self.transmission.n_states)
+        self._last_f = np.zeros(self._fdim)
+        self._last_tau_link = np.zeros(self.nq)
+
+    # ---------------------------------------------------------------- state
+    @property
+    def q(self) -> np.ndarray:
+        return self.y[: self.nq]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.y[self.nq: 2 * self.nq]
+
+    def reset(self, q0, v0=None, t0: float = 0.0, tau0=None) -> None:
+        """Set the initial state. ``tau0`` pre-loads a compliant transmission statically."""
+        q0 = as_vector(q0, self.nq, "initial joint angles q0")
+        v0 = np.zeros(self.nq) if v0 is None else as_vector(v0, self.nq, "initial velocity v0")
+        if not self.robot.within_limits(q0):
+            raise ValueError(f"initial q0 {q0.tolist()} violates the joint limits "
+                             f"[{self.robot.limits.lower.tolist()}, {self.robot.limits.upper.tolist()}]")
+        tau0 = self.robot.gravity(q0) if tau0 is None else as_vector(tau0, self.nq, "tau0")
+        z0 = self.transmission.initial_state(q0, v0, tau0)
+        self.y = np.concatenate([q0, v0, z0])
+        self.t = float(t0)
+        self._last_f = np.zeros(self._fdim)
+
+    # ------------------------------------------------------------- dynamics
+    def _passive(self, t, v):
+        tau = np.zeros(self.nq)
+        if self.friction is not None:
+            tau = tau + self.friction(v)
+        if self.disturbance is not None:
+            tau = tau + self.disturbance(t, self.nq)
+        return tau
+
+    def _accel(self, t, q, v, tau_link):
+        """Joint acceleration and contact force at one instant."""
+        rhs = tau_link - self._passive(t, v)
+        env = self.environment
+        if self._constraint:
+            M = self.robot.mass_matrix(q)
+            a, lam = env.solve(M, rhs - self.robot.bias(q, v), q, v)
+            return a, lam
+        J = self.robot.jacobian(q)
+        f = env.force(t, self.robot.fk(q), J @ v)
+        return self.robot.forward_dynamics(q, v, rhs - J.T @ f), f
+
+    def derivative(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``ẏ`` of the full state ``y = [q, v, z]`` under the held command ``u``."""
+        n = self.nq
+        q, v, z = y[:n], y[n: 2 * n], y[2 * n:]
+        tau_link = self.transmission.link_torque(q, v, z, u)
+        a, f = self._accel(t, q, v, tau_link)
+        self._last_f, self._last_tau_link = f, tau_link
+        if z.size:
+            return np.concatenate([v, a, self.transmission.derivative(q, v, z, u, tau_link)])
+        return np.concatenate([v, a])
+
+    def step(self, u: np.ndarray, dt: float, substeps: int = 1) -> None:
+        """Advance by ``dt`` [s] in ``substeps`` RK4 steps, the command ``u`` held."""
+        h = dt / substeps
+        y, t = self.y, self.t
+        f = self.derivative
+        for _ in range(substeps):
+            k1 = f(t, y, u)
+            k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
+            k3 = f(t + 0.5 * h, y + 0.5 * h * k2, u)
+            k4 = f(t + h, y + h * k3, u)
+            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            t += h
+        self.y, self.t = y, t
+
+    # ------------------------------------------------------------ outputs
+    def observe(self, u: np.ndarray) -> Truth:
+        """True signals now, with the contact force evaluated under command ``u``.
+
+        For a rigid constraint the multiplier depends on the command, so the simulator
+        logs it with the command applied over the next interval.
+        """
+        n = self.nq
+        q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
+        self.derivative(self.t, self.y, u)
+        J = self.robot.jacobian(q)
+        tau_joint = self._last_tau_link - (self.friction(v) if self.friction is not None else 0.0)
+        return Truth(self.t, q.copy(), v.copy(), self.robot.fk(q), J @ v, self._last_f.copy(),
+                     tau_joint, self.transmission.aux(q, v, z))
+
+    def energy(self) -> float:
+        """Kinetic plus gravitational potential energy of the links [J]."""
+        return self.robot.kinetic_energy(self.q, self.v) + self.robot.potential_energy(self.q)

@@ -1,0 +1,21 @@
+"""Run a scenario, save its result and standard figure, and return its metrics row."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from forcelab.metrics import summary
+from forcelab.report.figures import plot_run
+
+
+def run_and_report(name: str, out_dir, progress=None, overrides=None, seed: int = 0) -> list:
+    """Run ``name``; write ``<out>/<name>/`` (NPZ, CSV, MAT, PNG); return a metrics row."""
+    from forcelab.scenarios.registry import run
+
+    result = run(name, overrides, seed=seed, progress=progress)
+    d = Path(out_dir) / name.replace("/", "_")
+    result.save(d)
+    plot_run(result, d / "run.png")
+    m = summary(result)
+    return [name, m["iae_position"], m["rms_position"], m.get("iae_force", float("nan")),
+            m.get("rms_force", float("nan")), m["chattering"], result.meta["wall_time_s"]]

@@ -1,0 +1,36 @@
+"""Real robot models shipped by the ``example-robot-data`` package (no download at run time)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from forcelab.robots.model import RobotModel
+
+_REL = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
+
+
+def robots_dir() -> Path:
+    """Folder of ``example-robot-data``'s robot descriptions in this environment."""
+    for entry in sys.path:
+        cand = Path(entry) / _REL
+        if cand.is_dir():
+            return cand
+    raise ValueError("example-robot-data is not installed (pip install example-robot-data)")
+
+
+def panda() -> RobotModel:
+    """The Franka Emika Panda arm (7 joints, fingers locked out), end effector ``panda_hand``.
+
+    Loaded from ``example-robot-data``'s URDF; the two finger joints are removed so that the
+    model is the 7-DOF arm. Task frame: world x, y, z.
+    """
+    import pinocchio as pin
+    import numpy as np
+
+    urdf = robots_dir() / "panda_description" / "urdf" / "panda.urdf"
+    full = pin.buildModelFromUrdf(str(urdf))
+    fingers = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")
+               if full.existJointName(n)]
+    model = pin.buildReducedModel(full, fingers, pin.neutral(full)) if fingers else full
+    return RobotModel(model, "panda_hand", np.eye(3), name="panda")

@@ -1,0 +1,231 @@
+"""Rigid-body model of a manipulator, backed by Pinocchio.
+
+Frames (Drake-style monogram):
+- ``W``: world frame of the Pinocchio model.
+- ``T``: task frame, ``p_T = R_TW (p_W - p_WT)``. Only the rows of ``R_TW`` that the task uses
+  are kept (2 for a planar arm, 3 for a spatial one), so ``fk`` and ``jacobian`` return
+  task-dimension vectors and matrices.
+- ``E``: end-effector frame (a Pinocchio operational frame).
+
+Units: SI, radians. All joint vectors have length ``nq``.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from forcelab.validation import as_vector, check_finite
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint limits, each of shape (nq,): position [rad], velocity [rad/s], effort [N m]."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+class RobotModel:
+    """A fixed-base serial manipulator with revolute or prismatic joints.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Kinematic and inertial model. Its ``gravity`` field is used.
+    ee_frame : str
+        Name of the end-effector frame in ``model``.
+    task_rows : (k, 3) array_like, optional
+        Rows of the rotation ``R_TW`` from world to task frame kept by the task.
+        Default: the world x and y rows (a planar task).
+    task_origin : (3,) array_like, optional
+        Origin of the task frame in the world, ``p_WT`` [m].
+    name : str, optional
+        Human-readable name.
+
+    Notes
+    -----
+    ``coriolis_matrix`` uses Pinocchio's ``computeCoriolisMatrix``, which is the Christoffel
+    form, so that ``Ṁ − 2C`` is skew-symmetric.
+    """
+
+    def __init__(self, model: pin.Model, ee_frame: str, task_rows=None, task_origin=None,
+                 name: str = ""):
+        if not model.existFrame(ee_frame):
+            frames = [f.name for f in model.frames]
+            raise ValueError(f"end-effector frame {ee_frame!r} not in model; frames: {frames}")
+        self.model = model
+        self.data = model.createData()
+        self.ee_frame = ee_frame
+        self.ee_id = model.getFrameId(ee_frame)
+        rows = np.eye(3)[:2] if task_rows is None else np.atleast_2d(np.asarray(task_rows, float))
+        if rows.shape[1] != 3 or rows.shape[0] not in (1, 2, 3):
+            raise ValueError(f"task_rows must have shape (k, 3) with k in 1..3, got {rows.shape}")
+        if not np.allclose(rows @ rows.T, np.eye(rows.shape[0]), atol=1e-9):
+            raise ValueError("task_rows must be orthonormal rows of a rotation matrix")
+        self.R_TW = rows
+        self.p_WT = np.zeros(3) if task_origin is None else as_vector(task_origin, 3, "task_origin")
+        self.name = name or model.name
+        self._zero = np.zeros(model.nv)
+        self.limits = JointLimits(
+            lower=np.array(model.lowerPositionLimit, float),
+            upper=np.array(model.upperPositionLimit, float),
+            velocity=np.array(model.velocityLimit, float),
+            effort=np.array(model.effortLimit, float),
+        )
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def nq(self) -> int:
+        """Number of joints (configuration and velocity have the same size here)."""
+        return self.model.nv
+
+    @property
+    def task_dim(self) -> int:
+        """Dimension of the task-space position ``x``."""
+        return self.R_TW.shape[0]
+
+    # ------------------------------------------------------------- dynamics
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia ``M(q)`` [kg m^2], symmetric, shape (nq, nq)."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """Coriolis/centrifugal matrix ``C(q, v)`` in Christoffel form, shape (nq, nq)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+
+    def gravity(self, q) -> np.ndarray:
+        """Gravity torque ``G(q)`` [N m], shape (nq,)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def bias(self, q, v) -> np.ndarray:
+        """``C(q, v) v + G(q)`` [N m], shape (nq,)."""
+        return pin.nonLinearEffects(self.model, self.data, q, v).copy()
+
+    def forward_dynamics(self, q, v, tau, tau_ext=None) -> np.ndarray:
+        """Joint acceleration from ``M a + C v + G = tau + tau_ext`` [rad/s^2]."""
+        u = tau if tau_ext is None else tau + tau_ext
+        return pin.aba(self.model, self.data, q, v, u).copy()
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """``M a + C v + G`` [N m] (recursive Newton-Euler)."""
+        return pin.rnea(self.model, self.data, q, v, a).copy()
+
+    def kinetic_energy(self, q, v) -> float:
+        """``½ vᵀ M v`` [J]."""
+        return float(pin.computeKineticEnergy(self.model, self.data, q, v))
+
+    def potential_energy(self, q) -> float:
+        """Gravitational potential energy [J], zero at the world origin height."""
+        return float(pin.computePotentialEnergy(self.model, self.data, q))
+
+    # ------------------------------------------------------------ kinematics
+    def fk(self, q) -> np.ndarray:
+        """End-effector position in the task frame, ``p_TE`` [m], shape (task_dim,)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        p_WE = pin.updateFramePlacement(self.model, self.data, self.ee_id).translation
+        return self.R_TW @ (p_WE - self.p_WT)
+
+    def jacobian(self, q) -> np.ndarray:
+        """Task-frame translational Jacobian ``J(q)``, ``ẋ = J v``, shape (task_dim, nq)."""
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        return self.R_TW @ J[:3]
+
+    def jacobian_dot_v(self, q, v) -> np.ndarray:
+        """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""
+        pin.forwardKinematics(self.model, self.data, q, v, self._zero)
+        acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.ee_id, _LWA)
+        return self.R_TW @ acc.linear
+
+    def task_velocity(self, q, v) -> np.ndarray:
+        """End-effector velocity in the task frame, ``ẋ = J(q) v`` [m/s]."""
+        return self.jacobian(q) @ v
+
+    def inverse_kinematics(self, x, q0=None, tol=1e-10, max_iter=200) -> np.ndarray:
+        """Joint angles placing the end effector at task position ``x`` (damped least squares).
+
+        Raises
+        ------
+        ValueError
+            If ``x`` is not reachable from ``q0`` within the joint limits.
+        """
+        x = as_vector(x, self.task_dim, "x")
+        q = self.neutral() if q0 is None else as_vector(q0, self.nq, "q0").copy()
+        for _ in range(max_iter):
+            e = x - self.fk(q)
+            if e @ e < tol**2:
+                if self.within_limits(q):
+                    return q
+                break
+            J = self.jacobian(q)
+            dq = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(self.task_dim), e)
+            step = np.linalg.norm(dq)
+            q = q + (dq if step < 0.3 else dq * (0.3 / step))  # trust region near singularities
+        raise ValueError(
+            f"task position {np.round(x, 4).tolist()} m is outside the workspace of {self.name!r} "
+            f"(inverse kinematics did not converge within the joint limits)")
+
+    def neutral(self) -> np.ndarray:
+        """A configuration away from the usual singularities: every joint bent."""
+        q = np.full(self.nq, 0.8)
+        q[0] = 0.2
+        return np.clip(q, self.limits.lower, self.limits.upper)
+
+    def within_limits(self, q) -> bool:
+        """True if ``q`` respects the position limits."""
+        return bool(np.all(q >= self.limits.lower - 1e-12) and np.all(q <= self.limits.upper + 1e-12))
+
+    # -------------------------------------------------------------- variants
+    def with_payload(self, mass: float) -> "RobotModel":
+        """A copy carrying a point mass [kg] at the end effector (for the *true* plant only)."""
+        if not mass >= 0:
+            raise ValueError(f"payload mass must be >= 0 kg, got {mass}")
+        if mass == 0:
+            return self
+        model = copy.deepcopy(self.model)
+        frame = model.frames[self.ee_id]
+        point = pin.Inertia(float(mass), frame.placement.translation.copy(), np.zeros((3, 3)))
+        model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
+        return RobotModel(model, self.ee_frame, self.R_TW, self.p_WT, self.name + "+payload")
+
+    @classmethod
+    def from_urdf(cls, path, ee_frame: str, task_rows=None, task_origin=None) -> "RobotModel":
+        """Load a fixed-base manipulator from a URDF file.
+
+        Parameters
+        ----------
+        path : str or Path
+            URDF file. Meshes are not loaded (kinematics and inertia only).
+        ee_frame : str
+            Name of the end-effector frame or link.
+        task_rows : (k, 3) array_like, optional
+            Task rows of ``R_TW``; default: all three world axes.
+        """
+        from pathlib import Path
+
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"URDF file not found: {path}")
+        model = pin.buildModelFromUrdf(str(path))
+        return cls(model, ee_frame, np.eye(3) if task_rows is None else task_rows, task_origin,
+                   name=path.stem)
+
+    def check_state(self, q, v=None):
+        """Validate shapes and finiteness of a joint state; raises ``ValueError``."""
+        q = as_vector(q, self.nq, "q")
+        check_finite(q, "q")
+        if v is not None:
+            v = as_vector(v, self.nq, "v")
+            check_finite(v, "v")
+        return q, v
+
+    def __repr__(self) -> str:
+        return f"RobotModel({self.name!r}, nq={self.nq}, task_dim={self.task_dim})"

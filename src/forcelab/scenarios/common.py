@@ -1,0 +1,60 @@
+"""Configuration sections and builders shared by every scenario."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from forcelab.config import param
+from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
+from forcelab.sensors import Channel, Sensors
+from forcelab.validation import choice
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    duration: float = param(10.0, "s", "simulated time")
+    dt_control: float = param(1e-3, "s", "control period (command held in between)")
+    substeps: int = param(1, "", "RK4 plant steps per control period")
+
+
+@dataclass(frozen=True)
+class SensorsConfig:
+    encoder_noise_std: float = param(0.0, "rad", "encoder noise, standard deviation")
+    velocity_noise_std: float = param(0.0, "rad/s", "velocity estimate noise")
+    torque_noise_std: float = param(0.0, "N m", "joint-torque sensor noise")
+    force_noise_std: float = param(0.0, "N", "wrist force/torque sensor noise")
+    force_bias: float = param(0.0, "N", "wrist force/torque sensor bias")
+    dropout: float = param(0.0, "", "probability that a sample is dropped (held)")
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    payload_mass: float = param(0.0, "kg", "point mass at the end effector, true plant only")
+    viscous_friction: float = param(0.0, "N m s/rad", "viscous joint friction, true plant only")
+    coulomb_friction: float = param(0.0, "N m", "Coulomb joint friction, true plant only")
+    disturbance_amplitude: float = param(0.0, "N m", "sinusoidal joint disturbance amplitude")
+    disturbance_omega: float = param(1.0, "rad/s", "sinusoidal joint disturbance frequency")
+
+
+@dataclass(frozen=True)
+class WallConfig:
+    offset: float = param(1.2, "m", "wall position along its normal")
+    stiffness: float = param(5000.0, "N/m", "wall stiffness K_e")
+    damping: float = param(0.0, "N s/m", "wall damping")
+
+
+def make_sensors(cfg: SensorsConfig) -> Sensors:
+    d = cfg.dropout
+    return Sensors(encoder=Channel(cfg.encoder_noise_std, 0.0, d),
+                   velocity=Channel(cfg.velocity_noise_std, 0.0, d),
+                   joint_torque=Channel(cfg.torque_noise_std, 0.0, d),
+                   force=Channel(cfg.force_noise_std, cfg.force_bias, d))
+
+
+def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=None):
+    """The true plant of the requested kind (``"model"``; ``"mujoco"`` where available)."""
+    choice(kind, ("model",), "plant")
+    friction = JointFriction(cfg.viscous_friction, cfg.coulomb_friction)
+    dist = SinusoidalDisturbance(cfg.disturbance_amplitude, cfg.disturbance_omega)
+    return ModelPlant(robot, environment, transmission=transmission, friction=friction,
+                      disturbance=dist, payload_mass=cfg.payload_mass)

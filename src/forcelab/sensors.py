@@ -1,0 +1,79 @@
+"""Measurement models: encoders, joint-torque sensors and a wrist force/torque sensor.
+
+Each channel adds a constant bias and white Gaussian noise and, with a given probability
+per sample, drops out (the last good sample is held, as a real fieldbus driver does). All
+randomness comes from the ``numpy.random.Generator`` the simulator seeds, so a seed gives
+bitwise-identical runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from forcelab.signals import Measurement, Truth
+from forcelab.validation import positive
+
+
+@dataclass
+class Channel:
+    """One noisy channel: ``y = x + bias + N(0, noise_std²)``, held on dropout."""
+
+    noise_std: float = 0.0
+    bias: float = 0.0
+    dropout: float = 0.0
+
+    def __post_init__(self):
+        positive(self.noise_std, "sensor noise_std", allow_zero=True)
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"sensor dropout probability must be in [0, 1), got {self.dropout}")
+        self._last = None
+
+    def reset(self):
+        self._last = None
+
+    def __call__(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        if self.dropout and self._last is not None and rng.random() < self.dropout:
+            return self._last
+        y = x + self.bias if self.bias else x.copy()
+        if self.noise_std:
+            y = y + rng.normal(0.0, self.noise_std, x.shape)
+        self._last = y
+        return y
+
+
+@dataclass
+class Sensors:
+    """The sensor suite of one robot.
+
+    Attributes
+    ----------
+    encoder, velocity, joint_torque, force, aux : Channel
+        Link encoders [rad], velocity estimate [rad/s], joint-torque sensors [N m], wrist
+        force/torque sensor (task frame) [N], transmission-side encoders [rad].
+    """
+
+    encoder: Channel = None
+    velocity: Channel = None
+    joint_torque: Channel = None
+    force: Channel = None
+    aux: Channel = None
+
+    def __post_init__(self):
+        for name in ("encoder", "velocity", "joint_torque", "force", "aux"):
+            if getattr(self, name) is None:
+                setattr(self, name, Channel())
+
+    @classmethod
+    def ideal(cls) -> "Sensors":
+        return cls()
+
+    def reset(self):
+        for ch in (self.encoder, self.velocity, self.joint_torque, self.force, self.aux):
+            ch.reset()
+
+    def measure(self, truth: Truth, rng: np.random.Generator) -> Measurement:
+        return Measurement(truth.t, self.encoder(truth.q, rng), self.velocity(truth.v, rng),
+                           self.joint_torque(truth.tau_joint, rng),
+                           self.force(truth.f_contact, rng), self.aux(truth.aux, rng))

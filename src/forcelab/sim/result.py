@@ -1,0 +1,111 @@
+"""The result of one simulation: standard signals, diagnostics and metadata."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+STANDARD = ("t", "q", "v", "tau", "x", "x_des", "f_contact", "f_des", "f_est")
+
+
+@dataclass
+class SimResult:
+    """Signals logged at the control rate, one row per control tick.
+
+    Attributes
+    ----------
+    signals : dict[str, ndarray]
+        ``t`` (T,) [s]; ``q, v`` (T, nq) [rad, rad/s]; ``tau`` (T, nq) [N m] (the command);
+        ``x, x_des`` (T, k) task frame [m]; ``f_contact`` (T, m) the *true* force the robot
+        exerts on the environment [N]; ``f_des`` and ``f_est`` (T, m) [N] (NaN where absent);
+        ``diag/<name>`` (T,) controller-specific signals.
+    meta : dict
+        Scenario name, configuration, seed, wall-clock time, notes.
+    """
+
+    signals: dict
+    meta: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        sig = self.__dict__.get("signals", {})
+        if name in sig:
+            return sig[name]
+        raise AttributeError(f"SimResult has no signal {name!r}; signals: {sorted(sig)}")
+
+    def __getitem__(self, name) -> np.ndarray:
+        if name not in self.signals:
+            raise KeyError(f"no signal {name!r}; signals: {sorted(self.signals)}")
+        return self.signals[name]
+
+    def diag(self, name: str) -> np.ndarray:
+        """A controller diagnostic signal ``diag/<name>``."""
+        return self[f"diag/{name}"]
+
+    @property
+    def diag_names(self) -> list[str]:
+        return [k[5:] for k in self.signals if k.startswith("diag/")]
+
+    @property
+    def duration(self) -> float:
+        t = self.signals["t"]
+        return float(t[-1] - t[0]) if t.size > 1 else 0.0
+
+    def __len__(self) -> int:
+        return int(self.signals["t"].shape[0])
+
+    def truncated(self, n: int) -> "SimResult":
+        """The first ``n`` rows (used for the partial result of a diverged run)."""
+        return SimResult({k: v[:n] for k, v in self.signals.items()}, dict(self.meta))
+
+    # ----------------------------------------------------------------- I/O
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat 1-D columns ``q_0, q_1, ..., diag_name`` for CSV and MATLAB."""
+        cols = {}
+        for key, arr in self.signals.items():
+            base = key.replace("/", "_")
+            if arr.ndim == 1:
+                cols[base] = arr
+            else:
+                for j in range(arr.shape[1]):
+                    cols[f"{base}_{j}"] = arr[:, j]
+        return cols
+
+    def save(self, directory) -> Path:
+        """Write ``result.npz``, ``result.csv``, ``result.mat`` and ``meta.json``."""
+        from scipy.io import savemat
+
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(out / "result.npz", **{k.replace("/", "__"): v
+                                                   for k, v in self.signals.items()})
+        cols = self.columns()
+        names = list(cols)
+        np.savetxt(out / "result.csv", np.column_stack([cols[n] for n in names]), delimiter=",",
+                   header=",".join(names), comments="", fmt="%.10g")
+        savemat(out / "result.mat", {n: cols[n] for n in names} |
+                {"signals_" + k.replace("/", "_"): v for k, v in self.signals.items()
+                 if v.ndim > 1}, do_compression=True)
+        (out / "meta.json").write_text(json.dumps(self.meta, indent=2, default=_jsonable))
+        return out
+
+    @classmethod
+    def load(cls, directory) -> "SimResult":
+        """Read a result written by :meth:`save` (from its NPZ and JSON files)."""
+        d = Path(directory)
+        if not (d / "result.npz").is_file():
+            raise ValueError(f"no saved result in {d} (expected result.npz)")
+        with np.load(d / "result.npz") as z:
+            signals = {k.replace("__", "/"): z[k] for k in z.files}
+        meta = json.loads((d / "meta.json").read_text()) if (d / "meta.json").is_file() else {}
+        return cls(signals, meta)
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return str(obj)

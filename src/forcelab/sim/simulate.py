@@ -1,0 +1,144 @@
+"""The closed-loop, sample-and-hold simulator."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from forcelab.sensors import Sensors
+from forcelab.sim.result import SimResult
+from forcelab.validation import positive
+
+
+class SimulationDiverged(RuntimeError):
+    """The plant state became non-finite or too fast. ``.result`` holds the partial log."""
+
+    def __init__(self, message: str, result: SimResult, t: float):
+        super().__init__(message)
+        self.result = result
+        self.t = t
+
+
+def _nan_like(ref_value, size):
+    return np.full(size, np.nan) if ref_value is None else ref_value
+
+
+def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
+             substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
+             max_speed: float = 200.0, progress=None, meta: dict | None = None) -> SimResult:
+    """Run ``controller`` on ``plant`` for ``duration`` seconds, sample-and-hold.
+
+    At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
+    logged, the sensors measure them, the controller computes the command, and the plant
+    integrates ``substeps`` RK4 steps with that command held for ``dt_control``.
+
+    Parameters
+    ----------
+    plant : ModelPlant (or any object with ``reset``, ``observe``, ``step``)
+    controller : Controller
+    reference : callable ``t -> Reference``
+    duration, dt_control : float
+        [s]. ``duration`` is rounded to a whole number of control periods.
+    substeps : int
+        RK4 steps per control period.
+    seed : int
+        Seeds the sensor noise; the same seed gives bitwise-identical results.
+    sensors : Sensors, optional
+        Default: ideal sensors.
+    q0, v0 : array_like, optional
+        Initial state; default: the plant's current state.
+    max_speed : float
+        A joint speed above this [rad/s] counts as divergence.
+    progress : callable ``(k, n) -> None``, optional
+        Called every 1 % of the run (the CLI hooks a progress bar here).
+
+    Raises
+    ------
+    SimulationDiverged
+        With the time, the offending signal, and the partial result attached.
+    """
+    duration = positive(duration, "sim.duration [s]")
+    dt = positive(dt_control, "sim.dt_control [s]")
+    if int(substeps) != substeps or substeps < 1:
+        raise ValueError(f"sim.substeps must be a positive integer, got {substeps}")
+    substeps = int(substeps)
+    sensors = sensors or Sensors()
+    rng = np.random.default_rng(seed)
+    if q0 is not None:
+        plant.reset(q0, v0)
+    sensors.reset()
+    controller.reset()
+    n = int(round(duration / dt)) + 1
+
+    nq = plant.nq
+    u = np.zeros(nq)
+    truth = plant.observe(u)
+    ref0 = reference(0.0)
+    k_dim, f_dim = truth.x.shape[0], truth.f_contact.shape[0]
+    diag_names = tuple(controller.diag_names)
+    logs = {
+        "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),
+        "tau": np.empty((n, nq)), "x": np.empty((n, k_dim)), "x_des": np.empty((n, k_dim)),
+        "f_contact": np.empty((n, f_dim)), "f_des": np.empty((n, f_dim)),
+        "f_est": np.empty((n, f_dim)),
+    }
+    if truth.aux.size:
+        logs["aux"] = np.empty((n, truth.aux.size))
+    diag = np.empty((n, len(diag_names)))
+    nan_x, nan_f = np.full(k_dim, np.nan), np.full(f_dim, np.nan)
+    every = max(1, n // 100)
+    t_wall = time.perf_counter()
+    meta = dict(meta or {})
+    meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
+
+    for k in range(n):
+        t = k * dt
+        if k:
+            truth = plant.observe(u)
+        ref = ref0 if k == 0 else reference(t)
+        meas = sensors.measure(truth, rng)
+        u = np.asarray(controller.step(t, meas, ref), dtype=float)
+
+        logs["t"][k] = t
+        logs["q"][k], logs["v"][k], logs["tau"][k] = truth.q, truth.v, u
+        logs["x"][k], logs["f_contact"][k] = truth.x, truth.f_contact
+        logs["x_des"][k] = nan_x if ref.x is None else ref.x
+        logs["f_des"][k] = nan_f if ref.f is None else ref.f
+        f_est = controller.f_est
+        logs["f_est"][k] = nan_f if f_est is None else f_est
+        if truth.aux.size:
+            logs["aux"][k] = truth.aux
+        diag[k] = controller.diag
+
+        problem = _divergence(u, plant, max_speed)
+        if problem:
+            result = _result(logs, diag, diag_names, meta, k + 1, t_wall)
+            raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: {problem}", result, t)
+        if k < n - 1:
+            plant.step(u, dt, substeps)
+        if progress is not None and k % every == 0:
+            progress(k, n)
+    if progress is not None:
+        progress(n, n)
+    return _result(logs, diag, diag_names, meta, n, t_wall)
+
+
+def _divergence(u, plant, max_speed) -> str:
+    if not np.all(np.isfinite(u)):
+        return f"the controller's command is not finite (tau = {u.tolist()})"
+    y = plant.y
+    if not np.all(np.isfinite(y)):
+        return "the plant state is not finite"
+    speed = np.max(np.abs(plant.v))
+    if speed > max_speed:
+        return f"joint speed {speed:.1f} rad/s exceeds the bound {max_speed} rad/s"
+    return ""
+
+
+def _result(logs, diag, diag_names, meta, n, t_wall) -> SimResult:
+    signals = {k: v[:n].copy() for k, v in logs.items()}
+    for j, name in enumerate(diag_names):
+        signals[f"diag/{name}"] = diag[:n, j].copy()
+    meta = dict(meta, wall_time_s=time.perf_counter() - t_wall, diag_names=list(diag_names))
+    return SimResult(signals, meta)
