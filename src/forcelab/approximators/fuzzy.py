@@ -1,0 +1,79 @@
+"""Fuzzy basis functions (Wang's universal approximator): Gaussian memberships, product
+inference and centre-average defuzzification.
+
+Paper A, §3.2 and Appendix II (`du-zhu-soft-sensor-force-position.txt`): seven Gaussian
+memberships ``μ_k(x) = exp(−(x − c_k)² / 0.2831)`` with centres
+``c ∈ {−2, −4/3, −2/3, 0, 2/3, 4/3, 2}`` on each input (the printed exponent is garbled;
+we read it as 2). The rule base is the full grid of memberships, so with centre-average
+defuzzification the basis ``ξ_l = Π_i μ_{l_i}(x_i) / Σ_l Π_i μ_{l_i}(x_i)`` is normalised
+(``Σ ξ = 1``), and ``y = θᵀ ξ(x)``.
+"""
+
+from __future__ import annotations
+
+from functools import reduce
+
+import numpy as np
+
+from forcelab.validation import positive
+
+APPENDIX_II_CENTRES = (-2.0, -4.0 / 3.0, -2.0 / 3.0, 0.0, 2.0 / 3.0, 4.0 / 3.0, 2.0)
+APPENDIX_II_SPREAD = 0.2831  # the denominator of Appendix II: exp(-(x-c)^2 / 0.2831)
+
+
+class FuzzyBasis:
+    """Normalised fuzzy basis over ``n_inputs`` inputs.
+
+    Parameters
+    ----------
+    n_inputs : int
+    centres : sequence of float
+        Membership centres, shared by every input (default: Appendix II).
+    spread : float
+        Denominator ``s`` of ``exp(−(x − c)²/s)`` (default 0.2831, Appendix II).
+    n_outputs : int
+        Outputs of ``θᵀ ξ``; ``θ`` has shape (n_rules, n_outputs).
+    """
+
+    def __init__(self, n_inputs: int, centres=APPENDIX_II_CENTRES, spread=APPENDIX_II_SPREAD,
+                 n_outputs: int = 1, theta0=None):
+        if n_inputs < 1:
+            raise ValueError(f"FuzzyBasis needs >= 1 input, got {n_inputs}")
+        self.n = int(n_inputs)
+        self.centres = np.asarray(centres, float)
+        if self.centres.ndim != 1 or self.centres.size < 2:
+            raise ValueError("fuzzy membership centres must be a vector of >= 2 values")
+        self.spread = positive(spread, "fuzzy membership spread")
+        self.n_rules = self.centres.size ** self.n
+        self.p = int(n_outputs)
+        self._theta0 = (np.zeros((self.n_rules, self.p)) if theta0 is None
+                        else np.asarray(theta0, float).reshape(self.n_rules, self.p))
+        self.reset()
+
+    def reset(self) -> None:
+        self.theta = self._theta0.copy()
+
+    def memberships(self, x: np.ndarray) -> np.ndarray:
+        """``μ_k(x_i)``, shape (n_inputs, n_memberships)."""
+        if x.shape != (self.n,):
+            raise ValueError(f"fuzzy input must have shape ({self.n},), got {x.shape}")
+        return np.exp(-((x[:, None] - self.centres[None, :]) ** 2) / self.spread)
+
+    def basis(self, x: np.ndarray) -> np.ndarray:
+        """Normalised rule firing strengths ``ξ(x)``, shape (n_rules,), summing to 1.
+
+        The grid product normalises factor by factor: ``Σ_l Π_i μ = Π_i Σ_k μ_k(x_i)``.
+        Inputs far outside the centres are clipped to the outermost centre so the basis
+        never degenerates to 0/0.
+        """
+        x = np.clip(x, self.centres[0], self.centres[-1])
+        mu = self.memberships(x)
+        mu = mu / mu.sum(axis=1, keepdims=True)
+        return reduce(np.kron, mu)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.theta.T @ self.basis(x)
+
+    def integrate(self, dt: float, d_theta) -> None:
+        """One explicit-Euler step of an adaptive law ``θ̇``."""
+        self.theta += dt * np.reshape(d_theta, self.theta.shape)

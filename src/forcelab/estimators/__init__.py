@@ -1,0 +1,1 @@
+"""Estimators: force soft sensors and observers, one module each."""

@@ -1,0 +1,24 @@
+"""Switching (robust) terms shared by the sliding-mode style controllers.
+
+Paper A, Eq. (5) (``sign(s)``), Paper C, Eq. (4.13) (``sign``) and Eq. (4.21)
+(``sat(·/ε)``, the boundary-layer replacement that removes chattering).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def sign(x):
+    """``sign(x)`` with ``sign(0) = 0``."""
+    return np.sign(x)
+
+
+def sat(x, eps: float):
+    """``sat(x/ε)``: ``x/ε`` clipped to [−1, 1] (``ε > 0``)."""
+    return np.clip(np.asarray(x, float) / eps, -1.0, 1.0)
+
+
+def switch(x, eps: float = 0.0):
+    """``sign(x)`` if ``eps == 0``, else ``sat(x/eps)``."""
+    return sign(x) if eps == 0.0 else sat(x, eps)

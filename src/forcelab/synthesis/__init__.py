@@ -1,0 +1,1 @@
+"""Controller synthesis (LMIs with cvxpy) and independent verification."""
