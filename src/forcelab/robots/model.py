@@ -137,7 +137,7 @@ class RobotModel:
     def jacobian(self, q) -> np.ndarray:
         """Task-frame translational Jacobian ``J(q)``, ``ẋ = J v``, shape (task_dim, nq)."""
         J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
-        return self.R_TW @ J[:3]
+        return self.R_TW @ J.reshape(6, -1)[:3]  # eigenpy returns a 6x1 matrix as a vector
 
     def jacobian_dot_v(self, q, v) -> np.ndarray:
         """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""

@@ -1,0 +1,134 @@
+"""Scenario registry, configuration overrides, baseline scenarios and the CLI."""
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import forcelab
+from forcelab import metrics, scenarios
+from forcelab.cli import app
+from forcelab.config import apply_overrides, parse_assignments
+
+REQUIRED_KEYS = ("sim.duration", "sim.dt_control", "environment.stiffness",
+                 "sensors.force_noise_std", "plant.payload_mass")
+
+
+def test_registry_lists_and_describes():
+    assert {"baseline/impedance-wall", "baseline/parallel-force-wall"} <= set(scenarios.names())
+    params = {p.key: p for p in scenarios.describe("baseline/impedance-wall")}
+    assert params["environment.stiffness"].unit == "N/m"
+    assert params["sim.duration"].value == 10.0
+    assert "baseline" in scenarios.groups()
+
+
+@pytest.mark.parametrize("name", [n for n in scenarios.names() if "wall" in n or "du-zhu" in n
+                                  or "robust" in n])
+def test_contact_scenarios_accept_the_common_keys(name):
+    keys = {p.key for p in scenarios.describe(name)}
+    assert set(REQUIRED_KEYS) <= keys, set(REQUIRED_KEYS) - keys
+
+
+def test_overrides_are_typed_and_validated():
+    cfg = scenarios.config("baseline/impedance-wall", {"environment.stiffness": "2500",
+                                                       "robot.masses": "(2, 1)",
+                                                       "sim.substeps": "2"})
+    assert cfg.environment.stiffness == 2500.0 and cfg.robot.masses == (2.0, 1.0)
+    assert cfg.sim.substeps == 2
+    with pytest.raises(ValueError, match="unknown parameter 'environment.stifness'"):
+        scenarios.config("baseline/impedance-wall", {"environment.stifness": 1})
+    with pytest.raises(ValueError, match="sim.substeps: expected a int"):
+        scenarios.config("baseline/impedance-wall", {"sim.substeps": "1.5"})
+    with pytest.raises(ValueError, match="cannot read"):
+        scenarios.config("baseline/impedance-wall", {"environment.stiffness": "stiff"})
+    assert parse_assignments(["a.b=1", "c = x=y"]) == {"a.b": "1", "c": "x=y"}
+    with pytest.raises(ValueError, match="key=value"):
+        parse_assignments(["oops"])
+    assert apply_overrides(cfg, None) is cfg
+
+
+@pytest.mark.parametrize("overrides, match", [
+    ({"environment.stiffness": -10}, "stiffness K_e"),
+    ({"robot.masses": (-1.0, 1.0)}, "link mass"),
+    ({"task.y_amplitude": 3.0}, "leaves the workspace"),
+    ({"plant.payload_mass": -0.1}, "payload_mass"),
+    ({"controller.stiffness_normal": -1.0}, "positive definite"),
+])
+def test_bad_scenario_inputs_are_rejected_clearly(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        forcelab.run("baseline/impedance-wall", overrides)
+
+
+def test_unknown_scenario_and_plant():
+    with pytest.raises(ValueError, match="unknown scenario 'nope'; valid choices: .*baseline"):
+        forcelab.run("nope")
+    with pytest.raises(ValueError, match="unknown plant 'gazebo'"):
+        forcelab.run("baseline/impedance-wall", plant="gazebo")
+
+
+@pytest.fixture(scope="module")
+def baselines():
+    return {n: forcelab.run(n) for n in ("baseline/impedance-wall", "baseline/parallel-force-wall")}
+
+
+def test_baselines_track_force_and_position_on_true_signals(baselines):
+    for name, res in baselines.items():
+        e_x, e_f = metrics.task_errors(res)
+        assert metrics.rms(e_x, res.t, 1.0) < 0.03, name
+        assert metrics.final_window_max(res.t, e_f, 5.0) < 0.6, name
+        assert np.all(res.f_contact[:, 0] >= 0)
+    # the force integral of the parallel scheme removes the impedance's steady force error
+    imp, par = baselines["baseline/impedance-wall"], baselines["baseline/parallel-force-wall"]
+    rms_imp = metrics.rms(metrics.task_errors(imp)[1], imp.t, 1.0)
+    rms_par = metrics.rms(metrics.task_errors(par)[1], par.t, 1.0)
+    assert rms_par < 0.2 * rms_imp
+
+
+def test_impedance_force_matches_series_stiffness_prediction(baselines):
+    # f = f_d K_e / (K_e + K_n) at quasi-static equilibrium (see CartesianImpedance), while in
+    # firm contact; near f_d = 0 (t ≈ 3π/2) the arm's own dynamics lift it off the wall.
+    res = baselines["baseline/impedance-wall"]
+    ratio = 5000.0 / (5000.0 + 100.0)
+    firm = (res.t > 2.0) & (res.f_des[:, 0] > 0.6)
+    np.testing.assert_allclose(res.f_contact[firm, 0], ratio * res.f_des[firm, 0], atol=0.25)
+    assert np.any(res.f_contact[res.t > 2.0, 0] == 0.0)  # the lift-off is real, and logged
+
+
+def test_payload_override_reaches_only_the_true_plant():
+    setup = scenarios.build("baseline/impedance-wall", {"plant.payload_mass": 0.5})
+    q = np.zeros(2)
+    assert setup.plant.robot.mass_matrix(q)[0, 0] > setup.controller.robot.mass_matrix(q)[0, 0]
+
+
+runner = CliRunner()
+
+
+def test_cli_list_describe_and_errors():
+    res = runner.invoke(app, ["list"])
+    assert res.exit_code == 0 and "baseline/impedance-wall" in res.output
+    res = runner.invoke(app, ["describe", "baseline/impedance-wall"])
+    assert res.exit_code == 0 and "environment.stiffness" in res.output
+    for args in (["describe", "nope"], ["run", "nope"],
+                 ["run", "baseline/impedance-wall", "--set", "bogus.key=1"],
+                 ["run", "baseline/impedance-wall", "--set", "environment.stiffness=-1"],
+                 ["reproduce", "nope"]):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 2, args
+        assert "error:" in res.output and "Traceback" not in res.output
+
+
+def test_cli_run_writes_results_and_figure(tmp_path):
+    res = runner.invoke(app, ["run", "baseline/impedance-wall", "--set", "sim.duration=0.3",
+                              "--out", str(tmp_path), "--plot"])
+    assert res.exit_code == 0, res.output
+    d = tmp_path / "baseline_impedance-wall"
+    for f in ("result.npz", "result.csv", "result.mat", "meta.json", "run.png"):
+        assert (d / f).stat().st_size > 0
+
+
+def test_reproduce_baseline_writes_summary(tmp_path):
+    res = runner.invoke(app, ["reproduce", "baseline", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    text = (tmp_path / "summary.md").read_text()
+    assert "baseline/impedance-wall" in text and "RMS force" in text
+    assert (tmp_path / "baseline" / "baseline_metrics.csv").is_file()
+    assert (tmp_path / "baseline" / "baseline_impedance-wall" / "run.png").is_file()

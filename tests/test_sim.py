@@ -1,0 +1,122 @@
+"""Simulator, results I/O, metrics and sensors."""
+
+import numpy as np
+import pytest
+from scipy.io import loadmat
+
+import forcelab
+from forcelab import SimResult, SimulationDiverged, metrics, robots, simulate
+from forcelab.controllers import JointPDGravity
+from forcelab.controllers.base import Controller
+from forcelab.plants import ModelPlant
+from forcelab.references import TrajectoryReference
+from forcelab.sensors import Channel, Sensors
+
+
+def noisy_run(seed):
+    return forcelab.run("baseline/parallel-force-wall", {"sim.duration": 0.5,
+                        "sensors.force_noise_std": 0.2, "sensors.encoder_noise_std": 1e-4,
+                        "sensors.dropout": 0.05}, seed=seed)
+
+
+def test_same_seed_is_bitwise_identical_and_another_seed_differs():
+    a, b, c = noisy_run(3), noisy_run(3), noisy_run(4)
+    for key in a.signals:
+        np.testing.assert_array_equal(a[key], b[key])
+    assert not np.array_equal(a.tau, c.tau)
+
+
+def test_standard_signals_are_logged_at_the_control_rate():
+    r = forcelab.run("baseline/impedance-wall", {"sim.duration": 0.2, "sim.dt_control": 0.002})
+    assert len(r) == 101
+    np.testing.assert_allclose(np.diff(r.t), 0.002)
+    for name in ("t", "q", "v", "tau", "x", "x_des", "f_contact", "f_des", "f_est"):
+        assert r[name].shape[0] == 101
+    assert r.meta["scenario"] == "baseline/impedance-wall"
+    assert r.meta["config"]["sim"]["dt_control"] == 0.002
+
+
+class Unstable(Controller):
+    diag_names = ("gain",)
+
+    def step(self, t, meas, ref):
+        self.diag[0] = 50.0
+        return 50.0 * meas.v  # positive velocity feedback: energy grows without bound
+
+
+def test_divergence_raises_with_time_signal_and_partial_result():
+    r = robots.get("planar-2dof")
+    with pytest.raises(SimulationDiverged, match=r"diverged at t = .* s: joint speed") as exc:
+        simulate(ModelPlant(r), Unstable(), TrajectoryReference(), 10.0, q0=[0.1, 0.2],
+                 v0=[0.1, 0.0])
+    part = exc.value.result
+    assert 0 < len(part) < 10001
+    assert part.t[-1] == pytest.approx(exc.value.t)
+    assert np.all(part.diag("gain") == 50.0)
+
+
+def test_save_and_load_round_trip(tmp_path):
+    r = forcelab.run("baseline/parallel-force-wall", {"sim.duration": 0.1})
+    d = r.save(tmp_path / "run")
+    back = SimResult.load(d)
+    assert set(back.signals) == set(r.signals)
+    for key in r.signals:
+        np.testing.assert_array_equal(back[key], r[key])
+    assert back.meta["scenario"] == r.meta["scenario"]
+    mat = loadmat(d / "result.mat")
+    np.testing.assert_allclose(mat["q_1"].ravel(), r.q[:, 1])
+    np.testing.assert_allclose(mat["signals_f_contact"], r.f_contact)
+    header = (d / "result.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "q_0", "q_1"] and "diag_force_integral_norm" in header
+    csv = np.loadtxt(d / "result.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(csv[:, 0], r.t)
+    with pytest.raises(ValueError, match="no saved result"):
+        SimResult.load(tmp_path / "missing")
+
+
+def test_metrics_on_known_signals():
+    t = np.linspace(0, 2 * np.pi, 20001)
+    assert metrics.iae(t, np.full_like(t, -2.0)) == pytest.approx(4 * np.pi)
+    assert metrics.rms(np.sin(t)) == pytest.approx(1 / np.sqrt(2), rel=1e-3)
+    assert metrics.max_abs(np.stack([3 * np.ones_like(t), 4 * np.ones_like(t)], 1)) == 5.0
+    assert metrics.final_window_max(t, np.exp(-t), 1.0) == pytest.approx(np.exp(-(2 * np.pi - 1)),
+                                                                         rel=1e-3)
+    square = np.sign(np.sin(10 * t))  # 20 switches of size 2 in 2π s
+    assert metrics.chattering_index(t, square) == pytest.approx(2 * 20 / (2 * np.pi), rel=0.05)
+    assert metrics.chattering_index(t, np.sin(t)) == pytest.approx(4 / (2 * np.pi), rel=1e-3)
+    assert metrics.control_effort(t, np.ones_like(t)) == pytest.approx(2 * np.pi)
+    assert metrics.settle_time(t, np.exp(-t), 0.1) == pytest.approx(np.log(10), abs=1e-3)
+
+
+def test_sensor_channel_noise_bias_and_dropout(rng):
+    ch = Channel(noise_std=0.1, bias=1.0, dropout=0.5)
+    x = np.zeros(3)
+    ys = np.array([ch(x, rng) for _ in range(4000)])
+    assert ys.mean() == pytest.approx(1.0, abs=0.01)
+    assert ys.std() == pytest.approx(0.1, rel=0.1)
+    held = np.mean(np.all(ys[1:] == ys[:-1], axis=1))
+    assert held == pytest.approx(0.5, abs=0.05)
+    with pytest.raises(ValueError, match="dropout probability"):
+        Channel(dropout=1.0)
+    with pytest.raises(ValueError, match="noise_std"):
+        Channel(noise_std=-1)
+
+
+def test_joint_pd_regulates_in_free_space():
+    r = robots.get("planar-2dof")
+    res = simulate(ModelPlant(r), JointPDGravity(r, 200.0, 30.0),
+                   TrajectoryReference(joint=[0.5, -0.3]), 3.0, q0=[0.0, 0.0],
+                   sensors=Sensors())
+    np.testing.assert_allclose(res.q[-1], [0.5, -0.3], atol=1e-3)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"duration": -1.0}, "sim.duration"), ({"dt_control": 0.0}, "sim.dt_control"),
+    ({"substeps": 0}, "substeps"), ({"substeps": 1.5}, "substeps"),
+])
+def test_simulate_rejects_bad_timing(kw, match):
+    r = robots.get("planar-2dof")
+    args = dict(duration=1.0, dt_control=1e-3, substeps=1) | kw
+    with pytest.raises(ValueError, match=match):
+        simulate(ModelPlant(r), JointPDGravity(r, 1, 1), TrajectoryReference(joint=[0, 0]),
+                 **args)
