@@ -40,8 +40,8 @@ class CartesianImpedance(Controller):
 
     def step(self, t, meas, ref):
         r = self.robot
-        J = r.jacobian(meas.q)
-        e = ref.x - r.fk(meas.q)
+        x, J = r.kinematics(meas.q)
+        e = ref.x - x
         ed = (0.0 if ref.xd is None else ref.xd) - J @ meas.v
         F = self.K @ e + self.D @ ed
         if ref.f is not None:

@@ -52,12 +52,12 @@ class ParallelForcePosition(Controller):
 
     def step(self, t, meas, ref):
         r = self.robot
-        J = r.jacobian(meas.q)
+        x, J = r.kinematics(meas.q)
         ef = ref.f - meas.f
         if self._last_t is not None:
             self._integral = self._integral + ef * (t - self._last_t)
         self._last_t = t
-        F = (self.Kp @ (ref.x - r.fk(meas.q)) - self.Kd @ (J @ meas.v) + ref.f + self.Kf @ ef
+        F = (self.Kp @ (ref.x - x) - self.Kd @ (J @ meas.v) + ref.f + self.Kf @ ef
              + self.Ki @ self._integral)
         self.diag[0] = np.linalg.norm(self._integral)
         self.f_est = meas.f

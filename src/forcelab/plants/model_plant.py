@@ -54,11 +54,8 @@ class ModelPlant:
             disturbance, "active", True) else None
         self.nq = robot.nq
         self._constraint = self.environment.kind == "constraint"
-        self._fdim = self.environment.force_dim(self.robot)
         self.t = 0.0
         self.y = np.zeros(2 * self.nq + self.transmission.n_states)
-        self._last_f = np.zeros(self._fdim)
-        self._last_tau_link = np.zeros(self.nq)
 
     # ---------------------------------------------------------------- state
     @property
@@ -80,27 +77,22 @@ class ModelPlant:
         z0 = self.transmission.initial_state(q0, v0, tau0)
         self.y = np.concatenate([q0, v0, z0])
         self.t = float(t0)
-        self._last_f = np.zeros(self._fdim)
 
     # ------------------------------------------------------------- dynamics
-    def _passive(self, t, v):
-        tau = np.zeros(self.nq)
-        if self.friction is not None:
-            tau = tau + self.friction(v)
-        if self.disturbance is not None:
-            tau = tau + self.disturbance(t, self.nq)
-        return tau
-
     def _accel(self, t, q, v, tau_link):
         """Joint acceleration and contact force at one instant."""
-        rhs = tau_link - self._passive(t, v)
+        rhs = tau_link
+        if self.friction is not None:
+            rhs = rhs - self.friction(v)
+        if self.disturbance is not None:
+            rhs = rhs - self.disturbance(t, self.nq)
         env = self.environment
         if self._constraint:
             M = self.robot.mass_matrix(q)
             a, lam = env.solve(M, rhs - self.robot.bias(q, v), q, v)
             return a, lam
-        J = self.robot.jacobian(q)
-        f = env.force(t, self.robot.fk(q), J @ v)
+        x, J = self.robot.kinematics(q)
+        f = env.force(t, x, J @ v)
         return self.robot.forward_dynamics(q, v, rhs - J.T @ f), f
 
     def derivative(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -108,8 +100,7 @@ class ModelPlant:
         n = self.nq
         q, v, z = y[:n], y[n: 2 * n], y[2 * n:]
         tau_link = self.transmission.link_torque(q, v, z, u)
-        a, f = self._accel(t, q, v, tau_link)
-        self._last_f, self._last_tau_link = f, tau_link
+        a, _ = self._accel(t, q, v, tau_link)
         if z.size:
             return np.concatenate([v, a, self.transmission.derivative(q, v, z, u, tau_link)])
         return np.concatenate([v, a])
@@ -137,11 +128,16 @@ class ModelPlant:
         """
         n = self.nq
         q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
-        self.derivative(self.t, self.y, u)
-        J = self.robot.jacobian(q)
-        tau_joint = self._last_tau_link - (self.friction(v) if self.friction is not None else 0.0)
-        return Truth(self.t, q.copy(), v.copy(), self.robot.fk(q), J @ v, self._last_f.copy(),
-                     tau_joint, self.transmission.aux(q, v, z))
+        x, J = self.robot.kinematics(q)
+        xd = J @ v
+        tau_link = self.transmission.link_torque(q, v, z, u)
+        if self._constraint:  # the multiplier depends on the command: solve the dynamics
+            f = self._accel(self.t, q, v, tau_link)[1]
+        else:
+            f = self.environment.force(self.t, x, xd)
+        tau_joint = tau_link - (self.friction(v) if self.friction is not None else 0.0)
+        return Truth(self.t, q.copy(), v.copy(), x, xd, np.array(f, dtype=float), tau_joint,
+                     self.transmission.aux(q, v, z))
 
     def energy(self) -> float:
         """Kinetic plus gravitational potential energy of the links [J]."""

@@ -139,6 +139,12 @@ class RobotModel:
         J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
         return self.R_TW @ J.reshape(6, -1)[:3]  # eigenpy returns a 6x1 matrix as a vector
 
+    def kinematics(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """``(fk(q), jacobian(q))`` from one kinematics pass (the hot-path form)."""
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        x = self.R_TW @ (self.data.oMf[self.ee_id].translation - self.p_WT)
+        return x, self.R_TW @ J.reshape(6, -1)[:3]
+
     def jacobian_dot_v(self, q, v) -> np.ndarray:
         """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""
         pin.forwardKinematics(self.model, self.data, q, v, self._zero)
