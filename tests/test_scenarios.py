@@ -132,3 +132,25 @@ def test_reproduce_baseline_writes_summary(tmp_path):
     assert "baseline/impedance-wall" in text and "RMS force" in text
     assert (tmp_path / "baseline" / "baseline_metrics.csv").is_file()
     assert (tmp_path / "baseline" / "baseline_impedance-wall" / "run.png").is_file()
+
+
+def test_sweep_locally_and_on_dask_agree(tmp_path):
+    grid = {"environment.stiffness": [2000.0, 8000.0], "sim.duration": [0.3]}
+    local = forcelab.sweep("baseline/parallel-force-wall", grid)
+    assert [p.overrides["environment.stiffness"] for p in local] == [2000.0, 8000.0]
+    assert all(p.metrics["rms_force"] > 0 for p in local)
+    assert local[0].metrics["rms_force"] != local[1].metrics["rms_force"]
+    from dask.distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False) as cluster, \
+            Client(cluster) as client:
+        remote = forcelab.sweep("baseline/parallel-force-wall", grid, client=client)
+    for a, b in zip(local, remote):
+        assert a.metrics == b.metrics
+    with pytest.raises(ValueError, match="unknown parameter"):
+        forcelab.sweep("baseline/parallel-force-wall", {"nope": [1]})
+    res = runner.invoke(app, ["sweep", "baseline/parallel-force-wall", "--grid",
+                              "environment.stiffness=3000,6000", "--grid", "sim.duration=0.2",
+                              "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "baseline_parallel-force-wall.csv").read_text().count("\n") == 3

@@ -5,8 +5,8 @@ Four papers' robots, environments, estimators and controllers behind one API; se
 """
 
 from forcelab.scenarios.registry import run
-from forcelab.sim import SimResult, SimulationDiverged, simulate
+from forcelab.sim import SimResult, SimulationDiverged, simulate, sweep
 from forcelab import scenarios
 
-__all__ = ["run", "simulate", "SimResult", "SimulationDiverged", "scenarios"]
+__all__ = ["run", "simulate", "sweep", "SimResult", "SimulationDiverged", "scenarios"]
 __version__ = "0.1.0"

@@ -123,6 +123,44 @@ def reproduce(group: Optional[str] = typer.Argument(None, help="group (default: 
     console.print(f"wrote {path / 'summary.md'}")
 
 
+@app.command()
+def sweep(name: str,
+          grid: List[str] = typer.Option(..., "--grid", help="key=v1,v2,... (repeatable)"),
+          seeds: int = typer.Option(1, help="number of seeds per point (0..n-1)"),
+          dask: bool = typer.Option(False, "--dask", help="run on a local dask cluster"),
+          out: Path = typer.Option(Path("forcelab-out/sweeps"), help="output folder")) -> None:
+    """Sweep a scenario over a parameter grid; write a CSV/Markdown table of true-signal metrics."""
+    import ast
+
+    from forcelab.report.tables import write_table
+    from forcelab.sim.sweep import sweep as run_sweep
+
+    try:
+        spec = {}
+        for item in grid:
+            if "=" not in item:
+                raise ValueError(f"expected key=v1,v2,..., got {item!r}")
+            key, vals = item.split("=", 1)
+            spec[key.strip()] = [ast.literal_eval(v) if v.strip()[:1] in "0123456789-.(["
+                                 else v.strip() for v in vals.split(",")]
+        with _progress() as prog:
+            bar = _Bar(prog)
+            bar.start(f"sweep {name}")
+            points = run_sweep(name, spec, range(seeds), client="dask" if dask else None,
+                               progress=bar)
+    except ValueError as exc:
+        _fail(exc)
+    keys = sorted({k for p in points if p.metrics for k in p.metrics})
+    header = list(spec) + ["seed"] + keys + ["error"]
+    rows = [[p.overrides[k] for k in spec] + [p.seed] +
+            [p.metrics.get(k, float("nan")) if p.metrics else float("nan") for k in keys] +
+            [p.error or ""] for p in points]
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = write_table(out / name.replace("/", "_"), header, rows)
+    console.print(md_path.read_text())
+    console.print(f"saved {csv_path}")
+
+
 def main() -> None:
     try:
         app()

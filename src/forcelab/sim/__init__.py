@@ -2,5 +2,6 @@
 
 from forcelab.sim.result import SimResult
 from forcelab.sim.simulate import SimulationDiverged, simulate
+from forcelab.sim.sweep import SweepPoint, sweep
 
-__all__ = ["simulate", "SimResult", "SimulationDiverged"]
+__all__ = ["simulate", "SimResult", "SimulationDiverged", "sweep", "SweepPoint"]
