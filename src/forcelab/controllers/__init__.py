@@ -6,3 +6,7 @@ from forcelab.controllers.joint_pd import JointPDGravity
 from forcelab.controllers.parallel_force import ParallelForcePosition
 
 __all__ = ["Controller", "JointPDGravity", "CartesianImpedance", "ParallelForcePosition"]
+
+from forcelab.controllers.robust_hybrid import RobustHybridMotionForce  # noqa: E402
+
+__all__ += ["RobustHybridMotionForce"]

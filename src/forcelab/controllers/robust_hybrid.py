@@ -1,0 +1,367 @@
+"""Robust hybrid motion/force control (Paper C, `robust-hybrid-motion-force.txt`, §IV).
+
+Three pieces:
+
+- :class:`ComplianceFrame`: the compliance (constraint) frame ``R(t)`` with ``Ṙ`` and ``R̈``,
+  Eq. (3.1); ``x = R x_c``, so ``x_c = Rᵀ x`` and ``F_c = Rᵀ F``.
+- :class:`HybridTask`: the desired motion ``x_cd`` and force ``F_cd`` in the compliance
+  frame (with analytic derivatives), plus the base-frame :class:`Reference` for logging.
+- :class:`PointMass2LinkRegressor`: the hand-derived dynamics of the vertical two-link arm
+  with point masses at the distal ends, split per mass (§V, Fig. 2).
+- :class:`RobustHybridMotionForce`: Eqs. (4.1)–(4.13) with ``sign`` or Eq. (4.21) with
+  ``sat``.
+
+Our reading of the garbled equations is in ``docs/robust-hybrid.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from forcelab import robust_terms
+from forcelab.controllers.base import Controller
+from forcelab.filters import FirstOrderLag
+from forcelab.references.signals import as_signal
+from forcelab.signals import Reference
+from forcelab.validation import (as_vector, choice, positive, positive_definite,
+                                 positive_vector, selection_matrix)
+
+GRAVITY = 9.81
+
+
+# ----------------------------------------------------------------------------- frame and task
+class ComplianceFrame:
+    """A planar compliance frame rotated by ``α(t)`` from the base frame, Eq. (3.1).
+
+    ``R(t) = [[cos α, −sin α], [sin α, cos α]]``: its columns are the compliance axes in the
+    base frame, ``x = R x_c``. The paper's §V matrix with ``α = 0`` is ``R = I``.
+
+    Parameters
+    ----------
+    angle : float or Signal
+        ``α`` [rad]; a :class:`~forcelab.references.signals.Signal` gives a time-varying
+        frame with analytic ``α̇``, ``α̈``.
+    """
+
+    dim = 2
+
+    def __init__(self, angle=0.0):
+        self.angle = as_signal(angle)
+
+    def at(self, t: float):
+        """``(R, Ṙ, R̈)`` at time ``t``."""
+        a, ad, add = self.angle.value(t), self.angle.d1(t), self.angle.d2(t)
+        c, s = math.cos(a), math.sin(a)
+        R = np.array([[c, -s], [s, c]])
+        dR = np.array([[-s, -c], [c, -s]])        # ∂R/∂α
+        Rd = ad * dR
+        Rdd = add * dR - ad * ad * R              # ∂²R/∂α² = −R
+        return R, Rd, Rdd
+
+
+class HybridTask:
+    """Desired motion and force in the compliance frame, and the base-frame reference.
+
+    Parameters
+    ----------
+    frame : ComplianceFrame
+    position : sequence of Signal or float
+        ``x_cd`` per compliance axis [m]; used on the motion axes (``S = 1``) only.
+    force : sequence of Signal or float
+        ``F_cd`` per compliance axis [N]; used on the force axes (``S' = 1``) only.
+    selection : (n,) or (n, n)
+        ``S``, diagonal 0/1; 1 = motion-controlled.
+    surface : float or sequence
+        Compliance-frame position of the contact surface ``x_ec`` [m] and the stiffness used
+        to place the logged position reference on the force axes,
+        ``x_des = x_ec + F_cd / k_e`` (logging only; the controller never uses it).
+    stiffness : float
+        ``k_e`` for that logged reference [N/m].
+    """
+
+    def __init__(self, frame, position, force, selection, surface=0.0, stiffness=1.0):
+        n = frame.dim
+        self.frame = frame
+        self.S = selection_matrix(selection, n, "selection matrix S")
+        self.Sp = np.eye(n) - self.S
+        self.position = tuple(as_signal(s) for s in position)
+        self.force = tuple(as_signal(s) for s in force)
+        if len(self.position) != n or len(self.force) != n:
+            raise ValueError(f"position and force need {n} signals each (one per compliance "
+                             f"axis), got {len(self.position)} and {len(self.force)}")
+        self.surface = as_vector(surface, n, "surface position x_ec")
+        self.stiffness = positive(stiffness, "logging stiffness k_e [N/m]")
+        self.n = n
+
+    def desired(self, t: float):
+        """``(x_cd, ẋ_cd, ẍ_cd, F_cd, Ḟ_cd, F̈_cd)`` in the compliance frame."""
+        p, f = self.position, self.force
+        return (np.array([s.value(t) for s in p]), np.array([s.d1(t) for s in p]),
+                np.array([s.d2(t) for s in p]), np.array([s.value(t) for s in f]),
+                np.array([s.d1(t) for s in f]), np.array([s.d2(t) for s in f]))
+
+    def __call__(self, t: float) -> Reference:
+        """Base-frame reference (for logging): ``x_des = R(S x_cd + S'(x_ec + F_cd/k_e))``."""
+        xcd, xcdd, xcddd, fcd, _, _ = self.desired(t)
+        R, Rd, _ = self.frame.at(t)
+        xc = self.S @ xcd + self.Sp @ (self.surface + fcd / self.stiffness)
+        return Reference(x=R @ xc, xd=R @ (self.S @ xcdd) + Rd @ xc, f=R @ (self.Sp @ fcd))
+
+    def errors(self, t, x, f):
+        """True compliance-frame errors ``e_xc = S(x_cd − x_c)``, ``e_fc = S'(F_cd − F_c)``.
+
+        ``t`` (T,), ``x`` and ``f`` (T, n) are the plant's true end-effector position and
+        contact force. Returns the motion-axis columns of ``e_xc`` and the force-axis
+        columns of ``e_fc``, shapes (T, #motion) and (T, #force) (paper's sign: desired −
+        actual).
+        """
+        m_ax = np.flatnonzero(np.diag(self.S))
+        f_ax = np.flatnonzero(np.diag(self.Sp))
+        ex, ef = np.empty((len(t), m_ax.size)), np.empty((len(t), f_ax.size))
+        for k, tk in enumerate(t):
+            xcd, _, _, fcd, _, _ = self.desired(tk)
+            R = self.frame.at(tk)[0]
+            ex[k] = (xcd - R.T @ x[k])[m_ax]
+            ef[k] = (fcd - R.T @ f[k])[f_ax]
+        return ex, ef
+
+
+# ------------------------------------------------------------------------------- regressor
+class PointMass2LinkRegressor:
+    """Joint-space dynamics of the two-link arm with point masses, split per mass (§V).
+
+    Massless links of lengths ``l1, l2``, point masses ``m1`` at the elbow and ``m2`` at the
+    tip, vertical plane with gravity −y, ``q1`` absolute from +x, ``q2`` relative. Derived by
+    hand (Lagrange; ``docs/robust-hybrid.md``)::
+
+        M = m1 [[l1², 0], [0, 0]] + m2 [[l1² + l2² + 2 l1 l2 c2, l2² + l1 l2 c2],
+                                         [l2² + l1 l2 c2,       l2²]]
+        C = m2 h [[q̇2, q̇1 + q̇2], [−q̇1, 0]],  h = −l1 l2 s2     (Christoffel form)
+        g = m1 [g l1 c1, 0] + m2 [g (l1 c1 + l2 c12), g l2 c12]
+
+    so ``M = Σ m_i M_i``, ``C = Σ m_i C_i``, ``g = Σ m_i g_i``. ``J`` and ``J̇`` are the
+    (parameter-free) end-effector Jacobian and its derivative.
+    """
+
+    n_groups = 2
+
+    def __init__(self, lengths=(1.0, 1.0), gravity: float = GRAVITY):
+        self.l1, self.l2 = positive_vector(lengths, 2, "link lengths [m]")
+        self.g = positive(gravity, "gravity [m/s^2]", allow_zero=True)
+
+    def terms(self, q, qd):
+        """``(Ms, Cs, gs, J, J̇)``: per-mass matrices (lists of 2) and the Jacobian pair."""
+        l1, l2, g = self.l1, self.l2, self.g
+        c1, s1 = math.cos(q[0]), math.sin(q[0])
+        c2, s2 = math.cos(q[1]), math.sin(q[1])
+        c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
+        w1, w12 = qd[0], qd[0] + qd[1]
+        h = -l1 * l2 * s2
+        M1 = np.array([[l1 * l1, 0.0], [0.0, 0.0]])
+        m12 = l2 * l2 + l1 * l2 * c2
+        M2 = np.array([[l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12], [m12, l2 * l2]])
+        C1 = np.zeros((2, 2))
+        C2 = h * np.array([[qd[1], w12], [-qd[0], 0.0]])
+        g1 = np.array([g * l1 * c1, 0.0])
+        g2 = np.array([g * (l1 * c1 + l2 * c12), g * l2 * c12])
+        J = np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12]])
+        Jd = np.array([[-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12],
+                       [-l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12]])
+        return (M1, M2), (C1, C2), (g1, g2), J, Jd
+
+    def fk(self, q) -> np.ndarray:
+        """Tip position ``[l1 c1 + l2 c12, l1 s1 + l2 s12]`` [m]."""
+        a, b = q[0], q[0] + q[1]
+        return np.array([self.l1 * math.cos(a) + self.l2 * math.cos(b),
+                         self.l1 * math.sin(a) + self.l2 * math.sin(b)])
+
+
+def cartesian_terms(M, C, g, J, Jd):
+    """Cartesian ``(H, C_x, G_x)`` of Eq. (2.1) from joint-space ``M, C, g``.
+
+    ``H = J⁻ᵀ M J⁻¹``, ``C_x = J⁻ᵀ (C − M J⁻¹ J̇) J⁻¹``, ``G_x = J⁻ᵀ g`` (``J`` square and
+    non-singular), which keeps ``Ḣ − 2 C_x`` skew-symmetric when ``Ṁ − 2C`` is.
+    """
+    Ji = np.linalg.inv(J)
+    JiT = Ji.T
+    return JiT @ M @ Ji, JiT @ (C - M @ Ji @ Jd) @ Ji, JiT @ g
+
+
+# ------------------------------------------------------------------------------ controller
+class RobustHybridMotionForce(Controller):
+    """Robust hybrid motion/force control, Eqs. (4.1)–(4.13) and (4.21) of Paper C.
+
+    Our reading (``docs/robust-hybrid.md``), in the compliance frame ``R(t)`` with
+    ``x_c = Rᵀx``, ``ẋ_c = Ṙᵀx + Rᵀẋ``, ``F_c = RᵀF`` (Eq. 3.1):
+
+    - motion axes (``S``), ``e_xc = S(x_cd − x_c)``: ``v_mc = ẋ_cd + z_m`` with
+      ``z_m = 1/(r+λ) [M_m⁻¹(B_m ė_xc + K_m e_xc) − λ ė_xc]``, so that
+      ``η_mc = −1/(r+λ) M_m⁻¹ (M_m ë + B_m ė + K_m e)`` (Eqs. 4.4, 4.5 with "l" read as 1);
+    - force axes (``S'``), ``e_fc = S'(F_cd − F_c)`` with ``ė_fc = Ḟ_cd − K̂_e ẋ_c``
+      (Remark 2, Eq. 4.9, using the *estimated* ``K̂_e`` of ``θ₀``):
+      ``v_fc = K_e⁻¹ Ḟ_cd + 1/(r+λ) K_e⁻¹ [M_f⁻¹(B_f ė_fc + K_f e_fc) − λ ė_fc]``
+      (Eqs. 4.6–4.8, 4.11), so ``η_fc = −1/(r+λ) K_e⁻¹ M_f⁻¹ (M_f ë_f + B_f ė_f + K_f e_f)``;
+    - ``u_c = v̇_c − λ η_c``, ``η_c = ẋ_c − v_c``: ``v̇_c`` is computed analytically from the
+      filter states (no acceleration or force derivative is measured);
+    - base frame: ``η = R η_c``, ``v = ẋ − η``,
+      ``u = R u_c − R R̈ᵀ x − 2 R Ṙᵀ ẋ − Ṙ η_c`` (Eq. 4.1; the OCR's ``R̈ η_c`` read as
+      ``Ṙ η_c``), which gives ``ẍ − u = η̇ + λη`` exactly;
+    - ``f(·) θ = H u + C v + G`` (Eq. 4.12), linear in ``θ = [m1, m1/k_e, m2, m2/k_e]``:
+      every filter is split into a part independent of ``k_e`` and a part multiplied by
+      ``1/k_e``, and ``H, C, G`` are linear in the masses;
+    - ``Jᵀ``-mapped command (Eq. 4.13 / 4.21)::
+
+          F_cmd = f θ₀ − f K sign(fᵀη) + F         (variant "sign")
+          F_cmd = f θ₀ − f K sat(fᵀη / ε) + F      (variant "sat"),   τ = Jᵀ F_cmd
+
+      With ``K_i ≥ |θ₀,i − θ_i|``, ``V = ½ηᵀHη`` gives ``V̇ ≤ −λ ηᵀHη`` (Eq. 4.19).
+
+    The controller can only form ``η`` with ``θ₀``'s ``k̂_e = θ₀,1/θ₀,2``; the proof's ``η``
+    uses the true ``k_e`` (they differ on the force axes by ``(1/k_e − 1/k̂_e) v_c1``). The
+    paper does not address this; we use the computable one.
+
+    Parameters
+    ----------
+    regressor : PointMass2LinkRegressor (or an object with ``n_groups`` and ``terms``)
+    task : HybridTask
+        Desired signals in the compliance frame; its ``frame`` gives ``R, Ṙ, R̈``.
+    theta0 : (2·n_groups,) array_like
+        Nominal ``θ₀ = [m1, m1/k_e, m2, m2/k_e]``, all > 0, with a consistent ``k̂_e``.
+    K : (2·n_groups,) array_like
+        Robust gains ``K = diag(k_i) ≥ 0`` (Eq. 4.13), in the units of ``θ``.
+    Mm, Bm, Km, Mf, Bf, Kf : (n, n), scalar or diagonal
+        Motion and force target dynamics, positive definite (Eqs. 4.4–4.7).
+    lam : float
+        Filter bandwidth ``λ`` > 0 [1/s].
+    variant : {"sign", "sat"}
+    eps : float
+        Boundary layer ``ε`` > 0 of Eq. (4.21) (required for ``"sat"``).
+    """
+
+    diag_names = ("eta_norm", "robust_norm", "ke_hat")
+
+    def __init__(self, regressor, task, theta0, K, Mm, Bm, Km, Mf, Bf, Kf, lam,
+                 variant="sign", eps=None):
+        super().__init__()
+        n, m = task.n, 2 * regressor.n_groups
+        self.regressor, self.task, self.n, self.m = regressor, task, n, m
+        self.theta0 = positive_vector(theta0, m, "theta0 (nominal parameters)")
+        ke = self.theta0[0::2] / self.theta0[1::2]
+        if not np.allclose(ke, ke[0], rtol=1e-9):
+            raise ValueError(f"theta0 implies different stiffnesses m_i/(m_i/k_e) = {ke}; "
+                             "they must agree")
+        self.ke_hat = float(ke[0])
+        self.K = positive_vector(K, m, "robust gain K", allow_zero=True)
+        gains = {}
+        for name, val in (("Mm", Mm), ("Bm", Bm), ("Km", Km), ("Mf", Mf), ("Bf", Bf),
+                          ("Kf", Kf)):
+            gains[name] = positive_definite(val, n, f"target-dynamics gain {name}")
+        self.Mmi_Bm = np.linalg.solve(gains["Mm"], gains["Bm"])
+        self.Mmi_Km = np.linalg.solve(gains["Mm"], gains["Km"])
+        self.Mfi_Bf = np.linalg.solve(gains["Mf"], gains["Bf"])
+        self.Mfi_Kf = np.linalg.solve(gains["Mf"], gains["Kf"])
+        self.lam = positive(lam, "filter bandwidth lambda [1/s]")
+        self.variant = choice(variant, ("sign", "sat"), "robust-term variant")
+        if variant == "sat":
+            if eps is None:
+                raise ValueError("the sat variant needs a boundary layer eps > 0")
+            self.eps = positive(eps, "boundary layer eps")
+        else:
+            self.eps = 0.0
+        self.S, self.Sp = task.S, task.Sp
+        # Filter states: z_m (motion), z0 / z1 (force, k_e-free and 1/k_e parts).
+        self._zm = FirstOrderLag(self.lam, n)
+        self._z0 = FirstOrderLag(self.lam, n)
+        self._z1 = FirstOrderLag(self.lam, n)
+        self._last_t = None
+        self._w = (np.zeros(n),) * 3
+
+    def reset(self):
+        super().reset()
+        for z in (self._zm, self._z0, self._z1):
+            z.reset()
+        self._last_t = None
+        self._w = (np.zeros(self.n),) * 3
+
+    # ----------------------------------------------------------------- loop signals
+    def _loop_signals(self, t, x, xd, F):
+        """Compliance-frame ``(v_c0, v_c1, u_c0, u_c1, ẋ_c)`` and the filter inputs."""
+        S, Sp, lam = self.S, self.Sp, self.lam
+        R, Rd, Rdd = self.task.frame.at(t)
+        xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = self.task.desired(t)
+        xc, xc_d, Fc = R.T @ x, Rd.T @ x + R.T @ xd, R.T @ F
+        e, ed = S @ (xcd - xc), S @ (xcd_d - xc_d)
+        ef = Sp @ (fcd - Fc)
+        # filter inputs divided by λ, because FirstOrderLag is λ/(r+λ)
+        wm = S @ (self.Mmi_Bm @ ed + self.Mmi_Km @ e - lam * ed) / lam
+        w0 = -Sp @ (self.Mfi_Bf @ (Sp @ xc_d) - lam * (Sp @ xc_d)) / lam
+        w1 = Sp @ (self.Mfi_Bf @ (Sp @ fcd_d) + self.Mfi_Kf @ ef - lam * fcd_d) / lam
+        zm_d, z0_d, z1_d = (self._zm.derivative(wm), self._z0.derivative(w0),
+                            self._z1.derivative(w1))
+        vc0 = S @ (xcd_d + self._zm.y) + Sp @ self._z0.y
+        vc1 = Sp @ (fcd_d + self._z1.y)
+        vc0_d = S @ (xcd_dd + zm_d) + Sp @ z0_d
+        vc1_d = Sp @ (fcd_dd + z1_d)
+        uc0 = vc0_d - lam * (xc_d - vc0)
+        uc1 = vc1_d + lam * vc1
+        return (R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1), (wm, w0, w1)
+
+    def regressor_signals(self, t, x, xd, F):
+        """Base-frame ``(u0, u1, v0, v1, η̂)``: ``u = u0 + u1/k_e``, ``v = v0 + v1/k_e``."""
+        (R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1), _ = self._loop_signals(t, x, xd, F)
+        return self._base_frame(x, xd, R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1)
+
+    def _base_frame(self, x, xd, R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1):
+        eta_c0 = xc_d - vc0                       # η_c = η_c0 − v_c1 / k_e
+        u0 = R @ uc0 - R @ (Rdd.T @ x) - 2.0 * R @ (Rd.T @ xd) - Rd @ eta_c0
+        u1 = R @ uc1 + Rd @ vc1
+        v0 = xd - R @ eta_c0
+        v1 = R @ vc1
+        eta = R @ (eta_c0 - vc1 / self.ke_hat)
+        return u0, u1, v0, v1, eta
+
+    def regressor_matrix(self, terms, u0, u1, v0, v1):
+        """``f(·)`` (n, m) with ``f θ = H (u0 + u1/k_e) + C (v0 + v1/k_e) + G``, Eq. (4.12).
+
+        ``terms`` is ``regressor.terms(q, q̇)``; the Cartesian ``H, C_x, G_x`` of
+        :func:`cartesian_terms` are applied without forming them.
+        """
+        Ms, Cs, gs, J, Jd = terms
+        Ji = np.linalg.inv(J)
+        JiT, JiJd = Ji.T, Ji @ Jd
+        a0, a1, b0, b1 = Ji @ u0, Ji @ u1, Ji @ v0, Ji @ v1
+        f = np.empty((self.n, self.m))
+        for i, (M, C, g) in enumerate(zip(Ms, Cs, gs)):
+            # H u + C_x v = J⁻ᵀ (M J⁻¹ u + (C − M J⁻¹ J̇) J⁻¹ v)
+            f[:, 2 * i] = JiT @ (M @ a0 + C @ b0 - M @ (JiJd @ b0) + g)
+            f[:, 2 * i + 1] = JiT @ (M @ a1 + C @ b1 - M @ (JiJd @ b1))
+        return f
+
+    def step(self, t, meas, ref):
+        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21); ``ref`` is ignored: ``task`` gives the desired
+        compliance-frame signals with their derivatives (``Reference`` has no ``Ḟ, F̈``)."""
+        self._advance(t)
+        q, qd, F = meas.q, meas.v, meas.f
+        terms = self.regressor.terms(q, qd)
+        J = terms[3]
+        x, xd = self.regressor.fk(q), J @ qd
+        sig, self._w = self._loop_signals(t, x, xd, F)
+        u0, u1, v0, v1, eta = self._base_frame(x, xd, *sig)
+        f = self.regressor_matrix(terms, u0, u1, v0, v1)
+        s = f.T @ eta
+        sw = robust_terms.sign(s) if self.variant == "sign" else robust_terms.sat(s, self.eps)
+        robust = f @ (self.K * sw)
+        F_cmd = f @ self.theta0 - robust + F
+        self.diag[:] = (np.linalg.norm(eta), np.linalg.norm(robust), self.ke_hat)
+        self.f_est = F
+        return J.T @ F_cmd
+
+    def _advance(self, t):
+        """Integrate the filters over the elapsed period with the last inputs held (ZOH)."""
+        if self._last_t is not None and t > self._last_t:
+            dt = t - self._last_t
+            for z, w in zip((self._zm, self._z0, self._z1), self._w):
+                z.step(w, dt)
+        self._last_t = t

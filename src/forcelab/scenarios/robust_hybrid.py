@@ -1,0 +1,289 @@
+"""Paper C scenarios: robust hybrid motion/force control of the vertical two-link arm (§V).
+
+`robust-hybrid-motion-force.txt`, §V: point masses ``m1 = 4``, ``m2 = 2`` kg on unit links,
+wall of stiffness ``K_e = 1000`` N/m (placed at ``x_e = 1.0`` m, our choice), ``S =
+diag(0, 1)`` (x force-controlled, y motion-controlled), ``x_cd2 = 0.5 + 0.2 cos(πt/2)`` m,
+``F_cd1 = 1 + 0.5 cos(πt/2)`` N, ``θ₀ = [3, 0.00375, 1, 0.00125]`` against the true
+``[4, 0.004, 2, 0.002]``, target dynamics ``(1, 10, 25)`` and ``(1, 10, 250)``, ``λ = 30``.
+
+- ``robust-hybrid/sign``: Eq. (4.13), ``sign`` robust term.
+- ``robust-hybrid/sat``: Eq. (4.21), ``sat(·/ε)``.
+- ``robust-hybrid/rotated-wall``: the sat law on a wall tilted by 30° (constant ``R ≠ I``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from forcelab import robots
+from forcelab.config import param, section
+from forcelab.controllers.robust_hybrid import (ComplianceFrame, HybridTask,
+                                                PointMass2LinkRegressor,
+                                                RobustHybridMotionForce)
+from forcelab.environments import SpringWall
+from forcelab.references import Cosine
+from forcelab.scenarios.common import (PlantConfig, SensorsConfig, SimConfig, WallConfig,
+                                       make_plant, make_sensors)
+from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
+
+#: The paper's ultimate bounds for the sat variant (§V, from Eq. 4.30).
+PAPER_BOUND_X = 0.028   # m
+PAPER_BOUND_F = 0.56    # N
+
+
+@dataclass(frozen=True)
+class RHSimConfig(SimConfig):
+    duration: float = param(12.0, "s", "simulated time (three periods of the references)")
+    dt_control: float = param(1e-3, "s", "control period (command held in between)")
+    substeps: int = param(2, "", "RK4 plant steps per control period")
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    masses: tuple = param((4.0, 2.0), "kg", "TRUE point masses m1 (elbow), m2 (tip)")
+    lengths: tuple = param((1.0, 1.0), "m", "link lengths (known to the controller)")
+
+
+@dataclass(frozen=True)
+class RHWallConfig(WallConfig):
+    offset: float = param(1.0, "m", "wall position x_e along its normal")
+    stiffness: float = param(1000.0, "N/m", "TRUE wall stiffness K_e")
+    damping: float = param(0.0, "N s/m", "wall damping (0: the paper's static spring)")
+    angle: float = param(0.0, "deg", "wall normal's angle from +x (R = rotation by it)")
+
+
+@dataclass(frozen=True)
+class RHTaskConfig:
+    y_offset: float = param(0.5, "m", "x_cd2 = offset + amplitude cos(omega t)")
+    y_amplitude: float = param(0.2, "m", "")
+    y_omega: float = param(math.pi / 2, "rad/s", "")
+    force_offset: float = param(1.0, "N", "F_cd1 = offset + amplitude cos(omega t)")
+    force_amplitude: float = param(0.5, "N", "")
+    force_omega: float = param(math.pi / 2, "rad/s", "")
+    initial_motion_error: float = param(0.02, "m", "x_cd2(0) − x_c2(0) (chosen)")
+    initial_penetration: float = param(0.0, "m", "x_c1(0) − x_e: 0 = touching, no force")
+    transient: float = param(4.0, "s", "errors after this are 'after the transient'")
+
+
+@dataclass(frozen=True)
+class RHGains:
+    theta0: tuple = param((3.0, 0.00375, 1.0, 0.00125), "kg, kg m/N",
+                          "nominal θ₀ = [m1, m1/k_e, m2, m2/k_e] (k̂_e = 800 N/m)")
+    K: tuple = param((1.5, 0.0015, 1.5, 0.0015), "kg, kg m/N",
+                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19)")
+    eps: float = param(0.05, "N m/s", "sat boundary layer ε (Eq. 4.21; sat variant only)")
+    lam: float = param(30.0, "1/s", "filter bandwidth λ")
+    Mm: float = param(1.0, "", "motion target inertia")
+    Bm: float = param(10.0, "1/s", "motion target damping")
+    Km: float = param(25.0, "1/s^2", "motion target stiffness")
+    Mf: float = param(1.0, "", "force target inertia")
+    Bf: float = param(10.0, "1/s", "force target damping")
+    Kf: float = param(250.0, "1/s^2", "force target stiffness")
+
+
+@dataclass(frozen=True)
+class RobustHybridConfig:
+    sim: RHSimConfig = section(RHSimConfig)
+    robot: ArmConfig = section(ArmConfig)
+    environment: RHWallConfig = section(RHWallConfig)
+    sensors: SensorsConfig = section(SensorsConfig)
+    plant: PlantConfig = section(PlantConfig)
+    task: RHTaskConfig = section(RHTaskConfig)
+    controller: RHGains = section(RHGains)
+
+
+def make_task(cfg, frame=None) -> HybridTask:
+    """The §V task in the compliance frame (rotated by ``environment.angle`` by default)."""
+    tk, env = cfg.task, cfg.environment
+    frame = frame or ComplianceFrame(math.radians(env.angle))
+    return HybridTask(frame,
+                      position=[0.0, Cosine(tk.y_offset, tk.y_amplitude, tk.y_omega)],
+                      force=[Cosine(tk.force_offset, tk.force_amplitude, tk.force_omega), 0.0],
+                      selection=[0.0, 1.0], surface=[env.offset, 0.0],
+                      stiffness=env.stiffness)
+
+
+def make_controller(cfg, task, variant: str) -> RobustHybridMotionForce:
+    g = cfg.controller
+    return RobustHybridMotionForce(
+        PointMass2LinkRegressor(cfg.robot.lengths), task, g.theta0, g.K, g.Mm, g.Bm, g.Km,
+        g.Mf, g.Bf, g.Kf, g.lam, variant=variant, eps=g.eps if variant == "sat" else None)
+
+
+def initial_configuration(robot, task, cfg):
+    """``q0`` placing the tip at ``x_c(0) = [x_e + δ₀, x_cd2(0) − Δ₀]`` (elbow up)."""
+    tk = cfg.task
+    xcd = task.desired(0.0)[0]
+    xc0 = np.array([cfg.environment.offset + tk.initial_penetration,
+                    xcd[1] - tk.initial_motion_error])
+    R = task.frame.at(0.0)[0]
+    return robot.inverse_kinematics(R @ xc0, np.array([-0.3, 1.6]))
+
+
+def _setup(cfg, plant_kind, variant) -> Setup:
+    robot = robots.get("vertical-2link-point-mass", masses=cfg.robot.masses,
+                       lengths=cfg.robot.lengths)
+    task = make_task(cfg)
+    a = math.radians(cfg.environment.angle)
+    env = SpringWall((math.cos(a), math.sin(a)), cfg.environment.offset,
+                     cfg.environment.stiffness, cfg.environment.damping)
+    q0 = initial_configuration(robot, task, cfg)
+    return Setup(make_plant(plant_kind, robot, env, cfg.plant), make_controller(cfg, task, variant),
+                 task, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
+                 make_sensors(cfg.sensors), q0=q0,
+                 meta={"motion_axes": [1], "force_axes": [0], "variant": variant,
+                       "wall_angle_deg": cfg.environment.angle,
+                       "transient": cfg.task.transient})
+
+
+def _rotated(cfg, plant_kind):
+    return _setup(cfg, plant_kind, "sat")
+
+
+_PAPER = RobustHybridConfig()
+#: The sign law's residual error scales with the control period (discrete-time switching):
+#: the sign scenario runs at 5 kHz (docs/robust-hybrid.md shows the 1 kHz run as well).
+_SIGN = RobustHybridConfig(sim=RHSimConfig(dt_control=2e-4, substeps=1))
+register(Scenario("robust-hybrid/sign", "Paper C §V, Eq. (4.13): robust hybrid control, sign",
+                  _SIGN, lambda c, p: _setup(c, p, "sign")))
+register(Scenario("robust-hybrid/sat", "Paper C §V, Eq. (4.21): robust hybrid control, sat",
+                  _PAPER, lambda c, p: _setup(c, p, "sat")))
+register(Scenario("robust-hybrid/rotated-wall",
+                  "Paper C, sat law on a wall tilted by 30 deg (constant R != I)",
+                  RobustHybridConfig(environment=RHWallConfig(angle=30.0)), _rotated))
+
+
+# ------------------------------------------------------------------------------- metrics
+def compliance_errors(result, cfg=None):
+    """True ``(t, e_xc2, e_fc1)`` of a run, in its compliance frame (paper's sign)."""
+    cfg = cfg or _config_of(result)
+    task = make_task(cfg)
+    ex, ef = task.errors(result.t, result.x, result.f_contact)
+    return result.t, ex[:, 0], ef[:, 0]
+
+
+def _config_of(result):
+    from forcelab.scenarios.registry import config
+
+    flat = {}
+
+    def walk(d, prefix):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                walk(v, f"{prefix}{k}.")
+            else:
+                flat[f"{prefix}{k}"] = tuple(v) if isinstance(v, list) else v
+    walk(result.meta["config"], "")
+    return config(result.meta["scenario"], flat)
+
+
+def run_metrics(result) -> dict:
+    """Final-window max, RMS after the transient, and chattering index, from true signals."""
+    from forcelab.metrics import chattering_index, rms
+
+    t, ex, ef = compliance_errors(result)
+    after = t >= result.meta["transient"] - 1e-12
+    return {"max_ex": float(np.max(np.abs(ex[after]))), "max_ef": float(np.max(np.abs(ef[after]))),
+            "rms_ex": rms(ex, t, result.meta["transient"]),
+            "rms_ef": rms(ef, t, result.meta["transient"]),
+            "chattering": chattering_index(t, result.tau),
+            "wall_s": result.meta["wall_time_s"]}
+
+
+# ------------------------------------------------------------------------------ reproduce
+#: (label, scenario, overrides) of the reproduce table; the 1 kHz sign row is shown on purpose.
+_RUNS = (("sign", "robust-hybrid/sign", None),
+         ("sign @ 1 kHz", "robust-hybrid/sign", {"sim.dt_control": 1e-3, "sim.substeps": 2}),
+         ("sat", "robust-hybrid/sat", None),
+         ("rotated wall (sat, 30 deg)", "robust-hybrid/rotated-wall", None))
+
+
+def _plot_errors(path, t, ex, ef, title):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax[0].plot(t, ef)
+    ax[0].set_ylabel("force error e_fc1 [N]")
+    ax[1].plot(t, ex)
+    ax[1].set_ylabel("motion error e_xc2 [m]")
+    ax[1].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_torques(path, result, title):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for j in range(2):
+        ax[j].plot(result.t, result.tau[:, j], lw=0.6)
+        ax[j].set_ylabel(f"tau_{j + 1} [N m]")
+        ax[j].grid(alpha=0.3)
+    ax[1].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_modules(path, runs):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 5))
+    for label, (t, ex, ef) in runs:
+        ax.plot(np.abs(ex), np.abs(ef), lw=0.8, label=label)
+    ax.axvline(PAPER_BOUND_X, ls="--", c="k")
+    ax.axhline(PAPER_BOUND_F, ls="--", c="k", label="paper's bounds 0.028 m, 0.56 N")
+    ax.set_xscale("symlog", linthresh=1e-3)
+    ax.set_yscale("symlog", linthresh=1e-2)
+    ax.set_xlabel("|e_xc2| [m]")
+    ax.set_ylabel("|e_fc1| [N]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle("Fig. 6: force-error module vs motion-error module")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _reproduce(out_dir, progress=None) -> str:
+    from forcelab.report.figures import plot_run
+    from forcelab.report.tables import markdown_table, write_table
+    from forcelab.scenarios.registry import run
+
+    rows, errs, torques = [], {}, {}
+    for label, name, overrides in _RUNS:
+        result = run(name, overrides, progress=progress)
+        torques[label] = result
+        d = out_dir / label.split(" (")[0].replace(" ", "_").replace("@", "at")
+        result.save(d)
+        plot_run(result, d / "run.png", title=f"{name} ({label})")
+        errs[label] = compliance_errors(result)
+        m = run_metrics(result)
+        rows.append([label, result.meta["dt_control"] * 1e3, m["max_ex"], m["max_ef"],
+                     m["rms_ex"], m["rms_ef"], m["chattering"], m["wall_s"]])
+    for v in ("sign", "sat"):
+        _plot_errors(out_dir / f"fig3_errors_{v}.png", *errs[v],
+                     f"Fig. 3: force and motion errors, {v} (true signals)")
+    _plot_torques(out_dir / "fig4_torques_sign.png", torques["sign"], "Fig. 4: torques, sign")
+    _plot_torques(out_dir / "fig5_torques_sat.png", torques["sat"], "Fig. 5: torques, sat")
+    _plot_modules(out_dir / "fig6_error_modules.png",
+                  [(k, errs[k]) for k in ("sat", "sign")])
+    header = ["run", "dt [ms]", "max|e_xc2| after transient [m]", "max|e_fc1| [N]",
+              "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
+    write_table(out_dir / "robust_hybrid_metrics", header, rows)
+    return (markdown_table(header, rows)
+            + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
+              f"|e_fc1| <= {PAPER_BOUND_F} N. Errors after t = "
+              f"{_PAPER.task.transient} s, from the true contact force and tip position.\n")
+
+
+register_group(Group("robust-hybrid", "Paper C: robust hybrid motion/force control, Figs. 3-6",
+                     _reproduce))
