@@ -65,15 +65,16 @@ class RHTaskConfig:
     force_omega: float = param(math.pi / 2, "rad/s", "")
     initial_motion_error: float = param(0.02, "m", "x_cd2(0) − x_c2(0) (chosen)")
     initial_penetration: float = param(0.0, "m", "x_c1(0) − x_e: 0 = touching, no force")
-    transient: float = param(4.0, "s", "errors after this are 'after the transient'")
+    transient: float = param(2.0, "s", "errors after this are 'after the transient'")
+    final_window: float = param(4.0, "s", "final window (one reference period) for max errors")
 
 
 @dataclass(frozen=True)
 class RHGains:
     theta0: tuple = param((3.0, 0.00375, 1.0, 0.00125), "kg, kg m/N",
                           "nominal θ₀ = [m1, m1/k_e, m2, m2/k_e] (k̂_e = 800 N/m)")
-    K: tuple = param((1.5, 0.0015, 1.5, 0.0015), "kg, kg m/N",
-                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19)")
+    K: tuple = param((1.2, 0.001, 1.2, 0.001), "kg, kg m/N",
+                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19); paper |θ̃| = [1, 2.5e-4, 1, 7.5e-4]")
     eps: float = param(0.05, "N m/s", "sat boundary layer ε (Eq. 4.21; sat variant only)")
     lam: float = param(30.0, "1/s", "filter bandwidth λ")
     Mm: float = param(1.0, "", "motion target inertia")
@@ -136,7 +137,8 @@ def _setup(cfg, plant_kind, variant) -> Setup:
                  make_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": [1], "force_axes": [0], "variant": variant,
                        "wall_angle_deg": cfg.environment.angle,
-                       "transient": cfg.task.transient})
+                       "transient": cfg.task.transient,
+                       "final_window": cfg.task.final_window})
 
 
 def _rotated(cfg, plant_kind):
@@ -181,12 +183,15 @@ def _config_of(result):
 
 
 def run_metrics(result) -> dict:
-    """Final-window max, RMS after the transient, and chattering index, from true signals."""
-    from forcelab.metrics import chattering_index, rms
+    """Max errors after the transient and over the final window, RMS after the transient,
+    chattering index of ``τ``: all from the true tip position and contact force."""
+    from forcelab.metrics import chattering_index, final_window_max, rms
 
     t, ex, ef = compliance_errors(result)
     after = t >= result.meta["transient"] - 1e-12
+    win = result.meta["final_window"]
     return {"max_ex": float(np.max(np.abs(ex[after]))), "max_ef": float(np.max(np.abs(ef[after]))),
+            "final_ex": final_window_max(t, ex, win), "final_ef": final_window_max(t, ef, win),
             "rms_ex": rms(ex, t, result.meta["transient"]),
             "rms_ef": rms(ef, t, result.meta["transient"]),
             "chattering": chattering_index(t, result.tau),
@@ -241,8 +246,8 @@ def _plot_modules(path, runs):
         ax.plot(np.abs(ex), np.abs(ef), lw=0.8, label=label)
     ax.axvline(PAPER_BOUND_X, ls="--", c="k")
     ax.axhline(PAPER_BOUND_F, ls="--", c="k", label="paper's bounds 0.028 m, 0.56 N")
-    ax.set_xscale("symlog", linthresh=1e-3)
-    ax.set_yscale("symlog", linthresh=1e-2)
+    ax.set_xlim(0.0, 1.1 * PAPER_BOUND_X)
+    ax.set_ylim(0.0, 1.6)
     ax.set_xlabel("|e_xc2| [m]")
     ax.set_ylabel("|e_fc1| [N]")
     ax.grid(alpha=0.3)
@@ -267,8 +272,9 @@ def _reproduce(out_dir, progress=None) -> str:
         plot_run(result, d / "run.png", title=f"{name} ({label})")
         errs[label] = compliance_errors(result)
         m = run_metrics(result)
-        rows.append([label, result.meta["dt_control"] * 1e3, m["max_ex"], m["max_ef"],
-                     m["rms_ex"], m["rms_ef"], m["chattering"], m["wall_s"]])
+        rows.append([label, result.meta["dt_control"] * 1e3, m["final_ex"], m["final_ef"],
+                     m["max_ex"], m["max_ef"], m["rms_ex"], m["rms_ef"], m["chattering"],
+                     m["wall_s"]])
     for v in ("sign", "sat"):
         _plot_errors(out_dir / f"fig3_errors_{v}.png", *errs[v],
                      f"Fig. 3: force and motion errors, {v} (true signals)")
@@ -276,13 +282,15 @@ def _reproduce(out_dir, progress=None) -> str:
     _plot_torques(out_dir / "fig5_torques_sat.png", torques["sat"], "Fig. 5: torques, sat")
     _plot_modules(out_dir / "fig6_error_modules.png",
                   [(k, errs[k]) for k in ("sat", "sign")])
-    header = ["run", "dt [ms]", "max|e_xc2| after transient [m]", "max|e_fc1| [N]",
+    header = ["run", "dt [ms]", "final-window max abs e_xc2 [m]", "final-window max abs e_fc1 [N]",
+              "max abs e_xc2 after transient [m]", "max abs e_fc1 after transient [N]",
               "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
     write_table(out_dir / "robust_hybrid_metrics", header, rows)
     return (markdown_table(header, rows)
             + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
-              f"|e_fc1| <= {PAPER_BOUND_F} N. Errors after t = "
-              f"{_PAPER.task.transient} s, from the true contact force and tip position.\n")
+              f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= {_PAPER.task.transient} s; "
+              f"final window: the last {_PAPER.task.final_window} s. True contact force and tip "
+              "position.\n")
 
 
 register_group(Group("robust-hybrid", "Paper C: robust hybrid motion/force control, Figs. 3-6",
