@@ -14,14 +14,24 @@ import pytest
 import forcelab
 from forcelab import robots
 from forcelab.controllers import RobustHybridMotionForce
-from forcelab.controllers.robust_hybrid import (ComplianceFrame, HybridTask,
-                                                PointMass2LinkRegressor, cartesian_terms)
+from forcelab.controllers.robust_hybrid import (
+    ComplianceFrame,
+    HybridTask,
+    PointMass2LinkRegressor,
+    cartesian_terms,
+)
 from forcelab.environments.base import CompliantEnvironment
 from forcelab.metrics import chattering_index
 from forcelab.plants import ModelPlant
 from forcelab.references import Cosine, Sine
-from forcelab.scenarios.robust_hybrid import (PAPER_BOUND_F, PAPER_BOUND_X, RobustHybridConfig,
-                                              compliance_errors, make_controller, run_metrics)
+from forcelab.scenarios.robust_hybrid import (
+    PAPER_BOUND_F,
+    PAPER_BOUND_X,
+    RobustHybridConfig,
+    compliance_errors,
+    make_controller,
+    run_metrics,
+)
 
 SHORT = {"sim.duration": 8.0}        # transient (2 s) + two reference periods
 THETA_PAPER = np.array([4.0, 0.004, 2.0, 0.002])
@@ -34,16 +44,17 @@ def _task(angle=0.0):
 
 
 def _controller(**kw):
-    args = dict(regressor=PointMass2LinkRegressor(), task=_task(),
-                theta0=[3.0, 0.00375, 1.0, 0.00125], K=[1.2, 0.001, 1.2, 0.001], Mm=1.0,
-                Bm=10.0, Km=25.0, Mf=1.0, Bf=10.0, Kf=250.0, lam=30.0, variant="sat", eps=0.05)
+    args = {"regressor": PointMass2LinkRegressor(), "task": _task(),
+            "theta0": [3.0, 0.00375, 1.0, 0.00125], "K": [1.2, 0.001, 1.2, 0.001], "Mm": 1.0,
+            "Bm": 10.0, "Km": 25.0, "Mf": 1.0, "Bf": 10.0, "Kf": 250.0, "lam": 30.0,
+            "variant": "sat", "eps": 0.05}
     args.update(kw)
     return RobustHybridMotionForce(**args)
 
 
 def _roughness(t, tau, window=0.025):
     """Total variation of ``τ`` over that of its ``window`` moving average (1 = smooth)."""
-    n = max(1, int(round(window / (t[1] - t[0]))))
+    n = max(1, round(window / (t[1] - t[0])))
     kern = np.ones(n) / n
     smooth = np.column_stack([np.convolve(tau[:, j], kern, mode="valid") for j in range(2)])
     return chattering_index(t, tau) / chattering_index(t[: len(smooth)], smooth)
@@ -91,7 +102,7 @@ def test_cartesian_terms_keep_skew_symmetry():
         q, qd, z = np.array([rng.uniform(-3, 3), rng.uniform(0.4, 2.7)]), rng.normal(size=2), \
             rng.normal(size=2)
 
-        def HC(qq):
+        def HC(qq, qd=qd):
             Ms, Cs, gs, J, Jd = reg.terms(qq, qd)
             return cartesian_terms(4.0 * Ms[0] + 2.0 * Ms[1], 4.0 * Cs[0] + 2.0 * Cs[1],
                                    4.0 * gs[0] + 2.0 * gs[1], J, Jd)
@@ -185,7 +196,7 @@ def test_sat_within_paper_bounds_after_transient(runs):
     res, m = runs
     assert m["sat"]["max_ex"] <= PAPER_BOUND_X
     assert m["sat"]["max_ef"] <= PAPER_BOUND_F
-    t, ex, ef = compliance_errors(res["sat"])
+    _, ex, ef = compliance_errors(res["sat"])
     assert abs(ex[0]) == pytest.approx(0.02) and abs(ef[0]) == pytest.approx(1.5)  # real transient
 
 
@@ -274,5 +285,5 @@ def test_time_varying_compliance_frame_on_a_ring():
     assert tip_speed > 0.3                                  # the frame really moves
     assert np.max(np.abs(ex)) <= PAPER_BOUND_X and np.max(np.abs(ef)) <= PAPER_BOUND_F
     assert np.all(r.f_contact[r.t >= 2.0] @ np.ones(2) != 0.0)      # stays in contact
-    _, ex_frozen, ef_frozen = _ring_run(FrozenDerivatives)
+    _, ex_frozen, _ = _ring_run(FrozenDerivatives)
     assert np.max(np.abs(ex_frozen)) > 10 * np.max(np.abs(ex))

@@ -25,8 +25,14 @@ from forcelab.controllers.base import Controller
 from forcelab.filters import FirstOrderLag
 from forcelab.references.signals import as_signal
 from forcelab.signals import Reference
-from forcelab.validation import (as_vector, choice, positive, positive_definite,
-                                 positive_vector, selection_matrix)
+from forcelab.validation import (
+    as_vector,
+    choice,
+    positive,
+    positive_definite,
+    positive_vector,
+    selection_matrix,
+)
 
 GRAVITY = 9.81
 
@@ -104,10 +110,11 @@ class HybridTask:
 
     def __call__(self, t: float) -> Reference:
         """Base-frame reference (for logging): ``x_des = R(S x_cd + S'(x_ec + F_cd/k_e))``."""
-        xcd, xcdd, xcddd, fcd, _, _ = self.desired(t)
+        xcd, xcd_d, _, fcd, fcd_d, _ = self.desired(t)
         R, Rd, _ = self.frame.at(t)
         xc = self.S @ xcd + self.Sp @ (self.surface + fcd / self.stiffness)
-        return Reference(x=R @ xc, xd=R @ (self.S @ xcdd) + Rd @ xc, f=R @ (self.Sp @ fcd))
+        xc_d = self.S @ xcd_d + self.Sp @ (fcd_d / self.stiffness)
+        return Reference(x=R @ xc, xd=R @ xc_d + Rd @ xc, f=R @ (self.Sp @ fcd))
 
     def errors(self, t, x, f):
         """True compliance-frame errors ``e_xc = S(x_cd − x_c)``, ``e_fc = S'(F_cd − F_c)``.
@@ -240,7 +247,7 @@ class RobustHybridMotionForce(Controller):
         Boundary layer ``ε`` > 0 of Eq. (4.21) (required for ``"sat"``).
     """
 
-    diag_names = ("eta_norm", "robust_norm", "ke_hat")
+    diag_names = ("eta_norm", "robust_norm", "n_saturated")
 
     def __init__(self, regressor, task, theta0, K, Mm, Bm, Km, Mf, Bf, Kf, lam,
                  variant="sign", eps=None):
@@ -354,7 +361,8 @@ class RobustHybridMotionForce(Controller):
         sw = robust_terms.sign(s) if self.variant == "sign" else robust_terms.sat(s, self.eps)
         robust = f @ (self.K * sw)
         F_cmd = f @ self.theta0 - robust + F
-        self.diag[:] = (np.linalg.norm(eta), np.linalg.norm(robust), self.ke_hat)
+        self.diag[:] = (np.linalg.norm(eta), np.linalg.norm(robust),
+                        np.count_nonzero(np.abs(sw) >= 1.0))
         self.f_est = F
         return J.T @ F_cmd
 

@@ -20,13 +20,22 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.config import param, section
-from forcelab.controllers.robust_hybrid import (ComplianceFrame, HybridTask,
-                                                PointMass2LinkRegressor,
-                                                RobustHybridMotionForce)
+from forcelab.controllers.robust_hybrid import (
+    ComplianceFrame,
+    HybridTask,
+    PointMass2LinkRegressor,
+    RobustHybridMotionForce,
+)
 from forcelab.environments import SpringWall
 from forcelab.references import Cosine
-from forcelab.scenarios.common import (PlantConfig, SensorsConfig, SimConfig, WallConfig,
-                                       make_plant, make_sensors)
+from forcelab.scenarios.common import (
+    PlantConfig,
+    SensorsConfig,
+    SimConfig,
+    WallConfig,
+    make_plant,
+    make_sensors,
+)
 from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
 
 #: The paper's ultimate bounds for the sat variant (§V, from Eq. 4.30).
