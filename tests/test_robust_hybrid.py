@@ -27,6 +27,7 @@ from forcelab.references import Cosine, Sine
 from forcelab.scenarios.robust_hybrid import (
     PAPER_BOUND_F,
     PAPER_BOUND_X,
+    RHGains,
     RobustHybridConfig,
     compliance_errors,
     make_controller,
@@ -264,15 +265,16 @@ class FrozenDerivatives(ComplianceFrame):
         return R, np.zeros((2, 2)), np.zeros((2, 2))
 
 
-def _ring_run(frame_cls, rho=1.2, ke=1000.0):
+def _ring_run(frame_cls, rho=1.2, ke=1000.0, cfg=None, duration=8.0):
     frame = frame_cls(Sine(0.6, 0.4, math.pi / 4))         # contact point sweeps 0.2..1.0 rad
     task = HybridTask(frame, [0.0, 0.0], [Cosine(1.0, 0.5, math.pi / 2), 0.0], [0.0, 1.0],
                       surface=[rho, 0.0], stiffness=ke)
     robot = robots.get("vertical-2link-point-mass", masses=(4.0, 2.0))
-    ctrl = make_controller(RobustHybridConfig(), task, "sat")
+    ctrl = make_controller(cfg or RobustHybridConfig(), task, "sat")
     q0 = robot.inverse_kinematics(frame.at(0.0)[0] @ np.array([rho, -0.02]),
                                   np.array([-0.3, 1.6]))
-    r = forcelab.simulate(ModelPlant(robot, RingWall(rho, ke)), ctrl, task, 8.0, 1e-3, 2, q0=q0)
+    r = forcelab.simulate(ModelPlant(robot, RingWall(rho, ke)), ctrl, task, duration, 1e-3, 2,
+                          q0=q0)
     ex, ef = task.errors(r.t, r.x, r.f_contact)
     return r, ex[r.t >= 2.0], ef[r.t >= 2.0]
 
@@ -287,3 +289,12 @@ def test_time_varying_compliance_frame_on_a_ring():
     assert np.all(r.f_contact[r.t >= 2.0] @ np.ones(2) != 0.0)      # stays in contact
     _, ex_frozen, _ = _ring_run(FrozenDerivatives)
     assert np.max(np.abs(ex_frozen)) > 10 * np.max(np.abs(ex))
+
+
+@pytest.mark.slow
+def test_exact_parameters_give_the_error_model():
+    """θ₀ = θ and K = 0: the error model H(η̇ + λη) + Cη = 0 (Eq. 4.17) makes η → 0, so both
+    target dynamics hold and the errors vanish, even with a time-varying R(t)."""
+    cfg = RobustHybridConfig(controller=RHGains(theta0=tuple(THETA_PAPER), K=(0.0,) * 4))
+    _, ex, ef = _ring_run(ComplianceFrame, cfg=cfg, duration=6.0)
+    assert np.max(np.abs(ex)) < 1e-4 and np.max(np.abs(ef)) < 0.02
