@@ -298,3 +298,15 @@ def test_exact_parameters_give_the_error_model():
     cfg = RobustHybridConfig(controller=RHGains(theta0=tuple(THETA_PAPER), K=(0.0,) * 4))
     _, ex, ef = _ring_run(ComplianceFrame, cfg=cfg, duration=6.0)
     assert np.max(np.abs(ex)) < 1e-4 and np.max(np.abs(ef)) < 0.02
+
+
+@pytest.mark.parametrize("name", ["robust-hybrid/sign", "robust-hybrid/sat",
+                                  "robust-hybrid/rotated-wall"])
+def test_scenarios_accept_the_required_override_keys(name):
+    keys = {p.key for p in forcelab.scenarios.describe(name)}
+    assert {"sim.duration", "sim.dt_control", "environment.stiffness", "environment.offset",
+            "robot.masses", "sensors.force_noise_std", "plant.payload_mass"} <= keys
+    setup = forcelab.scenarios.build(name, {"environment.offset": 1.05, "robot.masses": (3, 1),
+                                            "plant.payload_mass": 0.1})
+    assert setup.plant.environment.offset == 1.05
+    assert setup.plant.robot.mass_matrix(setup.q0)[1, 1] == pytest.approx(1.1)  # m2 + payload

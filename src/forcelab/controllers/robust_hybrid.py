@@ -80,11 +80,10 @@ class HybridTask:
     selection : (n,) or (n, n)
         ``S``, diagonal 0/1; 1 = motion-controlled.
     surface : float or sequence
-        Compliance-frame position of the contact surface ``x_ec`` [m] and the stiffness used
-        to place the logged position reference on the force axes,
-        ``x_des = x_ec + F_cd / k_e`` (logging only; the controller never uses it).
+        Compliance-frame position of the contact surface ``x_ec`` [m].
     stiffness : float
-        ``k_e`` for that logged reference [N/m].
+        ``k_e`` [N/m]. With ``surface`` it places the *logged* position reference on the
+        force axes, ``x_des = x_ec + F_cd / k_e``; the controller never uses either.
     """
 
     def __init__(self, frame, position, force, selection, surface=0.0, stiffness=1.0):
@@ -198,7 +197,8 @@ def cartesian_terms(M, C, g, J, Jd):
 
 # ------------------------------------------------------------------------------ controller
 class RobustHybridMotionForce(Controller):
-    """Robust hybrid motion/force control, Eqs. (4.1)–(4.13) and (4.21) of Paper C.
+    """Robust hybrid motion/force control, Paper C (`robust-hybrid-motion-force.txt`),
+    Eqs. (4.1)–(4.13) (``sign``) and (4.21) (``sat``).
 
     Our reading (``docs/robust-hybrid.md``), in the compliance frame ``R(t)`` with
     ``x_c = Rᵀx``, ``ẋ_c = Ṙᵀx + Rᵀẋ``, ``F_c = RᵀF`` (Eq. 3.1):
@@ -231,7 +231,9 @@ class RobustHybridMotionForce(Controller):
 
     Parameters
     ----------
-    regressor : PointMass2LinkRegressor (or an object with ``n_groups`` and ``terms``)
+    regressor : PointMass2LinkRegressor
+        Or any object with ``n_groups``, ``terms(q, q̇)`` and ``fk(q)`` for an arm whose
+        ``M, C, g`` are linear in ``n_groups`` parameters (θ then has two entries per group).
     task : HybridTask
         Desired signals in the compliance frame; its ``frame`` gives ``R, Ṙ, R̈``.
     theta0 : (2·n_groups,) array_like
