@@ -6,3 +6,7 @@ from forcelab.environments.wall import SpringWall
 
 __all__ = ["Environment", "CompliantEnvironment", "FreeSpace", "SpringWall",
            "HolonomicConstraint"]
+from forcelab.environments.human import (HumanArm, JointSpaceIntention, SmoothStep,  # noqa: E402
+                                         Subject, subjects)
+
+__all__ += ["HumanArm", "JointSpaceIntention", "SmoothStep", "Subject", "subjects"]

@@ -84,15 +84,19 @@ def vertical_2link_point_mass(masses=(4.0, 2.0), lengths=(1.0, 1.0)) -> RobotMod
 
 
 def exoskeleton_2dof(lengths=(0.30, 0.32), masses=(3.0, 2.0), gravity=(0.0, -G, 0.0),
-                     limits=(-2.6, 2.6)) -> RobotModel:
+                     limits=(-2.6, 2.6), inertia=None) -> RobotModel:
     """Paper D: a 2-DOF upper-limb exoskeleton, shoulder ``q1`` and elbow ``q2``, sagittal plane.
 
     Chosen (`huang-li-yang-admittance-exoskeleton.txt` gives no inertial data): segment
     lengths 0.30/0.32 m and masses 3.0/2.0 kg for exoskeleton plus human arm (anthropometric
     upper arm ≈ 2.7 % and forearm+hand ≈ 2.2 % of a 55–62 kg body, plus the robot's links),
     giving a shoulder inertia of about 0.3–0.5 kg m², which the 25 Hz loop needs (SPEC).
+    ``inertia`` (per link, about the centre of mass [kg m²]; default: thin rods) lets a
+    scenario add the exoskeleton's own link and drive inertia while keeping the arm a rigid
+    planar 2R body (so the 5-parameter regressor of Paper D stays exact).
     """
-    return _planar(lengths, masses, gravity=gravity, limits=limits, name="exoskeleton-2dof")
+    return _planar(lengths, masses, gravity=gravity, limits=limits, inertia=inertia,
+                   name="exoskeleton-2dof")
 
 
 _BUILDERS = {

@@ -1,0 +1,154 @@
+"""Paper D (``huang``) metrics, figures (Figs. 4–15) and tables, all from true signals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from forcelab.report.tables import markdown_table, write_table  # noqa: E402
+
+SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
+ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob")
+
+
+def true_stiffness(cfg, t) -> np.ndarray:
+    """The subject's true ``K_h(t)`` [N/m] from the scenario configuration."""
+    from forcelab.scenarios.huang import _subject
+
+    k = _subject(cfg.environment).stiffness_schedule()
+    return np.array([k.value(ti) for ti in np.atleast_1d(t)])
+
+
+def shaped_reference(result) -> np.ndarray:
+    """The shaped (and Bézier-fitted) reference ``x_r*`` the controller tracked, (T, 2)."""
+    return np.c_[result["diag/x_r1"], result["diag/x_r2"]]
+
+
+def _rms(a, mask):
+    return float(np.sqrt(np.mean(np.sum(np.atleast_2d(a.T).T[mask] ** 2, axis=-1))))
+
+
+def metrics(result, cfg) -> dict:
+    """Interaction force, tracking, stiffness and constraint figures of one run.
+
+    ``e = q_true − x_r*`` (true joint angles against the shaped reference); the force is
+    the true ``f_contact``; the stiffness error compares ``σ̂`` with the true ``K_h(t)``.
+    """
+    t = result.t
+    T = t[-1]
+    f = result.f_contact
+    e = result.q - shaped_reference(result)
+    first, last = t < 5.0, t > T - 5.0
+    k_true = true_stiffness(cfg, t)
+    sig = result["diag/sigma_hat"]
+    rel = np.abs(sig - k_true) / k_true
+    env = cfg.environment
+    braced = (t > env.t_stiffen + 4.0) & (t < env.t_relax)
+    k_c = np.asarray(cfg.controller.k_c)
+    margin = np.min(k_c - np.abs(result.q), axis=1)
+    return {
+        "rms_force_first5": _rms(f, first), "rms_force_last5": _rms(f, last),
+        "rms_error_first5": _rms(e, first), "rms_error_last10": _rms(e, t > T - 10.0),
+        "max_error_after5": float(np.max(np.linalg.norm(e[t >= 5.0], axis=1))),
+        "max_error": float(np.max(np.linalg.norm(e, axis=1))),
+        "final_error": _rms(e, last),
+        "stiffness_rel_err_last5": float(np.mean(rel[last])),
+        "stiffness_rel_err_braced": float(np.mean(rel[braced])) if braced.any() else np.nan,
+        "stiffness_last5": float(np.mean(sig[last])), "stiffness_true_last5": float(np.mean(k_true[last])),
+        "stiffness_braced": float(np.mean(sig[braced])) if braced.any() else np.nan,
+        "stiffness_true_braced": float(np.mean(k_true[braced])) if braced.any() else np.nan,
+        "violations": int(np.sum(margin <= 0.0)), "min_margin": float(np.min(margin)),
+        "wall_s": float(result.meta.get("wall_time_s", np.nan)),
+    }
+
+
+def plot_subject(result, cfg, path, title) -> Path:
+    """Figs. 4–7 (and 8–11, 12–15) for one subject: tracking, error, stiffness, force."""
+    from forcelab.scenarios.huang import _subject
+
+    t = result.t
+    xr = shaped_reference(result)
+    sub = _subject(cfg.environment)
+    qh = np.array([[s.value(ti) for s in sub.intention_signals(cfg.task.center)] for ti in t])
+    w = 2 * np.pi / sub.period
+    qd = np.array(cfg.task.center) + np.outer(np.sin(w * t), cfg.task.amplitude)
+    fig, ax = plt.subplots(5, 1, figsize=(8, 13), sharex=True)
+    for j, a in enumerate(ax[:2]):
+        a.plot(t, result.q[:, j], label=f"q{j + 1} true")
+        a.plot(t, xr[:, j], "--", label="x_r* (shaped)")
+        a.plot(t, qd[:, j], ":", label="x_d (robot)")
+        a.plot(t, qh[:, j], "-.", alpha=0.6, label="human intention")
+        a.set_ylabel(f"q{j + 1} [rad]")
+    ax[2].plot(t, result.q - xr)
+    ax[2].set_ylabel("q − x_r* [rad]")
+    ax[2].legend(["e1", "e2"], fontsize=7)
+    ax[3].plot(t, result["diag/sigma_hat"], label="estimate σ̂")
+    ax[3].plot(t, true_stiffness(cfg, t), "--", label="true K_h")
+    ax[3].set_ylabel("stiffness [N/m]")
+    ax[4].plot(t, np.linalg.norm(result.f_contact, axis=1), label="|f| true")
+    ax[4].set_ylabel("interaction force [N]")
+    ax[4].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7, loc="upper right")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+HEADER = ["scenario", "RMS |f| 0-5 s [N]", "RMS |f| last 5 s [N]", "ratio",
+          "RMS e 0-5 s [rad]", "RMS e last 10 s [rad]", "final e (RMS last 5 s) [rad]",
+          "max e after 5 s [rad]", "σ̂/K_h braced", "σ̂/K_h last 5 s",
+          "rel. stiffness err last 5 s", "violations", "min margin [rad]", "wall [s]"]
+
+
+def row(name, m) -> list:
+    return [name, m["rms_force_first5"], m["rms_force_last5"],
+            m["rms_force_last5"] / m["rms_force_first5"], m["rms_error_first5"],
+            m["rms_error_last10"], m["final_error"], m["max_error_after5"],
+            f"{m['stiffness_braced']:.0f}/{m['stiffness_true_braced']:.0f}",
+            f"{m['stiffness_last5']:.0f}/{m['stiffness_true_last5']:.0f}",
+            m["stiffness_rel_err_last5"], m["violations"], m["min_margin"], m["wall_s"]]
+
+
+def reproduce(out_dir, progress=None) -> str:
+    """Run the subjects (published and improved) and the ablations; write figures, tables."""
+    from forcelab.scenarios.registry import config, run
+
+    out_dir = Path(out_dir)
+    names = [n for s in SUBJECT_SCENARIOS for n in (s, s + "-improved")]
+    rows, abl = [], []
+    for name in names:
+        cfg, res = config(name), run(name, progress=progress)
+        res.save(out_dir / name.replace("/", "_"))
+        plot_subject(res, cfg, out_dir / f"{name.replace('/', '_')}.png", name)
+        rows.append(row(name, metrics(res, cfg)))
+    for base in ABLATIONS:
+        for k in (1, 2, 3):
+            over = {} if k == 1 else {f"environment.{f}": v for f, v in
+                                      _human_overrides(k).items()}
+            cfg, res = config(base, over), run(base, over, progress=progress)
+            label = f"{base} (subject {k})"
+            abl.append(row(label, metrics(res, cfg)))
+    write_table(out_dir / "huang_subjects", HEADER, rows)
+    write_table(out_dir / "huang_ablations", HEADER, abl)
+    return ("### Subjects (published method and improved observer)\n\n"
+            + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl))
+
+
+def _human_overrides(k: int) -> dict:
+    from dataclasses import asdict
+
+    from forcelab.environments.human import subjects
+    from forcelab.scenarios.huang import human_config
+
+    return asdict(human_config(subjects()[k - 1]))

@@ -1,0 +1,229 @@
+"""Paper D scenarios: adaptive admittance control of a 2-DOF exoskeleton with a simulated human.
+
+`huang-li-yang-admittance-exoskeleton.txt`, §IV, in simulation: the ``exoskeleton-2dof``
+arm (shoulder ``q1``, elbow ``q2``, sagittal plane) runs the paper's gains at the paper's
+**25 Hz control loop** (``dt_control = 0.04`` s, command held) while the plant integrates
+at 1 kHz (RK4 substeps). A simulated subject (:class:`~forcelab.environments.HumanArm`)
+holds the end effector and pulls toward an intended back-and-forth motion that differs
+from the robot's ``x_d`` in amplitude and phase, shifts mid-run, and braces (stiffens) for
+about 10 s mid-run. A wrist force sensor with noise measures the interaction.
+
+Scenarios
+---------
+- ``huang/subject-1..3``: the method as published (our reading, ``docs/huang.md``).
+- ``huang/subject-1..3-improved``: the same with the stiffness observer given an
+  excitation the human does not cause (a ±0.01 rad joint dither at 3.7/4.3 Hz added to
+  ``x_d``) and band-selected (2nd-order high-pass at 1.5 Hz) — because, as published, the
+  observer sees only motion the human's own force produced and cannot identify the human's
+  stiffness (it drifts; measured in ``docs/huang.md``). Small-perturbation identification
+  of arm stiffness is the standard method (Perreault et al. 2004).
+- ``huang/ablation-plain-tracking``: improved variant, no reference adaptation (tracks x_d).
+- ``huang/ablation-no-dob``: improved variant, disturbance observer off (``f̂ = 0``).
+
+Chosen, not given by the paper: all inertial data (``robot.*``: exoskeleton plus arm,
+shoulder ``M11 ≈ 0.92``, elbow ``M22 ≈ 0.25`` kg m²), the subjects (``environment.*``), the
+task (``task.*``), ``L``, ``α``, ``σ̂(0)``, the observer's damping, ``k_c``, ``k_d``, the
+noise levels and the joint disturbance ``f_dis`` (0.5 N m at 1 rad/s).
+
+Sampled-loop check (SPEC): the builder refuses a configuration whose velocity loop
+``K2_i T_s / M_ii`` (``M`` at the task centre) is not below 2, and records the ratios in
+``meta["sampled_loop"]``; the default arm gives 0.14 and 0.34.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from forcelab import robots
+from forcelab.config import param, section
+from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance
+from forcelab.environments.human import Subject, subjects
+from forcelab.references import Sine, TrajectoryReference
+from forcelab.scenarios.common import PlantConfig, SensorsConfig, make_plant, make_sensors
+from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
+from forcelab.validation import positive
+
+CENTER = (-1.2, 0.9)
+
+
+@dataclass(frozen=True)
+class HuangSimConfig:
+    duration: float = param(40.0, "s", "simulated time")
+    dt_control: float = param(0.04, "s", "control period (the paper: 25 Hz); command held")
+    plant_dt: float = param(0.001, "s", "plant RK4 step; dt_control must be a multiple of it")
+
+
+@dataclass(frozen=True)
+class ExoRobotConfig:
+    lengths: tuple = param((0.30, 0.32), "m", "upper arm, forearm (exoskeleton + human)")
+    masses: tuple = param((3.0, 2.0), "kg", "segment masses (exoskeleton + human arm)")
+    inertia: tuple = param((0.3, 0.2), "kg m^2", "link inertia about the centre of mass "
+                           "(exoskeleton links, motors and gearboxes, human arm); chosen")
+
+
+@dataclass(frozen=True)
+class HumanConfig:
+    stiffness: float = param(250.0, "N/m", "relaxed endpoint stiffness K_h")
+    stiffness_braced: float = param(400.0, "N/m", "stiffness while the subject braces")
+    t_stiffen: float = param(14.0, "s", "bracing starts (2 s ramp)")
+    t_relax: float = param(24.0, "s", "bracing ends (inf: stays braced)")
+    damping: float = param(8.0, "N s/m", "endpoint damping D_h")
+    amplitude: tuple = param((0.40, 0.46), "rad", "intended joint amplitudes")
+    phase: tuple = param((0.25, 0.20), "rad", "intended phase lead over x_d")
+    period: float = param(8.0, "s", "back-and-forth period (the robot's x_d uses it too)")
+    shift: tuple = param((0.08, -0.06), "rad", "change of intended posture")
+    t_shift: float = param(9.0, "s", "time of the change of intention (2 s ramp)")
+
+
+@dataclass(frozen=True)
+class ExoTaskConfig:
+    center: tuple = param(CENTER, "rad", "centre of the motion (q1 from +x, arm hanging = -pi/2)")
+    amplitude: tuple = param((0.33, 0.38), "rad", "amplitude of the robot's desired x_d")
+
+
+@dataclass(frozen=True)
+class AdmittanceGains:
+    K1: tuple = param((24.5, 30.6), "1/s", "backstepping gain K1 (paper)")
+    K2: tuple = param((3.3, 2.1), "N m s/rad", "backstepping gain K2 (paper)")
+    Kd: tuple = param((1.2, 1.8), "1/s", "disturbance observer gain K_d (paper)")
+    gamma: float = param(0.01, "", "Gamma_i, update law (29) (paper)")
+    gamma_d: float = param(0.04, "", "Gamma_di, update law (30) (paper)")
+    theta: float = param(0.5, "", "sigma-modification theta_i (paper)")
+    theta_d: float = param(0.1, "", "sigma-modification theta_di (paper)")
+    learning_gain: float = param(0.02, "s", "L of Eq. (13); chosen (L/dt well below 1)")
+    alpha: float = param(10.0, "1/m", "stiffness observer gain, Eq. (11); chosen")
+    sigma0: float = param(1000.0, "N/m", "initial stiffness estimate (a stiff, safe start)")
+    observer_damping: float = param(10.0, "N s/m", "damping of the observer's force model")
+    k_c: tuple = param((2.0, 2.0), "rad", "position constraints |q_i| < k_c,i")
+    k_d: tuple = param((1.9, 1.9), "rad", "reference bound |x_r,i| <= k_d,i (Assumption 1)")
+    adapt_reference: bool = param(True, "", "False: plain tracking of x_d (ablation)")
+    use_dob: bool = param(True, "", "False: disturbance observer off (ablation)")
+    probe_amplitude: float = param(0.0, "rad", "joint dither for the observer (0: faithful)")
+    probe_frequencies: tuple = param((3.7, 4.3), "Hz", "dither frequency per joint")
+    highpass_hz: float = param(0.0, "Hz", "observer band selection (0: faithful)")
+
+
+@dataclass(frozen=True)
+class HuangConfig:
+    sim: HuangSimConfig = section(HuangSimConfig)
+    robot: ExoRobotConfig = section(ExoRobotConfig)
+    environment: HumanConfig = section(HumanConfig)
+    sensors: SensorsConfig = field(default_factory=lambda: SensorsConfig(
+        encoder_noise_std=2e-4, velocity_noise_std=5e-3, force_noise_std=0.5))
+    plant: PlantConfig = field(default_factory=lambda: PlantConfig(
+        disturbance_amplitude=0.5, disturbance_omega=1.0))
+    task: ExoTaskConfig = section(ExoTaskConfig)
+    controller: AdmittanceGains = section(AdmittanceGains)
+
+
+def human_config(s: Subject) -> HumanConfig:
+    return HumanConfig(s.stiffness, s.stiffness_braced, s.t_stiffen, s.t_relax, s.damping,
+                       s.amplitude, s.phase, s.period, s.shift, s.t_shift)
+
+
+def _subject(cfg: HumanConfig) -> Subject:
+    return Subject("subject", 0, 0.0, cfg.stiffness, cfg.stiffness_braced, cfg.t_stiffen,
+                   cfg.t_relax, cfg.damping, cfg.amplitude, cfg.phase, cfg.period, cfg.shift,
+                   cfg.t_shift)
+
+
+def substeps(sim: HuangSimConfig) -> int:
+    """Plant steps per control period; ``ValueError`` unless ``dt_control`` is a multiple."""
+    dt = positive(sim.dt_control, "sim.dt_control [s]")
+    h = positive(sim.plant_dt, "sim.plant_dt [s]")
+    n = dt / h
+    if n < 1 or abs(n - round(n)) > 1e-6:
+        raise ValueError(f"sim.dt_control = {dt} s is not a multiple of the plant step "
+                         f"sim.plant_dt = {h} s (ratio {n:.6g})")
+    return int(round(n))
+
+
+class Dither:
+    """Known joint dither ``p_i = a sin(2π f_i t)`` with derivatives (the probe)."""
+
+    def __init__(self, amplitude: float, freqs):
+        self.a = positive(amplitude, "controller.probe_amplitude [rad]")
+        self.w = 2.0 * np.pi * np.array([positive(f, "probe frequency [Hz]") for f in freqs])
+
+    def __call__(self, t):
+        s, c = np.sin(self.w * t), np.cos(self.w * t)
+        return self.a * s, self.a * self.w * c, -self.a * self.w**2 * s
+
+
+def _robot(cfg):
+    r = cfg.robot
+    return robots.get("exoskeleton-2dof", lengths=r.lengths, masses=r.masses, inertia=r.inertia)
+
+
+def sampled_loop_ratios(robot, cfg) -> np.ndarray:
+    """``K2_i T_s / M_ii`` at the task centre (the velocity loop of the sampled system)."""
+    M = robot.mass_matrix(np.asarray(cfg.task.center, float))
+    return np.asarray(cfg.controller.K2, float) * cfg.sim.dt_control / np.diag(M)
+
+
+def _controller(robot, cfg):
+    g = cfg.controller
+    probe = Dither(g.probe_amplitude, g.probe_frequencies) if g.probe_amplitude > 0 else None
+    hp = g.highpass_hz if g.highpass_hz > 0 else None
+    return AdaptiveAdmittance(robot, cfg.sim.dt_control, g.K1, g.K2, g.Kd, g.gamma, g.gamma_d,
+                              g.theta, g.theta_d, g.learning_gain, g.alpha, g.sigma0,
+                              g.observer_damping, g.k_c, g.k_d, highpass_hz=hp, probe=probe,
+                              adapt_reference=g.adapt_reference, use_dob=g.use_dob)
+
+
+def build(cfg: HuangConfig, plant_kind: str) -> Setup:
+    n_sub = substeps(cfg.sim)
+    positive(cfg.sim.duration, "sim.duration [s]")
+    robot = _robot(cfg)
+    ratios = sampled_loop_ratios(robot, cfg)
+    if np.any(ratios >= 2.0):
+        raise ValueError(f"sampled velocity loop K2*Ts/M_ii = {np.round(ratios, 3).tolist()} "
+                         "is not below 2: the 25 Hz loop is unstable with this inertia")
+    center = np.asarray(cfg.task.center, float)
+    subject = _subject(cfg.environment)
+    human = subject.arm(_robot(cfg), center)          # own model copy for the intention
+    w = 2.0 * math.pi / subject.period
+    ref = TrajectoryReference(joint=[Sine(c, a, w) for c, a in zip(center, cfg.task.amplitude)])
+    plant = make_plant(plant_kind, robot, human, cfg.plant)
+    meta = {"motion_axes": [], "force_axes": [], "sampled_loop": ratios.tolist(),
+            "k_c": list(cfg.controller.k_c)}
+    return Setup(plant, _controller(robot, cfg), ref, cfg.sim.duration, cfg.sim.dt_control,
+                 n_sub, make_sensors(cfg.sensors), q0=center.copy(), meta=meta)
+
+
+def _with(cfg, **controller):
+    return dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, **controller))
+
+
+IMPROVED = {"probe_amplitude": 0.01, "highpass_hz": 1.5}
+
+for _i, _s in enumerate(subjects(), start=1):
+    _cfg = HuangConfig(environment=human_config(_s))
+    register(Scenario(f"huang/subject-{_i}",
+                      f"Paper D as published, {_s.name} ({_s.age} y, {_s.mass} kg), 25 Hz loop",
+                      _cfg, build))
+    register(Scenario(f"huang/subject-{_i}-improved",
+                      f"Paper D with an identifiable stiffness observer (dither + band "
+                      f"selection), {_s.name}", _with(_cfg, **IMPROVED), build))
+
+_base = _with(HuangConfig(environment=human_config(subjects()[0])), **IMPROVED)
+register(Scenario("huang/ablation-plain-tracking",
+                  "Paper D ablation: no reference adaptation, the exoskeleton tracks x_d "
+                  "(Subject 1, improved observer)", _with(_base, adapt_reference=False), build))
+register(Scenario("huang/ablation-no-dob",
+                  "Paper D ablation: disturbance observer off (Subject 1, improved observer)",
+                  _with(_base, use_dob=False), build))
+
+
+def _reproduce(out_dir, progress=None) -> str:
+    from forcelab.report.huang import reproduce
+
+    return reproduce(out_dir, progress)
+
+
+register_group(Group("huang", "adaptive admittance control of a 2-DOF exoskeleton with "
+                     "simulated subjects at 25 Hz (Paper D)", _reproduce))
