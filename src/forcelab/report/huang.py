@@ -56,6 +56,8 @@ def metrics(result, cfg) -> dict:
         "rms_error_first5": _rms(e, first), "rms_error_last10": _rms(e, t > T - 10.0),
         "max_error_after5": float(np.max(np.linalg.norm(e[t >= 5.0], axis=1))),
         "max_error": float(np.max(np.linalg.norm(e, axis=1))),
+        "max_error_first2": float(np.max(np.linalg.norm(e[t < 2.0], axis=1))),
+        "max_error_last10": float(np.max(np.linalg.norm(e[t > T - 10.0], axis=1))),
         "final_error": _rms(e, last),
         "stiffness_rel_err_last5": float(np.mean(rel[last])),
         "stiffness_rel_err_braced": float(np.mean(rel[braced])) if braced.any() else np.nan,

@@ -12,8 +12,8 @@ Scenarios
 ---------
 - ``huang/subject-1..3``: the method as published (our reading, ``docs/huang.md``).
 - ``huang/subject-1..3-improved``: the same with the stiffness observer given an
-  excitation the human does not cause (a ±0.01 rad joint dither at 3.7/4.3 Hz added to
-  ``x_d``) and band-selected (2nd-order high-pass at 1.5 Hz) — because, as published, the
+  excitation the human does not cause (a ±0.015 rad joint dither at 2.3/2.9 Hz added to
+  ``x_d``) and band-selected (2nd-order high-pass at 1.0 Hz) — because, as published, the
   observer sees only motion the human's own force produced and cannot identify the human's
   stiffness (it drifts; measured in ``docs/huang.md``). Small-perturbation identification
   of arm stiffness is the standard method (Perreault et al. 2004).
@@ -26,8 +26,10 @@ task (``task.*``), ``L``, ``α``, ``σ̂(0)``, the observer's damping, ``k_c``, 
 noise levels and the joint disturbance ``f_dis`` (0.5 N m at 1 rad/s).
 
 Sampled-loop check (SPEC): the builder refuses a configuration whose velocity loop
-``K2_i T_s / M_ii`` (``M`` at the task centre) is not below 2, and records the ratios in
-``meta["sampled_loop"]``; the default arm gives 0.14 and 0.34.
+``K2_i T_s / M_ii`` (``M`` at the task centre) is not well below 2 (we require < 1), and
+records the ratios in ``meta["sampled_loop"]``; the scenario arm gives 0.14 and 0.34. The
+foundation's thin-rod ``exoskeleton-2dof`` (``M22 = 0.068`` kg m², ratio 1.23) diverges at
+25 Hz within 0.2 s (measured, ``docs/huang.md``).
 """
 
 from __future__ import annotations
@@ -180,9 +182,10 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     positive(cfg.sim.duration, "sim.duration [s]")
     robot = _robot(cfg)
     ratios = sampled_loop_ratios(robot, cfg)
-    if np.any(ratios >= 2.0):
+    if np.any(ratios >= 1.0):
         raise ValueError(f"sampled velocity loop K2*Ts/M_ii = {np.round(ratios, 3).tolist()} "
-                         "is not below 2: the 25 Hz loop is unstable with this inertia")
+                         "is not well below 2 (limit here: 1): at this control period the "
+                         "arm is too light for the gains (SPEC, Paper D)")
     center = np.asarray(cfg.task.center, float)
     subject = _subject(cfg.environment)
     human = subject.arm(_robot(cfg), center)          # own model copy for the intention
@@ -199,7 +202,7 @@ def _with(cfg, **controller):
     return dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, **controller))
 
 
-IMPROVED = {"probe_amplitude": 0.01, "highpass_hz": 1.5}
+IMPROVED = {"probe_amplitude": 0.015, "probe_frequencies": (2.3, 2.9), "highpass_hz": 1.0}
 
 for _i, _s in enumerate(subjects(), start=1):
     _cfg = HuangConfig(environment=human_config(_s))

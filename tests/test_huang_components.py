@@ -1,0 +1,186 @@
+"""Paper D components: regressor, human arm, observers, reference shaping, Bézier fit."""
+
+import numpy as np
+import pytest
+
+from forcelab import robots
+from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance
+from forcelab.environments import HumanArm, SmoothStep, Subject, subjects
+from forcelab.estimators import DisturbanceObserver, StiffnessObserver
+from forcelab.references import BezierFit, ReferenceAdaptation
+from forcelab.references.bezier import bezier_coefficients, bspline_control_points, evaluate
+from forcelab.robots.regressors import planar_2r_parameters, planar_2r_regressor
+
+
+@pytest.mark.parametrize("inertia", [None, (0.3, 0.2)])
+def test_regressor_matches_robot_model(inertia):
+    robot = robots.get("exoskeleton-2dof", inertia=inertia)
+    W = planar_2r_parameters(robot)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q, v, a1, a1d = (rng.uniform(-2.5, 2.5, 2) for _ in range(4))
+        rhs = robot.mass_matrix(q) @ a1d + robot.coriolis_matrix(q, v) @ a1 + robot.gravity(q)
+        np.testing.assert_allclose(planar_2r_regressor(q, v, a1, a1d) @ W, rhs, atol=1e-10)
+    # the identified parameters are the physical ones: a4 = g (m1 lc1 + m2 l1)
+    assert W[3] == pytest.approx(9.81 * (3.0 * 0.15 + 2.0 * 0.30), rel=1e-9)
+
+
+def test_human_arm_force_sign_and_schedule():
+    robot = robots.get("exoskeleton-2dof")
+    x_h = np.array([0.1, -0.4])
+    arm = HumanArm(lambda t: (x_h, np.zeros(2)), SmoothStep(300.0, 500.0, 1.0, 2.0), 10.0)
+    x = x_h + np.array([0.01, 0.0])
+    # the robot displaced +x from the intention pushes ON the human along +x
+    np.testing.assert_allclose(arm.force(0.0, x, np.zeros(2)), [3.0, 0.0])
+    assert arm.stiffness_at(0.5) == 300.0 and arm.stiffness_at(3.5) == 500.0
+    assert 300.0 < arm.stiffness_at(2.0) < 500.0
+    arm.check(robot)
+
+
+def test_subjects_distinct_and_in_cited_ranges():
+    subs = subjects()
+    assert [s.age for s in subs] == [24, 23, 22]
+    assert [s.mass for s in subs] == [54.5, 56.5, 62.1]
+    assert len({(s.stiffness, s.damping, s.period) for s in subs}) == 3
+    for s in subs:
+        assert 100.0 <= s.stiffness < s.stiffness_braced <= 1000.0
+        assert 5.0 <= s.damping <= 30.0
+        k = s.stiffness_schedule()
+        assert k.value(0.0) == s.stiffness
+        assert k.value(0.5 * (s.t_stiffen + s.t_relax) + 1.0) == pytest.approx(s.stiffness_braced)
+        assert k.value(s.t_relax + 3.0) == pytest.approx(s.stiffness)
+
+
+def test_negative_subject_stiffness_is_refused():
+    s = subjects()[0]
+    with pytest.raises(ValueError, match="stiffness"):
+        Subject("bad", 30, 60.0, -5.0, 400.0, 10.0, 20.0, 8.0, (0.4, 0.4), (0, 0), 8.0,
+                (0, 0), 5.0)
+    with pytest.raises(ValueError, match="stiffness"):
+        HumanArm(s.arm(robots.get("exoskeleton-2dof"), (-1.2, 0.9)).intention, -200.0, 5.0)
+    with pytest.raises(ValueError, match="stay > 0"):
+        HumanArm(lambda t: (np.zeros(2), np.zeros(2)), SmoothStep(300.0, -100.0, 1.0), 5.0)
+
+
+def _excite(observer, K_of_t, D, n=1500, dt=0.04, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * dt
+    w1, w2 = 2 * np.pi * 0.7, 2 * np.pi * 1.1
+    y = np.c_[0.02 * np.sin(w1 * t), 0.015 * np.sin(w2 * t + 1.0)]
+    yd = np.c_[0.02 * w1 * np.cos(w1 * t), 0.015 * w2 * np.cos(w2 * t + 1.0)]
+    out = np.empty(n)
+    for k in range(n):
+        f = K_of_t(t[k]) * y[k] + D * yd[k] + noise * rng.standard_normal(2)
+        out[k] = observer.update(y[k], f, yd[k])
+    return t, out
+
+
+def test_stiffness_observer_converges_and_tracks_a_change():
+    obs = StiffnessObserver(alpha=20.0, dt=0.04, size=2, sigma0=800.0, damping=10.0)
+    K = SmoothStep(300.0, 500.0, 30.0, 2.0)
+    t, s = _excite(obs, K.value, 10.0, noise=0.2)
+    assert abs(np.mean(s[(t > 24) & (t < 30)]) - 300.0) < 0.05 * 300.0
+    assert abs(np.mean(s[t > 50]) - 500.0) < 0.05 * 500.0
+
+
+def test_stiffness_observer_sgn_zero_and_bounds():
+    obs = StiffnessObserver(alpha=20.0, dt=0.04, size=2, sigma0=300.0)
+    for _ in range(5):                       # no motion: sgn(0) = 0, no update (Eq. 12)
+        assert obs.update(np.zeros(2), np.array([5.0, 1.0])) == 300.0
+    for bad in (dict(alpha=0.0), dict(sigma0=-1.0), dict(damping=-1.0), dict(highpass_hz=30.0)):
+        kw = dict(alpha=1.0, dt=0.04, size=2, sigma0=300.0) | bad
+        with pytest.raises(ValueError):
+            StiffnessObserver(**kw)
+
+
+def test_disturbance_observer_recovers_disturbance_with_unit_inertia():
+    """Eq. (28) with M = I, no C, G: q̈ = τ + τ_e − f_dis gives f̂ → f_dis (our sign reading)."""
+    zero_Y = lambda q, v, z, zd, out: np.zeros((2, 5))  # noqa: E731
+    dt = 0.04
+    dob = DisturbanceObserver(zero_Y, 5, 2, (1.2, 1.8), 0.04, 0.1, dt)
+    d = np.array([1.5, -0.7])
+    q, v = np.zeros(2), np.zeros(2)
+    for k in range(400):
+        f_hat = dob.estimate(v)
+        tau = -5.0 * q - 3.0 * v + np.array([np.sin(0.5 * k * dt), 0.3])
+        tau_e = np.array([0.2, -0.1])
+        dob.advance(q, v, tau, tau_e)
+        for _ in range(40):                  # the "plant", held command
+            a = tau + tau_e - d
+            q, v = q + dt / 40 * v, v + dt / 40 * a
+    np.testing.assert_allclose(f_hat, d, atol=0.05)
+
+
+def test_reference_adaptation_realises_the_static_admittance():
+    """With perfect tracking and a constant torque, x_r → x_d + K_F F / K_P (Eqs. 13–18)."""
+    ad = ReferenceAdaptation(2, 0.04, 0.02, bound=2.0)
+    x_d = np.array([-1.2, 0.9])
+    ad.reset(x_d)
+    F, K_P = np.array([4.0, -2.0]), np.array([80.0, 40.0])
+    for _ in range(2000):
+        x = ad.x_r.copy()
+        ad.update(x, np.zeros(2), x_d, np.zeros(2), F, K_P)
+    np.testing.assert_allclose(ad.x_r - x_d, F / K_P, rtol=1e-3)
+    G, L, KD = ReferenceAdaptation.split(K_P)
+    np.testing.assert_allclose(G * L, K_P)
+    np.testing.assert_allclose(KD, np.sqrt(2.0) * np.sqrt(K_P))
+
+
+def test_reference_adaptation_respects_assumption_1():
+    ad = ReferenceAdaptation(2, 0.04, 0.02, bound=(1.5, 1.5))
+    ad.reset(np.array([1.4, 0.0]))
+    for _ in range(500):
+        ad.update(ad.x_r, np.zeros(2), np.array([1.4, 0.0]), np.zeros(2),
+                  np.array([500.0, 0.0]), np.array([10.0, 10.0]))
+    assert np.all(np.abs(ad.x_r) <= 1.5)
+
+
+def test_bezier_eq22_and_c2_continuity():
+    rng = np.random.default_rng(3)
+    P = rng.normal(size=(8, 2))
+    dt = 0.04
+    for k in range(1, 4):                    # consecutive segments join with C²
+        a = bezier_coefficients(bspline_control_points(P[k - 1:k + 3]))
+        b = bezier_coefficients(bspline_control_points(P[k:k + 4]))
+        for ea, eb in zip(evaluate(a, 1.0, dt), evaluate(b, 0.0, dt)):
+            np.testing.assert_allclose(ea, eb, atol=1e-9)
+    A = bspline_control_points(P[:4])
+    a = bezier_coefficients(A)
+    for u in (0.0, 0.3, 0.8, 1.0):           # power basis of Eq. (22) = Bernstein form
+        bern = (A[0] * (1 - u) ** 3 + 3 * A[1] * u * (1 - u) ** 2 + 3 * A[2] * u ** 2 * (1 - u)
+                + A[3] * u ** 3)
+        np.testing.assert_allclose(evaluate(a, u, dt)[0], bern, atol=1e-12)
+
+
+def test_bezier_fit_exact_derivatives_of_a_quadratic():
+    dt = 0.04
+    p = lambda t: np.array([1.0 + 2.0 * t - 3.0 * t * t, 0.5 * t * t])  # noqa: E731
+    fit = BezierFit(2, dt)
+    fit.reset(p(-dt), p(0.0))
+    for k in range(10):
+        x, xd, xdd = fit.push(p((k + 1) * dt))
+        t = k * dt
+        np.testing.assert_allclose(xd, [2.0 - 6.0 * t, t], atol=1e-10)
+        np.testing.assert_allclose(xdd, [-6.0, 1.0], atol=1e-9)
+
+
+def _controller(**kw):
+    robot = robots.get("exoskeleton-2dof", inertia=(0.3, 0.2))
+    args = dict(robot=robot, dt=0.04, K1=(24.5, 30.6), K2=(3.3, 2.1), Kd=(1.2, 1.8),
+                gamma=0.01, gamma_d=0.04, theta=0.5, theta_d=0.1, learning_gain=0.02,
+                alpha=10.0, sigma0=500.0, observer_damping=10.0, k_c=(2.0, 2.0),
+                k_d=(1.9, 1.9)) | kw
+    return AdaptiveAdmittance(**args)
+
+
+@pytest.mark.parametrize("bad", [dict(K1=(0.0, 30.6)), dict(K2=(3.3, -2.1)), dict(Kd=0.0),
+                                 dict(gamma=0.0), dict(theta_d=-0.1), dict(learning_gain=0.0),
+                                 dict(alpha=-1.0), dict(k_d=(2.0, 1.9)), dict(dt=0.0)])
+def test_controller_rejects_bad_gains(bad):
+    with pytest.raises(ValueError):
+        _controller(**bad)
+
+
+def test_controller_rejects_other_arms():
+    with pytest.raises(ValueError, match="2-joint"):
+        _controller(robot=robots.get("reconfigurable-3dof"))
