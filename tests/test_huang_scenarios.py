@@ -1,0 +1,118 @@
+"""Paper D scenarios at 25 Hz: the paper's claims checked on TRUE signals (``docs/huang.md``).
+
+One module-scoped run per scenario, shared by every test. Bands are stated per test; they
+are the measured behaviour with margin, not tuned pass marks (see docs for the numbers).
+"""
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab.report.huang import metrics
+from forcelab.scenarios.registry import build, config
+
+pytestmark = pytest.mark.slow
+
+PUBLISHED = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
+IMPROVED = tuple(n + "-improved" for n in PUBLISHED)
+ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for name in PUBLISHED + IMPROVED + ABLATIONS:
+        res = forcelab.run(name)
+        out[name] = (res, metrics(res, config(name)))
+    return out
+
+
+def test_runs_are_25hz_with_1khz_plant(runs):
+    for name, (res, _) in runs.items():
+        assert res.meta["dt_control"] == 0.04 and res.meta["substeps"] == 40, name
+        assert res.t[-1] >= 30.0
+        assert max(res.meta["sampled_loop"]) < 1.0          # K2 Ts / M_ii well below 2
+
+
+@pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
+def test_tracking_error_bounded_and_convergent(runs, name):
+    """Theorem 2 claims ultimate boundedness: e = q_true − x_r* enters and stays in a band.
+
+    Measured: ≈0.17 rad in the first 2 s (the arm sags before f̂ builds up), ≤ 0.10 rad
+    after 5 s; the error does NOT go to zero (RMS ≈ 0.05–0.06 rad throughout, see docs).
+    """
+    m = runs[name][1]
+    assert np.isfinite(m["max_error"]) and m["max_error"] < 0.25
+    assert m["max_error_after5"] < 0.13
+    assert m["max_error_last10"] < 0.75 * m["max_error_first2"]
+    assert m["rms_error_last10"] < 0.08
+
+
+@pytest.mark.parametrize("name", IMPROVED)
+def test_improved_stiffness_estimate_converges_and_follows_bracing(runs, name):
+    """Band: mean |σ̂ − K_h|/K_h over the last 5 s < 15 %; braced plateau within 15 %."""
+    res, m = runs[name]
+    assert m["stiffness_rel_err_last5"] < 0.15
+    assert abs(m["stiffness_braced"] / m["stiffness_true_braced"] - 1.0) < 0.15
+    # it follows the change both ways: up while braced, back down after
+    assert m["stiffness_braced"] > 1.3 * m["stiffness_last5"]
+
+
+@pytest.mark.parametrize("name", PUBLISHED)
+def test_published_observer_does_not_identify_the_human(runs, name):
+    """Honest measured behaviour: as published, σ̂ drifts far below the true stiffness."""
+    m = runs[name][1]
+    assert m["stiffness_last5"] < 0.5 * m["stiffness_true_last5"]
+    assert m["stiffness_braced"] < 0.6 * m["stiffness_true_braced"]
+
+
+@pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
+def test_interaction_force_decreases(runs, name):
+    """RMS |f_true| over the last 5 s vs the first 5 s. Published: < 0.6 (its collapsing
+    σ̂ makes the robot very compliant); improved: < 0.9 (measured 0.78–0.89)."""
+    m = runs[name][1]
+    limit = 0.6 if name in PUBLISHED else 0.9
+    assert m["rms_force_last5"] < limit * m["rms_force_first5"]
+
+
+def test_admittance_beats_plain_tracking(runs):
+    adm = runs["huang/subject-1-improved"][1]
+    plain = runs["huang/ablation-plain-tracking"][1]
+    assert adm["rms_force_last5"] < 0.75 * plain["rms_force_last5"]
+    assert adm["rms_force_first5"] < 0.75 * plain["rms_force_first5"]
+
+
+def test_dob_reduces_early_tracking_error(runs):
+    dob = runs["huang/subject-1-improved"][1]
+    off = runs["huang/ablation-no-dob"][1]
+    assert dob["rms_error_first5"] < 0.6 * off["rms_error_first5"]
+    assert dob["max_error_after5"] < off["max_error_after5"]
+
+
+def test_constraints_never_violated(runs):
+    for name, (res, m) in runs.items():
+        k_c = np.asarray(config(name).controller.k_c)
+        assert np.all(np.abs(res.q) < k_c), name            # true joint angles
+        assert m["violations"] == 0 and res["diag/violations"][-1] == 0
+
+
+@pytest.mark.parametrize("override, match", [
+    ({"sim.dt_control": 0.0415}, "not a multiple"),
+    ({"sim.plant_dt": 0.003}, "not a multiple"),
+    ({"controller.K1": (0.0, 30.6)}, "K1"),
+    ({"controller.K2": (3.3, -1.0)}, "K2"),
+    ({"controller.gamma": 0.0}, "Gamma"),
+    ({"environment.stiffness": -50.0}, "stiffness"),
+    ({"environment.stiffness_braced": 0.0}, "stiffness"),
+    ({"robot.inertia": (0.001, 0.001)}, "well below 2"),
+])
+def test_bad_inputs_are_refused(override, match):
+    with pytest.raises(ValueError, match=match):
+        build("huang/subject-1", override)
+
+
+def test_required_override_keys_exist():
+    for key, value in {"sim.duration": 5.0, "sim.dt_control": 0.02,
+                       "environment.stiffness": 300.0, "sensors.force_noise_std": 0.2,
+                       "plant.payload_mass": 0.5}.items():
+        build("huang/subject-2", {key: value})
