@@ -32,6 +32,7 @@ def test_runs_are_25hz_with_1khz_plant(runs):
         assert res.meta["dt_control"] == 0.04 and res.meta["substeps"] == 40, name
         assert res.t[-1] >= 30.0
         assert max(res.meta["sampled_loop"]) < 1.0          # K2 Ts / M_ii well below 2
+        assert max(res.meta["sampled_position_loop"]) < 0.75
 
 
 @pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
@@ -105,6 +106,7 @@ def test_constraints_never_violated(runs):
     ({"environment.stiffness": -50.0}, "stiffness"),
     ({"environment.stiffness_braced": 0.0}, "stiffness"),
     ({"robot.inertia": (0.001, 0.001)}, "well below 2"),
+    ({"robot.inertia": (0.2, 0.12)}, "position loop"),
 ])
 def test_bad_inputs_are_refused(override, match):
     with pytest.raises(ValueError, match=match):

@@ -27,7 +27,10 @@ noise levels and the joint disturbance ``f_dis`` (0.5 N m at 1 rad/s).
 
 Sampled-loop check (SPEC): the builder refuses a configuration whose velocity loop
 ``K2_i T_s / M_ii`` (``M`` at the task centre) is not well below 2 (we require < 1), and
-records the ratios in ``meta["sampled_loop"]``; the scenario arm gives 0.14 and 0.34. The
+records the ratios in ``meta["sampled_loop"]``; the scenario arm gives 0.14 and 0.34. It
+also refuses a sampled position loop ``ω_n T_s ≥ 0.75`` (``sampled_position_loop``; the
+scenario arm: 0.38, 0.64), because we measured ``K2 T_s/M`` alone to be insufficient: an
+elbow of 0.17 kg m² (ratio 0.49, ``ω_n T_s`` 0.78) diverges within 10 s. The
 foundation's thin-rod ``exoskeleton-2dof`` (``M22 = 0.068`` kg m², ratio 1.23) diverges at
 25 Hz within 0.2 s (measured, ``docs/huang.md``).
 """
@@ -167,6 +170,20 @@ def sampled_loop_ratios(robot, cfg) -> np.ndarray:
     return np.asarray(cfg.controller.K2, float) * cfg.sim.dt_control / np.diag(M)
 
 
+def sampled_position_loop(robot, cfg) -> np.ndarray:
+    """``ω_n,i T_s`` with ``ω_n,i² = (1 + K1_i K2_i)/M_ii``: the backstepping law (27) is a PD
+    with stiffness ``1 + K1 K2`` and damping ``K2`` on each joint."""
+    M = robot.mass_matrix(np.asarray(cfg.task.center, float))
+    g = cfg.controller
+    kp = 1.0 + np.asarray(g.K1, float) * np.asarray(g.K2, float)
+    return cfg.sim.dt_control * np.sqrt(kp / np.diag(M))
+
+
+#: Measured stability boundary of the 25 Hz loop with the paper's gains and our subjects:
+#: elbow ω_n T_s = 0.70 runs, 0.78 diverges (``docs/huang.md``).
+MAX_POSITION_LOOP = 0.75
+
+
 def _controller(robot, cfg):
     g = cfg.controller
     probe = Dither(g.probe_amplitude, g.probe_frequencies) if g.probe_amplitude > 0 else None
@@ -186,6 +203,11 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
         raise ValueError(f"sampled velocity loop K2*Ts/M_ii = {np.round(ratios, 3).tolist()} "
                          "is not well below 2 (limit here: 1): at this control period the "
                          "arm is too light for the gains (SPEC, Paper D)")
+    wts = sampled_position_loop(robot, cfg)
+    if np.any(wts >= MAX_POSITION_LOOP):
+        raise ValueError(f"sampled position loop omega_n*Ts = {np.round(wts, 3).tolist()} must "
+                         f"stay below {MAX_POSITION_LOOP} (measured boundary): the arm is too "
+                         "light for K1, K2 at this control period")
     center = np.asarray(cfg.task.center, float)
     subject = _subject(cfg.environment)
     human = subject.arm(_robot(cfg), center)          # own model copy for the intention
@@ -193,6 +215,7 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     ref = TrajectoryReference(joint=[Sine(c, a, w) for c, a in zip(center, cfg.task.amplitude)])
     plant = make_plant(plant_kind, robot, human, cfg.plant)
     meta = {"motion_axes": [], "force_axes": [], "sampled_loop": ratios.tolist(),
+            "sampled_position_loop": wts.tolist(),
             "k_c": list(cfg.controller.k_c)}
     return Setup(plant, _controller(robot, cfg), ref, cfg.sim.duration, cfg.sim.dt_control,
                  n_sub, make_sensors(cfg.sensors), q0=center.copy(), meta=meta)
