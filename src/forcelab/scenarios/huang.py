@@ -198,6 +198,7 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     n_sub = substeps(cfg.sim)
     positive(cfg.sim.duration, "sim.duration [s]")
     robot = _robot(cfg)
+    controller = _controller(robot, cfg)             # validates the gains first
     ratios = sampled_loop_ratios(robot, cfg)
     if np.any(ratios >= 1.0):
         raise ValueError(f"sampled velocity loop K2*Ts/M_ii = {np.round(ratios, 3).tolist()} "
@@ -217,7 +218,7 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     meta = {"motion_axes": [], "force_axes": [], "sampled_loop": ratios.tolist(),
             "sampled_position_loop": wts.tolist(),
             "k_c": list(cfg.controller.k_c)}
-    return Setup(plant, _controller(robot, cfg), ref, cfg.sim.duration, cfg.sim.dt_control,
+    return Setup(plant, controller, ref, cfg.sim.duration, cfg.sim.dt_control,
                  n_sub, make_sensors(cfg.sensors), q0=center.copy(), meta=meta)
 
 
