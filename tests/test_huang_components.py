@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from forcelab import robots
-from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance
+from forcelab.controllers import AdaptiveAdmittance
 from forcelab.environments import HumanArm, SmoothStep, Subject, subjects
 from forcelab.estimators import DisturbanceObserver, StiffnessObserver
 from forcelab.references import BezierFit, ReferenceAdaptation

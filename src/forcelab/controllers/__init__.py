@@ -6,3 +6,6 @@ from forcelab.controllers.joint_pd import JointPDGravity
 from forcelab.controllers.parallel_force import ParallelForcePosition
 
 __all__ = ["Controller", "JointPDGravity", "CartesianImpedance", "ParallelForcePosition"]
+from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance  # noqa: E402
+
+__all__ += ["AdaptiveAdmittance"]

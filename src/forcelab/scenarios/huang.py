@@ -45,7 +45,7 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.config import param, section
-from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance
+from forcelab.controllers import AdaptiveAdmittance
 from forcelab.environments.human import Subject, subjects
 from forcelab.references import Sine, TrajectoryReference
 from forcelab.scenarios.common import PlantConfig, SensorsConfig, make_plant, make_sensors
@@ -215,7 +215,10 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     w = 2.0 * math.pi / subject.period
     ref = TrajectoryReference(joint=[Sine(c, a, w) for c, a in zip(center, cfg.task.amplitude)])
     plant = make_plant(plant_kind, robot, human, cfg.plant)
-    meta = {"motion_axes": [], "force_axes": [], "sampled_loop": ratios.tolist(),
+    # No task-space position or force is commanded (the reference is joint-space and is
+    # reshaped online): the generic task-error summary has nothing to grade, and reports
+    # NaN rather than a misleading 0. The Paper D metrics are in forcelab.report.huang.
+    meta = {"motion_axes": None, "force_axes": [], "sampled_loop": ratios.tolist(),
             "sampled_position_loop": wts.tolist(),
             "k_c": list(cfg.controller.k_c)}
     return Setup(plant, controller, ref, cfg.sim.duration, cfg.sim.dt_control,
