@@ -95,7 +95,7 @@ def test_stiffness_observer_sgn_zero_and_bounds():
 
 def test_disturbance_observer_recovers_disturbance_with_unit_inertia():
     """Eq. (28) with M = I, no C, G: q̈ = τ + τ_e − f_dis gives f̂ → f_dis (our sign reading)."""
-    zero_Y = lambda q, v, z, zd, out: np.zeros((2, 5))  # noqa: E731
+    zero_Y = lambda q, v, z, zd, out: np.zeros((2, 5))
     dt = 0.04
     dob = DisturbanceObserver(zero_Y, 5, 2, (1.2, 1.8), 0.04, 0.1, dt)
     d = np.array([1.5, -0.7])
@@ -154,11 +154,11 @@ def test_bezier_eq22_and_c2_continuity():
 
 def test_bezier_fit_exact_derivatives_of_a_quadratic():
     dt = 0.04
-    p = lambda t: np.array([1.0 + 2.0 * t - 3.0 * t * t, 0.5 * t * t])  # noqa: E731
+    p = lambda t: np.array([1.0 + 2.0 * t - 3.0 * t * t, 0.5 * t * t])
     fit = BezierFit(2, dt)
     fit.reset(p(-dt), p(0.0))
     for k in range(10):
-        x, xd, xdd = fit.push(p((k + 1) * dt))
+        _, xd, xdd = fit.push(p((k + 1) * dt))
         t = k * dt
         np.testing.assert_allclose(xd, [2.0 - 6.0 * t, t], atol=1e-10)
         np.testing.assert_allclose(xdd, [-6.0, 1.0], atol=1e-9)

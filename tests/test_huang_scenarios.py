@@ -52,7 +52,7 @@ def test_tracking_error_bounded_and_convergent(runs, name):
 @pytest.mark.parametrize("name", IMPROVED)
 def test_improved_stiffness_estimate_converges_and_follows_bracing(runs, name):
     """Band: mean |σ̂ − K_h|/K_h over the last 5 s < 15 %; braced plateau within 15 %."""
-    res, m = runs[name]
+    m = runs[name][1]
     assert m["stiffness_rel_err_last5"] < 0.15
     assert abs(m["stiffness_braced"] / m["stiffness_true_braced"] - 1.0) < 0.15
     # it follows the change both ways: up while braced, back down after

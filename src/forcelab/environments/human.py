@@ -192,7 +192,7 @@ class Subject:
         return tuple(SmoothStep(c, c + d, self.t_shift, 2.0) + Sine(0.0, a, w, p)
                      for c, d, a, p in zip(center, self.shift, self.amplitude, self.phase))
 
-    def arm(self, robot, center) -> "HumanArm":
+    def arm(self, robot, center) -> HumanArm:
         """This subject's :class:`HumanArm` on ``robot`` (intention around ``center``)."""
         return HumanArm(JointSpaceIntention(robot, self.intention_signals(center)),
                         self.stiffness_schedule(), self.damping)

@@ -1,5 +1,6 @@
 """Estimators: force soft sensors and observers, one module each."""
 
-from forcelab.estimators.disturbance_observer import DisturbanceObserver  # noqa: F401
-from forcelab.estimators.stiffness_observer import (SecondOrderHighPass,  # noqa: F401
-                                                    StiffnessObserver)
+from forcelab.estimators.disturbance_observer import DisturbanceObserver
+from forcelab.estimators.stiffness_observer import SecondOrderHighPass, StiffnessObserver
+
+__all__ = ["DisturbanceObserver", "SecondOrderHighPass", "StiffnessObserver"]

@@ -2,8 +2,10 @@
 
 from forcelab.references.signals import Constant, Cosine, Ramp, Signal, Sine, Sum, as_signal
 from forcelab.references.trajectory import TrajectoryReference, check_reachable
-from forcelab.references.admittance import ReferenceAdaptation  # noqa: E402
-from forcelab.references.bezier import BezierFit  # noqa: E402
 
 __all__ = ["Signal", "Constant", "Sine", "Cosine", "Sum", "Ramp", "as_signal",
-           "TrajectoryReference", "check_reachable", "ReferenceAdaptation", "BezierFit"]
+           "TrajectoryReference", "check_reachable"]
+from forcelab.references.admittance import ReferenceAdaptation  # noqa: E402, I001
+from forcelab.references.bezier import BezierFit  # noqa: E402
+
+__all__ += ["ReferenceAdaptation", "BezierFit"]

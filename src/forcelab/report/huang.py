@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from forcelab.report.tables import markdown_table, write_table  # noqa: E402
+from forcelab.report.tables import markdown_table, write_table
 
 SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
 ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob")

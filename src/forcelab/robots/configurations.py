@@ -93,7 +93,9 @@ def exoskeleton_2dof(lengths=(0.30, 0.32), masses=(3.0, 2.0), gravity=(0.0, -G, 
     giving a shoulder inertia of about 0.3–0.5 kg m², which the 25 Hz loop needs (SPEC).
     ``inertia`` (per link, about the centre of mass [kg m²]; default: thin rods) lets a
     scenario add the exoskeleton's own link and drive inertia while keeping the arm a rigid
-    planar 2R body (so the 5-parameter regressor of Paper D stays exact).
+    planar 2R body (so the 5-parameter regressor of Paper D stays exact). Measured: with the
+    paper's gains at 25 Hz the thin-rod default (elbow ``M22 ≈ 0.07`` kg m²) diverges; the
+    ``huang`` scenarios use ``inertia=(0.3, 0.2)`` (``docs/huang.md``).
     """
     return _planar(lengths, masses, gravity=gravity, limits=limits, inertia=inertia,
                    name="exoskeleton-2dof")
