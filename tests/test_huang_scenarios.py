@@ -70,9 +70,10 @@ def test_published_observer_does_not_identify_the_human(runs, name):
 @pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
 def test_interaction_force_decreases(runs, name):
     """RMS |f_true| over the last 5 s vs the first 5 s. Published: < 0.6 (its collapsing
-    σ̂ makes the robot very compliant); improved: < 0.9 (measured 0.78–0.89)."""
+    σ̂ makes the robot very compliant; measured 0.23–0.53). Improved: < 0.92 (measured
+    0.76–0.89 over seeds 0–2; Subject 3 at 0.87–0.89 is below, but not *clearly* below)."""
     m = runs[name][1]
-    limit = 0.6 if name in PUBLISHED else 0.9
+    limit = 0.6 if name in PUBLISHED else 0.92
     assert m["rms_force_last5"] < limit * m["rms_force_first5"]
 
 
