@@ -77,6 +77,21 @@ def test_interaction_force_decreases(runs, name):
     assert m["rms_force_last5"] < limit * m["rms_force_first5"]
 
 
+@pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
+def test_force_decrease_without_the_start_up_transient(runs, name):
+    """Honest measured behaviour: the first second holds a start-up transient (f̂ = 0 and
+    Ŵ = 0 at t = 0, so the arm sags onto the subject: peaks of 30–75 N). Against 1–5 s the
+    published variant still decreases (measured 0.50–0.85); the improved one does not
+    (0.95–1.23): its 0–5 s decrease is the start-up transient."""
+    m = runs[name][1]
+    assert m["peak_force_first1"] > 1.5 * m["rms_force_1to5"]
+    ratio = m["rms_force_last5"] / m["rms_force_1to5"]
+    if name in PUBLISHED:
+        assert ratio < 0.9
+    else:
+        assert ratio > 0.9
+
+
 def test_admittance_beats_plain_tracking(runs):
     adm = runs["huang/subject-1-improved"][1]
     plain = runs["huang/ablation-plain-tracking"][1]

@@ -53,6 +53,8 @@ def metrics(result, cfg) -> dict:
     margin = np.min(k_c - np.abs(result.q), axis=1)
     return {
         "rms_force_first5": _rms(f, first), "rms_force_last5": _rms(f, last),
+        "rms_force_1to5": _rms(f, (t >= 1.0) & (t < 5.0)),
+        "peak_force_first1": float(np.max(np.linalg.norm(f[t < 1.0], axis=1))),
         "rms_error_first5": _rms(e, first), "rms_error_last10": _rms(e, t > T - 10.0),
         "max_error_after5": float(np.max(np.linalg.norm(e[t >= 5.0], axis=1))),
         "max_error": float(np.max(np.linalg.norm(e, axis=1))),
@@ -108,6 +110,7 @@ def plot_subject(result, cfg, path, title) -> Path:
 
 
 HEADER = ["scenario", "RMS |f| 0-5 s [N]", "RMS |f| last 5 s [N]", "ratio",
+          "peak |f| 0-1 s [N]", "RMS |f| 1-5 s [N]", "ratio to 1-5 s",
           "RMS e 0-5 s [rad]", "RMS e last 10 s [rad]", "final e (RMS last 5 s) [rad]",
           "max e after 5 s [rad]", "σ̂/K_h braced", "σ̂/K_h last 5 s",
           "rel. stiffness err last 5 s", "violations", "min margin [rad]", "wall [s]"]
@@ -115,7 +118,8 @@ HEADER = ["scenario", "RMS |f| 0-5 s [N]", "RMS |f| last 5 s [N]", "ratio",
 
 def row(name, m) -> list:
     return [name, m["rms_force_first5"], m["rms_force_last5"],
-            m["rms_force_last5"] / m["rms_force_first5"], m["rms_error_first5"],
+            m["rms_force_last5"] / m["rms_force_first5"], m["peak_force_first1"],
+            m["rms_force_1to5"], m["rms_force_last5"] / m["rms_force_1to5"], m["rms_error_first5"],
             m["rms_error_last10"], m["final_error"], m["max_error_after5"],
             f"{m['stiffness_braced']:.0f}/{m['stiffness_true_braced']:.0f}",
             f"{m['stiffness_last5']:.0f}/{m['stiffness_true_last5']:.0f}",
