@@ -69,7 +69,7 @@ class FuzzyBasis:
         x = np.clip(x, self.centres[0], self.centres[-1])
         mu = self.memberships(x)
         mu = mu / mu.sum(axis=1, keepdims=True)
-        return reduce(np.kron, mu)
+        return reduce(lambda a, b: np.outer(a, b).ravel(), mu)  # = kron, without its overhead
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self.theta.T @ self.basis(x)

@@ -1,1 +1,9 @@
 """Estimators: force soft sensors and observers, one module each."""
+
+from forcelab.estimators.fuzzy_soft_sensor import FuzzyForceSoftSensor
+from forcelab.estimators.joint_torque_observer import JointTorqueObserver
+from forcelab.estimators.momentum_observer import MomentumObserver
+from forcelab.estimators.rbf_soft_sensor import RBFForceSoftSensor
+
+__all__ = ["RBFForceSoftSensor", "FuzzyForceSoftSensor", "JointTorqueObserver",
+           "MomentumObserver"]

@@ -37,16 +37,18 @@ def planar_2dof(lengths=(1.0, 1.0), masses=(1.0, 1.0), gravity=(0.0, -G, 0.0)) -
 
 
 def reconfigurable_3dof(base_height=0.5, lengths=(0.8, 0.8), masses=(2.0, 1.0, 1.0),
-                        gravity=(0.0, 0.0, -G)) -> RobotModel:
+                        gravity=(0.0, 0.0, -G), yaw_limit=np.pi) -> RobotModel:
     """Paper A, Fig. 2(b): a 3-DOF reconfigurable arm (base yaw, shoulder and elbow pitch).
 
     Chosen (not given): a 0.5 m vertical base column, 0.8 m upper arm and forearm, masses
     2/1/1 kg. The task frame ``T`` has its z axis normal to the horizontal constraint surface
     and pointing *into* it (downwards), so a positive ``f_z`` presses on the surface:
-    ``R_TW = diag(1, −1, −1)``.
+    ``R_TW = diag(1, −1, −1)``. ``yaw_limit`` [rad] bounds the base joint symmetrically
+    (a continuous base joint, as Paper A's circle ``x_d = sin t, y_d = cos t`` over 10 s
+    needs, takes a larger value).
     """
     modules = [
-        JointModule("z", -np.pi, np.pi), LinkModule((0, 0, base_height), masses[0]),
+        JointModule("z", -yaw_limit, yaw_limit), LinkModule((0, 0, base_height), masses[0]),
         JointModule("y", -np.pi, np.pi), LinkModule(lengths[0], masses[1]),
         JointModule("y", -np.pi, np.pi), LinkModule(lengths[1], masses[2]),
     ]

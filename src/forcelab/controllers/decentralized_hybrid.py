@@ -1,0 +1,271 @@
+"""Method 1 of Paper A: decentralized hybrid force/position control with an adaptive-RBF
+force soft sensor (`du-zhu-soft-sensor-force-position.txt`, §3.1, Eqs. (4)–(6))."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from forcelab.adaptive_laws import rbf_gradient_step
+from forcelab.approximators import RBFNetwork
+from forcelab.controllers.base import Controller
+from forcelab.estimators import MomentumObserver, RBFForceSoftSensor
+from forcelab.filters import Integrator
+from forcelab.robust_terms import switch
+from forcelab.validation import choice, positive
+
+
+@dataclass(frozen=True)
+class HybridGains:
+    """Gains of one Method-1 subsystem (all chosen: the paper gives none).
+
+    ``k_p, lam``: position P and I gains of ``ẋ_r`` [1/s, 1/s²]; ``k_f, gamma``: force P and
+    I gains [m/(N s), m/(N s²)]; ``m``: ``m_j`` of Eq. (5-a) [N s/m]; ``e_f, e_h``: the bounds
+    ``E_1f, E_1h`` of Eq. (5-b) [N]; ``k_tau``: ``k_jτ`` of Eq. (5-c) [-]; ``eta_h``,
+    ``eta_hc``, ``eta_hb``: ``η_j2, η_j5, η_j6`` of Eq. (6-b, e, f); ``eps``: boundary layer
+    of ``sign`` (0 = the paper's ``sign``) [m/s].
+    """
+
+    k_p: float = 20.0
+    lam: float = 100.0
+    k_f: float = 0.02
+    gamma: float = 0.5
+    m: float = 100.0
+    e_f: float = 0.2
+    e_h: float = 0.2
+    k_tau: float = 0.1
+    eta_h: float = 200.0
+    eta_hc: float = 0.5
+    eta_hb: float = 0.5
+    eps: float = 0.0
+
+    def validate(self) -> "HybridGains":
+        for name in ("k_p", "lam", "k_f", "gamma", "m"):
+            positive(getattr(self, name), f"Method-1 gain {name}")
+        for name in ("e_f", "e_h", "k_tau", "eta_hc", "eta_hb", "eps"):
+            positive(getattr(self, name), f"Method-1 gain {name}", allow_zero=True)
+        positive(self.eta_h, "Method-1 learning rate eta_h")
+        return self
+
+
+class HybridSubsystem:
+    """The local controller of task direction ``j``, Eq. (5), and its adaptive laws, Eq. (6).
+
+    It reads only its own direction's signals — ``x_j, ẋ_j``, the references ``x_dj, ẋ_dj,
+    F_dj`` — and the joint-torque sensor mapped to its direction, ``F_uj``. Hybrid split: in
+    a *motion* direction the force terms vanish (``F̂_cj = 0``, no ``e_f``) and
+    ``s = ė_p + k_p e_p + λ∫e_p``; in a *force* direction the position terms vanish and
+    ``s = ẋ + k_f e_f + γ∫e_f`` with ``e_f = F̂_cj − F_dj`` (``ẋ_jr = −k_f e_f − γ∫e_f``,
+    the desired position along the normal being a constant surface point). Then::
+
+        F_j = F̂_cj + ĥ_j(|e_p|, s) − m s − (E_1f + E_1h) sign(s) − k_τ |F_j⁻ − F_uj| sign(s)
+
+    where ``F_j⁻`` is the previous sample's command (it breaks the algebraic loop of Eq.
+    (5-c)). ``ĥ_j = Ŵ_hᵀ ξ_h(|e_p|, s)`` is an RBF network (2 inputs) adapted by Eq. (6-b, e,
+    f) with the sign ``−η s`` (see :mod:`forcelab.adaptive_laws`). In a force direction
+    ``F̂_cj`` comes from the soft sensor (Method 1) or from outside (the observer baseline).
+
+    Parameters
+    ----------
+    mode : {"force", "motion"}
+    gains : HybridGains
+    soft_sensor : RBFForceSoftSensor or None
+        Force directions only; ``None`` when the estimate is supplied to :meth:`step`.
+    h_network : RBFNetwork
+        2 inputs, 1 output.
+    """
+
+    def __init__(self, mode: str, gains: HybridGains, soft_sensor=None, h_network=None):
+        self.mode = choice(mode, ("force", "motion"), "subsystem mode")
+        self.g = gains.validate()
+        self.force = self.mode == "force"
+        if soft_sensor is not None and not self.force:
+            raise ValueError("a force soft sensor belongs to a force-controlled direction only")
+        self.sensor = soft_sensor
+        self.h = h_network if h_network is not None else RBFNetwork(2, 5, 1, widths=1.0)
+        if (self.h.n, self.h.p) != (2, 1):
+            raise ValueError(f"ĥ network must map 2 inputs (|e_p|, s) to 1 output, got "
+                             f"{self.h.n} -> {self.h.p}")
+        self._int = Integrator(1)
+        self._zh = np.zeros(2)
+        self.reset()
+
+    def reset(self) -> None:
+        self._int.reset()
+        self.h.reset()
+        if self.sensor is not None:
+            self.sensor.reset()
+        self.s = 0.0
+        self.F = 0.0
+        self.f_hat = 0.0
+
+    def step(self, dt: float, x: float, xdot: float, x_d: float, xdot_d: float, f_d: float,
+             f_u: float, f_ext: float | None = None, f_teacher: float | None = None) -> float:
+        """The task-space command ``F_j`` [N] of this direction."""
+        g = self.g
+        e_p = x - x_d
+        if self.force:
+            if self.sensor is not None:
+                self.f_hat = self.sensor.estimate(e_p, xdot, abs(self.s))
+            else:
+                self.f_hat = 0.0 if f_ext is None else float(f_ext)
+            e_f = self.f_hat - f_d
+            s = xdot + g.k_f * e_f + g.gamma * self._int.step(e_f, dt)[0]
+        else:
+            s = (xdot - xdot_d) + g.k_p * e_p + g.lam * self._int.step(e_p, dt)[0]
+        z = self._zh
+        z[0], z[1] = abs(e_p), s
+        xi = self.h.basis(z)
+        h_hat = float(self.h.weights[:, 0] @ xi)
+        sw = switch(s, g.eps)
+        F = (self.f_hat + h_hat - g.m * s - (g.e_f + g.e_h) * sw
+             - g.k_tau * abs(self.F - f_u) * sw)
+        rbf_gradient_step(self.h, z, s, dt, g.eta_h, g.eta_hc, g.eta_hb, xi)
+        if self.sensor is not None:
+            self.sensor.adapt(s, dt, f_teacher)
+        self.s, self.F = s, F
+        return F
+
+
+class DecentralizedHybrid(Controller):
+    """One :class:`HybridSubsystem` per task direction, composed: ``τ = Jᵀ F``.
+
+    The composition only maps signals: ``x = fk(q)``, ``ẋ = J q̇`` and
+    ``F_u = J^{-T} τ_joint`` (Eq. (5-c)'s "output mapping of the joint torque sensor") are
+    split per direction; subsystem ``j`` sees its own components only. Subclasses supply the
+    force estimate of the force directions (:meth:`_external_estimates`).
+    """
+
+    diag_names: tuple = ()
+
+    def __init__(self, robot, subsystems, force_axes):
+        super().__init__()
+        k = robot.task_dim
+        if robot.nq != k:
+            raise ValueError(f"Method 1 maps F_u = J^-T τ_joint and needs a square Jacobian; "
+                             f"{robot.name!r} has task_dim={k}, nq={robot.nq}")
+        if len(subsystems) != k:
+            raise ValueError(f"need one subsystem per task direction ({k}), got {len(subsystems)}")
+        self.robot = robot
+        self.subsystems = tuple(subsystems)
+        self.force_axes = tuple(int(a) for a in force_axes)
+        for j, sub in enumerate(self.subsystems):
+            if sub.force != (j in self.force_axes):
+                raise ValueError(f"subsystem {j} is in {sub.mode!r} mode but force_axes is "
+                                 f"{list(self.force_axes)}")
+        self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in ("s", "f_hat"))
+        self.F = np.zeros(k)
+        self._t_prev = None
+        self.observers = tuple(getattr(self, "observers", ()))
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        for obs in self.observers:
+            obs.reset()
+        for sub in self.subsystems:
+            sub.reset()
+        self.F = np.zeros(self.robot.task_dim)
+        self.f_est = np.zeros(self.robot.task_dim)
+        self._t_prev = None
+
+    def _external_estimates(self, t, meas, J, dt):
+        """Per-direction force estimates supplied from outside (``None``: own soft sensors)."""
+        return None
+
+    def _teacher(self, t, meas, J, dt):
+        """Per-direction supervised targets for the soft sensors (``None``: faithful Eq. (6))."""
+        return None
+
+    def step(self, t, meas, ref):
+        r = self.robot
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        J = r.jacobian(meas.q)
+        x, xdot = r.fk(meas.q), J @ meas.v
+        f_u = np.linalg.solve(J.T, meas.tau_joint)
+        f_ext = self._external_estimates(t, meas, J, dt)
+        f_t = self._teacher(t, meas, J, dt)
+        xd_ref = np.zeros_like(x) if ref.xd is None else ref.xd
+        f_ref = np.zeros_like(x) if ref.f is None else ref.f
+        for j, sub in enumerate(self.subsystems):
+            self.F[j] = sub.step(dt, x[j], xdot[j], ref.x[j], xd_ref[j], f_ref[j], f_u[j],
+                                 None if f_ext is None else f_ext[j],
+                                 None if f_t is None else f_t[j])
+            self.f_est[j] = sub.f_hat
+            self.diag[2 * j], self.diag[2 * j + 1] = sub.s, sub.f_hat
+        tau = J.T @ self.F
+        for obs in self.observers:  # they integrate the command actually applied
+            obs.record(tau)
+        return tau
+
+
+def make_subsystems(task_dim, force_axes, gains: HybridGains, sensor_factory=None,
+                    h_widths=1.0):
+    """Subsystems for every direction; ``sensor_factory()`` builds a force direction's sensor."""
+    subs = []
+    for j in range(task_dim):
+        force = j in force_axes
+        sensor = sensor_factory() if (force and sensor_factory is not None) else None
+        subs.append(HybridSubsystem("force" if force else "motion", gains, sensor,
+                                    RBFNetwork(2, 5, 1, widths=h_widths)))
+    return subs
+
+
+class DecentralizedHybridRBF(DecentralizedHybrid):
+    """Method 1 of Paper A (§3.1, Eqs. (4)–(6)): each force direction's ``F̂_cj`` is an
+    :class:`~forcelab.estimators.RBFForceSoftSensor` (Appendix I), adapted from ``s_j``.
+
+    Parameters
+    ----------
+    robot : RobotModel
+        Nominal model (only ``fk`` and ``J`` are used: Method 1 is model-free).
+    force_axes : sequence of int
+        Force-controlled task directions; the others are motion-controlled.
+    gains : HybridGains
+    sensor_kwargs : dict, optional
+        Keywords of :class:`~forcelab.estimators.RBFForceSoftSensor` (learning rates,
+        centres, widths).
+    """
+
+    def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
+                 sensor_kwargs=None):
+        kw = dict(sensor_kwargs or {})
+        super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains,
+                                                lambda: RBFForceSoftSensor(**kw)), force_axes)
+
+
+class DecentralizedHybridRBFImproved(DecentralizedHybridRBF):
+    """Method 1 with a soft sensor that learns the *force* (``du-zhu/method1-*-improved``).
+
+    Why: Eq. (6-a, c, d) adapt ``F̂_c`` from ``s`` alone. ``F̂_c`` and ``ĥ`` then share one
+    error signal and only their sum is determined, so ``F̂_c`` converges to whatever makes
+    ``s → 0`` and the force loop regulates ``F̂_c``, not the contact force (measured in
+    ``docs/du-zhu.md``: the faithful Method 1 loses contact). This variant keeps every term of
+    Eqs. (5)–(6) and adds to the soft sensor the supervised law
+    ``Ŵ̇ −= η_T (F̂_c − F_T) ξ`` (gradient of ``½(F̂_c − F_T)²``), where ``F_T`` is the
+    generalized-momentum residual of the joint-torque-controlled arm,
+    :class:`~forcelab.estimators.MomentumObserver` (nominal model, commanded torque, no
+    acceleration). The RBF network thus becomes a soft sensor of the contact force, taught by
+    a measurable signal, as the paper intends it to be.
+
+    Parameters
+    ----------
+    eta_teacher : float
+        ``η_T`` > 0.
+    teacher_bandwidth : float
+        ``L`` of the momentum residual [1/s].
+    """
+
+    def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
+                 sensor_kwargs=None, eta_teacher: float = 300.0,
+                 teacher_bandwidth: float = 50.0):
+        kw = dict(sensor_kwargs or {})
+        kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
+        self.teacher = MomentumObserver(robot, teacher_bandwidth)
+        self.observers = (self.teacher,)
+        super().__init__(robot, force_axes, gains, kw)
+
+    def _teacher(self, t, meas, J, dt):
+        return self.teacher.observe(meas.q, meas.v, dt)

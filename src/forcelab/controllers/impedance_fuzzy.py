@@ -1,0 +1,332 @@
+"""Method 2 of Paper A: decentralized impedance inner loop / force outer loop with fuzzy
+prediction and an adaptive-fuzzy force soft sensor (`du-zhu-soft-sensor-force-position.txt`,
+§3.2, Eqs. (9)–(13))."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from forcelab.adaptive_laws import fuzzy_gradient_step
+from forcelab.approximators import FuzzyBasis
+from forcelab.controllers.base import Controller
+from forcelab.estimators import FuzzyForceSoftSensor, MomentumObserver
+from forcelab.filters import FirstOrderLag
+from forcelab.robust_terms import switch
+from forcelab.validation import choice, positive
+
+
+@dataclass(frozen=True)
+class ImpedanceGains:
+    """Gains of one Method-2 subsystem (chosen; the paper gives none).
+
+    ``m_d, b_d, k_d``: target impedance of Eq. (10) [kg, N s/m, N/m], giving the filter
+    constants ``η = 1/m_d``, ``k = b_d/m_d``, ``λ = k_d/m_d``; ``m``: ``m_j`` [N s/m];
+    ``d_m, d_c, d_g, d_f, d_z, d_fc``: the bounds of Eq. (12-b); ``k_a``: ``k_ja`` of
+    Eq. (12-c); ``eta_m, eta_c, eta_g, eta_z, eta_f``: ``η_j1…η_j4, η_j6`` of Eq. (13);
+    ``eps``: boundary layer of ``sign`` (0 = the paper's ``sign``).
+    """
+
+    m_d: float = 1.0
+    b_d: float = 40.0
+    k_d: float = 400.0
+    m: float = 100.0
+    d_m: float = 0.02
+    d_c: float = 0.02
+    d_g: float = 0.1
+    d_f: float = 0.05
+    d_z: float = 0.05
+    d_fc: float = 0.1
+    k_a: float = 0.1
+    eta_m: float = 20.0
+    eta_c: float = 20.0
+    eta_g: float = 400.0
+    eta_z: float = 100.0
+    eta_f: float = 100.0
+    eps: float = 0.0
+
+    def validate(self) -> "ImpedanceGains":
+        for name in ("m_d", "b_d", "k_d", "m", "eta_m", "eta_c", "eta_g", "eta_z", "eta_f"):
+            positive(getattr(self, name), f"Method-2 gain {name}")
+        for name in ("d_m", "d_c", "d_g", "d_f", "d_z", "d_fc", "k_a", "eps"):
+            positive(getattr(self, name), f"Method-2 gain {name}", allow_zero=True)
+        return self
+
+
+@dataclass(frozen=True)
+class OuterLoopGains:
+    """§3.2.1's fuzzy-prediction outer loop and our ``F_p → x_r`` step (chosen).
+
+    ``alpha``: softness coefficient ``α`` ∈ [0, 1); ``horizon``: prediction step ``i``;
+    ``beta``: correction coefficient ``β_i``; ``rate``: ``ω`` [1/s] of the reference
+    correction ``ẋ_r = ρ ω (F_d − F_p)/k_d``; ``rho_min, rho_max``: range of the fuzzy scaling
+    factor ``ρ(|F_d − F̂_c|)``; ``force_scale``: the force error [N] mapped to the top
+    membership centre.
+    """
+
+    alpha: float = 0.9
+    horizon: int = 5
+    beta: float = 1.0
+    rate: float = 20.0
+    rho_min: float = 0.5
+    rho_max: float = 1.5
+    force_scale: float = 2.0
+
+    def validate(self) -> "OuterLoopGains":
+        if not 0.0 <= self.alpha < 1.0:
+            raise ValueError(f"softness coefficient alpha must be in [0, 1), got {self.alpha}")
+        if int(self.horizon) != self.horizon or self.horizon < 1:
+            raise ValueError(f"prediction horizon must be a positive integer, got {self.horizon}")
+        positive(self.rate, "outer-loop rate")
+        positive(self.rho_min, "rho_min")
+        positive(self.force_scale, "outer-loop force_scale")
+        if self.rho_max < self.rho_min:
+            raise ValueError(f"rho_max ({self.rho_max}) must be >= rho_min ({self.rho_min})")
+        return self
+
+
+class FuzzyPredictionOuterLoop:
+    """The force outer loop of §3.2.1: it produces the inner loop's reference ``x_r``.
+
+    Paper steps, at sample ``k`` with prediction step ``i``:
+
+    1. softened reference ``F_d(k+i) = αⁱ F̂_c + (1 − αⁱ) F_d``;
+    2. prediction model ``b_d ẋ + k_d (x − x_r) = F_d − F_c``:
+       ``F_c(k+i) = F_d(k+i) − b_d ẋ(k) − k_d [x(k) − x_r(k)]``;
+    3. corrected prediction ``F_p(k+i) = F_c(k+i) + β_i [F̂_c − F_c(k)]``, where ``F_c(k)``
+       is step 2 at ``i = 0`` (``F_d(k) = F̂_c``).
+
+    Our design of the step the paper leaves open (its "fuzzy adjusting scaling factor"):
+    the prediction model says a reference offset ``Δx_r`` changes the contact force by
+    ``k_d Δx_r``, so the reference moves towards the force the prediction misses,
+    ``ẋ_r = ρ ω (F_d − F_p) / k_d``, an integral force loop acting through ``x_r``. The
+    scaling factor ``ρ`` is a fixed (non-adaptive) fuzzy system on ``|F_d − F̂_c|``: the
+    Appendix II memberships over ``|e|/force_scale·2`` with consequents rising linearly from
+    ``rho_min`` (small error: gentle, no overshoot at contact) to ``rho_max``. With
+    ``β = 1``, ``F_d − F_p = αⁱ (F_d − F̂_c)``.
+    """
+
+    def __init__(self, gains: OuterLoopGains, k_d: float, b_d: float):
+        self.g = gains.validate()
+        self.k_d, self.b_d = k_d, b_d
+        self.a_i = gains.alpha ** gains.horizon
+        self.rho = FuzzyBasis(1)
+        self.rho.theta[:, 0] = np.linspace(gains.rho_min, gains.rho_max, self.rho.n_rules)
+        self.rho._theta0 = self.rho.theta.copy()
+        self._z = np.zeros(1)
+        self.x_r = 0.0
+        self.xd_r = 0.0
+        self.f_p = 0.0
+
+    def reset(self, x_r0: float) -> None:
+        self.x_r, self.xd_r, self.f_p = float(x_r0), 0.0, 0.0
+
+    def step(self, dt: float, x: float, xdot: float, f_hat: float, f_d: float) -> float:
+        g = self.g
+        f_soft = self.a_i * f_hat + (1.0 - self.a_i) * f_d
+        impedance = self.b_d * xdot + self.k_d * (x - self.x_r)
+        f_c_ki = f_soft - impedance
+        f_c_k = f_hat - impedance
+        self.f_p = f_c_ki + g.beta * (f_hat - f_c_k)
+        self._z[0] = 2.0 * abs(f_d - f_hat) / g.force_scale
+        rho = float(self.rho(self._z)[0])
+        self.xd_r = rho * g.rate * (f_d - self.f_p) / self.k_d
+        self.x_r += dt * self.xd_r
+        return self.x_r
+
+
+class ImpedanceSubsystem:
+    """The local impedance controller of task direction ``j``: Eqs. (9)–(13).
+
+    Errors ``e_p = x − x_ref`` (``x_ref = x_d`` in a motion direction, the outer loop's
+    ``x_r`` in a force direction) and ``e_f = F̂_c − F_d`` (0 in a motion direction: the
+    force terms vanish there). Filters ``μ̇ + kμ = η e_f``, ``ṗ + kp = λ e_p`` (ZOH-exact
+    :class:`~forcelab.filters.FirstOrderLag`), ``σ = ė_p + p + μ``, ``ẋ_eq = ẋ_ref − p − μ``,
+    ``ẍ_eq = ẍ_ref − ṗ − μ̇``. Control law Eq. (12-a)::
+
+        F = F̂_c + Ĉ ẋ_eq + Ĝ + F̂_f + Ẑ + M̂ ẍ_eq − m σ + u_c + u_a
+
+    with ``u_c`` Eq. (12-b) and ``u_a = −k_a |F⁻ − F_u| sign σ`` Eq. (12-c) (previous
+    command ``F⁻``). Fuzzy systems (Appendix II memberships, normalised): ``M̂(x)``, ``Ĝ(x)``
+    on 1 input; ``Ĉ(x, ẋ)``, ``F̂_f(x, ẋ)``, ``Ẑ(x, ẋ)`` on 2. Our readings: ``F̂_f``'s input
+    ``t`` and ``Ẑ``'s inputs ``(X, Ẋ, Ẍ)`` (other directions' signals and accelerations,
+    which would break decentralization and need ``ẍ``) are replaced by the local ``(x, ẋ)``.
+    Adaptive laws Eq. (13) with the sign that makes ``V̇ ≤ −m σ²``:
+    ``θ̂̇_m = −η₁ σ ξ_m ẍ_eq``, ``θ̂̇_c = −η₂ σ ξ_c ẋ_eq``, ``θ̂̇_{g,z,f} = −η σ ξ``, and the soft
+    sensor's Eq. (13-e).
+    """
+
+    def __init__(self, mode: str, gains: ImpedanceGains, soft_sensor=None):
+        self.mode = choice(mode, ("force", "motion"), "subsystem mode")
+        self.force = self.mode == "force"
+        if soft_sensor is not None and not self.force:
+            raise ValueError("a force soft sensor belongs to a force-controlled direction only")
+        self.g = g = gains.validate()
+        self.sensor = soft_sensor
+        self.eta, self.k, self.lam = 1.0 / g.m_d, g.b_d / g.m_d, g.k_d / g.m_d
+        self._mu = FirstOrderLag(self.k, 1)
+        self._p = FirstOrderLag(self.k, 1)
+        self.M, self.G = FuzzyBasis(1), FuzzyBasis(1)
+        self.C, self.Ff, self.Z = FuzzyBasis(2), FuzzyBasis(2), FuzzyBasis(2)
+        self._z1, self._z2 = np.zeros(1), np.zeros(2)
+        self.reset()
+
+    def reset(self) -> None:
+        for a in (self._mu, self._p, self.M, self.G, self.C, self.Ff, self.Z):
+            a.reset()
+        if self.sensor is not None:
+            self.sensor.reset()
+        self.sigma = self.F = self.f_hat = 0.0
+
+    def step(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_ext=None,
+             f_teacher=None) -> float:
+        g = self.g
+        e_p = x - x_ref
+        if self.force:
+            if self.sensor is not None:
+                self.f_hat = self.sensor.estimate(e_p, xdot, abs(self.sigma))
+            else:
+                self.f_hat = 0.0 if f_ext is None else float(f_ext)
+            e_f = self.f_hat - f_d
+        else:
+            e_f = 0.0
+        mu, p = self._mu.y[0], self._p.y[0]
+        mu_dot, p_dot = self.eta * e_f - self.k * mu, self.lam * e_p - self.k * p
+        sigma = (xdot - xd_ref) + p + mu
+        xd_eq, xdd_eq = xd_ref - p - mu, xdd_ref - p_dot - mu_dot
+        z1, z2 = self._z1, self._z2
+        z1[0], z2[0], z2[1] = x, x, xdot
+        xi1, xi2 = self.M.basis(z1), self.C.basis(z2)  # same memberships for M, G / C, F_f, Z
+        t1, t2 = lambda a: float(a.theta[:, 0] @ xi1), lambda a: float(a.theta[:, 0] @ xi2)
+        sw = switch(sigma, g.eps)
+        u_c = -(g.d_m * abs(xdd_eq) + g.d_c * abs(xd_eq) + g.d_g + g.d_f + g.d_z + g.d_fc) * sw
+        F = (self.f_hat + t2(self.C) * xd_eq + t1(self.G) + t2(self.Ff) + t2(self.Z)
+             + t1(self.M) * xdd_eq - g.m * sigma + u_c - g.k_a * abs(self.F - f_u) * sw)
+        fuzzy_gradient_step(self.M, xi1, sigma, dt, g.eta_m, xdd_eq)
+        fuzzy_gradient_step(self.C, xi2, sigma, dt, g.eta_c, xd_eq)
+        fuzzy_gradient_step(self.G, xi1, sigma, dt, g.eta_g)
+        fuzzy_gradient_step(self.Z, xi2, sigma, dt, g.eta_z)
+        fuzzy_gradient_step(self.Ff, xi2, sigma, dt, g.eta_f)
+        if self.sensor is not None:
+            self.sensor.adapt(sigma, dt, f_teacher)
+        self._mu.step(np.array([self.eta * e_f / self.k]), dt)
+        self._p.step(np.array([self.lam * e_p / self.k]), dt)
+        self.sigma, self.F = sigma, F
+        return F
+
+
+class ImpedanceFuzzyForce(Controller):
+    """Method 2 of Paper A (§3.2): one :class:`ImpedanceSubsystem` per task direction and, for
+    each force direction, a :class:`FuzzyPredictionOuterLoop` that sets its ``x_r``;
+    ``τ = Jᵀ F``.
+
+    Each subsystem reads only its own direction's ``x_j, ẋ_j``, references and
+    ``F_uj = (J^{-T} τ_joint)_j``. The force direction's soft sensor is a
+    :class:`~forcelab.estimators.FuzzyForceSoftSensor` (Eq. (13-e)).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        Nominal model (``fk``, ``J`` only: the method is model-free).
+    force_axes : sequence of int
+    gains : ImpedanceGains
+    outer : OuterLoopGains
+    sensor_kwargs : dict, optional
+        Keywords of :class:`~forcelab.estimators.FuzzyForceSoftSensor`.
+    """
+
+    diag_names: tuple = ()
+
+    def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
+                 outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None):
+        super().__init__()
+        k = robot.task_dim
+        if robot.nq != k:
+            raise ValueError(f"Method 2 maps F_u = J^-T τ_joint and needs a square Jacobian; "
+                             f"{robot.name!r} has task_dim={k}, nq={robot.nq}")
+        self.robot = robot
+        self.force_axes = tuple(int(a) for a in force_axes)
+        if any(not 0 <= a < k for a in self.force_axes):
+            raise ValueError(f"force_axes {list(self.force_axes)} outside the task space (dim {k})")
+        kw = dict(sensor_kwargs or {})
+        self.subsystems = tuple(
+            ImpedanceSubsystem("force" if j in self.force_axes else "motion", gains,
+                               FuzzyForceSoftSensor(**kw) if j in self.force_axes else None)
+            for j in range(k))
+        self.outer = {j: FuzzyPredictionOuterLoop(outer, gains.k_d, gains.b_d)
+                      for j in self.force_axes}
+        self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in ("sigma", "f_hat", "x_r"))
+        self.F = np.zeros(k)
+        self.observers = tuple(getattr(self, "observers", ()))
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        for obs in self.observers:
+            obs.reset()
+        for sub in self.subsystems:
+            sub.reset()
+        self.F = np.zeros(self.robot.task_dim)
+        self.f_est = np.zeros(self.robot.task_dim)
+        self._t_prev = None
+
+    def _teacher(self, t, meas, J, dt):
+        """Per-direction supervised targets for the soft sensors (``None``: faithful)."""
+        return None
+
+    def step(self, t, meas, ref):
+        r = self.robot
+        first = self._t_prev is None
+        dt = 0.0 if first else t - self._t_prev
+        self._t_prev = t
+        J = r.jacobian(meas.q)
+        x, xdot = r.fk(meas.q), J @ meas.v
+        f_u = np.linalg.solve(J.T, meas.tau_joint)
+        f_t = self._teacher(t, meas, J, dt)
+        zeros = np.zeros_like(x)
+        xd_ref = zeros if ref.xd is None else ref.xd
+        xdd_ref = zeros if ref.xdd is None else ref.xdd
+        f_ref = zeros if ref.f is None else ref.f
+        for j, sub in enumerate(self.subsystems):
+            x_ref, v_ref, a_ref = ref.x[j], xd_ref[j], xdd_ref[j]
+            if sub.force:
+                loop = self.outer[j]
+                if first:
+                    loop.reset(x[j])  # start the reference where the arm is
+                x_ref, v_ref, a_ref = loop.x_r, loop.xd_r, 0.0
+            self.F[j] = sub.step(dt, x[j], xdot[j], x_ref, v_ref, a_ref, f_ref[j], f_u[j],
+                                 None, None if f_t is None else f_t[j])
+            if sub.force:
+                self.outer[j].step(dt, x[j], xdot[j], sub.f_hat, f_ref[j])
+            self.f_est[j] = sub.f_hat
+            self.diag[3 * j:3 * j + 3] = sub.sigma, sub.f_hat, x_ref
+        tau = J.T @ self.F
+        for obs in self.observers:  # they integrate the command actually applied
+            obs.record(tau)
+        return tau
+
+
+class ImpedanceFuzzyForceImproved(ImpedanceFuzzyForce):
+    """Method 2 with a fuzzy soft sensor that learns the *force* (``du-zhu/method2-*-improved``).
+
+    Why: Eq. (13-e) adapts ``F̂_c`` from ``σ`` alone, so ``F̂_c`` is one more feed-forward
+    term and the outer loop of §3.2.1 integrates ``x_r`` until ``F̂_c = F_d`` whatever the
+    real force (measured in ``docs/du-zhu.md``: the faithful Method 2 drives ``x_r`` into the
+    wall). This variant keeps Eqs. (9)–(13) and adds to the soft sensor the supervised law
+    ``θ̂̇ −= η_T (F̂_c − F_T) ξ``, ``F_T`` the generalized-momentum residual
+    (:class:`~forcelab.estimators.MomentumObserver`), as
+    :class:`~forcelab.controllers.decentralized_hybrid.DecentralizedHybridRBFImproved` does.
+    """
+
+    def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
+                 outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None,
+                 eta_teacher: float = 300.0, teacher_bandwidth: float = 50.0):
+        kw = dict(sensor_kwargs or {})
+        kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
+        self.teacher = MomentumObserver(robot, teacher_bandwidth)
+        self.observers = (self.teacher,)
+        super().__init__(robot, force_axes, gains, outer, kw)
+
+    def _teacher(self, t, meas, J, dt):
+        return self.teacher.observe(meas.q, meas.v, dt)

@@ -1,0 +1,34 @@
+"""The observer baseline of Paper A: Method 1's control structure driven by the joint-torque
+observer of reference [15] (`du-zhu-soft-sensor-force-position.txt`, Appendix III)."""
+
+from __future__ import annotations
+
+from forcelab.controllers.decentralized_hybrid import (DecentralizedHybrid, HybridGains,
+                                                       make_subsystems)
+from forcelab.estimators import JointTorqueObserver
+
+
+class DecentralizedHybridObserver(DecentralizedHybrid):
+    """Baseline "Reference [15]" of Table 1: Method 1's subsystems (Eq. (5), ``ĥ`` adapted
+    by Eq. (6-b, e, f)) with ``F̂_cj`` from :class:`~forcelab.estimators.JointTorqueObserver`
+    (``F̂ = J^{-T} τ̂_c``), which integrates the command applied over the last interval.
+
+    The controller of [15] is not given in the paper; driving Method 1's structure with the
+    observer's estimate makes the comparison isolate the force estimate (SPEC, Paper A).
+
+    Parameters
+    ----------
+    robot, force_axes, gains : as :class:`DecentralizedHybridRBF`.
+    bandwidth : float
+        Observer gain ``l_i`` [1/s].
+    """
+
+    def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
+                 bandwidth: float = 20.0):
+        self.observer = JointTorqueObserver(robot, bandwidth)
+        self.observers = (self.observer,)
+        super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains),
+                         force_axes)
+
+    def _external_estimates(self, t, meas, J, dt):
+        return self.observer.observe(meas.q, meas.v, dt)

@@ -1,0 +1,174 @@
+"""Paper A's reproduction: Figs. 3, 4, 6, 7, Tables 1 and 2, estimation errors, transition.
+
+Every error is computed from the plant's true signals (``metrics.task_errors``); the force
+estimates are graded against the true ``f_contact``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from forcelab.metrics import iae, max_abs, rms, task_errors  # noqa: E402
+from forcelab.report.figures import plot_run  # noqa: E402
+from forcelab.report.tables import markdown_table, write_table  # noqa: E402
+
+# Table 1 of the paper (2-DOF); the metric is not stated. Table 2 (3-DOF) is empty there.
+PAPER_TABLE1 = {"position": {"method1": 0.8932, "method2": 0.6271, "observer": 1.5214},
+                "force": {"method1": 1.5543, "method2": 0.3946, "observer": 5.5298}}
+COLUMNS = ("method1", "method2", "observer", "method1-improved", "method2-improved")
+LABELS = {"method1": "Method 1", "method2": "Method 2", "observer": "Reference [15]",
+          "method1-improved": "Method 1 improved", "method2-improved": "Method 2 improved"}
+FIGS = {"fig3": ("2dof", "method1"), "fig4": ("3dof", "method1"),
+        "fig6": ("2dof", "method2"), "fig7": ("3dof", "method2")}
+
+
+def errors(result, t_to: float = 10.0) -> dict:
+    """IAE over ``[0, t_to]`` and RMS of the true position/force errors and of ``f̂ − f``."""
+    t = result.t
+    e_x, e_f = task_errors(result)
+    fa = result.meta["force_axes"]
+    e_est = result.f_est[:, fa] - result.f_contact[:, fa]
+    late = t >= 1.0
+    return {"iae_position": iae(t, e_x, 0.0, t_to), "rms_position": rms(e_x),
+            "iae_force": iae(t, e_f, 0.0, t_to), "rms_force": rms(e_f),
+            "rms_position_after_1s": rms(e_x[late]), "rms_force_after_1s": rms(e_f[late]),
+            "max_position_after_1s": max_abs(e_x[late]), "max_force_after_1s": max_abs(e_f[late]),
+            "rms_estimate": rms(e_est), "rms_estimate_after_1s": rms(e_est[late]),
+            "max_estimate_after_1s": max_abs(e_est[late])}
+
+
+def run_all(progress=None, overrides=None) -> dict:
+    """``{(arm, method): SimResult}`` for both arms and every method."""
+    from forcelab.scenarios.du_zhu import scenario_name
+    from forcelab.scenarios.registry import run
+
+    return {(arm, m): run(scenario_name(m, arm), overrides, progress=progress)
+            for arm in ("2dof", "3dof") for m in COLUMNS}
+
+
+def table_rows(results, arm: str) -> list:
+    rows = []
+    errs = {m: errors(results[(arm, m)]) for m in COLUMNS}
+    for quantity, unit in (("position", "m"), ("force", "N")):
+        for metric, label in (("iae", f"IAE 0-10 s [{unit} s]"), ("rms", f"RMS [{unit}]")):
+            row = [quantity, label] + [errs[m][f"{metric}_{quantity}"] for m in COLUMNS]
+            paper = PAPER_TABLE1[quantity] if arm == "2dof" else {}
+            row += [paper.get(m, "n/a") for m in ("method1", "method2", "observer")]
+            rows.append(row)
+    return rows
+
+
+def _ordering(results, arm) -> list:
+    out = []
+    for quantity in ("position", "force"):
+        for pair in (("method2", "method1", "observer"),
+                     ("method2-improved", "method1-improved", "observer")):
+            v = [errors(results[(arm, m)])[f"iae_{quantity}"] for m in pair]
+            holds = v[0] < v[1] < v[2]
+            out.append([arm, quantity, " < ".join(LABELS[m] for m in pair),
+                        "holds" if holds else "does not hold"] + v)
+    return out
+
+
+def figure(results, arm, method, path, title) -> Path:
+    """Force and position tracking: soft sensor (faithful, improved) vs observer."""
+    runs = [(method, "-"), (method + "-improved", "-"), ("observer", "-")]
+    r0 = results[(arm, method)]
+    motion, force = r0.meta["motion_axes"], r0.meta["force_axes"]
+    names = "xyz"
+    fig, ax = plt.subplots(len(motion) + 2, 1, figsize=(8, 3 + 2.2 * (len(motion) + 2)),
+                           sharex=True)
+    t = r0.t
+    for i, j in enumerate(motion):
+        ax[i].plot(t, r0.x_des[:, j], "k--", lw=1, label="desired")
+        for m, _ in runs:
+            ax[i].plot(t, results[(arm, m)].x[:, j], lw=1, label=LABELS[m])
+        ax[i].set_ylabel(f"{names[j]} [m]")
+    fj = force[0]
+    a = ax[len(motion)]
+    a.plot(t, r0.f_des[:, fj], "k--", lw=1, label="desired")
+    for m, _ in runs:
+        a.plot(t, results[(arm, m)].f_contact[:, fj], lw=1, label=f"{LABELS[m]} (true)")
+    a.set_ylabel(f"f_{names[fj]} true [N]")
+    a.set_ylim(-0.5, 5.0)
+    b = ax[len(motion) + 1]
+    for m, _ in runs:
+        r = results[(arm, m)]
+        b.plot(t, r.f_est[:, fj] - r.f_contact[:, fj], lw=1, label=LABELS[m])
+    b.set_ylabel("f_est − f_true [N]")
+    b.set_ylim(-5.0, 5.0)
+    b.set_xlabel("time [s]")
+    for x in ax:
+        x.grid(alpha=0.3)
+        x.legend(fontsize=7, loc="upper right")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def transition_rows(progress=None) -> list:
+    """Free space → wall: first-contact time, peak force, overshoot over ``f_d``."""
+    from forcelab.scenarios.registry import run
+
+    rows = []
+    for m in ("method1", "method2", "observer", "method1-improved", "method2-improved"):
+        r = run("du-zhu/transition-2dof", {"transition.method": m}, progress=progress)
+        f, fd, t = r.f_contact[:, 0], r.f_des[:, 0], r.t
+        hit = np.nonzero(f > 0)[0]
+        if hit.size == 0:
+            rows.append([LABELS[m], "no contact", float("nan"), float("nan"), float("nan")])
+            continue
+        k0 = hit[0]
+        win = slice(k0, min(k0 + 500, f.size))  # 0.5 s after first contact
+        rows.append([LABELS[m], float(t[k0]), float(f[win].max()),
+                     float((f[win] - fd[win]).max()), float(rms(f[k0:] - fd[k0:]))])
+    return rows
+
+
+def reproduce(out_dir, progress=None) -> str:
+    out = Path(out_dir)
+    results = run_all(progress)
+    for (arm, m), r in results.items():
+        d = out / f"{m}-{arm}"
+        r.save(d)
+        plot_run(r, d / "run.png")
+    for fig, (arm, m) in FIGS.items():
+        figure(results, arm, m, out / f"{fig}.png",
+               f"{fig}: {LABELS[m]} vs the observer, {arm} (true force solid)")
+    header = ["error", "metric"] + [LABELS[m] for m in COLUMNS] + [
+        "paper Method 1", "paper Method 2", "paper Reference [15]"]
+    md = []
+    for arm, stem in (("2dof", "table1"), ("3dof", "table2")):
+        rows = table_rows(results, arm)
+        write_table(out / stem, header, rows)
+        md.append(f"### {stem} ({arm})\n\n" + markdown_table(header, rows))
+    est_header = ["arm", "estimator", "RMS f_est−f [N]", "RMS after 1 s [N]",
+                  "max after 1 s [N]", "RMS force error after 1 s [N]",
+                  "max force error after 1 s [N]", "max position error after 1 s [m]"]
+    est_rows = []
+    for arm in ("2dof", "3dof"):
+        for m in COLUMNS:
+            e = errors(results[(arm, m)])
+            est_rows.append([arm, LABELS[m], e["rms_estimate"], e["rms_estimate_after_1s"],
+                             e["max_estimate_after_1s"], e["rms_force_after_1s"],
+                             e["max_force_after_1s"], e["max_position_after_1s"]])
+    write_table(out / "estimation_error", est_header, est_rows)
+    md.append("### force-estimation error (true signals)\n\n" + markdown_table(est_header, est_rows))
+    ord_header = ["arm", "error", "claimed ordering (IAE)", "measured", "IAE a", "IAE b", "IAE c"]
+    ord_rows = _ordering(results, "2dof") + _ordering(results, "3dof")
+    write_table(out / "ordering", ord_header, ord_rows)
+    md.append("### Table 1 ordering on true signals\n\n" + markdown_table(ord_header, ord_rows))
+    tr_header = ["method", "first contact [s]", "peak force 0.5 s [N]",
+                 "max overshoot over f_d [N]", "RMS force error after contact [N]"]
+    tr_rows = transition_rows(progress)
+    write_table(out / "transition", tr_header, tr_rows)
+    md.append("### free space → contact (transition-2dof)\n\n" + markdown_table(tr_header, tr_rows))
+    return "\n".join(md)
