@@ -1,0 +1,138 @@
+"""Shared approximators: analytic RBF derivatives vs finite differences, fuzzy normalisation,
+the gradient adaptive laws, and input validation."""
+
+import numpy as np
+import pytest
+
+from forcelab.adaptive_laws import fuzzy_gradient_step, rbf_gradient_step
+from forcelab.approximators import (APPENDIX_II_CENTRES, APPENDIX_II_SPREAD, FuzzyBasis,
+                                    RBFNetwork)
+
+
+@pytest.fixture
+def net(rng):
+    return RBFNetwork(3, 5, 2, centres=rng.uniform(-1, 1, (5, 3)),
+                      widths=rng.uniform(0.5, 1.5, 5), weights=rng.normal(size=(5, 2)))
+
+
+def test_rbf_dxi_dc_matches_finite_differences(net, rng):
+    z = rng.uniform(-1, 1, 3)
+    analytic = net.dbasis_dcentres(z)
+    h = 1e-6
+    for j in range(net.m):
+        for i in range(net.n):
+            c = net.centres.copy()
+            c[j, i] += h
+            up = np.exp(-np.sum((z - c[j]) ** 2) / net.widths[j] ** 2)
+            c[j, i] -= 2 * h
+            dn = np.exp(-np.sum((z - c[j]) ** 2) / net.widths[j] ** 2)
+            assert analytic[j, i] == pytest.approx((up - dn) / (2 * h), abs=1e-8)
+
+
+def test_rbf_dxi_db_matches_finite_differences(net, rng):
+    z = rng.uniform(-1, 1, 3)
+    analytic = net.dbasis_dwidths(z)
+    h = 1e-6
+    for j in range(net.m):
+        b0 = net.widths.copy()
+        net.widths = b0.copy()
+        net.widths[j] += h
+        up = net.basis(z)[j]
+        net.widths[j] -= 2 * h
+        dn = net.basis(z)[j]
+        net.widths = b0
+        assert analytic[j] == pytest.approx((up - dn) / (2 * h), abs=1e-8)
+
+
+def test_rbf_basis_is_gaussian(net):
+    z = np.array([0.1, -0.2, 0.3])
+    expect = np.exp(-np.sum((z - net.centres) ** 2, axis=1) / net.widths**2)
+    np.testing.assert_allclose(net.basis(z), expect)
+    np.testing.assert_allclose(net(z), net.weights.T @ expect)
+
+
+def test_rbf_gradient_step_descends_a_supervised_error(rng):
+    """With e = ŷ − target, the Eq. (6)-form law is gradient descent on ½e² for W, c and b."""
+    net = RBFNetwork(2, 5, 1, centres=rng.uniform(-1, 1, (5, 2)), widths=1.0,
+                     weights=rng.normal(size=(5, 1)))
+    z, target = np.array([0.3, -0.4]), 2.0
+    e0 = abs(net(z)[0] - target)
+    for _ in range(50):
+        rbf_gradient_step(net, z, net(z) - target, 1e-2, eta_w=1.0, eta_c=1.0, eta_b=1.0)
+    assert abs(net(z)[0] - target) < 0.5 * e0
+
+
+def test_rbf_centre_and_width_laws_follow_output_gradient(rng):
+    """One step of the c/b laws equals −η e ∂ŷ/∂c, −η e ∂ŷ/∂b (finite differences of ŷ)."""
+    net = RBFNetwork(2, 4, 1, centres=rng.uniform(-1, 1, (4, 2)), widths=0.8,
+                     weights=rng.normal(size=(4, 1)))
+    z, e, dt, h = np.array([0.2, 0.1]), 0.7, 1e-3, 1e-6
+    c0, b0 = net.centres.copy(), net.widths.copy()
+    grad_c = np.zeros_like(c0)
+    for j in range(4):
+        for i in range(2):
+            net.centres = c0.copy()
+            net.centres[j, i] += h
+            up = net(z)[0]
+            net.centres[j, i] -= 2 * h
+            grad_c[j, i] = (up - net(z)[0]) / (2 * h)
+    net.centres = c0.copy()
+    rbf_gradient_step(net, z, e, dt, eta_w=0.0 + 1e-300, eta_c=2.0, eta_b=0.0)
+    np.testing.assert_allclose(net.centres - c0, -dt * 2.0 * e * grad_c, atol=1e-10)
+    np.testing.assert_allclose(net.widths, b0)
+
+
+def test_fuzzy_basis_is_normalised_and_positive(rng):
+    fb = FuzzyBasis(3)
+    assert fb.n_rules == 7**3
+    for _ in range(20):
+        xi = fb.basis(rng.uniform(-3, 3, 3))
+        assert xi.sum() == pytest.approx(1.0, abs=1e-12)
+        assert np.all(xi > 0)
+
+
+def test_fuzzy_basis_matches_centre_average_formula():
+    fb = FuzzyBasis(2)
+    x = np.array([0.4, -1.1])
+    c = np.array(APPENDIX_II_CENTRES)
+    mu = [np.exp(-((xi - c) ** 2) / APPENDIX_II_SPREAD) for xi in x]
+    w = np.array([a * b for a in mu[0] for b in mu[1]])
+    np.testing.assert_allclose(fb.basis(x), w / w.sum(), rtol=1e-12)
+
+
+def test_appendix_ii_defaults():
+    np.testing.assert_allclose(APPENDIX_II_CENTRES, [-2, -4 / 3, -2 / 3, 0, 2 / 3, 4 / 3, 2])
+    assert APPENDIX_II_SPREAD == 0.2831
+
+
+def test_fuzzy_reproduces_a_constant_exactly():
+    """Normalisation: θ = const·1 gives ŷ = const everywhere (partition of unity)."""
+    fb = FuzzyBasis(2, theta0=np.full(49, 3.5))
+    for x in ([0.0, 0.0], [1.9, -0.7], [5.0, -5.0]):
+        assert fb(np.array(x))[0] == pytest.approx(3.5)
+
+
+def test_fuzzy_gradient_step_sign():
+    fb = FuzzyBasis(1)
+    x = np.array([0.5])
+    xi = fb.basis(x)
+    fuzzy_gradient_step(fb, xi, 2.0, 0.1, eta=1.0, regressor=3.0)
+    np.testing.assert_allclose(fb.theta[:, 0], -0.1 * 2.0 * 3.0 * xi)
+
+
+@pytest.mark.parametrize("kwargs", [dict(n_inputs=0, n_hidden=5), dict(n_inputs=3, n_hidden=0),
+                                    dict(n_inputs=3, n_hidden=5, centres=np.zeros((5, 2))),
+                                    dict(n_inputs=3, n_hidden=5, widths=0.0),
+                                    dict(n_inputs=3, n_hidden=5, weights=np.zeros((4, 1)))])
+def test_rbf_rejects_bad_dimensions(kwargs):
+    with pytest.raises(ValueError):
+        RBFNetwork(**kwargs)
+
+
+def test_wrong_input_dimension_is_rejected():
+    with pytest.raises(ValueError, match="shape"):
+        FuzzyBasis(3).memberships(np.zeros(2))
+    with pytest.raises(ValueError):
+        FuzzyBasis(0)
+    with pytest.raises(ValueError):
+        FuzzyBasis(2, spread=-1.0)

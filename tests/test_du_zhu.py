@@ -1,0 +1,254 @@
+"""Paper A (Du & Zhu): estimators, Method 1/2 controllers, observer baseline, scenarios and the
+paper's claims, graded on the plant's true signals."""
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab import robots
+from forcelab.approximators import RBFNetwork
+from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF, HybridGains,
+                                                       HybridSubsystem)
+from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce, ImpedanceGains,
+                                                  OuterLoopGains)
+from forcelab.estimators import (FuzzyForceSoftSensor, JointTorqueObserver, MomentumObserver,
+                                 RBFForceSoftSensor)
+from forcelab.report.du_zhu import COLUMNS, errors, transition_rows
+from forcelab.scenarios import registry
+from forcelab.scenarios.du_zhu import scenario_name
+from forcelab.signals import Measurement, Reference
+
+ARMS = ("2dof", "3dof")
+
+
+# ------------------------------------------------------------------ bad inputs
+@pytest.mark.parametrize("kw", [dict(eta_w=0.0), dict(eta_w=-1.0), dict(eta_c=-0.1),
+                                dict(eta_b=-1.0), dict(eta_teacher=-1.0),
+                                dict(centres=np.zeros((5, 2))), dict(widths=0.0)])
+def test_rbf_soft_sensor_rejects_bad_input(kw):
+    with pytest.raises(ValueError):
+        RBFForceSoftSensor(**kw)
+
+
+@pytest.mark.parametrize("kw", [dict(eta=0.0), dict(eta=-2.0), dict(eta_teacher=-1.0)])
+def test_fuzzy_soft_sensor_rejects_bad_rates(kw):
+    with pytest.raises(ValueError, match="rate"):
+        FuzzyForceSoftSensor(**kw)
+
+
+def test_wrong_dimension_h_network_is_rejected():
+    with pytest.raises(ValueError, match="2 inputs"):
+        HybridSubsystem("motion", HybridGains(), h_network=RBFNetwork(3, 5))
+    with pytest.raises(ValueError, match="force"):
+        HybridSubsystem("motion", HybridGains(), soft_sensor=RBFForceSoftSensor())
+
+
+@pytest.mark.parametrize("gains", [HybridGains(m=0.0), HybridGains(eta_h=-1.0),
+                                   HybridGains(k_f=-0.1)])
+def test_method1_rejects_bad_gains(gains):
+    with pytest.raises(ValueError):
+        DecentralizedHybridRBF(robots.get("planar-2dof"), [0], gains)
+
+
+@pytest.mark.parametrize("kw", [dict(gains=ImpedanceGains(eta_g=0.0)),
+                                dict(gains=ImpedanceGains(m_d=-1.0)),
+                                dict(outer=OuterLoopGains(alpha=1.0)),
+                                dict(outer=OuterLoopGains(rate=0.0))])
+def test_method2_rejects_bad_gains(kw):
+    with pytest.raises(ValueError):
+        ImpedanceFuzzyForce(robots.get("planar-2dof"), [0], **kw)
+
+
+def test_observers_need_a_square_jacobian():
+    r = robots.get("config-b")  # 2 joints, 3 task rows
+    with pytest.raises(ValueError, match="square"):
+        JointTorqueObserver(r)
+    with pytest.raises(ValueError, match="square"):
+        MomentumObserver(r)
+    with pytest.raises(ValueError, match="bandwidth"):
+        JointTorqueObserver(robots.get("planar-2dof"), bandwidth=0.0)
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("du-zhu/method1-2dof", {"environment.offset": 2.5}),
+    ("du-zhu/method2-3dof", {"robot.lengths": (0.5, 0.5)}),
+    ("du-zhu/observer-3dof", {"task.radius": 2.0})])
+def test_unreachable_reference_is_rejected(name, overrides):
+    with pytest.raises(ValueError, match="workspace"):
+        registry.build(name, overrides)
+
+
+def test_every_scenario_accepts_the_common_overrides():
+    keys = {"sim.duration", "sim.dt_control", "environment.stiffness",
+            "sensors.force_noise_std", "plant.payload_mass"}
+    names = [n for n in registry.names() if n.startswith("du-zhu/")]
+    assert len(names) == 11
+    for n in names:
+        assert keys <= {p.key for p in registry.describe(n)}, n
+
+
+# ------------------------------------------------------------------ observers
+@pytest.mark.parametrize("cls", [JointTorqueObserver, MomentumObserver])
+def test_observer_recovers_a_static_contact_force(cls):
+    """At rest with τ = G + Jᵀf the contact torque is Jᵀf: both observers converge to f."""
+    r = robots.get("planar-2dof")
+    q = r.inverse_kinematics(np.array([1.2, 0.1]), np.array([-0.5, 1.5]))
+    f = np.array([1.5, -0.4])
+    tau = r.gravity(q) + r.jacobian(q).T @ f
+    obs = cls(r, 50.0)
+    obs.reset(q, np.zeros(2))
+    for _ in range(400):
+        est = obs.update(q, np.zeros(2), tau, 1e-3)
+    np.testing.assert_allclose(est, f, atol=1e-6)
+
+
+def test_momentum_observer_sees_no_force_in_free_motion():
+    """Free-space motion under an arbitrary torque: the full-model residual stays ≈ 0."""
+    from forcelab.plants import ModelPlant
+
+    r = robots.get("planar-2dof")
+    plant = ModelPlant(r)
+    q0 = np.array([-0.5, 1.5])
+    plant.reset(q0)
+    obs = MomentumObserver(r, 100.0)
+    obs.reset(q0, np.zeros(2))
+    worst = 0.0
+    for k in range(1000):
+        tau = r.gravity(plant.q) + np.array([2.0 * np.sin(3e-3 * k), np.cos(5e-3 * k)])
+        plant.step(tau, 1e-3, 2)
+        worst = max(worst, np.abs(obs.update(plant.q, plant.v, tau, 1e-3)).max())
+    assert worst < 0.05
+
+
+# ------------------------------------------------------------ decentralization
+def _meas(q, v, tau):
+    return Measurement(0.0, q, v, tau, np.zeros(2), np.zeros(0))
+
+
+@pytest.mark.parametrize("make", [lambda r: DecentralizedHybridRBF(r, [0]),
+                                  lambda r: ImpedanceFuzzyForce(r, [0])])
+def test_changing_another_directions_signals_leaves_a_subsystem_command_unchanged(make):
+    """Two controllers see the same arm state; only the Y reference differs. The X (force)
+    subsystem's command must be identical, tick after tick; the Y command must differ."""
+    r = robots.get("planar-2dof")
+    a, b = make(r), make(r)
+    assert len(a.subsystems) == 2 and a.subsystems[0] is not a.subsystems[1]
+    q, v = np.array([-0.6, 1.6]), np.array([0.1, -0.2])
+    for k in range(50):
+        t = 1e-3 * k
+        m = _meas(q + 0.01 * np.sin(t), v, np.array([1.0, 0.5]))
+        ra = Reference(np.array([1.2, 0.1]), np.zeros(2), np.zeros(2), np.array([1.0, 0.0]))
+        rb = Reference(np.array([1.2, -0.3]), np.array([0.0, 0.4]), np.array([0.0, 2.0]),
+                       np.array([1.0, 0.0]))
+        a.step(t, m, ra)
+        b.step(t, m, rb)
+        assert a.F[0] == b.F[0]
+    assert a.F[1] != b.F[1]
+
+
+def test_subsystem_depends_only_on_its_arguments():
+    """A subsystem is a pure function of its own direction's signals (plus F_u)."""
+    s1, s2 = (HybridSubsystem("force", HybridGains(), RBFForceSoftSensor()) for _ in range(2))
+    for k in range(20):
+        args = (1e-3, 1.2 + 1e-4 * k, 0.01, 1.2, 0.0, 1.0 + 0.1 * k, 0.3)
+        assert s1.step(*args) == s2.step(*args)
+
+
+# ------------------------------------------------------------ scenario claims
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for arm in ARMS:
+        for m in COLUMNS:
+            out[(arm, m)] = forcelab.run(scenario_name(m, arm))
+    return out
+
+
+@pytest.fixture(scope="module")
+def errs(runs):
+    return {k: errors(r) for k, r in runs.items()}
+
+
+@pytest.mark.slow
+def test_scenarios_log_true_force_and_estimate(runs):
+    for (arm, m), r in runs.items():
+        fa = r.meta["force_axes"]
+        assert r.t[-1] == pytest.approx(10.0)
+        assert np.all(np.isfinite(r.f_est[:, fa])) and np.all(np.isfinite(r.f_contact))
+        assert r.f_contact[:, fa].max() > 0.5, (arm, m)  # the arm does press on the surface
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ARMS)
+def test_position_errors_are_bounded_and_shrink_after_one_second(errs, arm):
+    for m in COLUMNS:
+        e = errs[(arm, m)]
+        assert e["max_position_after_1s"] < 0.05, m
+        if (arm, m) == ("2dof", "method1"):
+            # honest: the faithful Method 1 leaves the wall (its force loop regulates F̂, not
+            # f) and the free arm's Y error then grows: bounded, but it does not shrink
+            assert e["rms_position_after_1s"] > e["rms_position"]
+        else:
+            assert e["rms_position_after_1s"] <= e["rms_position"] + 1e-12, m
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ARMS)
+def test_force_errors_shrink_with_a_force_informed_estimate(errs, arm):
+    """Observer baseline and improved variants: the true force error is bounded after 1 s."""
+    for m, bound in (("observer", 0.1), ("method1-improved", 0.05), ("method2-improved", 2.0)):
+        e = errs[(arm, m)]
+        assert e["rms_force_after_1s"] < bound, m
+        assert e["rms_force_after_1s"] < e["rms_force"], m
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ARMS)
+def test_faithful_soft_sensors_do_not_track_the_true_force(errs, arm):
+    """Honest measured behaviour: Eq. (6)/(13-e) learn from s/σ, not force. The faithful
+    estimates are off by tens of newtons and the true force is not regulated."""
+    for m in ("method1", "method2"):
+        e = errs[(arm, m)]
+        assert e["rms_estimate_after_1s"] > 5.0, m
+        assert e["rms_force_after_1s"] > 5.0, m
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ARMS)
+def test_improved_soft_sensors_converge_to_the_true_force(errs, arm):
+    assert errs[(arm, "method1-improved")]["rms_estimate_after_1s"] < 0.02
+    assert errs[(arm, "method2-improved")]["rms_estimate_after_1s"] < 2.0
+    assert (errs[(arm, "method1-improved")]["rms_estimate_after_1s"]
+            < errs[(arm, "observer")]["rms_estimate_after_1s"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ARMS)
+def test_table1_ordering_as_measured(errs, arm):
+    """Claimed: Method 2 < Method 1 < observer (position and force). Measured on true
+    signals: the faithful soft-sensor methods are far worse than the observer in force; the
+    improved Method 1 beats the observer in force; Method 2 (improved) does not beat Method 1."""
+    iae = {m: errs[(arm, m)]["iae_force"] for m in COLUMNS}
+    assert iae["observer"] < iae["method1"] and iae["observer"] < iae["method2"]
+    assert iae["method1-improved"] < iae["observer"]
+    assert iae["method2-improved"] > iae["method1-improved"]
+    pos = {m: errs[(arm, m)]["iae_position"] for m in COLUMNS}
+    assert pos["method2-improved"] > pos["method1-improved"]
+
+
+@pytest.mark.slow
+def test_observer_error_is_largest_at_the_start(runs):
+    for arm in ARMS:
+        r = runs[(arm, "observer")]
+        fa = r.meta["force_axes"]
+        e = np.abs(r.f_est[:, fa] - r.f_contact[:, fa])[:, 0]
+        assert e[r.t <= 0.5].max() > 5 * e[r.t >= 1.0].max()
+
+
+@pytest.mark.slow
+def test_transition_impact_method1_vs_smooth_method2():
+    rows = {row[0]: row for row in transition_rows()}
+    peak = {k: v[2] for k, v in rows.items()}
+    assert peak["Method 1"] > 10.0  # §3.1.2: an impact force on contact
+    assert peak["Method 2 improved"] < 0.5 * peak["Method 1 improved"]  # §3.2.3 smooth
+    assert peak["Method 2 improved"] < 5.0
