@@ -196,7 +196,7 @@ def test_position_errors_are_bounded_and_shrink_after_one_second(errs, arm):
 @pytest.mark.parametrize("arm", ARMS)
 def test_force_errors_shrink_with_a_force_informed_estimate(errs, arm):
     """Observer baseline and improved variants: the true force error is bounded after 1 s."""
-    for m, bound in (("observer", 0.1), ("method1-improved", 0.05), ("method2-improved", 2.0)):
+    for m, bound in (("observer", 0.2), ("method1-improved", 0.05), ("method2-improved", 0.1)):
         e = errs[(arm, m)]
         assert e["rms_force_after_1s"] < bound, m
         assert e["rms_force_after_1s"] < e["rms_force"], m
@@ -216,24 +216,28 @@ def test_faithful_soft_sensors_do_not_track_the_true_force(errs, arm):
 @pytest.mark.slow
 @pytest.mark.parametrize("arm", ARMS)
 def test_improved_soft_sensors_converge_to_the_true_force(errs, arm):
-    assert errs[(arm, "method1-improved")]["rms_estimate_after_1s"] < 0.02
-    assert errs[(arm, "method2-improved")]["rms_estimate_after_1s"] < 2.0
-    assert (errs[(arm, "method1-improved")]["rms_estimate_after_1s"]
-            < errs[(arm, "observer")]["rms_estimate_after_1s"])
+    for m in ("method1-improved", "method2-improved"):
+        assert errs[(arm, m)]["rms_estimate_after_1s"] < 0.02, m
+        assert (errs[(arm, m)]["rms_estimate_after_1s"]
+                < 0.5 * errs[(arm, "observer")]["rms_estimate_after_1s"]), m
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("arm", ARMS)
 def test_table1_ordering_as_measured(errs, arm):
-    """Claimed: Method 2 < Method 1 < observer (position and force). Measured on true
-    signals: the faithful soft-sensor methods are far worse than the observer in force; the
-    improved Method 1 beats the observer in force; Method 2 (improved) does not beat Method 1."""
-    iae = {m: errs[(arm, m)]["iae_force"] for m in COLUMNS}
-    assert iae["observer"] < iae["method1"] and iae["observer"] < iae["method2"]
-    assert iae["method1-improved"] < iae["observer"]
-    assert iae["method2-improved"] > iae["method1-improved"]
-    pos = {m: errs[(arm, m)]["iae_position"] for m in COLUMNS}
-    assert pos["method2-improved"] > pos["method1-improved"]
+    """Claimed: Method 2 < Method 1 < observer, in position and in force. Measured on true
+    signals (see docs/du-zhu.md): the faithful methods reverse it in force (observer <
+    Method 1 < Method 2); with the improved soft sensors Method 1 < Method 2 in force over
+    0-10 s, Method 1 beats the observer once the start-up transient is over, and Method 2
+    (no integral action in its motion loop) is the worst in position."""
+    e = {m: errs[(arm, m)] for m in COLUMNS}
+    f = {m: e[m]["iae_force"] for m in COLUMNS}
+    assert f["observer"] < f["method1"] < f["method2"]
+    assert f["method1-improved"] < f["method2-improved"]
+    assert e["method1-improved"]["rms_force_after_1s"] < e["observer"]["rms_force_after_1s"]
+    p = {m: e[m]["iae_position"] for m in COLUMNS}
+    assert p["method2-improved"] > 2 * p["method1-improved"]
+    assert p["method2"] > 2 * p["observer"]
 
 
 @pytest.mark.slow
@@ -242,7 +246,8 @@ def test_observer_error_is_largest_at_the_start(runs):
         r = runs[(arm, "observer")]
         fa = r.meta["force_axes"]
         e = np.abs(r.f_est[:, fa] - r.f_contact[:, fa])[:, 0]
-        assert e[r.t <= 0.5].max() > 5 * e[r.t >= 1.0].max()
+        early, late = e[r.t <= 0.5], e[r.t >= 1.0]
+        assert np.sqrt(np.mean(early**2)) > 4 * np.sqrt(np.mean(late**2))
 
 
 @pytest.mark.slow

@@ -259,8 +259,8 @@ class DecentralizedHybridRBFImproved(DecentralizedHybridRBF):
     """
 
     def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
-                 sensor_kwargs=None, eta_teacher: float = 300.0,
-                 teacher_bandwidth: float = 50.0):
+                 sensor_kwargs=None, eta_teacher: float = 400.0,
+                 teacher_bandwidth: float = 400.0):
         kw = dict(sensor_kwargs or {})
         kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
         self.teacher = MomentumObserver(robot, teacher_bandwidth)

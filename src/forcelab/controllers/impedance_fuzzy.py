@@ -26,11 +26,16 @@ class ImpedanceGains:
     ``d_m, d_c, d_g, d_f, d_z, d_fc``: the bounds of Eq. (12-b); ``k_a``: ``k_ja`` of
     Eq. (12-c); ``eta_m, eta_c, eta_g, eta_z, eta_f``: ``η_j1…η_j4, η_j6`` of Eq. (13);
     ``eps``: boundary layer of ``sign`` (0 = the paper's ``sign``).
+
+    ``m_d = 2`` kg (``ω_n = 20`` rad/s, ``ζ = 1``): the term ``M̂ ẍ_eq`` of Eq. (12-a) feeds
+    the force error back with gain ``M̂/m_d``; with ``m_d`` below the arm's apparent mass
+    (≈ 1.2 kg along the 3-DOF normal) and a lagging estimate the stiff contact oscillates
+    (measured with ``m_d = 1``: ±3 N limit cycle on the 5000 N/m surface).
     """
 
-    m_d: float = 1.0
-    b_d: float = 40.0
-    k_d: float = 400.0
+    m_d: float = 2.0
+    b_d: float = 80.0
+    k_d: float = 800.0
     m: float = 100.0
     d_m: float = 0.02
     d_c: float = 0.02
@@ -321,7 +326,7 @@ class ImpedanceFuzzyForceImproved(ImpedanceFuzzyForce):
 
     def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
                  outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None,
-                 eta_teacher: float = 300.0, teacher_bandwidth: float = 50.0):
+                 eta_teacher: float = 400.0, teacher_bandwidth: float = 400.0):
         kw = dict(sensor_kwargs or {})
         kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
         self.teacher = MomentumObserver(robot, teacher_bandwidth)

@@ -24,7 +24,7 @@ class DecentralizedHybridObserver(DecentralizedHybrid):
     """
 
     def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
-                 bandwidth: float = 20.0):
+                 bandwidth: float = 400.0):
         self.observer = JointTorqueObserver(robot, bandwidth)
         self.observers = (self.observer,)
         super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains),

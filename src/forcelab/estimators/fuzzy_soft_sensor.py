@@ -22,7 +22,9 @@ class FuzzyForceSoftSensor:
     * sign: ``θ̂̇_fc = −η₅ σ ξ_fc`` (printed ``+``; the minus makes ``V̇ ≤ −m σ²``);
     * ``|σ|`` of the previous sample enters the input (``σ`` depends on ``F̂_c``);
     * like Eq. (6), Eq. (13-e) is driven by ``σ`` alone, not by any force signal;
-      ``eta_teacher > 0`` adds the supervised term of the improved variant.
+      ``eta_teacher > 0`` adds the supervised, normalised-gradient term of the improved
+      variant, ``θ̂̇ −= η_T (F̂_c − F_T) ξ / (ξᵀξ + ε)`` (see
+      :class:`~forcelab.estimators.RBFForceSoftSensor`).
 
     Parameters
     ----------
@@ -30,7 +32,7 @@ class FuzzyForceSoftSensor:
         ``η_j5`` of Eq. (13-e), > 0.
     centres, spread : Appendix II by default.
     eta_teacher : float
-        Rate of the optional supervised term (≥ 0; 0 = faithful).
+        Bandwidth of the optional supervised term [1/s] (≥ 0, < 2/dt; 0 = faithful).
     """
 
     n_inputs = 3
@@ -60,5 +62,5 @@ class FuzzyForceSoftSensor:
         """One step of Eq. (13-e) at the inputs of the last :meth:`estimate`."""
         fuzzy_gradient_step(self.basis, self._xi, sigma, dt, self.eta)
         if self.eta_teacher and teacher is not None:
-            fuzzy_gradient_step(self.basis, self._xi, self.value - teacher, dt,
-                                self.eta_teacher)
+            rate = self.eta_teacher / (self._xi @ self._xi + 1e-3)
+            fuzzy_gradient_step(self.basis, self._xi, self.value - teacher, dt, rate)

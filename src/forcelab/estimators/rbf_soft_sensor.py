@@ -23,9 +23,10 @@ class RBFForceSoftSensor:
       input uses the previous sample's ``|s|`` to break the algebraic loop;
     * the law is driven by the sliding variable ``s`` only. Nothing in it compares ``F̂_c``
       with the true force, so ``F̂_c`` is a feed-forward term that makes ``s → 0``, not a
-      force measurement. ``eta_teacher > 0`` adds a supervised term
-      ``Ŵ̇ −= η_T (F̂_c − F_T) ξ`` towards a measurable force signal ``F_T`` (the improved
-      variant; ``0`` is the paper's law).
+      force measurement. ``eta_teacher > 0`` adds a supervised, normalised-gradient term
+      ``Ŵ̇ −= η_T (F̂_c − F_T) ξ / (ξᵀξ + ε)`` towards a measurable force signal ``F_T`` (the
+      improved variant; ``0`` is the paper's law). The normalisation makes ``η_T`` the
+      tracking bandwidth [1/s] whatever the spread of the basis.
 
     Parameters
     ----------
@@ -38,7 +39,7 @@ class RBFForceSoftSensor:
     eta_w, eta_c, eta_b : float
         ``η_j1`` (> 0), ``η_j3``, ``η_j4`` (≥ 0) of Eq. (6).
     eta_teacher : float
-        Rate of the optional supervised term (≥ 0; 0 = faithful).
+        Bandwidth of the optional supervised term [1/s] (≥ 0, < 2/dt; 0 = faithful).
     """
 
     n_inputs = 3
@@ -71,5 +72,5 @@ class RBFForceSoftSensor:
         rbf_gradient_step(self.net, self._z, s, dt, self.eta_w, self.eta_c, self.eta_b,
                           self._xi)
         if self.eta_teacher and teacher is not None:
-            rbf_gradient_step(self.net, self._z, self.value - teacher, dt, self.eta_teacher,
-                              xi=self._xi)
+            rate = self.eta_teacher / (self._xi @ self._xi + 1e-3)
+            rbf_gradient_step(self.net, self._z, self.value - teacher, dt, rate, xi=self._xi)

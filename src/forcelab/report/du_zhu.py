@@ -65,14 +65,17 @@ def table_rows(results, arm: str) -> list:
 
 
 def _ordering(results, arm) -> list:
+    """The claimed ordering, on IAE over 0–10 s and on the RMS after the first second."""
     out = []
     for quantity in ("position", "force"):
-        for pair in (("method2", "method1", "observer"),
-                     ("method2-improved", "method1-improved", "observer")):
-            v = [errors(results[(arm, m)])[f"iae_{quantity}"] for m in pair]
-            holds = v[0] < v[1] < v[2]
-            out.append([arm, quantity, " < ".join(LABELS[m] for m in pair),
-                        "holds" if holds else "does not hold"] + v)
+        for triple in (("method2", "method1", "observer"),
+                       ("method2-improved", "method1-improved", "observer")):
+            for metric, key in (("IAE 0-10 s", f"iae_{quantity}"),
+                                ("RMS after 1 s", f"rms_{quantity}_after_1s")):
+                v = [errors(results[(arm, m)])[key] for m in triple]
+                holds = v[0] < v[1] < v[2]
+                out.append([arm, quantity, metric, " < ".join(LABELS[m] for m in triple),
+                            "holds" if holds else "does not hold"] + v)
     return out
 
 
@@ -162,7 +165,7 @@ def reproduce(out_dir, progress=None) -> str:
                              e["max_force_after_1s"], e["max_position_after_1s"]])
     write_table(out / "estimation_error", est_header, est_rows)
     md.append("### force-estimation error (true signals)\n\n" + markdown_table(est_header, est_rows))
-    ord_header = ["arm", "error", "claimed ordering (IAE)", "measured", "IAE a", "IAE b", "IAE c"]
+    ord_header = ["arm", "error", "metric", "claimed ordering", "measured", "a", "b", "c"]
     ord_rows = _ordering(results, "2dof") + _ordering(results, "3dof")
     write_table(out / "ordering", ord_header, ord_rows)
     md.append("### Table 1 ordering on true signals\n\n" + markdown_table(ord_header, ord_rows))

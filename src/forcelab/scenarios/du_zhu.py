@@ -86,13 +86,13 @@ class FuzzySensorConfig:
 
 @dataclass(frozen=True)
 class ObserverConfig:
-    bandwidth: float = param(200.0, "1/s", "l_i = 1/(a_i M_i0) of Appendix III (= teacher L)")
+    bandwidth: float = param(400.0, "1/s", "l_i = 1/(a_i M_i0) of Appendix III (= teacher L)")
 
 
 @dataclass(frozen=True)
 class TeacherConfig:
-    eta_teacher: float = param(1000.0, "", "rate of the supervised soft-sensor term")
-    bandwidth: float = param(200.0, "1/s", "momentum-residual bandwidth L")
+    eta_teacher: float = param(400.0, "1/s", "bandwidth of the supervised soft-sensor term")
+    bandwidth: float = param(400.0, "1/s", "momentum-residual bandwidth L")
 
 
 @dataclass(frozen=True)
