@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab.adaptive_laws import fuzzy_gradient_step
-from forcelab.approximators import FuzzyBasis
+from forcelab.approximators import APPENDIX_II_CENTRES, FuzzyBasis
 from forcelab.controllers.base import Controller
 from forcelab.estimators import FuzzyForceSoftSensor, MomentumObserver
 from forcelab.filters import FirstOrderLag
@@ -116,9 +116,8 @@ class FuzzyPredictionOuterLoop:
         self.g = gains.validate()
         self.k_d, self.b_d = k_d, b_d
         self.a_i = gains.alpha ** gains.horizon
-        self.rho = FuzzyBasis(1)
-        self.rho.theta[:, 0] = np.linspace(gains.rho_min, gains.rho_max, self.rho.n_rules)
-        self.rho._theta0 = self.rho.theta.copy()
+        n_rules = len(APPENDIX_II_CENTRES)
+        self.rho = FuzzyBasis(1, theta0=np.linspace(gains.rho_min, gains.rho_max, n_rules))
         self._z = np.zeros(1)
         self.x_r = 0.0
         self.xd_r = 0.0
@@ -203,11 +202,13 @@ class ImpedanceSubsystem:
         z1, z2 = self._z1, self._z2
         z1[0], z2[0], z2[1] = x, x, xdot
         xi1, xi2 = self.M.basis(z1), self.C.basis(z2)  # same memberships for M, G / C, F_f, Z
-        t1, t2 = lambda a: float(a.theta[:, 0] @ xi1), lambda a: float(a.theta[:, 0] @ xi2)
+        m_hat, g_hat = self.M.theta[:, 0] @ xi1, self.G.theta[:, 0] @ xi1
+        c_hat = self.C.theta[:, 0] @ xi2
+        ff_z = (self.Ff.theta[:, 0] + self.Z.theta[:, 0]) @ xi2
         sw = switch(sigma, g.eps)
         u_c = -(g.d_m * abs(xdd_eq) + g.d_c * abs(xd_eq) + g.d_g + g.d_f + g.d_z + g.d_fc) * sw
-        F = (self.f_hat + t2(self.C) * xd_eq + t1(self.G) + t2(self.Ff) + t2(self.Z)
-             + t1(self.M) * xdd_eq - g.m * sigma + u_c - g.k_a * abs(self.F - f_u) * sw)
+        F = float(self.f_hat + c_hat * xd_eq + g_hat + ff_z + m_hat * xdd_eq - g.m * sigma
+                  + u_c - g.k_a * abs(self.F - f_u) * sw)
         fuzzy_gradient_step(self.M, xi1, sigma, dt, g.eta_m, xdd_eq)
         fuzzy_gradient_step(self.C, xi2, sigma, dt, g.eta_c, xd_eq)
         fuzzy_gradient_step(self.G, xi1, sigma, dt, g.eta_g)
