@@ -136,6 +136,25 @@ def transition_rows(progress=None) -> list:
     return rows
 
 
+def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None) -> list:
+    """Sensitivity of the baseline to its gain ``l``: a diverging run is reported as such."""
+    from forcelab.scenarios.registry import run
+    from forcelab.sim.simulate import SimulationDiverged
+
+    rows = []
+    for arm in ("2dof", "3dof"):
+        for bw in bandwidths:
+            try:
+                e = errors(run(f"du-zhu/observer-{arm}", {"observer.bandwidth": bw},
+                               progress=progress))
+                rows.append([arm, bw, e["iae_force"], e["rms_force"], e["rms_estimate_after_1s"],
+                             "completed"])
+            except SimulationDiverged as exc:
+                rows.append([arm, bw, float("nan"), float("nan"), float("nan"),
+                             f"diverged at t = {exc.t:.2f} s"])
+    return rows
+
+
 def reproduce(out_dir, progress=None) -> str:
     out = Path(out_dir)
     results = run_all(progress)
@@ -174,4 +193,9 @@ def reproduce(out_dir, progress=None) -> str:
     tr_rows = transition_rows(progress)
     write_table(out / "transition", tr_header, tr_rows)
     md.append("### free space → contact (transition-2dof)\n\n" + markdown_table(tr_header, tr_rows))
+    bw_header = ["arm", "observer l [1/s]", "IAE force [N s]", "RMS force [N]",
+                 "RMS f_est−f after 1 s [N]", "run"]
+    bw_rows = observer_bandwidth_rows(progress=progress)
+    write_table(out / "observer_bandwidth", bw_header, bw_rows)
+    md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
     return "\n".join(md)
