@@ -257,3 +257,8 @@ def test_transition_impact_method1_vs_smooth_method2():
     assert peak["Method 1"] > 10.0  # §3.1.2: an impact force on contact
     assert peak["Method 2 improved"] < 0.5 * peak["Method 1 improved"]  # §3.2.3 smooth
     assert peak["Method 2 improved"] < 5.0
+
+
+def test_transition_rejects_an_unknown_method():
+    with pytest.raises(ValueError, match="transition method"):
+        registry.build("du-zhu/transition-2dof", {"transition.method": "method3"})
