@@ -136,3 +136,29 @@ def test_wrong_input_dimension_is_rejected():
         FuzzyBasis(0)
     with pytest.raises(ValueError):
         FuzzyBasis(2, spread=-1.0)
+
+
+def _scalar_loop(sign: float, steps: int = 4000, dt: float = 1e-3):
+    """``M ẍ = F − d`` with ``F = ĥ(|x|, s) − m s``, ``s = ẋ + λx``, law ``Ŵ̇ = sign·η s ξ``."""
+    net = RBFNetwork(2, 5, 1, widths=1.0)
+    M, d, m, lam, eta = 1.0, 5.0, 5.0, 5.0, 200.0
+    x = v = 0.0
+    for _ in range(steps):
+        s = v + lam * x
+        z = np.array([abs(x), s])
+        F = net(z)[0] - m * s
+        rbf_gradient_step(net, z, -sign * s, dt, eta, 0.5, 0.5)
+        v += dt * (F - d) / M
+        x += dt * v
+        if abs(x) > 1e3:
+            break
+    return x, net(np.array([abs(x), v + lam * x]))[0]
+
+
+def test_adaptive_law_sign_minus_eta_s_xi_is_the_stable_one():
+    """Paper A, Eq. (6): the printed ``+η s ξ`` makes V̇ indefinite; ``−η s ξ`` learns the
+    unknown force (ĥ → d) and drives the error to zero."""
+    x, h = _scalar_loop(sign=-1.0)
+    assert abs(x) < 2e-3 and h == pytest.approx(5.0, abs=0.1)
+    x_plus, h_plus = _scalar_loop(sign=+1.0)
+    assert abs(x_plus) > 100 * abs(x)
