@@ -244,8 +244,8 @@ class DecentralizedHybridRBFImproved(DecentralizedHybridRBF):
     ``s → 0`` and the force loop regulates ``F̂_c``, not the contact force (measured in
     ``docs/du-zhu.md``: the faithful Method 1 loses contact). This variant keeps every term of
     Eqs. (5)–(6) and adds to the soft sensor the supervised law
-    ``Ŵ̇ −= η_T (F̂_c − F_T) ξ`` (gradient of ``½(F̂_c − F_T)²``), where ``F_T`` is the
-    generalized-momentum residual of the joint-torque-controlled arm,
+    ``Ŵ̇ −= η_T (F̂_c − F_T) ξ/(ξᵀξ + ε)`` (normalised gradient of ``½(F̂_c − F_T)²``), where
+    ``F_T`` is the generalized-momentum residual of the joint-torque-controlled arm,
     :class:`~forcelab.estimators.MomentumObserver` (nominal model, commanded torque, no
     acceleration). The RBF network thus becomes a soft sensor of the contact force, taught by
     a measurable signal, as the paper intends it to be.
@@ -253,7 +253,7 @@ class DecentralizedHybridRBFImproved(DecentralizedHybridRBF):
     Parameters
     ----------
     eta_teacher : float
-        ``η_T`` > 0.
+        ``η_T`` > 0, the tracking bandwidth of the supervised term [1/s].
     teacher_bandwidth : float
         ``L`` of the momentum residual [1/s].
     """

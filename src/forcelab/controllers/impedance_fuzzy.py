@@ -30,7 +30,7 @@ class ImpedanceGains:
     ``m_d = 2`` kg (``ω_n = 20`` rad/s, ``ζ = 1``): the term ``M̂ ẍ_eq`` of Eq. (12-a) feeds
     the force error back with gain ``M̂/m_d``; with ``m_d`` below the arm's apparent mass
     (≈ 1.2 kg along the 3-DOF normal) and a lagging estimate the stiff contact oscillates
-    (measured with ``m_d = 1``: ±3 N limit cycle on the 5000 N/m surface).
+    (measured with ``m_d = 1``: a 0–7 N contact limit cycle on the 5000 N/m surface).
     """
 
     m_d: float = 2.0
@@ -320,7 +320,7 @@ class ImpedanceFuzzyForceImproved(ImpedanceFuzzyForce):
     term and the outer loop of §3.2.1 integrates ``x_r`` until ``F̂_c = F_d`` whatever the
     real force (measured in ``docs/du-zhu.md``: the faithful Method 2 drives ``x_r`` into the
     wall). This variant keeps Eqs. (9)–(13) and adds to the soft sensor the supervised law
-    ``θ̂̇ −= η_T (F̂_c − F_T) ξ``, ``F_T`` the generalized-momentum residual
+    ``θ̂̇ −= η_T (F̂_c − F_T) ξ/(ξᵀξ + ε)``, ``F_T`` the generalized-momentum residual
     (:class:`~forcelab.estimators.MomentumObserver`), as
     :class:`~forcelab.controllers.decentralized_hybrid.DecentralizedHybridRBFImproved` does.
     """
