@@ -3,6 +3,7 @@
 from forcelab.environments.base import CompliantEnvironment, Environment, FreeSpace
 from forcelab.environments.constraint import HolonomicConstraint
 from forcelab.environments.wall import SpringWall
+from forcelab.environments.zhou_constraints import config_a_plane, config_b_cylinder
 
 __all__ = ["Environment", "CompliantEnvironment", "FreeSpace", "SpringWall",
-           "HolonomicConstraint"]
+           "HolonomicConstraint", "config_a_plane", "config_b_cylinder"]
