@@ -460,8 +460,48 @@ def nonfragile_hinf_dof(plant_matrices: PlantMatrices, perturbation: GainPerturb
     perturbation.check(n, m, p)
     omega = abs(region.centre) if region.centre != 0 else region.radius
     plant_s, pert_s, region_s, S, W = _normalise(plant_matrices, perturbation, region, omega)
-    g = _nominal_synthesis(plant_s, DiskRegion(region_s.centre, nominal_shrink * region_s.radius),
-                           gain_bound, reg=regularisation)
+    attempts = [(nominal_shrink, regularisation)] + [a for a in _FALLBACKS
+                                                      if a != (nominal_shrink, regularisation)]
+    errors = []
+    for shrink, reg in attempts:
+        try:
+            best = _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound)
+        except SynthesisError as exc:
+            errors.append(f"(shrink={shrink}, reg={reg}): {exc}")
+            continue
+        gam, P, eps, dels, status, g, history = best
+        if gamma is not None and gam > gamma:
+            errors.append(f"(shrink={shrink}, reg={reg}): certified level {gam:.6g} > {gamma}")
+            continue
+        break
+    else:
+        raise SynthesisError("non-fragile H∞ DOF synthesis failed"
+                             + (f" for gamma = {gamma}" if gamma is not None else "")
+                             + "; attempts: " + "; ".join(errors))
+
+    gains = _denormalise(g, omega, W)
+    P = S @ P @ S / omega              # the certificate in the original coordinates and time
+    Q = np.linalg.inv(P)
+    res = DOFSynthesis(gains, Q[:n, :n], P[:n, :n], Q[:n, n:], P[:n, n:], gam, status,
+                       tuple(eps), tuple(dels), region, tuple(history))
+    ver = verify_dof(plant_matrices, gains, perturbation, gam if gamma is None else gamma,
+                     region, n_samples=n_samples, seed=seed)
+    if not ver.passed:
+        raise SynthesisError(f"synthesised gains failed verification: {ver.summary()}")
+    object.__setattr__(res, "verification", ver)
+    return res
+
+
+
+# Nominal-start settings tried in turn when Clarabel stalls on the degenerate nominal LMI.
+_FALLBACKS = ((1.0, 1e-2), (0.9, 1e-2), (1.0, 1e-3), (0.9, 1e-3), (1.0, 1e-1), (0.8, 1e-1))
+
+
+def _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound):
+    """Nominal start, then robust analysis / robust synthesis alternation; the best certificate."""
+    n = plant_s.n
+    g = _nominal_synthesis(plant_s, DiskRegion(region_s.centre, shrink * region_s.radius),
+                           gain_bound, reg=reg)
     best, history = None, []
     for it in range(iterations + 1):
         try:
@@ -479,21 +519,7 @@ def nonfragile_hinf_dof(plant_matrices: PlantMatrices, perturbation: GainPerturb
             g = _robust_synthesis(plant_s, pert_s, P, region_s, n, gain_bound)
         except SynthesisError:
             break
-    gam, P, eps, dels, status, g = best
-    if gamma is not None and gam > gamma:
-        raise SynthesisError(f"infeasible for gamma = {gamma}: the smallest certified level is "
-                             f"{gam:.6g} (solver status {status!r})")
-    gains = _denormalise(g, omega, W)
-    P = S @ P @ S / omega              # the certificate in the original coordinates and time
-    Q = np.linalg.inv(P)
-    res = DOFSynthesis(gains, Q[:n, :n], P[:n, :n], Q[:n, n:], P[:n, n:], gam, status,
-                       tuple(eps), tuple(dels), region, tuple(history))
-    ver = verify_dof(plant_matrices, gains, perturbation, gam if gamma is None else gamma,
-                     region, n_samples=n_samples, seed=seed)
-    if not ver.passed:
-        raise SynthesisError(f"synthesised gains failed verification: {ver.summary()}")
-    object.__setattr__(res, "verification", ver)
-    return res
+    return best + (tuple(history),)
 
 
 def _normalise(plant, pert, region, omega):

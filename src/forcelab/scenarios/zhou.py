@@ -1,0 +1,270 @@
+"""Paper B scenarios: harmonic-drive arms on rigid constraints, non-fragile H∞ DOF control.
+
+`zhou-dong-li-nonfragile-hinf-torque-sensorless.txt`, §5. Given by the paper: ``l1 = l2 = 1``
+m, ``q(0) = [1, 1]``, ``q̇(0) = 0``, the perturbation structure ``L, M`` with ``F = I``,
+``η_f = η_g = 0.002``, ``η_h = 500``, ``λ = 0.002``, the trajectories and forces of Eqs.
+(69)–(75). Chosen (named in the config): masses, drive parameters, the disk region, the
+leak of ``σ2``, RBF grids, ``g0``, the Baumgarte gains, the duration (10 s) and rates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+
+from forcelab import robots
+from forcelab.config import param, section
+from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized
+from forcelab.environments import config_a_plane, config_b_cylinder
+from forcelab.references import Constant, Sine, TrajectoryReference
+from forcelab.references.signals import Signal
+from forcelab.scenarios.common import PlantConfig, SensorsConfig, SimConfig, make_plant
+from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
+from forcelab.sensors import Channel, Sensors
+from forcelab.synthesis import (ZHOU_PRINTED_GAINS, DiskRegion, GainPerturbation,
+                                nonfragile_hinf_dof, zhou_augmented_plant)
+from forcelab.transmissions import HarmonicDrive
+
+
+# ------------------------------------------------------------------ configuration
+@dataclass(frozen=True)
+class ZhouSimConfig(SimConfig):
+    duration: float = param(10.0, "s", "simulated time (chosen; the paper's plots are not legible)")
+    dt_control: float = param(1e-3, "s", "control period")
+    substeps: int = param(2, "", "RK4 plant steps per control period (stiff drive)")
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    lengths: tuple = param((1.0, 1.0), "m", "link lengths l1, l2 (§5)")
+    masses: tuple = param((1.0, 1.0), "kg", "link masses, uniform rods (chosen)")
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    ratio: float = param(100.0, "", "gear ratio δ (chosen)")
+    motor_inertia: float = param(1e-5, "kg m^2", "motor inertia, motor side (chosen)")
+    motor_damping: float = param(1e-4, "N m s/rad", "motor viscous damping (chosen)")
+    L_fo: float = param(1e4, "N m/rad", "flexspline stiffness at zero torque (chosen)")
+    a_f: float = param(0.02, "1/(N m)", "flexspline stiffening, Eq. (7) (chosen)")
+    L_go: float = param(5.0, "N m/rad", "wave-generator stiffness, motor side, Eq. (10) (chosen)")
+    a_g: float = param(10.0, "1/(N m)", "wave-generator stiffening (chosen)")
+    torsion_damping: float = param(20.0, "N m s/rad", "structural damping of the torsion (chosen)")
+
+
+@dataclass(frozen=True)
+class ZhouSensorsConfig(SensorsConfig):
+    motor_encoder_noise_std: float = param(0.0, "rad", "motor-side encoder noise (motor side)")
+
+
+@dataclass(frozen=True)
+class ConstraintConfig:
+    baumgarte_alpha: float = param(20.0, "1/s", "constraint stabilisation (plant)")
+    baumgarte_beta: float = param(20.0, "1/s", "")
+
+
+@dataclass(frozen=True)
+class SynthesisConfig:
+    disk_centre: float = param(-12.0, "1/s", "pole disk D(q, r) centre q (chosen)")
+    disk_radius: float = param(10.0, "1/s", "pole disk radius r (chosen)")
+    leak: float = param(1.0, "1/s", "leak of σ2 that makes Eq. (21) stabilisable (ours)")
+    perturbation_F: float = param(1.0, "", "F_a = F_b = F_c = F_d = F·I in the loop (§5: I)")
+
+
+@dataclass(frozen=True)
+class AdaptiveConfig:
+    eta_f: float = param(0.002, "", "Eq. (35) gain (§5)")
+    eta_g: float = param(0.002, "", "Eq. (36) gain (§5)")
+    eta_h: float = param(500.0, "", "Eq. (37) gain (§5)")
+    lam: float = param(0.002, "", "Eq. (38) gain (§5)")
+    g0: tuple = param((0.5, 2.0), "1/(kg m^2)", "nominal ĝ per joint module (chosen; the "
+                      "paper's ĝ has no offset)")
+    g_min: float = param(0.1, "1/(kg m^2)", "lower bound of ĝ (projection, ours)")
+    rbf_per_axis: int = param(5, "", "RBF grid nodes per input")
+    velocity_bandwidth: float = param(300.0, "rad/s", "encoder differentiation filter")
+
+
+@dataclass(frozen=True)
+class AdaptiveImproved(AdaptiveConfig):
+    """Adaptation gains rescaled to our certificate's ``s = e₄ᵀ(Y ξ + N x_c)``.
+
+    §5's ``η_h = 500`` is relative to the paper's (unprinted) ``Y, N``; with ours it moves
+    ``ĥ`` by ~500 rad/s² per second and configuration a diverges (see ``docs/zhou.md``).
+    """
+
+    eta_f: float = param(0.2, "", "Eq. (35) gain (rescaled, ours)")
+    eta_g: float = param(2e-4, "", "Eq. (36) gain (rescaled, ours)")
+    eta_h: float = param(0.05, "", "Eq. (37) gain (rescaled, ours)")
+    lam: float = param(0.2, "", "Eq. (38) gain (rescaled, ours)")
+
+
+@dataclass(frozen=True)
+class TaskA:
+    f_d: float = param(10.0, "N", "desired force on the plane, Eq. (72)")
+    offset: float = param(1.0, "m", "plane x = offset, Eq. (69)")
+
+
+@dataclass(frozen=True)
+class TaskB:
+    f_d: float = param(6.0, "N", "desired force on the cylinder, Eq. (75)")
+    radius: float = param(1.5, "m", "cylinder radius (§5)")
+
+
+@dataclass(frozen=True)
+class _ZhouBase:
+    sim: ZhouSimConfig = section(ZhouSimConfig)
+    robot: ArmConfig = section(ArmConfig)
+    drive: DriveConfig = section(DriveConfig)
+    sensors: ZhouSensorsConfig = section(ZhouSensorsConfig)
+    plant: PlantConfig = section(PlantConfig)
+    constraint: ConstraintConfig = section(ConstraintConfig)
+    synthesis: SynthesisConfig = section(SynthesisConfig)
+    controller: AdaptiveConfig = section(AdaptiveConfig)
+
+
+@dataclass(frozen=True)
+class ZhouAConfig(_ZhouBase):
+    task: TaskA = section(TaskA)
+
+
+@dataclass(frozen=True)
+class ZhouBConfig(_ZhouBase):
+    task: TaskB = section(TaskB)
+
+
+@dataclass(frozen=True)
+class ZhouAImprovedConfig(ZhouAConfig):
+    controller: AdaptiveImproved = section(AdaptiveImproved)
+
+
+@dataclass(frozen=True)
+class ZhouBImprovedConfig(ZhouBConfig):
+    controller: AdaptiveImproved = section(AdaptiveImproved)
+
+
+# ------------------------------------------------------------------ references
+class ConfigAElbow(Signal):
+    """Eq. (71) in relative angles: ``q2d = arccos((offset − l1 cos q1d)/l2) − q1d``."""
+
+    def __init__(self, q1: Signal, l1: float, l2: float, offset: float):
+        self.q1, self.l1, self.l2, self.c = q1, l1, l2, offset
+
+    def _u(self, t):
+        q, qd, qdd = self.q1.value(t), self.q1.d1(t), self.q1.d2(t)
+        u = (self.c - self.l1 * math.cos(q)) / self.l2
+        ud = self.l1 * math.sin(q) * qd / self.l2
+        udd = self.l1 * (math.cos(q) * qd**2 + math.sin(q) * qdd) / self.l2
+        return u, ud, udd
+
+    def value(self, t):
+        return math.acos(self._u(t)[0]) - self.q1.value(t)
+
+    def d1(self, t):
+        u, ud, _ = self._u(t)
+        return -ud / math.sqrt(1 - u * u) - self.q1.d1(t)
+
+    def d2(self, t):
+        u, ud, udd = self._u(t)
+        w = 1 - u * u
+        return -udd / math.sqrt(w) - u * ud**2 / w**1.5 - self.q1.d2(t)
+
+
+# ------------------------------------------------------------------ builders
+@lru_cache(maxsize=8)
+def synthesise(leak: float, centre: float, radius: float):
+    """The verified §5 synthesis for one parameter set (cached within the process)."""
+    return nonfragile_hinf_dof(zhou_augmented_plant(leak), GainPerturbation.zhou_section5(),
+                               None, DiskRegion(centre, radius))
+
+
+def make_drive(cfg: DriveConfig) -> HarmonicDrive:
+    return HarmonicDrive(cfg.ratio, cfg.motor_inertia, cfg.motor_damping, cfg.L_fo, cfg.a_f,
+                         cfg.L_go, cfg.a_g, cfg.torsion_damping)
+
+
+def make_controller(cfg, printed_gains: bool = False) -> NonFragileHinfDecentralized:
+    """One controller from the shared sections (synthesis, controller, drive, sim)."""
+    s = cfg.synthesis
+    res = synthesise(s.leak, s.disk_centre, s.disk_radius)
+    gains = ZHOU_PRINTED_GAINS if printed_gains else res.gains
+    c = cfg.controller
+    return NonFragileHinfDecentralized(
+        gains, res.Y, res.N, make_drive(cfg.drive), cfg.sim.dt_control,
+        GainPerturbation.zhou_section5(), s.perturbation_F, c.eta_f, c.eta_g, c.eta_h, c.lam,
+        c.g0, c.g_min, s.leak, rbf_per_axis=c.rbf_per_axis,
+        velocity_bandwidth=c.velocity_bandwidth)
+
+
+def make_zhou_sensors(cfg: ZhouSensorsConfig) -> Sensors:
+    d = cfg.dropout
+    return Sensors(encoder=Channel(cfg.encoder_noise_std, 0.0, d),
+                   velocity=Channel(cfg.velocity_noise_std, 0.0, d),
+                   joint_torque=Channel(cfg.torque_noise_std, 0.0, d),
+                   force=Channel(cfg.force_noise_std, cfg.force_bias, d),
+                   aux=Channel(cfg.motor_encoder_noise_std, 0.0, d))
+
+
+def task_a(cfg):
+    """Robot, constraint, reference and q0 of configuration a."""
+    l1, l2 = cfg.robot.lengths
+    robot = robots.get("config-a", lengths=cfg.robot.lengths, masses=cfg.robot.masses)
+    env = config_a_plane(l1, l2, cfg.task.offset, alpha=cfg.constraint.baumgarte_alpha,
+                         beta=cfg.constraint.baumgarte_beta)
+    q1 = Sine(0.0, math.sqrt(2.0), math.pi, math.pi / 4)        # cos πt + sin πt, Eq. (70)
+    ref = TrajectoryReference(joint=[q1, ConfigAElbow(q1, l1, l2, cfg.task.offset)],
+                              force=[cfg.task.f_d])
+    # q(0) = [1, 1] is off the plane; keep q1(0) = 1 and put q2 on it (= q2d(0)).
+    q0 = np.array([1.0, ConfigAElbow(q1, l1, l2, cfg.task.offset).value(0.0)])
+    return robot, env, ref, q0
+
+
+def task_b(cfg):
+    """Robot, constraint, reference and q0 of configuration b."""
+    l1, l2 = cfg.robot.lengths
+    robot = robots.get("config-b", lengths=cfg.robot.lengths, masses=cfg.robot.masses)
+    env = config_b_cylinder(l1, l2, cfg.task.radius, alpha=cfg.constraint.baumgarte_alpha,
+                            beta=cfg.constraint.baumgarte_beta)
+    q2d = math.acos((cfg.task.radius - l1) / l2)               # π/3 for the paper's numbers
+    ref = TrajectoryReference(joint=[Sine(0.0, 1.0, 2.0, math.pi / 2), Constant(q2d)],
+                              force=[cfg.task.f_d])
+    return robot, env, ref, np.array([1.0, q2d])                # q2(0) = 1 projected to π/3
+
+
+def _setup(cfg, plant_kind, task, printed=False, controller=None) -> Setup:
+    robot, env, ref, q0 = task(cfg)
+    plant = make_plant(plant_kind, robot, env, cfg.plant, transmission=make_drive(cfg.drive))
+    ctrl = controller if controller is not None else make_controller(cfg, printed)
+    ctrl.set_constraint(env.jacobian)
+    return Setup(plant, ctrl, ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
+                 make_zhou_sensors(cfg.sensors), q0=q0,
+                 meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True})
+
+
+register(Scenario("zhou/config-a", "Paper B §5 configuration a: polishing the plane x = 1, "
+                  "harmonic drives, non-fragile H∞ DOF + RBF, f_d = 10 N", ZhouAConfig(),
+                  lambda c, p: _setup(c, p, task_a)))
+register(Scenario("zhou/config-b", "Paper B §5 configuration b: on a cylinder r = 1.5 m, "
+                  "same controller and parameters, f_d = 6 N", ZhouBConfig(),
+                  lambda c, p: _setup(c, p, task_b)))
+register(Scenario("zhou/config-a-printed-gains", "configuration a with the paper's printed "
+                  "A_c, B_c, C_c, D_c instead of ours", ZhouAConfig(),
+                  lambda c, p: _setup(c, p, task_a, printed=True)))
+
+register(Scenario("zhou/config-a-improved", "configuration a, adaptation gains rescaled to our "
+                  "LMI certificate (same controller and parameters as config-b-improved)",
+                  ZhouAImprovedConfig(), lambda c, p: _setup(c, p, task_a)))
+register(Scenario("zhou/config-b-improved", "configuration b, adaptation gains rescaled to our "
+                  "LMI certificate", ZhouBImprovedConfig(), lambda c, p: _setup(c, p, task_b)))
+
+
+def _reproduce(out_dir, progress=None) -> str:
+    from forcelab.report.zhou import reproduce
+
+    return reproduce(out_dir, progress)
+
+
+register_group(Group("zhou", "Paper B: Figs. 6–11 on both configurations, LMI γ and "
+                     "verification, printed gains, torque-estimate RMS", _reproduce))
