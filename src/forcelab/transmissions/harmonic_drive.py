@@ -117,16 +117,16 @@ class HarmonicDrive(Transmission):
         return torque_from_torsion(theta_m / self.ratio - q, u / self.ratio, *self.params)
 
     def link_torque(self, q, v, z, u):
-        n = self.nq
+        n = z.size // 2
         tau = self.spring_torque(q, z[:n], u)
         return tau + self.df * (z[n:] / self.ratio - v)
 
     def derivative(self, q, v, z, u, tau_link):
-        n = self.nq
+        n = z.size // 2
         wm = z[n:]
         dwm = (u / self.ratio - self.bm * wm - tau_link / self.ratio) / self.Jm
         return np.concatenate([wm, dwm])
 
     def aux(self, q, v, z):
         """Motor-side encoder angles ``θ_m`` [rad] (motor side, before the gear)."""
-        return z[: self.nq].copy()
+        return z[: z.size // 2].copy()

@@ -1,0 +1,212 @@
+"""Paper B reproduction: Figs. 3 and 6–11, the LMI certificate and its verification.
+
+Every error below is computed from the plant's *true* signals (``q``, ``f_contact``, the true
+link torque); estimates are only plotted next to them.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from forcelab.report.tables import markdown_table, write_table  # noqa: E402
+
+SCENARIOS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
+             "zhou/config-b-improved", "zhou/config-a-printed-gains")
+
+
+# ------------------------------------------------------------------ signals
+def joint_reference(reference, t):
+    """``q_d(t)`` samples, shape (len(t), nq)."""
+    return np.array([reference(tt).q for tt in t])
+
+
+def equivalent_torques(result, constraint):
+    """True and desired equivalent joint torques ``J_φᵀλ``, ``J_φᵀλ_d`` (our sign)."""
+    J = np.array([constraint.jacobian(q)[0] for q in result.q])
+    return J * result.f_contact[:, :1], J * result.f_des[:, :1]
+
+
+def torque_estimation_trace(setup, seed: int = 0):
+    """Closed loop as :func:`forcelab.simulate`, also recording the *true* link torque.
+
+    Returns ``(t, tau_true, tau_est)``; ``tau_est`` is the controller's Eq. (14) estimate
+    made at the same tick from the encoders and the command held over the last interval.
+    """
+    plant, ctrl, ref, sens = setup.plant, setup.controller, setup.reference, setup.sensors
+    rng = np.random.default_rng(seed)
+    plant.reset(setup.q0, setup.v0)
+    sens.reset()
+    ctrl.reset()
+    n = int(round(setup.duration / setup.dt_control)) + 1
+    out_t, tt, te = np.empty(n), np.empty((n, plant.nq)), np.empty((n, plant.nq))
+    u = np.zeros(plant.nq)
+    for k in range(n):
+        t = k * setup.dt_control
+        truth = plant.observe(u)
+        u = np.asarray(ctrl.step(t, sens.measure(truth, rng), ref(t)), float)
+        out_t[k], tt[k], te[k] = t, truth.tau_joint, ctrl.tau_fe
+        if k < n - 1:
+            plant.step(u, setup.dt_control, setup.substeps)
+    return out_t, tt, te
+
+
+def run_metrics(name, overrides=None, seed=0, window=2.0):
+    """Run one scenario; returns ``(result or partial, metrics dict)`` from true signals."""
+    from forcelab.scenarios.registry import build, run
+    from forcelab.sim.simulate import SimulationDiverged
+
+    setup = build(name, overrides)
+    t0 = time.perf_counter()
+    try:
+        res, diverged = run(name, overrides, seed=seed), None
+    except SimulationDiverged as exc:
+        res, diverged = exc.result, exc.t
+    wall = time.perf_counter() - t0
+    e = res.q - joint_reference(setup.reference, res.t)
+    tau_eq, tau_d = equivalent_torques(res, setup.plant.environment)
+    fe = res.f_contact[:, 0] - res.f_des[:, 0]
+    late = res.t >= res.t[-1] - window
+    m = {"scenario": name, "diverged_at": diverged, "t_end": float(res.t[-1]),
+         "e_max_late": np.abs(e[late]).max(0), "e_rms": np.sqrt(np.mean(e**2, 0)),
+         "f_err_max_late": float(np.abs(fe[late]).max()),
+         "f_err_mean_late": float(np.mean(fe[late])),
+         "f_err_rms": float(np.sqrt(np.mean(fe**2))),
+         "tau_eq_err_max_late": np.abs(tau_eq - tau_d)[late].max(0),
+         "tau_eq_err_max_early": np.abs(tau_eq - tau_d)[res.t <= 1.0].max(0),
+         "f_est_err_rms": float(np.sqrt(np.mean((res.f_est[:, 0] - res.f_contact[:, 0])**2))),
+         "u_max": float(np.abs(res.tau).max()), "wall_s": wall}
+    return res, setup, m
+
+
+# ------------------------------------------------------------------ figures
+def plot_torsion_curve(drive, path, tau_max=60.0):
+    """The model's torque–torsion curve (Eqs. 9, 12, 13), to compare with Fig. 3's shape."""
+    from forcelab.transmissions.harmonic_drive import torsion
+
+    tau = np.linspace(-tau_max, tau_max, 801)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for tg, lab in ((+tau_max / drive.ratio, "loading branch (τ_g > 0)"),
+                    (-tau_max / drive.ratio, "unloading branch (τ_g < 0)")):
+        ax.plot(1e3 * torsion(tau, np.full_like(tau, tg), *drive.params), tau, label=lab)
+    ax.plot(1e3 * torsion(tau, tau / drive.ratio, *drive.params), tau, "k--", lw=0.8,
+            label="τ_g = τ_f/δ")
+    ax.axhline(0, color="grey", lw=0.5)
+    ax.set_xlabel("torsion Δθ [mrad] (link side)")
+    ax.set_ylabel("flexspline torque τ_f [N m]")
+    ax.set_title(f"harmonic-drive model: zero-torque band Ψ = {1e3 * drive.hysteresis_width:.2f}"
+                 " mrad, stiffening with |τ_f|")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_config(res, setup, label, fig_nums, out_dir):
+    """Figs. 6–8 (configuration a) or 9–11 (b): position, equivalent torque, force."""
+    t = res.t
+    qd = joint_reference(setup.reference, t)
+    tau_eq, tau_d = equivalent_torques(res, setup.plant.environment)
+    tau_est = np.column_stack([res[f"diag/tau_eq_est{i + 1}"] for i in range(2)])
+    paths = []
+    panels = [
+        ("position", [(res.q, "q true"), (qd, "q desired", "--")], res.q - qd,
+         "joint angle [rad]", "position error [rad]"),
+        ("equivalent_torque", [(tau_eq, "J_φᵀλ true"), (tau_d, "J_φᵀλ_d", "--"),
+                               (tau_est, "Eq. (15) estimate", ":")], tau_eq - tau_d,
+         "equivalent joint torque [N m]", "equivalent torque error [N m]"),
+        ("force", [(res.f_contact, "λ true"), (res.f_des, "λ_d", "--"),
+                   (res.f_est, "estimate", ":")], res.f_contact - res.f_des,
+         "constraint force [N]", "force error [N]"),
+    ]
+    for num, (stem, curves, err, yl0, yl1) in zip(fig_nums, panels):
+        fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        for c in curves:
+            style = c[2] if len(c) > 2 else "-"
+            for j in range(c[0].shape[1]):
+                ax[0].plot(t, c[0][:, j], style, label=f"{c[1]} [{j + 1}]")
+        ax[1].plot(t, err)
+        ax[0].set_ylabel(yl0)
+        ax[1].set_ylabel(yl1)
+        ax[1].set_xlabel("time [s]")
+        for a in ax:
+            a.grid(alpha=0.3)
+        ax[0].legend(fontsize=7, loc="upper right")
+        fig.suptitle(f"Fig. {num} — {label}")
+        fig.tight_layout()
+        p = Path(out_dir) / f"fig{num}_{stem}_{label.replace(' ', '_')}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+# ------------------------------------------------------------------ LMI tables
+def lmi_rows():
+    """Our certificate and the printed gains through :func:`verify_dof`."""
+    from forcelab.scenarios.zhou import ZhouAConfig, synthesise
+    from forcelab.synthesis import (ZHOU_PRINTED_GAINS, GainPerturbation, verify_dof,
+                                    zhou_augmented_plant, zhou_paper_plant)
+
+    s = ZhouAConfig().synthesis
+    res = synthesise(s.leak, s.disk_centre, s.disk_radius)
+    pert = GainPerturbation.zhou_section5()
+    rows = []
+    v = res.verification
+    rows.append(["ours on our plant", res.gamma, v.nominal_norm, v.nominal_norm_scipy,
+                 v.worst_norm, v.worst_radius, v.max_spectral_abscissa, v.n_checked,
+                 v.n_failed_eig, v.n_failed_norm, v.passed])
+    for lab, plant in (("printed on our plant", zhou_augmented_plant(s.leak)),
+                       ("printed on Eq. (21) as printed", zhou_paper_plant())):
+        v = verify_dof(plant, ZHOU_PRINTED_GAINS, pert, 1.0, res.region)
+        rows.append([lab, 1.0, v.nominal_norm, v.nominal_norm_scipy, v.worst_norm,
+                     v.worst_radius, v.max_spectral_abscissa, v.n_checked, v.n_failed_eig,
+                     v.n_failed_norm, v.passed])
+    return res, rows
+
+
+LMI_HEADER = ["gains / plant", "γ", "nominal ‖T‖∞", "scipy sweep", "worst sampled ‖T‖∞",
+              "worst |λ−q|/r", "max Re λ", "loops checked", "eig failures", "norm failures",
+              "passed"]
+
+
+def reproduce(out_dir, progress=None) -> str:
+    """Write Figs. 3, 6–11, the metric and LMI tables; return the Markdown summary."""
+    from forcelab.scenarios.registry import build
+    from forcelab.scenarios.zhou import ZhouAConfig, make_drive
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plot_torsion_curve(make_drive(ZhouAConfig().drive), out / "fig3_torque_torsion_model.png")
+    res_lmi, rows = lmi_rows()
+    write_table(out / "zhou_lmi", LMI_HEADER, rows)
+    mrows = []
+    figs = {"zhou/config-a": (6, 7, 8), "zhou/config-b": (9, 10, 11),
+            "zhou/config-a-improved": (6, 7, 8), "zhou/config-b-improved": (9, 10, 11),
+            "zhou/config-a-printed-gains": (6, 7, 8)}
+    for name in SCENARIOS:
+        res, setup, m = run_metrics(name)
+        res.save(out / name.replace("/", "_"))
+        plot_config(res, setup, name.split("/")[1], figs[name], out)
+        t, tt, te = torque_estimation_trace(build(name, {"sim.duration": 3.0}))
+        rms_tau = np.sqrt(np.mean((te - tt) ** 2, 0))
+        mrows.append([name, "no" if m["diverged_at"] is None else f"at {m['diverged_at']:.2f} s",
+                      *m["e_max_late"], m["f_err_max_late"], m["f_err_mean_late"],
+                      *m["tau_eq_err_max_late"], m["f_est_err_rms"], *rms_tau, m["u_max"],
+                      m["wall_s"]])
+    header = ["scenario", "diverged", "max|e1| last 2 s [rad]", "max|e2| last 2 s [rad]",
+              "max|λ−λd| last 2 s [N]", "mean(λ−λd) last 2 s [N]", "max|τeq err1| last 2 s",
+              "max|τeq err2| last 2 s", "RMS f_est−λ [N]", "RMS τ̂_f−τ_f joint 1 (3 s) [N m]",
+              "RMS τ̂_f−τ_f joint 2 (3 s) [N m]", "max|u| [N m]", "wall [s]"]
+    write_table(out / "zhou_metrics", header, mrows)
+    return ("### Paper B (Zhou, Dong & Li)\n\n"
+            f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
+            f"(disk D({res_lmi.region.centre}, {res_lmi.region.radius})); paper: γ = 1.0.\n\n"
+            + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows) + "\n")
