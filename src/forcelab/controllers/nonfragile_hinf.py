@@ -81,13 +81,22 @@ class NonFragileHinfDecentralized(Controller):
         Grid nodes per input axis.
     velocity_bandwidth : float
         [rad/s] of the encoder differentiation filters.
+    force_gain : float
+        ``k_F`` [1/s] of the *improved* force loop (0: the paper's controller, no force
+        feedback). ``u += J_φᵀ ζ``, ``ζ̇ = k_F (λ_d − f_est)``. Not in the paper: its design
+        treats ``e_τ`` as a disturbance only, which leaves a force error (``docs/zhou.md``).
+    free_space_torque : callable ``t -> (nq,)``, optional
+        ``τ_fo`` of Eq. (15), e.g. a :class:`~forcelab.estimators.FreeSpaceTorqueTable`
+        recorded in free space (the paper's literal reading). Default: the approximated
+        subsystem model.
     """
 
     def __init__(self, gains: DOFGains, Y, N, drive, dt: float,
                  perturbation: GainPerturbation | None = None, perturbation_F: float = 1.0,
                  eta_f=0.002, eta_g=0.002, eta_h=500.0, lam=0.002, g0=1.0, g_min=0.1,
                  leak=1.0, q_range=2.0, v_range=6.0, e_range=0.05, ed_range=0.5,
-                 rbf_per_axis=5, velocity_bandwidth=300.0, nq=2):
+                 rbf_per_axis=5, velocity_bandwidth=300.0, nq=2, force_gain=0.0,
+                 free_space_torque=None):
         if not isinstance(gains, DOFGains):
             raise ValueError("gains must be a DOFGains")
         nc = gains.Ac.shape[0]
@@ -128,6 +137,10 @@ class NonFragileHinfDecentralized(Controller):
                           for _ in range(self.nq)]
         self.net_f, self.net_g, self.net_h = mk(2), mk(1), mk(2)
         self._vel_a = np.exp(-velocity_bandwidth * self.dt)
+        self.force_gain = positive(force_gain, "force_gain k_F [1/s]", allow_zero=True)
+        if free_space_torque is not None and not callable(free_space_torque):
+            raise ValueError("free_space_torque must be a callable t -> (nq,) torques")
+        self.free_space_torque = free_space_torque
         self._jac = None
         self.diag_names = tuple(f"{k}{i + 1}" for k in ("s", "g_hat", "w_hat", "tau_fe_est",
                                                         "tau_eq_est", "tau_d")
@@ -155,6 +168,7 @@ class NonFragileHinfDecentralized(Controller):
         self.u_prev = np.zeros(n)
         self.f_est = None
         self.tau_fe = np.zeros(n)
+        self.zeta = None
 
     def _estimate_velocity(self, q):
         if self.q_prev is None:
@@ -175,6 +189,7 @@ class NonFragileHinfDecentralized(Controller):
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         tau_d = J.T @ lam_d
         tau_fe = self.estimator.joint_torque(q, meas.aux, self.u_prev)
+        tau_fo_rec = None if self.free_space_torque is None else self.free_space_torque(t)
         eta_f, eta_g, eta_h, lam = self.eta
         dt = self.dt
         u = np.empty(self.nq)
@@ -195,7 +210,9 @@ class NonFragileHinfDecentralized(Controller):
             h_hat = self.net_h[i].weights[:, 0] @ ph
             u[i] = (ref.qdd[i] + v - f_hat - h_hat - self.w_hat[i]) / g_hat + tau_d[i]
             # Eq. (15) with the approximated subsystem model for the free-space torque.
-            tau_eq[i] = tau_fe[i] - (self.acc[i] - f_hat - h_hat) / g_hat
+            tau_fo = ((self.acc[i] - f_hat - h_hat) / g_hat if tau_fo_rec is None
+                      else tau_fo_rec[i])
+            tau_eq[i] = tau_fe[i] - tau_fo
             s = self._sY @ y + self._sN @ xc
             # Adaptive laws (35)–(38), explicit Euler at the control rate.
             self.net_f[i].integrate(dt, d_weights=eta_f * s * pf)
@@ -209,6 +226,11 @@ class NonFragileHinfDecentralized(Controller):
             s_all[i], g_all[i] = s, g_hat
         JJt = J @ J.T
         self.f_est = np.linalg.solve(JJt, J @ tau_eq)
+        if self.force_gain:
+            if self.zeta is None:
+                self.zeta = np.zeros(J.shape[0])
+            u = u + J.T @ self.zeta
+            self.zeta = self.zeta + dt * self.force_gain * (lam_d - self.f_est)
         self.u_prev = u
         self.tau_fe = tau_fe
         self.diag = np.concatenate([s_all, g_all, self.w_hat, tau_fe, tau_eq, tau_d])

@@ -1,5 +1,6 @@
 """Estimators: force soft sensors and observers, one module each."""
 
-from forcelab.estimators.harmonic_drive_torque import HarmonicDriveTorqueEstimator
+from forcelab.estimators.harmonic_drive_torque import (FreeSpaceTorqueTable,
+                                                      HarmonicDriveTorqueEstimator)
 
-__all__ = ["HarmonicDriveTorqueEstimator"]
+__all__ = ["HarmonicDriveTorqueEstimator", "FreeSpaceTorqueTable"]

@@ -45,3 +45,24 @@ class HarmonicDriveTorqueEstimator:
     def constraint_torque(tau_contact, tau_free) -> np.ndarray:
         """Eq. (15): ``τ_fe − τ_fo`` (our sign: ``J_φᵀ λ``, see the class docstring)."""
         return np.asarray(tau_contact, float) - np.asarray(tau_free, float)
+
+
+class FreeSpaceTorqueTable:
+    """``τ_fo(t)`` recorded in a free-space run of the same motion: Eq. (15) read literally.
+
+    Paper B: "``τ_fio`` … directly obtained from formula (14) under the condition of free
+    space". The recorded Eq. (14) estimates (one column per joint) are interpolated in time;
+    each joint only uses its own column, so the scheme stays decentralised.
+    """
+
+    def __init__(self, t, tau):
+        t, tau = np.asarray(t, float), np.atleast_2d(np.asarray(tau, float))
+        if t.ndim != 1 or tau.shape[0] != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
+            raise ValueError("FreeSpaceTorqueTable needs increasing times and one torque row "
+                             f"per time, got t {t.shape}, tau {tau.shape}")
+        if not np.all(np.isfinite(tau)):
+            raise ValueError("the free-space torque record is not finite (did the run diverge?)")
+        self.t, self.tau = t, tau
+
+    def __call__(self, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.t, col) for col in self.tau.T])

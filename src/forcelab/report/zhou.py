@@ -18,7 +18,8 @@ import numpy as np  # noqa: E402
 from forcelab.report.tables import markdown_table, write_table  # noqa: E402
 
 SCENARIOS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
-             "zhou/config-b-improved", "zhou/config-a-printed-gains")
+             "zhou/config-b-improved", "zhou/config-a-force-improved",
+             "zhou/config-b-force-improved", "zhou/config-a-printed-gains")
 
 
 # ------------------------------------------------------------------ signals
@@ -190,6 +191,8 @@ def reproduce(out_dir, progress=None) -> str:
     mrows = []
     figs = {"zhou/config-a": (6, 7, 8), "zhou/config-b": (9, 10, 11),
             "zhou/config-a-improved": (6, 7, 8), "zhou/config-b-improved": (9, 10, 11),
+            "zhou/config-a-force-improved": (6, 7, 8),
+            "zhou/config-b-force-improved": (9, 10, 11),
             "zhou/config-a-printed-gains": (6, 7, 8)}
     for name in SCENARIOS:
         res, setup, m = run_metrics(name)

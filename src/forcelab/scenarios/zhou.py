@@ -19,6 +19,7 @@ from forcelab import robots
 from forcelab.config import param, section
 from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized
 from forcelab.environments import config_a_plane, config_b_cylinder
+from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
 from forcelab.scenarios.common import PlantConfig, SensorsConfig, SimConfig, make_plant
@@ -102,6 +103,13 @@ class AdaptiveImproved(AdaptiveConfig):
 
 
 @dataclass(frozen=True)
+class ForceLoopConfig:
+    force_gain: float = param(100.0, "1/s", "k_F of the improved force loop (ours, not in paper)")
+    calibration: bool = param(True, "", "τ_fo of Eq. (15) from a free-space run of the same "
+                              "motion (else the RBF subsystem model)")
+
+
+@dataclass(frozen=True)
 class TaskA:
     f_d: float = param(10.0, "N", "desired force on the plane, Eq. (72)")
     offset: float = param(1.0, "m", "plane x = offset, Eq. (69)")
@@ -145,6 +153,16 @@ class ZhouBImprovedConfig(ZhouBConfig):
     controller: AdaptiveImproved = section(AdaptiveImproved)
 
 
+@dataclass(frozen=True)
+class ZhouAForceConfig(ZhouAImprovedConfig):
+    force: ForceLoopConfig = section(ForceLoopConfig)
+
+
+@dataclass(frozen=True)
+class ZhouBForceConfig(ZhouBImprovedConfig):
+    force: ForceLoopConfig = section(ForceLoopConfig)
+
+
 # ------------------------------------------------------------------ references
 class ConfigAElbow(Signal):
     """Eq. (71) in relative angles: ``q2d = arccos((offset − l1 cos q1d)/l2) − q1d``."""
@@ -185,7 +203,8 @@ def make_drive(cfg: DriveConfig) -> HarmonicDrive:
                          cfg.L_go, cfg.a_g, cfg.torsion_damping)
 
 
-def make_controller(cfg, printed_gains: bool = False) -> NonFragileHinfDecentralized:
+def make_controller(cfg, printed_gains: bool = False, force_gain: float = 0.0,
+                    free_space_torque=None) -> NonFragileHinfDecentralized:
     """One controller from the shared sections (synthesis, controller, drive, sim)."""
     s = cfg.synthesis
     res = synthesise(s.leak, s.disk_centre, s.disk_radius)
@@ -195,7 +214,8 @@ def make_controller(cfg, printed_gains: bool = False) -> NonFragileHinfDecentral
         gains, res.Y, res.N, make_drive(cfg.drive), cfg.sim.dt_control,
         GainPerturbation.zhou_section5(), s.perturbation_F, c.eta_f, c.eta_g, c.eta_h, c.lam,
         c.g0, c.g_min, s.leak, rbf_per_axis=c.rbf_per_axis,
-        velocity_bandwidth=c.velocity_bandwidth)
+        velocity_bandwidth=c.velocity_bandwidth, force_gain=force_gain,
+        free_space_torque=free_space_torque)
 
 
 def make_zhou_sensors(cfg: ZhouSensorsConfig) -> Sensors:
@@ -243,6 +263,29 @@ def _setup(cfg, plant_kind, task, printed=False, controller=None) -> Setup:
                  meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True})
 
 
+def free_space_torque(cfg, task):
+    """Eq. (15) read literally: run the same controller and motion without the constraint
+    (and without force feed-forward) and record its Eq. (14) joint-torque estimates."""
+    from forcelab.environments import FreeSpace
+    from forcelab.sim.simulate import simulate
+
+    robot, env, ref, q0 = task(cfg)
+    plant = make_plant("model", robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
+    ctrl = make_controller(cfg)
+    ctrl.set_constraint(env.jacobian)
+    free_ref = TrajectoryReference(joint=list(ref.joint))
+    res = simulate(plant, ctrl, free_ref, cfg.sim.duration, cfg.sim.dt_control,
+                   cfg.sim.substeps, sensors=make_zhou_sensors(cfg.sensors), q0=q0)
+    return FreeSpaceTorqueTable(res.t, np.column_stack(
+        [res[f"diag/tau_fe_est{i + 1}"] for i in range(robot.nq)]))
+
+
+def _force_setup(cfg, plant_kind, task) -> Setup:
+    table = free_space_torque(cfg, task) if cfg.force.calibration else None
+    ctrl = make_controller(cfg, force_gain=cfg.force.force_gain, free_space_torque=table)
+    return _setup(cfg, plant_kind, task, controller=ctrl)
+
+
 register(Scenario("zhou/config-a", "Paper B §5 configuration a: polishing the plane x = 1, "
                   "harmonic drives, non-fragile H∞ DOF + RBF, f_d = 10 N", ZhouAConfig(),
                   lambda c, p: _setup(c, p, task_a)))
@@ -258,6 +301,12 @@ register(Scenario("zhou/config-a-improved", "configuration a, adaptation gains r
                   ZhouAImprovedConfig(), lambda c, p: _setup(c, p, task_a)))
 register(Scenario("zhou/config-b-improved", "configuration b, adaptation gains rescaled to our "
                   "LMI certificate", ZhouBImprovedConfig(), lambda c, p: _setup(c, p, task_b)))
+
+register(Scenario("zhou/config-a-force-improved", "config-a-improved plus a force loop on the "
+                  "Eq. (15) estimate with τ_fo recorded in free space (ours)", ZhouAForceConfig(),
+                  lambda c, p: _force_setup(c, p, task_a)))
+register(Scenario("zhou/config-b-force-improved", "config-b-improved plus the same force loop",
+                  ZhouBForceConfig(), lambda c, p: _force_setup(c, p, task_b)))
 
 
 def _reproduce(out_dir, progress=None) -> str:
