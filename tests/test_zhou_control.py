@@ -114,3 +114,24 @@ def test_controller_bad_inputs():
     c = NonFragileHinfDecentralized(ZHOU_PRINTED_GAINS, Y, N, HarmonicDrive(), 1e-3)
     with pytest.raises(ValueError, match="set_constraint"):
         c.step(0.0, None, None)
+
+
+def test_force_improved_variant_reduces_the_force_error():
+    """Ours, not the paper's: a force loop on the Eq. (15) estimate with τ_fo recorded in free
+    space. Measured (10 s): config b ≈ 0.05 N, config a ≈ 5 N — still above 0.01 N."""
+    for name, bound in (("zhou/config-b-force-improved", 0.1),
+                        ("zhou/config-a-force-improved", 7.0)):
+        res = run(name, {"sim.duration": DUR})
+        fe = res.f_contact - res.f_des
+        assert 0.01 < _late(res, fe)[0] < bound, (name, _late(res, fe))
+
+
+def test_free_space_table_bad_input():
+    from forcelab.estimators import FreeSpaceTorqueTable
+
+    with pytest.raises(ValueError, match="increasing"):
+        FreeSpaceTorqueTable([0.0, 0.0], [[1.0], [2.0]])
+    with pytest.raises(ValueError, match="finite"):
+        FreeSpaceTorqueTable([0.0, 1.0], [[1.0], [np.nan]])
+    tab = FreeSpaceTorqueTable([0.0, 1.0], [[0.0, 2.0], [1.0, 4.0]])
+    np.testing.assert_allclose(tab(0.5), [0.5, 3.0])
