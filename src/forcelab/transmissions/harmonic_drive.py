@@ -79,11 +79,12 @@ class HarmonicDrive(Transmission):
         Wave-generator stiffening [1/(N m)], motor side.
     torsion_damping : float
         ``d_f`` [N m s/rad] on the torsion rate, link side (not in the paper's static model;
-        it damps the ~50 Hz joint mode as real drives do).
+        it damps the ~75 Hz joint mode, ζ ≈ 0.3; with 5 the non-collocated Paper B loop
+        destabilises that mode, see ``docs/zhou.md``).
     """
 
     def __init__(self, ratio=100.0, motor_inertia=1e-5, motor_damping=1e-4, L_fo=1e4,
-                 a_f=0.02, L_go=5.0, a_g=10.0, torsion_damping=5.0):
+                 a_f=0.02, L_go=5.0, a_g=10.0, torsion_damping=20.0):
         self.ratio = positive(ratio, "harmonic drive ratio δ")
         self.Jm = positive(motor_inertia, "motor inertia J_m [kg m^2]")
         self.bm = positive(motor_damping, "motor damping b_m [N m s/rad]", allow_zero=True)
