@@ -2,11 +2,10 @@
 
 from forcelab.environments.base import CompliantEnvironment, Environment, FreeSpace
 from forcelab.environments.constraint import HolonomicConstraint
+from forcelab.environments.human import HumanArm, JointSpaceIntention, SmoothStep, Subject, subjects
 from forcelab.environments.wall import SpringWall
+from forcelab.environments.zhou_constraints import config_a_plane, config_b_cylinder
 
 __all__ = ["Environment", "CompliantEnvironment", "FreeSpace", "SpringWall",
-           "HolonomicConstraint"]
-from forcelab.environments.human import (HumanArm, JointSpaceIntention, SmoothStep,  # noqa: E402
-                                         Subject, subjects)
-
-__all__ += ["HumanArm", "JointSpaceIntention", "SmoothStep", "Subject", "subjects"]
+           "HolonomicConstraint", "config_a_plane", "config_b_cylinder", "HumanArm",
+           "JointSpaceIntention", "SmoothStep", "Subject", "subjects"]
