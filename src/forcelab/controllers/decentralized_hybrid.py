@@ -9,8 +9,8 @@ import numpy as np
 
 from forcelab.adaptive_laws import rbf_gradient_step
 from forcelab.approximators import RBFNetwork
-from forcelab.controllers.base import Controller
-from forcelab.estimators import MomentumObserver, RBFForceSoftSensor
+from forcelab.controllers.decentralized import DecentralizedTaskController, MomentumTaught
+from forcelab.estimators import RBFForceSoftSensor
 from forcelab.filters import Integrator
 from forcelab.robust_terms import switch
 from forcelab.validation import choice, positive
@@ -128,77 +128,31 @@ class HybridSubsystem:
         return F
 
 
-class DecentralizedHybrid(Controller):
-    """One :class:`HybridSubsystem` per task direction, composed: ``τ = Jᵀ F``.
+class DecentralizedHybrid(DecentralizedTaskController):
+    """Method 1's composition: one :class:`HybridSubsystem` per task direction, ``τ = Jᵀ F``
+    (see :mod:`forcelab.controllers.decentralized`). Subclasses supply the force estimate of
+    the force directions (:meth:`_external_estimates`)."""
 
-    The composition only maps signals: ``x = fk(q)``, ``ẋ = J q̇`` and
-    ``F_u = J^{-T} τ_joint`` (Eq. (5-c)'s "output mapping of the joint torque sensor") are
-    split per direction; subsystem ``j`` sees its own components only. Subclasses supply the
-    force estimate of the force directions (:meth:`_external_estimates`).
-    """
-
-    diag_names: tuple = ()
+    method = "Method 1"
 
     def __init__(self, robot, subsystems, force_axes):
-        super().__init__()
-        k = robot.task_dim
-        if robot.nq != k:
-            raise ValueError(f"Method 1 maps F_u = J^-T τ_joint and needs a square Jacobian; "
-                             f"{robot.name!r} has task_dim={k}, nq={robot.nq}")
-        if len(subsystems) != k:
-            raise ValueError(f"need one subsystem per task direction ({k}), got {len(subsystems)}")
-        self.robot = robot
-        self.subsystems = tuple(subsystems)
-        self.force_axes = tuple(int(a) for a in force_axes)
-        for j, sub in enumerate(self.subsystems):
-            if sub.force != (j in self.force_axes):
-                raise ValueError(f"subsystem {j} is in {sub.mode!r} mode but force_axes is "
-                                 f"{list(self.force_axes)}")
-        self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in ("s", "f_hat"))
-        self.F = np.zeros(k)
-        self._t_prev = None
-        self.observers = tuple(getattr(self, "observers", ()))
-        self.reset()
-
-    def reset(self) -> None:
-        super().reset()
-        for obs in self.observers:
-            obs.reset()
-        for sub in self.subsystems:
-            sub.reset()
-        self.F = np.zeros(self.robot.task_dim)
-        self.f_est = np.zeros(self.robot.task_dim)
-        self._t_prev = None
+        super().__init__(robot, subsystems, force_axes, ("s", "f_hat"))
 
     def _external_estimates(self, t, meas, J, dt):
         """Per-direction force estimates supplied from outside (``None``: own soft sensors)."""
         return None
 
-    def _teacher(self, t, meas, J, dt):
-        """Per-direction supervised targets for the soft sensors (``None``: faithful Eq. (6))."""
-        return None
-
     def step(self, t, meas, ref):
-        r = self.robot
-        dt = 0.0 if self._t_prev is None else t - self._t_prev
-        self._t_prev = t
-        J = r.jacobian(meas.q)
-        x, xdot = r.fk(meas.q), J @ meas.v
-        f_u = np.linalg.solve(J.T, meas.tau_joint)
-        f_ext = self._external_estimates(t, meas, J, dt)
-        f_t = self._teacher(t, meas, J, dt)
-        xd_ref = np.zeros_like(x) if ref.xd is None else ref.xd
-        f_ref = np.zeros_like(x) if ref.f is None else ref.f
+        sig = self._signals(t, meas, ref)
+        f_ext = self._external_estimates(t, meas, sig.J, sig.dt)
+        f_t = sig.f_teacher
         for j, sub in enumerate(self.subsystems):
-            self.F[j] = sub.step(dt, x[j], xdot[j], ref.x[j], xd_ref[j], f_ref[j], f_u[j],
-                                 None if f_ext is None else f_ext[j],
+            self.F[j] = sub.step(sig.dt, sig.x[j], sig.xdot[j], ref.x[j], sig.xd_ref[j],
+                                 sig.f_ref[j], sig.f_u[j], None if f_ext is None else f_ext[j],
                                  None if f_t is None else f_t[j])
             self.f_est[j] = sub.f_hat
             self.diag[2 * j], self.diag[2 * j + 1] = sub.s, sub.f_hat
-        tau = J.T @ self.F
-        for obs in self.observers:  # they integrate the command actually applied
-            obs.record(tau)
-        return tau
+        return self._command(sig.J)
 
 
 def make_subsystems(task_dim, force_axes, gains: HybridGains, sensor_factory=None,
@@ -236,7 +190,7 @@ class DecentralizedHybridRBF(DecentralizedHybrid):
                                                 lambda: RBFForceSoftSensor(**kw)), force_axes)
 
 
-class DecentralizedHybridRBFImproved(DecentralizedHybridRBF):
+class DecentralizedHybridRBFImproved(MomentumTaught, DecentralizedHybridRBF):
     """Method 1 with a soft sensor that learns the *force* (``du-zhu/method1-*-improved``).
 
     Why: Eq. (6-a, c, d) adapt ``F̂_c`` from ``s`` alone. ``F̂_c`` and ``ĥ`` then share one
@@ -261,11 +215,5 @@ class DecentralizedHybridRBFImproved(DecentralizedHybridRBF):
     def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
                  sensor_kwargs=None, eta_teacher: float = 400.0,
                  teacher_bandwidth: float = 400.0):
-        kw = dict(sensor_kwargs or {})
-        kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
-        self.teacher = MomentumObserver(robot, teacher_bandwidth)
-        self.observers = (self.teacher,)
+        kw = self._init_teacher(robot, sensor_kwargs, eta_teacher, teacher_bandwidth)
         super().__init__(robot, force_axes, gains, kw)
-
-    def _teacher(self, t, meas, J, dt):
-        return self.teacher.observe(meas.q, meas.v, dt)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from forcelab.controllers.base import Controller
 from forcelab.validation import positive_definite
 

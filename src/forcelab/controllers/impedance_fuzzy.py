@@ -10,8 +10,8 @@ import numpy as np
 
 from forcelab.adaptive_laws import fuzzy_gradient_step
 from forcelab.approximators import APPENDIX_II_CENTRES, FuzzyBasis
-from forcelab.controllers.base import Controller
-from forcelab.estimators import FuzzyForceSoftSensor, MomentumObserver
+from forcelab.controllers.decentralized import DecentralizedTaskController, MomentumTaught
+from forcelab.estimators import FuzzyForceSoftSensor
 from forcelab.filters import FirstOrderLag
 from forcelab.robust_terms import switch
 from forcelab.validation import choice, positive
@@ -222,7 +222,7 @@ class ImpedanceSubsystem:
         return F
 
 
-class ImpedanceFuzzyForce(Controller):
+class ImpedanceFuzzyForce(DecentralizedTaskController):
     """Method 2 of Paper A (§3.2): one :class:`ImpedanceSubsystem` per task direction and, for
     each force direction, a :class:`FuzzyPredictionOuterLoop` that sets its ``x_r``;
     ``τ = Jᵀ F``.
@@ -242,78 +242,40 @@ class ImpedanceFuzzyForce(Controller):
         Keywords of :class:`~forcelab.estimators.FuzzyForceSoftSensor`.
     """
 
-    diag_names: tuple = ()
+    method = "Method 2"
 
     def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
                  outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None):
-        super().__init__()
         k = robot.task_dim
-        if robot.nq != k:
-            raise ValueError(f"Method 2 maps F_u = J^-T τ_joint and needs a square Jacobian; "
-                             f"{robot.name!r} has task_dim={k}, nq={robot.nq}")
-        self.robot = robot
-        self.force_axes = tuple(int(a) for a in force_axes)
-        if any(not 0 <= a < k for a in self.force_axes):
-            raise ValueError(f"force_axes {list(self.force_axes)} outside the task space (dim {k})")
+        axes = tuple(int(a) for a in force_axes)
         kw = dict(sensor_kwargs or {})
-        self.subsystems = tuple(
-            ImpedanceSubsystem("force" if j in self.force_axes else "motion", gains,
-                               FuzzyForceSoftSensor(**kw) if j in self.force_axes else None)
-            for j in range(k))
-        self.outer = {j: FuzzyPredictionOuterLoop(outer, gains.k_d, gains.b_d)
-                      for j in self.force_axes}
-        self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in ("sigma", "f_hat", "x_r"))
-        self.F = np.zeros(k)
-        self.observers = tuple(getattr(self, "observers", ()))
-        self.reset()
-
-    def reset(self) -> None:
-        super().reset()
-        for obs in self.observers:
-            obs.reset()
-        for sub in self.subsystems:
-            sub.reset()
-        self.F = np.zeros(self.robot.task_dim)
-        self.f_est = np.zeros(self.robot.task_dim)
-        self._t_prev = None
-
-    def _teacher(self, t, meas, J, dt):
-        """Per-direction supervised targets for the soft sensors (``None``: faithful)."""
-        return None
+        subsystems = [ImpedanceSubsystem("force" if j in axes else "motion", gains,
+                                         FuzzyForceSoftSensor(**kw) if j in axes else None)
+                      for j in range(k)]
+        self.outer = {j: FuzzyPredictionOuterLoop(outer, gains.k_d, gains.b_d) for j in axes}
+        super().__init__(robot, subsystems, axes, ("sigma", "f_hat", "x_r"))
 
     def step(self, t, meas, ref):
-        r = self.robot
         first = self._t_prev is None
-        dt = 0.0 if first else t - self._t_prev
-        self._t_prev = t
-        J = r.jacobian(meas.q)
-        x, xdot = r.fk(meas.q), J @ meas.v
-        f_u = np.linalg.solve(J.T, meas.tau_joint)
-        f_t = self._teacher(t, meas, J, dt)
-        zeros = np.zeros_like(x)
-        xd_ref = zeros if ref.xd is None else ref.xd
-        xdd_ref = zeros if ref.xdd is None else ref.xdd
-        f_ref = zeros if ref.f is None else ref.f
+        sig = self._signals(t, meas, ref)
+        x, xdot, f_t = sig.x, sig.xdot, sig.f_teacher
         for j, sub in enumerate(self.subsystems):
-            x_ref, v_ref, a_ref = ref.x[j], xd_ref[j], xdd_ref[j]
+            x_ref, v_ref, a_ref = ref.x[j], sig.xd_ref[j], sig.xdd_ref[j]
             if sub.force:
                 loop = self.outer[j]
                 if first:
                     loop.reset(x[j])  # start the reference where the arm is
                 x_ref, v_ref, a_ref = loop.x_r, loop.xd_r, 0.0
-            self.F[j] = sub.step(dt, x[j], xdot[j], x_ref, v_ref, a_ref, f_ref[j], f_u[j],
-                                 None, None if f_t is None else f_t[j])
+            self.F[j] = sub.step(sig.dt, x[j], xdot[j], x_ref, v_ref, a_ref, sig.f_ref[j],
+                                 sig.f_u[j], None, None if f_t is None else f_t[j])
             if sub.force:
-                self.outer[j].step(dt, x[j], xdot[j], sub.f_hat, f_ref[j])
+                self.outer[j].step(sig.dt, x[j], xdot[j], sub.f_hat, sig.f_ref[j])
             self.f_est[j] = sub.f_hat
             self.diag[3 * j:3 * j + 3] = sub.sigma, sub.f_hat, x_ref
-        tau = J.T @ self.F
-        for obs in self.observers:  # they integrate the command actually applied
-            obs.record(tau)
-        return tau
+        return self._command(sig.J)
 
 
-class ImpedanceFuzzyForceImproved(ImpedanceFuzzyForce):
+class ImpedanceFuzzyForceImproved(MomentumTaught, ImpedanceFuzzyForce):
     """Method 2 with a fuzzy soft sensor that learns the *force* (``du-zhu/method2-*-improved``).
 
     Why: Eq. (13-e) adapts ``F̂_c`` from ``σ`` alone, so ``F̂_c`` is one more feed-forward
@@ -328,11 +290,5 @@ class ImpedanceFuzzyForceImproved(ImpedanceFuzzyForce):
     def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
                  outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None,
                  eta_teacher: float = 400.0, teacher_bandwidth: float = 400.0):
-        kw = dict(sensor_kwargs or {})
-        kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
-        self.teacher = MomentumObserver(robot, teacher_bandwidth)
-        self.observers = (self.teacher,)
+        kw = self._init_teacher(robot, sensor_kwargs, eta_teacher, teacher_bandwidth)
         super().__init__(robot, force_axes, gains, outer, kw)
-
-    def _teacher(self, t, meas, J, dt):
-        return self.teacher.observe(meas.q, meas.v, dt)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from forcelab.estimators.contact_observer import ContactTorqueObserver
 from forcelab.filters import FirstOrderLag
 from forcelab.validation import positive_vector
 
 
-class JointTorqueObserver:
+class JointTorqueObserver(ContactTorqueObserver):
     """Per-joint observer of the contact torque ``τ_c``, then ``F̂_c = J^{-T} τ̂_c``.
 
     Paper: `du-zhu-soft-sensor-force-position.txt`, Appendix III, Eqs. (14)–(19). Joint
@@ -37,31 +38,12 @@ class JointTorqueObserver:
     """
 
     def __init__(self, robot, bandwidth=20.0):
-        if robot.task_dim != robot.nq:
-            raise ValueError(f"JointTorqueObserver maps τ̂_c through J^-T and needs a square "
-                             f"Jacobian; {robot.name!r} has task_dim={robot.task_dim}, "
-                             f"nq={robot.nq}")
-        self.robot = robot
+        super().__init__(robot)
         self.l = positive_vector(bandwidth, robot.nq, "observer bandwidth l [1/s]")
         self._lag = FirstOrderLag(self.l, robot.nq)
         self.m0 = np.ones(robot.nq)
         self.tau_c = np.zeros(robot.nq)
         self.f_est = np.zeros(robot.task_dim)
-        self.ready = False
-        self._tau = np.zeros(robot.nq)
-
-    def record(self, tau) -> None:
-        """Remember the command ``τ`` that will be applied over the next interval."""
-        self._tau = np.array(tau, float)
-
-    def observe(self, q, v, dt: float) -> np.ndarray:
-        """Inside a controller loop: initialise at the first call (``τ̂_c = 0``), then
-        :meth:`update` with the last :meth:`record`-ed command. Returns ``F̂_c``."""
-        if not self.ready:
-            self.reset(q, v)
-        elif dt > 0.0:
-            self.update(q, v, self._tau, dt)
-        return self.f_est
 
     def reset(self, q0=None, v0=None) -> None:
         """Fix ``M_0 = diag M(q₀)`` and start from ``τ̂_c = 0`` (no ``q0``: wait for
@@ -84,5 +66,4 @@ class JointTorqueObserver:
         n0 = r.bias(q, v)
         self._lag.step(tau - n0 + b, dt)
         self.tau_c = self._lag.y - b
-        self.f_est = np.linalg.solve(r.jacobian(q).T, self.tau_c)
-        return self.f_est
+        return self._to_task(q)

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from forcelab.estimators.contact_observer import ContactTorqueObserver
 from forcelab.validation import positive_vector
 
 
-class MomentumObserver:
+class MomentumObserver(ContactTorqueObserver):
     """``τ̂_c`` from the generalized momentum ``p = M(q) q̇``, then ``F̂_c = J^{-T} τ̂_c``.
 
     For ``M q̈ + C q̇ + G = τ − τ_c`` (Paper A, Eq. (1)) and ``Ṁ = C + Cᵀ``,
@@ -30,11 +31,7 @@ class MomentumObserver:
     """
 
     def __init__(self, robot, bandwidth=20.0):
-        if robot.task_dim != robot.nq:
-            raise ValueError(f"MomentumObserver maps τ̂_c through J^-T and needs a square "
-                             f"Jacobian; {robot.name!r} has task_dim={robot.task_dim}, "
-                             f"nq={robot.nq}")
-        self.robot = robot
+        super().__init__(robot)
         self.L = positive_vector(bandwidth, robot.nq, "momentum observer bandwidth L [1/s]")
         self.reset()
 
@@ -49,21 +46,8 @@ class MomentumObserver:
             v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
             self._p0 = self.robot.mass_matrix(np.asarray(q0, float)) @ v0
 
-    def record(self, tau) -> None:
-        """Remember the command ``τ`` applied over the next interval."""
-        self._tau = np.array(tau, float)
-
-    def observe(self, q, v, dt: float) -> np.ndarray:
-        """Initialise at the first call, then :meth:`update` with the recorded command."""
-        if not self.ready:
-            self.reset(q, v)
-        elif dt > 0.0:
-            self.update(q, v, self._tau, dt)
-        return self.f_est
-
     def update(self, q, v, tau, dt: float) -> np.ndarray:
         r = self.robot
         self._w += dt * (tau + r.coriolis_matrix(q, v).T @ v - r.gravity(q) - self.tau_c)
         self.tau_c = self.L * (self._p0 - r.mass_matrix(q) @ v + self._w)
-        self.f_est = np.linalg.solve(r.jacobian(q).T, self.tau_c)
-        return self.f_est
+        return self._to_task(q)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.environments.base import Environment, FreeSpace
-from forcelab.plants.friction import JointFriction, SinusoidalDisturbance
+from forcelab.plants.friction import JointFriction
 from forcelab.robots.model import RobotModel
 from forcelab.signals import Truth
 from forcelab.transmissions.rigid import RigidTransmission, Transmission

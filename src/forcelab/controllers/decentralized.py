@@ -1,0 +1,124 @@
+"""The decentralized task-space structure shared by Paper A's controllers.
+
+Paper A (`du-zhu-soft-sensor-force-position.txt`, §2, Eq. (3)) splits the task space into
+one subsystem per direction ``j``. The composition here only maps signals: ``x = fk(q)``,
+``ẋ = J q̇`` and ``F_u = J^{-T} τ_joint`` (Eqs. (5-c), (12-c): the task-space image of the
+joint-torque sensors) are split per direction, each local subsystem computes its own
+``F_j`` from its own components, and ``τ = Jᵀ F``. Observers that integrate the applied
+command (the joint-torque observer, the momentum residual) are told ``τ`` after each tick.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from forcelab.controllers.base import Controller
+from forcelab.estimators import MomentumObserver
+from forcelab.validation import positive
+
+
+class TaskSignals(NamedTuple):
+    """One tick's task-space signals, split per direction by the subsystems."""
+
+    dt: float
+    J: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    f_u: np.ndarray        # F_u = J^{-T} τ_joint, Eqs. (5-c), (12-c)
+    f_teacher: np.ndarray | None
+    xd_ref: np.ndarray
+    xdd_ref: np.ndarray
+    f_ref: np.ndarray
+
+
+class DecentralizedTaskController(Controller):
+    """One local subsystem per task direction, composed: ``τ = Jᵀ F``.
+
+    Subclasses build ``subsystems`` (objects with ``force: bool``, ``reset()``, ``f_hat``)
+    and implement ``step`` with :meth:`_signals` and :meth:`_command`.
+
+    Parameters
+    ----------
+    robot : RobotModel
+        Nominal model; the task Jacobian must be square (``F_u = J^{-T} τ_joint``).
+    subsystems : sequence
+        One per task direction.
+    force_axes : sequence of int
+        Force-controlled directions; the subsystems' modes must agree.
+    diag_per_direction : tuple of str
+        Diagnostic names logged for each direction ``j`` as ``<name>_<j>``.
+    """
+
+    method = "this method"
+
+    def __init__(self, robot, subsystems, force_axes, diag_per_direction: tuple):
+        k = robot.task_dim
+        if robot.nq != k:
+            raise ValueError(f"{self.method} maps F_u = J^-T τ_joint and needs a square "
+                             f"Jacobian; {robot.name!r} has task_dim={k}, nq={robot.nq}")
+        self.robot = robot
+        self.force_axes = tuple(int(a) for a in force_axes)
+        if any(not 0 <= a < k for a in self.force_axes):
+            raise ValueError(f"force_axes {list(self.force_axes)} outside the task space (dim {k})")
+        self.subsystems = tuple(subsystems)
+        if len(self.subsystems) != k:
+            raise ValueError(f"need one subsystem per task direction ({k}), "
+                             f"got {len(self.subsystems)}")
+        for j, sub in enumerate(self.subsystems):
+            if sub.force != (j in self.force_axes):
+                raise ValueError(f"subsystem {j} is in {sub.mode!r} mode but force_axes is "
+                                 f"{list(self.force_axes)}")
+        self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in diag_per_direction)
+        self.observers = tuple(getattr(self, "observers", ()))
+        super().__init__()
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        for obs in self.observers:
+            obs.reset()
+        for sub in self.subsystems:
+            sub.reset()
+        self.F = np.zeros(self.robot.task_dim)
+        self.f_est = np.zeros(self.robot.task_dim)
+        self._t_prev = None
+
+    def _teacher(self, t, meas, J, dt):
+        """Per-direction supervised targets for the soft sensors (``None``: the faithful
+        laws, which learn from the sliding variable only)."""
+        return None
+
+    def _signals(self, t, meas, ref) -> TaskSignals:
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        x, J = self.robot.kinematics(meas.q)
+        zeros = np.zeros_like(x)
+        return TaskSignals(dt, J, x, J @ meas.v, np.linalg.solve(J.T, meas.tau_joint),
+                           self._teacher(t, meas, J, dt),
+                           zeros if ref.xd is None else ref.xd,
+                           zeros if ref.xdd is None else ref.xdd,
+                           zeros if ref.f is None else ref.f)
+
+    def _command(self, J) -> np.ndarray:
+        tau = J.T @ self.F
+        for obs in self.observers:  # they integrate the command actually applied
+            obs.record(tau)
+        return tau
+
+
+class MomentumTaught:
+    """Mixin of the ``-improved`` variants: the soft sensors are taught by the
+    generalized-momentum residual (:class:`~forcelab.estimators.MomentumObserver`), a
+    measurable force signal; see the variants' docstrings for why."""
+
+    def _init_teacher(self, robot, sensor_kwargs, eta_teacher, teacher_bandwidth) -> dict:
+        kw = dict(sensor_kwargs or {})
+        kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
+        self.teacher = MomentumObserver(robot, teacher_bandwidth)
+        self.observers = (self.teacher,)
+        return kw
+
+    def _teacher(self, t, meas, J, dt):
+        return self.teacher.observe(meas.q, meas.v, dt)
