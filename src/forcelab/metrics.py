@@ -91,11 +91,18 @@ def task_errors(result, motion_axes=None, force_axes=None):
 
 
 def summary(result, t_from: float = 0.0) -> dict:
-    """IAE and RMS of the true position and force errors, and the chattering index."""
+    """IAE and RMS of the true task-position, joint-position and force errors (each where the
+    reference defines it), and the chattering index."""
     t = result.t
     e_x, e_f = task_errors(result)
-    out = {"iae_position": iae(t, e_x, t_from), "rms_position": rms(e_x, t, t_from)}
-    if e_f.shape[1]:
+    out = {}
+    if e_x.shape[1] and np.all(np.isfinite(e_x)):
+        out |= {"iae_position": iae(t, e_x, t_from), "rms_position": rms(e_x, t, t_from)}
+    q_des = result.signals.get("q_des")
+    if q_des is not None and np.all(np.isfinite(q_des)):
+        e_q = result.q - q_des
+        out |= {"iae_joint": iae(t, e_q, t_from), "rms_joint": rms(e_q, t, t_from)}
+    if e_f.shape[1] and np.all(np.isfinite(e_f)):
         out |= {"iae_force": iae(t, e_f, t_from), "rms_force": rms(e_f, t, t_from)}
     out["chattering"] = chattering_index(t, result.tau)
     return out

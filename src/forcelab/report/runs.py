@@ -17,5 +17,6 @@ def run_and_report(name: str, out_dir, progress=None, overrides=None, seed: int 
     result.save(d)
     plot_run(result, d / "run.png")
     m = summary(result)
-    return [name, m["iae_position"], m["rms_position"], m.get("iae_force", float("nan")),
-            m.get("rms_force", float("nan")), m["chattering"], result.meta["wall_time_s"]]
+    nan = float("nan")
+    return [name, m.get("iae_position", nan), m.get("rms_position", nan), m.get("iae_force", nan),
+            m.get("rms_force", nan), m["chattering"], result.meta["wall_time_s"]]

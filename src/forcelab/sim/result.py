@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-STANDARD = ("t", "q", "v", "tau", "x", "x_des", "f_contact", "f_des", "f_est")
+STANDARD = ("t", "q", "v", "tau", "x", "x_des", "f_contact", "f_des", "f_est", "q_des")
 
 
 @dataclass

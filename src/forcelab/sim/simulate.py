@@ -81,12 +81,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),
         "tau": np.empty((n, nq)), "x": np.empty((n, k_dim)), "x_des": np.empty((n, k_dim)),
         "f_contact": np.empty((n, f_dim)), "f_des": np.empty((n, f_dim)),
-        "f_est": np.empty((n, f_dim)),
+        "f_est": np.empty((n, f_dim)), "q_des": np.empty((n, nq)),
     }
     if truth.aux.size:
         logs["aux"] = np.empty((n, truth.aux.size))
     diag = np.empty((n, len(diag_names)))
-    nan_x, nan_f = np.full(k_dim, np.nan), np.full(f_dim, np.nan)
+    nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
     every = max(1, n // 100)
     t_wall = time.perf_counter()
     meta = dict(meta or {})
@@ -105,6 +105,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         logs["x"][k], logs["f_contact"][k] = truth.x, truth.f_contact
         logs["x_des"][k] = nan_x if ref.x is None else ref.x
         logs["f_des"][k] = nan_f if ref.f is None else ref.f
+        logs["q_des"][k] = nan_q if ref.q is None else ref.q
         f_est = controller.f_est
         logs["f_est"][k] = nan_f if f_est is None else f_est
         if truth.aux.size:
