@@ -1,10 +1,14 @@
 """Discrete-time filters and integrators for controller states, run at the control rate.
 
-Each is exact for a signal held constant over the control period (zero-order hold), so the
-result does not depend on the sample time beyond the hold itself.
+``FirstOrderLag`` and ``Integrator`` are exact for a signal held constant over the control
+period (zero-order hold), so the result does not depend on the sample time beyond the hold
+itself. ``SecondOrderHighPass`` is a bilinear-transform design (used by Paper D's
+stiffness observer for band selection).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -51,3 +55,33 @@ class Integrator:
         if self.limit is not None:
             self.y = np.clip(self.y, -self.limit, self.limit)
         return self.y
+
+
+class SecondOrderHighPass:
+    """Butterworth high-pass, 2nd order, bilinear transform at sample time ``dt``, per channel."""
+
+    def __init__(self, cutoff_hz: float, dt: float, size: int):
+        positive(cutoff_hz, "high-pass cutoff [Hz]")
+        positive(dt, "high-pass sample time [s]")
+        if cutoff_hz >= 0.5 / dt:
+            raise ValueError(f"high-pass cutoff {cutoff_hz} Hz must be below the Nyquist "
+                             f"frequency {0.5 / dt} Hz")
+        k = math.tan(math.pi * cutoff_hz * dt)
+        q = math.sqrt(2.0)
+        norm = 1.0 / (1.0 + q * k + k * k)
+        self.b = np.array([1.0, -2.0, 1.0]) * norm
+        self.a = np.array([2.0 * (k * k - 1.0) * norm, (1.0 - q * k + k * k) * norm])
+        self.size = size
+        self.reset()
+
+    def reset(self, u0=None):
+        u0 = np.zeros(self.size) if u0 is None else np.asarray(u0, float)
+        self.u1, self.u2 = u0.copy(), u0.copy()
+        self.y1, self.y2 = np.zeros(self.size), np.zeros(self.size)
+
+    def step(self, u) -> np.ndarray:
+        b, a = self.b, self.a
+        y = b[0] * u + b[1] * self.u1 + b[2] * self.u2 - a[0] * self.y1 - a[1] * self.y2
+        self.u2, self.u1 = self.u1, np.array(u, float)
+        self.y2, self.y1 = self.y1, y
+        return y

@@ -32,6 +32,24 @@ Switches for the ablations: ``adapt_reference=False`` tracks ``x_d`` itself (``x
 plain tracking: no admittance); ``use_dob=False`` sets ``f̂ = 0``. ``probe`` (our addition,
 see :mod:`forcelab.scenarios.huang`) adds a small known dither to the desired trajectory
 so the stiffness observer has an excitation the human does not cause.
+
+Tracking switches (our addition, used by the ``-improved`` scenarios; off = as published).
+As published the tracking error does not converge: law (29) with ``Γ = 0.01``, ``θ = 0.5``
+learns almost nothing in a run (the leak time ``1/(Γθ)`` is 200 s and σ-modification
+holds ``Ŵ`` near 0), so gravity is carried only by the DOB's ``f̂``, and law (30) then
+moves it out of ``f̂`` into ``Ŵ_d``, which (27) does not use (``docs/huang.md``).
+
+- ``dob_parameters_in_tau=True``: ``τ`` also gets ``Y(x1, x2, x2, 0) Ŵ_d``, the
+  ``C x2 + G`` that law (30) moved out of ``f̂`` into ``Ŵ_d``; the control then uses the
+  DOB's whole estimate ``f̂ + Y Ŵ_d`` of ``f_dis + C x2 + G``, which the split made by law
+  (30) does not change, so what the DOB has learnt stays in the control.
+- ``dob_nominal_init=True`` (needs the former): ``Ŵ_d(0)`` is the nominal model's base
+  parameters (``planar_2r_parameters(robot)``) and law (30)'s σ-modification pulls toward
+  them (``θ_d (Ŵ_d − Ŵ_d(0))``) instead of toward 0: the nominal ``C x2 + G`` is in ``τ``
+  from the first tick, so the arm does not sag onto the subject at ``t = 0``.
+  Not the same as starting ``Ŵ`` of law (29) at the nominal model: that adds the inertial
+  feed-forward ``M α̇1 ∋ −M K1 q̇``, a velocity gain ``K1 T_s = 0.98`` per sample on top of
+  ``K2``, and the 25 Hz loop diverges within 0.3 s (measured, Subject 1).
 """
 
 from __future__ import annotations
@@ -41,7 +59,8 @@ import numpy as np
 from forcelab.controllers.base import Controller
 from forcelab.estimators import DisturbanceObserver, StiffnessObserver
 from forcelab.references import BezierFit, ReferenceAdaptation
-from forcelab.robots.regressors import N_PARAMS_PLANAR_2R, planar_2r_regressor
+from forcelab.robots.regressors import (N_PARAMS_PLANAR_2R, planar_2r_parameters,
+                                        planar_2r_regressor)
 from forcelab.validation import positive, positive_vector
 
 
@@ -76,8 +95,11 @@ class AdaptiveAdmittance(Controller):
         Joint-space dither added to ``x_d`` (None: faithful).
     adapt_reference, use_dob : bool
         Ablation switches.
-    W0 : array_like, optional
-        Initial ``Ŵ_i`` (rows), default zero (dynamics unknown).
+    dob_parameters_in_tau : bool
+        Add the DOB's learnt ``Y(x1, x2, x2, 0) Ŵ_d`` to ``τ`` (our addition; False: Eq. 27).
+    dob_nominal_init : bool
+        Start ``Ŵ_d`` at the nominal model's parameters and leak toward them (our addition;
+        needs ``dob_parameters_in_tau``; False: ``Ŵ_d(0) = 0``, as published).
     """
 
     diag_names = ("x_r1", "x_r2", "z1_1", "z1_2", "sigma_hat", "K_P1", "K_P2", "K_D1", "K_D2",
@@ -86,7 +108,8 @@ class AdaptiveAdmittance(Controller):
 
     def __init__(self, robot, dt, K1, K2, Kd, gamma, gamma_d, theta, theta_d, learning_gain,
                  alpha, sigma0, observer_damping, k_c, k_d, highpass_hz=None, probe=None,
-                 adapt_reference=True, use_dob=True, W0=None):
+                 adapt_reference=True, use_dob=True, dob_parameters_in_tau=False,
+                 dob_nominal_init=False):
         super().__init__()
         if robot.nq != 2:
             raise ValueError(f"AdaptiveAdmittance implements the 2-joint exoskeleton; got nq = "
@@ -104,12 +127,19 @@ class AdaptiveAdmittance(Controller):
             raise ValueError(f"Assumption 1 needs k_d < k_c; got k_d = {k_d.tolist()}, "
                              f"k_c = {self.k_c.tolist()}")
         self.adapt_reference, self.use_dob, self.probe = bool(adapt_reference), bool(use_dob), probe
-        self.dob = DisturbanceObserver(planar_2r_regressor, m, n, Kd, gamma_d, theta_d, dt)
+        self.dob_parameters_in_tau = bool(dob_parameters_in_tau)
+        self.dob_nominal_init = bool(dob_nominal_init)
+        if self.dob_nominal_init and not self.dob_parameters_in_tau:
+            raise ValueError("dob_nominal_init needs dob_parameters_in_tau: otherwise the "
+                             "nominal C x2 + G sits in W_d, which the control law never uses")
+        Wd0 = np.tile(planar_2r_parameters(robot), (n, 1)) if self.dob_nominal_init else None
+        self.dob = DisturbanceObserver(planar_2r_regressor, m, n, Kd, gamma_d, theta_d, dt,
+                                       W0=Wd0, leak_to_prior=self.dob_nominal_init)
         self.observer = StiffnessObserver(alpha, dt, robot.task_dim, sigma0,
                                           damping=observer_damping, highpass_hz=highpass_hz)
         self.adaptation = ReferenceAdaptation(n, dt, learning_gain, k_d)
         self.bezier = BezierFit(n, dt)
-        self.W0 = np.zeros((n, m)) if W0 is None else np.asarray(W0, float).reshape(n, m)
+        self.W0 = np.zeros((n, m))                      # Ŵ(0) = 0: dynamics unknown
         self._Y = np.empty((n, m))
         self._zero = np.zeros(n)
         self.reset()
@@ -157,8 +187,11 @@ class AdaptiveAdmittance(Controller):
         Y = planar_2r_regressor(q, v, alpha1, alpha1_d, self._Y)
         f_hat = self.dob.estimate(v) if self.use_dob else self._zero
         tau = -z1 - self.K2 * z2 + np.einsum("ij,ij->i", Y, self.W) + f_hat - tau_e
+        if self.use_dob and self.dob_parameters_in_tau:
+            tau = tau + self.dob.model_torque(q, v)
 
-        self.W -= self.dt * self.gamma[:, None] * (Y * z2[:, None] + self.theta[:, None] * self.W)
+        self.W -= self.dt * self.gamma[:, None] * (Y * z2[:, None]
+                                                   + self.theta[:, None] * self.W)
         if self.use_dob:
             self.dob.advance(q, v, tau, tau_e)
         margin = float(np.min(self.k_c - np.abs(q)))

@@ -26,6 +26,16 @@ Update law (30), per joint ``i`` (its own parameter vector ``Ŵ_di``, σ-modific
 which moves ``Y Ŵ_d`` toward the torque the observer still attributes to ``f_dis``.
 Sampled at the control rate: ``ẑ`` with a zero-order-hold-exact lag (input held over the
 tick), ``Ŵ_d`` with forward Euler.
+
+Consequence (measured, ``docs/huang.md``): with ``Ŵ_d(0) = 0`` the observer first puts the
+whole ``C x2 + G`` into ``f̂`` (which (27) uses), then law (30) moves it into ``Y_d Ŵ_d``,
+which (27) does not use: the gravity compensation drains out of ``τ`` over tens of seconds.
+This is the paper's structure (its proof, Eq. 67, has ``f̂ → f_dis`` once ``W̃_d = 0``),
+not a sign slip. For the ``-improved`` variant (our addition) :meth:`model_torque` returns
+``Y(x1, x2, x2, 0) Ŵ_d``, the DOB's learnt ``C x2 + G``, so the controller can keep it in
+``τ`` (then ``f̂ + Y Ŵ_d`` is the DOB's whole estimate of ``f_dis + C x2 + G``, whatever
+law (30) does to the split); ``W0`` starts ``Ŵ_d`` at the nominal model's parameters and
+``leak_to_prior`` makes the σ-modification pull toward ``W0`` instead of 0.
 """
 
 from __future__ import annotations
@@ -51,22 +61,30 @@ class DisturbanceObserver:
         ``Γ_di`` (> 0) and ``θ_di`` (> 0), one per joint.
     dt : float
         Control period [s].
+    W0 : array_like, optional
+        ``Ŵ_d(0)`` (rows per joint), default 0 (faithful).
+    leak_to_prior : bool
+        σ-modification ``θ_d (Ŵ_d − W0)`` instead of ``θ_d Ŵ_d`` (our addition; False: Eq. 30).
     """
 
-    def __init__(self, regressor, n_params: int, nq: int, gain, gamma, theta, dt: float):
+    def __init__(self, regressor, n_params: int, nq: int, gain, gamma, theta, dt: float,
+                 W0=None, leak_to_prior: bool = False):
         self.regressor = regressor
         self.nq, self.m = int(nq), int(n_params)
         self.Kd = positive_vector(gain, nq, "disturbance observer gain K_d")
         self.gamma = positive_vector(gamma, nq, "observer adaptation gains Gamma_d")
         self.theta = positive_vector(theta, nq, "observer sigma-modification theta_d")
         self.dt = positive(dt, "disturbance observer sample time [s]")
+        self.W0 = np.zeros((nq, n_params)) if W0 is None else _matrix(W0, nq, n_params)
+        self._prior = self.W0 if leak_to_prior else np.zeros((nq, n_params))
         self._a = np.exp(-self.Kd * self.dt)
+        self._Ym = np.empty((nq, n_params))
         self._Y = np.empty((nq, n_params))
         self._zero = np.zeros(nq)
         self.reset()
 
     def reset(self) -> None:
-        self.W = np.zeros((self.nq, self.m))
+        self.W = self.W0.copy()
         self.z = None
         self.f_hat = np.zeros(self.nq)
 
@@ -83,4 +101,17 @@ class DisturbanceObserver:
         ydw = tau + tau_e + np.einsum("ij,ij->i", Yd, self.W)
         self.z = self._a * self.z + (1.0 - self._a) * (ydw + self.Kd * v)
         self.W -= self.dt * self.gamma[:, None] * (Yd * self.f_hat[:, None]
-                                                   + self.theta[:, None] * self.W)
+                                                   + self.theta[:, None] * (self.W - self._prior))
+
+    def model_torque(self, q, v) -> np.ndarray:
+        """``Y(x1, x2, x2, 0) Ŵ_d``: the DOB's learnt ``C x2 + G`` [N m] (our addition; the
+        published control law (27) does not use it)."""
+        Y = self.regressor(q, v, v, self._zero, self._Ym)
+        return np.einsum("ij,ij->i", Y, self.W)
+
+
+def _matrix(W, n, m) -> np.ndarray:
+    W = np.asarray(W, float)
+    if W.size != n * m or not np.all(np.isfinite(W)):
+        raise ValueError(f"initial parameters need {n}x{m} finite values, got shape {W.shape}")
+    return W.reshape(n, m).copy()

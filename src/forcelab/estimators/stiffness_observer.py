@@ -31,41 +31,10 @@ therefore carries no information on σ (see ``docs/huang.md``).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from forcelab.filters import SecondOrderHighPass
 from forcelab.validation import positive
-
-
-class SecondOrderHighPass:
-    """Butterworth high-pass, 2nd order, bilinear transform at sample time ``dt``, per channel."""
-
-    def __init__(self, cutoff_hz: float, dt: float, size: int):
-        positive(cutoff_hz, "high-pass cutoff [Hz]")
-        positive(dt, "high-pass sample time [s]")
-        if cutoff_hz >= 0.5 / dt:
-            raise ValueError(f"high-pass cutoff {cutoff_hz} Hz must be below the Nyquist "
-                             f"frequency {0.5 / dt} Hz")
-        k = math.tan(math.pi * cutoff_hz * dt)
-        q = math.sqrt(2.0)
-        norm = 1.0 / (1.0 + q * k + k * k)
-        self.b = np.array([1.0, -2.0, 1.0]) * norm
-        self.a = np.array([2.0 * (k * k - 1.0) * norm, (1.0 - q * k + k * k) * norm])
-        self.size = size
-        self.reset()
-
-    def reset(self, u0=None):
-        u0 = np.zeros(self.size) if u0 is None else np.asarray(u0, float)
-        self.u1, self.u2 = u0.copy(), u0.copy()
-        self.y1, self.y2 = np.zeros(self.size), np.zeros(self.size)
-
-    def step(self, u) -> np.ndarray:
-        b, a = self.b, self.a
-        y = b[0] * u + b[1] * self.u1 + b[2] * self.u2 - a[0] * self.y1 - a[1] * self.y2
-        self.u2, self.u1 = self.u1, np.array(u, float)
-        self.y2, self.y1 = self.y1, y
-        return y
 
 
 class StiffnessObserver:

@@ -13,7 +13,8 @@ import numpy as np
 from forcelab.report.tables import markdown_table, write_table
 
 SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
-ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob")
+ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob",
+             "huang/ablation-published-tracking", "huang/ablation-no-nominal-init")
 
 
 def true_stiffness(cfg, t) -> np.ndarray:
@@ -56,6 +57,7 @@ def metrics(result, cfg) -> dict:
         "rms_force_1to5": _rms(f, (t >= 1.0) & (t < 5.0)),
         "peak_force_first1": float(np.max(np.linalg.norm(f[t < 1.0], axis=1))),
         "rms_error_first5": _rms(e, first), "rms_error_last10": _rms(e, t > T - 10.0),
+        "rms_error_10to20": _rms(e, (t >= 10.0) & (t < 20.0)),
         "max_error_after5": float(np.max(np.linalg.norm(e[t >= 5.0], axis=1))),
         "max_error": float(np.max(np.linalg.norm(e, axis=1))),
         "max_error_first2": float(np.max(np.linalg.norm(e[t < 2.0], axis=1))),
@@ -111,7 +113,7 @@ def plot_subject(result, cfg, path, title) -> Path:
 
 HEADER = ["scenario", "RMS |f| 0-5 s [N]", "RMS |f| last 5 s [N]", "ratio",
           "peak |f| 0-1 s [N]", "RMS |f| 1-5 s [N]", "ratio to 1-5 s",
-          "RMS e 0-5 s [rad]", "RMS e last 10 s [rad]", "final e (RMS last 5 s) [rad]",
+          "RMS e 0-5 s [rad]", "RMS e 10-20 s [rad]", "RMS e last 10 s [rad]", "final e (RMS last 5 s) [rad]",
           "max e after 5 s [rad]", "σ̂/K_h braced", "σ̂/K_h last 5 s",
           "rel. stiffness err last 5 s", "violations", "min margin [rad]", "wall [s]"]
 
@@ -120,7 +122,7 @@ def row(name, m) -> list:
     return [name, m["rms_force_first5"], m["rms_force_last5"],
             m["rms_force_last5"] / m["rms_force_first5"], m["peak_force_first1"],
             m["rms_force_1to5"], m["rms_force_last5"] / m["rms_force_1to5"], m["rms_error_first5"],
-            m["rms_error_last10"], m["final_error"], m["max_error_after5"],
+            m["rms_error_10to20"], m["rms_error_last10"], m["final_error"], m["max_error_after5"],
             f"{m['stiffness_braced']:.0f}/{m['stiffness_true_braced']:.0f}",
             f"{m['stiffness_last5']:.0f}/{m['stiffness_true_last5']:.0f}",
             m["stiffness_rel_err_last5"], m["violations"], m["min_margin"], m["wall_s"]]
@@ -147,7 +149,7 @@ def reproduce(out_dir, progress=None) -> str:
             abl.append(row(label, metrics(res, cfg)))
     write_table(out_dir / "huang_subjects", HEADER, rows)
     write_table(out_dir / "huang_ablations", HEADER, abl)
-    return ("### Subjects (published method and improved observer)\n\n"
+    return ("### Subjects (published method and improved variant)\n\n"
             + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl))
 
 

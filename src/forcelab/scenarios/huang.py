@@ -11,14 +11,23 @@ about 10 s mid-run. A wrist force sensor with noise measures the interaction.
 Scenarios
 ---------
 - ``huang/subject-1..3``: the method as published (our reading, ``docs/huang.md``).
-- ``huang/subject-1..3-improved``: the same with the stiffness observer given an
-  excitation the human does not cause (a ±0.015 rad joint dither at 2.3/2.9 Hz added to
-  ``x_d``) and band-selected (2nd-order high-pass at 1.0 Hz) — because, as published, the
-  observer sees only motion the human's own force produced and cannot identify the human's
-  stiffness (it drifts; measured in ``docs/huang.md``). Small-perturbation identification
-  of arm stiffness is the standard method (Perreault et al. 2004).
+- ``huang/subject-1..3-improved``: two additions, each for a measured failure
+  (``docs/huang.md``):
+
+  * the stiffness observer is given an excitation the human does not cause (a ±0.015 rad
+    joint dither at 2.3/2.9 Hz added to ``x_d``) and band-selected (2nd-order high-pass at
+    1.0 Hz) — because, as published, the observer sees only motion the human's own force
+    produced and cannot identify the human's stiffness (it drifts 75–89 % low).
+    Small-perturbation identification of arm stiffness is the standard method (Perreault
+    et al. 2004);
+  * the DOB's learnt ``Y(x1, x2, x2, 0) Ŵ_d`` is kept in ``τ`` and ``Ŵ_d`` starts at (and
+    leaks toward) the nominal model's parameters — because, as published, law (30) moves
+    gravity out of ``f̂`` into ``Ŵ_d``, which (27) never uses, and law (29) with the
+    paper's ``Γ, θ`` cannot learn it, so the tracking error drifts instead of converging.
 - ``huang/ablation-plain-tracking``: improved variant, no reference adaptation (tracks x_d).
 - ``huang/ablation-no-dob``: improved variant, disturbance observer off (``f̂ = 0``).
+- ``huang/ablation-published-tracking``: improved observer, laws (27)–(30) as published.
+- ``huang/ablation-no-nominal-init``: improved, but ``Ŵ_d(0) = 0`` (the start-up sag).
 
 Chosen, not given by the paper: all inertial data (``robot.*``: exoskeleton plus arm,
 shoulder ``M11 ≈ 0.92``, elbow ``M22 ≈ 0.25`` kg m²), the subjects (``environment.*``), the
@@ -110,6 +119,10 @@ class AdmittanceGains:
     probe_amplitude: float = param(0.0, "rad", "joint dither for the observer (0: faithful)")
     probe_frequencies: tuple = param((3.7, 4.3), "Hz", "dither frequency per joint")
     highpass_hz: float = param(0.0, "Hz", "observer band selection (0: faithful)")
+    dob_parameters_in_tau: bool = param(False, "", "tau also gets the DOB's learnt "
+                                        "Y(x1,x2,x2,0) W_d (False: faithful, Eq. 27)")
+    dob_nominal_init: bool = param(False, "", "W_d starts at and leaks toward the nominal "
+                                   "model's parameters (False: faithful, W_d(0) = 0)")
 
 
 @dataclass(frozen=True)
@@ -191,7 +204,9 @@ def _controller(robot, cfg):
     return AdaptiveAdmittance(robot, cfg.sim.dt_control, g.K1, g.K2, g.Kd, g.gamma, g.gamma_d,
                               g.theta, g.theta_d, g.learning_gain, g.alpha, g.sigma0,
                               g.observer_damping, g.k_c, g.k_d, highpass_hz=hp, probe=probe,
-                              adapt_reference=g.adapt_reference, use_dob=g.use_dob)
+                              adapt_reference=g.adapt_reference, use_dob=g.use_dob,
+                              dob_parameters_in_tau=g.dob_parameters_in_tau,
+                              dob_nominal_init=g.dob_nominal_init)
 
 
 def build(cfg: HuangConfig, plant_kind: str) -> Setup:
@@ -229,7 +244,11 @@ def _with(cfg, **controller):
     return dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, **controller))
 
 
-IMPROVED = {"probe_amplitude": 0.015, "probe_frequencies": (2.3, 2.9), "highpass_hz": 1.0}
+#: The identifiable stiffness observer (dither + band selection).
+OBSERVER_FIX = {"probe_amplitude": 0.015, "probe_frequencies": (2.3, 2.9), "highpass_hz": 1.0}
+#: Convergent tracking: the DOB's learnt C x2 + G stays in tau, from a nominal start.
+TRACKING_FIX = {"dob_parameters_in_tau": True, "dob_nominal_init": True}
+IMPROVED = {**OBSERVER_FIX, **TRACKING_FIX}
 
 for _i, _s in enumerate(subjects(), start=1):
     _cfg = HuangConfig(environment=human_config(_s))
@@ -237,8 +256,9 @@ for _i, _s in enumerate(subjects(), start=1):
                       f"Paper D as published, {_s.name} ({_s.age} y, {_s.mass} kg), 25 Hz loop",
                       _cfg, build))
     register(Scenario(f"huang/subject-{_i}-improved",
-                      f"Paper D with an identifiable stiffness observer (dither + band "
-                      f"selection), {_s.name}", _with(_cfg, **IMPROVED), build))
+                      f"Paper D improved: identifiable stiffness observer (dither + band "
+                      f"selection), DOB's learnt dynamics kept in tau from a nominal start, "
+                      f"{_s.name}", _with(_cfg, **IMPROVED), build))
 
 _base = _with(HuangConfig(environment=human_config(subjects()[0])), **IMPROVED)
 register(Scenario("huang/ablation-plain-tracking",
@@ -247,6 +267,13 @@ register(Scenario("huang/ablation-plain-tracking",
 register(Scenario("huang/ablation-no-dob",
                   "Paper D ablation: disturbance observer off (Subject 1, improved observer)",
                   _with(_base, use_dob=False), build))
+register(Scenario("huang/ablation-published-tracking",
+                  "Paper D ablation: improved observer, tracking laws (27)-(30) as published "
+                  "(Subject 1)", _with(_base, dob_parameters_in_tau=False,
+                                       dob_nominal_init=False), build))
+register(Scenario("huang/ablation-no-nominal-init",
+                  "Paper D ablation: improved, but W_d(0) = 0 (Subject 1)",
+                  _with(_base, dob_nominal_init=False), build))
 
 
 def _reproduce(out_dir, progress=None) -> str:
