@@ -111,6 +111,62 @@ def test_disturbance_observer_recovers_disturbance_with_unit_inertia():
     np.testing.assert_allclose(f_hat, d, atol=0.05)
 
 
+def _static_dob(W0=None, leak=False, steps=2500):
+    """The DOB on the real arm held still by τ = G + f_dis − τ_e (exact: q̈ = 0, q̇ = 0)."""
+    robot = robots.get("exoskeleton-2dof", inertia=(0.3, 0.2))
+    dob = DisturbanceObserver(planar_2r_regressor, 5, 2, (1.2, 1.8), 0.04, 0.1, 0.04,
+                              W0=W0, leak_to_prior=leak)
+    q, v, d, tau_e = np.array([-1.2, 0.9]), np.zeros(2), np.array([0.5, -0.3]), np.array([0.4, 0.1])
+    G = robot.gravity(q)
+    f_hats = []
+    for _ in range(steps):
+        f_hats.append(dob.estimate(v).copy())
+        dob.advance(q, v, G + d - tau_e, tau_e)
+    return robot, dob, np.array(f_hats), G + d, q, v
+
+
+def test_law_30_drains_gravity_out_of_f_hat():
+    """The measured cause of the published tracking drift: f̂ first carries G + f_dis, then law
+    (30) moves the gravity into Ŵ_d (unused by Eq. 27). f̂ + Y Ŵ_d, which the improved
+    variant puts in τ, stays the whole G + f_dis."""
+    _, dob, f_hats, total, q, v = _static_dob()
+    peak = np.max(np.abs(f_hats), axis=0)
+    np.testing.assert_allclose(peak, np.abs(total), rtol=0.2)   # f̂ first holds G + f_dis
+    assert np.all(np.abs(f_hats[-1]) < 0.3 * peak)              # drained by t = 100 s
+    np.testing.assert_allclose(f_hats[-1] + dob.model_torque(q, v), total, atol=0.05)
+
+
+def test_nominal_start_puts_the_model_in_the_dob_parameters():
+    """Ŵ_d(0) = nominal parameters: Y Ŵ_d = G from the first tick, and f̂ never holds more
+    than f_dis (law 30 absorbs even that here: at a fixed q, Y's gravity columns can
+    represent any constant)."""
+    robot = robots.get("exoskeleton-2dof", inertia=(0.3, 0.2))
+    W0 = np.tile(planar_2r_parameters(robot), (2, 1))
+    d = np.array([0.5, -0.3])
+    np.testing.assert_allclose(DisturbanceObserver(planar_2r_regressor, 5, 2, 1.2, 0.04, 0.1,
+                                                   0.04, W0=W0).model_torque(
+        np.array([-1.2, 0.9]), np.zeros(2)), robot.gravity(np.array([-1.2, 0.9])), atol=1e-9)
+    _, dob, f_hats, total, q, v = _static_dob(W0=W0, leak=True)
+    np.testing.assert_allclose(dob.model_torque(q, v) + f_hats[-1], total, atol=0.05)
+    assert np.all(np.max(np.abs(f_hats), axis=0) < np.abs(d) + 0.05)   # never carries G
+
+
+def test_second_order_highpass_is_a_shared_filter():
+    from forcelab.filters import SecondOrderHighPass
+
+    import forcelab.estimators as est
+
+    assert est.SecondOrderHighPass is SecondOrderHighPass
+    dt, hp = 0.04, SecondOrderHighPass(1.0, 0.04, 1)
+    t = np.arange(0, 20, dt)
+    u = 3.0 + np.sin(2 * np.pi * 5.0 * t)                 # DC + 5 Hz
+    y = np.array([hp.step(np.array([ui]))[0] for ui in u])
+    assert abs(np.mean(y[-100:])) < 0.02                   # DC removed
+    assert 0.9 < np.std(y[-100:]) * np.sqrt(2) < 1.1       # 5 Hz passes
+    with pytest.raises(ValueError, match="Nyquist"):
+        SecondOrderHighPass(13.0, 0.04, 1)
+
+
 def test_reference_adaptation_realises_the_static_admittance():
     """With perfect tracking and a constant torque, x_r → x_d + K_F F / K_P (Eqs. 13–18)."""
     ad = ReferenceAdaptation(2, 0.04, 0.02, bound=2.0)
@@ -179,6 +235,12 @@ def _controller(**kw):
 def test_controller_rejects_bad_gains(bad):
     with pytest.raises(ValueError):
         _controller(**bad)
+
+
+def test_nominal_dob_start_needs_it_in_tau():
+    with pytest.raises(ValueError, match="dob_parameters_in_tau"):
+        _controller(dob_nominal_init=True)
+    _controller(dob_nominal_init=True, dob_parameters_in_tau=True)
 
 
 def test_controller_rejects_other_arms():

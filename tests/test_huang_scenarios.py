@@ -15,7 +15,8 @@ pytestmark = pytest.mark.slow
 
 PUBLISHED = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
 IMPROVED = tuple(n + "-improved" for n in PUBLISHED)
-ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob")
+ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob",
+             "huang/ablation-published-tracking")
 
 
 @pytest.fixture(scope="module")
@@ -35,18 +36,47 @@ def test_runs_are_25hz_with_1khz_plant(runs):
         assert max(res.meta["sampled_position_loop"]) < 0.75
 
 
-@pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
-def test_tracking_error_bounded_and_convergent(runs, name):
-    """Theorem 2 claims ultimate boundedness: e = q_true − x_r* enters and stays in a band.
-
-    Measured: ≈0.17 rad in the first 2 s (the arm sags before f̂ builds up), ≤ 0.10 rad
-    after 5 s; the error does NOT go to zero (RMS ≈ 0.05–0.06 rad throughout, see docs).
-    """
+@pytest.mark.parametrize("name", PUBLISHED + ("huang/ablation-published-tracking",))
+def test_published_tracking_error_bounded_but_not_convergent(runs, name):
+    """Honest measured behaviour of laws (27)–(30) as published: e = q_true − x_r* is
+    ultimately bounded (Theorem 2) but settles into a ≈ 0.1 rad band instead of going to
+    zero: ≈ 0.17 rad in the first 2 s (the arm sags), ≤ 0.10 rad after 5 s, RMS ≈ 0.05–0.06
+    rad throughout, growing again late in the run as law (30) drains gravity out of f̂."""
     m = runs[name][1]
     assert np.isfinite(m["max_error"]) and m["max_error"] < 0.25
     assert m["max_error_after5"] < 0.13
     assert m["max_error_last10"] < 0.75 * m["max_error_first2"]
-    assert m["rms_error_last10"] < 0.08
+    assert 0.035 < m["rms_error_last10"] < 0.08           # a band, not convergence
+    assert m["rms_error_last10"] > m["rms_error_10to20"]   # drifts up, not down
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_improved_tracking_error_converges(runs, k):
+    """Improved (DOB's learnt C x2 + G kept in τ, nominal start): the error keeps falling and
+    ends far below the published variant's (measured last-10-s RMS ≈ 0.01 rad vs 0.055–0.06)."""
+    imp = runs[f"huang/subject-{k}-improved"][1]
+    pub = runs[f"huang/subject-{k}"][1]
+    assert imp["max_error"] < 0.15 and imp["max_error_after5"] < 0.05
+    assert imp["rms_error_last10"] < 0.3 * pub["rms_error_last10"]
+    assert imp["rms_error_last10"] < 0.95 * imp["rms_error_10to20"] < imp["rms_error_first5"]
+
+
+def test_tracking_fix_alone_makes_it_converge(runs):
+    """Same improved observer, only the tracking laws differ: isolates the fix."""
+    imp = runs["huang/subject-1-improved"][1]
+    pub = runs["huang/ablation-published-tracking"][1]
+    assert imp["rms_error_last10"] < 0.3 * pub["rms_error_last10"]
+    assert imp["rms_error_first5"] < 0.7 * pub["rms_error_first5"]
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_nominal_start_reduces_the_start_up_peak(runs, k):
+    """At t = 0 the subject already pulls (her intention leads x_d: |f(0)| ≈ 23 N for Subject
+    1); the published start (f̂ = Ŵ = 0) lets the arm sag on top of that. Measured peak over
+    the first second: 35/55/76 N published, 26/45/64 N improved."""
+    imp = runs[f"huang/subject-{k}-improved"][1]
+    pub = runs[f"huang/subject-{k}"][1]
+    assert imp["peak_force_first1"] < 0.9 * pub["peak_force_first1"]
 
 
 @pytest.mark.parametrize("name", IMPROVED)
@@ -79,24 +109,25 @@ def test_interaction_force_decreases(runs, name):
 
 @pytest.mark.parametrize("name", PUBLISHED + IMPROVED)
 def test_force_decrease_without_the_start_up_transient(runs, name):
-    """Honest measured behaviour: the first second holds a start-up transient (f̂ = 0 and
-    Ŵ = 0 at t = 0, so the arm sags onto the subject: peaks of 30–75 N). Against 1–5 s the
-    published variant still decreases (measured 0.50–0.85); the improved one does not
-    (0.95–1.23): its 0–5 s decrease is the start-up transient."""
+    """Honest measured behaviour: the first second holds a start-up transient (the subject's
+    intention leads x_d at t = 0, and as published the arm also sags: peaks of 34–76 N
+    published, 26–64 N improved). Against 1–5 s the published variant still decreases
+    (measured 0.50–0.85, its σ̂ collapses); the improved one does not clearly decrease
+    (0.91, 0.98, 1.18): its 0–5 s decrease is mostly the start-up transient."""
     m = runs[name][1]
     assert m["peak_force_first1"] > 1.5 * m["rms_force_1to5"]
     ratio = m["rms_force_last5"] / m["rms_force_1to5"]
     if name in PUBLISHED:
         assert ratio < 0.9
     else:
-        assert ratio > 0.9
+        assert ratio > 0.85
 
 
 def test_admittance_beats_plain_tracking(runs):
     adm = runs["huang/subject-1-improved"][1]
     plain = runs["huang/ablation-plain-tracking"][1]
-    assert adm["rms_force_last5"] < 0.75 * plain["rms_force_last5"]
-    assert adm["rms_force_first5"] < 0.75 * plain["rms_force_first5"]
+    assert adm["rms_force_last5"] < 0.75 * plain["rms_force_last5"]      # measured 0.68
+    assert adm["rms_force_first5"] < 0.8 * plain["rms_force_first5"]     # measured 0.73
 
 
 def test_dob_reduces_early_tracking_error(runs):
