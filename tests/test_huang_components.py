@@ -152,9 +152,8 @@ def test_nominal_start_puts_the_model_in_the_dob_parameters():
 
 
 def test_second_order_highpass_is_a_shared_filter():
-    from forcelab.filters import SecondOrderHighPass
-
     import forcelab.estimators as est
+    from forcelab.filters import SecondOrderHighPass
 
     assert est.SecondOrderHighPass is SecondOrderHighPass
     dt, hp = 0.04, SecondOrderHighPass(1.0, 0.04, 1)

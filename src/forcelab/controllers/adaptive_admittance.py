@@ -59,8 +59,7 @@ import numpy as np
 from forcelab.controllers.base import Controller
 from forcelab.estimators import DisturbanceObserver, StiffnessObserver
 from forcelab.references import BezierFit, ReferenceAdaptation
-from forcelab.robots.regressors import (N_PARAMS_PLANAR_2R, planar_2r_parameters,
-                                        planar_2r_regressor)
+from forcelab.robots.regressors import N_PARAMS_PLANAR_2R, planar_2r_parameters, planar_2r_regressor
 from forcelab.validation import positive, positive_vector
 
 
@@ -190,8 +189,7 @@ class AdaptiveAdmittance(Controller):
         if self.use_dob and self.dob_parameters_in_tau:
             tau = tau + self.dob.model_torque(q, v)
 
-        self.W -= self.dt * self.gamma[:, None] * (Y * z2[:, None]
-                                                   + self.theta[:, None] * self.W)
+        self.W -= self.dt * self.gamma[:, None] * (Y * z2[:, None] + self.theta[:, None] * self.W)
         if self.use_dob:
             self.dob.advance(q, v, tau, tau_e)
         margin = float(np.min(self.k_c - np.abs(q)))
