@@ -180,14 +180,15 @@ class NonFragileHinfDecentralized(Controller):
         self.q_prev = q.copy()
         return self.vel
 
-    def step(self, t, meas, ref):
+    def _constraint_jacobian(self, q):
         if self._jac is None:
-            raise ValueError("NonFragileHinfDecentralized: call set_constraint(jacobian) first")
+            raise ValueError(f"{type(self).__name__}: call set_constraint(jacobian) first")
+        return np.atleast_2d(self._jac(q))
+
+    def _joint_loop(self, t, meas, ref, tau_d):
+        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15)."""
         q = meas.q
         qd = self._estimate_velocity(q)
-        J = np.atleast_2d(self._jac(q))
-        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
-        tau_d = J.T @ lam_d
         tau_fe = self.estimator.joint_torque(q, meas.aux, self.u_prev)
         tau_fo_rec = None if self.free_space_torque is None else self.free_space_torque(t)
         eta_f, eta_g, eta_h, lam = self.eta
@@ -224,14 +225,134 @@ class NonFragileHinfDecentralized(Controller):
             self.sig[i, 0] += dt * (-e)
             self.sig[i, 1] += dt * (-self.leak * self.sig[i, 1] - ed)
             s_all[i], g_all[i] = s, g_hat
+        self.tau_fe = tau_fe
+        self._diag_joint = (s_all, g_all, tau_fe, tau_eq, tau_d)
+        return u, tau_eq
+
+    def step(self, t, meas, ref):
+        J = self._constraint_jacobian(meas.q)
+        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
+        u, tau_eq = self._joint_loop(t, meas, ref, J.T @ lam_d)
         JJt = J @ J.T
         self.f_est = np.linalg.solve(JJt, J @ tau_eq)
         if self.force_gain:
             if self.zeta is None:
                 self.zeta = np.zeros(J.shape[0])
             u = u + J.T @ self.zeta
-            self.zeta = self.zeta + dt * self.force_gain * (lam_d - self.f_est)
+            self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
         self.u_prev = u
-        self.tau_fe = tau_fe
+        self._publish_diag()
+        return u
+
+    def _publish_diag(self):
+        s_all, g_all, tau_fe, tau_eq, tau_d = self._diag_joint
         self.diag = np.concatenate([s_all, g_all, self.w_hat, tau_fe, tau_eq, tau_d])
+
+
+class NonFragileHinfHybrid(NonFragileHinfDecentralized):
+    """Ours: Paper B's joint loop on the constraint's tangent, a force loop along ``J_φᵀ``.
+
+    Why (``docs/zhou.md`` §7): in rigid contact ``λ − λ_d`` *is* the normal component of the
+    joint loop's command and of the model residual, and Paper B's design (Eq. 43) only
+    attenuates ``e_τ``; a force integral added on top (``-force-improved``) must fight the
+    whole joint loop along the normal through an estimate that is only as good as ``τ_fo``.
+    Here the two are split, as in hybrid position/force control:
+
+    * Joint loop: the parent's Eqs. (22)–(39) with ``τ_d = 0``, giving ``u_pos``.
+    * Split with the rigid equivalent of the harmonic-drive arm, ``M_e = M(q) + δ²J_m I``,
+      ``h_e = b(q, q̇) + δ²b_m q̇`` (nominal link model and drive data, as known as the
+      constraint, Assumption 2): ``A = J_φᵀ Λ J_φ M_e⁻¹``, ``Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹``,
+
+      ``u = (I − A) u_pos + A h_e − J_φᵀ Λ J̇_φq̇ + J_φᵀ (λ_d + ζ)``.
+
+      ``J_φ M_e⁻¹ (I − A) = 0``: the joint loop moves the arm along the surface and no longer
+      presses on it; with the rigid model ``λ = λ_d + ζ`` (the KKT multiplier of the plant).
+    * Force estimate (Eqs. 13–15, no torque sensor): ``τ̂_link`` from the torsion, Eq. (14),
+      plus the torsional damping ``d_f Δθ̇`` that Eq. (14) omits; Eq. (15)'s free-space
+      torque is the link inverse dynamics of the *measured* motion,
+      ``τ_fo = M(q) q̈ + b(q, q̇)``, with ``q̇, q̈`` central differences of the link encoder
+      (so the estimate refers to the previous sample, ``t − dt``, and is free of filter lag):
+      ``λ̂ = (J_φJ_φᵀ)⁻¹J_φ(τ̂_link − τ_fo)``. Exact up to the O(dt²) differences for the
+      nominal model; a payload or friction the model lacks biases it.
+    * ``ζ̇ = k_F (λ_d − λ̂)`` removes what the rigid split leaves (drive dynamics, Baumgarte
+      terms, model error).
+
+    Bind the task with :meth:`set_task` (constraint Jacobian, ``J̇_φq̇``, nominal robot);
+    one object with one parameter set serves both configurations. Other parameters as in
+    :class:`NonFragileHinfDecentralized`; ``force_gain`` is ``k_F`` [1/s] (> 0).
+    """
+
+    def __init__(self, gains, Y, N, drive, dt, *args, force_gain=100.0, **kw):
+        super().__init__(gains, Y, N, drive, dt, *args, force_gain=force_gain, **kw)
+        if not self.force_gain > 0:
+            raise ValueError("NonFragileHinfHybrid needs force_gain k_F > 0 [1/s]")
+        d = drive
+        self._B = d.ratio ** 2 * d.Jm
+        self._D = d.ratio ** 2 * d.bm
+        self._df = d.df
+        self._robot = None
+        self._jdv = None
+
+    def set_task(self, jacobian, jdot_v, robot) -> None:
+        """Bind ``q -> J_φ``, ``(q, v) -> J̇_φ v`` and the nominal ``RobotModel`` of one task."""
+        self.set_constraint(jacobian)
+        if not callable(jdot_v) or not hasattr(robot, "mass_matrix"):
+            raise ValueError("set_task needs a callable jdot_v(q, v) and a RobotModel")
+        if robot.nq != self.nq:
+            raise ValueError(f"robot has nq={robot.nq}, controller nq={self.nq}")
+        self._jdv, self._robot = jdot_v, robot
+
+    def reset(self) -> None:
+        super().reset()
+        self._hist = None            # (q, Δθ, u) of the last two samples
+        self._n_hist = 0
+
+    def _force_estimate(self, q, theta_m):
+        """``λ̂`` at the previous sample from torsion and link inverse dynamics (Eq. 15)."""
+        est, dt = self.estimator, self.dt
+        dth = theta_m / est.ratio - q
+        if self._hist is None:
+            self._hist = [(q, dth, self.u_prev)] * 2
+        self._n_hist += 1
+        (q1, d1, u1), (q2, d2, _) = self._hist      # samples k-1, k-2; u_j held before t_j
+        self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
+        # q̈ by the central 2nd difference is the hat-kernel mean of q̈ over [t_{k-2}, t_k];
+        # take the same mean of τ_f (piecewise linear in time, τ_g jumping with u at each
+        # sample; Eq. 14), so that the fast drive mode does not bias the estimate.
+        tf = lambda qq, dd, uu: est.joint_torque(qq, (qq + dd) * est.ratio, uu)  # noqa: E731
+        tau_f = ((tf(q2, d2, u1) + tf(q, dth, self.u_prev)) / 6
+                 + (tf(q1, d1, u1) + tf(q1, d1, self.u_prev)) / 3)
+        tau_link = tau_f + self._df * (dth - d2) / (2 * dt)
+        v = (q - q2) / (2 * dt)
+        a = (q - 2 * q1 + q2) / dt ** 2
+        # Current velocity for the split, 2nd-order backward difference (no filter lag).
+        self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
+        r = self._robot
+        J = np.atleast_2d(self._jac(q1))
+        tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
+        return np.linalg.solve(J @ J.T, J @ tau_c)
+
+    def step(self, t, meas, ref):
+        if self._robot is None:
+            raise ValueError("NonFragileHinfHybrid: call set_task(jacobian, jdot_v, robot) first")
+        q = meas.q
+        J = self._constraint_jacobian(q)
+        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
+        self.f_est = self._force_estimate(q, meas.aux)
+        u_pos, _ = self._joint_loop(t, meas, ref, np.zeros(self.nq))
+        v = self._v_now
+        r = self._robot
+        Me = r.mass_matrix(q) + self._B * np.eye(self.nq)
+        h = r.bias(q, v) + self._D * v
+        MiJt = np.linalg.solve(Me, J.T)
+        Lam = np.linalg.inv(J @ MiJt)
+        A = J.T @ Lam @ MiJt.T                     # J_φᵀ Λ J_φ M_e⁻¹ (M_e symmetric)
+        if self.zeta is None:
+            self.zeta = np.zeros(J.shape[0])
+        u = (u_pos - A @ u_pos + A @ h - J.T @ (Lam @ self._jdv(q, v))
+             + J.T @ (lam_d + self.zeta))
+        if self._n_hist > 2:           # the differences need two past samples
+            self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
+        self.u_prev = u
+        self._publish_diag()
         return u

@@ -17,7 +17,7 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.config import param, section
-from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized
+from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized, NonFragileHinfHybrid
 from forcelab.environments import config_a_plane, config_b_cylinder
 from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
@@ -36,6 +36,15 @@ class ZhouSimConfig(SimConfig):
     duration: float = param(10.0, "s", "simulated time (chosen; the paper's plots are not legible)")
     dt_control: float = param(1e-3, "s", "control period")
     substeps: int = param(2, "", "RK4 plant steps per control period (stiff drive)")
+
+
+@dataclass(frozen=True)
+class HybridSimConfig(ZhouSimConfig):
+    """2 kHz: the wave-generator compliance passes a command step straight to the link torque,
+    so each held command leaves a within-sample sawtooth in λ ∝ the step (``docs/zhou.md``)."""
+
+    dt_control: float = param(5e-4, "s", "control period (2 kHz, see the class docstring)")
+    substeps: int = param(1, "", "RK4 plant steps per control period (h = 0.5 ms as before)")
 
 
 @dataclass(frozen=True)
@@ -110,6 +119,11 @@ class ForceLoopConfig:
 
 
 @dataclass(frozen=True)
+class HybridConfig:
+    force_gain: float = param(100.0, "1/s", "k_F of the hybrid force loop along J_φᵀ (ours)")
+
+
+@dataclass(frozen=True)
 class TaskA:
     f_d: float = param(10.0, "N", "desired force on the plane, Eq. (72)")
     offset: float = param(1.0, "m", "plane x = offset, Eq. (69)")
@@ -163,6 +177,18 @@ class ZhouBForceConfig(ZhouBImprovedConfig):
     force: ForceLoopConfig = section(ForceLoopConfig)
 
 
+@dataclass(frozen=True)
+class ZhouAHybridConfig(ZhouAImprovedConfig):
+    sim: HybridSimConfig = section(HybridSimConfig)
+    hybrid: HybridConfig = section(HybridConfig)
+
+
+@dataclass(frozen=True)
+class ZhouBHybridConfig(ZhouBImprovedConfig):
+    sim: HybridSimConfig = section(HybridSimConfig)
+    hybrid: HybridConfig = section(HybridConfig)
+
+
 # ------------------------------------------------------------------ references
 class ConfigAElbow(Signal):
     """Eq. (71) in relative angles: ``q2d = arccos((offset − l1 cos q1d)/l2) − q1d``."""
@@ -204,13 +230,14 @@ def make_drive(cfg: DriveConfig) -> HarmonicDrive:
 
 
 def make_controller(cfg, printed_gains: bool = False, force_gain: float = 0.0,
-                    free_space_torque=None) -> NonFragileHinfDecentralized:
+                    free_space_torque=None, hybrid: bool = False) -> NonFragileHinfDecentralized:
     """One controller from the shared sections (synthesis, controller, drive, sim)."""
     s = cfg.synthesis
     res = synthesise(s.leak, s.disk_centre, s.disk_radius)
     gains = ZHOU_PRINTED_GAINS if printed_gains else res.gains
     c = cfg.controller
-    return NonFragileHinfDecentralized(
+    cls = NonFragileHinfHybrid if hybrid else NonFragileHinfDecentralized
+    return cls(
         gains, res.Y, res.N, make_drive(cfg.drive), cfg.sim.dt_control,
         GainPerturbation.zhou_section5(), s.perturbation_F, c.eta_f, c.eta_g, c.eta_h, c.lam,
         c.g0, c.g_min, s.leak, rbf_per_axis=c.rbf_per_axis,
@@ -257,7 +284,10 @@ def _setup(cfg, plant_kind, task, printed=False, controller=None) -> Setup:
     robot, env, ref, q0 = task(cfg)
     plant = make_plant(plant_kind, robot, env, cfg.plant, transmission=make_drive(cfg.drive))
     ctrl = controller if controller is not None else make_controller(cfg, printed)
-    ctrl.set_constraint(env.jacobian)
+    if isinstance(ctrl, NonFragileHinfHybrid):
+        ctrl.set_task(env.jacobian, env.jdot_v, robot)     # nominal model (no payload)
+    else:
+        ctrl.set_constraint(env.jacobian)
     return Setup(plant, ctrl, ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_zhou_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True})
@@ -307,6 +337,18 @@ register(Scenario("zhou/config-a-force-improved", "config-a-improved plus a forc
                   lambda c, p: _force_setup(c, p, task_a)))
 register(Scenario("zhou/config-b-force-improved", "config-b-improved plus the same force loop",
                   ZhouBForceConfig(), lambda c, p: _force_setup(c, p, task_b)))
+
+
+def _hybrid_setup(cfg, plant_kind, task) -> Setup:
+    ctrl = make_controller(cfg, force_gain=cfg.hybrid.force_gain, hybrid=True)
+    return _setup(cfg, plant_kind, task, controller=ctrl)
+
+
+register(Scenario("zhou/config-a-hybrid", "config-a-improved's joint loop on the plane's "
+                  "tangent, a force loop along J_φᵀ on the torsion estimate (ours)",
+                  ZhouAHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_a)))
+register(Scenario("zhou/config-b-hybrid", "the same hybrid controller and parameters on the "
+                  "cylinder", ZhouBHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_b)))
 
 
 def _reproduce(out_dir, progress=None) -> str:
