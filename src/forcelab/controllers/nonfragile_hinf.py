@@ -180,10 +180,10 @@ class NonFragileHinfDecentralized(Controller):
         self.q_prev = q.copy()
         return self.vel
 
-    def _constraint_jacobian(self, q):
+    def _constraint_jacobian(self, meas):
         if self._jac is None:
             raise ValueError(f"{type(self).__name__}: call set_constraint(jacobian) first")
-        return np.atleast_2d(self._jac(q))
+        return np.atleast_2d(self._jac(meas.q))
 
     def _joint_loop(self, t, meas, ref, tau_d):
         """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15)."""
@@ -230,7 +230,7 @@ class NonFragileHinfDecentralized(Controller):
         return u, tau_eq
 
     def step(self, t, meas, ref):
-        J = self._constraint_jacobian(meas.q)
+        J = self._constraint_jacobian(meas)
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         u, tau_eq = self._joint_loop(t, meas, ref, J.T @ lam_d)
         JJt = J @ J.T
@@ -336,7 +336,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         if self._robot is None:
             raise ValueError("NonFragileHinfHybrid: call set_task(jacobian, jdot_v, robot) first")
         q = meas.q
-        J = self._constraint_jacobian(q)
+        J = self._constraint_jacobian(meas)
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         self.f_est = self._force_estimate(q, meas.aux)
         u_pos, _ = self._joint_loop(t, meas, ref, np.zeros(self.nq))

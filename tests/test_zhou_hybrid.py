@@ -1,0 +1,81 @@
+"""Paper B, our hybrid variant (``zhou/config-*-hybrid``): the force claim on TRUE λ."""
+
+import numpy as np
+import pytest
+
+from forcelab.report.zhou import joint_reference
+from forcelab.scenarios.zhou import (ZhouAHybridConfig, ZhouBHybridConfig, _setup,
+                                     make_controller, task_a, task_b)
+from forcelab.sim.simulate import simulate
+
+pytestmark = pytest.mark.slow
+DUR = 6.0
+LATE = 2.0
+
+
+def _late(res, x):
+    return np.abs(x[res.t >= res.t[-1] - LATE]).max(0)
+
+
+@pytest.fixture(scope="module")
+def hybrid_runs():
+    """ONE hybrid controller object, one parameter set, both configurations."""
+    ca, cb = ZhouAHybridConfig(), ZhouBHybridConfig()
+    assert (ca.controller, ca.synthesis, ca.drive, ca.sim, ca.hybrid) == (
+        cb.controller, cb.synthesis, cb.drive, cb.sim, cb.hybrid)
+    ctrl = make_controller(ca, force_gain=ca.hybrid.force_gain, hybrid=True)
+    out = {}
+    for label, cfg, task in (("a", ca, task_a), ("b", cb, task_b)):
+        setup = _setup(cfg, "model", task, controller=ctrl)
+        res = simulate(setup.plant, setup.controller, setup.reference, DUR, setup.dt_control,
+                       setup.substeps, sensors=setup.sensors, q0=setup.q0)
+        out[label] = (res, setup)
+    return ctrl, out
+
+
+def test_true_force_error_below_paper_bound_on_both(hybrid_runs):
+    """The paper's < 0.01 N, on f_contact (the plant's multiplier), last 2 s.
+    Measured (6 s): a ≈ 0.0095 N, b ≈ 2e-4 N."""
+    ctrl, out = hybrid_runs
+    assert out["a"][1].controller is ctrl and out["b"][1].controller is ctrl
+    fa = _late(out["a"][0], out["a"][0].f_contact - out["a"][0].f_des)[0]
+    fb = _late(out["b"][0], out["b"][0].f_contact - out["b"][0].f_des)[0]
+    assert fa < 0.01, fa
+    assert fb < 1e-3, fb
+
+
+def test_force_estimate_tracks_true_multiplier(hybrid_runs):
+    """λ̂ from torsion + link inverse dynamics against the plant's λ (not against itself)."""
+    _, out = hybrid_runs
+    for label, bound in (("a", 0.01), ("b", 1e-3)):
+        res = out[label][0]
+        err = _late(res, res.f_est - res.f_contact)[0]
+        assert 0 < err < bound, (label, err)
+
+
+def test_hybrid_positions_track(hybrid_runs):
+    """The tangential joint loop is Paper B's: config a stays at 0.03–0.06 rad (as improved)."""
+    _, out = hybrid_runs
+    res, setup = out["a"]
+    e = _late(res, res.q - joint_reference(setup.reference, res.t))
+    assert np.all(e < [0.05, 0.08]), e
+    res, setup = out["b"]
+    e = _late(res, res.q - joint_reference(setup.reference, res.t))
+    assert e[0] < 0.01 and e[1] < 1e-6, e
+
+
+def test_hybrid_bad_inputs():
+    from forcelab import robots
+    from forcelab.environments import config_a_plane
+
+    cfg = ZhouAHybridConfig()
+    with pytest.raises(ValueError, match="force_gain"):
+        make_controller(cfg, force_gain=0.0, hybrid=True)
+    c = make_controller(cfg, force_gain=100.0, hybrid=True)
+    with pytest.raises(ValueError, match="set_task"):
+        c.step(0.0, None, None)
+    env = config_a_plane()
+    with pytest.raises(ValueError, match="jdot_v"):
+        c.set_task(env.jacobian, None, robots.get("config-a"))
+    with pytest.raises(ValueError, match="nq"):
+        c.set_task(env.jacobian, env.jdot_v, robots.get("reconfigurable-3dof"))
