@@ -354,5 +354,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         if self._n_hist > 2:           # the differences need two past samples
             self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
         self.u_prev = u
+        s_all, g_all, tau_fe, _, _ = self._diag_joint      # log this variant's τ̂_eq, τ_d
+        self._diag_joint = (s_all, g_all, tau_fe, J.T @ self.f_est, J.T @ lam_d)
         self._publish_diag()
         return u

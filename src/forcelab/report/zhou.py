@@ -19,7 +19,8 @@ from forcelab.report.tables import markdown_table, write_table  # noqa: E402
 
 SCENARIOS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
              "zhou/config-b-improved", "zhou/config-a-force-improved",
-             "zhou/config-b-force-improved", "zhou/config-a-printed-gains")
+             "zhou/config-b-force-improved", "zhou/config-a-hybrid", "zhou/config-b-hybrid",
+             "zhou/config-a-printed-gains")
 
 
 # ------------------------------------------------------------------ signals
@@ -193,6 +194,7 @@ def reproduce(out_dir, progress=None) -> str:
             "zhou/config-a-improved": (6, 7, 8), "zhou/config-b-improved": (9, 10, 11),
             "zhou/config-a-force-improved": (6, 7, 8),
             "zhou/config-b-force-improved": (9, 10, 11),
+            "zhou/config-a-hybrid": (6, 7, 8), "zhou/config-b-hybrid": (9, 10, 11),
             "zhou/config-a-printed-gains": (6, 7, 8)}
     for name in SCENARIOS:
         res, setup, m = run_metrics(name)
