@@ -23,7 +23,8 @@ def hybrid_runs():
     ca, cb = ZhouAHybridConfig(), ZhouBHybridConfig()
     assert (ca.controller, ca.synthesis, ca.drive, ca.sim, ca.hybrid) == (
         cb.controller, cb.synthesis, cb.drive, cb.sim, cb.hybrid)
-    ctrl = make_controller(ca, force_gain=ca.hybrid.force_gain, hybrid=True)
+    ctrl = make_controller(ca, force_gain=ca.hybrid.force_gain, hybrid=True,
+                           estimate=ca.hybrid.estimate)
     out = {}
     for label, cfg, task in (("a", ca, task_a), ("b", cb, task_b)):
         setup = _setup(cfg, "model", task, controller=ctrl)
@@ -34,22 +35,23 @@ def hybrid_runs():
 
 
 def test_true_force_error_below_paper_bound_on_both(hybrid_runs):
-    """The paper's < 0.01 N, on f_contact (the plant's multiplier), last 2 s.
-    Measured (6 s): a ≈ 0.0095 N, b ≈ 2e-4 N."""
+    """The paper's < 0.01 N, on f_contact (the plant's multiplier), last 2 s."""
     ctrl, out = hybrid_runs
     assert out["a"][1].controller is ctrl and out["b"][1].controller is ctrl
     fa = _late(out["a"][0], out["a"][0].f_contact - out["a"][0].f_des)[0]
     fb = _late(out["b"][0], out["b"][0].f_contact - out["b"][0].f_des)[0]
+    print(f"hybrid force error a {fa:.3g} N, b {fb:.3g} N")
     assert fa < 0.01, fa
-    assert fb < 1e-3, fb
+    assert fb < 3e-4, fb
 
 
 def test_force_estimate_tracks_true_multiplier(hybrid_runs):
     """λ̂ from torsion + link inverse dynamics against the plant's λ (not against itself)."""
     _, out = hybrid_runs
-    for label, bound in (("a", 0.01), ("b", 1e-3)):
+    for label, bound in (("a", 2e-3), ("b", 2e-4)):
         res = out[label][0]
         err = _late(res, res.f_est - res.f_contact)[0]
+        print(f"hybrid estimate error {label} {err:.3g} N")
         assert 0 < err < bound, (label, err)
 
 
@@ -72,6 +74,8 @@ def test_hybrid_bad_inputs():
     with pytest.raises(ValueError, match="force_gain"):
         make_controller(cfg, force_gain=0.0, hybrid=True)
     c = make_controller(cfg, force_gain=100.0, hybrid=True)
+    with pytest.raises(ValueError, match="estimate"):
+        make_controller(cfg, force_gain=100.0, hybrid=True, estimate="magic")
     with pytest.raises(ValueError, match="set_task"):
         c.step(0.0, None, None)
     env = config_a_plane()
@@ -79,3 +83,15 @@ def test_hybrid_bad_inputs():
         c.set_task(env.jacobian, None, robots.get("config-a"))
     with pytest.raises(ValueError, match="nq"):
         c.set_task(env.jacobian, env.jdot_v, robots.get("reconfigurable-3dof"))
+
+
+def test_inverse_dynamics_estimate_variant_is_worse_but_bounded():
+    """The general reading of Eq. (15) (measured q̈) measures the two-sample mean of λ, not
+    the sampled λ: measured ≈ 0.007 N of estimate error and ≈ 0.0095 N of force error on a."""
+    from forcelab.scenarios.registry import run
+
+    res = run("zhou/config-a-hybrid", {"sim.duration": 4.0, "hybrid.estimate": "inverse-dynamics"})
+    w = res.t >= res.t[-1] - LATE
+    est = np.abs(res.f_est - res.f_contact)[w].max()
+    fe = np.abs(res.f_contact - res.f_des)[w].max()
+    assert 0.002 < est < 0.01 and fe < 0.012, (est, fe)

@@ -267,23 +267,43 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
 
       ``J_φ M_e⁻¹ (I − A) = 0``: the joint loop moves the arm along the surface and no longer
       presses on it; with the rigid model ``λ = λ_d + ζ`` (the KKT multiplier of the plant).
-    * Force estimate (Eqs. 13–15, no torque sensor): ``τ̂_link`` from the torsion, Eq. (14),
-      plus the torsional damping ``d_f Δθ̇`` that Eq. (14) omits; Eq. (15)'s free-space
-      torque is the link inverse dynamics of the *measured* motion,
-      ``τ_fo = M(q) q̈ + b(q, q̇)``, with ``q̇, q̈`` central differences of the link encoder
-      (so the estimate refers to the previous sample, ``t − dt``, and is free of filter lag):
-      ``λ̂ = (J_φJ_φᵀ)⁻¹J_φ(τ̂_link − τ_fo)``. Exact up to the O(dt²) differences for the
-      nominal model; a payload or friction the model lacks biases it.
+    * Force estimate (Eqs. 13–15, no torque sensor): ``τ̂_link`` from the torsion, Eq. (14)
+      with ``τ_g = u/δ``, plus the torsional damping ``d_f Δθ̇`` that Eq. (14) omits (``Δθ̇`` a
+      backward difference of the two encoders). Eq. (15)'s free-space torque, two readings:
+
+      - ``estimate="constrained"`` (default): the constraint is rigid and known
+        (Assumption 2), so ``J q̈ + J̇ q̇ = 0`` and ``M q̈ = τ_link − b − Jᵀλ`` give
+        ``λ̂ = Λ_l (J M⁻¹(τ̂_link − b(q, q̇)) + J̇ q̇)``, ``Λ_l = (J M⁻¹ Jᵀ)⁻¹`` (link inertia):
+        no acceleration, the current sample ``t_k⁻``, ``q̇`` by a 2nd-order backward
+        difference.
+      - ``estimate="inverse-dynamics"``: ``τ_fo = M(q) q̈ + b(q, q̇)`` of the *measured*
+        motion, ``q̇, q̈`` central differences (any contact; refers to ``t − dt``, ``τ_f``
+        averaged with the same hat kernel), ``λ̂ = (JJᵀ)⁻¹J(τ̂_link − τ_fo)``. It returns the
+        mean of λ over two samples, which differs from the sampled λ by the within-sample
+        jump the wave-generator compliance gives each command step (``docs/zhou.md``).
+
+      Both are exact up to O(dt²) for the nominal model; a payload or friction the model
+      lacks biases them.
     * ``ζ̇ = k_F (λ_d − λ̂)`` removes what the rigid split leaves (drive dynamics, Baumgarte
       terms, model error).
 
+    Paper: `zhou-dong-li-nonfragile-hinf-torque-sensorless.txt` (the joint loop, Eqs. 13–15
+    and the constraint); the split, the estimate and ``ζ`` are ours. Run it at 2 kHz
+    (``zhou/config-*-hybrid``): the force loop must reject what the 1 kHz held command leaves.
+
     Bind the task with :meth:`set_task` (constraint Jacobian, ``J̇_φq̇``, nominal robot);
     one object with one parameter set serves both configurations. Other parameters as in
-    :class:`NonFragileHinfDecentralized`; ``force_gain`` is ``k_F`` [1/s] (> 0).
+    :class:`NonFragileHinfDecentralized`; ``force_gain`` is ``k_F`` [1/s] (> 0; the loop
+    destabilises the ≈ 75 Hz drive mode at ≈ 250 /s with the default estimate);
+    ``estimate`` is ``"constrained"`` or ``"inverse-dynamics"`` (above).
     """
 
-    def __init__(self, gains, Y, N, drive, dt, *args, force_gain=100.0, **kw):
+    def __init__(self, gains, Y, N, drive, dt, *args, force_gain=100.0,
+                 estimate="constrained", **kw):
         super().__init__(gains, Y, N, drive, dt, *args, force_gain=force_gain, **kw)
+        if estimate not in ("inverse-dynamics", "constrained"):
+            raise ValueError(f"estimate must be 'inverse-dynamics' or 'constrained', got {estimate!r}")
+        self.estimate_mode = estimate
         if not self.force_gain > 0:
             raise ValueError("NonFragileHinfHybrid needs force_gain k_F > 0 [1/s]")
         d = drive
@@ -328,6 +348,16 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         # Current velocity for the split, 2nd-order backward difference (no filter lag).
         self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
         r = self._robot
+        if self.estimate_mode == "constrained":
+            # λ of the rigid constraint at t_k⁻ (command u_{k-1}), no acceleration needed:
+            # J q̈ + J̇ q̇ = 0 with M q̈ = τ_link − b − Jᵀλ  ⇒  λ = Λ(J M⁻¹(τ_link − b) + J̇ q̇).
+            vk = self._v_now
+            tau_k = (est.joint_torque(q, theta_m, self.u_prev)
+                     + self._df * (3 * dth - 4 * d1 + d2) / (2 * dt))
+            J = np.atleast_2d(self._jac(q))
+            MiJt = np.linalg.solve(r.mass_matrix(q), J.T)
+            rhs = MiJt.T @ (tau_k - r.bias(q, vk)) + self._jdv(q, vk)
+            return np.linalg.solve(J @ MiJt, rhs)
         J = np.atleast_2d(self._jac(q1))
         tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
         return np.linalg.solve(J @ J.T, J @ tau_c)

@@ -121,6 +121,8 @@ class ForceLoopConfig:
 @dataclass(frozen=True)
 class HybridConfig:
     force_gain: float = param(100.0, "1/s", "k_F of the hybrid force loop along J_φᵀ (ours)")
+    estimate: str = param("constrained", "", "λ̂ from torsion and the rigid 'constrained' "
+                          "relation (no q̈), or 'inverse-dynamics' (measured q̈)")
 
 
 @dataclass(frozen=True)
@@ -230,7 +232,8 @@ def make_drive(cfg: DriveConfig) -> HarmonicDrive:
 
 
 def make_controller(cfg, printed_gains: bool = False, force_gain: float = 0.0,
-                    free_space_torque=None, hybrid: bool = False) -> NonFragileHinfDecentralized:
+                    free_space_torque=None, hybrid: bool = False,
+                    **extra) -> NonFragileHinfDecentralized:
     """One controller from the shared sections (synthesis, controller, drive, sim)."""
     s = cfg.synthesis
     res = synthesise(s.leak, s.disk_centre, s.disk_radius)
@@ -242,7 +245,7 @@ def make_controller(cfg, printed_gains: bool = False, force_gain: float = 0.0,
         GainPerturbation.zhou_section5(), s.perturbation_F, c.eta_f, c.eta_g, c.eta_h, c.lam,
         c.g0, c.g_min, s.leak, rbf_per_axis=c.rbf_per_axis,
         velocity_bandwidth=c.velocity_bandwidth, force_gain=force_gain,
-        free_space_torque=free_space_torque)
+        free_space_torque=free_space_torque, **extra)
 
 
 def make_zhou_sensors(cfg: ZhouSensorsConfig) -> Sensors:
@@ -340,7 +343,8 @@ register(Scenario("zhou/config-b-force-improved", "config-b-improved plus the sa
 
 
 def _hybrid_setup(cfg, plant_kind, task) -> Setup:
-    ctrl = make_controller(cfg, force_gain=cfg.hybrid.force_gain, hybrid=True)
+    ctrl = make_controller(cfg, force_gain=cfg.hybrid.force_gain, hybrid=True,
+                           estimate=cfg.hybrid.estimate)
     return _setup(cfg, plant_kind, task, controller=ctrl)
 
 
