@@ -13,6 +13,7 @@ from forcelab.approximators import RBFNetwork
 from forcelab.controllers.base import Controller
 from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.synthesis.nonfragile_hinf import DOFGains, GainPerturbation
+from forcelab.transmissions.harmonic_drive import torque_from_torsion
 from forcelab.validation import positive
 
 
@@ -307,6 +308,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         if not self.force_gain > 0:
             raise ValueError("NonFragileHinfHybrid needs force_gain k_F > 0 [1/s]")
         d = drive
+        self._ratio, self._drive_params = d.ratio, d.params
         self._B = d.ratio ** 2 * d.Jm
         self._D = d.ratio ** 2 * d.bm
         self._df = d.df
@@ -327,37 +329,39 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         self._hist = None            # (q, Δθ, u) of the last two samples
         self._n_hist = 0
 
+    def _tau_f(self, q, dth, u):
+        """Eq. (14): flexspline torque from the link-side torsion and the held command."""
+        return torque_from_torsion(dth, u / self._ratio, *self._drive_params)
+
     def _force_estimate(self, q, theta_m):
-        """``λ̂`` at the previous sample from torsion and link inverse dynamics (Eq. 15)."""
-        est, dt = self.estimator, self.dt
-        dth = theta_m / est.ratio - q
+        """``λ̂`` from the encoders and the command (Eqs. 13–15, our two readings)."""
+        dt = self.dt
+        dth = theta_m / self._ratio - q
         if self._hist is None:
             self._hist = [(q, dth, self.u_prev)] * 2
         self._n_hist += 1
         (q1, d1, u1), (q2, d2, _) = self._hist      # samples k-1, k-2; u_j held before t_j
         self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
-        # q̈ by the central 2nd difference is the hat-kernel mean of q̈ over [t_{k-2}, t_k];
-        # take the same mean of τ_f (piecewise linear in time, τ_g jumping with u at each
-        # sample; Eq. 14), so that the fast drive mode does not bias the estimate.
-        tf = lambda qq, dd, uu: est.joint_torque(qq, (qq + dd) * est.ratio, uu)  # noqa: E731
-        tau_f = ((tf(q2, d2, u1) + tf(q, dth, self.u_prev)) / 6
-                 + (tf(q1, d1, u1) + tf(q1, d1, self.u_prev)) / 3)
-        tau_link = tau_f + self._df * (dth - d2) / (2 * dt)
-        v = (q - q2) / (2 * dt)
-        a = (q - 2 * q1 + q2) / dt ** 2
-        # Current velocity for the split, 2nd-order backward difference (no filter lag).
+        # Current velocity (split and constrained estimate): 2nd-order backward difference.
         self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
         r = self._robot
         if self.estimate_mode == "constrained":
             # λ of the rigid constraint at t_k⁻ (command u_{k-1}), no acceleration needed:
             # J q̈ + J̇ q̇ = 0 with M q̈ = τ_link − b − Jᵀλ  ⇒  λ = Λ(J M⁻¹(τ_link − b) + J̇ q̇).
             vk = self._v_now
-            tau_k = (est.joint_torque(q, theta_m, self.u_prev)
+            tau_k = (self._tau_f(q, dth, self.u_prev)
                      + self._df * (3 * dth - 4 * d1 + d2) / (2 * dt))
             J = np.atleast_2d(self._jac(q))
             MiJt = np.linalg.solve(r.mass_matrix(q), J.T)
             rhs = MiJt.T @ (tau_k - r.bias(q, vk)) + self._jdv(q, vk)
             return np.linalg.solve(J @ MiJt, rhs)
+        # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
+        # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
+        tau_f = ((self._tau_f(q2, d2, u1) + self._tau_f(q, dth, self.u_prev)) / 6
+                 + (self._tau_f(q1, d1, u1) + self._tau_f(q1, d1, self.u_prev)) / 3)
+        tau_link = tau_f + self._df * (dth - d2) / (2 * dt)
+        v = (q - q2) / (2 * dt)
+        a = (q - 2 * q1 + q2) / dt ** 2
         J = np.atleast_2d(self._jac(q1))
         tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
         return np.linalg.solve(J @ J.T, J @ tau_c)

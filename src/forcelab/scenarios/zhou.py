@@ -10,7 +10,7 @@ leak of ``σ2``, RBF grids, ``g0``, the Baumgarte gains, the duration (10 s) and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
