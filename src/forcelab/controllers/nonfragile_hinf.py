@@ -13,6 +13,7 @@ from forcelab.approximators import RBFNetwork
 from forcelab.controllers.base import Controller
 from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.synthesis.nonfragile_hinf import DOFGains, GainPerturbation
+from forcelab.transmissions.harmonic_drive import torque_from_torsion
 from forcelab.validation import positive
 
 
@@ -180,14 +181,15 @@ class NonFragileHinfDecentralized(Controller):
         self.q_prev = q.copy()
         return self.vel
 
-    def step(self, t, meas, ref):
+    def _constraint_jacobian(self, meas):
         if self._jac is None:
-            raise ValueError("NonFragileHinfDecentralized: call set_constraint(jacobian) first")
+            raise ValueError(f"{type(self).__name__}: call set_constraint(jacobian) first")
+        return np.atleast_2d(self._jac(meas.q))
+
+    def _joint_loop(self, t, meas, ref, tau_d):
+        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15)."""
         q = meas.q
         qd = self._estimate_velocity(q)
-        J = np.atleast_2d(self._jac(q))
-        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
-        tau_d = J.T @ lam_d
         tau_fe = self.estimator.joint_torque(q, meas.aux, self.u_prev)
         tau_fo_rec = None if self.free_space_torque is None else self.free_space_torque(t)
         eta_f, eta_g, eta_h, lam = self.eta
@@ -224,14 +226,169 @@ class NonFragileHinfDecentralized(Controller):
             self.sig[i, 0] += dt * (-e)
             self.sig[i, 1] += dt * (-self.leak * self.sig[i, 1] - ed)
             s_all[i], g_all[i] = s, g_hat
+        self.tau_fe = tau_fe
+        self._diag_joint = (s_all, g_all, tau_fe, tau_eq, tau_d)
+        return u, tau_eq
+
+    def step(self, t, meas, ref):
+        J = self._constraint_jacobian(meas)
+        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
+        u, tau_eq = self._joint_loop(t, meas, ref, J.T @ lam_d)
         JJt = J @ J.T
         self.f_est = np.linalg.solve(JJt, J @ tau_eq)
         if self.force_gain:
             if self.zeta is None:
                 self.zeta = np.zeros(J.shape[0])
             u = u + J.T @ self.zeta
-            self.zeta = self.zeta + dt * self.force_gain * (lam_d - self.f_est)
+            self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
         self.u_prev = u
-        self.tau_fe = tau_fe
+        self._publish_diag()
+        return u
+
+    def _publish_diag(self):
+        s_all, g_all, tau_fe, tau_eq, tau_d = self._diag_joint
         self.diag = np.concatenate([s_all, g_all, self.w_hat, tau_fe, tau_eq, tau_d])
+
+
+class NonFragileHinfHybrid(NonFragileHinfDecentralized):
+    """Ours: Paper B's joint loop on the constraint's tangent, a force loop along ``J_φᵀ``.
+
+    Why (``docs/zhou.md`` §7): in rigid contact ``λ − λ_d`` *is* the normal component of the
+    joint loop's command and of the model residual, and Paper B's design (Eq. 43) only
+    attenuates ``e_τ``; a force integral added on top (``-force-improved``) must fight the
+    whole joint loop along the normal through an estimate that is only as good as ``τ_fo``.
+    Here the two are split, as in hybrid position/force control:
+
+    * Joint loop: the parent's Eqs. (22)–(39) with ``τ_d = 0``, giving ``u_pos``.
+    * Split with the rigid equivalent of the harmonic-drive arm, ``M_e = M(q) + δ²J_m I``,
+      ``h_e = b(q, q̇) + δ²b_m q̇`` (nominal link model and drive data, as known as the
+      constraint, Assumption 2): ``A = J_φᵀ Λ J_φ M_e⁻¹``, ``Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹``,
+
+      ``u = (I − A) u_pos + A h_e − J_φᵀ Λ J̇_φq̇ + J_φᵀ (λ_d + ζ)``.
+
+      ``J_φ M_e⁻¹ (I − A) = 0``: the joint loop moves the arm along the surface and no longer
+      presses on it; with the rigid model ``λ = λ_d + ζ`` (the KKT multiplier of the plant).
+    * Force estimate (Eqs. 13–15, no torque sensor): ``τ̂_link`` from the torsion, Eq. (14)
+      with ``τ_g = u/δ``, plus the torsional damping ``d_f Δθ̇`` that Eq. (14) omits (``Δθ̇`` a
+      backward difference of the two encoders). Eq. (15)'s free-space torque, two readings:
+
+      - ``estimate="constrained"`` (default): the constraint is rigid and known
+        (Assumption 2), so ``J q̈ + J̇ q̇ = 0`` and ``M q̈ = τ_link − b − Jᵀλ`` give
+        ``λ̂ = Λ_l (J M⁻¹(τ̂_link − b(q, q̇)) + J̇ q̇)``, ``Λ_l = (J M⁻¹ Jᵀ)⁻¹`` (link inertia):
+        no acceleration, the current sample ``t_k⁻``, ``q̇`` by a 2nd-order backward
+        difference.
+      - ``estimate="inverse-dynamics"``: ``τ_fo = M(q) q̈ + b(q, q̇)`` of the *measured*
+        motion, ``q̇, q̈`` central differences (any contact; refers to ``t − dt``, ``τ_f``
+        averaged with the same hat kernel), ``λ̂ = (JJᵀ)⁻¹J(τ̂_link − τ_fo)``. It returns the
+        mean of λ over two samples, which differs from the sampled λ by the within-sample
+        jump the wave-generator compliance gives each command step (``docs/zhou.md``).
+
+      Both are exact up to O(dt²) for the nominal model; a payload or friction the model
+      lacks biases them.
+    * ``ζ̇ = k_F (λ_d − λ̂)`` removes what the rigid split leaves (drive dynamics, Baumgarte
+      terms, model error).
+
+    Paper: `zhou-dong-li-nonfragile-hinf-torque-sensorless.txt` (the joint loop, Eqs. 13–15
+    and the constraint); the split, the estimate and ``ζ`` are ours. Run it at 2 kHz
+    (``zhou/config-*-hybrid``): the force loop must reject what the 1 kHz held command leaves.
+
+    Bind the task with :meth:`set_task` (constraint Jacobian, ``J̇_φq̇``, nominal robot);
+    one object with one parameter set serves both configurations. Other parameters as in
+    :class:`NonFragileHinfDecentralized`; ``force_gain`` is ``k_F`` [1/s] (> 0; the loop
+    destabilises the ≈ 75 Hz drive mode at ≈ 250 /s with the default estimate);
+    ``estimate`` is ``"constrained"`` or ``"inverse-dynamics"`` (above).
+    """
+
+    def __init__(self, gains, Y, N, drive, dt, *args, force_gain=100.0,
+                 estimate="constrained", **kw):
+        super().__init__(gains, Y, N, drive, dt, *args, force_gain=force_gain, **kw)
+        if estimate not in ("inverse-dynamics", "constrained"):
+            raise ValueError(f"estimate must be 'inverse-dynamics' or 'constrained', got {estimate!r}")
+        self.estimate_mode = estimate
+        if not self.force_gain > 0:
+            raise ValueError("NonFragileHinfHybrid needs force_gain k_F > 0 [1/s]")
+        d = drive
+        self._ratio, self._drive_params = d.ratio, d.params
+        self._B = d.ratio ** 2 * d.Jm
+        self._D = d.ratio ** 2 * d.bm
+        self._df = d.df
+        self._robot = None
+        self._jdv = None
+
+    def set_task(self, jacobian, jdot_v, robot) -> None:
+        """Bind ``q -> J_φ``, ``(q, v) -> J̇_φ v`` and the nominal ``RobotModel`` of one task."""
+        self.set_constraint(jacobian)
+        if not callable(jdot_v) or not hasattr(robot, "mass_matrix"):
+            raise ValueError("set_task needs a callable jdot_v(q, v) and a RobotModel")
+        if robot.nq != self.nq:
+            raise ValueError(f"robot has nq={robot.nq}, controller nq={self.nq}")
+        self._jdv, self._robot = jdot_v, robot
+
+    def reset(self) -> None:
+        super().reset()
+        self._hist = None            # (q, Δθ, u) of the last two samples
+        self._n_hist = 0
+
+    def _tau_f(self, q, dth, u):
+        """Eq. (14): flexspline torque from the link-side torsion and the held command."""
+        return torque_from_torsion(dth, u / self._ratio, *self._drive_params)
+
+    def _force_estimate(self, q, theta_m):
+        """``λ̂`` from the encoders and the command (Eqs. 13–15, our two readings)."""
+        dt = self.dt
+        dth = theta_m / self._ratio - q
+        if self._hist is None:
+            self._hist = [(q, dth, self.u_prev)] * 2
+        self._n_hist += 1
+        (q1, d1, u1), (q2, d2, _) = self._hist      # samples k-1, k-2; u_j held before t_j
+        self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
+        # Current velocity (split and constrained estimate): 2nd-order backward difference.
+        self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
+        r = self._robot
+        if self.estimate_mode == "constrained":
+            # λ of the rigid constraint at t_k⁻ (command u_{k-1}), no acceleration needed:
+            # J q̈ + J̇ q̇ = 0 with M q̈ = τ_link − b − Jᵀλ  ⇒  λ = Λ(J M⁻¹(τ_link − b) + J̇ q̇).
+            vk = self._v_now
+            tau_k = (self._tau_f(q, dth, self.u_prev)
+                     + self._df * (3 * dth - 4 * d1 + d2) / (2 * dt))
+            J = np.atleast_2d(self._jac(q))
+            MiJt = np.linalg.solve(r.mass_matrix(q), J.T)
+            rhs = MiJt.T @ (tau_k - r.bias(q, vk)) + self._jdv(q, vk)
+            return np.linalg.solve(J @ MiJt, rhs)
+        # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
+        # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
+        tau_f = ((self._tau_f(q2, d2, u1) + self._tau_f(q, dth, self.u_prev)) / 6
+                 + (self._tau_f(q1, d1, u1) + self._tau_f(q1, d1, self.u_prev)) / 3)
+        tau_link = tau_f + self._df * (dth - d2) / (2 * dt)
+        v = (q - q2) / (2 * dt)
+        a = (q - 2 * q1 + q2) / dt ** 2
+        J = np.atleast_2d(self._jac(q1))
+        tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
+        return np.linalg.solve(J @ J.T, J @ tau_c)
+
+    def step(self, t, meas, ref):
+        if self._robot is None:
+            raise ValueError("NonFragileHinfHybrid: call set_task(jacobian, jdot_v, robot) first")
+        q = meas.q
+        J = self._constraint_jacobian(meas)
+        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
+        self.f_est = self._force_estimate(q, meas.aux)
+        u_pos, _ = self._joint_loop(t, meas, ref, np.zeros(self.nq))
+        v = self._v_now
+        r = self._robot
+        Me = r.mass_matrix(q) + self._B * np.eye(self.nq)
+        h = r.bias(q, v) + self._D * v
+        MiJt = np.linalg.solve(Me, J.T)
+        Lam = np.linalg.inv(J @ MiJt)
+        A = J.T @ Lam @ MiJt.T                     # J_φᵀ Λ J_φ M_e⁻¹ (M_e symmetric)
+        if self.zeta is None:
+            self.zeta = np.zeros(J.shape[0])
+        u = (u_pos - A @ u_pos + A @ h - J.T @ (Lam @ self._jdv(q, v))
+             + J.T @ (lam_d + self.zeta))
+        if self._n_hist > 2:           # the differences need two past samples
+            self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
+        self.u_prev = u
+        s_all, g_all, tau_fe, _, _ = self._diag_joint      # log this variant's τ̂_eq, τ_d
+        self._diag_joint = (s_all, g_all, tau_fe, J.T @ self.f_est, J.T @ lam_d)
+        self._publish_diag()
         return u
