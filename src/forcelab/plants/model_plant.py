@@ -123,8 +123,9 @@ class ModelPlant:
     def observe(self, u: np.ndarray) -> Truth:
         """True signals now, with the contact force evaluated under command ``u``.
 
-        For a rigid constraint the multiplier depends on the command, so the simulator
-        logs it with the command applied over the next interval.
+        For a rigid constraint the multiplier depends on the command; the simulator passes the
+        command held over the interval that just ended, so the logged ``f_contact`` is the
+        value just before the command changes (what a wrist sensor reads at the sample).
         """
         n = self.nq
         q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
