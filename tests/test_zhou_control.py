@@ -5,17 +5,12 @@ import pytest
 
 from forcelab.report.zhou import equivalent_torques, joint_reference, torque_estimation_trace
 from forcelab.scenarios.registry import build, run
-from forcelab.scenarios.zhou import (ZhouAImprovedConfig, ZhouBImprovedConfig, _setup,
-                                     make_controller, task_a, task_b)
-from forcelab.sim.simulate import SimulationDiverged, simulate
+from forcelab.scenarios.zhou import ZhouAImprovedConfig, ZhouBImprovedConfig, make_controller
+from forcelab.sim.simulate import SimulationDiverged
+from zhou_runs import DUR, run_both
+from zhou_runs import late_max as _late
 
 pytestmark = pytest.mark.slow
-DUR = 6.0
-LATE = 2.0       # final window [s]
-
-
-def _late(res, x):
-    return np.abs(x[res.t >= res.t[-1] - LATE]).max(0)
 
 
 @pytest.fixture(scope="module")
@@ -26,13 +21,7 @@ def shared_runs():
     assert (ca.controller, ca.synthesis, ca.drive, ca.sim) == (cb.controller, cb.synthesis,
                                                               cb.drive, cb.sim)
     ctrl = make_controller(ca)
-    out = {}
-    for label, cfg, task in (("a", ca, task_a), ("b", cb, task_b)):
-        setup = _setup(cfg, "model", task, controller=ctrl)
-        res = simulate(setup.plant, setup.controller, setup.reference, DUR, setup.dt_control,
-                       setup.substeps, sensors=setup.sensors, q0=setup.q0)
-        out[label] = (res, setup)
-    return ctrl, out
+    return ctrl, run_both(ctrl, ca, cb)
 
 
 def test_one_controller_tracks_both_configurations(shared_runs):

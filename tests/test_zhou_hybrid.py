@@ -4,17 +4,11 @@ import numpy as np
 import pytest
 
 from forcelab.report.zhou import joint_reference
-from forcelab.scenarios.zhou import (ZhouAHybridConfig, ZhouBHybridConfig, _setup,
-                                     make_controller, task_a, task_b)
-from forcelab.sim.simulate import simulate
+from forcelab.scenarios.zhou import ZhouAHybridConfig, ZhouBHybridConfig, make_controller
+from zhou_runs import LATE, run_both
+from zhou_runs import late_max as _late
 
 pytestmark = pytest.mark.slow
-DUR = 6.0
-LATE = 2.0
-
-
-def _late(res, x):
-    return np.abs(x[res.t >= res.t[-1] - LATE]).max(0)
 
 
 @pytest.fixture(scope="module")
@@ -25,13 +19,7 @@ def hybrid_runs():
         cb.controller, cb.synthesis, cb.drive, cb.sim, cb.hybrid)
     ctrl = make_controller(ca, force_gain=ca.hybrid.force_gain, hybrid=True,
                            estimate=ca.hybrid.estimate)
-    out = {}
-    for label, cfg, task in (("a", ca, task_a), ("b", cb, task_b)):
-        setup = _setup(cfg, "model", task, controller=ctrl)
-        res = simulate(setup.plant, setup.controller, setup.reference, DUR, setup.dt_control,
-                       setup.substeps, sensors=setup.sensors, q0=setup.q0)
-        out[label] = (res, setup)
-    return ctrl, out
+    return ctrl, run_both(ctrl, ca, cb)
 
 
 def test_true_force_error_below_paper_bound_on_both(hybrid_runs):
