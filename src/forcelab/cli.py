@@ -117,7 +117,9 @@ def reproduce(group: Optional[str] = typer.Argument(None, help="group (default: 
     try:
         with _progress() as prog:
             bar = _Bar(prog)
-            path = scenarios.reproduce(group, out, progress=bar)
+            path = scenarios.reproduce(
+                group, out, progress=bar,
+                announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
     except ValueError as exc:
         _fail(exc)
     console.print(f"wrote {path / 'summary.md'}")

@@ -132,8 +132,11 @@ def run(name: str, overrides: dict | None = None, plant: str = "model", seed: in
                     q0=setup.q0, v0=setup.v0, progress=progress, meta=meta)
 
 
-def reproduce(group: str | None, out_dir, progress=None) -> Path:
-    """Run one reproduce group (or all) and write ``summary.md`` into ``out_dir``."""
+def reproduce(group: str | None, out_dir, progress=None, announce=None) -> Path:
+    """Run one reproduce group (or all) and write ``summary.md`` into ``out_dir``.
+
+    ``announce(group)`` is called as each group starts (the CLI prints a line).
+    """
     all_groups = groups()
     if group is not None:
         choice(group, all_groups, "reproduce group")
@@ -142,6 +145,8 @@ def reproduce(group: str | None, out_dir, progress=None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     parts = ["# forcelab reproduction summary\n"]
     for g in selected:
+        if announce is not None:
+            announce(g)
         gdir = out / g.name
         gdir.mkdir(parents=True, exist_ok=True)
         parts.append(f"## {g.name}: {g.summary}\n")
