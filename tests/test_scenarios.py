@@ -21,11 +21,13 @@ def test_registry_lists_and_describes():
     assert "baseline" in scenarios.groups()
 
 
-@pytest.mark.parametrize("name", [n for n in scenarios.names() if "wall" in n or "du-zhu" in n
-                                  or "robust" in n])
+@pytest.mark.parametrize("name", scenarios.names())
 def test_contact_scenarios_accept_the_common_keys(name):
     keys = {p.key for p in scenarios.describe(name)}
-    assert set(REQUIRED_KEYS) <= keys, set(REQUIRED_KEYS) - keys
+    required = set(REQUIRED_KEYS)
+    if any(k.startswith("constraint.") for k in keys):  # rigid constraints have no stiffness
+        required.discard("environment.stiffness")
+    assert required <= keys, required - keys
 
 
 def test_overrides_are_typed_and_validated():
