@@ -55,7 +55,10 @@ class ParallelGains:
 
 
 @dataclass(frozen=True)
-class _WallScenarioConfig:
+class WallScenarioConfig:
+    """The wall task of the baseline scenarios (and of Paper A's 2-DOF arm): every section but
+    the controller gains."""
+
     sim: SimConfig = section(SimConfig)
     robot: Planar2Config = section(Planar2Config)
     environment: WallConfig = section(WallConfig)
@@ -65,12 +68,12 @@ class _WallScenarioConfig:
 
 
 @dataclass(frozen=True)
-class ImpedanceWallConfig(_WallScenarioConfig):
+class ImpedanceWallConfig(WallScenarioConfig):
     controller: ImpedanceGains = section(ImpedanceGains)
 
 
 @dataclass(frozen=True)
-class ParallelWallConfig(_WallScenarioConfig):
+class ParallelWallConfig(WallScenarioConfig):
     controller: ParallelGains = section(ParallelGains)
 
 

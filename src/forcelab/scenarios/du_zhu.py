@@ -31,9 +31,8 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
-from forcelab.scenarios.baseline import Planar2Config, WallTaskConfig
-from forcelab.scenarios.common import (PlantConfig, SensorsConfig, SimConfig, WallConfig,
-                                       make_plant, make_sensors)
+from forcelab.scenarios.baseline import WallScenarioConfig
+from forcelab.scenarios.common import PlantConfig, SensorsConfig, SimConfig, make_plant, make_sensors
 from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
 from forcelab.validation import choice
 
@@ -96,13 +95,9 @@ class TeacherConfig:
 
 
 @dataclass(frozen=True)
-class _Arm2:
-    sim: SimConfig = section(SimConfig)
-    robot: Planar2Config = section(Planar2Config)
-    environment: WallConfig = section(WallConfig)
-    sensors: SensorsConfig = section(SensorsConfig)
-    plant: PlantConfig = section(PlantConfig)
-    task: WallTaskConfig = section(WallTaskConfig)
+class _Arm2(WallScenarioConfig):
+    """The baseline wall task (same arm, wall and references), plus the start gap."""
+
     start: StartConfig = section(StartConfig)
 
 
