@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from forcelab.metrics import iae, max_abs, rms, task_errors  # noqa: E402
-from forcelab.report.figures import plot_run  # noqa: E402
+from forcelab.report.figures import plot_run, save_figure  # noqa: E402
 from forcelab.report.tables import markdown_table, write_table  # noqa: E402
 
 # Table 1 of the paper (2-DOF); the metric is not stated. Table 2 (3-DOF) is empty there.
@@ -110,11 +110,7 @@ def figure(results, arm, method, path, title) -> Path:
     for x in ax:
         x.grid(alpha=0.3)
         x.legend(fontsize=7, loc="upper right")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path, title)
 
 
 def transition_rows(progress=None) -> list:

@@ -13,6 +13,17 @@ import numpy as np  # noqa: E402
 from forcelab.metrics import task_errors  # noqa: E402
 
 
+def save_figure(fig, path, title: str | None = None, dpi: int = 110) -> Path:
+    """Title (if given), lay out, write ``path`` and release the figure."""
+    if title is not None:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def plot_run(result, path, title: str | None = None) -> Path:
     """A 5-panel figure of a run (true signals solid, references dashed, estimates dotted)."""
     t = result.t
@@ -42,9 +53,4 @@ def plot_run(result, path, title: str | None = None) -> Path:
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7, loc="upper right")
-    fig.suptitle(title or result.meta.get("scenario", ""))
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title or result.meta.get("scenario", ""))

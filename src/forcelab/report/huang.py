@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from forcelab.report.figures import save_figure
 from forcelab.report.tables import markdown_table, write_table
 
 SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
@@ -103,12 +104,7 @@ def plot_subject(result, cfg, path, title) -> Path:
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7, loc="upper right")
-    fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title, dpi=100)
 
 
 HEADER = ["scenario", "RMS |f| 0-5 s [N]", "RMS |f| last 5 s [N]", "ratio",

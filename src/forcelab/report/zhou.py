@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from forcelab.report.figures import save_figure  # noqa: E402
 from forcelab.report.tables import markdown_table, write_table  # noqa: E402
 
 SCENARIOS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
@@ -106,9 +107,7 @@ def plot_torsion_curve(drive, path, tau_max=60.0):
                  " mrad, stiffening with |τ_f|")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_config(res, setup, label, fig_nums, out_dir):
@@ -141,12 +140,8 @@ def plot_config(res, setup, label, fig_nums, out_dir):
         for a in ax:
             a.grid(alpha=0.3)
         ax[0].legend(fontsize=7, loc="upper right")
-        fig.suptitle(f"Fig. {num} — {label}")
-        fig.tight_layout()
-        p = Path(out_dir) / f"fig{num}_{stem}_{label.replace(' ', '_')}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
+        name = f"fig{num}_{stem}_{label.replace(' ', '_')}.png"
+        paths.append(save_figure(fig, Path(out_dir) / name, f"Fig. {num} — {label}"))
     return paths
 
 

@@ -218,6 +218,8 @@ _RUNS = (("sign", "robust-hybrid/sign", None),
 def _plot_errors(path, t, ex, ef, title):
     import matplotlib.pyplot as plt
 
+    from forcelab.report.figures import save_figure
+
     fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     ax[0].plot(t, ef)
     ax[0].set_ylabel("force error e_fc1 [N]")
@@ -226,14 +228,13 @@ def _plot_errors(path, t, ex, ef, title):
     ax[1].set_xlabel("time [s]")
     for a in ax:
         a.grid(alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, title)
 
 
 def _plot_torques(path, result, title):
     import matplotlib.pyplot as plt
+
+    from forcelab.report.figures import save_figure
 
     fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for j in range(2):
@@ -241,14 +242,13 @@ def _plot_torques(path, result, title):
         ax[j].set_ylabel(f"tau_{j + 1} [N m]")
         ax[j].grid(alpha=0.3)
     ax[1].set_xlabel("time [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, title)
 
 
 def _plot_modules(path, runs):
     import matplotlib.pyplot as plt
+
+    from forcelab.report.figures import save_figure
 
     fig, ax = plt.subplots(figsize=(6, 5))
     for label, (t, ex, ef) in runs:
@@ -261,10 +261,7 @@ def _plot_modules(path, runs):
     ax.set_ylabel("|e_fc1| [N]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.suptitle("Fig. 6: force-error module vs motion-error module")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, "Fig. 6: force-error module vs motion-error module")
 
 
 def _reproduce(out_dir, progress=None) -> str:
