@@ -51,6 +51,12 @@ def positive(value, name: str, allow_zero: bool = False) -> float:
     return v
 
 
+def positive_fields(obj, names, label: str, allow_zero: bool = False) -> None:
+    """Check that each named attribute of ``obj`` (a gains dataclass) is positive."""
+    for name in names:
+        positive(getattr(obj, name), f"{label} {name}", allow_zero=allow_zero)
+
+
 def positive_vector(value, size: int | None, name: str, allow_zero: bool = False) -> np.ndarray:
     arr = as_vector(value, size, name)
     bad = arr < 0 if allow_zero else arr <= 0

@@ -13,7 +13,7 @@ from forcelab.controllers.decentralized import DecentralizedTaskController, Mome
 from forcelab.estimators import RBFForceSoftSensor
 from forcelab.filters import Integrator
 from forcelab.robust_terms import switch
-from forcelab.validation import choice, positive
+from forcelab.validation import choice, positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -41,10 +41,9 @@ class HybridGains:
     eps: float = 0.0
 
     def validate(self) -> "HybridGains":
-        for name in ("k_p", "lam", "k_f", "gamma", "m"):
-            positive(getattr(self, name), f"Method-1 gain {name}")
-        for name in ("e_f", "e_h", "k_tau", "eta_hc", "eta_hb", "eps"):
-            positive(getattr(self, name), f"Method-1 gain {name}", allow_zero=True)
+        positive_fields(self, ("k_p", "lam", "k_f", "gamma", "m"), "Method-1 gain")
+        positive_fields(self, ("e_f", "e_h", "k_tau", "eta_hc", "eta_hb", "eps"), "Method-1 gain",
+                        allow_zero=True)
         positive(self.eta_h, "Method-1 learning rate eta_h")
         return self
 

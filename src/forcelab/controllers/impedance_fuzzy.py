@@ -14,7 +14,7 @@ from forcelab.controllers.decentralized import DecentralizedTaskController, Mome
 from forcelab.estimators import FuzzyForceSoftSensor
 from forcelab.filters import FirstOrderLag
 from forcelab.robust_terms import switch
-from forcelab.validation import choice, positive
+from forcelab.validation import choice, positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -52,10 +52,10 @@ class ImpedanceGains:
     eps: float = 0.0
 
     def validate(self) -> "ImpedanceGains":
-        for name in ("m_d", "b_d", "k_d", "m", "eta_m", "eta_c", "eta_g", "eta_z", "eta_f"):
-            positive(getattr(self, name), f"Method-2 gain {name}")
-        for name in ("d_m", "d_c", "d_g", "d_f", "d_z", "d_fc", "k_a", "eps"):
-            positive(getattr(self, name), f"Method-2 gain {name}", allow_zero=True)
+        positive_fields(self, ("m_d", "b_d", "k_d", "m", "eta_m", "eta_c", "eta_g", "eta_z",
+                               "eta_f"), "Method-2 gain")
+        positive_fields(self, ("d_m", "d_c", "d_g", "d_f", "d_z", "d_fc", "k_a", "eps"),
+                        "Method-2 gain", allow_zero=True)
         return self
 
 
