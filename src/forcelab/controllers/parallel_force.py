@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.controllers.base import Controller
+from forcelab.filters import Integrator
 from forcelab.validation import positive_definite
 
 
@@ -42,23 +43,23 @@ class ParallelForcePosition(Controller):
         self.Kd = positive_definite(kd, k, "damping gain kd")
         self.Kf = positive_definite(kf, k, "force gain kf", semi=True)
         self.Ki = positive_definite(ki, k, "force integral gain ki", semi=True)
+        self._integral = Integrator(k)
         self._last_t = None
-        self._integral = np.zeros(k)
 
     def reset(self):
         super().reset()
-        self._integral = np.zeros(self.robot.task_dim)
+        self._integral.reset()
         self._last_t = None
 
     def step(self, t, meas, ref):
         r = self.robot
         x, J = r.kinematics(meas.q)
         ef = ref.f - meas.f
-        if self._last_t is not None:
-            self._integral = self._integral + ef * (t - self._last_t)
+        dt = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
+        integral = self._integral.step(ef, dt)
         F = (self.Kp @ (ref.x - x) - self.Kd @ (J @ meas.v) + ref.f + self.Kf @ ef
-             + self.Ki @ self._integral)
-        self.diag[0] = np.linalg.norm(self._integral)
+             + self.Ki @ integral)
+        self.diag[0] = np.linalg.norm(integral)
         self.f_est = meas.f
         return J.T @ F + r.gravity(meas.q)
