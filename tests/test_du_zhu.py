@@ -13,9 +13,9 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce, Impedance
                                                   OuterLoopGains)
 from forcelab.estimators import (FuzzyForceSoftSensor, JointTorqueObserver, MomentumObserver,
                                  RBFForceSoftSensor)
-from forcelab.report.du_zhu import COLUMNS, errors, transition_rows
-from forcelab.scenarios import registry
-from forcelab.scenarios.du_zhu import scenario_name
+from forcelab.studies.du_zhu.report import COLUMNS, errors, transition_rows
+from forcelab import scenarios as registry
+from forcelab.studies.du_zhu.scenarios import scenario_name
 from forcelab.signals import Measurement, Reference
 
 ARMS = ("2dof", "3dof")

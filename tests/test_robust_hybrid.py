@@ -24,15 +24,13 @@ from forcelab.environments.base import CompliantEnvironment
 from forcelab.metrics import chattering_index
 from forcelab.plants import ModelPlant
 from forcelab.references import Cosine, Sine
-from forcelab.scenarios.robust_hybrid import (
+from forcelab.studies.robust_hybrid.report import (
     PAPER_BOUND_F,
     PAPER_BOUND_X,
-    RHGains,
-    RobustHybridConfig,
     compliance_errors,
-    make_controller,
     run_metrics,
 )
+from forcelab.studies.robust_hybrid.scenarios import RHGains, RobustHybridConfig, make_controller
 
 SHORT = {"sim.duration": 8.0}        # transient (2 s) + two reference periods
 THETA_PAPER = np.array([4.0, 0.004, 2.0, 0.002])

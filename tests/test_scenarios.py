@@ -48,6 +48,19 @@ def test_overrides_are_typed_and_validated():
     assert apply_overrides(cfg, None) is cfg
 
 
+@pytest.mark.parametrize("name, key, close", [
+    ("baseline/impedance-wall", "environment.stifness", "environment.stiffness"),
+    ("zhou/config-a-hybrid", "drive.L_f0", "drive.L_fo"),
+    ("du-zhu/method2-3dof-improved", "teacher.bandwith", "teacher.bandwidth"),
+])
+def test_unknown_key_names_close_matches_briefly(name, key, close):
+    with pytest.raises(ValueError) as exc:
+        scenarios.config(name, {key: 1})
+    msg = str(exc.value)
+    assert msg.startswith(f"unknown parameter {key!r}; did you mean {close}")
+    assert len(msg) <= 300 and msg.count(",") <= 4, msg
+
+
 @pytest.mark.parametrize("overrides, match", [
     ({"environment.stiffness": -10}, "stiffness K_e"),
     ({"robot.masses": (-1.0, 1.0)}, "link mass"),
@@ -61,8 +74,10 @@ def test_bad_scenario_inputs_are_rejected_clearly(overrides, match):
 
 
 def test_unknown_scenario_and_plant():
-    with pytest.raises(ValueError, match="unknown scenario 'nope'; valid choices: .*baseline"):
+    with pytest.raises(ValueError, match=r"unknown scenario 'nope' \(\d+ are known\)"):
         forcelab.run("nope")
+    with pytest.raises(ValueError, match="did you mean baseline/impedance-wall"):
+        forcelab.run("baseline/impedence-wall")
     with pytest.raises(ValueError, match="unknown plant 'gazebo'"):
         forcelab.run("baseline/impedance-wall", plant="gazebo")
 

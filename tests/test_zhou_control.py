@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from forcelab.report.zhou import equivalent_torques, joint_reference, torque_estimation_trace
-from forcelab.scenarios.registry import build, run
-from forcelab.scenarios.zhou import ZhouAImprovedConfig, ZhouBImprovedConfig, make_controller
+from forcelab.studies.zhou.report import (equivalent_torques, joint_reference,
+                                          torque_estimation_error)
+from forcelab.scenarios import build, run
+from forcelab.studies.zhou.scenarios import ZhouAImprovedConfig, ZhouBImprovedConfig, make_controller
 from forcelab.sim.simulate import SimulationDiverged
 from zhou_runs import DUR, run_both
 from zhou_runs import late_max as _late
@@ -63,8 +64,7 @@ def test_equivalent_torque_error_bounded_not_zero(shared_runs):
 
 def test_torque_estimate_rms_bounded():
     for name, bound in (("zhou/config-b-improved", 0.3), ("zhou/config-a-improved", 3.0)):
-        t, tau_true, tau_est = torque_estimation_trace(build(name, {"sim.duration": 2.0}))
-        rms = np.sqrt(np.mean((tau_est - tau_true) ** 2, 0))
+        rms = torque_estimation_error(run(name, {"sim.duration": 2.0}))
         assert np.all(rms < bound), (name, rms)
         assert np.all(rms > 0)          # the torsional damping is invisible to Eq. (14)
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from forcelab.report.zhou import joint_reference
-from forcelab.scenarios.zhou import ZhouAHybridConfig, ZhouBHybridConfig, make_controller
+from forcelab.studies.zhou.report import joint_reference
+from forcelab.studies.zhou.scenarios import ZhouAHybridConfig, ZhouBHybridConfig, make_controller
 from zhou_runs import LATE, run_both
 from zhou_runs import late_max as _late
 
@@ -76,7 +76,7 @@ def test_hybrid_bad_inputs():
 def test_inverse_dynamics_estimate_variant_is_worse_but_bounded():
     """The general reading of Eq. (15) (measured q̈) measures the two-sample mean of λ, not
     the sampled λ: measured ≈ 0.007 N of estimate error and ≈ 0.0095 N of force error on a."""
-    from forcelab.scenarios.registry import run
+    from forcelab.scenarios import run
 
     res = run("zhou/config-a-hybrid", {"sim.duration": 4.0, "hybrid.estimate": "inverse-dynamics"})
     w = res.t >= res.t[-1] - LATE

@@ -16,7 +16,7 @@ VERIFY_TOL = 1e-6      # relative tolerance on γ and on the disk radius
 
 @pytest.fixture(scope="module")
 def syn():
-    from forcelab.scenarios.zhou import synthesise   # the cached §5 synthesis
+    from forcelab.studies.zhou.scenarios import synthesise   # the cached §5 synthesis
 
     return synthesise(1.0, REGION.centre, REGION.radius)
 

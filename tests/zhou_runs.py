@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from forcelab.scenarios.zhou import _setup, task_a, task_b
+from forcelab.studies.zhou.scenarios import _setup, task_a, task_b
 from forcelab.sim.simulate import simulate
 
 DUR = 6.0        # run length [s]

@@ -135,7 +135,7 @@ def sweep(name: str,
     import ast
 
     from forcelab.report.tables import write_table
-    from forcelab.sim.sweep import sweep as run_sweep
+    from forcelab.scenarios.sweeps import sweep as run_sweep
 
     try:
         spec = {}

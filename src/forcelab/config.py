@@ -12,6 +12,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from forcelab.validation import unknown
+
 
 def param(default, unit: str = "", doc: str = ""):
     """A configuration field with a unit and a description."""
@@ -91,7 +93,7 @@ def apply_overrides(cfg, overrides: dict | None):
     valid = [p.key for p in flatten(cfg)]
     for key, value in overrides.items():
         if key not in valid:
-            raise ValueError(f"unknown parameter {key!r}; valid keys: {', '.join(valid)}")
+            raise unknown("parameter", key, valid)
         cfg = _replace(cfg, key.split("."), value, key)
     return cfg
 

@@ -5,6 +5,8 @@ Validation happens at construction time, never on the per-tick hot path.
 
 from __future__ import annotations
 
+import difflib
+
 import numpy as np
 
 
@@ -86,7 +88,22 @@ def selection_matrix(value, size: int, name: str = "S") -> np.ndarray:
     return M
 
 
+def unknown(name: str, value, valid) -> ValueError:
+    """``ValueError`` for a name not among ``valid``: all of them when there are at most six,
+    else up to five close matches (``difflib``), so the message stays under 300 characters."""
+    valid = sorted(valid)
+    close = difflib.get_close_matches(str(value), valid, n=5, cutoff=0.5)
+    if len(valid) <= 6:
+        hint = f"; valid choices: {', '.join(valid)}"
+    elif close:
+        hint = f"; did you mean {', '.join(close)}?"
+    else:
+        hint = f" ({len(valid)} are known)"
+    return ValueError(f"unknown {name} {value!r}{hint}")
+
+
 def choice(value: str, valid, name: str) -> str:
+    """``value`` if it is one of ``valid``, else :func:`unknown`'s error."""
     if value not in valid:
-        raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(sorted(valid))}")
+        raise unknown(name, value, valid)
     return value

@@ -30,7 +30,7 @@
 
 Switches for the ablations: ``adapt_reference=False`` tracks ``x_d`` itself (``x_r* = x_d``,
 plain tracking: no admittance); ``use_dob=False`` sets ``f̂ = 0``. ``probe`` (our addition,
-see :mod:`forcelab.scenarios.huang`) adds a small known dither to the desired trajectory
+see :mod:`forcelab.studies.huang.scenarios`) adds a small known dither to the desired trajectory
 so the stiffness observer has an excitation the human does not cause.
 
 Tracking switches (our addition, used by the ``-improved`` scenarios; off = as published).

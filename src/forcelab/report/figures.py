@@ -4,23 +4,31 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from forcelab.metrics import task_errors
 
-from forcelab.metrics import task_errors  # noqa: E402
+
+def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7, 5), **subplots):
+    """``(fig, axes)``: a :class:`~matplotlib.figure.Figure` on its own Agg canvas.
+
+    No pyplot: the user's backend and pyplot's figure list are left alone, and nothing needs
+    closing. ``subplots`` go to :meth:`Figure.subplots` (``sharex=True``, ...).
+    """
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, ncols, **subplots)
 
 
 def save_figure(fig, path, title: str | None = None, dpi: int = 110) -> Path:
-    """Title (if given), lay out, write ``path`` and release the figure."""
+    """Title (if given), lay out and write ``path``."""
     if title is not None:
         fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path
 
 
@@ -30,7 +38,7 @@ def plot_run(result, path, title: str | None = None) -> Path:
     ma = result.meta.get("motion_axes") or list(range(result.x.shape[1]))
     fa = result.meta.get("force_axes") or []
     e_x, e_f = task_errors(result)
-    fig, ax = plt.subplots(5, 1, figsize=(8, 12), sharex=True)
+    fig, ax = new_figure(5, 1, figsize=(8, 12), sharex=True)
     for j in ma:
         ax[0].plot(t, result.x[:, j], label=f"x[{j}] true")
         ax[0].plot(t, result.x_des[:, j], "--", label=f"x[{j}] desired")

@@ -1,7 +1,13 @@
-"""Scenario registry. Each module of this package registers its scenarios on import."""
+"""The scenario catalog: every study's scenarios and reproduce groups, by name.
 
-from forcelab.scenarios.registry import (Group, Scenario, Setup, build, config, describe, get,
-                                         groups, names, register, register_group, reproduce, run)
+``names()``, ``get(name)``, ``describe(name)``, ``config(name, overrides)``,
+``build(name, overrides)``, ``run(name, overrides)``, ``groups()``, ``reproduce(group, dir)``
+and ``sweep(name, grid)``. What a scenario *is* lives in :mod:`forcelab.scenario`.
+"""
+
+from forcelab.scenario import Group, Scenario, Setup
+from forcelab.scenarios.catalog import build, config, describe, get, groups, names, reproduce, run
+from forcelab.scenarios.sweeps import SweepPoint, sweep
 
 __all__ = ["Scenario", "Setup", "Group", "names", "get", "describe", "config", "build", "run",
-           "reproduce", "groups", "register", "register_group"]
+           "reproduce", "groups", "sweep", "SweepPoint"]

@@ -2,6 +2,5 @@
 
 from forcelab.sim.result import SimResult
 from forcelab.sim.simulate import SimulationDiverged, simulate
-from forcelab.sim.sweep import SweepPoint, sweep
 
-__all__ = ["simulate", "SimResult", "SimulationDiverged", "sweep", "SweepPoint"]
+__all__ = ["simulate", "SimResult", "SimulationDiverged"]

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-STANDARD = ("t", "q", "v", "tau", "x", "x_des", "f_contact", "f_des", "f_est", "q_des")
+STANDARD = ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des", "f_est",
+            "q_des")
 
 
 @dataclass
@@ -19,6 +20,8 @@ class SimResult:
     ----------
     signals : dict[str, ndarray]
         ``t`` (T,) [s]; ``q, v`` (T, nq) [rad, rad/s]; ``tau`` (T, nq) [N m] (the command);
+        ``tau_joint`` (T, nq) [N m] the *true* torque transmitted to the links (after the
+        transmission and friction, as a joint-torque sensor would read it);
         ``x, x_des`` (T, k) task frame [m]; ``f_contact`` (T, m) the *true* force the robot
         exerts on the environment [N]; ``f_des`` and ``f_est`` (T, m) [N] (NaN where absent);
         ``diag/<name>`` (T,) controller-specific signals.
@@ -59,6 +62,10 @@ class SimResult:
     def truncated(self, n: int) -> "SimResult":
         """The first ``n`` rows (used for the partial result of a diverged run)."""
         return SimResult({k: v[:n] for k, v in self.signals.items()}, dict(self.meta))
+
+    def until(self, t_end: float) -> "SimResult":
+        """The rows with ``t ≤ t_end`` [s] (the same run, shorter)."""
+        return self.truncated(int(np.searchsorted(self.signals["t"], t_end, side="right")))
 
     # ----------------------------------------------------------------- I/O
     def columns(self) -> dict[str, np.ndarray]:

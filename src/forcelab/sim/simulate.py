@@ -82,6 +82,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         "tau": np.empty((n, nq)), "x": np.empty((n, k_dim)), "x_des": np.empty((n, k_dim)),
         "f_contact": np.empty((n, f_dim)), "f_des": np.empty((n, f_dim)),
         "f_est": np.empty((n, f_dim)), "q_des": np.empty((n, nq)),
+        "tau_joint": np.empty((n, nq)),
     }
     if truth.aux.size:
         logs["aux"] = np.empty((n, truth.aux.size))
@@ -102,6 +103,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
 
         logs["t"][k] = t
         logs["q"][k], logs["v"][k], logs["tau"][k] = truth.q, truth.v, u
+        logs["tau_joint"][k] = truth.tau_joint
         logs["x"][k], logs["f_contact"][k] = truth.x, truth.f_contact
         logs["x_des"][k] = nan_x if ref.x is None else ref.x
         logs["f_des"][k] = nan_f if ref.f is None else ref.f

@@ -16,7 +16,7 @@ listed by ``forcelab describe du-zhu/<name>`` and in ``docs/du-zhu.md``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, make_dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,9 +31,9 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
-from forcelab.scenarios.baseline import WallScenarioConfig
-from forcelab.scenarios.common import PlantConfig, SensorsConfig, SimConfig, make_plant, make_sensors
-from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
+from forcelab.scenario import Scenario, Setup, index
+from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, make_plant, make_sensors
+from forcelab.tasks.wall import FORCE_AXES, MOTION_AXES, WallScenarioConfig, wall_task
 from forcelab.validation import choice
 
 METHODS = ("method1", "method2", "observer", "method1-improved", "method2-improved")
@@ -95,14 +95,14 @@ class TeacherConfig:
 
 
 @dataclass(frozen=True)
-class _Arm2(WallScenarioConfig):
+class Arm2Config(WallScenarioConfig):
     """The baseline wall task (same arm, wall and references), plus the start gap."""
 
     start: StartConfig = section(StartConfig)
 
 
 @dataclass(frozen=True)
-class _Arm3:
+class Arm3Config:
     sim: SimConfig = section(SimConfig)
     robot: Reconf3Config = section(Reconf3Config)
     environment: SurfaceConfig = section(SurfaceConfig)
@@ -112,22 +112,94 @@ class _Arm3:
     start: StartConfig = section(StartConfig)
 
 
-_SECTIONS = {
-    "method1": {"controller": HybridGains, "soft_sensor": RBFSensorConfig},
-    "method1-improved": {"controller": HybridGains, "soft_sensor": RBFSensorConfig,
-                         "teacher": TeacherConfig},
-    "method2": {"controller": ImpedanceGains, "outer": OuterLoopGains,
-                "soft_sensor": FuzzySensorConfig},
-    "method2-improved": {"controller": ImpedanceGains, "outer": OuterLoopGains,
-                         "soft_sensor": FuzzySensorConfig, "teacher": TeacherConfig},
-    "observer": {"controller": HybridGains, "observer": ObserverConfig},
+# Each method's own sections, added after the arm's.
+@dataclass(frozen=True)
+class Method1Sections:
+    controller: HybridGains = section(HybridGains)
+    soft_sensor: RBFSensorConfig = section(RBFSensorConfig)
+
+
+@dataclass(frozen=True)
+class Method1ImprovedSections(Method1Sections):
+    teacher: TeacherConfig = section(TeacherConfig)
+
+
+@dataclass(frozen=True)
+class Method2Sections:
+    controller: ImpedanceGains = section(ImpedanceGains)
+    outer: OuterLoopGains = section(OuterLoopGains)
+    soft_sensor: FuzzySensorConfig = section(FuzzySensorConfig)
+
+
+@dataclass(frozen=True)
+class Method2ImprovedSections(Method2Sections):
+    teacher: TeacherConfig = section(TeacherConfig)
+
+
+@dataclass(frozen=True)
+class ObserverSections:
+    controller: HybridGains = section(HybridGains)
+    observer: ObserverConfig = section(ObserverConfig)
+
+
+@dataclass(frozen=True)
+class Method1Arm2(Method1Sections, Arm2Config):
+    """Method 1 on the 2-DOF wall."""
+
+
+@dataclass(frozen=True)
+class Method1ImprovedArm2(Method1ImprovedSections, Arm2Config):
+    """Method 1 improved on the 2-DOF wall."""
+
+
+@dataclass(frozen=True)
+class Method2Arm2(Method2Sections, Arm2Config):
+    """Method 2 on the 2-DOF wall."""
+
+
+@dataclass(frozen=True)
+class Method2ImprovedArm2(Method2ImprovedSections, Arm2Config):
+    """Method 2 improved on the 2-DOF wall."""
+
+
+@dataclass(frozen=True)
+class ObserverArm2(ObserverSections, Arm2Config):
+    """The observer baseline on the 2-DOF wall."""
+
+
+@dataclass(frozen=True)
+class Method1Arm3(Method1Sections, Arm3Config):
+    """Method 1 on the 3-DOF surface."""
+
+
+@dataclass(frozen=True)
+class Method1ImprovedArm3(Method1ImprovedSections, Arm3Config):
+    """Method 1 improved on the 3-DOF surface."""
+
+
+@dataclass(frozen=True)
+class Method2Arm3(Method2Sections, Arm3Config):
+    """Method 2 on the 3-DOF surface."""
+
+
+@dataclass(frozen=True)
+class Method2ImprovedArm3(Method2ImprovedSections, Arm3Config):
+    """Method 2 improved on the 3-DOF surface."""
+
+
+@dataclass(frozen=True)
+class ObserverArm3(ObserverSections, Arm3Config):
+    """The observer baseline on the 3-DOF surface."""
+
+
+CONFIGS = {
+    ("2dof", "method1"): Method1Arm2, ("2dof", "method1-improved"): Method1ImprovedArm2,
+    ("2dof", "method2"): Method2Arm2, ("2dof", "method2-improved"): Method2ImprovedArm2,
+    ("2dof", "observer"): ObserverArm2,
+    ("3dof", "method1"): Method1Arm3, ("3dof", "method1-improved"): Method1ImprovedArm3,
+    ("3dof", "method2"): Method2Arm3, ("3dof", "method2-improved"): Method2ImprovedArm3,
+    ("3dof", "observer"): ObserverArm3,
 }
-
-
-def _config_class(base, method: str):
-    fields = [(k, t, section(t)) for k, t in _SECTIONS[method].items()]
-    name = "DuZhu" + method.title().replace("-", "") + base.__name__.strip("_")
-    return make_dataclass(name, fields, bases=(base,), frozen=True)
 
 
 @dataclass(frozen=True)
@@ -136,7 +208,7 @@ class TransitionMethod:
 
 
 @dataclass(frozen=True)
-class TransitionConfig(_Arm2):
+class TransitionConfig(Arm2Config):
     transition: TransitionMethod = section(TransitionMethod)
     method1: HybridGains = section(HybridGains)
     method2: ImpedanceGains = section(ImpedanceGains)
@@ -173,17 +245,8 @@ def _controller_from(cfg, method, robot, force_axes):
 
 
 def _arm2(cfg):
-    robot = robots.get("planar-2dof", lengths=cfg.robot.lengths, masses=cfg.robot.masses)
-    env = SpringWall((1.0, 0.0), cfg.environment.offset, cfg.environment.stiffness,
-                     cfg.environment.damping)
-    t = cfg.task
-    ref = TrajectoryReference(
-        position=[Constant(cfg.environment.offset), Sine(0.0, t.y_amplitude, t.y_omega)],
-        force=[Sine(t.force_offset, t.force_amplitude, t.force_omega), 0.0])
-    check_reachable(robot, ref, cfg.sim.duration, q0=np.array([-0.5, 1.5]))
-    x0 = ref(0.0).x - np.array([cfg.start.start_gap, 0.0])
-    q0 = robot.inverse_kinematics(x0, np.array([-0.5, 1.5]))
-    return robot, env, ref, q0, [1], [0]
+    robot, wall, ref, q0 = wall_task(cfg, cfg.start.start_gap)
+    return robot, wall, ref, q0, MOTION_AXES, FORCE_AXES
 
 
 def _arm3(cfg):
@@ -231,24 +294,8 @@ _SUMMARY = {
     "method1-improved": "Method 1 with the soft sensor also taught by the momentum residual",
     "method2-improved": "Method 2 with the soft sensor also taught by the momentum residual",
 }
-_ARMS = {"2dof": (_Arm2, _arm2, "planar-2dof vs a compliant wall"),
-         "3dof": (_Arm3, _arm3, "reconfigurable-3dof on a compliant surface")}
-
-
-def _register_all():
-    for arm_key, (base, arm, what) in _ARMS.items():
-        for method in METHODS:
-            head, _, tail = method.partition("-")
-            name = f"du-zhu/{head}-{arm_key}" + (f"-{tail}" if tail else "")
-            register(Scenario(name, f"{_SUMMARY[method]}; {what}", _config_class(base, method)(),
-                              lambda c, p, a=arm, m=method: _setup(c, p, a, m)))
-    register(Scenario("du-zhu/transition-2dof",
-                      "free space to contact: planar-2dof starts 5 cm in front of the wall "
-                      "(transition.method picks the controller)",
-                      TransitionConfig(start=StartConfig(start_gap=0.05)), _transition_setup))
-
-
-_register_all()
+_ARMS = {"2dof": (_arm2, "planar-2dof vs a compliant wall"),
+         "3dof": (_arm3, "reconfigurable-3dof on a compliant surface")}
 
 
 def scenario_name(method: str, arm: str) -> str:
@@ -256,12 +303,12 @@ def scenario_name(method: str, arm: str) -> str:
     return f"du-zhu/{head}-{arm}" + (f"-{tail}" if tail else "")
 
 
-# ------------------------------------------------------------------------ reproduce
-def _reproduce(out_dir, progress=None) -> str:
-    from forcelab.report.du_zhu import reproduce
-
-    return reproduce(out_dir, progress)
-
-
-register_group(Group("du-zhu", "Paper A: soft-sensor hybrid and impedance control, Tables 1-2",
-                     _reproduce))
+SCENARIOS = index(
+    *(Scenario(scenario_name(method, arm_key), f"{_SUMMARY[method]}; {what}",
+               CONFIGS[(arm_key, method)](), lambda c, p, a=arm, m=method: _setup(c, p, a, m))
+      for arm_key, (arm, what) in _ARMS.items() for method in METHODS),
+    Scenario("du-zhu/transition-2dof",
+             "free space to contact: planar-2dof starts 5 cm in front of the wall "
+             "(transition.method picks the controller)",
+             TransitionConfig(start=StartConfig(start_gap=0.05)), _transition_setup),
+)

@@ -18,13 +18,14 @@ import numpy as np
 from forcelab import robots
 from forcelab.config import param, section
 from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized, NonFragileHinfHybrid
-from forcelab.environments import config_a_plane, config_b_cylinder
+from forcelab.environments import FreeSpace, config_a_plane, config_b_cylinder
 from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
-from forcelab.scenarios.common import PlantConfig, SensorsConfig, SimConfig, make_plant
-from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
+from forcelab.scenario import Scenario, Setup, index
+from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, make_plant
 from forcelab.sensors import Channel, Sensors
+from forcelab.sim.simulate import simulate
 from forcelab.synthesis import (ZHOU_PRINTED_GAINS, DiskRegion, GainPerturbation,
                                 nonfragile_hinf_dof, zhou_augmented_plant)
 from forcelab.transmissions import HarmonicDrive
@@ -299,9 +300,6 @@ def _setup(cfg, plant_kind, task, printed=False, controller=None) -> Setup:
 def free_space_torque(cfg, task):
     """Eq. (15) read literally: run the same controller and motion without the constraint
     (and without force feed-forward) and record its Eq. (14) joint-torque estimates."""
-    from forcelab.environments import FreeSpace
-    from forcelab.sim.simulate import simulate
-
     robot, env, ref, q0 = task(cfg)
     plant = make_plant("model", robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
     ctrl = make_controller(cfg)
@@ -319,47 +317,35 @@ def _force_setup(cfg, plant_kind, task) -> Setup:
     return _setup(cfg, plant_kind, task, controller=ctrl)
 
 
-register(Scenario("zhou/config-a", "Paper B §5 configuration a: polishing the plane x = 1, "
-                  "harmonic drives, non-fragile H∞ DOF + RBF, f_d = 10 N", ZhouAConfig(),
-                  lambda c, p: _setup(c, p, task_a)))
-register(Scenario("zhou/config-b", "Paper B §5 configuration b: on a cylinder r = 1.5 m, "
-                  "same controller and parameters, f_d = 6 N", ZhouBConfig(),
-                  lambda c, p: _setup(c, p, task_b)))
-register(Scenario("zhou/config-a-printed-gains", "configuration a with the paper's printed "
-                  "A_c, B_c, C_c, D_c instead of ours", ZhouAConfig(),
-                  lambda c, p: _setup(c, p, task_a, printed=True)))
-
-register(Scenario("zhou/config-a-improved", "configuration a, adaptation gains rescaled to our "
-                  "LMI certificate (same controller and parameters as config-b-improved)",
-                  ZhouAImprovedConfig(), lambda c, p: _setup(c, p, task_a)))
-register(Scenario("zhou/config-b-improved", "configuration b, adaptation gains rescaled to our "
-                  "LMI certificate", ZhouBImprovedConfig(), lambda c, p: _setup(c, p, task_b)))
-
-register(Scenario("zhou/config-a-force-improved", "config-a-improved plus a force loop on the "
-                  "Eq. (15) estimate with τ_fo recorded in free space (ours)", ZhouAForceConfig(),
-                  lambda c, p: _force_setup(c, p, task_a)))
-register(Scenario("zhou/config-b-force-improved", "config-b-improved plus the same force loop",
-                  ZhouBForceConfig(), lambda c, p: _force_setup(c, p, task_b)))
-
-
 def _hybrid_setup(cfg, plant_kind, task) -> Setup:
     ctrl = make_controller(cfg, force_gain=cfg.hybrid.force_gain, hybrid=True,
                            estimate=cfg.hybrid.estimate)
     return _setup(cfg, plant_kind, task, controller=ctrl)
 
 
-register(Scenario("zhou/config-a-hybrid", "config-a-improved's joint loop on the plane's "
-                  "tangent, a force loop along J_φᵀ on the torsion estimate (ours)",
-                  ZhouAHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_a)))
-register(Scenario("zhou/config-b-hybrid", "the same hybrid controller and parameters on the "
-                  "cylinder", ZhouBHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_b)))
-
-
-def _reproduce(out_dir, progress=None) -> str:
-    from forcelab.report.zhou import reproduce
-
-    return reproduce(out_dir, progress)
-
-
-register_group(Group("zhou", "Paper B: Figs. 6–11 on both configurations, LMI γ and "
-                     "verification, printed gains, torque-estimate RMS", _reproduce))
+SCENARIOS = index(
+    Scenario("zhou/config-a", "Paper B §5 configuration a: polishing the plane x = 1, "
+             "harmonic drives, non-fragile H∞ DOF + RBF, f_d = 10 N", ZhouAConfig(),
+             lambda c, p: _setup(c, p, task_a)),
+    Scenario("zhou/config-b", "Paper B §5 configuration b: on a cylinder r = 1.5 m, "
+             "same controller and parameters, f_d = 6 N", ZhouBConfig(),
+             lambda c, p: _setup(c, p, task_b)),
+    Scenario("zhou/config-a-printed-gains", "configuration a with the paper's printed "
+             "A_c, B_c, C_c, D_c instead of ours", ZhouAConfig(),
+             lambda c, p: _setup(c, p, task_a, printed=True)),
+    Scenario("zhou/config-a-improved", "configuration a, adaptation gains rescaled to our "
+             "LMI certificate (same controller and parameters as config-b-improved)",
+             ZhouAImprovedConfig(), lambda c, p: _setup(c, p, task_a)),
+    Scenario("zhou/config-b-improved", "configuration b, adaptation gains rescaled to our "
+             "LMI certificate", ZhouBImprovedConfig(), lambda c, p: _setup(c, p, task_b)),
+    Scenario("zhou/config-a-force-improved", "config-a-improved plus a force loop on the "
+             "Eq. (15) estimate with τ_fo recorded in free space (ours)", ZhouAForceConfig(),
+             lambda c, p: _force_setup(c, p, task_a)),
+    Scenario("zhou/config-b-force-improved", "config-b-improved plus the same force loop",
+             ZhouBForceConfig(), lambda c, p: _force_setup(c, p, task_b)),
+    Scenario("zhou/config-a-hybrid", "config-a-improved's joint loop on the plane's "
+             "tangent, a force loop along J_φᵀ on the torsion estimate (ours)",
+             ZhouAHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_a)),
+    Scenario("zhou/config-b-hybrid", "the same hybrid controller and parameters on the "
+             "cylinder", ZhouBHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_b)),
+)

@@ -10,6 +10,10 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
+from forcelab.metrics import summary
+from forcelab.scenarios.catalog import config, run
+from forcelab.sim.simulate import SimulationDiverged
+
 
 @dataclass(frozen=True)
 class SweepPoint:
@@ -31,10 +35,6 @@ def grid_points(grid: dict) -> list[dict]:
 
 
 def _run_point(name: str, overrides: dict, seed: int) -> SweepPoint:
-    from forcelab.metrics import summary
-    from forcelab.scenarios.registry import run
-    from forcelab.sim.simulate import SimulationDiverged
-
     try:
         return SweepPoint(overrides, seed, summary(run(name, overrides, seed=seed)))
     except SimulationDiverged as exc:
@@ -61,8 +61,6 @@ def sweep(name: str, grid: dict, seeds=(0,), client=None, progress=None) -> list
     list of SweepPoint
         Diverged points carry ``metrics=None`` and the divergence message.
     """
-    from forcelab.scenarios.registry import config
-
     points = [(p, int(s)) for p in grid_points(grid) for s in seeds]
     for p, _ in points[:1]:
         config(name, p)  # unknown keys and bad values fail here, before any work

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from forcelab.metrics import iae, max_abs, rms, task_errors  # noqa: E402
-from forcelab.report.figures import plot_run, save_figure  # noqa: E402
-from forcelab.report.tables import markdown_table, write_table  # noqa: E402
+from forcelab.metrics import iae, max_abs, rms, task_errors
+from forcelab.report.figures import new_figure, plot_run, save_figure
+from forcelab.report.tables import markdown_table, write_table
+from forcelab.scenario import Group
+from forcelab.sim.simulate import SimulationDiverged
+from forcelab.studies.du_zhu.scenarios import SCENARIOS, scenario_name
 
 # Table 1 of the paper (2-DOF); the metric is not stated. Table 2 (3-DOF) is empty there.
 PAPER_TABLE1 = {"position": {"method1": 0.8932, "method2": 0.6271, "observer": 1.5214},
@@ -45,10 +44,7 @@ def errors(result, t_to: float = 10.0) -> dict:
 
 def run_all(progress=None, overrides=None) -> dict:
     """``{(arm, method): SimResult}`` for both arms and every method."""
-    from forcelab.scenarios.du_zhu import scenario_name
-    from forcelab.scenarios.registry import run
-
-    return {(arm, m): run(scenario_name(m, arm), overrides, progress=progress)
+    return {(arm, m): SCENARIOS[scenario_name(m, arm)].run(overrides, progress=progress)
             for arm in ("2dof", "3dof") for m in COLUMNS}
 
 
@@ -85,8 +81,8 @@ def figure(results, arm, method, path, title) -> Path:
     r0 = results[(arm, method)]
     motion, force = r0.meta["motion_axes"], r0.meta["force_axes"]
     names = "xyz"
-    fig, ax = plt.subplots(len(motion) + 2, 1, figsize=(8, 3 + 2.2 * (len(motion) + 2)),
-                           sharex=True)
+    fig, ax = new_figure(len(motion) + 2, 1, figsize=(8, 3 + 2.2 * (len(motion) + 2)),
+                         sharex=True)
     t = r0.t
     for i, j in enumerate(motion):
         ax[i].plot(t, r0.x_des[:, j], "k--", lw=1, label="desired")
@@ -115,11 +111,9 @@ def figure(results, arm, method, path, title) -> Path:
 
 def transition_rows(progress=None) -> list:
     """Free space → wall: first-contact time, peak force, overshoot over ``f_d``."""
-    from forcelab.scenarios.registry import run
-
     rows = []
-    for m in ("method1", "method2", "observer", "method1-improved", "method2-improved"):
-        r = run("du-zhu/transition-2dof", {"transition.method": m}, progress=progress)
+    for m in COLUMNS:
+        r = SCENARIOS["du-zhu/transition-2dof"].run({"transition.method": m}, progress=progress)
         f, fd, t = r.f_contact[:, 0], r.f_des[:, 0], r.t
         hit = np.nonzero(f > 0)[0]
         if hit.size == 0:
@@ -134,15 +128,12 @@ def transition_rows(progress=None) -> list:
 
 def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None) -> list:
     """Sensitivity of the baseline to its gain ``l``: a diverging run is reported as such."""
-    from forcelab.scenarios.registry import run
-    from forcelab.sim.simulate import SimulationDiverged
-
     rows = []
     for arm in ("2dof", "3dof"):
         for bw in bandwidths:
             try:
-                e = errors(run(f"du-zhu/observer-{arm}", {"observer.bandwidth": bw},
-                               progress=progress))
+                e = errors(SCENARIOS[f"du-zhu/observer-{arm}"].run({"observer.bandwidth": bw},
+                                                                   progress=progress))
                 rows.append([arm, bw, e["iae_force"], e["rms_force"], e["rms_estimate_after_1s"],
                              "completed"])
             except SimulationDiverged as exc:
@@ -195,3 +186,6 @@ def reproduce(out_dir, progress=None) -> str:
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
     return "\n".join(md)
+
+
+GROUP = Group("du-zhu", "Paper A: soft-sensor hybrid and impedance control, Tables 1-2", reproduce)

@@ -9,16 +9,18 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from forcelab.report.figures import new_figure, save_figure
+from forcelab.report.tables import markdown_table, write_table
+from forcelab.scenario import Group
+from forcelab.sim.simulate import SimulationDiverged
+from forcelab.studies.zhou.scenarios import SCENARIOS, ZhouAConfig, make_drive, synthesise
+from forcelab.synthesis import (ZHOU_PRINTED_GAINS, GainPerturbation, verify_dof,
+                                zhou_augmented_plant, zhou_paper_plant)
+from forcelab.transmissions.harmonic_drive import torsion
 
-from forcelab.report.figures import save_figure  # noqa: E402
-from forcelab.report.tables import markdown_table, write_table  # noqa: E402
-
-SCENARIOS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
+RUNS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
              "zhou/config-b-improved", "zhou/config-a-force-improved",
              "zhou/config-b-force-improved", "zhou/config-a-hybrid", "zhou/config-b-hybrid",
              "zhou/config-a-printed-gains")
@@ -36,39 +38,22 @@ def equivalent_torques(result, constraint):
     return J * result.f_contact[:, :1], J * result.f_des[:, :1]
 
 
-def torque_estimation_trace(setup, seed: int = 0):
-    """Closed loop as :func:`forcelab.simulate`, also recording the *true* link torque.
-
-    Returns ``(t, tau_true, tau_est)``; ``tau_est`` is the controller's Eq. (14) estimate
-    made at the same tick from the encoders and the command held over the last interval.
-    """
-    plant, ctrl, ref, sens = setup.plant, setup.controller, setup.reference, setup.sensors
-    rng = np.random.default_rng(seed)
-    plant.reset(setup.q0, setup.v0)
-    sens.reset()
-    ctrl.reset()
-    n = int(round(setup.duration / setup.dt_control)) + 1
-    out_t, tt, te = np.empty(n), np.empty((n, plant.nq)), np.empty((n, plant.nq))
-    u = np.zeros(plant.nq)
-    for k in range(n):
-        t = k * setup.dt_control
-        truth = plant.observe(u)
-        u = np.asarray(ctrl.step(t, sens.measure(truth, rng), ref(t)), float)
-        out_t[k], tt[k], te[k] = t, truth.tau_joint, ctrl.tau_fe
-        if k < n - 1:
-            plant.step(u, setup.dt_control, setup.substeps)
-    return out_t, tt, te
+def torque_estimation_error(result) -> np.ndarray:
+    """RMS per joint of the controller's Eq. (14) estimate ``τ̂_f`` (``diag/tau_fe_est<i>``,
+    made at each tick from the encoders and the command held over the last interval) against
+    the *true* link torque ``tau_joint`` at the same tick [N m]."""
+    est = np.column_stack([result[f"diag/tau_fe_est{i + 1}"] for i in range(result.q.shape[1])])
+    return np.sqrt(np.mean((est - result.tau_joint) ** 2, 0))
 
 
 def run_metrics(name, overrides=None, seed=0, window=2.0):
-    """Run one scenario; returns ``(result or partial, metrics dict)`` from true signals."""
-    from forcelab.scenarios.registry import build, run
-    from forcelab.sim.simulate import SimulationDiverged
-
-    setup = build(name, overrides)
+    """Run one scenario; returns ``(result or partial, setup, metrics dict)`` from true
+    signals."""
+    sc = SCENARIOS[name]
+    setup = sc.setup(sc.configure(overrides))
     t0 = time.perf_counter()
     try:
-        res, diverged = run(name, overrides, seed=seed), None
+        res, diverged = sc.run(overrides, seed=seed), None
     except SimulationDiverged as exc:
         res, diverged = exc.result, exc.t
     wall = time.perf_counter() - t0
@@ -91,10 +76,8 @@ def run_metrics(name, overrides=None, seed=0, window=2.0):
 # ------------------------------------------------------------------ figures
 def plot_torsion_curve(drive, path, tau_max=60.0):
     """The model's torque–torsion curve (Eqs. 9, 12, 13), to compare with Fig. 3's shape."""
-    from forcelab.transmissions.harmonic_drive import torsion
-
     tau = np.linspace(-tau_max, tau_max, 801)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = new_figure(figsize=(6, 4.5))
     for tg, lab in ((+tau_max / drive.ratio, "loading branch (τ_g > 0)"),
                     (-tau_max / drive.ratio, "unloading branch (τ_g < 0)")):
         ax.plot(1e3 * torsion(tau, np.full_like(tau, tg), *drive.params), tau, label=lab)
@@ -128,7 +111,7 @@ def plot_config(res, setup, label, fig_nums, out_dir):
          "constraint force [N]", "force error [N]"),
     ]
     for num, (stem, curves, err, yl0, yl1) in zip(fig_nums, panels):
-        fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
         for c in curves:
             style = c[2] if len(c) > 2 else "-"
             for j in range(c[0].shape[1]):
@@ -148,10 +131,6 @@ def plot_config(res, setup, label, fig_nums, out_dir):
 # ------------------------------------------------------------------ LMI tables
 def lmi_rows():
     """Our certificate and the printed gains through :func:`verify_dof`."""
-    from forcelab.scenarios.zhou import ZhouAConfig, synthesise
-    from forcelab.synthesis import (ZHOU_PRINTED_GAINS, GainPerturbation, verify_dof,
-                                    zhou_augmented_plant, zhou_paper_plant)
-
     s = ZhouAConfig().synthesis
     res = synthesise(s.leak, s.disk_centre, s.disk_radius)
     pert = GainPerturbation.zhou_section5()
@@ -176,9 +155,6 @@ LMI_HEADER = ["gains / plant", "γ", "nominal ‖T‖∞", "scipy sweep", "worst
 
 def reproduce(out_dir, progress=None) -> str:
     """Write Figs. 3, 6–11, the metric and LMI tables; return the Markdown summary."""
-    from forcelab.scenarios.registry import build
-    from forcelab.scenarios.zhou import ZhouAConfig, make_drive
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plot_torsion_curve(make_drive(ZhouAConfig().drive), out / "fig3_torque_torsion_model.png")
@@ -191,12 +167,11 @@ def reproduce(out_dir, progress=None) -> str:
             "zhou/config-b-force-improved": (9, 10, 11),
             "zhou/config-a-hybrid": (6, 7, 8), "zhou/config-b-hybrid": (9, 10, 11),
             "zhou/config-a-printed-gains": (6, 7, 8)}
-    for name in SCENARIOS:
+    for name in RUNS:
         res, setup, m = run_metrics(name)
         res.save(out / name.replace("/", "_"))
         plot_config(res, setup, name.split("/")[1], figs[name], out)
-        t, tt, te = torque_estimation_trace(build(name, {"sim.duration": 3.0}))
-        rms_tau = np.sqrt(np.mean((te - tt) ** 2, 0))
+        rms_tau = torque_estimation_error(res.until(3.0))
         mrows.append([name, "no" if m["diverged_at"] is None else f"at {m['diverged_at']:.2f} s",
                       *m["e_max_late"], m["f_err_max_late"], m["f_err_mean_late"],
                       *m["tau_eq_err_max_late"], m["f_est_err_rms"], *rms_tau, m["u_max"],
@@ -210,3 +185,7 @@ def reproduce(out_dir, progress=None) -> str:
             f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
             f"(disk D({res_lmi.region.centre}, {res_lmi.region.radius})); paper: γ = 1.0.\n\n"
             + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows) + "\n")
+
+
+GROUP = Group("zhou", "Paper B: Figs. 6–11 on both configurations, LMI γ and verification, "
+              "printed gains, torque-estimate RMS", reproduce)

@@ -28,20 +28,8 @@ from forcelab.controllers.robust_hybrid import (
 )
 from forcelab.environments import SpringWall
 from forcelab.references import Cosine
-from forcelab.scenarios.common import (
-    PlantConfig,
-    SensorsConfig,
-    SimConfig,
-    WallConfig,
-    make_plant,
-    make_sensors,
-)
-from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
-
-#: The paper's ultimate bounds for the sat variant (§V, from Eq. 4.30).
-PAPER_BOUND_X = 0.028   # m
-PAPER_BOUND_F = 0.56    # N
-
+from forcelab.scenario import Scenario, Setup, index
+from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, WallConfig, make_plant, make_sensors
 
 @dataclass(frozen=True)
 class RHSimConfig(SimConfig):
@@ -154,150 +142,16 @@ def _rotated(cfg, plant_kind):
     return _setup(cfg, plant_kind, "sat")
 
 
-_PAPER = RobustHybridConfig()
+PAPER_CONFIG = RobustHybridConfig()
 #: The sign law's residual error scales with the control period (discrete-time switching):
 #: the sign scenario runs at 5 kHz (docs/robust-hybrid.md shows the 1 kHz run as well).
 _SIGN = RobustHybridConfig(sim=RHSimConfig(dt_control=2e-4, substeps=1))
-register(Scenario("robust-hybrid/sign", "Paper C §V, Eq. (4.13): robust hybrid control, sign",
-                  _SIGN, lambda c, p: _setup(c, p, "sign")))
-register(Scenario("robust-hybrid/sat", "Paper C §V, Eq. (4.21): robust hybrid control, sat",
-                  _PAPER, lambda c, p: _setup(c, p, "sat")))
-register(Scenario("robust-hybrid/rotated-wall",
-                  "Paper C, sat law on a wall tilted by 30 deg (constant R != I)",
-                  RobustHybridConfig(environment=RHWallConfig(angle=30.0)), _rotated))
-
-
-# ------------------------------------------------------------------------------- metrics
-def compliance_errors(result, cfg=None):
-    """True ``(t, e_xc2, e_fc1)`` of a run, in its compliance frame (paper's sign)."""
-    cfg = cfg or _config_of(result)
-    task = make_task(cfg)
-    ex, ef = task.errors(result.t, result.x, result.f_contact)
-    return result.t, ex[:, 0], ef[:, 0]
-
-
-def _config_of(result):
-    from forcelab.scenarios.registry import config
-
-    flat = {}
-
-    def walk(d, prefix):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                walk(v, f"{prefix}{k}.")
-            else:
-                flat[f"{prefix}{k}"] = tuple(v) if isinstance(v, list) else v
-    walk(result.meta["config"], "")
-    return config(result.meta["scenario"], flat)
-
-
-def run_metrics(result) -> dict:
-    """Max errors after the transient and over the final window, RMS after the transient,
-    chattering index of ``τ``: all from the true tip position and contact force."""
-    from forcelab.metrics import chattering_index, final_window_max, rms
-
-    t, ex, ef = compliance_errors(result)
-    after = t >= result.meta["transient"] - 1e-12
-    win = result.meta["final_window"]
-    return {"max_ex": float(np.max(np.abs(ex[after]))), "max_ef": float(np.max(np.abs(ef[after]))),
-            "final_ex": final_window_max(t, ex, win), "final_ef": final_window_max(t, ef, win),
-            "rms_ex": rms(ex, t, result.meta["transient"]),
-            "rms_ef": rms(ef, t, result.meta["transient"]),
-            "chattering": chattering_index(t, result.tau),
-            "wall_s": result.meta["wall_time_s"]}
-
-
-# ------------------------------------------------------------------------------ reproduce
-#: (label, scenario, overrides) of the reproduce table; the 1 kHz sign row is shown on purpose.
-_RUNS = (("sign", "robust-hybrid/sign", None),
-         ("sign @ 1 kHz", "robust-hybrid/sign", {"sim.dt_control": 1e-3, "sim.substeps": 2}),
-         ("sat", "robust-hybrid/sat", None),
-         ("rotated wall (sat, 30 deg)", "robust-hybrid/rotated-wall", None))
-
-
-def _plot_errors(path, t, ex, ef, title):
-    import matplotlib.pyplot as plt
-
-    from forcelab.report.figures import save_figure
-
-    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    ax[0].plot(t, ef)
-    ax[0].set_ylabel("force error e_fc1 [N]")
-    ax[1].plot(t, ex)
-    ax[1].set_ylabel("motion error e_xc2 [m]")
-    ax[1].set_xlabel("time [s]")
-    for a in ax:
-        a.grid(alpha=0.3)
-    save_figure(fig, path, title)
-
-
-def _plot_torques(path, result, title):
-    import matplotlib.pyplot as plt
-
-    from forcelab.report.figures import save_figure
-
-    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    for j in range(2):
-        ax[j].plot(result.t, result.tau[:, j], lw=0.6)
-        ax[j].set_ylabel(f"tau_{j + 1} [N m]")
-        ax[j].grid(alpha=0.3)
-    ax[1].set_xlabel("time [s]")
-    save_figure(fig, path, title)
-
-
-def _plot_modules(path, runs):
-    import matplotlib.pyplot as plt
-
-    from forcelab.report.figures import save_figure
-
-    fig, ax = plt.subplots(figsize=(6, 5))
-    for label, (t, ex, ef) in runs:
-        ax.plot(np.abs(ex), np.abs(ef), lw=0.8, label=label)
-    ax.axvline(PAPER_BOUND_X, ls="--", c="k")
-    ax.axhline(PAPER_BOUND_F, ls="--", c="k", label="paper's bounds 0.028 m, 0.56 N")
-    ax.set_xlim(0.0, 1.1 * PAPER_BOUND_X)
-    ax.set_ylim(0.0, 1.6)
-    ax.set_xlabel("|e_xc2| [m]")
-    ax.set_ylabel("|e_fc1| [N]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    save_figure(fig, path, "Fig. 6: force-error module vs motion-error module")
-
-
-def _reproduce(out_dir, progress=None) -> str:
-    from forcelab.report.figures import plot_run
-    from forcelab.report.tables import markdown_table, write_table
-    from forcelab.scenarios.registry import run
-
-    rows, errs, torques = [], {}, {}
-    for label, name, overrides in _RUNS:
-        result = run(name, overrides, progress=progress)
-        torques[label] = result
-        d = out_dir / label.split(" (")[0].replace(" ", "_").replace("@", "at")
-        result.save(d)
-        plot_run(result, d / "run.png", title=f"{name} ({label})")
-        errs[label] = compliance_errors(result)
-        m = run_metrics(result)
-        rows.append([label, result.meta["dt_control"] * 1e3, m["final_ex"], m["final_ef"],
-                     m["max_ex"], m["max_ef"], m["rms_ex"], m["rms_ef"], m["chattering"],
-                     m["wall_s"]])
-    for v in ("sign", "sat"):
-        _plot_errors(out_dir / f"fig3_errors_{v}.png", *errs[v],
-                     f"Fig. 3: force and motion errors, {v} (true signals)")
-    _plot_torques(out_dir / "fig4_torques_sign.png", torques["sign"], "Fig. 4: torques, sign")
-    _plot_torques(out_dir / "fig5_torques_sat.png", torques["sat"], "Fig. 5: torques, sat")
-    _plot_modules(out_dir / "fig6_error_modules.png",
-                  [(k, errs[k]) for k in ("sat", "sign")])
-    header = ["run", "dt [ms]", "final-window max abs e_xc2 [m]", "final-window max abs e_fc1 [N]",
-              "max abs e_xc2 after transient [m]", "max abs e_fc1 after transient [N]",
-              "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
-    write_table(out_dir / "robust_hybrid_metrics", header, rows)
-    return (markdown_table(header, rows)
-            + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
-              f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= {_PAPER.task.transient} s; "
-              f"final window: the last {_PAPER.task.final_window} s. True contact force and tip "
-              "position.\n")
-
-
-register_group(Group("robust-hybrid", "Paper C: robust hybrid motion/force control, Figs. 3-6",
-                     _reproduce))
+SCENARIOS = index(
+    Scenario("robust-hybrid/sign", "Paper C §V, Eq. (4.13): robust hybrid control, sign",
+             _SIGN, lambda c, p: _setup(c, p, "sign")),
+    Scenario("robust-hybrid/sat", "Paper C §V, Eq. (4.21): robust hybrid control, sat",
+             PAPER_CONFIG, lambda c, p: _setup(c, p, "sat")),
+    Scenario("robust-hybrid/rotated-wall",
+             "Paper C, sat law on a wall tilted by 30 deg (constant R != I)",
+             RobustHybridConfig(environment=RHWallConfig(angle=30.0)), _rotated),
+)

@@ -57,8 +57,8 @@ from forcelab.config import param, section
 from forcelab.controllers import AdaptiveAdmittance
 from forcelab.environments.human import Subject, subjects
 from forcelab.references import Sine, TrajectoryReference
-from forcelab.scenarios.common import PlantConfig, SensorsConfig, make_plant, make_sensors
-from forcelab.scenarios.registry import Group, Scenario, Setup, register, register_group
+from forcelab.scenario import Scenario, Setup, index
+from forcelab.sections import PlantConfig, SensorsConfig, make_plant, make_sensors
 from forcelab.validation import positive
 
 CENTER = (-1.2, 0.9)
@@ -143,7 +143,8 @@ def human_config(s: Subject) -> HumanConfig:
                        s.amplitude, s.phase, s.period, s.shift, s.t_shift)
 
 
-def _subject(cfg: HumanConfig) -> Subject:
+def subject_of(cfg: HumanConfig) -> Subject:
+    """The simulated subject a ``HumanConfig`` section describes."""
     return Subject("subject", 0, 0.0, cfg.stiffness, cfg.stiffness_braced, cfg.t_stiffen,
                    cfg.t_relax, cfg.damping, cfg.amplitude, cfg.phase, cfg.period, cfg.shift,
                    cfg.t_shift)
@@ -225,14 +226,14 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
                          f"stay below {MAX_POSITION_LOOP} (measured boundary): the arm is too "
                          "light for K1, K2 at this control period")
     center = np.asarray(cfg.task.center, float)
-    subject = _subject(cfg.environment)
+    subject = subject_of(cfg.environment)
     human = subject.arm(_robot(cfg), center)          # own model copy for the intention
     w = 2.0 * math.pi / subject.period
     ref = TrajectoryReference(joint=[Sine(c, a, w) for c, a in zip(center, cfg.task.amplitude)])
     plant = make_plant(plant_kind, robot, human, cfg.plant)
     # No task-space position or force is commanded (the reference is joint-space and is
     # reshaped online): the generic task-error summary has nothing to grade, and reports
-    # NaN rather than a misleading 0. The Paper D metrics are in forcelab.report.huang.
+    # NaN rather than a misleading 0. The Paper D metrics are in forcelab.studies.huang.report.
     meta = {"motion_axes": None, "force_axes": [], "sampled_loop": ratios.tolist(),
             "sampled_position_loop": wts.tolist(),
             "k_c": list(cfg.controller.k_c)}
@@ -250,37 +251,34 @@ OBSERVER_FIX = {"probe_amplitude": 0.015, "probe_frequencies": (2.3, 2.9), "high
 TRACKING_FIX = {"dob_parameters_in_tau": True, "dob_nominal_init": True}
 IMPROVED = {**OBSERVER_FIX, **TRACKING_FIX}
 
-for _i, _s in enumerate(subjects(), start=1):
-    _cfg = HuangConfig(environment=human_config(_s))
-    register(Scenario(f"huang/subject-{_i}",
-                      f"Paper D as published, {_s.name} ({_s.age} y, {_s.mass} kg), 25 Hz loop",
-                      _cfg, build))
-    register(Scenario(f"huang/subject-{_i}-improved",
-                      f"Paper D improved: identifiable stiffness observer (dither + band "
-                      f"selection), DOB's learnt dynamics kept in tau from a nominal start, "
-                      f"{_s.name}", _with(_cfg, **IMPROVED), build))
-
-_base = _with(HuangConfig(environment=human_config(subjects()[0])), **IMPROVED)
-register(Scenario("huang/ablation-plain-tracking",
-                  "Paper D ablation: no reference adaptation, the exoskeleton tracks x_d "
-                  "(Subject 1, improved observer)", _with(_base, adapt_reference=False), build))
-register(Scenario("huang/ablation-no-dob",
-                  "Paper D ablation: disturbance observer off (Subject 1, improved observer)",
-                  _with(_base, use_dob=False), build))
-register(Scenario("huang/ablation-published-tracking",
-                  "Paper D ablation: improved observer, tracking laws (27)-(30) as published "
-                  "(Subject 1)", _with(_base, dob_parameters_in_tau=False,
-                                       dob_nominal_init=False), build))
-register(Scenario("huang/ablation-no-nominal-init",
-                  "Paper D ablation: improved, but W_d(0) = 0 (Subject 1)",
-                  _with(_base, dob_nominal_init=False), build))
-
-
-def _reproduce(out_dir, progress=None) -> str:
-    from forcelab.report.huang import reproduce
-
-    return reproduce(out_dir, progress)
+def _registry():
+    subject_cfgs = [human_config(s) for s in subjects()]
+    out = []
+    for i, (s, env) in enumerate(zip(subjects(), subject_cfgs), start=1):
+        cfg = HuangConfig(environment=env)
+        out.append(Scenario(f"huang/subject-{i}", f"Paper D as published, {s.name} ({s.age} y, "
+                            f"{s.mass} kg), 25 Hz loop", cfg, build))
+        out.append(Scenario(f"huang/subject-{i}-improved",
+                            "Paper D improved: identifiable stiffness observer (dither + band "
+                            "selection), DOB's learnt dynamics kept in tau from a nominal start, "
+                            f"{s.name}", _with(cfg, **IMPROVED), build))
+    base = _with(HuangConfig(environment=subject_cfgs[0]), **IMPROVED)
+    out += [
+        Scenario("huang/ablation-plain-tracking",
+                 "Paper D ablation: no reference adaptation, the exoskeleton tracks x_d "
+                 "(Subject 1, improved observer)", _with(base, adapt_reference=False), build),
+        Scenario("huang/ablation-no-dob",
+                 "Paper D ablation: disturbance observer off (Subject 1, improved observer)",
+                 _with(base, use_dob=False), build),
+        Scenario("huang/ablation-published-tracking",
+                 "Paper D ablation: improved observer, tracking laws (27)-(30) as published "
+                 "(Subject 1)", _with(base, dob_parameters_in_tau=False,
+                                      dob_nominal_init=False), build),
+        Scenario("huang/ablation-no-nominal-init",
+                 "Paper D ablation: improved, but W_d(0) = 0 (Subject 1)",
+                 _with(base, dob_nominal_init=False), build),
+    ]
+    return index(*out)
 
 
-register_group(Group("huang", "adaptive admittance control of a 2-DOF exoskeleton with "
-                     "simulated subjects at 25 Hz (Paper D)", _reproduce))
+SCENARIOS = _registry()

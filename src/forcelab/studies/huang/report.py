@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
-from forcelab.report.figures import save_figure
+from forcelab.environments.human import subjects
+from forcelab.report.figures import new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
+from forcelab.scenario import Group
+from forcelab.studies.huang.scenarios import SCENARIOS, human_config, subject_of
 
 SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
 ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob",
@@ -20,9 +20,7 @@ ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob",
 
 def true_stiffness(cfg, t) -> np.ndarray:
     """The subject's true ``K_h(t)`` [N/m] from the scenario configuration."""
-    from forcelab.scenarios.huang import _subject
-
-    k = _subject(cfg.environment).stiffness_schedule()
+    k = subject_of(cfg.environment).stiffness_schedule()
     return np.array([k.value(ti) for ti in np.atleast_1d(t)])
 
 
@@ -76,15 +74,13 @@ def metrics(result, cfg) -> dict:
 
 def plot_subject(result, cfg, path, title) -> Path:
     """Figs. 4–7 (and 8–11, 12–15) for one subject: tracking, error, stiffness, force."""
-    from forcelab.scenarios.huang import _subject
-
     t = result.t
     xr = shaped_reference(result)
-    sub = _subject(cfg.environment)
+    sub = subject_of(cfg.environment)
     qh = np.array([[s.value(ti) for s in sub.intention_signals(cfg.task.center)] for ti in t])
     w = 2 * np.pi / sub.period
     qd = np.array(cfg.task.center) + np.outer(np.sin(w * t), cfg.task.amplitude)
-    fig, ax = plt.subplots(5, 1, figsize=(8, 13), sharex=True)
+    fig, ax = new_figure(5, 1, figsize=(8, 13), sharex=True)
     for j, a in enumerate(ax[:2]):
         a.plot(t, result.q[:, j], label=f"q{j + 1} true")
         a.plot(t, xr[:, j], "--", label="x_r* (shaped)")
@@ -126,13 +122,12 @@ def row(name, m) -> list:
 
 def reproduce(out_dir, progress=None) -> str:
     """Run the subjects (published and improved) and the ablations; write figures, tables."""
-    from forcelab.scenarios.registry import config, run
-
     out_dir = Path(out_dir)
     names = [n for s in SUBJECT_SCENARIOS for n in (s, s + "-improved")]
     rows, abl = [], []
     for name in names:
-        cfg, res = config(name), run(name, progress=progress)
+        sc = SCENARIOS[name]
+        cfg, res = sc.config, sc.run(progress=progress)
         res.save(out_dir / name.replace("/", "_"))
         plot_subject(res, cfg, out_dir / f"{name.replace('/', '_')}.png", name)
         rows.append(row(name, metrics(res, cfg)))
@@ -140,7 +135,8 @@ def reproduce(out_dir, progress=None) -> str:
         for k in (1, 2, 3):
             over = {} if k == 1 else {f"environment.{f}": v for f, v in
                                       _human_overrides(k).items()}
-            cfg, res = config(base, over), run(base, over, progress=progress)
+            sc = SCENARIOS[base]
+            cfg, res = sc.configure(over), sc.run(over, progress=progress)
             label = f"{base} (subject {k})"
             abl.append(row(label, metrics(res, cfg)))
     write_table(out_dir / "huang_subjects", HEADER, rows)
@@ -150,9 +146,8 @@ def reproduce(out_dir, progress=None) -> str:
 
 
 def _human_overrides(k: int) -> dict:
-    from dataclasses import asdict
-
-    from forcelab.environments.human import subjects
-    from forcelab.scenarios.huang import human_config
-
     return asdict(human_config(subjects()[k - 1]))
+
+
+GROUP = Group("huang", "adaptive admittance control of a 2-DOF exoskeleton with simulated "
+              "subjects at 25 Hz (Paper D)", reproduce)

@@ -1,4 +1,4 @@
-"""Configuration sections and builders shared by every scenario."""
+"""Configuration sections and builders shared by scenarios: simulation, sensors, plant, wall."""
 
 from __future__ import annotations
 

@@ -1,0 +1,92 @@
+"""What one scenario is: a named, configurable closed-loop experiment; and a reproduce group.
+
+A :class:`Scenario` pairs a default configuration (a frozen dataclass of sections, see
+:mod:`forcelab.config`) with a builder ``(cfg, plant_kind) -> Setup``. The studies in
+:mod:`forcelab.studies` define them; the catalog :mod:`forcelab.scenarios` finds them by name.
+Nothing here knows a paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from forcelab.config import apply_overrides, to_dict
+from forcelab.sim.simulate import simulate
+from forcelab.validation import choice
+
+PLANTS = ("model",)
+
+
+@dataclass
+class Setup:
+    """Everything :func:`forcelab.simulate` needs, built from a scenario's configuration."""
+
+    plant: Any
+    controller: Any
+    reference: Callable
+    duration: float
+    dt_control: float
+    substeps: int = 1
+    sensors: Any = None
+    q0: Any = None
+    v0: Any = None
+    meta: dict = field(default_factory=dict)
+
+    def simulate(self, seed: int = 0, progress=None, meta: dict | None = None):
+        """Run this closed loop once with :func:`forcelab.simulate` (same arguments)."""
+        return simulate(self.plant, self.controller, self.reference, self.duration,
+                        self.dt_control, self.substeps, seed=seed, sensors=self.sensors,
+                        q0=self.q0, v0=self.v0, progress=progress,
+                        meta={**self.meta, **(meta or {})})
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named experiment: a default configuration and a builder ``(cfg, plant) -> Setup``."""
+
+    name: str
+    summary: str
+    config: Any
+    build: Callable
+    plants: tuple = PLANTS
+
+    def configure(self, overrides: dict | None = None):
+        """The default configuration with dotted-key ``overrides`` applied (validated)."""
+        return apply_overrides(self.config, overrides)
+
+    def setup(self, cfg=None, plant: str = "model") -> Setup:
+        """The closed loop built from ``cfg`` (default: the scenario's own configuration)."""
+        choice(plant, self.plants, "plant")
+        return self.build(self.config if cfg is None else cfg, plant)
+
+    def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,
+            progress=None):
+        """Configure (overrides applied once), build and simulate; a :class:`SimResult`.
+
+        Raises ``ValueError`` for an unknown plant or override key, and
+        :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges.
+        """
+        cfg = self.configure(overrides)
+        setup = self.setup(cfg, plant)
+        return setup.simulate(seed, progress, {"scenario": self.name, "plant": plant,
+                                               "config": to_dict(cfg), **setup.meta})
+
+
+@dataclass(frozen=True)
+class Group:
+    """A reproduce group: ``reproduce(out_dir, progress) -> markdown summary``."""
+
+    name: str
+    summary: str
+    reproduce: Callable
+
+
+def index(*scenarios: Scenario) -> dict[str, Scenario]:
+    """``{name: scenario}``, refusing a name given twice."""
+    out: dict[str, Scenario] = {}
+    for sc in scenarios:
+        if sc.name in out:
+            raise ValueError(f"scenario {sc.name!r} defined twice")
+        out[sc.name] = sc
+    return out

@@ -1,0 +1,113 @@
+"""The catalog: every study's scenarios and reproduce groups, found by name.
+
+Each package of :mod:`forcelab.studies` has a ``scenarios`` module with ``SCENARIOS``
+(``{name: Scenario}``) and a ``report`` module with ``GROUP`` (its reproduce group). The
+catalog imports them on first use: scenarios when a name is looked up, reports (figures,
+matplotlib) only when a group is asked for. Studies never import the catalog, so the
+dependency runs one way.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from pathlib import Path
+
+from forcelab.config import flatten
+from forcelab.scenario import Group, Scenario
+from forcelab.validation import choice
+
+_SCENARIOS: dict[str, Scenario] = {}
+_GROUPS: dict[str, Group] = {}
+
+
+def _studies() -> list[str]:
+    import forcelab.studies as pkg
+
+    return sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if m.ispkg)
+
+
+def _load_scenarios() -> dict[str, Scenario]:
+    if not _SCENARIOS:
+        found: dict[str, Scenario] = {}
+        for study in _studies():
+            mod = importlib.import_module(f"forcelab.studies.{study}.scenarios")
+            for name, sc in mod.SCENARIOS.items():
+                if name in found:
+                    raise ValueError(f"scenario {name!r} defined by two studies")
+                found[name] = sc
+        _SCENARIOS.update(sorted(found.items()))
+    return _SCENARIOS
+
+
+def _load_groups() -> dict[str, Group]:
+    if not _GROUPS:
+        groups = [importlib.import_module(f"forcelab.studies.{s}.report").GROUP
+                  for s in _studies()]
+        _GROUPS.update(sorted((g.name, g) for g in groups))
+    return _GROUPS
+
+
+def names() -> list[str]:
+    """All scenario names, sorted."""
+    return list(_load_scenarios())
+
+
+def get(name: str) -> Scenario:
+    """The scenario called ``name``; ``ValueError`` with close matches otherwise."""
+    scenarios = _load_scenarios()
+    return scenarios[choice(name, scenarios, "scenario")]
+
+
+def groups() -> dict[str, Group]:
+    """The reproduce groups by name (one per study)."""
+    return dict(_load_groups())
+
+
+def describe(name: str) -> list:
+    """Every parameter of a scenario: dotted key, default, unit and description."""
+    return flatten(get(name).config)
+
+
+def config(name: str, overrides: dict | None = None):
+    """The scenario's configuration with ``overrides`` applied."""
+    return get(name).configure(overrides)
+
+
+def build(name: str, overrides: dict | None = None, plant: str = "model"):
+    """The scenario's :class:`~forcelab.scenario.Setup` with ``overrides`` applied."""
+    sc = get(name)
+    return sc.setup(sc.configure(overrides), plant)
+
+
+def run(name: str, overrides: dict | None = None, plant: str = "model", seed: int = 0,
+        progress=None):
+    """Build and simulate a scenario; returns a :class:`~forcelab.SimResult`.
+
+    Raises ``ValueError`` for an unknown scenario, plant or override key, and
+    :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges.
+    """
+    return get(name).run(overrides, plant, seed, progress)
+
+
+def reproduce(group: str | None, out_dir, progress=None, announce=None) -> Path:
+    """Run one reproduce group (or all) and write ``summary.md`` into ``out_dir``.
+
+    ``announce(group)`` is called as each group starts (the CLI prints a line).
+    """
+    all_groups = groups()
+    if group is not None:
+        choice(group, all_groups, "reproduce group")
+    selected = [all_groups[group]] if group else list(all_groups.values())
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    parts = ["# forcelab reproduction summary\n"]
+    for g in selected:
+        if announce is not None:
+            announce(g)
+        gdir = out / g.name
+        gdir.mkdir(parents=True, exist_ok=True)
+        parts.append(f"## {g.name}: {g.summary}\n")
+        parts.append(g.reproduce(gdir, progress))
+    (out / "summary.md").write_text("\n".join(parts))
+    return out

@@ -1,0 +1,1 @@
+"""Textbook interaction controllers on the planar wall task (the comparison baseline)."""

@@ -1,0 +1,1 @@
+"""Paper A, Du & Zhu: soft-sensor hybrid force/position and impedance control."""

@@ -1,0 +1,1 @@
+"""Paper C: robust hybrid motion/force control of a two-link arm."""
