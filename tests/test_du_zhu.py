@@ -132,6 +132,8 @@ def test_changing_another_directions_signals_leaves_a_subsystem_command_unchange
     subsystem's command must be identical, tick after tick; the Y command must differ."""
     r = robots.get("planar-2dof")
     a, b = make(r), make(r)
+    a.reset(1e-3)
+    b.reset(1e-3)
     assert len(a.subsystems) == 2 and a.subsystems[0] is not a.subsystems[1]
     q, v = np.array([-0.6, 1.6]), np.array([0.1, -0.2])
     for k in range(50):

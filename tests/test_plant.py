@@ -97,11 +97,20 @@ def test_kkt_force_includes_centripetal_term_on_a_circle():
 def test_friction_and_payload_only_change_the_true_plant():
     r = robots.get("planar-2dof")
     plant = ModelPlant(r, friction=JointFriction(viscous=0.5), payload_mass=0.3)
-    assert plant.nominal_robot is r
+    assert plant.robot is not r and plant.robot.data is not r.data
     assert plant.robot.mass_matrix(np.zeros(2))[0, 0] > r.mass_matrix(np.zeros(2))[0, 0]
     plant.reset([0.0, 0.0], [1.0, 0.0])
     truth = plant.observe(np.array([2.0, 0.0]))
     assert truth.tau_joint[0] == pytest.approx(2.0 - 0.5)
+
+
+def test_plant_never_shares_pinocchio_data_with_the_model_it_was_given():
+    r = robots.get("planar-2dof")
+    plant = ModelPlant(r)                     # no payload: still its own copy
+    assert plant.robot is not r
+    assert plant.robot.data is not r.data and plant.robot.model is not r.model
+    q = np.array([0.3, 0.7])
+    np.testing.assert_array_equal(plant.robot.mass_matrix(q), r.mass_matrix(q))
 
 
 @pytest.mark.parametrize("call, match", [

@@ -30,7 +30,7 @@ def test_standard_signals_are_logged_at_the_control_rate():
     r = forcelab.run("baseline/impedance-wall", {"sim.duration": 0.2, "sim.dt_control": 0.002})
     assert len(r) == 101
     np.testing.assert_allclose(np.diff(r.t), 0.002)
-    for name in ("t", "q", "v", "tau", "x", "x_des", "f_contact", "f_des", "f_est"):
+    for name in ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des", "f_est"):
         assert r[name].shape[0] == 101
     assert r.meta["scenario"] == "baseline/impedance-wall"
     assert r.meta["config"]["sim"]["dt_control"] == 0.002
@@ -53,6 +53,31 @@ def test_divergence_raises_with_time_signal_and_partial_result():
     assert 0 < len(part) < 10001
     assert part.t[-1] == pytest.approx(exc.value.t)
     assert np.all(part.diag("gain") == 50.0)
+
+
+class ClockAndPeriod(Controller):
+    """Zero torque; records each tick's ``t``, the measured ``meas.t`` and ``reset``'s ``dt``."""
+
+    def reset(self, dt):
+        super().reset(dt)
+        self.periods = getattr(self, "periods", []) + [dt]
+        self.ticks = []
+
+    def step(self, t, meas, ref):
+        self.ticks.append((t, meas.t))
+        return np.zeros(2)
+
+
+def test_every_run_restarts_the_clock_and_receives_its_period():
+    plant, ctrl = ModelPlant(robots.get("planar-2dof")), ClockAndPeriod()
+    simulate(plant, ctrl, TrajectoryReference(), 0.05, 0.01, q0=[-1.5, 0.0])
+    first = list(ctrl.ticks)
+    simulate(plant, ctrl, TrajectoryReference(), 0.05, 0.005)   # q0=None: continue the state
+    assert ctrl.periods == [0.01, 0.005]
+    for ticks in (first, ctrl.ticks):
+        t, t_plant = np.array(ticks).T
+        assert t[0] == 0.0
+        np.testing.assert_allclose(t_plant, t, atol=1e-12)    # plant time = log time
 
 
 def test_save_and_load_round_trip(tmp_path):

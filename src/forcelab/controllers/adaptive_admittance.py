@@ -141,10 +141,10 @@ class AdaptiveAdmittance(Controller):
         self.W0 = np.zeros((n, m))                      # Ŵ(0) = 0: dynamics unknown
         self._Y = np.empty((n, m))
         self._zero = np.zeros(n)
-        self.reset()
+        self.reset(dt)
 
-    def reset(self) -> None:
-        super().reset()
+    def reset(self, dt) -> None:
+        super().reset(dt)
         self.W = self.W0.copy()
         self.dob.reset()
         self.observer.reset()

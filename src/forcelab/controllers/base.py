@@ -1,37 +1,72 @@
-"""The controller interface every method implements."""
+"""The controller interface every method implements, and its contract."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from forcelab.signals import Measurement, Reference
+from forcelab.validation import positive
 
 
 class Controller:
-    """A discrete-time controller run at the control rate.
+    """A discrete-time controller run at the control rate. Every method keeps this contract.
 
-    Subclasses implement :meth:`reset` and :meth:`step`. State lives on the instance and is
-    re-initialised by :meth:`reset`; gains are frozen at construction (validated there).
+    **Construction** ``Method(model, gains, ...)`` takes
+
+    - the *nominal* model the method needs (a ``RobotModel``, a regressor, a drive, a
+      constraint), built from the controller's own parameters, never the plant's objects;
+    - one frozen gains dataclass, which doubles as the scenario's ``controller`` config
+      section (its fields are the dotted keys ``controller.<field>``);
+    - the structure of the task that is not a gain (force axes, selection matrix, compliance
+      frame, constraint).
+
+    Everything is validated there (``ValueError`` naming what was expected); there is no
+    second set-up step.
+
+    **reset(dt)** is called by :func:`forcelab.simulate` before every run with the control
+    period ``dt`` [s]. It re-initialises all state. A method designed for one period (a
+    zero-order-hold discretisation, a sampled-loop bound) computes or checks it here.
+
+    **step(t, meas, ref) -> τ** is one tick at time ``t`` [s]: it sees the sensors'
+    :class:`~forcelab.signals.Measurement` (never the plant's truth) and takes every desired
+    signal from ``ref`` (:class:`~forcelab.signals.Reference`); it returns the joint command
+    [N m] held until the next tick. It builds no dicts, strings or config objects.
 
     Attributes
     ----------
     diag_names : tuple of str
-        Names of the diagnostic signals, logged as ``diag/<name>``.
+        Names of the diagnostic signals, logged as ``diag/<name>``. Declared once per class:
+        a class attribute, or a property of the class where the names depend on sizes given
+        at construction (one per joint or per task axis).
     diag : ndarray
         Their values after the latest :meth:`step`, shape ``(len(diag_names),)``.
     f_est : ndarray or None
         The controller's latest contact-force estimate, same frame as ``f_contact``.
+    dt : float or None
+        The control period of the current run (``None`` before :meth:`reset`).
     """
 
     diag_names: tuple = ()
 
     def __init__(self):
+        self.dt = None
         self.diag = np.zeros(len(self.diag_names))
         self.f_est = None
+        self._ticked = False
 
-    def reset(self) -> None:
-        """Re-initialise the internal state for a new run."""
+    def reset(self, dt: float) -> None:
+        """Re-initialise the internal state for a new run at control period ``dt`` [s]."""
+        self.dt = positive(dt, "control period dt [s]")
         self.diag = np.zeros(len(self.diag_names))
+        self._ticked = False
+
+    def _elapsed(self) -> float:
+        """Time since the previous tick [s]: 0 at the first tick after :meth:`reset`, then
+        ``dt`` (the period, exactly: not a difference of sample times)."""
+        if self._ticked:
+            return self.dt
+        self._ticked = True
+        return 0.0
 
     def step(self, t: float, meas: Measurement, ref: Reference) -> np.ndarray:
         """The joint command ``τ`` [N m] to hold until the next tick."""

@@ -73,17 +73,15 @@ class DecentralizedTaskController(Controller):
         self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in diag_per_direction)
         self.observers = tuple(getattr(self, "observers", ()))
         super().__init__()
-        self.reset()
 
-    def reset(self) -> None:
-        super().reset()
+    def reset(self, dt) -> None:
+        super().reset(dt)
         for obs in self.observers:
             obs.reset()
         for sub in self.subsystems:
             sub.reset()
         self.F = np.zeros(self.robot.task_dim)
         self.f_est = np.zeros(self.robot.task_dim)
-        self._t_prev = None
 
     def _teacher(self, t, meas, J, dt):
         """Per-direction supervised targets for the soft sensors (``None``: the faithful
@@ -91,8 +89,7 @@ class DecentralizedTaskController(Controller):
         return None
 
     def _signals(self, t, meas, ref) -> TaskSignals:
-        dt = 0.0 if self._t_prev is None else t - self._t_prev
-        self._t_prev = t
+        dt = self._elapsed()
         x, J = self.robot.kinematics(meas.q)
         zeros = np.zeros_like(x)
         return TaskSignals(dt, J, x, J @ meas.v, np.linalg.solve(J.T, meas.tau_joint),

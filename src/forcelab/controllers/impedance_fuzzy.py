@@ -256,7 +256,7 @@ class ImpedanceFuzzyForce(DecentralizedTaskController):
         super().__init__(robot, subsystems, axes, ("sigma", "f_hat", "x_r"))
 
     def step(self, t, meas, ref):
-        first = self._t_prev is None
+        first = not self._ticked
         sig = self._signals(t, meas, ref)
         x, xdot, f_t = sig.x, sig.xdot, sig.f_teacher
         for j, sub in enumerate(self.subsystems):

@@ -147,7 +147,7 @@ class NonFragileHinfDecentralized(Controller):
                                                         "tau_eq_est", "tau_d")
                                 for i in range(self.nq))
         super().__init__()
-        self.reset()
+        self.reset(dt)
 
     def set_constraint(self, jacobian) -> None:
         """Bind the task's constraint Jacobian ``q -> J_φ (m, nq)`` (Assumption 2)."""
@@ -155,8 +155,8 @@ class NonFragileHinfDecentralized(Controller):
             raise ValueError("jacobian must be a callable q -> J_phi")
         self._jac = jacobian
 
-    def reset(self) -> None:
-        super().reset()
+    def reset(self, dt) -> None:
+        super().reset(dt)
         n = self.nq
         self.xc = np.zeros((n, self.nc))
         self.sig = np.zeros((n, 2))
@@ -324,8 +324,8 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
             raise ValueError(f"robot has nq={robot.nq}, controller nq={self.nq}")
         self._jdv, self._robot = jdot_v, robot
 
-    def reset(self) -> None:
-        super().reset()
+    def reset(self, dt) -> None:
+        super().reset(dt)
         self._hist = None            # (q, Δθ, u) of the last two samples
         self._n_hist = 0
 

@@ -44,20 +44,16 @@ class ParallelForcePosition(Controller):
         self.Kf = positive_definite(kf, k, "force gain kf", semi=True)
         self.Ki = positive_definite(ki, k, "force integral gain ki", semi=True)
         self._integral = Integrator(k)
-        self._last_t = None
 
-    def reset(self):
-        super().reset()
+    def reset(self, dt):
+        super().reset(dt)
         self._integral.reset()
-        self._last_t = None
 
     def step(self, t, meas, ref):
         r = self.robot
         x, J = r.kinematics(meas.q)
         ef = ref.f - meas.f
-        dt = 0.0 if self._last_t is None else t - self._last_t
-        self._last_t = t
-        integral = self._integral.step(ef, dt)
+        integral = self._integral.step(ef, self._elapsed())
         F = (self.Kp @ (ref.x - x) - self.Kd @ (J @ meas.v) + ref.f + self.Kf @ ef
              + self.Ki @ integral)
         self.diag[0] = np.linalg.norm(integral)

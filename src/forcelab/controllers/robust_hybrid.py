@@ -287,8 +287,8 @@ class RobustHybridMotionForce(Controller):
         self._last_t = None
         self._w = (np.zeros(n),) * 3
 
-    def reset(self):
-        super().reset()
+    def reset(self, dt) -> None:
+        super().reset(dt)
         for z in (self._zm, self._z0, self._z1):
             z.reset()
         self._last_t = None

@@ -43,8 +43,7 @@ class ModelPlant:
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
-        self.nominal_robot = robot
-        self.robot = robot.with_payload(payload_mass)
+        self.robot = robot.with_payload(payload_mass)      # always a copy: its own Data
         self.environment = environment if environment is not None else FreeSpace()
         self.environment.check(self.robot)
         self.transmission = transmission or RigidTransmission()
@@ -76,6 +75,10 @@ class ModelPlant:
         tau0 = self.robot.gravity(q0) if tau0 is None else as_vector(tau0, self.nq, "tau0")
         z0 = self.transmission.initial_state(q0, v0, tau0)
         self.y = np.concatenate([q0, v0, z0])
+        self.t = float(t0)
+
+    def restart_clock(self, t0: float = 0.0) -> None:
+        """Keep the state, set the plant's time to ``t0`` [s] (a new run from here)."""
         self.t = float(t0)
 
     # ------------------------------------------------------------- dynamics

@@ -190,12 +190,21 @@ class RobotModel:
         return bool(np.all(q >= self.limits.lower - 1e-12) and np.all(q <= self.limits.upper + 1e-12))
 
     # -------------------------------------------------------------- variants
+    def copy(self) -> "RobotModel":
+        """An independent copy: its own Pinocchio ``Model`` and ``Data``."""
+        return RobotModel(copy.deepcopy(self.model), self.ee_frame, self.R_TW, self.p_WT,
+                          self.name)
+
     def with_payload(self, mass: float) -> "RobotModel":
-        """A copy carrying a point mass [kg] at the end effector (for the *true* plant only)."""
+        """A copy carrying a point mass [kg] at the end effector (for the *true* plant only).
+
+        Always a new object with its own Pinocchio ``Data``, also for ``mass = 0``, so a plant
+        built from it never shares scratch memory with a controller's model.
+        """
         if not mass >= 0:
             raise ValueError(f"payload mass must be >= 0 kg, got {mass}")
         if mass == 0:
-            return self
+            return self.copy()
         model = copy.deepcopy(self.model)
         frame = model.frames[self.ee_id]
         point = pin.Inertia(float(mass), frame.placement.translation.copy(), np.zeros((3, 3)))

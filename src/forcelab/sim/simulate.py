@@ -47,7 +47,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     sensors : Sensors, optional
         Default: ideal sensors.
     q0, v0 : array_like, optional
-        Initial state; default: the plant's current state.
+        Initial state; default: the plant's current state. Either way the plant's clock
+        restarts at 0, with the log: time-dependent disturbances and environments see the
+        run's own time.
     max_speed : float
         A joint speed above this [rad/s] counts as divergence.
     progress : callable ``(k, n) -> None``, optional
@@ -67,8 +69,10 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     rng = np.random.default_rng(seed)
     if q0 is not None:
         plant.reset(q0, v0)
+    else:
+        plant.restart_clock()
     sensors.reset()
-    controller.reset()
+    controller.reset(dt)
     n = int(round(duration / dt)) + 1
 
     nq = plant.nq
