@@ -8,8 +8,8 @@ import forcelab
 from forcelab import robots
 from forcelab.approximators import RBFNetwork
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF, HybridGains,
-                                                       HybridSubsystem)
-from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce, ImpedanceGains,
+                                                       HybridRBFGains, HybridSubsystem)
+from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce, ImpedanceFuzzyGains,
                                                   OuterLoopGains)
 from forcelab.estimators import (FuzzyForceSoftSensor, JointTorqueObserver, MomentumObserver,
                                  RBFForceSoftSensor)
@@ -43,20 +43,19 @@ def test_wrong_dimension_h_network_is_rejected():
         HybridSubsystem("motion", HybridGains(), soft_sensor=RBFForceSoftSensor())
 
 
-@pytest.mark.parametrize("gains", [HybridGains(m=0.0), HybridGains(eta_h=-1.0),
-                                   HybridGains(k_f=-0.1)])
+@pytest.mark.parametrize("gains", [HybridRBFGains(m=0.0), HybridRBFGains(eta_h=-1.0),
+                                   HybridRBFGains(k_f=-0.1)])
 def test_method1_rejects_bad_gains(gains):
     with pytest.raises(ValueError):
         DecentralizedHybridRBF(robots.get("planar-2dof"), [0], gains)
 
 
-@pytest.mark.parametrize("kw", [dict(gains=ImpedanceGains(eta_g=0.0)),
-                                dict(gains=ImpedanceGains(m_d=-1.0)),
-                                dict(outer=OuterLoopGains(alpha=1.0)),
-                                dict(outer=OuterLoopGains(rate=0.0))])
-def test_method2_rejects_bad_gains(kw):
+@pytest.mark.parametrize("gains", [ImpedanceFuzzyGains(eta_g=0.0), ImpedanceFuzzyGains(m_d=-1.0),
+                                   ImpedanceFuzzyGains(outer=OuterLoopGains(alpha=1.0)),
+                                   ImpedanceFuzzyGains(outer=OuterLoopGains(rate=0.0))])
+def test_method2_rejects_bad_gains(gains):
     with pytest.raises(ValueError):
-        ImpedanceFuzzyForce(robots.get("planar-2dof"), [0], **kw)
+        ImpedanceFuzzyForce(robots.get("planar-2dof"), [0], gains)
 
 
 def test_observers_need_a_square_jacobian():
@@ -180,12 +179,22 @@ def test_scenarios_log_true_force_and_estimate(runs):
         assert r.f_contact[:, fa].max() > 0.5, (arm, m)  # the arm does press on the surface
 
 
+#: Measured max |e_x| after 1 s [m] (true tip position; docs/du-zhu.md). Each test bound is
+#: twice the measured value.
+MAX_POSITION_AFTER_1S = {
+    "2dof": {"method1": 0.048, "method2": 0.0028, "observer": 2.4e-4,
+             "method1-improved": 2.4e-4, "method2-improved": 0.0028},
+    "3dof": {"method1": 1.6e-4, "method2": 1.0e-3, "observer": 1.6e-4,
+             "method1-improved": 1.6e-4, "method2-improved": 1.0e-3},
+}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("arm", ARMS)
 def test_position_errors_are_bounded_and_shrink_after_one_second(errs, arm):
     for m in COLUMNS:
         e = errs[(arm, m)]
-        assert e["max_position_after_1s"] < 0.05, m
+        assert e["max_position_after_1s"] < 2 * MAX_POSITION_AFTER_1S[arm][m], m
         if (arm, m) == ("2dof", "method1"):
             # honest: the faithful Method 1 leaves the wall (its force loop regulates F̂, not
             # f) and the free arm's Y error then grows: bounded, but it does not shrink
@@ -197,10 +206,13 @@ def test_position_errors_are_bounded_and_shrink_after_one_second(errs, arm):
 @pytest.mark.slow
 @pytest.mark.parametrize("arm", ARMS)
 def test_force_errors_shrink_with_a_force_informed_estimate(errs, arm):
-    """Observer baseline and improved variants: the true force error is bounded after 1 s."""
-    for m, bound in (("observer", 0.2), ("method1-improved", 0.05), ("method2-improved", 0.1)):
+    """Observer baseline and improved variants: the true force error is bounded after 1 s
+    (bounds: twice the measured RMS [N], 2-DOF / 3-DOF)."""
+    measured = {"observer": (0.113, 0.0105), "method1-improved": (0.0085, 0.0049),
+                "method2-improved": (0.017, 0.039)}
+    for m, values in measured.items():
         e = errs[(arm, m)]
-        assert e["rms_force_after_1s"] < bound, m
+        assert e["rms_force_after_1s"] < 2 * values[ARMS.index(arm)], m
         assert e["rms_force_after_1s"] < e["rms_force"], m
 
 
@@ -211,15 +223,15 @@ def test_faithful_soft_sensors_do_not_track_the_true_force(errs, arm):
     estimates are off by tens of newtons and the true force is not regulated."""
     for m in ("method1", "method2"):
         e = errs[(arm, m)]
-        assert e["rms_estimate_after_1s"] > 5.0, m
-        assert e["rms_force_after_1s"] > 5.0, m
+        assert e["rms_estimate_after_1s"] > 10.0, m    # measured 20-77 N
+        assert e["rms_force_after_1s"] > 10.0, m
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("arm", ARMS)
 def test_improved_soft_sensors_converge_to_the_true_force(errs, arm):
-    for m in ("method1-improved", "method2-improved"):
-        assert errs[(arm, m)]["rms_estimate_after_1s"] < 0.02, m
+    for m in ("method1-improved", "method2-improved"):   # measured 3.5-5.2 mN
+        assert errs[(arm, m)]["rms_estimate_after_1s"] < 0.01, m
         assert (errs[(arm, m)]["rms_estimate_after_1s"]
                 < 0.5 * errs[(arm, "observer")]["rms_estimate_after_1s"]), m
 

@@ -51,7 +51,8 @@ def test_overrides_are_typed_and_validated():
 @pytest.mark.parametrize("name, key, close", [
     ("baseline/impedance-wall", "environment.stifness", "environment.stiffness"),
     ("zhou/config-a-hybrid", "drive.L_f0", "drive.L_fo"),
-    ("du-zhu/method2-3dof-improved", "teacher.bandwith", "teacher.bandwidth"),
+    ("du-zhu/method2-3dof-improved", "controller.teacher.bandwith",
+     "controller.teacher.bandwidth"),
 ])
 def test_unknown_key_names_close_matches_briefly(name, key, close):
     with pytest.raises(ValueError) as exc:
@@ -66,7 +67,7 @@ def test_unknown_key_names_close_matches_briefly(name, key, close):
     ({"robot.masses": (-1.0, 1.0)}, "link mass"),
     ({"task.y_amplitude": 3.0}, "leaves the workspace"),
     ({"plant.payload_mass": -0.1}, "payload_mass"),
-    ({"controller.stiffness_normal": -1.0}, "positive definite"),
+    ({"controller.stiffness": (-1.0, 2000.0)}, "positive definite"),
 ])
 def test_bad_scenario_inputs_are_rejected_clearly(overrides, match):
     with pytest.raises(ValueError, match=match):

@@ -6,7 +6,7 @@ from scipy.io import loadmat
 
 import forcelab
 from forcelab import SimResult, SimulationDiverged, metrics, robots, simulate
-from forcelab.controllers import JointPDGravity
+from forcelab.controllers import JointPDGains, JointPDGravity
 from forcelab.controllers.base import Controller
 from forcelab.plants import ModelPlant
 from forcelab.references import TrajectoryReference
@@ -129,7 +129,7 @@ def test_sensor_channel_noise_bias_and_dropout(rng):
 
 def test_joint_pd_regulates_in_free_space():
     r = robots.get("planar-2dof")
-    res = simulate(ModelPlant(r), JointPDGravity(r, 200.0, 30.0),
+    res = simulate(ModelPlant(r), JointPDGravity(r, JointPDGains(200.0, 30.0)),
                    TrajectoryReference(joint=[0.5, -0.3]), 3.0, q0=[0.0, 0.0],
                    sensors=Sensors())
     np.testing.assert_allclose(res.q[-1], [0.5, -0.3], atol=1e-3)
@@ -143,5 +143,5 @@ def test_simulate_rejects_bad_timing(kw, match):
     r = robots.get("planar-2dof")
     args = dict(duration=1.0, dt_control=1e-3, substeps=1) | kw
     with pytest.raises(ValueError, match=match):
-        simulate(ModelPlant(r), JointPDGravity(r, 1, 1), TrajectoryReference(joint=[0, 0]),
+        simulate(ModelPlant(r), JointPDGravity(r, JointPDGains(1, 1)), TrajectoryReference(joint=[0, 0]),
                  **args)

@@ -1,11 +1,23 @@
-"""Controllers: one module per method, named after it."""
+"""Controllers: one module per method, named after it; each takes one gains dataclass."""
 
 from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance
 from forcelab.controllers.base import Controller
-from forcelab.controllers.impedance import CartesianImpedance
-from forcelab.controllers.joint_pd import JointPDGravity
-from forcelab.controllers.parallel_force import ParallelForcePosition
+from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF,
+                                                       DecentralizedHybridRBFImproved,
+                                                       HybridRBFGains, HybridRBFImprovedGains)
+from forcelab.controllers.impedance import CartesianImpedance, ImpedanceGains
+from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
+                                                  ImpedanceFuzzyForceImproved,
+                                                  ImpedanceFuzzyGains,
+                                                  ImpedanceFuzzyImprovedGains)
+from forcelab.controllers.joint_pd import JointPDGains, JointPDGravity
+from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
+from forcelab.controllers.parallel_force import ParallelForceGains, ParallelForcePosition
 from forcelab.controllers.robust_hybrid import RobustHybridMotionForce
 
-__all__ = ["Controller", "JointPDGravity", "CartesianImpedance", "ParallelForcePosition",
-           "RobustHybridMotionForce", "AdaptiveAdmittance"]
+__all__ = ["Controller", "JointPDGravity", "JointPDGains", "CartesianImpedance",
+           "ImpedanceGains", "ParallelForcePosition", "ParallelForceGains",
+           "DecentralizedHybridRBF", "DecentralizedHybridRBFImproved", "HybridRBFGains",
+           "HybridRBFImprovedGains", "DecentralizedHybridObserver", "HybridObserverGains",
+           "ImpedanceFuzzyForce", "ImpedanceFuzzyForceImproved", "ImpedanceFuzzyGains",
+           "ImpedanceFuzzyImprovedGains", "RobustHybridMotionForce", "AdaptiveAdmittance"]

@@ -10,10 +10,12 @@ command (the joint-torque observer, the momentum residual) are told ``τ`` after
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import MomentumObserver
 from forcelab.validation import positive
@@ -36,7 +38,8 @@ class TaskSignals(NamedTuple):
 class DecentralizedTaskController(Controller):
     """One local subsystem per task direction, composed: ``τ = Jᵀ F``.
 
-    Subclasses build ``subsystems`` (objects with ``force: bool``, ``reset()``, ``f_hat``)
+    Subclasses build ``subsystems`` (objects with ``force: bool``, ``reset()``, ``f_hat``),
+    declare ``diag_per_axis`` (the names logged for each direction ``j`` as ``<name>_<j>``)
     and implement ``step`` with :meth:`_signals` and :meth:`_command`.
 
     Parameters
@@ -47,13 +50,12 @@ class DecentralizedTaskController(Controller):
         One per task direction.
     force_axes : sequence of int
         Force-controlled directions; the subsystems' modes must agree.
-    diag_per_direction : tuple of str
-        Diagnostic names logged for each direction ``j`` as ``<name>_<j>``.
     """
 
     method = "this method"
+    diag_per_axis: tuple = ()
 
-    def __init__(self, robot, subsystems, force_axes, diag_per_direction: tuple):
+    def __init__(self, robot, subsystems, force_axes):
         k = robot.task_dim
         if robot.nq != k:
             raise ValueError(f"{self.method} maps F_u = J^-T τ_joint and needs a square "
@@ -70,9 +72,13 @@ class DecentralizedTaskController(Controller):
             if sub.force != (j in self.force_axes):
                 raise ValueError(f"subsystem {j} is in {sub.mode!r} mode but force_axes is "
                                  f"{list(self.force_axes)}")
-        self.diag_names = tuple(f"{n}_{j}" for j in range(k) for n in diag_per_direction)
         self.observers = tuple(getattr(self, "observers", ()))
         super().__init__()
+
+    @property
+    def diag_names(self) -> tuple:
+        """``<name>_<j>`` for every direction ``j`` and every name of ``diag_per_axis``."""
+        return tuple(f"{n}_{j}" for j in range(self.robot.task_dim) for n in self.diag_per_axis)
 
     def reset(self, dt) -> None:
         super().reset(dt)
@@ -82,6 +88,10 @@ class DecentralizedTaskController(Controller):
             sub.reset()
         self.F = np.zeros(self.robot.task_dim)
         self.f_est = np.zeros(self.robot.task_dim)
+
+    def _eta_teacher(self, gains) -> float:
+        """The supervised rate of the soft sensors (0: the faithful laws)."""
+        return 0.0
 
     def _teacher(self, t, meas, J, dt):
         """Per-direction supervised targets for the soft sensors (``None``: the faithful
@@ -105,17 +115,26 @@ class DecentralizedTaskController(Controller):
         return tau
 
 
+@dataclass(frozen=True)
+class TeacherGains:
+    """The teacher of the ``-improved`` soft sensors (ours, not in Paper A)."""
+
+    eta_teacher: float = param(400.0, "1/s", "bandwidth of the supervised soft-sensor term")
+    bandwidth: float = param(400.0, "1/s", "momentum-residual bandwidth L")
+
+
 class MomentumTaught:
     """Mixin of the ``-improved`` variants: the soft sensors are taught by the
     generalized-momentum residual (:class:`~forcelab.estimators.MomentumObserver`), a
     measurable force signal; see the variants' docstrings for why."""
 
-    def _init_teacher(self, robot, sensor_kwargs, eta_teacher, teacher_bandwidth) -> dict:
-        kw = dict(sensor_kwargs or {})
-        kw["eta_teacher"] = positive(eta_teacher, "soft-sensor teacher rate eta_teacher")
-        self.teacher = MomentumObserver(robot, teacher_bandwidth)
+    def _init_teacher(self, robot, gains: TeacherGains) -> None:
+        self._eta_t = positive(gains.eta_teacher, "soft-sensor teacher rate eta_teacher")
+        self.teacher = MomentumObserver(robot, gains.bandwidth)
         self.observers = (self.teacher,)
-        return kw
+
+    def _eta_teacher(self, gains) -> float:
+        return self._eta_t
 
     def _teacher(self, t, meas, J, dt):
         return self.teacher.observe(meas.q, meas.v, dt)

@@ -9,7 +9,9 @@ import numpy as np
 
 from forcelab.adaptive_laws import rbf_gradient_step
 from forcelab.approximators import RBFNetwork
-from forcelab.controllers.decentralized import DecentralizedTaskController, MomentumTaught
+from forcelab.config import param, section
+from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
+                                                TeacherGains)
 from forcelab.estimators import RBFForceSoftSensor
 from forcelab.filters import Integrator
 from forcelab.robust_terms import switch
@@ -18,27 +20,20 @@ from forcelab.validation import choice, positive, positive_fields
 
 @dataclass(frozen=True)
 class HybridGains:
-    """Gains of one Method-1 subsystem (all chosen: the paper gives none).
+    """Gains of one Method-1 subsystem, Eqs. (5)–(6) (all chosen: the paper gives none)."""
 
-    ``k_p, lam``: position P and I gains of ``ẋ_r`` [1/s, 1/s²]; ``k_f, gamma``: force P and
-    I gains [m/(N s), m/(N s²)]; ``m``: ``m_j`` of Eq. (5-a) [N s/m]; ``e_f, e_h``: the bounds
-    ``E_1f, E_1h`` of Eq. (5-b) [N]; ``k_tau``: ``k_jτ`` of Eq. (5-c) [-]; ``eta_h``,
-    ``eta_hc``, ``eta_hb``: ``η_j2, η_j5, η_j6`` of Eq. (6-b, e, f); ``eps``: boundary layer
-    of ``sign`` (0 = the paper's ``sign``) [m/s].
-    """
-
-    k_p: float = 20.0
-    lam: float = 100.0
-    k_f: float = 0.02
-    gamma: float = 0.5
-    m: float = 100.0
-    e_f: float = 0.2
-    e_h: float = 0.2
-    k_tau: float = 0.1
-    eta_h: float = 200.0
-    eta_hc: float = 0.5
-    eta_hb: float = 0.5
-    eps: float = 0.0
+    k_p: float = param(20.0, "1/s", "position P gain of x_r-dot")
+    lam: float = param(100.0, "1/s^2", "position I gain of x_r-dot")
+    k_f: float = param(0.02, "m/(N s)", "force P gain")
+    gamma: float = param(0.5, "m/(N s^2)", "force I gain")
+    m: float = param(100.0, "N s/m", "m_j of Eq. (5-a)")
+    e_f: float = param(0.2, "N", "bound E_1f of Eq. (5-b)")
+    e_h: float = param(0.2, "N", "bound E_1h of Eq. (5-b)")
+    k_tau: float = param(0.1, "", "k_j-tau of Eq. (5-c)")
+    eta_h: float = param(200.0, "", "eta_j2 of Eq. (6-b)")
+    eta_hc: float = param(0.5, "", "eta_j5 of Eq. (6-e)")
+    eta_hb: float = param(0.5, "", "eta_j6 of Eq. (6-f)")
+    eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)")
 
     def validate(self) -> "HybridGains":
         positive_fields(self, ("k_p", "lam", "k_f", "gamma", "m"), "Method-1 gain")
@@ -46,6 +41,35 @@ class HybridGains:
                         allow_zero=True)
         positive(self.eta_h, "Method-1 learning rate eta_h")
         return self
+
+
+@dataclass(frozen=True)
+class RBFSensorGains:
+    """The RBF force soft sensor of Appendix I and Eq. (6-a, c, d) (chosen values)."""
+
+    n_hidden: int = param(5, "", "hidden nodes (Appendix I)")
+    width: float = param(1.0, "", "initial Gaussian width b_j")
+    eta_w: float = param(50.0, "", "eta_j1, Eq. (6-a)")
+    eta_c: float = param(0.5, "", "eta_j3, Eq. (6-c)")
+    eta_b: float = param(0.5, "", "eta_j4, Eq. (6-d)")
+
+    def sensor(self, eta_teacher: float = 0.0) -> RBFForceSoftSensor:
+        return RBFForceSoftSensor(self.n_hidden, widths=self.width, eta_w=self.eta_w,
+                                  eta_c=self.eta_c, eta_b=self.eta_b, eta_teacher=eta_teacher)
+
+
+@dataclass(frozen=True)
+class HybridRBFGains(HybridGains):
+    """Method 1: the subsystem gains and the soft sensor's."""
+
+    soft_sensor: RBFSensorGains = section(RBFSensorGains)
+
+
+@dataclass(frozen=True)
+class HybridRBFImprovedGains(HybridRBFGains):
+    """Method 1 improved: plus the momentum-residual teacher of the soft sensor."""
+
+    teacher: TeacherGains = section(TeacherGains)
 
 
 class HybridSubsystem:
@@ -133,9 +157,7 @@ class DecentralizedHybrid(DecentralizedTaskController):
     the force directions (:meth:`_external_estimates`)."""
 
     method = "Method 1"
-
-    def __init__(self, robot, subsystems, force_axes):
-        super().__init__(robot, subsystems, force_axes, ("s", "f_hat"))
+    diag_per_axis = ("s", "f_hat")
 
     def _external_estimates(self, t, meas, J, dt):
         """Per-direction force estimates supplied from outside (``None``: own soft sensors)."""
@@ -176,18 +198,14 @@ class DecentralizedHybridRBF(DecentralizedHybrid):
         Nominal model (only ``fk`` and ``J`` are used: Method 1 is model-free).
     force_axes : sequence of int
         Force-controlled task directions; the others are motion-controlled.
-    gains : HybridGains
-    sensor_kwargs : dict, optional
-        Keywords of :class:`~forcelab.estimators.RBFForceSoftSensor` (learning rates,
-        centres, widths).
+    gains : HybridRBFGains
+        The subsystems' gains and the soft sensor's (``gains.soft_sensor``).
     """
 
-    def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
-                 sensor_kwargs=None):
-        kw = dict(sensor_kwargs or {})
-        super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains,
-                                                lambda: RBFForceSoftSensor(**kw)), force_axes)
-
+    def __init__(self, robot, force_axes, gains: HybridRBFGains = HybridRBFGains()):
+        super().__init__(robot, make_subsystems(
+            robot.task_dim, force_axes, gains,
+            lambda: gains.soft_sensor.sensor(self._eta_teacher(gains))), force_axes)
 
 class DecentralizedHybridRBFImproved(MomentumTaught, DecentralizedHybridRBF):
     """Method 1 with a soft sensor that learns the *force* (``du-zhu/method1-*-improved``).
@@ -205,14 +223,13 @@ class DecentralizedHybridRBFImproved(MomentumTaught, DecentralizedHybridRBF):
 
     Parameters
     ----------
-    eta_teacher : float
-        ``η_T`` > 0, the tracking bandwidth of the supervised term [1/s].
-    teacher_bandwidth : float
-        ``L`` of the momentum residual [1/s].
+    robot, force_axes : as :class:`DecentralizedHybridRBF`.
+    gains : HybridRBFImprovedGains
+        Plus ``gains.teacher``: ``eta_teacher`` (``η_T`` > 0, the tracking bandwidth of the
+        supervised term [1/s]) and ``bandwidth`` (``L`` of the momentum residual [1/s]).
     """
 
-    def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
-                 sensor_kwargs=None, eta_teacher: float = 400.0,
-                 teacher_bandwidth: float = 400.0):
-        kw = self._init_teacher(robot, sensor_kwargs, eta_teacher, teacher_bandwidth)
-        super().__init__(robot, force_axes, gains, kw)
+    def __init__(self, robot, force_axes,
+                 gains: HybridRBFImprovedGains = HybridRBFImprovedGains()):
+        self._init_teacher(robot, gains.teacher)
+        super().__init__(robot, force_axes, gains)

@@ -2,8 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.validation import positive_definite
+
+
+@dataclass(frozen=True)
+class ImpedanceGains:
+    """Diagonal task-space impedance, one entry per task axis (defaults: the planar wall task,
+    normal x then tangent y)."""
+
+    stiffness: tuple = param((100.0, 2000.0), "N/m", "impedance stiffness K per task axis")
+    damping: tuple = param((60.0, 90.0), "N s/m", "impedance damping D per task axis")
 
 
 class CartesianImpedance(Controller):
@@ -20,8 +32,8 @@ class CartesianImpedance(Controller):
     ----------
     robot : RobotModel
         Nominal model (``J``, ``G``).
-    stiffness, damping : (k, k) array_like or scalar or diagonal
-        ``K`` [N/m] and ``D`` [N s/m], symmetric positive definite.
+    gains : ImpedanceGains
+        ``K`` [N/m] and ``D`` [N s/m], diagonal, positive.
 
     References
     ----------
@@ -29,12 +41,12 @@ class CartesianImpedance(Controller):
     Control, 107(1), 1985.
     """
 
-    def __init__(self, robot, stiffness, damping):
+    def __init__(self, robot, gains: ImpedanceGains = ImpedanceGains()):
         super().__init__()
         k = robot.task_dim
         self.robot = robot
-        self.K = positive_definite(stiffness, k, "impedance stiffness K")
-        self.D = positive_definite(damping, k, "impedance damping D")
+        self.K = positive_definite(gains.stiffness, k, "impedance stiffness K")
+        self.D = positive_definite(gains.damping, k, "impedance damping D")
 
     def step(self, t, meas, ref):
         r = self.robot

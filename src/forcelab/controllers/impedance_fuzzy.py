@@ -10,7 +10,9 @@ import numpy as np
 
 from forcelab.adaptive_laws import fuzzy_gradient_step
 from forcelab.approximators import APPENDIX_II_CENTRES, FuzzyBasis
-from forcelab.controllers.decentralized import DecentralizedTaskController, MomentumTaught
+from forcelab.config import param, section
+from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
+                                                TeacherGains)
 from forcelab.estimators import FuzzyForceSoftSensor
 from forcelab.filters import FirstOrderLag
 from forcelab.robust_terms import switch
@@ -19,13 +21,10 @@ from forcelab.validation import choice, positive, positive_fields
 
 @dataclass(frozen=True)
 class ImpedanceGains:
-    """Gains of one Method-2 subsystem (chosen; the paper gives none).
+    """Gains of one Method-2 subsystem, Eqs. (9)–(13) (chosen; the paper gives none).
 
-    ``m_d, b_d, k_d``: target impedance of Eq. (10) [kg, N s/m, N/m], giving the filter
-    constants ``η = 1/m_d``, ``k = b_d/m_d``, ``λ = k_d/m_d``; ``m``: ``m_j`` [N s/m];
-    ``d_m, d_c, d_g, d_f, d_z, d_fc``: the bounds of Eq. (12-b); ``k_a``: ``k_ja`` of
-    Eq. (12-c); ``eta_m, eta_c, eta_g, eta_z, eta_f``: ``η_j1…η_j4, η_j6`` of Eq. (13);
-    ``eps``: boundary layer of ``sign`` (0 = the paper's ``sign``).
+    The target impedance ``m_d, b_d, k_d`` of Eq. (10) gives the filter constants
+    ``η = 1/m_d``, ``k = b_d/m_d``, ``λ = k_d/m_d``.
 
     ``m_d = 2`` kg (``ω_n = 20`` rad/s, ``ζ = 1``): the term ``M̂ ẍ_eq`` of Eq. (12-a) feeds
     the force error back with gain ``M̂/m_d``; with ``m_d`` below the arm's apparent mass
@@ -33,23 +32,23 @@ class ImpedanceGains:
     (measured with ``m_d = 1``: a 0–7 N contact limit cycle on the 5000 N/m surface).
     """
 
-    m_d: float = 2.0
-    b_d: float = 80.0
-    k_d: float = 800.0
-    m: float = 100.0
-    d_m: float = 0.02
-    d_c: float = 0.02
-    d_g: float = 0.1
-    d_f: float = 0.05
-    d_z: float = 0.05
-    d_fc: float = 0.1
-    k_a: float = 0.1
-    eta_m: float = 20.0
-    eta_c: float = 20.0
-    eta_g: float = 400.0
-    eta_z: float = 100.0
-    eta_f: float = 100.0
-    eps: float = 0.0
+    m_d: float = param(2.0, "kg", "target inertia, Eq. (10)")
+    b_d: float = param(80.0, "N s/m", "target damping, Eq. (10)")
+    k_d: float = param(800.0, "N/m", "target stiffness, Eq. (10)")
+    m: float = param(100.0, "N s/m", "m_j of Eq. (12-a)")
+    d_m: float = param(0.02, "", "bound d_m of Eq. (12-b)")
+    d_c: float = param(0.02, "", "bound d_c of Eq. (12-b)")
+    d_g: float = param(0.1, "N", "bound d_g of Eq. (12-b)")
+    d_f: float = param(0.05, "N", "bound d_f of Eq. (12-b)")
+    d_z: float = param(0.05, "N", "bound d_z of Eq. (12-b)")
+    d_fc: float = param(0.1, "N", "bound d_fc of Eq. (12-b)")
+    k_a: float = param(0.1, "", "k_ja of Eq. (12-c)")
+    eta_m: float = param(20.0, "", "eta_j1 of Eq. (13)")
+    eta_c: float = param(20.0, "", "eta_j2 of Eq. (13)")
+    eta_g: float = param(400.0, "", "eta_j3 of Eq. (13)")
+    eta_z: float = param(100.0, "", "eta_j4 of Eq. (13)")
+    eta_f: float = param(100.0, "", "eta_j6 of Eq. (13)")
+    eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)")
 
     def validate(self) -> "ImpedanceGains":
         positive_fields(self, ("m_d", "b_d", "k_d", "m", "eta_m", "eta_c", "eta_g", "eta_z",
@@ -61,22 +60,15 @@ class ImpedanceGains:
 
 @dataclass(frozen=True)
 class OuterLoopGains:
-    """§3.2.1's fuzzy-prediction outer loop and our ``F_p → x_r`` step (chosen).
+    """§3.2.1's fuzzy-prediction outer loop and our ``F_p → x_r`` step (chosen)."""
 
-    ``alpha``: softness coefficient ``α`` ∈ [0, 1); ``horizon``: prediction step ``i``;
-    ``beta``: correction coefficient ``β_i``; ``rate``: ``ω`` [1/s] of the reference
-    correction ``ẋ_r = ρ ω (F_d − F_p)/k_d``; ``rho_min, rho_max``: range of the fuzzy scaling
-    factor ``ρ(|F_d − F̂_c|)``; ``force_scale``: the force error [N] mapped to the top
-    membership centre.
-    """
-
-    alpha: float = 0.9
-    horizon: int = 5
-    beta: float = 1.0
-    rate: float = 20.0
-    rho_min: float = 0.5
-    rho_max: float = 1.5
-    force_scale: float = 2.0
+    alpha: float = param(0.9, "", "softness coefficient alpha in [0, 1)")
+    horizon: int = param(5, "", "prediction step i")
+    beta: float = param(1.0, "", "correction coefficient beta_i")
+    rate: float = param(20.0, "1/s", "omega of x_r-dot = rho omega (F_d - F_p)/k_d")
+    rho_min: float = param(0.5, "", "fuzzy scaling factor rho at small force error")
+    rho_max: float = param(1.5, "", "fuzzy scaling factor rho at large force error")
+    force_scale: float = param(2.0, "N", "force error mapped to the top membership centre")
 
     def validate(self) -> "OuterLoopGains":
         if not 0.0 <= self.alpha < 1.0:
@@ -89,6 +81,28 @@ class OuterLoopGains:
         if self.rho_max < self.rho_min:
             raise ValueError(f"rho_max ({self.rho_max}) must be >= rho_min ({self.rho_min})")
         return self
+
+
+@dataclass(frozen=True)
+class FuzzySensorGains:
+    """The fuzzy force soft sensor of Eq. (13-e)."""
+
+    eta: float = param(50.0, "", "eta_j5, Eq. (13-e)")
+
+
+@dataclass(frozen=True)
+class ImpedanceFuzzyGains(ImpedanceGains):
+    """Method 2: the subsystem gains, the outer loop's and the soft sensor's."""
+
+    outer: OuterLoopGains = section(OuterLoopGains)
+    soft_sensor: FuzzySensorGains = section(FuzzySensorGains)
+
+
+@dataclass(frozen=True)
+class ImpedanceFuzzyImprovedGains(ImpedanceFuzzyGains):
+    """Method 2 improved: plus the momentum-residual teacher of the soft sensor."""
+
+    teacher: TeacherGains = section(TeacherGains)
 
 
 class FuzzyPredictionOuterLoop:
@@ -236,25 +250,26 @@ class ImpedanceFuzzyForce(DecentralizedTaskController):
     robot : RobotModel
         Nominal model (``fk``, ``J`` only: the method is model-free).
     force_axes : sequence of int
-    gains : ImpedanceGains
-    outer : OuterLoopGains
-    sensor_kwargs : dict, optional
-        Keywords of :class:`~forcelab.estimators.FuzzyForceSoftSensor`.
+    gains : ImpedanceFuzzyGains
+        The subsystems' gains, the outer loop's (``gains.outer``) and the soft sensor's
+        (``gains.soft_sensor``).
     """
 
     method = "Method 2"
+    diag_per_axis = ("sigma", "f_hat", "x_r")
 
-    def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
-                 outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None):
+    def __init__(self, robot, force_axes, gains: ImpedanceFuzzyGains = ImpedanceFuzzyGains()):
         k = robot.task_dim
         axes = tuple(int(a) for a in force_axes)
-        kw = dict(sensor_kwargs or {})
+        eta_t = self._eta_teacher(gains)
         subsystems = [ImpedanceSubsystem("force" if j in axes else "motion", gains,
-                                         FuzzyForceSoftSensor(**kw) if j in axes else None)
+                                         FuzzyForceSoftSensor(gains.soft_sensor.eta,
+                                                              eta_teacher=eta_t)
+                                         if j in axes else None)
                       for j in range(k)]
-        self.outer = {j: FuzzyPredictionOuterLoop(outer, gains.k_d, gains.b_d) for j in axes}
-        super().__init__(robot, subsystems, axes, ("sigma", "f_hat", "x_r"))
-
+        self.outer = {j: FuzzyPredictionOuterLoop(gains.outer, gains.k_d, gains.b_d)
+                      for j in axes}
+        super().__init__(robot, subsystems, axes)
     def step(self, t, meas, ref):
         first = not self._ticked
         sig = self._signals(t, meas, ref)
@@ -287,8 +302,7 @@ class ImpedanceFuzzyForceImproved(MomentumTaught, ImpedanceFuzzyForce):
     :class:`~forcelab.controllers.decentralized_hybrid.DecentralizedHybridRBFImproved` does.
     """
 
-    def __init__(self, robot, force_axes, gains: ImpedanceGains = ImpedanceGains(),
-                 outer: OuterLoopGains = OuterLoopGains(), sensor_kwargs=None,
-                 eta_teacher: float = 400.0, teacher_bandwidth: float = 400.0):
-        kw = self._init_teacher(robot, sensor_kwargs, eta_teacher, teacher_bandwidth)
-        super().__init__(robot, force_axes, gains, outer, kw)
+    def __init__(self, robot, force_axes,
+                 gains: ImpedanceFuzzyImprovedGains = ImpedanceFuzzyImprovedGains()):
+        self._init_teacher(robot, gains.teacher)
+        super().__init__(robot, force_axes, gains)

@@ -2,8 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.validation import positive_vector
+
+
+@dataclass(frozen=True)
+class JointPDGains:
+    """Diagonal joint gains; a scalar applies to every joint."""
+
+    kp: tuple | float = param(100.0, "N m/rad", "joint stiffness K_p")
+    kd: tuple | float = param(20.0, "N m s/rad", "joint damping K_d")
 
 
 class JointPDGravity(Controller):
@@ -13,17 +24,17 @@ class JointPDGravity(Controller):
     ----------
     robot : RobotModel
         Nominal model used for ``G(q)``.
-    kp, kd : float or (nq,) array
+    gains : JointPDGains
         Diagonal gains [N m/rad], [N m s/rad], > 0.
 
     The reference must provide ``q`` (and optionally ``qd``).
     """
 
-    def __init__(self, robot, kp, kd):
+    def __init__(self, robot, gains: JointPDGains = JointPDGains()):
         super().__init__()
         self.robot = robot
-        self.kp = positive_vector(kp, robot.nq, "kp")
-        self.kd = positive_vector(kd, robot.nq, "kd")
+        self.kp = positive_vector(gains.kp, robot.nq, "joint stiffness kp")
+        self.kd = positive_vector(gains.kd, robot.nq, "joint damping kd")
 
     def step(self, t, meas, ref):
         if ref.q is None:

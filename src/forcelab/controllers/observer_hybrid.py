@@ -3,9 +3,18 @@ observer of reference [15] (`du-zhu-soft-sensor-force-position.txt`, Appendix II
 
 from __future__ import annotations
 
-from forcelab.controllers.decentralized_hybrid import (DecentralizedHybrid, HybridGains,
-                                                       make_subsystems)
+from dataclasses import dataclass
+
+from forcelab.config import param
+from forcelab.controllers.decentralized_hybrid import DecentralizedHybrid, HybridGains, make_subsystems
 from forcelab.estimators import JointTorqueObserver
+
+
+@dataclass(frozen=True)
+class HybridObserverGains(HybridGains):
+    """Method 1's subsystem gains and the observer's."""
+
+    bandwidth: float = param(400.0, "1/s", "observer gain l_i = 1/(a_i M_i0), Appendix III")
 
 
 class DecentralizedHybridObserver(DecentralizedHybrid):
@@ -18,17 +27,15 @@ class DecentralizedHybridObserver(DecentralizedHybrid):
 
     Parameters
     ----------
-    robot, force_axes, gains : as :class:`DecentralizedHybridRBF`.
-    bandwidth : float
-        Observer gain ``l_i`` [1/s].
+    robot, force_axes : as :class:`DecentralizedHybridRBF`.
+    gains : HybridObserverGains
+        Method 1's subsystem gains and the observer gain ``l_i`` [1/s] (``bandwidth``).
     """
 
-    def __init__(self, robot, force_axes, gains: HybridGains = HybridGains(),
-                 bandwidth: float = 400.0):
-        self.observer = JointTorqueObserver(robot, bandwidth)
+    def __init__(self, robot, force_axes, gains: HybridObserverGains = HybridObserverGains()):
+        self.observer = JointTorqueObserver(robot, gains.bandwidth)
         self.observers = (self.observer,)
-        super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains),
-                         force_axes)
+        super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains), force_axes)
 
     def _external_estimates(self, t, meas, J, dt):
         return self.observer.observe(meas.q, meas.v, dt)

@@ -2,11 +2,25 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.filters import Integrator
 from forcelab.validation import positive_definite
+
+
+@dataclass(frozen=True)
+class ParallelForceGains:
+    """Diagonal gains, one entry per task axis (defaults: the planar wall task, normal x then
+    tangent y; the force loop acts along the normal only)."""
+
+    stiffness: tuple = param((100.0, 2000.0), "N/m", "position gain K_p per task axis")
+    damping: tuple = param((60.0, 90.0), "N s/m", "damping K_d per task axis")
+    force_p: tuple = param((0.5, 0.0), "", "proportional force gain K_F per task axis")
+    force_i: tuple = param((30.0, 0.0), "1/s", "integral force gain K_I per task axis")
 
 
 class ParallelForcePosition(Controller):
@@ -22,10 +36,10 @@ class ParallelForcePosition(Controller):
     Parameters
     ----------
     robot : RobotModel
-    kp, kd : (k, k) array_like or scalar/diagonal
-        Position stiffness [N/m] and damping [N s/m].
-    kf, ki : (k, k) array_like or scalar/diagonal
-        Proportional [-] and integral [1/s] force gains, positive semidefinite.
+        Nominal model (``J``, ``G``).
+    gains : ParallelForceGains
+        Position stiffness [N/m] and damping [N s/m] (positive), proportional [-] and
+        integral [1/s] force gains (non-negative), diagonal.
 
     References
     ----------
@@ -35,14 +49,14 @@ class ParallelForcePosition(Controller):
 
     diag_names = ("force_integral_norm",)
 
-    def __init__(self, robot, kp, kd, kf, ki):
+    def __init__(self, robot, gains: ParallelForceGains = ParallelForceGains()):
         super().__init__()
         k = robot.task_dim
         self.robot = robot
-        self.Kp = positive_definite(kp, k, "position gain kp")
-        self.Kd = positive_definite(kd, k, "damping gain kd")
-        self.Kf = positive_definite(kf, k, "force gain kf", semi=True)
-        self.Ki = positive_definite(ki, k, "force integral gain ki", semi=True)
+        self.Kp = positive_definite(gains.stiffness, k, "position gain (stiffness) K_p")
+        self.Kd = positive_definite(gains.damping, k, "damping gain K_d")
+        self.Kf = positive_definite(gains.force_p, k, "force gain K_F", semi=True)
+        self.Ki = positive_definite(gains.force_i, k, "force integral gain K_I", semi=True)
         self._integral = Integrator(k)
 
     def reset(self, dt):

@@ -132,7 +132,7 @@ def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None) -> li
     for arm in ("2dof", "3dof"):
         for bw in bandwidths:
             try:
-                e = errors(SCENARIOS[f"du-zhu/observer-{arm}"].run({"observer.bandwidth": bw},
+                e = errors(SCENARIOS[f"du-zhu/observer-{arm}"].run({"controller.bandwidth": bw},
                                                                    progress=progress))
                 rows.append([arm, bw, e["iae_force"], e["rms_force"], e["rms_estimate_after_1s"],
                              "completed"])

@@ -24,11 +24,12 @@ from forcelab import robots
 from forcelab.config import param, section
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF,
                                                        DecentralizedHybridRBFImproved,
-                                                       HybridGains)
+                                                       HybridRBFGains, HybridRBFImprovedGains)
 from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
                                                   ImpedanceFuzzyForceImproved,
-                                                  ImpedanceGains, OuterLoopGains)
-from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver
+                                                  ImpedanceFuzzyGains,
+                                                  ImpedanceFuzzyImprovedGains)
+from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
 from forcelab.scenario import Scenario, Setup, index
@@ -70,31 +71,6 @@ class StartConfig:
 
 
 @dataclass(frozen=True)
-class RBFSensorConfig:
-    n_hidden: int = param(5, "", "hidden nodes (Appendix I)")
-    width: float = param(1.0, "", "initial Gaussian width b_j")
-    eta_w: float = param(50.0, "", "eta_j1, Eq. (6-a)")
-    eta_c: float = param(0.5, "", "eta_j3, Eq. (6-c)")
-    eta_b: float = param(0.5, "", "eta_j4, Eq. (6-d)")
-
-
-@dataclass(frozen=True)
-class FuzzySensorConfig:
-    eta: float = param(50.0, "", "eta_j5, Eq. (13-e)")
-
-
-@dataclass(frozen=True)
-class ObserverConfig:
-    bandwidth: float = param(400.0, "1/s", "l_i = 1/(a_i M_i0) of Appendix III (= teacher L)")
-
-
-@dataclass(frozen=True)
-class TeacherConfig:
-    eta_teacher: float = param(400.0, "1/s", "bandwidth of the supervised soft-sensor term")
-    bandwidth: float = param(400.0, "1/s", "momentum-residual bandwidth L")
-
-
-@dataclass(frozen=True)
 class Arm2Config(WallScenarioConfig):
     """The baseline wall task (same arm, wall and references), plus the start gap."""
 
@@ -112,84 +88,55 @@ class Arm3Config:
     start: StartConfig = section(StartConfig)
 
 
-# Each method's own sections, added after the arm's.
+# The arm's sections, then the method's gains as its `controller` section.
 @dataclass(frozen=True)
-class Method1Sections:
-    controller: HybridGains = section(HybridGains)
-    soft_sensor: RBFSensorConfig = section(RBFSensorConfig)
-
-
-@dataclass(frozen=True)
-class Method1ImprovedSections(Method1Sections):
-    teacher: TeacherConfig = section(TeacherConfig)
+class Method1Arm2(Arm2Config):
+    controller: HybridRBFGains = section(HybridRBFGains)
 
 
 @dataclass(frozen=True)
-class Method2Sections:
-    controller: ImpedanceGains = section(ImpedanceGains)
-    outer: OuterLoopGains = section(OuterLoopGains)
-    soft_sensor: FuzzySensorConfig = section(FuzzySensorConfig)
+class Method1ImprovedArm2(Arm2Config):
+    controller: HybridRBFImprovedGains = section(HybridRBFImprovedGains)
 
 
 @dataclass(frozen=True)
-class Method2ImprovedSections(Method2Sections):
-    teacher: TeacherConfig = section(TeacherConfig)
+class Method2Arm2(Arm2Config):
+    controller: ImpedanceFuzzyGains = section(ImpedanceFuzzyGains)
 
 
 @dataclass(frozen=True)
-class ObserverSections:
-    controller: HybridGains = section(HybridGains)
-    observer: ObserverConfig = section(ObserverConfig)
+class Method2ImprovedArm2(Arm2Config):
+    controller: ImpedanceFuzzyImprovedGains = section(ImpedanceFuzzyImprovedGains)
 
 
 @dataclass(frozen=True)
-class Method1Arm2(Method1Sections, Arm2Config):
-    """Method 1 on the 2-DOF wall."""
+class ObserverArm2(Arm2Config):
+    controller: HybridObserverGains = section(HybridObserverGains)
 
 
 @dataclass(frozen=True)
-class Method1ImprovedArm2(Method1ImprovedSections, Arm2Config):
-    """Method 1 improved on the 2-DOF wall."""
+class Method1Arm3(Arm3Config):
+    controller: HybridRBFGains = section(HybridRBFGains)
 
 
 @dataclass(frozen=True)
-class Method2Arm2(Method2Sections, Arm2Config):
-    """Method 2 on the 2-DOF wall."""
+class Method1ImprovedArm3(Arm3Config):
+    controller: HybridRBFImprovedGains = section(HybridRBFImprovedGains)
 
 
 @dataclass(frozen=True)
-class Method2ImprovedArm2(Method2ImprovedSections, Arm2Config):
-    """Method 2 improved on the 2-DOF wall."""
+class Method2Arm3(Arm3Config):
+    controller: ImpedanceFuzzyGains = section(ImpedanceFuzzyGains)
 
 
 @dataclass(frozen=True)
-class ObserverArm2(ObserverSections, Arm2Config):
-    """The observer baseline on the 2-DOF wall."""
+class Method2ImprovedArm3(Arm3Config):
+    controller: ImpedanceFuzzyImprovedGains = section(ImpedanceFuzzyImprovedGains)
 
 
 @dataclass(frozen=True)
-class Method1Arm3(Method1Sections, Arm3Config):
-    """Method 1 on the 3-DOF surface."""
-
-
-@dataclass(frozen=True)
-class Method1ImprovedArm3(Method1ImprovedSections, Arm3Config):
-    """Method 1 improved on the 3-DOF surface."""
-
-
-@dataclass(frozen=True)
-class Method2Arm3(Method2Sections, Arm3Config):
-    """Method 2 on the 3-DOF surface."""
-
-
-@dataclass(frozen=True)
-class Method2ImprovedArm3(Method2ImprovedSections, Arm3Config):
-    """Method 2 improved on the 3-DOF surface."""
-
-
-@dataclass(frozen=True)
-class ObserverArm3(ObserverSections, Arm3Config):
-    """The observer baseline on the 3-DOF surface."""
+class ObserverArm3(Arm3Config):
+    controller: HybridObserverGains = section(HybridObserverGains)
 
 
 CONFIGS = {
@@ -201,6 +148,13 @@ CONFIGS = {
     ("3dof", "observer"): ObserverArm3,
 }
 
+#: Each method's controller class (its gains dataclass is the `controller` section).
+CONTROLLERS = {
+    "method1": DecentralizedHybridRBF, "method1-improved": DecentralizedHybridRBFImproved,
+    "method2": ImpedanceFuzzyForce, "method2-improved": ImpedanceFuzzyForceImproved,
+    "observer": DecentralizedHybridObserver,
+}
+
 
 @dataclass(frozen=True)
 class TransitionMethod:
@@ -209,41 +163,17 @@ class TransitionMethod:
 
 @dataclass(frozen=True)
 class TransitionConfig(Arm2Config):
+    """One section per method (its gains); ``transition.method`` picks the one that runs."""
+
     transition: TransitionMethod = section(TransitionMethod)
-    method1: HybridGains = section(HybridGains)
-    method2: ImpedanceGains = section(ImpedanceGains)
-    outer: OuterLoopGains = section(OuterLoopGains)
-    rbf: RBFSensorConfig = section(RBFSensorConfig)
-    fuzzy: FuzzySensorConfig = section(FuzzySensorConfig)
-    observer: ObserverConfig = section(ObserverConfig)
-    teacher: TeacherConfig = section(TeacherConfig)
+    method1: HybridRBFGains = section(HybridRBFGains)
+    method1_improved: HybridRBFImprovedGains = section(HybridRBFImprovedGains)
+    method2: ImpedanceFuzzyGains = section(ImpedanceFuzzyGains)
+    method2_improved: ImpedanceFuzzyImprovedGains = section(ImpedanceFuzzyImprovedGains)
+    observer: HybridObserverGains = section(HybridObserverGains)
 
 
 # ------------------------------------------------------------------------ builders
-def _controller(method, robot, force_axes, ctrl, sensor=None, outer=None, observer=None,
-                teacher=None):
-    if method.startswith("method1"):
-        kw = dict(n_hidden=sensor.n_hidden, widths=sensor.width, eta_w=sensor.eta_w,
-                  eta_c=sensor.eta_c, eta_b=sensor.eta_b)
-        if method == "method1":
-            return DecentralizedHybridRBF(robot, force_axes, ctrl, kw)
-        return DecentralizedHybridRBFImproved(robot, force_axes, ctrl, kw, teacher.eta_teacher,
-                                              teacher.bandwidth)
-    if method.startswith("method2"):
-        kw = dict(eta=sensor.eta)
-        if method == "method2":
-            return ImpedanceFuzzyForce(robot, force_axes, ctrl, outer, kw)
-        return ImpedanceFuzzyForceImproved(robot, force_axes, ctrl, outer, kw,
-                                           teacher.eta_teacher, teacher.bandwidth)
-    return DecentralizedHybridObserver(robot, force_axes, ctrl, observer.bandwidth)
-
-
-def _controller_from(cfg, method, robot, force_axes):
-    return _controller(method, robot, force_axes, cfg.controller,
-                       getattr(cfg, "soft_sensor", None), getattr(cfg, "outer", None),
-                       getattr(cfg, "observer", None), getattr(cfg, "teacher", None))
-
-
 def _arm2(cfg):
     robot, wall, ref, q0 = wall_task(cfg, cfg.start.start_gap)
     return robot, wall, ref, q0, MOTION_AXES, FORCE_AXES
@@ -268,9 +198,9 @@ def _arm3(cfg):
     return robot, env, ref, q0, [0, 1], [2]
 
 
-def _setup(cfg, plant_kind, arm, method) -> Setup:
+def _setup(cfg, plant_kind, arm, method, gains=None) -> Setup:
     robot, env, ref, q0, motion, force = arm(cfg)
-    ctl = _controller_from(cfg, method, robot, force)
+    ctl = CONTROLLERS[method](robot, force, cfg.controller if gains is None else gains)
     return Setup(make_plant(plant_kind, robot, env, cfg.plant), ctl, ref, cfg.sim.duration,
                  cfg.sim.dt_control, cfg.sim.substeps, make_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": motion, "force_axes": force, "method": method})
@@ -278,13 +208,7 @@ def _setup(cfg, plant_kind, arm, method) -> Setup:
 
 def _transition_setup(cfg, plant_kind) -> Setup:
     method = choice(cfg.transition.method, METHODS, "transition method")
-    robot, env, ref, q0, motion, force = _arm2(cfg)
-    ctl = _controller(method, robot, force, cfg.method2 if method.startswith("method2")
-                      else cfg.method1, cfg.fuzzy if method.startswith("method2") else cfg.rbf,
-                      cfg.outer, cfg.observer, cfg.teacher)
-    return Setup(make_plant(plant_kind, robot, env, cfg.plant), ctl, ref, cfg.sim.duration,
-                 cfg.sim.dt_control, cfg.sim.substeps, make_sensors(cfg.sensors), q0=q0,
-                 meta={"motion_axes": motion, "force_axes": force, "method": method})
+    return _setup(cfg, plant_kind, _arm2, method, getattr(cfg, method.replace("-", "_")))
 
 
 _SUMMARY = {
