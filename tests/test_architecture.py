@@ -1,0 +1,162 @@
+"""The package's shape: a lazy public API, one-way imports (no cycles, functions included),
+reusable parts that know nothing of the papers, and no global matplotlib state."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import forcelab
+
+SRC = Path(forcelab.__file__).parent
+#: Reusable parts: they must not import a study, the catalog, the report or the CLI.
+REUSABLE = ("adaptive_laws", "approximators", "controllers", "environments", "estimators",
+            "filters", "metrics", "plants", "references", "robots", "robust_terms", "sensors",
+            "signals", "sim", "synthesis", "transmissions", "validation", "config")
+APPLICATION = ("forcelab.studies", "forcelab.scenarios", "forcelab.report", "forcelab.cli",
+               "forcelab.tasks")
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(SRC.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in SRC.rglob("*.py")}
+
+
+def _resolve(name: str) -> str | None:
+    """The forcelab module ``name`` refers to, or its nearest enclosing one."""
+    while name and name not in MODULES:
+        name = name.rpartition(".")[0]
+    return name or None
+
+
+def imports(module: str) -> set[str]:
+    """Every forcelab module ``module`` imports, anywhere in the file (functions included)."""
+    path = MODULES[module]
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        targets = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            targets = [f"{base}.{a.name}" for a in node.names] + [base]
+        for t in targets:
+            if t.startswith("forcelab"):
+                r = _resolve(t)
+                if r and r != module:
+                    out.add(r)
+    # Importing forcelab.a.b from outside forcelab.a runs forcelab/a/__init__ first.
+    for target in list(out):
+        parent = target.rpartition(".")[0]
+        while parent.count("."):
+            if not (module + ".").startswith(parent + "."):
+                out.add(parent)
+            parent = parent.rpartition(".")[0]
+    return out
+
+
+def graph() -> dict[str, set[str]]:
+    g = {m: imports(m) for m in MODULES}
+    # The catalog finds the studies dynamically (importlib): count those edges too.
+    studies = [m for m in MODULES if m.count(".") == 3 and m.startswith("forcelab.studies.")]
+    g["forcelab.scenarios.catalog"] |= set(studies)
+    return g
+
+
+def find_cycle(g):
+    state, stack = {}, []
+
+    def visit(m):
+        state[m] = 1
+        stack.append(m)
+        for n in sorted(g[m]):
+            if state.get(n) == 1:
+                return stack[stack.index(n):] + [n]
+            if n not in state and (c := visit(n)):
+                return c
+        state[m] = 2
+        stack.pop()
+        return None
+
+    for m in sorted(g):
+        if m not in state and (c := visit(m)):
+            return c
+    return None
+
+
+def longest_chain(g) -> list[str]:
+    memo = {}
+
+    def chain(m):
+        if m not in memo:
+            memo[m] = [m] + max((chain(n) for n in g[m]), key=len, default=[])
+        return memo[m]
+
+    return max((chain(m) for m in g), key=len)
+
+
+def test_the_import_graph_has_no_cycle_counting_imports_inside_functions():
+    g = graph()
+    assert find_cycle(g) is None, " -> ".join(find_cycle(g))
+    assert len(longest_chain(g)) >= 3          # the graph is real (sanity)
+
+
+def test_the_cycle_finder_finds_a_planted_cycle():
+    g = graph()
+    g["forcelab.controllers.base"] = g["forcelab.controllers.base"] | {"forcelab.studies.zhou.report"}
+    assert find_cycle(g) is not None
+
+
+def test_reusable_parts_import_nothing_paper_specific():
+    g = graph()
+    for m, deps in g.items():
+        if m.count(".") and m.split(".")[1] in REUSABLE:
+            bad = {d for d in deps if d.startswith(APPLICATION)}
+            assert not bad, f"{m} imports {sorted(bad)}"
+
+
+def test_the_package_never_switches_the_matplotlib_backend_or_uses_pyplot():
+    for m, path in MODULES.items():
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [a.name for a in node.names] + [getattr(node, "module", "") or ""]
+                assert not any("pyplot" in n for n in names), m
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr == "use" and isinstance(node.func.value, ast.Name)
+                    and node.func.value.id == "matplotlib"):
+                pytest.fail(f"{m} calls matplotlib.use")
+
+
+def test_import_forcelab_is_lazy():
+    """``import forcelab`` loads none of the heavy dependencies (it stays well under 0.5 s;
+    the time itself is measured in benchmarks, not here)."""
+    code = ("import sys, forcelab; heavy = [m for m in ('numpy', 'pinocchio', 'matplotlib', "
+            "'cvxpy', 'mujoco', 'scipy') if m in sys.modules]; print(','.join(heavy))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == ""
+
+
+@pytest.mark.parametrize("name", forcelab.SUBMODULES)
+def test_every_public_subpackage_is_an_attribute(name):
+    mod = getattr(forcelab, name)
+    assert mod.__name__ == f"forcelab.{name}"
+    assert name in dir(forcelab)
+
+
+def test_entry_points_and_unknown_attributes():
+    assert forcelab.robots.get("planar-2dof").nq == 2
+    assert callable(forcelab.run) and callable(forcelab.simulate) and callable(forcelab.sweep)
+    assert issubclass(forcelab.SimulationDiverged, RuntimeError)
+    with pytest.raises(AttributeError, match="no attribute 'robot'"):
+        forcelab.robot
