@@ -1,10 +1,13 @@
 """Paper D components: regressor, human arm, observers, reference shaping, Bézier fit."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from forcelab import robots
-from forcelab.controllers import AdaptiveAdmittance
+from forcelab.config import flatten
+from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, AdmittanceGains, Dither
 from forcelab.environments import HumanArm, SmoothStep, Subject, subjects
 from forcelab.estimators import DisturbanceObserver, StiffnessObserver
 from forcelab.references import BezierFit, ReferenceAdaptation
@@ -79,8 +82,8 @@ def test_stiffness_observer_converges_and_tracks_a_change():
     obs = StiffnessObserver(alpha=20.0, dt=0.04, size=2, sigma0=800.0, damping=10.0)
     K = SmoothStep(300.0, 500.0, 30.0, 2.0)
     t, s = _excite(obs, K.value, 10.0, noise=0.2)
-    assert abs(np.mean(s[(t > 24) & (t < 30)]) - 300.0) < 0.05 * 300.0
-    assert abs(np.mean(s[t > 50]) - 500.0) < 0.05 * 500.0
+    assert abs(np.mean(s[(t > 24) & (t < 30)]) - 300.0) < 0.002 * 300.0   # measured 0.05 %
+    assert abs(np.mean(s[t > 50]) - 500.0) < 0.012 * 500.0                # measured 0.53 %
 
 
 def test_stiffness_observer_sgn_zero_and_bounds():
@@ -108,7 +111,7 @@ def test_disturbance_observer_recovers_disturbance_with_unit_inertia():
         for _ in range(40):                  # the "plant", held command
             a = tau + tau_e - d
             q, v = q + dt / 40 * v, v + dt / 40 * a
-    np.testing.assert_allclose(f_hat, d, atol=0.05)
+    np.testing.assert_allclose(f_hat, d, atol=2e-3)         # measured 9.4e-4, 3e-13
 
 
 def _static_dob(W0=None, leak=False, steps=2500):
@@ -131,9 +134,10 @@ def test_law_30_drains_gravity_out_of_f_hat():
     variant puts in τ, stays the whole G + f_dis."""
     _, dob, f_hats, total, q, v = _static_dob()
     peak = np.max(np.abs(f_hats), axis=0)
-    np.testing.assert_allclose(peak, np.abs(total), rtol=0.2)   # f̂ first holds G + f_dis
-    assert np.all(np.abs(f_hats[-1]) < 0.3 * peak)              # drained by t = 100 s
-    np.testing.assert_allclose(f_hats[-1] + dob.model_torque(q, v), total, atol=0.05)
+    np.testing.assert_allclose(peak, np.abs(total), rtol=0.12)  # f̂ first holds G + f_dis
+    assert np.all(np.abs(f_hats[-1]) < 0.2 * peak)              # drained by t = 100 s
+    np.testing.assert_allclose(f_hats[-1] + dob.model_torque(q, v), total, atol=5e-3)
+    # measured: peak 0.91, 0.94 of |G + f_dis|; last 0.10, 0.12 of peak; sum off by 2.6e-3
 
 
 def test_nominal_start_puts_the_model_in_the_dob_parameters():
@@ -147,8 +151,9 @@ def test_nominal_start_puts_the_model_in_the_dob_parameters():
                                                    0.04, W0=W0).model_torque(
         np.array([-1.2, 0.9]), np.zeros(2)), robot.gravity(np.array([-1.2, 0.9])), atol=1e-9)
     _, dob, f_hats, total, q, v = _static_dob(W0=W0, leak=True)
-    np.testing.assert_allclose(dob.model_torque(q, v) + f_hats[-1], total, atol=0.05)
-    assert np.all(np.max(np.abs(f_hats), axis=0) < np.abs(d) + 0.05)   # never carries G
+    np.testing.assert_allclose(dob.model_torque(q, v) + f_hats[-1], total, atol=4e-4)
+    assert np.all(np.max(np.abs(f_hats), axis=0) < np.abs(d))   # never carries G
+    # measured: sum off by 1.8e-4; max |f̂| 0.46, 0.28 N m against |f_dis| 0.5, 0.3
 
 
 def test_second_order_highpass_is_a_shared_filter():
@@ -160,8 +165,8 @@ def test_second_order_highpass_is_a_shared_filter():
     t = np.arange(0, 20, dt)
     u = 3.0 + np.sin(2 * np.pi * 5.0 * t)                 # DC + 5 Hz
     y = np.array([hp.step(np.array([ui]))[0] for ui in u])
-    assert abs(np.mean(y[-100:])) < 0.02                   # DC removed
-    assert 0.9 < np.std(y[-100:]) * np.sqrt(2) < 1.1       # 5 Hz passes
+    assert abs(np.mean(y[-100:])) < 1e-9                   # DC removed (measured 3e-16)
+    assert abs(np.std(y[-100:]) * np.sqrt(2) - 1.0) < 1e-3  # 5 Hz passes (measured 0.9995)
     with pytest.raises(ValueError, match="Nyquist"):
         SecondOrderHighPass(13.0, 0.04, 1)
 
@@ -175,7 +180,7 @@ def test_reference_adaptation_realises_the_static_admittance():
     for _ in range(2000):
         x = ad.x_r.copy()
         ad.update(x, np.zeros(2), x_d, np.zeros(2), F, K_P)
-    np.testing.assert_allclose(ad.x_r - x_d, F / K_P, rtol=1e-3)
+    np.testing.assert_allclose(ad.x_r - x_d, F / K_P, rtol=1e-9)   # measured 1e-14
     G, L, KD = ReferenceAdaptation.split(K_P)
     np.testing.assert_allclose(G * L, K_P)
     np.testing.assert_allclose(KD, np.sqrt(2.0) * np.sqrt(K_P))
@@ -187,7 +192,8 @@ def test_reference_adaptation_respects_assumption_1():
     for _ in range(500):
         ad.update(ad.x_r, np.zeros(2), np.array([1.4, 0.0]), np.zeros(2),
                   np.array([500.0, 0.0]), np.array([10.0, 10.0]))
-    assert np.all(np.abs(ad.x_r) <= 1.5)
+        assert np.all(np.abs(ad.x_r) <= 1.5)
+    assert ad.x_r[0] == 1.5                  # the force does push it onto the bound
 
 
 def test_bezier_eq22_and_c2_continuity():
@@ -219,21 +225,82 @@ def test_bezier_fit_exact_derivatives_of_a_quadratic():
         np.testing.assert_allclose(xdd, [-6.0, 1.0], atol=1e-9)
 
 
-def _controller(**kw):
-    robot = robots.get("exoskeleton-2dof", inertia=(0.3, 0.2))
-    args = dict(robot=robot, dt=0.04, K1=(24.5, 30.6), K2=(3.3, 2.1), Kd=(1.2, 1.8),
-                gamma=0.01, gamma_d=0.04, theta=0.5, theta_d=0.1, learning_gain=0.02,
-                alpha=10.0, sigma0=500.0, observer_damping=10.0, k_c=(2.0, 2.0),
-                k_d=(1.9, 1.9)) | kw
-    return AdaptiveAdmittance(**args)
+def _controller(robot=None, **kw):
+    robot = robots.get("exoskeleton-2dof", inertia=(0.3, 0.2)) if robot is None else robot
+    return AdaptiveAdmittance(robot, dataclasses.replace(AdmittanceGains(sigma0=500.0), **kw))
 
 
 @pytest.mark.parametrize("bad", [dict(K1=(0.0, 30.6)), dict(K2=(3.3, -2.1)), dict(Kd=0.0),
                                  dict(gamma=0.0), dict(theta_d=-0.1), dict(learning_gain=0.0),
-                                 dict(alpha=-1.0), dict(k_d=(2.0, 1.9)), dict(dt=0.0)])
+                                 dict(alpha=-1.0), dict(k_d=(2.0, 1.9)), dict(sigma0=2e4),
+                                 dict(probe_amplitude=-0.01), dict(highpass_hz=-1.0),
+                                 dict(probe_amplitude=0.01, probe_frequencies=(2.3, 0.0))])
 def test_controller_rejects_bad_gains(bad):
     with pytest.raises(ValueError):
         _controller(**bad)
+
+
+def test_controller_period_is_given_to_reset():
+    """The contract: one gains dataclass, no dt at construction; reset(dt) sets up every
+    period-dependent part (and refuses a bad period, or a cutoff above its Nyquist)."""
+    ctrl = _controller(highpass_hz=1.0, probe_amplitude=0.015, probe_frequencies=(2.3, 2.9))
+    assert ctrl.dt is None and ctrl.dob.dt is None and ctrl.observer.dt is None
+    assert isinstance(ctrl.probe, Dither)
+    ctrl.reset(0.04)
+    assert ctrl.dt == ctrl.dob.dt == ctrl.observer.dt == ctrl.adaptation.dt == ctrl.bezier.dt
+    np.testing.assert_allclose(ctrl.dob._a, np.exp(-np.array([1.2, 1.8]) * 0.04))
+    ctrl.reset(0.01)                                   # a new run at another period
+    assert ctrl.observer.dt == ctrl.bezier.dt == 0.01
+    np.testing.assert_allclose(ctrl.dob._a, np.exp(-np.array([1.2, 1.8]) * 0.01))
+    with pytest.raises(ValueError, match="period"):
+        ctrl.reset(0.0)
+    with pytest.raises(ValueError, match="Nyquist"):
+        _controller(highpass_hz=13.0).reset(0.04)
+    _controller(highpass_hz=13.0).reset(0.02)
+
+
+def test_controller_runs_the_same_after_reset():
+    """Two runs from reset(dt) give the same commands (all state re-initialised)."""
+    from forcelab.signals import Measurement, Reference
+
+    ctrl = _controller(probe_amplitude=0.015, highpass_hz=1.0, dob_parameters_in_tau=True,
+                       dob_nominal_init=True)
+    q0 = np.array([-1.2, 0.9])
+
+    def run():
+        ctrl.reset(0.04)
+        out = []
+        for k in range(20):
+            t = 0.04 * k
+            q = q0 + 0.01 * np.sin([t, 2 * t])
+            meas = Measurement(t=t, q=q, v=np.array([0.01, 0.02]) * np.cos([t, 2 * t]),
+                               tau_joint=np.zeros(2), f=np.array([1.0, -0.5]) * (1 + t),
+                               aux=np.zeros(2))
+            ref = Reference(q=q0, qd=np.zeros(2), qdd=np.zeros(2))
+            out.append(ctrl.step(t, meas, ref))
+        return np.array(out)
+
+    np.testing.assert_array_equal(run(), run())
+
+
+def test_gains_are_the_controller_section():
+    from forcelab.studies.huang import scenarios
+
+    cfg = scenarios.HuangConfig()
+    assert type(cfg.controller) is AdmittanceGains
+    assert scenarios.AdmittanceGains is AdmittanceGains
+    keys = {p.key for p in flatten(cfg) if p.key.startswith("controller.")}
+    assert keys == {f"controller.{f.name}" for f in dataclasses.fields(AdmittanceGains)}
+    assert all(p.doc for p in flatten(cfg.controller))
+
+
+def test_dither_values_and_derivatives():
+    d = Dither(0.015, (2.3, 2.9))
+    t, h = 0.37, 1e-6
+    p, pd, pdd = d(t)
+    np.testing.assert_allclose(p, 0.015 * np.sin(2 * np.pi * np.array([2.3, 2.9]) * t))
+    np.testing.assert_allclose(pd, (d(t + h)[0] - d(t - h)[0]) / (2 * h), rtol=1e-6)
+    np.testing.assert_allclose(pdd, (d(t + h)[1] - d(t - h)[1]) / (2 * h), rtol=1e-6)
 
 
 def test_nominal_dob_start_needs_it_in_tau():

@@ -31,9 +31,11 @@ def runs():
 def test_runs_are_25hz_with_1khz_plant(runs):
     for name, (res, _) in runs.items():
         assert res.meta["dt_control"] == 0.04 and res.meta["substeps"] == 40, name
-        assert res.t[-1] >= 30.0
-        assert max(res.meta["sampled_loop"]) < 1.0          # K2 Ts / M_ii well below 2
-        assert max(res.meta["sampled_position_loop"]) < 0.75
+        assert res.t[-1] == pytest.approx(config(name).sim.duration)
+        # the scenario arm (the builder refuses K2 Ts/M_ii >= 1 and omega_n Ts >= 0.75)
+        np.testing.assert_allclose(res.meta["sampled_loop"], [0.144, 0.334], atol=2e-3)
+        np.testing.assert_allclose(res.meta["sampled_position_loop"], [0.378, 0.645],
+                                   atol=2e-3)
 
 
 @pytest.mark.parametrize("name", PUBLISHED + ("huang/ablation-published-tracking",))
@@ -53,10 +55,12 @@ def test_published_tracking_error_bounded_but_not_convergent(runs, name):
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_improved_tracking_error_converges(runs, k):
     """Improved (DOB's learnt C x2 + G kept in τ, nominal start): the error keeps falling and
-    ends far below the published variant's (measured last-10-s RMS ≈ 0.01 rad vs 0.055–0.06)."""
+    ends far below the published variant's (measured last-10-s RMS ≈ 0.01 rad vs 0.055–0.06;
+    max error 0.063/0.083/0.106 rad vs 0.173/0.187/0.199)."""
     imp = runs[f"huang/subject-{k}-improved"][1]
     pub = runs[f"huang/subject-{k}"][1]
     assert imp["max_error"] < 0.15 and imp["max_error_after5"] < 0.05
+    assert imp["max_error"] < 0.65 * pub["max_error"]       # measured 0.37, 0.44, 0.53
     assert imp["rms_error_last10"] < 0.3 * pub["rms_error_last10"]
     assert imp["rms_error_last10"] < 0.95 * imp["rms_error_10to20"] < imp["rms_error_first5"]
 
@@ -81,9 +85,10 @@ def test_nominal_start_reduces_the_start_up_peak(runs, k):
 
 @pytest.mark.parametrize("name", IMPROVED)
 def test_improved_stiffness_estimate_converges_and_follows_bracing(runs, name):
-    """Band: mean |σ̂ − K_h|/K_h over the last 5 s < 15 %; braced plateau within 15 %."""
+    """Band: mean |σ̂ − K_h|/K_h over the last 5 s < 10 % (measured 4.8/3.4/1.8 %; seeds 1, 2:
+    8 %, 4 %); braced plateau within 15 % (measured 7.8/5.4/2.7 % low)."""
     m = runs[name][1]
-    assert m["stiffness_rel_err_last5"] < 0.15
+    assert m["stiffness_rel_err_last5"] < 0.10
     assert abs(m["stiffness_braced"] / m["stiffness_true_braced"] - 1.0) < 0.15
     # it follows the change both ways: up while braced, back down after
     assert m["stiffness_braced"] > 1.3 * m["stiffness_last5"]
@@ -115,7 +120,8 @@ def test_force_decrease_without_the_start_up_transient(runs, name):
     (measured 0.50–0.85, its σ̂ collapses); the improved one does not clearly decrease
     (0.91, 0.98, 1.18): its 0–5 s decrease is mostly the start-up transient."""
     m = runs[name][1]
-    assert m["peak_force_first1"] > 1.5 * m["rms_force_1to5"]
+    # peak over RMS 1-5 s, measured: 4.2/6.4/7.0 published, 2.2/2.8/3.5 improved
+    assert m["peak_force_first1"] > (3.0 if name in PUBLISHED else 1.5) * m["rms_force_1to5"]
     ratio = m["rms_force_last5"] / m["rms_force_1to5"]
     if name in PUBLISHED:
         assert ratio < 0.9
@@ -133,8 +139,8 @@ def test_admittance_beats_plain_tracking(runs):
 def test_dob_reduces_early_tracking_error(runs):
     dob = runs["huang/subject-1-improved"][1]
     off = runs["huang/ablation-no-dob"][1]
-    assert dob["rms_error_first5"] < 0.6 * off["rms_error_first5"]
-    assert dob["max_error_after5"] < off["max_error_after5"]
+    assert dob["rms_error_first5"] < 0.4 * off["rms_error_first5"]   # measured 0.21
+    assert dob["max_error_after5"] < 0.4 * off["max_error_after5"]   # measured 0.19
 
 
 def test_constraints_never_violated(runs):
@@ -142,6 +148,7 @@ def test_constraints_never_violated(runs):
         k_c = np.asarray(config(name).controller.k_c)
         assert np.all(np.abs(res.q) < k_c), name            # true joint angles
         assert m["violations"] == 0 and res["diag/violations"][-1] == 0
+        assert m["min_margin"] > 0.2, name                  # measured 0.38-0.45 rad
 
 
 @pytest.mark.parametrize("override, match", [
@@ -154,6 +161,9 @@ def test_constraints_never_violated(runs):
     ({"environment.stiffness_braced": 0.0}, "stiffness"),
     ({"robot.inertia": (0.001, 0.001)}, "well below 2"),
     ({"robot.inertia": (0.2, 0.12)}, "position loop"),
+    ({"controller.highpass_hz": 13.0}, "Nyquist"),              # checked by reset(dt)
+    ({"controller.probe_amplitude": -0.01}, "probe_amplitude"),
+    ({"controller.k_d": (2.1, 1.9)}, "Assumption 1"),
 ])
 def test_bad_inputs_are_refused(override, match):
     with pytest.raises(ValueError, match=match):

@@ -29,9 +29,10 @@
    errors (Theorem 2); the controller adds no barrier.
 
 Switches for the ablations: ``adapt_reference=False`` tracks ``x_d`` itself (``x_r* = x_d``,
-plain tracking: no admittance); ``use_dob=False`` sets ``f̂ = 0``. ``probe`` (our addition,
-see :mod:`forcelab.studies.huang.scenarios`) adds a small known dither to the desired trajectory
-so the stiffness observer has an excitation the human does not cause.
+plain tracking: no admittance); ``use_dob=False`` sets ``f̂ = 0``. The probe (our addition,
+``probe_amplitude > 0``, see :mod:`forcelab.studies.huang.scenarios`) adds a small known
+:class:`Dither` to the desired trajectory so the stiffness observer has an excitation the
+human does not cause; ``highpass_hz > 0`` band-selects the observer's signals.
 
 Tracking switches (our addition, used by the ``-improved`` scenarios; off = as published).
 As published the tracking error does not converge: law (29) with ``Γ = 0.01``, ``θ = 0.5``
@@ -50,17 +51,73 @@ moves it out of ``f̂`` into ``Ŵ_d``, which (27) does not use (``docs/huang.md`
   Not the same as starting ``Ŵ`` of law (29) at the nominal model: that adds the inertial
   feed-forward ``M α̇1 ∋ −M K1 q̇``, a velocity gain ``K1 T_s = 0.98`` per sample on top of
   ``K2``, and the 25 Hz loop diverges within 0.3 s (measured, Subject 1).
+
+Control period: ``Δt`` is not a gain. :meth:`AdaptiveAdmittance.reset` receives it (from
+:func:`forcelab.simulate`) and sets up everything that depends on it there: the DOB's
+ZOH-exact lag and its Euler step (28, 30), the stiffness observer's sampled law and its
+band-selection filters (7–12), the reference update (13)–(18), the Bézier fit (21)–(22)
+and the Euler step of law (29). The sampled-loop limits of the 25 Hz loop
+(``K2 T_s / M_ii < 1``, ``ω_n T_s < 0.75``) need ``M`` at the task's working point, which
+the controller is not given: the scenario builder checks them
+(:mod:`forcelab.studies.huang.scenarios`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import DisturbanceObserver, StiffnessObserver
 from forcelab.references import BezierFit, ReferenceAdaptation
 from forcelab.robots.regressors import N_PARAMS_PLANAR_2R, planar_2r_parameters, planar_2r_regressor
 from forcelab.validation import positive, positive_vector
+
+
+@dataclass(frozen=True)
+class AdmittanceGains:
+    """Gains and switches of :class:`AdaptiveAdmittance`; also the scenarios' ``controller``
+    section (dotted keys ``controller.<field>``). Paper values where the paper gives them
+    (§IV), otherwise chosen (``docs/huang.md``)."""
+
+    K1: tuple = param((24.5, 30.6), "1/s", "backstepping gain K1, Eqs. (23)-(27) (paper)")
+    K2: tuple = param((3.3, 2.1), "N m s/rad", "backstepping gain K2, Eq. (27) (paper)")
+    Kd: tuple = param((1.2, 1.8), "1/s", "disturbance observer gain K_d, Eq. (28) (paper)")
+    gamma: float = param(0.01, "", "Gamma_i, update law (29) (paper)")
+    gamma_d: float = param(0.04, "", "Gamma_di, update law (30) (paper)")
+    theta: float = param(0.5, "", "sigma-modification theta_i, law (29) (paper)")
+    theta_d: float = param(0.1, "", "sigma-modification theta_di, law (30) (paper)")
+    learning_gain: float = param(0.02, "s", "L of Eq. (13); chosen (L/dt well below 1)")
+    alpha: float = param(10.0, "1/m", "stiffness observer gain, Eq. (11); chosen")
+    sigma0: float = param(1000.0, "N/m", "initial stiffness estimate (a stiff, safe start)")
+    observer_damping: float = param(10.0, "N s/m", "damping of the observer's force model, "
+                                    "Eq. (7); chosen")
+    k_c: tuple = param((2.0, 2.0), "rad", "position constraints |q_i| < k_c,i")
+    k_d: tuple = param((1.9, 1.9), "rad", "reference bound |x_r,i| <= k_d,i (Assumption 1)")
+    adapt_reference: bool = param(True, "", "False: plain tracking of x_d (ablation)")
+    use_dob: bool = param(True, "", "False: disturbance observer off (ablation)")
+    probe_amplitude: float = param(0.0, "rad", "joint dither for the observer (0: faithful)")
+    probe_frequencies: tuple = param((3.7, 4.3), "Hz", "dither frequency per joint")
+    highpass_hz: float = param(0.0, "Hz", "observer band selection (0: faithful)")
+    dob_parameters_in_tau: bool = param(False, "", "tau also gets the DOB's learnt "
+                                        "Y(x1,x2,x2,0) W_d (False: faithful, Eq. 27)")
+    dob_nominal_init: bool = param(False, "", "W_d starts at and leaks toward the nominal "
+                                   "model's parameters (False: faithful, W_d(0) = 0)")
+
+
+class Dither:
+    """Known joint dither ``p_i = a sin(2π f_i t)`` with its derivatives (the probe; our
+    addition, not in the paper)."""
+
+    def __init__(self, amplitude: float, freqs):
+        self.a = positive(amplitude, "controller.probe_amplitude [rad]")
+        self.w = 2.0 * np.pi * positive_vector(freqs, None, "controller.probe_frequencies [Hz]")
+
+    def __call__(self, t):
+        s, c = np.sin(self.w * t), np.cos(self.w * t)
+        return self.a * s, self.a * self.w * c, -self.a * self.w**2 * s
 
 
 class AdaptiveAdmittance(Controller):
@@ -69,97 +126,89 @@ class AdaptiveAdmittance(Controller):
     Parameters
     ----------
     robot : RobotModel
-        Nominal model: used only for kinematics (``fk``, ``J``); the dynamics are learnt.
-    dt : float
-        Control period ``Δt`` [s] (the paper: 0.04 s, 25 Hz).
-    K1, K2 : array_like
-        Backstepping gains (diagonal, > 0). Paper: ``diag[24.5, 30.6]``, ``diag[3.3, 2.1]``.
-    Kd : array_like
-        Disturbance-observer gain (> 0). Paper: ``diag[1.2, 1.8]``.
-    gamma, gamma_d : array_like
-        ``Γ_i``, ``Γ_di`` (> 0), one scalar per joint. Paper: 0.01, 0.04.
-    theta, theta_d : array_like
-        σ-modification ``θ_i``, ``θ_di`` (> 0). Paper: 0.5, 0.1.
-    learning_gain : array_like
-        ``L`` of Eq. (13) [s] (> 0). Chosen (not given).
-    alpha, sigma0 : float
-        Stiffness observer gain [1/m] and initial estimate [N/m]. Chosen.
-    observer_damping : float
-        Damping ``d`` of the observer's force model [N s/m] (≥ 0). Chosen.
-    k_c, k_d : array_like
-        Constraint ``|q_i| < k_c,i`` and reference bound ``k_d,i < k_c,i`` [rad].
-    highpass_hz : float or None
-        Band selection of the stiffness observer (None: faithful).
-    probe : callable ``t -> (p, ṗ, p̈)`` or None
-        Joint-space dither added to ``x_d`` (None: faithful).
-    adapt_reference, use_dob : bool
-        Ablation switches.
-    dob_parameters_in_tau : bool
-        Add the DOB's learnt ``Y(x1, x2, x2, 0) Ŵ_d`` to ``τ`` (our addition; False: Eq. 27).
-    dob_nominal_init : bool
-        Start ``Ŵ_d`` at the nominal model's parameters and leak toward them (our addition;
-        needs ``dob_parameters_in_tau``; False: ``Ŵ_d(0) = 0``, as published).
+        Nominal model: used for kinematics (``fk``, ``J``) and, with ``dob_nominal_init``,
+        for ``Ŵ_d(0)``; the dynamics are learnt.
+    gains : AdmittanceGains
+        ``K1, K2`` backstepping gains (diagonal, > 0; paper ``diag[24.5, 30.6]``,
+        ``diag[3.3, 2.1]``); ``Kd`` DOB gain (> 0; paper ``diag[1.2, 1.8]``); ``gamma``,
+        ``gamma_d`` = ``Γ_i, Γ_di`` (> 0; paper 0.01, 0.04); ``theta``, ``theta_d`` =
+        σ-modification ``θ_i, θ_di`` (> 0; paper 0.5, 0.1); ``learning_gain`` = ``L`` of
+        Eq. (13) [s]; ``alpha`` [1/m], ``sigma0`` [N/m] and ``observer_damping`` [N s/m] of the
+        stiffness observer; ``k_c``, ``k_d`` [rad] with ``k_d < k_c`` (Assumption 1); the
+        ablation switches ``adapt_reference``, ``use_dob``; our additions
+        ``probe_amplitude`` / ``probe_frequencies`` (the :class:`Dither`, 0: off),
+        ``highpass_hz`` (observer band selection, 0: off), ``dob_parameters_in_tau`` (add
+        the DOB's learnt ``Y(x1, x2, x2, 0) Ŵ_d`` to ``τ``; False: Eq. 27) and
+        ``dob_nominal_init`` (start ``Ŵ_d`` at the nominal model's parameters and leak
+        toward them; needs ``dob_parameters_in_tau``; False: ``Ŵ_d(0) = 0``, as published).
+
+    The control period ``Δt`` (the paper: 0.04 s, 25 Hz) is given to :meth:`reset`. The
+    reference must give ``q`` (``qd``, ``qdd``: 0 where absent).
     """
 
     diag_names = ("x_r1", "x_r2", "z1_1", "z1_2", "sigma_hat", "K_P1", "K_P2", "K_D1", "K_D2",
                   "f_hat1", "f_hat2", "tau_e1", "tau_e2", "constraint_margin", "violations",
                   "W_norm")
 
-    def __init__(self, robot, dt, K1, K2, Kd, gamma, gamma_d, theta, theta_d, learning_gain,
-                 alpha, sigma0, observer_damping, k_c, k_d, highpass_hz=None, probe=None,
-                 adapt_reference=True, use_dob=True, dob_parameters_in_tau=False,
-                 dob_nominal_init=False):
+    def __init__(self, robot, gains: AdmittanceGains):
         super().__init__()
         if robot.nq != 2:
             raise ValueError(f"AdaptiveAdmittance implements the 2-joint exoskeleton; got nq = "
                              f"{robot.nq}")
+        if not isinstance(gains, AdmittanceGains):
+            raise ValueError(f"AdaptiveAdmittance takes an AdmittanceGains, got "
+                             f"{type(gains).__name__}")
+        g = gains
         n, m = 2, N_PARAMS_PLANAR_2R
-        self.robot, self.nq = robot, n
-        self.dt = positive(dt, "control period dt [s]")
-        self.K1 = positive_vector(K1, n, "backstepping gain K1")
-        self.K2 = positive_vector(K2, n, "backstepping gain K2")
-        self.gamma = positive_vector(gamma, n, "adaptation gains Gamma")
-        self.theta = positive_vector(theta, n, "sigma-modification theta")
-        self.k_c = positive_vector(k_c, n, "position constraint k_c [rad]")
-        k_d = positive_vector(k_d, n, "reference bound k_d [rad]")
+        self.robot, self.nq, self.gains = robot, n, g
+        self.K1 = positive_vector(g.K1, n, "backstepping gain K1")
+        self.K2 = positive_vector(g.K2, n, "backstepping gain K2")
+        self.gamma = positive_vector(g.gamma, n, "adaptation gains Gamma")
+        self.theta = positive_vector(g.theta, n, "sigma-modification theta")
+        self.k_c = positive_vector(g.k_c, n, "position constraint k_c [rad]")
+        k_d = positive_vector(g.k_d, n, "reference bound k_d [rad]")
         if np.any(k_d >= self.k_c):
             raise ValueError(f"Assumption 1 needs k_d < k_c; got k_d = {k_d.tolist()}, "
                              f"k_c = {self.k_c.tolist()}")
-        self.adapt_reference, self.use_dob, self.probe = bool(adapt_reference), bool(use_dob), probe
-        self.dob_parameters_in_tau = bool(dob_parameters_in_tau)
-        self.dob_nominal_init = bool(dob_nominal_init)
+        self.adapt_reference, self.use_dob = bool(g.adapt_reference), bool(g.use_dob)
+        self.dob_parameters_in_tau = bool(g.dob_parameters_in_tau)
+        self.dob_nominal_init = bool(g.dob_nominal_init)
         if self.dob_nominal_init and not self.dob_parameters_in_tau:
             raise ValueError("dob_nominal_init needs dob_parameters_in_tau: otherwise the "
                              "nominal C x2 + G sits in W_d, which the control law never uses")
+        probe = positive(g.probe_amplitude, "controller.probe_amplitude [rad]", allow_zero=True)
+        self.probe = Dither(probe, g.probe_frequencies) if probe > 0 else None
+        hp = positive(g.highpass_hz, "controller.highpass_hz [Hz]", allow_zero=True)
         Wd0 = np.tile(planar_2r_parameters(robot), (n, 1)) if self.dob_nominal_init else None
-        self.dob = DisturbanceObserver(planar_2r_regressor, m, n, Kd, gamma_d, theta_d, dt,
-                                       W0=Wd0, leak_to_prior=self.dob_nominal_init)
-        self.observer = StiffnessObserver(alpha, dt, robot.task_dim, sigma0,
-                                          damping=observer_damping, highpass_hz=highpass_hz)
-        self.adaptation = ReferenceAdaptation(n, dt, learning_gain, k_d)
-        self.bezier = BezierFit(n, dt)
+        # The period-dependent parts are built without a period; reset(dt) gives it.
+        self.dob = DisturbanceObserver(planar_2r_regressor, m, n, g.Kd, g.gamma_d, g.theta_d,
+                                       None, W0=Wd0, leak_to_prior=self.dob_nominal_init)
+        self.observer = StiffnessObserver(g.alpha, None, robot.task_dim, g.sigma0,
+                                          damping=g.observer_damping,
+                                          highpass_hz=hp if hp > 0 else None)
+        self.adaptation = ReferenceAdaptation(n, None, g.learning_gain, k_d)
+        self.bezier = BezierFit(n)
         self.W0 = np.zeros((n, m))                      # Ŵ(0) = 0: dynamics unknown
         self._Y = np.empty((n, m))
         self._zero = np.zeros(n)
-        self.reset(dt)
 
     def reset(self, dt) -> None:
+        """New run at control period ``dt`` [s]: sets up the DOB (28, 30), the stiffness
+        observer (7–12, its filters), the reference update (13–18) and the Bézier fit
+        (21–22) for ``dt``, and re-initialises ``Ŵ = 0`` and every state."""
         super().reset(dt)
+        self.dob.reset(self.dt)
+        self.observer.reset(self.dt)    # ValueError if highpass_hz is not below Nyquist
+        self.adaptation.reset(None, self.dt)
+        self.bezier.reset(None, None, self.dt)
         self.W = self.W0.copy()
-        self.dob.reset()
-        self.observer.reset()
         self._started = False
         self._violations = 0
 
-    def _desired(self, t, ref):
-        q_d, qd_d, qdd_d = ref.q, ref.qd, ref.qdd
-        if self.probe is not None:
+    def _shaped_reference(self, t, q, v, q_d, qd_d, qdd_d, tau_e, K_P):
+        if self.probe is not None:                     # x_d + the known dither
             p, pd, pdd = self.probe(t)
             q_d, qd_d, qdd_d = q_d + p, qd_d + pd, qdd_d + pdd
-        return q_d, qd_d, qdd_d
-
-    def _shaped_reference(self, t, q, v, ref, tau_e, K_P):
-        q_d, qd_d, qdd_d = self._desired(t, ref)
         if not self.adapt_reference:
             return q_d, qd_d, qdd_d
         if not self._started:
@@ -171,13 +220,18 @@ class AdaptiveAdmittance(Controller):
 
     def step(self, t, meas, ref):
         q, v = meas.q, meas.v
+        q_d = ref.q                                    # x_d, ẋ_d, ẍ_d from the reference
+        if q_d is None:
+            raise ValueError("AdaptiveAdmittance needs a joint reference (Reference.q)")
+        qd_d = self._zero if ref.qd is None else ref.qd
+        qdd_d = self._zero if ref.qdd is None else ref.qdd
         J = self.robot.jacobian(q)
         tau_e = -(J.T @ meas.f)                        # human's torque on the joints
-        y = self.robot.fk(q) - self.robot.fk(ref.q)    # task-frame deviation from x_d
-        yd = J @ v - self.robot.jacobian(ref.q) @ ref.qd
+        y = self.robot.fk(q) - self.robot.fk(q_d)      # task-frame deviation from x_d
+        yd = J @ v - self.robot.jacobian(q_d) @ qd_d
         sigma = self.observer.update(y, meas.f, yd)
         K_P = sigma * np.einsum("ij,ij->j", J, J)      # diag(Jᵀ σ̂ J)
-        x_r, xd_r, xdd_r = self._shaped_reference(t, q, v, ref, tau_e, K_P)
+        x_r, xd_r, xdd_r = self._shaped_reference(t, q, v, q_d, qd_d, qdd_d, tau_e, K_P)
 
         z1 = q - x_r
         alpha1 = xd_r - self.K1 * z1

@@ -25,7 +25,8 @@ Update law (30), per joint ``i`` (its own parameter vector ``Ŵ_di``, σ-modific
 
 which moves ``Y Ŵ_d`` toward the torque the observer still attributes to ``f_dis``.
 Sampled at the control rate: ``ẑ`` with a zero-order-hold-exact lag (input held over the
-tick), ``Ŵ_d`` with forward Euler.
+tick), ``Ŵ_d`` with forward Euler. The sample time is given at construction or later to
+:meth:`DisturbanceObserver.reset` (a controller passes its control period there).
 
 Consequence (measured, ``docs/huang.md``): with ``Ŵ_d(0) = 0`` the observer first puts the
 whole ``C x2 + G`` into ``f̂`` (which (27) uses), then law (30) moves it into ``Y_d Ŵ_d``,
@@ -59,31 +60,35 @@ class DisturbanceObserver:
         ``K_d`` (diagonal, > 0) [1/s].
     gamma, theta : array_like
         ``Γ_di`` (> 0) and ``θ_di`` (> 0), one per joint.
-    dt : float
-        Control period [s].
+    dt : float or None
+        Control period [s]; ``None``: given later to :meth:`reset` (needed before a tick).
     W0 : array_like, optional
         ``Ŵ_d(0)`` (rows per joint), default 0 (faithful).
     leak_to_prior : bool
         σ-modification ``θ_d (Ŵ_d − W0)`` instead of ``θ_d Ŵ_d`` (our addition; False: Eq. 30).
     """
 
-    def __init__(self, regressor, n_params: int, nq: int, gain, gamma, theta, dt: float,
-                 W0=None, leak_to_prior: bool = False):
+    def __init__(self, regressor, n_params: int, nq: int, gain, gamma, theta,
+                 dt: float | None = None, W0=None, leak_to_prior: bool = False):
         self.regressor = regressor
         self.nq, self.m = int(nq), int(n_params)
         self.Kd = positive_vector(gain, nq, "disturbance observer gain K_d")
         self.gamma = positive_vector(gamma, nq, "observer adaptation gains Gamma_d")
         self.theta = positive_vector(theta, nq, "observer sigma-modification theta_d")
-        self.dt = positive(dt, "disturbance observer sample time [s]")
         self.W0 = np.zeros((nq, n_params)) if W0 is None else _matrix(W0, nq, n_params)
         self._prior = self.W0 if leak_to_prior else np.zeros((nq, n_params))
-        self._a = np.exp(-self.Kd * self.dt)
         self._Ym = np.empty((nq, n_params))
         self._Y = np.empty((nq, n_params))
         self._zero = np.zeros(nq)
-        self.reset()
+        self.dt = self._a = None
+        self.reset(dt)
 
-    def reset(self) -> None:
+    def reset(self, dt: float | None = None) -> None:
+        """Re-initialise ``ẑ``, ``f̂`` and ``Ŵ_d = W0``; with ``dt`` [s], first (re)set the
+        sample time and the lag it gives (``None`` keeps the current one)."""
+        if dt is not None:
+            self.dt = positive(dt, "disturbance observer sample time [s]")
+            self._a = np.exp(-self.Kd * self.dt)
         self.W = self.W0.copy()
         self.z = None
         self.f_hat = np.zeros(self.nq)
@@ -91,6 +96,8 @@ class DisturbanceObserver:
     def estimate(self, v) -> np.ndarray:
         """``f̂ = ẑ − K_d x2`` at the current sample [N m]."""
         if self.z is None:          # start from f̂(0) = 0
+            if self.dt is None:
+                raise RuntimeError("DisturbanceObserver has no sample time: pass dt to reset()")
             self.z = self.Kd * v
         self.f_hat = self.z - self.Kd * v
         return self.f_hat

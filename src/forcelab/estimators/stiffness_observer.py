@@ -46,8 +46,9 @@ class StiffnessObserver:
         Adaptation gain ``α`` [1/m] (> 0). Per tick the error contracts by ``α‖Δy‖``;
         where that would exceed 1 (a large step), the gain is capped at ``1/‖Δy‖`` (the
         one-step least-squares update) so the sampled law cannot overshoot.
-    dt : float
-        Sample time [s].
+    dt : float or None
+        Sample time [s]; ``None``: given later to :meth:`reset` (needed before
+        :meth:`update`; a controller passes its control period there).
     size : int
         Dimension of ``y`` and ``f``.
     sigma0 : float
@@ -59,14 +60,14 @@ class StiffnessObserver:
     sigma_min, sigma_max : float
         Projection bounds [N/m].
     highpass_hz : float or None
-        Cutoff of the band selection (our addition; ``None``: the faithful observer).
+        Cutoff of the band selection (our addition; ``None``: the faithful observer). It
+        must be below the Nyquist frequency ``0.5/dt``, checked when the sample time is set.
     """
 
-    def __init__(self, alpha: float, dt: float, size: int, sigma0: float, inertia: float = 0.0,
-                 damping: float = 0.0, sigma_min: float = 1.0, sigma_max: float = 1e4,
-                 highpass_hz: float | None = None):
+    def __init__(self, alpha: float, dt: float | None, size: int, sigma0: float,
+                 inertia: float = 0.0, damping: float = 0.0, sigma_min: float = 1.0,
+                 sigma_max: float = 1e4, highpass_hz: float | None = None):
         self.alpha = positive(alpha, "stiffness observer gain alpha [1/m]")
-        self.dt = positive(dt, "stiffness observer sample time [s]")
         self.sigma0 = positive(sigma0, "initial stiffness estimate [N/m]")
         self.m = positive(inertia, "stiffness observer model inertia [kg]", allow_zero=True)
         self.d = positive(damping, "stiffness observer model damping [N s/m]", allow_zero=True)
@@ -75,12 +76,20 @@ class StiffnessObserver:
         if not self.sigma_min <= self.sigma0 <= self.sigma_max:
             raise ValueError(f"initial stiffness {sigma0} N/m outside [{sigma_min}, {sigma_max}]")
         self.size = int(size)
-        self._hp = None
-        if highpass_hz is not None:
-            self._hp = tuple(SecondOrderHighPass(highpass_hz, dt, size) for _ in range(3))
-        self.reset()
+        self.highpass_hz = (None if highpass_hz is None
+                            else positive(highpass_hz, "stiffness observer high-pass [Hz]"))
+        self.dt, self._hp = None, None
+        self.reset(dt)
 
-    def reset(self) -> None:
+    def reset(self, dt: float | None = None) -> None:
+        """Re-initialise ``σ̂ = sigma0`` and the filters; with ``dt`` [s], first (re)set the
+        sample time and build the band-selection filters for it (``None`` keeps the current
+        one)."""
+        if dt is not None:
+            self.dt = positive(dt, "stiffness observer sample time [s]")
+            if self.highpass_hz is not None:
+                self._hp = tuple(SecondOrderHighPass(self.highpass_hz, self.dt, self.size)
+                                 for _ in range(3))
         self.sigma = self.sigma0
         self._prev = None
         if self._hp is not None:
@@ -100,6 +109,8 @@ class StiffnessObserver:
             if yd is not None:
                 yd = self._hp[2].step(yd)
         if self._prev is None:  # first sample: nothing to difference yet
+            if self.dt is None:
+                raise RuntimeError("StiffnessObserver has no sample time: pass dt to reset()")
             yd = np.zeros(self.size) if yd is None else yd
             self._prev = (y.copy(), f.copy(), np.array(yd, float), np.zeros(self.size))
             return self.sigma

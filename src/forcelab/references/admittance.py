@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.validation import positive_vector
+from forcelab.validation import positive, positive_vector
 
 
 class ReferenceAdaptation:
@@ -34,8 +34,9 @@ class ReferenceAdaptation:
     Parameters
     ----------
     nq : int
-    dt : float
-        ``Δt`` [s], the control period.
+    dt : float or None
+        ``Δt`` [s], the control period; ``None``: given later to :meth:`reset` (needed
+        before :meth:`update`; a controller passes its control period there).
     learning_gain : array_like
         ``L`` (diagonal, > 0) [s]: per tick, ``x_r`` moves by ``−L z``.
     bound : array_like
@@ -44,17 +45,21 @@ class ReferenceAdaptation:
         ``K_F = M⁻¹`` of the target admittance; ``1`` (inertia ``I``) in the paper.
     """
 
-    def __init__(self, nq: int, dt: float, learning_gain, bound, force_gain=1.0):
+    def __init__(self, nq: int, dt: float | None, learning_gain, bound, force_gain=1.0):
         self.nq = int(nq)
-        self.dt = float(positive_vector(dt, 1, "reference adaptation period Δt [s]")[0])
         self.L = positive_vector(learning_gain, nq, "reference adaptation gain L [s]")
         self.bound = positive_vector(bound, nq, "reference bound k_d [rad]")
         self.KF = positive_vector(force_gain, nq, "admittance force gain K_F")
-        self.reset(np.zeros(nq))
+        self.dt = None
+        self.reset(None, dt)
 
-    def reset(self, x0) -> None:
-        """``x_r(t0) = x_d(t0)``; zero filtered force."""
-        self.x_r = np.clip(np.asarray(x0, float), -self.bound, self.bound)
+    def reset(self, x0=None, dt: float | None = None) -> None:
+        """``x_r(t0) = x_d(t0)`` (``x0``; ``None``: 0); zero filtered force. With ``dt`` [s],
+        first (re)set the period ``Δt`` (``None`` keeps the current one)."""
+        if dt is not None:
+            self.dt = positive(dt, "reference adaptation period Δt [s]")
+        x0 = np.zeros(self.nq) if x0 is None else np.asarray(x0, float)
+        self.x_r = np.clip(x0, -self.bound, self.bound)
         self.f_e = np.zeros(self.nq)
         self.z = np.zeros(self.nq)
 

@@ -56,18 +56,24 @@ class BezierFit:
     ----------
     size : int
         Dimension of the points.
-    dt : float
-        Spacing of the discrete points [s].
+    dt : float or None
+        Spacing of the discrete points [s]; ``None``: given later to :meth:`reset` (needed
+        before :meth:`push`; a controller passes its control period there).
     """
 
-    def __init__(self, size: int, dt: float):
+    def __init__(self, size: int, dt: float | None = None):
         self.size = int(size)
-        self.dt = positive(dt, "Bezier fit point spacing [s]")
-        self.reset(np.zeros(size), np.zeros(size))
+        self.dt = None
+        self.reset(None, None, dt)
 
-    def reset(self, p_prev, p0) -> None:
-        """Start from two points: ``x_r(t_{−1})`` and ``x_r(t_0)``."""
-        self._P = [np.asarray(p_prev, float).copy(), np.asarray(p0, float).copy()]
+    def reset(self, p_prev=None, p0=None, dt: float | None = None) -> None:
+        """Start from two points: ``x_r(t_{−1})`` and ``x_r(t_0)`` (``None``: 0). With ``dt``
+        [s], first (re)set the point spacing (``None`` keeps the current one)."""
+        if dt is not None:
+            self.dt = positive(dt, "Bezier fit point spacing [s]")
+        zero = np.zeros(self.size)
+        self._P = [zero if p_prev is None else np.asarray(p_prev, float).copy(),
+                   zero.copy() if p0 is None else np.asarray(p0, float).copy()]
 
     def push(self, p):
         """Add ``x_r(t_{k+1})``; returns value, velocity and acceleration at ``t_k``."""

@@ -34,9 +34,13 @@ shoulder ``M11 ≈ 0.92``, elbow ``M22 ≈ 0.25`` kg m²), the subjects (``envir
 task (``task.*``), ``L``, ``α``, ``σ̂(0)``, the observer's damping, ``k_c``, ``k_d``, the
 noise levels and the joint disturbance ``f_dis`` (0.5 N m at 1 rad/s).
 
+Controller section: ``controller.*`` is the controller's own gains dataclass,
+:class:`~forcelab.controllers.adaptive_admittance.AdmittanceGains` (the probe dither, too,
+is built by the controller from it).
+
 Sampled-loop check (SPEC): the builder refuses a configuration whose velocity loop
 ``K2_i T_s / M_ii`` (``M`` at the task centre) is not well below 2 (we require < 1), and
-records the ratios in ``meta["sampled_loop"]``; the scenario arm gives 0.14 and 0.34. It
+records the ratios in ``meta["sampled_loop"]``; the scenario arm gives 0.14 and 0.33. It
 also refuses a sampled position loop ``ω_n T_s ≥ 0.75`` (``sampled_position_loop``; the
 scenario arm: 0.38, 0.64), because we measured ``K2 T_s/M`` alone to be insufficient: an
 elbow of 0.17 kg m² (ratio 0.49, ``ω_n T_s`` 0.78) diverges within 10 s. The
@@ -54,7 +58,7 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.config import param, section
-from forcelab.controllers import AdaptiveAdmittance
+from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, AdmittanceGains
 from forcelab.environments.human import Subject, subjects
 from forcelab.references import Sine, TrajectoryReference
 from forcelab.scenario import Scenario, Setup, index
@@ -100,32 +104,6 @@ class ExoTaskConfig:
 
 
 @dataclass(frozen=True)
-class AdmittanceGains:
-    K1: tuple = param((24.5, 30.6), "1/s", "backstepping gain K1 (paper)")
-    K2: tuple = param((3.3, 2.1), "N m s/rad", "backstepping gain K2 (paper)")
-    Kd: tuple = param((1.2, 1.8), "1/s", "disturbance observer gain K_d (paper)")
-    gamma: float = param(0.01, "", "Gamma_i, update law (29) (paper)")
-    gamma_d: float = param(0.04, "", "Gamma_di, update law (30) (paper)")
-    theta: float = param(0.5, "", "sigma-modification theta_i (paper)")
-    theta_d: float = param(0.1, "", "sigma-modification theta_di (paper)")
-    learning_gain: float = param(0.02, "s", "L of Eq. (13); chosen (L/dt well below 1)")
-    alpha: float = param(10.0, "1/m", "stiffness observer gain, Eq. (11); chosen")
-    sigma0: float = param(1000.0, "N/m", "initial stiffness estimate (a stiff, safe start)")
-    observer_damping: float = param(10.0, "N s/m", "damping of the observer's force model")
-    k_c: tuple = param((2.0, 2.0), "rad", "position constraints |q_i| < k_c,i")
-    k_d: tuple = param((1.9, 1.9), "rad", "reference bound |x_r,i| <= k_d,i (Assumption 1)")
-    adapt_reference: bool = param(True, "", "False: plain tracking of x_d (ablation)")
-    use_dob: bool = param(True, "", "False: disturbance observer off (ablation)")
-    probe_amplitude: float = param(0.0, "rad", "joint dither for the observer (0: faithful)")
-    probe_frequencies: tuple = param((3.7, 4.3), "Hz", "dither frequency per joint")
-    highpass_hz: float = param(0.0, "Hz", "observer band selection (0: faithful)")
-    dob_parameters_in_tau: bool = param(False, "", "tau also gets the DOB's learnt "
-                                        "Y(x1,x2,x2,0) W_d (False: faithful, Eq. 27)")
-    dob_nominal_init: bool = param(False, "", "W_d starts at and leaks toward the nominal "
-                                   "model's parameters (False: faithful, W_d(0) = 0)")
-
-
-@dataclass(frozen=True)
 class HuangConfig:
     sim: HuangSimConfig = section(HuangSimConfig)
     robot: ExoRobotConfig = section(ExoRobotConfig)
@@ -161,18 +139,6 @@ def substeps(sim: HuangSimConfig) -> int:
     return int(round(n))
 
 
-class Dither:
-    """Known joint dither ``p_i = a sin(2π f_i t)`` with derivatives (the probe)."""
-
-    def __init__(self, amplitude: float, freqs):
-        self.a = positive(amplitude, "controller.probe_amplitude [rad]")
-        self.w = 2.0 * np.pi * np.array([positive(f, "probe frequency [Hz]") for f in freqs])
-
-    def __call__(self, t):
-        s, c = np.sin(self.w * t), np.cos(self.w * t)
-        return self.a * s, self.a * self.w * c, -self.a * self.w**2 * s
-
-
 def _robot(cfg):
     r = cfg.robot
     return robots.get("exoskeleton-2dof", lengths=r.lengths, masses=r.masses, inertia=r.inertia)
@@ -198,23 +164,11 @@ def sampled_position_loop(robot, cfg) -> np.ndarray:
 MAX_POSITION_LOOP = 0.75
 
 
-def _controller(robot, cfg):
-    g = cfg.controller
-    probe = Dither(g.probe_amplitude, g.probe_frequencies) if g.probe_amplitude > 0 else None
-    hp = g.highpass_hz if g.highpass_hz > 0 else None
-    return AdaptiveAdmittance(robot, cfg.sim.dt_control, g.K1, g.K2, g.Kd, g.gamma, g.gamma_d,
-                              g.theta, g.theta_d, g.learning_gain, g.alpha, g.sigma0,
-                              g.observer_damping, g.k_c, g.k_d, highpass_hz=hp, probe=probe,
-                              adapt_reference=g.adapt_reference, use_dob=g.use_dob,
-                              dob_parameters_in_tau=g.dob_parameters_in_tau,
-                              dob_nominal_init=g.dob_nominal_init)
-
-
 def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     n_sub = substeps(cfg.sim)
     positive(cfg.sim.duration, "sim.duration [s]")
     robot = _robot(cfg)
-    controller = _controller(robot, cfg)             # validates the gains first
+    controller = AdaptiveAdmittance(robot, cfg.controller)   # validates the gains first
     ratios = sampled_loop_ratios(robot, cfg)
     if np.any(ratios >= 1.0):
         raise ValueError(f"sampled velocity loop K2*Ts/M_ii = {np.round(ratios, 3).tolist()} "
@@ -225,6 +179,9 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
         raise ValueError(f"sampled position loop omega_n*Ts = {np.round(wts, 3).tolist()} must "
                          f"stay below {MAX_POSITION_LOOP} (measured boundary): the arm is too "
                          "light for K1, K2 at this control period")
+    # The controller's own period-dependent checks (the observer's band-selection cutoff
+    # below Nyquist) run in reset(dt); simulate resets it again before the run.
+    controller.reset(cfg.sim.dt_control)
     center = np.asarray(cfg.task.center, float)
     subject = subject_of(cfg.environment)
     human = subject.arm(_robot(cfg), center)          # own model copy for the intention
