@@ -74,6 +74,17 @@ def test_bad_scenario_inputs_are_rejected_clearly(overrides, match):
         forcelab.run("baseline/impedance-wall", overrides)
 
 
+def test_run_applies_the_overrides_once(monkeypatch):
+    import forcelab.scenario as scenario_module
+
+    calls = []
+    real = scenario_module.apply_overrides
+    monkeypatch.setattr(scenario_module, "apply_overrides",
+                        lambda cfg, ov: calls.append(ov) or real(cfg, ov))
+    forcelab.run("baseline/impedance-wall", {"sim.duration": 0.01})
+    assert calls == [{"sim.duration": 0.01}]
+
+
 def test_unknown_scenario_and_plant():
     with pytest.raises(ValueError, match=r"unknown scenario 'nope' \(\d+ are known\)"):
         forcelab.run("nope")

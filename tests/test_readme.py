@@ -1,0 +1,34 @@
+"""The README's examples run as written: every Python block, and every ``forcelab`` command of
+the bash blocks (the quick start's ``pip install`` lines are what CI itself runs)."""
+
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from forcelab.cli import app
+
+README = (Path(__file__).parents[1] / "README.md").read_text()
+BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, flags=re.S)
+PYTHON = [code for lang, code in BLOCKS if lang == "python"]
+COMMANDS = [line.split("#")[0].strip() for lang, code in BLOCKS if lang == "bash"
+            for line in code.splitlines() if line.startswith("forcelab ")]
+
+
+def test_the_readme_has_examples():
+    assert len(PYTHON) >= 2 and len(COMMANDS) >= 5
+
+
+@pytest.mark.parametrize("code", PYTHON, ids=[f"python-{i}" for i in range(len(PYTHON))])
+def test_python_example_runs(code, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_cli_example_runs(command, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = CliRunner().invoke(app, shlex.split(command)[1:])
+    assert res.exit_code == 0, res.output
