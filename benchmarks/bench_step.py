@@ -34,7 +34,7 @@ def main(repeats: int = 15, ticks: int = 2000) -> dict:
     setup = scenarios.build("baseline/impedance-wall")
     plant, ctl, ref = setup.plant, setup.controller, setup.reference
     plant.reset(setup.q0)
-    ctl.reset()
+    ctl.reset(setup.dt_control)
     sensors = setup.sensors
     rng = np.random.default_rng(0)
     u = np.zeros(plant.nq)
