@@ -46,3 +46,5 @@ class Reference(NamedTuple):
     q: np.ndarray | None = None     # joint position [rad]
     qd: np.ndarray | None = None
     qdd: np.ndarray | None = None
+    fd: np.ndarray | None = None    # desired force rate, same frame as f [N/s]
+    fdd: np.ndarray | None = None   # its derivative, same frame as f [N/s^2]

@@ -5,9 +5,12 @@ Three pieces:
 - :class:`ComplianceFrame`: the compliance (constraint) frame ``R(t)`` with ``Ṙ`` and ``R̈``,
   Eq. (3.1); ``x = R x_c``, so ``x_c = Rᵀ x`` and ``F_c = Rᵀ F``.
 - :class:`HybridTask`: the desired motion ``x_cd`` and force ``F_cd`` in the compliance
-  frame (with analytic derivatives), plus the base-frame :class:`Reference` for logging.
+  frame (with analytic derivatives); called at ``t`` it gives the base-frame
+  :class:`Reference` (``x, ẋ, ẍ, F, Ḟ, F̈``) that the controller reads.
 - :class:`PointMass2LinkRegressor`: the hand-derived dynamics of the vertical two-link arm
   with point masses at the distal ends, split per mass (§V, Fig. 2).
+- :class:`RobustHybridGains`: the controller's gains (θ₀, K, variant, ε, λ, target
+  dynamics), also the scenarios' ``controller`` config section.
 - :class:`RobustHybridMotionForce`: Eqs. (4.1)–(4.13) with ``sign`` or Eq. (4.21) with
   ``sat``.
 
@@ -17,10 +20,12 @@ Our reading of the garbled equations is in ``docs/robust-hybrid.md``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from forcelab import robust_terms
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.filters import FirstOrderLag
 from forcelab.references.signals import as_signal
@@ -108,12 +113,25 @@ class HybridTask:
                 np.array([s.d1(t) for s in f]), np.array([s.d2(t) for s in f]))
 
     def __call__(self, t: float) -> Reference:
-        """Base-frame reference (for logging): ``x_des = R(S x_cd + S'(x_ec + F_cd/k_e))``."""
-        xcd, xcd_d, _, fcd, fcd_d, _ = self.desired(t)
-        R, Rd, _ = self.frame.at(t)
-        xc = self.S @ xcd + self.Sp @ (self.surface + fcd / self.stiffness)
-        xc_d = self.S @ xcd_d + self.Sp @ (fcd_d / self.stiffness)
-        return Reference(x=R @ xc, xd=R @ xc_d + Rd @ xc, f=R @ (self.Sp @ fcd))
+        """The base-frame :class:`Reference` the controller reads (and the simulator logs).
+
+        ``x = R x_c`` with ``x_c = S x_cd + S'(x_ec + F_cd/k_e)`` (the force axes carry the
+        position that the desired force implies; the controller never uses it),
+        ``ẋ = R ẋ_c + Ṙ x_c``, ``ẍ = R ẍ_c + 2Ṙ ẋ_c + R̈ x_c``; ``F = R S' F_cd``,
+        ``Ḟ = R S' Ḟ_cd + Ṙ S' F_cd``, ``F̈ = R S' F̈_cd + 2Ṙ S' Ḟ_cd + R̈ S' F_cd`` (Eq. 3.1
+        inverted, with the analytic derivatives of the signals and of ``R(t)``).
+        """
+        xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = self.desired(t)
+        R, Rd, Rdd = self.frame.at(t)
+        S, Sp, ke = self.S, self.Sp, self.stiffness
+        xc = S @ xcd + Sp @ (self.surface + fcd / ke)
+        xc_d = S @ xcd_d + Sp @ (fcd_d / ke)
+        xc_dd = S @ xcd_dd + Sp @ (fcd_dd / ke)
+        fc, fc_d, fc_dd = Sp @ fcd, Sp @ fcd_d, Sp @ fcd_dd
+        return Reference(x=R @ xc, xd=R @ xc_d + Rd @ xc,
+                         xdd=R @ xc_dd + 2.0 * (Rd @ xc_d) + Rdd @ xc,
+                         f=R @ fc, fd=R @ fc_d + Rd @ fc,
+                         fdd=R @ fc_dd + 2.0 * (Rd @ fc_d) + Rdd @ fc)
 
     def errors(self, t, x, f):
         """True compliance-frame errors ``e_xc = S(x_cd − x_c)``, ``e_fc = S'(F_cd − F_c)``.
@@ -196,6 +214,36 @@ def cartesian_terms(M, C, g, J, Jd):
 
 
 # ------------------------------------------------------------------------------ controller
+@dataclass(frozen=True)
+class RobustHybridGains:
+    """Gains of :class:`RobustHybridMotionForce` (Paper C, §IV–V); also a scenario's
+    ``controller`` config section (dotted keys ``controller.<field>``).
+
+    The defaults are the paper's §V values, except ``K`` and ``eps``, which the paper leaves
+    to the designer (our choices, ``docs/robust-hybrid.md`` §2 and §4). The target-dynamics
+    gains may also be ``(n,)`` diagonals or ``(n, n)`` matrices when built in code; they must
+    be positive definite.
+    """
+
+    theta0: tuple = param((3.0, 0.00375, 1.0, 0.00125), "kg, kg m/N",
+                          "nominal θ₀ = [m1, m1/k_e, m2, m2/k_e] (k̂_e = 800 N/m)")
+    K: tuple = param((1.2, 0.001, 1.2, 0.001), "kg, kg m/N",
+                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19); paper |θ̃| = [1, 2.5e-4, 1, 7.5e-4]")
+    variant: str = param("sat", "", "robust term: 'sign' (Eq. 4.13) or 'sat' (Eq. 4.21)")
+    eps: float = param(0.05, "N m/s", "sat boundary layer ε (Eq. 4.21; unused by sign)")
+    lam: float = param(30.0, "1/s", "filter bandwidth λ")
+    Mm: float = param(1.0, "", "motion target inertia")
+    Bm: float = param(10.0, "1/s", "motion target damping")
+    Km: float = param(25.0, "1/s^2", "motion target stiffness")
+    Mf: float = param(1.0, "", "force target inertia")
+    Bf: float = param(10.0, "1/s", "force target damping")
+    Kf: float = param(250.0, "1/s^2", "force target stiffness")
+
+
+#: The :class:`Reference` fields the controller reads, base frame (``HybridTask`` fills them).
+REFERENCE_FIELDS = ("x", "xd", "xdd", "f", "fd", "fdd")
+
+
 class RobustHybridMotionForce(Controller):
     """Robust hybrid motion/force control, Paper C (`robust-hybrid-motion-force.txt`),
     Eqs. (4.1)–(4.13) (``sign``) and (4.21) (``sat``).
@@ -203,6 +251,15 @@ class RobustHybridMotionForce(Controller):
     Our reading (``docs/robust-hybrid.md``), in the compliance frame ``R(t)`` with
     ``x_c = Rᵀx``, ``ẋ_c = Ṙᵀx + Rᵀẋ``, ``F_c = RᵀF`` (Eq. 3.1):
 
+    - desired signals: every one comes from ``ref`` (base frame: ``x, ẋ, ẍ`` and ``F, Ḟ,
+      F̈`` = ``ref.x, xd, xdd, f, fd, fdd``) and is taken to the compliance frame with the
+      same Eq. (3.1): ``x_cd = Rᵀx_d``, ``ẋ_cd = Ṙᵀx_d + Rᵀẋ_d``,
+      ``ẍ_cd = R̈ᵀx_d + 2Ṙᵀẋ_d + Rᵀẍ_d``, and ``F_cd, Ḟ_cd, F̈_cd`` likewise (our reading:
+      the paper states the desired signals in the compliance frame; the simulator hands the
+      controller a base-frame :class:`~forcelab.signals.Reference`, so the frame's own
+      ``R, Ṙ, R̈`` convert them back). Only the motion axes of ``x_cd`` (``S``) and the force
+      axes of ``F_cd`` (``S'``) enter the law, so whatever ``ref.x`` holds on the force axes
+      (``HybridTask`` puts ``x_ec + F_cd/k_e`` there, for logging) is never used;
     - motion axes (``S``), ``e_xc = S(x_cd − x_c)``: ``v_mc = ẋ_cd + z_m`` with
       ``z_m = 1/(r+λ) [M_m⁻¹(B_m ė_xc + K_m e_xc) − λ ė_xc]``, so that
       ``η_mc = −1/(r+λ) M_m⁻¹ (M_m ë + B_m ė + K_m e)`` (Eqs. 4.4, 4.5 with "l" read as 1);
@@ -212,6 +269,8 @@ class RobustHybridMotionForce(Controller):
       (Eqs. 4.6–4.8, 4.11), so ``η_fc = −1/(r+λ) K_e⁻¹ M_f⁻¹ (M_f ë_f + B_f ė_f + K_f e_f)``;
     - ``u_c = v̇_c − λ η_c``, ``η_c = ẋ_c − v_c``: ``v̇_c`` is computed analytically from the
       filter states (no acceleration or force derivative is measured);
+    - the filters ``1/(r+λ)`` are integrated exactly (zero-order hold of their inputs) over
+      the control period ``dt`` given to :meth:`reset` (none at the first tick);
     - base frame: ``η = R η_c``, ``v = ẋ − η``,
       ``u = R u_c − R R̈ᵀ x − 2 R Ṙᵀ ẋ − Ṙ η_c`` (Eq. 4.1; the OCR's ``R̈ η_c`` read as
       ``Ṙ η_c``), which gives ``ẍ − u = η̇ + λη`` exactly;
@@ -232,74 +291,89 @@ class RobustHybridMotionForce(Controller):
     Parameters
     ----------
     regressor : PointMass2LinkRegressor
-        Or any object with ``n_groups``, ``terms(q, q̇)`` and ``fk(q)`` for an arm whose
-        ``M, C, g`` are linear in ``n_groups`` parameters (θ then has two entries per group).
-    task : HybridTask
-        Desired signals in the compliance frame; its ``frame`` gives ``R, Ṙ, R̈``.
-    theta0 : (2·n_groups,) array_like
-        Nominal ``θ₀ = [m1, m1/k_e, m2, m2/k_e]``, all > 0, with a consistent ``k̂_e``.
-    K : (2·n_groups,) array_like
-        Robust gains ``K = diag(k_i) ≥ 0`` (Eq. 4.13), in the units of ``θ``.
-    Mm, Bm, Km, Mf, Bf, Kf : (n, n), scalar or diagonal
-        Motion and force target dynamics, positive definite (Eqs. 4.4–4.7).
-    lam : float
-        Filter bandwidth ``λ`` > 0 [1/s].
-    variant : {"sign", "sat"}
-    eps : float
-        Boundary layer ``ε`` > 0 of Eq. (4.21) (required for ``"sat"``).
+        The nominal model: or any object with ``n_groups``, ``terms(q, q̇)`` and ``fk(q)``
+        for an arm whose ``M, C, g`` are linear in ``n_groups`` parameters (θ then has two
+        entries per group).
+    gains : RobustHybridGains
+        ``θ₀`` (all > 0, one consistent ``k̂_e``), ``K ≥ 0`` (Eq. 4.13, in the units of θ),
+        the variant (``"sign"`` or ``"sat"``), ``ε > 0`` (``"sat"`` only, Eq. 4.21),
+        ``λ > 0`` [1/s] and the positive-definite target dynamics ``M_m, B_m, K_m, M_f,
+        B_f, K_f`` (Eqs. 4.4–4.7).
+    frame : ComplianceFrame
+        ``R(t)`` with ``Ṙ``, ``R̈`` (Eq. 3.1); any object with ``dim`` and ``at(t)``.
+    selection : (n,) or (n, n)
+        ``S``, diagonal 0/1; 1 = motion-controlled (``S' = I − S`` force-controlled).
+
+    ``step`` reads ``ref.x, xd, xdd, f, fd, fdd`` (base frame, as :class:`HybridTask` fills
+    them) and raises ``ValueError`` if one is ``None``.
     """
 
     diag_names = ("eta_norm", "robust_norm", "n_saturated")
 
-    def __init__(self, regressor, task, theta0, K, Mm, Bm, Km, Mf, Bf, Kf, lam,
-                 variant="sign", eps=None):
+    def __init__(self, regressor, gains: RobustHybridGains, frame, selection):
         super().__init__()
-        n, m = task.n, 2 * regressor.n_groups
-        self.regressor, self.task, self.n, self.m = regressor, task, n, m
-        self.theta0 = positive_vector(theta0, m, "theta0 (nominal parameters)")
+        if not isinstance(gains, RobustHybridGains):
+            raise ValueError(f"gains must be a RobustHybridGains, got {type(gains).__name__}")
+        if not (hasattr(frame, "at") and hasattr(frame, "dim")):
+            raise ValueError("frame must be a ComplianceFrame (an object with dim and at(t)), "
+                             f"got {type(frame).__name__}")
+        n, m = int(frame.dim), 2 * regressor.n_groups
+        self.regressor, self.frame, self.gains, self.n, self.m = regressor, frame, gains, n, m
+        self.S = selection_matrix(selection, n, "selection matrix S")
+        self.Sp = np.eye(n) - self.S
+        self.theta0 = positive_vector(gains.theta0, m, "theta0 (nominal parameters)")
         ke = self.theta0[0::2] / self.theta0[1::2]
         if not np.allclose(ke, ke[0], rtol=1e-9):
             raise ValueError(f"theta0 implies different stiffnesses m_i/(m_i/k_e) = {ke}; "
                              "they must agree")
         self.ke_hat = float(ke[0])
-        self.K = positive_vector(K, m, "robust gain K", allow_zero=True)
-        gains = {}
-        for name, val in (("Mm", Mm), ("Bm", Bm), ("Km", Km), ("Mf", Mf), ("Bf", Bf),
-                          ("Kf", Kf)):
-            gains[name] = positive_definite(val, n, f"target-dynamics gain {name}")
-        self.Mmi_Bm = np.linalg.solve(gains["Mm"], gains["Bm"])
-        self.Mmi_Km = np.linalg.solve(gains["Mm"], gains["Km"])
-        self.Mfi_Bf = np.linalg.solve(gains["Mf"], gains["Bf"])
-        self.Mfi_Kf = np.linalg.solve(gains["Mf"], gains["Kf"])
-        self.lam = positive(lam, "filter bandwidth lambda [1/s]")
-        self.variant = choice(variant, ("sign", "sat"), "robust-term variant")
-        if variant == "sat":
-            if eps is None:
+        self.K = positive_vector(gains.K, m, "robust gain K", allow_zero=True)
+        target = {name: positive_definite(getattr(gains, name), n, f"target-dynamics gain {name}")
+                  for name in ("Mm", "Bm", "Km", "Mf", "Bf", "Kf")}
+        self.Mmi_Bm = np.linalg.solve(target["Mm"], target["Bm"])
+        self.Mmi_Km = np.linalg.solve(target["Mm"], target["Km"])
+        self.Mfi_Bf = np.linalg.solve(target["Mf"], target["Bf"])
+        self.Mfi_Kf = np.linalg.solve(target["Mf"], target["Kf"])
+        self.lam = positive(gains.lam, "filter bandwidth lambda [1/s]")
+        self.variant = choice(gains.variant, ("sign", "sat"), "robust-term variant")
+        if self.variant == "sat":
+            if gains.eps is None:
                 raise ValueError("the sat variant needs a boundary layer eps > 0")
-            self.eps = positive(eps, "boundary layer eps")
+            self.eps = positive(gains.eps, "boundary layer eps")
         else:
             self.eps = 0.0
-        self.S, self.Sp = task.S, task.Sp
         # Filter states: z_m (motion), z0 / z1 (force, k_e-free and 1/k_e parts).
         self._zm = FirstOrderLag(self.lam, n)
         self._z0 = FirstOrderLag(self.lam, n)
         self._z1 = FirstOrderLag(self.lam, n)
-        self._last_t = None
         self._w = (np.zeros(n),) * 3
 
     def reset(self, dt) -> None:
         super().reset(dt)
         for z in (self._zm, self._z0, self._z1):
             z.reset()
-        self._last_t = None
         self._w = (np.zeros(self.n),) * 3
 
     # ----------------------------------------------------------------- loop signals
-    def _loop_signals(self, t, x, xd, F):
-        """Compliance-frame ``(v_c0, v_c1, u_c0, u_c1, ẋ_c)`` and the filter inputs."""
+    @staticmethod
+    def desired(ref, R, Rd, Rdd):
+        """Compliance-frame ``(x_cd, ẋ_cd, ẍ_cd, F_cd, Ḟ_cd, F̈_cd)`` from the base-frame
+        ``ref`` and ``(R, Ṙ, R̈)`` (Eq. 3.1: ``x_c = Rᵀx``, ``ẋ_c = Ṙᵀx + Rᵀẋ``,
+        ``ẍ_c = R̈ᵀx + 2Ṙᵀẋ + Rᵀẍ``; ``F`` likewise)."""
+        x, xd, xdd, f, fd, fdd = ref.x, ref.xd, ref.xdd, ref.f, ref.fd, ref.fdd
+        if x is None or xd is None or xdd is None or f is None or fd is None or fdd is None:
+            missing = [k for k in REFERENCE_FIELDS if getattr(ref, k) is None]
+            raise ValueError(f"RobustHybridMotionForce needs ref.{', ref.'.join(missing)} "
+                             "(base-frame desired position, velocity, acceleration, force and "
+                             "its two derivatives, as HybridTask fills them); got None")
+        RT, RdT, RddT = R.T, Rd.T, Rdd.T
+        return (RT @ x, RdT @ x + RT @ xd, RddT @ x + 2.0 * (RdT @ xd) + RT @ xdd,
+                RT @ f, RdT @ f + RT @ fd, RddT @ f + 2.0 * (RdT @ fd) + RT @ fdd)
+
+    def _loop_signals(self, x, xd, F, R, Rd, des):
+        """Compliance-frame ``(ẋ_c, v_c0, v_c1, u_c0, u_c1)`` and the filter inputs."""
         S, Sp, lam = self.S, self.Sp, self.lam
-        R, Rd, Rdd = self.task.frame.at(t)
-        xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = self.task.desired(t)
+        xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = des
         xc, xc_d, Fc = R.T @ x, Rd.T @ x + R.T @ xd, R.T @ F
         e, ed = S @ (xcd - xc), S @ (xcd_d - xc_d)
         ef = Sp @ (fcd - Fc)
@@ -315,12 +389,14 @@ class RobustHybridMotionForce(Controller):
         vc1_d = Sp @ (fcd_dd + z1_d)
         uc0 = vc0_d - lam * (xc_d - vc0)
         uc1 = vc1_d + lam * vc1
-        return (R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1), (wm, w0, w1)
+        return (xc_d, vc0, vc1, uc0, uc1), (wm, w0, w1)
 
-    def regressor_signals(self, t, x, xd, F):
-        """Base-frame ``(u0, u1, v0, v1, η̂)``: ``u = u0 + u1/k_e``, ``v = v0 + v1/k_e``."""
-        (R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1), _ = self._loop_signals(t, x, xd, F)
-        return self._base_frame(x, xd, R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1)
+    def regressor_signals(self, t, x, xd, F, ref):
+        """Base-frame ``(u0, u1, v0, v1, η̂)``: ``u = u0 + u1/k_e``, ``v = v0 + v1/k_e``, at the
+        current filter states (nothing is advanced)."""
+        R, Rd, Rdd = self.frame.at(t)
+        sig, _ = self._loop_signals(x, xd, F, R, Rd, self.desired(ref, R, Rd, Rdd))
+        return self._base_frame(x, xd, R, Rd, Rdd, *sig)
 
     def _base_frame(self, x, xd, R, Rd, Rdd, xc_d, vc0, vc1, uc0, uc1):
         eta_c0 = xc_d - vc0                       # η_c = η_c0 − v_c1 / k_e
@@ -349,15 +425,15 @@ class RobustHybridMotionForce(Controller):
         return f
 
     def step(self, t, meas, ref):
-        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21); ``ref`` is ignored: ``task`` gives the desired
-        compliance-frame signals with their derivatives (``Reference`` has no ``Ḟ, F̈``)."""
-        self._advance(t)
+        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21), with every desired signal from ``ref``."""
+        self._advance()
         q, qd, F = meas.q, meas.v, meas.f
         terms = self.regressor.terms(q, qd)
         J = terms[3]
         x, xd = self.regressor.fk(q), J @ qd
-        sig, self._w = self._loop_signals(t, x, xd, F)
-        u0, u1, v0, v1, eta = self._base_frame(x, xd, *sig)
+        R, Rd, Rdd = self.frame.at(t)
+        sig, self._w = self._loop_signals(x, xd, F, R, Rd, self.desired(ref, R, Rd, Rdd))
+        u0, u1, v0, v1, eta = self._base_frame(x, xd, R, Rd, Rdd, *sig)
         f = self.regressor_matrix(terms, u0, u1, v0, v1)
         s = f.T @ eta
         sw = robust_terms.sign(s) if self.variant == "sign" else robust_terms.sat(s, self.eps)
@@ -368,10 +444,10 @@ class RobustHybridMotionForce(Controller):
         self.f_est = F
         return J.T @ F_cmd
 
-    def _advance(self, t):
-        """Integrate the filters over the elapsed period with the last inputs held (ZOH)."""
-        if self._last_t is not None and t > self._last_t:
-            dt = t - self._last_t
+    def _advance(self):
+        """Integrate the filters over the control period with the last inputs held (ZOH):
+        nothing at the first tick after :meth:`reset`, then exactly ``dt``."""
+        h = self._elapsed()
+        if h:
             for z, w in zip((self._zm, self._z0, self._z1), self._w):
-                z.step(w, dt)
-        self._last_t = t
+                z.step(w, h)

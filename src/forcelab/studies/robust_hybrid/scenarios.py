@@ -6,8 +6,8 @@ diag(0, 1)`` (x force-controlled, y motion-controlled), ``x_cd2 = 0.5 + 0.2 cos(
 ``F_cd1 = 1 + 0.5 cos(πt/2)`` N, ``θ₀ = [3, 0.00375, 1, 0.00125]`` against the true
 ``[4, 0.004, 2, 0.002]``, target dynamics ``(1, 10, 25)`` and ``(1, 10, 250)``, ``λ = 30``.
 
-- ``robust-hybrid/sign``: Eq. (4.13), ``sign`` robust term.
-- ``robust-hybrid/sat``: Eq. (4.21), ``sat(·/ε)``.
+- ``robust-hybrid/sign``: Eq. (4.13), ``sign`` robust term (``controller.variant = "sign"``).
+- ``robust-hybrid/sat``: Eq. (4.21), ``sat(·/ε)`` (``controller.variant = "sat"``).
 - ``robust-hybrid/rotated-wall``: the sat law on a wall tilted by 30° (constant ``R ≠ I``).
 """
 
@@ -24,12 +24,21 @@ from forcelab.controllers.robust_hybrid import (
     ComplianceFrame,
     HybridTask,
     PointMass2LinkRegressor,
+    RobustHybridGains,
     RobustHybridMotionForce,
 )
 from forcelab.environments import SpringWall
 from forcelab.references import Cosine
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, WallConfig, make_plant, make_sensors
+from forcelab.sections import (
+    PlantConfig,
+    SensorsConfig,
+    SimConfig,
+    WallConfig,
+    make_plant,
+    make_sensors,
+)
+
 
 @dataclass(frozen=True)
 class RHSimConfig(SimConfig):
@@ -67,22 +76,6 @@ class RHTaskConfig:
 
 
 @dataclass(frozen=True)
-class RHGains:
-    theta0: tuple = param((3.0, 0.00375, 1.0, 0.00125), "kg, kg m/N",
-                          "nominal θ₀ = [m1, m1/k_e, m2, m2/k_e] (k̂_e = 800 N/m)")
-    K: tuple = param((1.2, 0.001, 1.2, 0.001), "kg, kg m/N",
-                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19); paper |θ̃| = [1, 2.5e-4, 1, 7.5e-4]")
-    eps: float = param(0.05, "N m/s", "sat boundary layer ε (Eq. 4.21; sat variant only)")
-    lam: float = param(30.0, "1/s", "filter bandwidth λ")
-    Mm: float = param(1.0, "", "motion target inertia")
-    Bm: float = param(10.0, "1/s", "motion target damping")
-    Km: float = param(25.0, "1/s^2", "motion target stiffness")
-    Mf: float = param(1.0, "", "force target inertia")
-    Bf: float = param(10.0, "1/s", "force target damping")
-    Kf: float = param(250.0, "1/s^2", "force target stiffness")
-
-
-@dataclass(frozen=True)
 class RobustHybridConfig:
     sim: RHSimConfig = section(RHSimConfig)
     robot: ArmConfig = section(ArmConfig)
@@ -90,7 +83,7 @@ class RobustHybridConfig:
     sensors: SensorsConfig = section(SensorsConfig)
     plant: PlantConfig = section(PlantConfig)
     task: RHTaskConfig = section(RHTaskConfig)
-    controller: RHGains = section(RHGains)
+    controller: RobustHybridGains = section(RobustHybridGains)
 
 
 def make_task(cfg, frame=None) -> HybridTask:
@@ -104,11 +97,11 @@ def make_task(cfg, frame=None) -> HybridTask:
                       stiffness=env.stiffness)
 
 
-def make_controller(cfg, task, variant: str) -> RobustHybridMotionForce:
-    g = cfg.controller
-    return RobustHybridMotionForce(
-        PointMass2LinkRegressor(cfg.robot.lengths), task, g.theta0, g.K, g.Mm, g.Bm, g.Km,
-        g.Mf, g.Bf, g.Kf, g.lam, variant=variant, eps=g.eps if variant == "sat" else None)
+def make_controller(cfg, task) -> RobustHybridMotionForce:
+    """The controller of ``cfg.controller`` (variant included) for ``task``'s frame and ``S``;
+    its nominal model is the regressor with the known link lengths."""
+    return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), cfg.controller,
+                                   task.frame, task.S)
 
 
 def initial_configuration(robot, task, cfg):
@@ -121,7 +114,7 @@ def initial_configuration(robot, task, cfg):
     return robot.inverse_kinematics(R @ xc0, np.array([-0.3, 1.6]))
 
 
-def _setup(cfg, plant_kind, variant) -> Setup:
+def _setup(cfg, plant_kind) -> Setup:
     robot = robots.get("vertical-2link-point-mass", masses=cfg.robot.masses,
                        lengths=cfg.robot.lengths)
     task = make_task(cfg)
@@ -129,29 +122,26 @@ def _setup(cfg, plant_kind, variant) -> Setup:
     env = SpringWall((math.cos(a), math.sin(a)), cfg.environment.offset,
                      cfg.environment.stiffness, cfg.environment.damping)
     q0 = initial_configuration(robot, task, cfg)
-    return Setup(make_plant(plant_kind, robot, env, cfg.plant), make_controller(cfg, task, variant),
+    return Setup(make_plant(plant_kind, robot, env, cfg.plant), make_controller(cfg, task),
                  task, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_sensors(cfg.sensors), q0=q0,
-                 meta={"motion_axes": [1], "force_axes": [0], "variant": variant,
+                 meta={"motion_axes": [1], "force_axes": [0], "variant": cfg.controller.variant,
                        "wall_angle_deg": cfg.environment.angle,
                        "transient": cfg.task.transient,
                        "final_window": cfg.task.final_window})
 
 
-def _rotated(cfg, plant_kind):
-    return _setup(cfg, plant_kind, "sat")
-
-
 PAPER_CONFIG = RobustHybridConfig()
 #: The sign law's residual error scales with the control period (discrete-time switching):
 #: the sign scenario runs at 5 kHz (docs/robust-hybrid.md shows the 1 kHz run as well).
-_SIGN = RobustHybridConfig(sim=RHSimConfig(dt_control=2e-4, substeps=1))
+_SIGN = RobustHybridConfig(sim=RHSimConfig(dt_control=2e-4, substeps=1),
+                           controller=RobustHybridGains(variant="sign"))
 SCENARIOS = index(
     Scenario("robust-hybrid/sign", "Paper C §V, Eq. (4.13): robust hybrid control, sign",
-             _SIGN, lambda c, p: _setup(c, p, "sign")),
+             _SIGN, _setup),
     Scenario("robust-hybrid/sat", "Paper C §V, Eq. (4.21): robust hybrid control, sat",
-             PAPER_CONFIG, lambda c, p: _setup(c, p, "sat")),
+             PAPER_CONFIG, _setup),
     Scenario("robust-hybrid/rotated-wall",
              "Paper C, sat law on a wall tilted by 30 deg (constant R != I)",
-             RobustHybridConfig(environment=RHWallConfig(angle=30.0)), _rotated),
+             RobustHybridConfig(environment=RHWallConfig(angle=30.0)), _setup),
 )
