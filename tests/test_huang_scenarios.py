@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import forcelab
-from forcelab.studies.huang.report import metrics
 from forcelab.scenarios import build, config
+from forcelab.studies.huang.report import metrics
 
 pytestmark = pytest.mark.slow
 

@@ -155,9 +155,9 @@ class AdaptiveAdmittance(Controller):
         if robot.nq != 2:
             raise ValueError(f"AdaptiveAdmittance implements the 2-joint exoskeleton; got nq = "
                              f"{robot.nq}")
-        if not isinstance(gains, AdmittanceGains):
-            raise ValueError(f"AdaptiveAdmittance takes an AdmittanceGains, got "
-                             f"{type(gains).__name__}")
+        if not isinstance(gains, AdmittanceGains):   # ValueError: the contract's error
+            raise ValueError(  # noqa: TRY004
+                f"AdaptiveAdmittance takes an AdmittanceGains, got {type(gains).__name__}")
         g = gains
         n, m = 2, N_PARAMS_PLANAR_2R
         self.robot, self.nq, self.gains = robot, n, g
