@@ -1,6 +1,6 @@
 """Controllers: one module per method, named after it; each takes one gains dataclass."""
 
-from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance
+from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, AdmittanceGains
 from forcelab.controllers.base import Controller
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF,
                                                        DecentralizedHybridRBFImproved,
@@ -20,4 +20,5 @@ __all__ = ["Controller", "JointPDGravity", "JointPDGains", "CartesianImpedance",
            "DecentralizedHybridRBF", "DecentralizedHybridRBFImproved", "HybridRBFGains",
            "HybridRBFImprovedGains", "DecentralizedHybridObserver", "HybridObserverGains",
            "ImpedanceFuzzyForce", "ImpedanceFuzzyForceImproved", "ImpedanceFuzzyGains",
-           "ImpedanceFuzzyImprovedGains", "RobustHybridMotionForce", "AdaptiveAdmittance"]
+           "ImpedanceFuzzyImprovedGains", "RobustHybridMotionForce", "AdaptiveAdmittance",
+           "AdmittanceGains"]
