@@ -3,31 +3,41 @@
 import numpy as np
 import pytest
 
+from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized
 from forcelab.studies.zhou.report import (equivalent_torques, joint_reference,
                                           torque_estimation_error)
 from forcelab.scenarios import build, run
-from forcelab.studies.zhou.scenarios import ZhouAImprovedConfig, ZhouBImprovedConfig, make_controller
+from forcelab.studies.zhou.scenarios import ZhouAImprovedConfig, ZhouBImprovedConfig
 from forcelab.sim.simulate import SimulationDiverged
-from zhou_runs import DUR, run_both
+from zhou_runs import DUR, assert_same_controller_for_both, run_both
 from zhou_runs import late_max as _late
 
 pytestmark = pytest.mark.slow
 
 
+def _gravity_bias_b(cfg):
+    """Configuration b's unadapted load: link 2's gravity torque ``m2 g (l2/2) cos q2`` [N m]
+    at ``q2 = arccos((r − l1)/l2)`` (joint 2 never moves, so its ``s`` is 0 and nothing adapts
+    to it), and the force error it makes over the lever ``l2 sin q2`` [N]."""
+    (l1, l2), m2 = cfg.robot.lengths, cfg.robot.masses[1]
+    q2 = np.arccos((cfg.task.radius - l1) / l2)
+    tau = m2 * 9.81 * l2 / 2 * np.cos(q2)
+    return tau, tau / (l2 * np.sin(q2))
+
+
 @pytest.fixture(scope="module")
 def shared_runs():
-    """ONE controller object, built once with one parameter set, runs both configurations."""
-    ca = ZhouAImprovedConfig()
-    cb = ZhouBImprovedConfig()
+    """The same gains dataclass and the same synthesis build the controller of both
+    configurations (the constraint, known by Assumption 2, is the only difference)."""
+    ca, cb = ZhouAImprovedConfig(), ZhouBImprovedConfig()
     assert (ca.controller, ca.synthesis, ca.drive, ca.sim) == (cb.controller, cb.synthesis,
                                                               cb.drive, cb.sim)
-    ctrl = make_controller(ca)
-    return ctrl, run_both(ctrl, ca, cb)
+    return run_both("zhou/config-a-improved", "zhou/config-b-improved")
 
 
 def test_one_controller_tracks_both_configurations(shared_runs):
-    ctrl, out = shared_runs
-    assert out["a"][1].controller is ctrl and out["b"][1].controller is ctrl
+    out = shared_runs
+    assert_same_controller_for_both(out, NonFragileHinfDecentralized)
     res, setup = out["a"]
     e = res.q - joint_reference(setup.reference, res.t)
     # Measured: ~0.03 / 0.05 rad on a 1.41 rad, 0.5 Hz trajectory (Figs. 6 "overlap" is not met).
@@ -38,81 +48,135 @@ def test_one_controller_tracks_both_configurations(shared_runs):
 
 
 def test_force_error_measured_bounds(shared_runs):
-    """The paper's < 0.01 N does not hold; the measured bounds and their cause (docs/zhou.md)."""
-    _, out = shared_runs
+    """The paper's < 0.01 N does not hold; the measured errors and their cause (docs/zhou.md)."""
+    out = shared_runs
     res, _ = out["b"]
     fe = res.f_contact - res.f_des
-    late = _late(res, fe)[0]
-    # Configuration b: bounded by ≈ 2.83 N = link-2 gravity torque (m2 g l2/2 cos q2 = 2.45 N m)
-    # over the lever l2 sin q2 (joint 2 never moves, so nothing adapts to it), plus the
-    # centrifugal load of the yaw motion.
-    assert 0.01 < late < 3.5
+    # Configuration b: the peak is the link-2 gravity torque (m2 g l2/2 cos q2 = 2.45 N m)
+    # over the lever l2 sin q2 = 2.83 N (measured 2.8319 N), reached where the yaw speed, and
+    # with it the centrifugal load that makes the oscillating part, vanishes.
+    assert _late(res, fe)[0] == pytest.approx(_gravity_bias_b(ZhouBImprovedConfig())[1],
+                                              rel=1e-3)
     res, _ = out["a"]
     fe = res.f_contact - res.f_des
-    assert 0.01 < _late(res, fe)[0] < 100.0
+    # Configuration a: measured 55.9 N (6 s run; 58 N over 10 s), the normal component of the
+    # joint loop's tracking torque and model residual, which nothing in the design regulates.
+    assert 40.0 < _late(res, fe)[0] < 80.0
     assert np.all(np.isfinite(fe))
 
 
 def test_equivalent_torque_error_bounded_not_zero(shared_runs):
-    _, out = shared_runs
-    res, setup = out["b"]
+    res, setup = shared_runs["b"]
     tau_eq, tau_d = equivalent_torques(res, setup.plant.environment)
     err = _late(res, tau_eq - tau_d)
     assert err[0] < 1e-9                 # joint 1 is tangent to the cylinder: J_φ[0] = 0
-    assert 0.01 < err[1] < 3.0           # joint 2: the gravity bias above, times the lever
+    # joint 2: the unadapted gravity torque above (measured 2.4525 N m)
+    assert err[1] == pytest.approx(_gravity_bias_b(ZhouBImprovedConfig())[0], rel=1e-3)
 
 
 def test_torque_estimate_rms_bounded():
-    for name, bound in (("zhou/config-b-improved", 0.3), ("zhou/config-a-improved", 3.0)):
+    """RMS of Eq. (14)'s ``τ̂_f`` against the true link torque, 2 s, per joint. The error is the
+    torsional damping ``d_f Δθ̇`` that Eq. (14) does not model. Measured: b 0.156 / 0.052 N m,
+    a 1.97 / 0.92 N m."""
+    for name, lo, hi in (("zhou/config-b-improved", [0.08, 0.026], [0.25, 0.08]),
+                         ("zhou/config-a-improved", [1.0, 0.45], [3.0, 1.4])):
         rms = torque_estimation_error(run(name, {"sim.duration": 2.0}))
-        assert np.all(rms < bound), (name, rms)
-        assert np.all(rms > 0)          # the torsional damping is invisible to Eq. (14)
+        assert np.all((lo < rms) & (rms < hi)), (name, rms)
 
 
 def test_faithful_section5_gains_configuration_b_tracks():
     res = run("zhou/config-b", {"sim.duration": 4.0})
     e = res.q - joint_reference(build("zhou/config-b").reference, res.t)
-    assert _late(res, e)[0] < 0.01
+    assert _late(res, e)[0] < 0.01      # measured 0.0073 rad
 
 
 def test_faithful_section5_gains_configuration_a_diverges():
-    """§5's η_h = 500 on our certificate's s: configuration a blows up (measured ≈ 5.1 s)."""
+    """§5's η_h = 500 on our certificate's s: configuration a blows up (measured 5.13 s)."""
     with pytest.raises(SimulationDiverged) as info:
         run("zhou/config-a", {"sim.duration": DUR})
-    assert 3.0 < info.value.t < DUR
+    assert 4.0 < info.value.t < DUR
 
 
 def test_printed_gains_diverge_immediately():
     with pytest.raises(SimulationDiverged) as info:
         run("zhou/config-a-printed-gains", {"sim.duration": 1.0})
-    assert info.value.t < 0.1
+    assert info.value.t < 0.05          # measured 0.024 s
 
 
 def test_controller_bad_inputs():
-    from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized
+    import dataclasses
+
+    from scipy.linalg import expm
+
+    from forcelab import robots
+    from forcelab.controllers.nonfragile_hinf import DOFDesign, NonFragileHinfGains
+    from forcelab.environments import config_a_plane
     from forcelab.synthesis import ZHOU_PRINTED_GAINS
     from forcelab.transmissions import HarmonicDrive
 
-    Y = N = np.eye(4)
-    with pytest.raises(ValueError, match="g_min"):
-        NonFragileHinfDecentralized(ZHOU_PRINTED_GAINS, Y, N, HarmonicDrive(), 1e-3, g0=0.0)
+    robot, drive, plane = robots.get("config-a"), HarmonicDrive(), config_a_plane()
+    design = DOFDesign(ZHOU_PRINTED_GAINS, np.eye(4), np.eye(4), 1.0)
+    gains = NonFragileHinfGains()
     with pytest.raises(ValueError, match="Y must be"):
-        NonFragileHinfDecentralized(ZHOU_PRINTED_GAINS, np.eye(3), N, HarmonicDrive(), 1e-3)
+        DOFDesign(ZHOU_PRINTED_GAINS, np.eye(3), np.eye(4), 1.0)
+    with pytest.raises(ValueError, match="leak"):
+        DOFDesign(ZHOU_PRINTED_GAINS, np.eye(4), np.eye(4), 0.0)
+    with pytest.raises(ValueError, match="g_min"):
+        NonFragileHinfDecentralized(robot, drive, NonFragileHinfGains(g0=(0.0,)), design, plane)
+    with pytest.raises(ValueError, match="eta_h"):
+        NonFragileHinfDecentralized(robot, drive, NonFragileHinfGains(eta_h=-1.0), design, plane)
+    with pytest.raises(ValueError, match="NonFragileHinfGains"):
+        NonFragileHinfDecentralized(robot, drive, dataclasses.asdict(gains), design, plane)
+    with pytest.raises(ValueError, match="HarmonicDrive"):
+        NonFragileHinfDecentralized(robot, None, gains, design, plane)
+    with pytest.raises(ValueError, match="jacobian"):
+        NonFragileHinfDecentralized(robot, drive, gains, design, plane.jacobian)
+    with pytest.raises(ValueError, match="nq=3"):
+        NonFragileHinfDecentralized(robots.get("reconfigurable-3dof"), drive, gains, design,
+                                    plane)
+    c = NonFragileHinfDecentralized(robot, drive, gains, design, plane)
+    assert isinstance(vars(NonFragileHinfDecentralized)["diag_names"], property)
+    assert len(c.diag_names) == 6 * robot.nq and c.diag_names[:2] == ("s1", "s2")
     with pytest.raises(ValueError, match="dt"):
-        NonFragileHinfDecentralized(ZHOU_PRINTED_GAINS, Y, N, HarmonicDrive(), 0.0)
-    c = NonFragileHinfDecentralized(ZHOU_PRINTED_GAINS, Y, N, HarmonicDrive(), 1e-3)
-    with pytest.raises(ValueError, match="set_constraint"):
-        c.step(0.0, None, None)
+        c.reset(0.0)
+    # reset(dt) discretises Eq. (39) for the period it is given (ZOH: Φ = e^{A_Δ dt}).
+    A = design.loop_gains().Ac
+    for dt in (1e-3, 5e-4):
+        c.reset(dt)
+        np.testing.assert_allclose(c._Phi, expm(A * dt), rtol=1e-12)
 
 
-def test_force_improved_variant_reduces_the_force_error():
+def test_controller_section_is_the_gains_dataclass():
+    """The ``controller`` section is the gains the controller is built from: its dotted keys
+    reach it, and the plant's objects never do."""
+    from forcelab import scenarios
+    from forcelab.controllers.nonfragile_hinf import NonFragileHinfGains, NonFragileHinfHybridGains
+
+    for name in scenarios.names():
+        if name.startswith("zhou/"):
+            cfg = scenarios.config(name)
+            assert isinstance(cfg.controller, NonFragileHinfGains), name
+            keys = {p.key for p in scenarios.describe(name)}
+            assert {"controller.eta_h", "controller.force_gain", "synthesis.leak"} <= keys
+            assert ("controller.estimate" in keys) == isinstance(cfg.controller,
+                                                                  NonFragileHinfHybridGains)
+    setup = build("zhou/config-b", {"controller.eta_h": "0.05", "controller.g0": "(0.4, 1.5)"})
+    c = setup.controller
+    assert c.gains.eta_h == 0.05 and c.eta[2] == 0.05 and c.g0.tolist() == [0.4, 1.5]
+    assert c.robot is not setup.plant.robot and c.constraint is not setup.plant.environment
+
+
+def test_force_improved_variant_reduces_the_force_error(shared_runs):
     """Ours, not the paper's: a force loop on the Eq. (15) estimate with τ_fo recorded in free
-    space. Measured (10 s): config b ≈ 0.05 N, config a ≈ 5 N — still above 0.01 N."""
-    for name, bound in (("zhou/config-b-force-improved", 0.1),
-                        ("zhou/config-a-force-improved", 7.0)):
+    space. Measured (6 s, last 2 s): b 0.051 N, a 6.1 N — still above 0.01 N — against the
+    ``-improved`` loop's 2.83 N and 55.9 N without it."""
+    for label, name, lo, hi in (("b", "zhou/config-b-force-improved", 0.03, 0.08),
+                                ("a", "zhou/config-a-force-improved", 4.0, 7.5)):
         res = run(name, {"sim.duration": DUR})
-        fe = res.f_contact - res.f_des
-        assert 0.01 < _late(res, fe)[0] < bound, (name, _late(res, fe))
+        err = _late(res, res.f_contact - res.f_des)[0]
+        base, _ = shared_runs[label]
+        assert lo < err < hi, (name, err)
+        assert err < 0.2 * _late(base, base.f_contact - base.f_des)[0]
 
 
 def test_free_space_table_bad_input():

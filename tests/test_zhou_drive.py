@@ -5,6 +5,7 @@ import pytest
 
 from forcelab import robots
 from forcelab.environments import config_a_plane, config_b_cylinder
+from forcelab.environments.constraint import HolonomicConstraint
 from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.plants import ModelPlant
 from forcelab.transmissions import HarmonicDrive
@@ -65,16 +66,40 @@ def _free_run(substeps, T=0.3):
 def test_integration_converges_at_rk4_order():
     ref = _free_run(32)
     errs = [np.max(np.abs(_free_run(s) - ref)[:4]) for s in (1, 2, 4)]
-    assert errs[0] < 1e-4                       # one RK4 step per ms is already accurate
-    assert errs[0] / errs[1] > 8 and errs[1] / errs[2] > 8   # ~2^4 per halving
+    assert errs[0] < 6e-8                       # one RK4 step per ms: measured 3.1e-8
+    assert errs[0] / errs[1] > 12 and errs[1] / errs[2] > 12   # ~2^4 per halving (30, 21)
 
 
-def test_estimator_is_exact_in_statics():
+def _paper_torsion(tau_f, tau_g, d):
+    """Eq. (13) from Eqs. (9) and (12), written out here (not the model's functions):
+    ``Δθ = arctan(a_f τ_f)/(a_f L_fo) − sign(τ_g)(1 − e^{−a_g|τ_g|})/(a_g L_go δ)``."""
+    return (np.arctan(d.a_f * tau_f) / (d.a_f * d.L_fo)
+            - np.sign(tau_g) * (1 - np.exp(-d.a_g * np.abs(tau_g))) / (d.a_g * d.L_go * d.ratio))
+
+
+def test_estimator_reads_the_static_torque_of_the_integrated_drive():
+    """The links clamped (``φ = q − q*``, ``J_φ = I``), a constant command ``u``, the drive
+    started unloaded and integrated until it rests. At rest the motor equation gives
+    ``τ_f = u`` and the link statics ``τ_f = G(q) + λ`` (the plant's multiplier); the torsion
+    the encoders read must be Eq. (13) written out from the paper, and Eq. (14) on those
+    encoder readings must return ``u``."""
+    robot = robots.get("config-a")
+    q_star = np.array([0.2, -0.4])
+    clamp = HolonomicConstraint(lambda q: q - q_star, lambda q: np.eye(2),
+                                lambda q, v: np.zeros(2), name="clamp")
+    plant = ModelPlant(robot, clamp, transmission=HarmonicDrive())
+    u = np.array([12.0, -3.0])
+    plant.reset(q_star, tau0=np.zeros(2))         # zero torsion: far from the equilibrium
+    for _ in range(300):                          # 0.3 s: the ~50 Hz drive mode decays e^-30
+        plant.step(u, 1e-3, 2)
+    truth = plant.observe(u)
+    assert np.max(np.abs(plant.y[2 * robot.nq:][2:])) < 1e-9        # motor at rest
+    dth = truth.aux / DRIVE.ratio - truth.q
+    np.testing.assert_allclose(dth, _paper_torsion(u, u / DRIVE.ratio, DRIVE), rtol=1e-9)
+    tau_hat = HarmonicDriveTorqueEstimator(DRIVE).joint_torque(truth.q, truth.aux, u)
+    np.testing.assert_allclose(tau_hat, u, atol=1e-9)
+    np.testing.assert_allclose(tau_hat, robot.gravity(truth.q) + truth.f_contact, atol=1e-9)
     est = HarmonicDriveTorqueEstimator(DRIVE)
-    q = np.array([0.2, -0.4])
-    tau = np.array([12.0, -3.0])
-    z = DRIVE.initial_state(q, np.zeros(2), tau)      # spring carrying tau under command tau
-    np.testing.assert_allclose(est.joint_torque(q, DRIVE.aux(q, 0 * q, z), tau), tau, atol=1e-9)
     np.testing.assert_allclose(est.constraint_torque([5.0, 1.0], [2.0, 3.0]), [3.0, -2.0])
 
 

@@ -2,19 +2,132 @@
 
 `zhou-dong-li-nonfragile-hinf-torque-sensorless.txt`, §4, Eqs. (22)–(39); our reading of the
 garbled equations is in ``docs/zhou.md``.
+
+- :class:`NonFragileHinfGains`, :class:`NonFragileHinfHybridGains`: the controllers' gains,
+  also the scenarios' ``controller`` config section.
+- :class:`DOFDesign`: what the LMI synthesis gives the controller (``A_c..D_c``, ``Y, N``,
+  the leak and the Eq. 40 perturbation).
+- :class:`NonFragileHinfDecentralized`: the paper's controller; :class:`NonFragileHinfHybrid`:
+  ours, its joint loop on the constraint's tangent with a force loop along ``J_φᵀ``.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
 
 from forcelab.approximators import RBFNetwork
+from forcelab.config import param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import HarmonicDriveTorqueEstimator
-from forcelab.synthesis.nonfragile_hinf import DOFGains, GainPerturbation
-from forcelab.transmissions.harmonic_drive import torque_from_torsion
-from forcelab.validation import positive
+from forcelab.robots.model import RobotModel
+from forcelab.synthesis.nonfragile_hinf import DOFGains, DOFSynthesis, GainPerturbation
+from forcelab.transmissions.harmonic_drive import HarmonicDrive, torque_from_torsion
+from forcelab.validation import choice, positive, positive_fields
+
+
+@dataclass(frozen=True)
+class NonFragileHinfGains:
+    """Gains of :class:`NonFragileHinfDecentralized`; also a scenario's ``controller`` config
+    section (dotted keys ``controller.<field>``).
+
+    The adaptation gains default to §5's values; ``g0``, ``g_min``, the RBF grids and the
+    differentiation filter are ours (the paper gives none). ``force_gain = 0`` is the paper's
+    controller (no force feedback).
+    """
+
+    eta_f: float = param(0.002, "", "Eq. (35) gain (§5)")
+    eta_g: float = param(0.002, "", "Eq. (36) gain (§5)")
+    eta_h: float = param(500.0, "", "Eq. (37) gain (§5)")
+    lam: float = param(0.002, "", "Eq. (38) gain (§5)")
+    g0: tuple = param((0.5, 2.0), "1/(kg m^2)", "nominal ĝ per joint module (chosen; the "
+                      "paper's ĝ has no offset)")
+    g_min: float = param(0.1, "1/(kg m^2)", "lower bound of ĝ (projection, ours)")
+    rbf_per_axis: int = param(5, "", "RBF grid nodes per input")
+    q_range: float = param(2.0, "rad", "input scale of the f̂, ĝ grids in q (chosen)")
+    v_range: float = param(6.0, "rad/s", "input scale of the f̂ grid in q̇ (chosen)")
+    e_range: float = param(0.05, "rad", "input scale of the ĥ grid in e (chosen)")
+    ed_range: float = param(0.5, "rad/s", "input scale of the ĥ grid in ė (chosen)")
+    velocity_bandwidth: float = param(300.0, "rad/s", "encoder differentiation filter")
+    force_gain: float = param(0.0, "1/s", "k_F of the improved force loop u += J_φᵀζ (ours; "
+                              "0: the paper's controller, no force feedback)")
+
+
+@dataclass(frozen=True)
+class NonFragileHinfHybridGains(NonFragileHinfGains):
+    """Gains of :class:`NonFragileHinfHybrid`: the parent's, a force loop that must be on,
+    and the reading of Eq. (15) for the force estimate."""
+
+    force_gain: float = param(100.0, "1/s", "k_F of the hybrid force loop along J_φᵀ (ours, "
+                              "> 0)")
+    estimate: str = param("constrained", "", "λ̂ from torsion and the rigid 'constrained' "
+                          "relation (no q̈), or 'inverse-dynamics' (measured q̈)")
+
+
+@dataclass(frozen=True, eq=False)
+class DOFDesign:
+    """What the LMI synthesis (§4, Eqs. 40–56) hands the controller: designed, not tuned.
+
+    Parameters
+    ----------
+    gains : DOFGains
+        Nominal ``A_c, B_c, C_c, D_c`` of Eq. (39), acting on ``y = [σ1, σ2, e, ė]``.
+    Y, N : (4, 4), (4, nc) arrays
+        Blocks of the certificate ``P = [[Y, N], [Nᵀ, ·]]``, used by the adaptive laws.
+    leak : float
+        ``σ2`` leak [1/s] of the synthesis plant (:func:`~forcelab.synthesis.
+        zhou_augmented_plant`); the controller integrates ``σ2`` with the same leak.
+    perturbation : GainPerturbation, optional
+        ``L, M`` of Eq. (40); the loop runs ``A_c + L_a F M_a`` etc. with ``F = F·I``.
+    perturbation_F : float
+        That ``F`` (§5 simulates ``F = I``: 1).
+    """
+
+    gains: DOFGains
+    Y: np.ndarray
+    N: np.ndarray
+    leak: float
+    perturbation: GainPerturbation | None = None
+    perturbation_F: float = 1.0
+
+    def __post_init__(self):
+        g = self.gains
+        if not isinstance(g, DOFGains):
+            raise ValueError(f"gains must be a DOFGains, got {type(g).__name__}")
+        nc = g.Ac.shape[0]
+        if g.Bc.shape != (nc, 4) or g.Dc.shape != (1, 4) or g.Cc.shape != (1, nc):
+            raise ValueError("the DOF gains must act on the 4-dim output [σ1, σ2, e, ė] and give "
+                             f"one command; got Bc {g.Bc.shape}, Cc {g.Cc.shape}, "
+                             f"Dc {g.Dc.shape}")
+        Y, N = np.asarray(self.Y, float), np.asarray(self.N, float)
+        if Y.shape != (4, 4) or N.shape != (4, nc):
+            raise ValueError(f"Y must be 4x4 and N 4x{nc}, got {Y.shape}, {N.shape}")
+        object.__setattr__(self, "Y", Y)
+        object.__setattr__(self, "N", N)
+        object.__setattr__(self, "leak", positive(self.leak, "σ2 leak [1/s]"))
+        if self.perturbation is not None and not isinstance(self.perturbation, GainPerturbation):
+            raise ValueError("perturbation must be a GainPerturbation or None")
+        object.__setattr__(self, "perturbation_F", float(self.perturbation_F))
+
+    @classmethod
+    def from_synthesis(cls, syn: DOFSynthesis, leak: float,
+                       perturbation: GainPerturbation | None = None, perturbation_F: float = 1.0,
+                       gains: DOFGains | None = None) -> "DOFDesign":
+        """The design of a :func:`~forcelab.synthesis.nonfragile_hinf_dof` result (``leak``
+        that of its plant); ``gains`` replaces its ``A_c..D_c`` (e.g. the printed ones)."""
+        if not isinstance(syn, DOFSynthesis):
+            raise ValueError(f"syn must be a DOFSynthesis, got {type(syn).__name__}")
+        return cls(syn.gains if gains is None else gains, syn.Y, syn.N, leak, perturbation,
+                   perturbation_F)
+
+    def loop_gains(self) -> DOFGains:
+        """``A_Δ, B_Δ, C_Δ, D_Δ`` of Eq. (39): the nominal gains with ``F = F·I`` of Eq. (40)."""
+        if self.perturbation is None:
+            return self.gains
+        F = self.perturbation_F * np.eye(1)
+        return self.gains.perturbed(self.perturbation, F, F, F, F)
 
 
 class NonFragileHinfDecentralized(Controller):
@@ -29,7 +142,7 @@ class NonFragileHinfDecentralized(Controller):
       ``σ̇2 = −leak·σ2 − ė`` (Eq. 21 in error coordinates, made stabilisable, see
       :func:`forcelab.synthesis.zhou_augmented_plant`).
     * Eq. (39): ``ẋ_c = A_Δ x_c + B_Δ y``, ``v = C_Δ x_c + D_Δ y`` with
-      ``A_Δ = A_c + L_a F M_a`` etc. (§5 simulates ``F = I``: ``perturbation_F = 1``) and
+      ``A_Δ = A_c + L_a F M_a`` etc. (§5 simulates ``F = I``: ``DOFDesign.perturbation_F = 1``) and
 
       ``u_i = (q̈_id + v − f̂_i − ĥ_i − ω̂_i)/ĝ_i + τ_di``,  ``τ_d = J_φ(q)ᵀ λ_d``.
 
@@ -52,111 +165,100 @@ class NonFragileHinfDecentralized(Controller):
       (q̈_i − f̂_i − ĥ_i)/ĝ_i`` the free-space torque of the approximated subsystem model for
       the measured motion. ``f_est = (J_φ J_φᵀ)⁻¹ J_φ τ̂_eq``.
 
-    The constraint (Assumption 2: known) is bound per task with :meth:`set_constraint`, so
-    one object with one parameter set serves both configurations.
+    The constraint (Assumption 2: known) and the nominal robot and drive are the
+    controller's own objects, given at construction; the same gains and the same synthesis
+    build it for both configurations. :meth:`reset` discretises Eq. (39) for the period.
 
     Parameters
     ----------
-    gains : DOFGains
-        Nominal ``A_c, B_c, C_c, D_c`` (from :func:`~forcelab.synthesis.nonfragile_hinf_dof`).
-    Y, N : (4, 4) arrays
-        LMI variables used by the adaptive laws.
+    robot : RobotModel
+        The nominal arm; the decentralised loop uses only its size ``nq`` (one subsystem per
+        joint, no model).
     drive : HarmonicDrive
-        Nominal drive parameters for the torque estimator.
-    dt : float
-        Control period [s].
-    perturbation : GainPerturbation, optional
-        ``L, M`` of Eq. (40); applied with ``F = perturbation_F·I``.
-    eta_f, eta_g, eta_h, lam : float
-        Adaptation gains (§5: 0.002, 0.002, 500, 0.002).
-    g0 : float or (nq,) array
-        Nominal ``ĝ`` per joint [1/(kg m²)] (chosen: the inverse of a module's nominal
-        inertia, the same for every configuration).
-    g_min : float
-        Lower bound of ``ĝ`` (projection).
-    leak : float
-        ``σ2`` leak [1/s]; must match the synthesis plant.
-    q_range, v_range, e_range, ed_range : float
-        Input scales of the RBF grids [rad], [rad/s] (inputs are divided by them).
-    rbf_per_axis : int
-        Grid nodes per input axis.
-    velocity_bandwidth : float
-        [rad/s] of the encoder differentiation filters.
-    force_gain : float
+        Nominal drive parameters for the torque estimator (Eq. 14).
+    gains : NonFragileHinfGains
+        Adaptation gains ``η_f, η_g, η_h, λ`` (Eqs. 35–38), ``g0`` (scalar or one per joint,
+        ``≥ g_min > 0``), the RBF grids, the differentiation filter and ``force_gain``
         ``k_F`` [1/s] of the *improved* force loop (0: the paper's controller, no force
-        feedback). ``u += J_φᵀ ζ``, ``ζ̇ = k_F (λ_d − f_est)``. Not in the paper: its design
+        feedback): ``u += J_φᵀ ζ``, ``ζ̇ = k_F (λ_d − f_est)``. Not in the paper: its design
         treats ``e_τ`` as a disturbance only, which leaves a force error (``docs/zhou.md``).
+    design : DOFDesign
+        The synthesised ``A_c..D_c``, ``Y, N``, the ``σ2`` leak and the Eq. (40)
+        perturbation run in the loop.
+    constraint : HolonomicConstraint
+        The controller's own copy of the task constraint (``jacobian(q) -> (m, nq)``).
     free_space_torque : callable ``t -> (nq,)``, optional
         ``τ_fo`` of Eq. (15), e.g. a :class:`~forcelab.estimators.FreeSpaceTorqueTable`
         recorded in free space (the paper's literal reading). Default: the approximated
         subsystem model.
     """
 
-    def __init__(self, gains: DOFGains, Y, N, drive, dt: float,
-                 perturbation: GainPerturbation | None = None, perturbation_F: float = 1.0,
-                 eta_f=0.002, eta_g=0.002, eta_h=500.0, lam=0.002, g0=1.0, g_min=0.1,
-                 leak=1.0, q_range=2.0, v_range=6.0, e_range=0.05, ed_range=0.5,
-                 rbf_per_axis=5, velocity_bandwidth=300.0, nq=2, force_gain=0.0,
-                 free_space_torque=None):
-        if not isinstance(gains, DOFGains):
-            raise ValueError("gains must be a DOFGains")
-        nc = gains.Ac.shape[0]
-        if gains.Bc.shape != (nc, 4) or gains.Dc.shape != (1, 4) or gains.Cc.shape != (1, nc):
-            raise ValueError("the DOF gains must act on the 4-dim output [σ1, σ2, e, ė] and give "
-                             f"one command; got Bc {gains.Bc.shape}, Cc {gains.Cc.shape}, "
-                             f"Dc {gains.Dc.shape}")
-        Y, N = np.asarray(Y, float), np.asarray(N, float)
-        if Y.shape != (4, 4) or N.shape != (4, nc):
-            raise ValueError(f"Y must be 4x4 and N 4x{nc}, got {Y.shape}, {N.shape}")
-        self.dt = positive(dt, "control period dt [s]")
-        for name, val in (("eta_f", eta_f), ("eta_g", eta_g), ("eta_h", eta_h), ("lam", lam),
-                          ("leak", leak), ("velocity_bandwidth", velocity_bandwidth)):
-            positive(val, name, allow_zero=name.startswith(("eta", "lam")))
-        g0 = np.broadcast_to(np.asarray(g0, float), (nq,)).copy()
-        if not (0 < g_min and np.all(g0 >= g_min)):
-            raise ValueError(f"need 0 < g_min <= g0, got g_min={g_min}, g0={g0.tolist()}")
-        if perturbation is not None:
-            F = perturbation_F
-            gains = gains.perturbed(perturbation, F * np.eye(1), F * np.eye(1), F * np.eye(1),
-                                    F * np.eye(1))
-        self.gains = gains
-        # ZOH discretisation of the controller state equation (exact for y held over dt).
-        big = np.zeros((nc + 4, nc + 4))
-        big[:nc, :nc], big[:nc, nc:] = gains.Ac, gains.Bc
-        E = expm(big * self.dt)
-        self._Phi, self._Gam = E[:nc, :nc], E[:nc, nc:]
-        self._Cc, self._Dc = gains.Cc[0], gains.Dc[0]
-        self._sY, self._sN = Y[3].copy(), N[3].copy()      # s = e₄ᵀ(Y ξ + N x_c)
-        self.eta = (float(eta_f), float(eta_g), float(eta_h), float(lam))
-        self.g0, self.g_min, self.leak = g0, float(g_min), float(leak)
-        self.estimator = HarmonicDriveTorqueEstimator(drive)
-        self.nq, self.nc = int(nq), nc
-        self._scale_f = np.array([q_range, v_range], float)
-        self._scale_h = np.array([e_range, ed_range], float)
-        self._scale_g = np.array([q_range], float)
-        mk = lambda dim: [RBFNetwork.grid(-np.ones(dim), np.ones(dim), rbf_per_axis)  # noqa
-                          for _ in range(self.nq)]
-        self.net_f, self.net_g, self.net_h = mk(2), mk(1), mk(2)
-        self._vel_a = np.exp(-velocity_bandwidth * self.dt)
-        self.force_gain = positive(force_gain, "force_gain k_F [1/s]", allow_zero=True)
+    def __init__(self, robot: RobotModel, drive: HarmonicDrive, gains: NonFragileHinfGains,
+                 design: DOFDesign, constraint, free_space_torque=None):
+        if not isinstance(robot, RobotModel):
+            raise ValueError(f"robot must be the nominal RobotModel, got {type(robot).__name__}")
+        if not isinstance(drive, HarmonicDrive):
+            raise ValueError(f"drive must be the nominal HarmonicDrive, got {type(drive).__name__}")
+        if not isinstance(gains, NonFragileHinfGains):
+            raise ValueError(f"gains must be a NonFragileHinfGains, got {type(gains).__name__}")
+        if not isinstance(design, DOFDesign):
+            raise ValueError(f"design must be a DOFDesign, got {type(design).__name__}")
+        if not callable(getattr(constraint, "jacobian", None)):
+            raise ValueError("constraint must have a jacobian(q) -> J_phi (m, nq), got "
+                             f"{type(constraint).__name__}")
+        nq = robot.nq
+        J = np.atleast_2d(constraint.jacobian(robot.neutral()))
+        if J.ndim != 2 or J.shape[1] != nq:
+            raise ValueError(f"constraint Jacobian has shape {J.shape}, robot nq={nq}")
+        positive_fields(gains, ("eta_f", "eta_g", "eta_h", "lam", "force_gain"),
+                        "NonFragileHinfGains", allow_zero=True)
+        positive_fields(gains, ("velocity_bandwidth", "q_range", "v_range", "e_range",
+                                "ed_range", "rbf_per_axis"), "NonFragileHinfGains")
+        g0 = np.asarray(gains.g0, float)
+        if g0.size not in (1, nq):
+            raise ValueError(f"g0 needs 1 or nq={nq} entries, got {g0.tolist()}")
+        g0 = np.broadcast_to(g0.reshape(-1), (nq,)).copy()
+        if not (0 < gains.g_min and np.all(g0 >= gains.g_min)):
+            raise ValueError(f"need 0 < g_min <= g0, got g_min={gains.g_min}, g0={g0.tolist()}")
         if free_space_torque is not None and not callable(free_space_torque):
             raise ValueError("free_space_torque must be a callable t -> (nq,) torques")
+        self.robot, self.drive, self.gains, self.design = robot, drive, gains, design
+        self.constraint = constraint
         self.free_space_torque = free_space_torque
-        self._jac = None
-        self.diag_names = tuple(f"{k}{i + 1}" for k in ("s", "g_hat", "w_hat", "tau_fe_est",
-                                                        "tau_eq_est", "tau_d")
-                                for i in range(self.nq))
+        self.nq = nq
+        dof = design.loop_gains()               # Eq. (39) with the Eq. (40) perturbation
+        self.nc = dof.Ac.shape[0]
+        self._dof = dof
+        self._Cc, self._Dc = dof.Cc[0], dof.Dc[0]
+        self._sY, self._sN = design.Y[3].copy(), design.N[3].copy()   # s = e₄ᵀ(Y ξ + N x_c)
+        self.eta = (float(gains.eta_f), float(gains.eta_g), float(gains.eta_h), float(gains.lam))
+        self.g0, self.g_min, self.leak = g0, float(gains.g_min), design.leak
+        self.force_gain = float(gains.force_gain)
+        self.estimator = HarmonicDriveTorqueEstimator(drive)
+        self._scale_f = np.array([gains.q_range, gains.v_range], float)
+        self._scale_h = np.array([gains.e_range, gains.ed_range], float)
+        self._scale_g = np.array([gains.q_range], float)
+        mk = lambda dim: [RBFNetwork.grid(-np.ones(dim), np.ones(dim), gains.rbf_per_axis)  # noqa
+                          for _ in range(nq)]
+        self.net_f, self.net_g, self.net_h = mk(2), mk(1), mk(2)
         super().__init__()
-        self.reset(dt)
 
-    def set_constraint(self, jacobian) -> None:
-        """Bind the task's constraint Jacobian ``q -> J_φ (m, nq)`` (Assumption 2)."""
-        if not callable(jacobian):
-            raise ValueError("jacobian must be a callable q -> J_phi")
-        self._jac = jacobian
+    @property
+    def diag_names(self) -> tuple:
+        """``s``, ``ĝ``, ``ω̂``, ``τ̂_fe``, ``τ̂_eq``, ``τ_d`` per joint (``s1, s2, …``)."""
+        return tuple(f"{k}{i + 1}" for k in ("s", "g_hat", "w_hat", "tau_fe_est", "tau_eq_est",
+                                             "tau_d") for i in range(self.nq))
 
     def reset(self, dt) -> None:
         super().reset(dt)
+        # ZOH discretisation of the controller state equation (exact for y held over dt) and
+        # the encoder filter pole, both for this period.
+        nc, g = self.nc, self._dof
+        big = np.zeros((nc + 4, nc + 4))
+        big[:nc, :nc], big[:nc, nc:] = g.Ac, g.Bc
+        E = expm(big * self.dt)
+        self._Phi, self._Gam = E[:nc, :nc], E[:nc, nc:]
+        self._vel_a = np.exp(-self.gains.velocity_bandwidth * self.dt)
         n = self.nq
         self.xc = np.zeros((n, self.nc))
         self.sig = np.zeros((n, 2))
@@ -182,9 +284,7 @@ class NonFragileHinfDecentralized(Controller):
         return self.vel
 
     def _constraint_jacobian(self, meas):
-        if self._jac is None:
-            raise ValueError(f"{type(self).__name__}: call set_constraint(jacobian) first")
-        return np.atleast_2d(self._jac(meas.q))
+        return np.atleast_2d(self.constraint.jacobian(meas.q))
 
     def _joint_loop(self, t, meas, ref, tau_d):
         """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15)."""
@@ -292,19 +392,25 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
     and the constraint); the split, the estimate and ``ζ`` are ours. Run it at 2 kHz
     (``zhou/config-*-hybrid``): the force loop must reject what the 1 kHz held command leaves.
 
-    Bind the task with :meth:`set_task` (constraint Jacobian, ``J̇_φq̇``, nominal robot);
-    one object with one parameter set serves both configurations. Other parameters as in
-    :class:`NonFragileHinfDecentralized`; ``force_gain`` is ``k_F`` [1/s] (> 0; the loop
-    destabilises the ≈ 75 Hz drive mode at ≈ 250 /s with the default estimate);
-    ``estimate`` is ``"constrained"`` or ``"inverse-dynamics"`` (above).
+    Arguments as in :class:`NonFragileHinfDecentralized` (``robot``: the nominal link model
+    ``M(q)``, ``b(q, q̇)``; ``constraint`` also gives ``jdot_v(q, v) = J̇_φ v``), with
+    ``gains`` a :class:`NonFragileHinfHybridGains`: ``force_gain`` is ``k_F`` [1/s] (> 0; the
+    loop destabilises the ≈ 75 Hz drive mode at ≈ 250 /s with the default estimate);
+    ``estimate`` is ``"constrained"`` or ``"inverse-dynamics"`` (above). The same gains and
+    synthesis build it for both configurations.
     """
 
-    def __init__(self, gains, Y, N, drive, dt, *args, force_gain=100.0,
-                 estimate="constrained", **kw):
-        super().__init__(gains, Y, N, drive, dt, *args, force_gain=force_gain, **kw)
-        if estimate not in ("inverse-dynamics", "constrained"):
-            raise ValueError(f"estimate must be 'inverse-dynamics' or 'constrained', got {estimate!r}")
-        self.estimate_mode = estimate
+    def __init__(self, robot: RobotModel, drive: HarmonicDrive,
+                 gains: NonFragileHinfHybridGains, design: DOFDesign, constraint):
+        if not isinstance(gains, NonFragileHinfHybridGains):
+            raise ValueError("gains must be a NonFragileHinfHybridGains, got "
+                             f"{type(gains).__name__}")
+        if not callable(getattr(constraint, "jdot_v", None)):
+            raise ValueError("constraint must have a jdot_v(q, v) -> J̇_phi v, got "
+                             f"{type(constraint).__name__}")
+        super().__init__(robot, drive, gains, design, constraint)
+        self.estimate_mode = choice(gains.estimate, ("constrained", "inverse-dynamics"),
+                                    "force estimate")
         if not self.force_gain > 0:
             raise ValueError("NonFragileHinfHybrid needs force_gain k_F > 0 [1/s]")
         d = drive
@@ -312,17 +418,6 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         self._B = d.ratio ** 2 * d.Jm
         self._D = d.ratio ** 2 * d.bm
         self._df = d.df
-        self._robot = None
-        self._jdv = None
-
-    def set_task(self, jacobian, jdot_v, robot) -> None:
-        """Bind ``q -> J_φ``, ``(q, v) -> J̇_φ v`` and the nominal ``RobotModel`` of one task."""
-        self.set_constraint(jacobian)
-        if not callable(jdot_v) or not hasattr(robot, "mass_matrix"):
-            raise ValueError("set_task needs a callable jdot_v(q, v) and a RobotModel")
-        if robot.nq != self.nq:
-            raise ValueError(f"robot has nq={robot.nq}, controller nq={self.nq}")
-        self._jdv, self._robot = jdot_v, robot
 
     def reset(self, dt) -> None:
         super().reset(dt)
@@ -344,16 +439,16 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
         # Current velocity (split and constrained estimate): 2nd-order backward difference.
         self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
-        r = self._robot
+        r = self.robot
         if self.estimate_mode == "constrained":
             # λ of the rigid constraint at t_k⁻ (command u_{k-1}), no acceleration needed:
             # J q̈ + J̇ q̇ = 0 with M q̈ = τ_link − b − Jᵀλ  ⇒  λ = Λ(J M⁻¹(τ_link − b) + J̇ q̇).
             vk = self._v_now
             tau_k = (self._tau_f(q, dth, self.u_prev)
                      + self._df * (3 * dth - 4 * d1 + d2) / (2 * dt))
-            J = np.atleast_2d(self._jac(q))
+            J = np.atleast_2d(self.constraint.jacobian(q))
             MiJt = np.linalg.solve(r.mass_matrix(q), J.T)
-            rhs = MiJt.T @ (tau_k - r.bias(q, vk)) + self._jdv(q, vk)
+            rhs = MiJt.T @ (tau_k - r.bias(q, vk)) + self.constraint.jdot_v(q, vk)
             return np.linalg.solve(J @ MiJt, rhs)
         # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
         # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
@@ -362,20 +457,18 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         tau_link = tau_f + self._df * (dth - d2) / (2 * dt)
         v = (q - q2) / (2 * dt)
         a = (q - 2 * q1 + q2) / dt ** 2
-        J = np.atleast_2d(self._jac(q1))
+        J = np.atleast_2d(self.constraint.jacobian(q1))
         tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
         return np.linalg.solve(J @ J.T, J @ tau_c)
 
     def step(self, t, meas, ref):
-        if self._robot is None:
-            raise ValueError("NonFragileHinfHybrid: call set_task(jacobian, jdot_v, robot) first")
         q = meas.q
         J = self._constraint_jacobian(meas)
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         self.f_est = self._force_estimate(q, meas.aux)
         u_pos, _ = self._joint_loop(t, meas, ref, np.zeros(self.nq))
         v = self._v_now
-        r = self._robot
+        r = self.robot
         Me = r.mass_matrix(q) + self._B * np.eye(self.nq)
         h = r.bias(q, v) + self._D * v
         MiJt = np.linalg.solve(Me, J.T)
@@ -383,7 +476,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         A = J.T @ Lam @ MiJt.T                     # J_φᵀ Λ J_φ M_e⁻¹ (M_e symmetric)
         if self.zeta is None:
             self.zeta = np.zeros(J.shape[0])
-        u = (u_pos - A @ u_pos + A @ h - J.T @ (Lam @ self._jdv(q, v))
+        u = (u_pos - A @ u_pos + A @ h - J.T @ (Lam @ self.constraint.jdot_v(q, v))
              + J.T @ (lam_d + self.zeta))
         if self._n_hist > 2:           # the differences need two past samples
             self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)

@@ -17,11 +17,12 @@ class HarmonicDriveTorqueEstimator:
 
     Eq. (15): the constraint torque is the total joint torque in contact minus the joint torque
     the same motion needs in free space, ``τ_c = τ_fe − τ_fo``. The paper obtains ``τ_fo`` from
-    Eq. (14) "in free space"; we obtain it from a *free-space model* ``free_space(q, v, a)``
-    supplied by the user (the controller passes its approximated subsystem model, Eqs. 22–30:
-    ``τ_fo,i = (a_i − f̂_i − ĥ_i)/ĝ_i``). Our sign: the result is ``J_φᵀ λ``, the torque the
-    joints spend pressing on the constraint (λ = force on the environment, ``f_contact``);
-    Paper B's ``τ_c = J_φᵀ f`` is the torque the environment exerts, i.e. ``−J_φᵀ λ``.
+    Eq. (14) "in free space" (:class:`FreeSpaceTorqueTable`); by default
+    :class:`~forcelab.controllers.nonfragile_hinf.NonFragileHinfDecentralized` takes it from
+    its approximated subsystem model, Eqs. 22–30: ``τ_fo,i = (q̈_i − f̂_i − ĥ_i)/ĝ_i``.
+    Our sign: the result is ``J_φᵀ λ``, the torque the joints spend pressing on the constraint
+    (λ = force on the environment, ``f_contact``); Paper B's ``τ_c = J_φᵀ f`` is the torque the
+    environment exerts, i.e. ``−J_φᵀ λ``.
 
     Parameters
     ----------

@@ -5,10 +5,15 @@ m, ``q(0) = [1, 1]``, ``q̇(0) = 0``, the perturbation structure ``L, M`` with `
 ``η_f = η_g = 0.002``, ``η_h = 500``, ``λ = 0.002``, the trajectories and forces of Eqs.
 (69)–(75). Chosen (named in the config): masses, drive parameters, the disk region, the
 leak of ``σ2``, RBF grids, ``g0``, the Baumgarte gains, the duration (10 s) and rates.
+
+The ``controller`` section is the controller's gains dataclass (``NonFragileHinfGains`` or a
+subclass; a ``NonFragileHinfHybridGains`` builds the hybrid variant). The controller gets its
+own nominal robot, drive and constraint, built from the same config values as the plant's.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -17,7 +22,9 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.config import param, section
-from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized, NonFragileHinfHybrid
+from forcelab.controllers.nonfragile_hinf import (DOFDesign, NonFragileHinfDecentralized,
+                                                  NonFragileHinfGains, NonFragileHinfHybrid,
+                                                  NonFragileHinfHybridGains)
 from forcelab.environments import FreeSpace, config_a_plane, config_b_cylinder
 from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
@@ -86,20 +93,7 @@ class SynthesisConfig:
 
 
 @dataclass(frozen=True)
-class AdaptiveConfig:
-    eta_f: float = param(0.002, "", "Eq. (35) gain (§5)")
-    eta_g: float = param(0.002, "", "Eq. (36) gain (§5)")
-    eta_h: float = param(500.0, "", "Eq. (37) gain (§5)")
-    lam: float = param(0.002, "", "Eq. (38) gain (§5)")
-    g0: tuple = param((0.5, 2.0), "1/(kg m^2)", "nominal ĝ per joint module (chosen; the "
-                      "paper's ĝ has no offset)")
-    g_min: float = param(0.1, "1/(kg m^2)", "lower bound of ĝ (projection, ours)")
-    rbf_per_axis: int = param(5, "", "RBF grid nodes per input")
-    velocity_bandwidth: float = param(300.0, "rad/s", "encoder differentiation filter")
-
-
-@dataclass(frozen=True)
-class AdaptiveImproved(AdaptiveConfig):
+class AdaptiveImproved(NonFragileHinfGains):
     """Adaptation gains rescaled to our certificate's ``s = e₄ᵀ(Y ξ + N x_c)``.
 
     §5's ``η_h = 500`` is relative to the paper's (unprinted) ``Y, N``; with ours it moves
@@ -113,17 +107,27 @@ class AdaptiveImproved(AdaptiveConfig):
 
 
 @dataclass(frozen=True)
-class ForceLoopConfig:
+class ForceImproved(AdaptiveImproved):
+    """:class:`AdaptiveImproved` with the force loop on the Eq. (15) estimate (ours)."""
+
     force_gain: float = param(100.0, "1/s", "k_F of the improved force loop (ours, not in paper)")
-    calibration: bool = param(True, "", "τ_fo of Eq. (15) from a free-space run of the same "
-                              "motion (else the RBF subsystem model)")
 
 
 @dataclass(frozen=True)
-class HybridConfig:
-    force_gain: float = param(100.0, "1/s", "k_F of the hybrid force loop along J_φᵀ (ours)")
-    estimate: str = param("constrained", "", "λ̂ from torsion and the rigid 'constrained' "
-                          "relation (no q̈), or 'inverse-dynamics' (measured q̈)")
+class HybridImproved(NonFragileHinfHybridGains):
+    """The hybrid controller's gains with :class:`AdaptiveImproved`'s adaptation gains (the
+    same values: its joint loop is ``-improved``'s)."""
+
+    eta_f: float = param(0.2, "", "Eq. (35) gain (rescaled, ours)")
+    eta_g: float = param(2e-4, "", "Eq. (36) gain (rescaled, ours)")
+    eta_h: float = param(0.05, "", "Eq. (37) gain (rescaled, ours)")
+    lam: float = param(0.2, "", "Eq. (38) gain (rescaled, ours)")
+
+
+@dataclass(frozen=True)
+class ForceLoopConfig:
+    calibration: bool = param(True, "", "τ_fo of Eq. (15) from a free-space run of the same "
+                              "motion (else the RBF subsystem model)")
 
 
 @dataclass(frozen=True)
@@ -147,7 +151,7 @@ class _ZhouBase:
     plant: PlantConfig = section(PlantConfig)
     constraint: ConstraintConfig = section(ConstraintConfig)
     synthesis: SynthesisConfig = section(SynthesisConfig)
-    controller: AdaptiveConfig = section(AdaptiveConfig)
+    controller: NonFragileHinfGains = section(NonFragileHinfGains)
 
 
 @dataclass(frozen=True)
@@ -172,24 +176,26 @@ class ZhouBImprovedConfig(ZhouBConfig):
 
 @dataclass(frozen=True)
 class ZhouAForceConfig(ZhouAImprovedConfig):
+    controller: ForceImproved = section(ForceImproved)
     force: ForceLoopConfig = section(ForceLoopConfig)
 
 
 @dataclass(frozen=True)
 class ZhouBForceConfig(ZhouBImprovedConfig):
+    controller: ForceImproved = section(ForceImproved)
     force: ForceLoopConfig = section(ForceLoopConfig)
 
 
 @dataclass(frozen=True)
 class ZhouAHybridConfig(ZhouAImprovedConfig):
     sim: HybridSimConfig = section(HybridSimConfig)
-    hybrid: HybridConfig = section(HybridConfig)
+    controller: HybridImproved = section(HybridImproved)
 
 
 @dataclass(frozen=True)
 class ZhouBHybridConfig(ZhouBImprovedConfig):
     sim: HybridSimConfig = section(HybridSimConfig)
-    hybrid: HybridConfig = section(HybridConfig)
+    controller: HybridImproved = section(HybridImproved)
 
 
 # ------------------------------------------------------------------ references
@@ -232,21 +238,30 @@ def make_drive(cfg: DriveConfig) -> HarmonicDrive:
                          cfg.L_go, cfg.a_g, cfg.torsion_damping)
 
 
-def make_controller(cfg, printed_gains: bool = False, force_gain: float = 0.0,
-                    free_space_torque=None, hybrid: bool = False,
-                    **extra) -> NonFragileHinfDecentralized:
-    """One controller from the shared sections (synthesis, controller, drive, sim)."""
-    s = cfg.synthesis
+@lru_cache(maxsize=8)
+def design(synthesis: SynthesisConfig, printed_gains: bool = False) -> DOFDesign:
+    """The controller's :class:`DOFDesign` from the cached synthesis (``printed_gains``: the
+    §5 printed ``A_c..D_c`` with our ``Y, N``), with §5's perturbation run at ``F·I``."""
+    s = synthesis
     res = synthesise(s.leak, s.disk_centre, s.disk_radius)
-    gains = ZHOU_PRINTED_GAINS if printed_gains else res.gains
-    c = cfg.controller
-    cls = NonFragileHinfHybrid if hybrid else NonFragileHinfDecentralized
-    return cls(
-        gains, res.Y, res.N, make_drive(cfg.drive), cfg.sim.dt_control,
-        GainPerturbation.zhou_section5(), s.perturbation_F, c.eta_f, c.eta_g, c.eta_h, c.lam,
-        c.g0, c.g_min, s.leak, rbf_per_axis=c.rbf_per_axis,
-        velocity_bandwidth=c.velocity_bandwidth, force_gain=force_gain,
-        free_space_torque=free_space_torque, **extra)
+    return DOFDesign.from_synthesis(res, s.leak, GainPerturbation.zhou_section5(),
+                                    s.perturbation_F, ZHOU_PRINTED_GAINS if printed_gains else None)
+
+
+def make_controller(cfg, task, printed_gains: bool = False,
+                    free_space_torque=None) -> NonFragileHinfDecentralized:
+    """The controller of ``cfg``: gains = its ``controller`` section (a
+    :class:`NonFragileHinfHybridGains` builds the hybrid variant), the cached design of its
+    ``synthesis`` section, and its own nominal robot, drive and constraint, built by ``task``
+    and :func:`make_drive` from the same config values (fresh objects, not the plant's)."""
+    robot, constraint, _, _ = task(cfg)
+    drive, dof = make_drive(cfg.drive), design(cfg.synthesis, printed_gains)
+    if isinstance(cfg.controller, NonFragileHinfHybridGains):
+        if free_space_torque is not None:
+            raise ValueError("the hybrid controller estimates λ without a free-space record")
+        return NonFragileHinfHybrid(robot, drive, cfg.controller, dof, constraint)
+    return NonFragileHinfDecentralized(robot, drive, cfg.controller, dof, constraint,
+                                       free_space_torque)
 
 
 def make_zhou_sensors(cfg: ZhouSensorsConfig) -> Sensors:
@@ -284,14 +299,10 @@ def task_b(cfg):
     return robot, env, ref, np.array([1.0, q2d])                # q2(0) = 1 projected to π/3
 
 
-def _setup(cfg, plant_kind, task, printed=False, controller=None) -> Setup:
+def _setup(cfg, plant_kind, task, printed=False, free_space_torque=None) -> Setup:
     robot, env, ref, q0 = task(cfg)
     plant = make_plant(plant_kind, robot, env, cfg.plant, transmission=make_drive(cfg.drive))
-    ctrl = controller if controller is not None else make_controller(cfg, printed)
-    if isinstance(ctrl, NonFragileHinfHybrid):
-        ctrl.set_task(env.jacobian, env.jdot_v, robot)     # nominal model (no payload)
-    else:
-        ctrl.set_constraint(env.jacobian)
+    ctrl = make_controller(cfg, task, printed, free_space_torque)
     return Setup(plant, ctrl, ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_zhou_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True})
@@ -299,11 +310,12 @@ def _setup(cfg, plant_kind, task, printed=False, controller=None) -> Setup:
 
 def free_space_torque(cfg, task):
     """Eq. (15) read literally: run the same controller and motion without the constraint
-    (and without force feed-forward) and record its Eq. (14) joint-torque estimates."""
+    (and without force feed-forward or force loop) and record its Eq. (14) joint-torque
+    estimates."""
     robot, env, ref, q0 = task(cfg)
     plant = make_plant("model", robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
-    ctrl = make_controller(cfg)
-    ctrl.set_constraint(env.jacobian)
+    free = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, force_gain=0.0))
+    ctrl = make_controller(free, task)
     free_ref = TrajectoryReference(joint=list(ref.joint))
     res = simulate(plant, ctrl, free_ref, cfg.sim.duration, cfg.sim.dt_control,
                    cfg.sim.substeps, sensors=make_zhou_sensors(cfg.sensors), q0=q0)
@@ -313,14 +325,7 @@ def free_space_torque(cfg, task):
 
 def _force_setup(cfg, plant_kind, task) -> Setup:
     table = free_space_torque(cfg, task) if cfg.force.calibration else None
-    ctrl = make_controller(cfg, force_gain=cfg.force.force_gain, free_space_torque=table)
-    return _setup(cfg, plant_kind, task, controller=ctrl)
-
-
-def _hybrid_setup(cfg, plant_kind, task) -> Setup:
-    ctrl = make_controller(cfg, force_gain=cfg.hybrid.force_gain, hybrid=True,
-                           estimate=cfg.hybrid.estimate)
-    return _setup(cfg, plant_kind, task, controller=ctrl)
+    return _setup(cfg, plant_kind, task, free_space_torque=table)
 
 
 SCENARIOS = index(
@@ -345,7 +350,7 @@ SCENARIOS = index(
              ZhouBForceConfig(), lambda c, p: _force_setup(c, p, task_b)),
     Scenario("zhou/config-a-hybrid", "config-a-improved's joint loop on the plane's "
              "tangent, a force loop along J_φᵀ on the torsion estimate (ours)",
-             ZhouAHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_a)),
+             ZhouAHybridConfig(), lambda c, p: _setup(c, p, task_a)),
     Scenario("zhou/config-b-hybrid", "the same hybrid controller and parameters on the "
-             "cylinder", ZhouBHybridConfig(), lambda c, p: _hybrid_setup(c, p, task_b)),
+             "cylinder", ZhouBHybridConfig(), lambda c, p: _setup(c, p, task_b)),
 )
