@@ -4,11 +4,14 @@ import numpy as np
 import pytest
 
 from forcelab.controllers.nonfragile_hinf import NonFragileHinfDecentralized
-from forcelab.studies.zhou.report import (equivalent_torques, joint_reference,
-                                          torque_estimation_error)
 from forcelab.scenarios import build, run
-from forcelab.studies.zhou.scenarios import ZhouAImprovedConfig, ZhouBImprovedConfig
 from forcelab.sim.simulate import SimulationDiverged
+from forcelab.studies.zhou.report import (
+    equivalent_torques,
+    joint_reference,
+    torque_estimation_error,
+)
+from forcelab.studies.zhou.scenarios import ZhouAImprovedConfig, ZhouBImprovedConfig
 from zhou_runs import DUR, assert_same_controller_for_both, run_both
 from zhou_runs import late_max as _late
 

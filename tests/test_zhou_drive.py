@@ -9,8 +9,12 @@ from forcelab.environments.constraint import HolonomicConstraint
 from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.plants import ModelPlant
 from forcelab.transmissions import HarmonicDrive
-from forcelab.transmissions.harmonic_drive import (fs_torsion, torque_from_torsion, torsion,
-                                                   wg_torsion)
+from forcelab.transmissions.harmonic_drive import (
+    fs_torsion,
+    torque_from_torsion,
+    torsion,
+    wg_torsion,
+)
 
 DRIVE = HarmonicDrive()
 

@@ -7,8 +7,14 @@ import pytest
 
 from forcelab.controllers.nonfragile_hinf import NonFragileHinfHybrid
 from forcelab.studies.zhou.report import joint_reference
-from forcelab.studies.zhou.scenarios import (AdaptiveImproved, HybridImproved, ZhouAHybridConfig,
-                                             ZhouBHybridConfig, make_controller, task_a)
+from forcelab.studies.zhou.scenarios import (
+    AdaptiveImproved,
+    HybridImproved,
+    ZhouAHybridConfig,
+    ZhouBHybridConfig,
+    make_controller,
+    task_a,
+)
 from zhou_runs import LATE, assert_same_controller_for_both, run_both
 from zhou_runs import late_max as _late
 

@@ -114,7 +114,7 @@ class DOFDesign:
     @classmethod
     def from_synthesis(cls, syn: DOFSynthesis, leak: float,
                        perturbation: GainPerturbation | None = None, perturbation_F: float = 1.0,
-                       gains: DOFGains | None = None) -> "DOFDesign":
+                       gains: DOFGains | None = None) -> DOFDesign:
         """The design of a :func:`~forcelab.synthesis.nonfragile_hinf_dof` result (``leak``
         that of its plant); ``gains`` replaces its ``A_c..D_c`` (e.g. the printed ones)."""
         if not isinstance(syn, DOFSynthesis):
@@ -238,7 +238,7 @@ class NonFragileHinfDecentralized(Controller):
         self._scale_f = np.array([gains.q_range, gains.v_range], float)
         self._scale_h = np.array([gains.e_range, gains.ed_range], float)
         self._scale_g = np.array([gains.q_range], float)
-        mk = lambda dim: [RBFNetwork.grid(-np.ones(dim), np.ones(dim), gains.rbf_per_axis)  # noqa
+        mk = lambda dim: [RBFNetwork.grid(-np.ones(dim), np.ones(dim), gains.rbf_per_axis)
                           for _ in range(nq)]
         self.net_f, self.net_g, self.net_h = mk(2), mk(1), mk(2)
         super().__init__()

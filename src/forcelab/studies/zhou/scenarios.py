@@ -22,9 +22,13 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.config import param, section
-from forcelab.controllers.nonfragile_hinf import (DOFDesign, NonFragileHinfDecentralized,
-                                                  NonFragileHinfGains, NonFragileHinfHybrid,
-                                                  NonFragileHinfHybridGains)
+from forcelab.controllers.nonfragile_hinf import (
+    DOFDesign,
+    NonFragileHinfDecentralized,
+    NonFragileHinfGains,
+    NonFragileHinfHybrid,
+    NonFragileHinfHybridGains,
+)
 from forcelab.environments import FreeSpace, config_a_plane, config_b_cylinder
 from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
@@ -33,8 +37,13 @@ from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, make_plant
 from forcelab.sensors import Channel, Sensors
 from forcelab.sim.simulate import simulate
-from forcelab.synthesis import (ZHOU_PRINTED_GAINS, DiskRegion, GainPerturbation,
-                                nonfragile_hinf_dof, zhou_augmented_plant)
+from forcelab.synthesis import (
+    ZHOU_PRINTED_GAINS,
+    DiskRegion,
+    GainPerturbation,
+    nonfragile_hinf_dof,
+    zhou_augmented_plant,
+)
 from forcelab.transmissions import HarmonicDrive
 
 
@@ -312,7 +321,7 @@ def free_space_torque(cfg, task):
     """Eq. (15) read literally: run the same controller and motion without the constraint
     (and without force feed-forward or force loop) and record its Eq. (14) joint-torque
     estimates."""
-    robot, env, ref, q0 = task(cfg)
+    robot, _env, ref, q0 = task(cfg)
     plant = make_plant("model", robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
     free = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, force_gain=0.0))
     ctrl = make_controller(free, task)
