@@ -23,7 +23,12 @@ def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7, 5), **subplots):
 
 
 def save_figure(fig, path, title: str | None = None, dpi: int = 110) -> Path:
-    """Title (if given), lay out and write ``path``."""
+    """Grid every panel, add a legend to each panel with labelled lines that has none, title
+    (if given), lay out and write ``path``: one style for every figure."""
+    for a in fig.axes:
+        a.grid(alpha=0.3)
+        if a.get_legend() is None and a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7, loc="upper right")
     if title is not None:
         fig.suptitle(title)
     fig.tight_layout()
@@ -57,8 +62,4 @@ def plot_run(result, path, title: str | None = None) -> Path:
     ax[4].plot(t, result.tau)
     ax[4].set_ylabel("joint torque [N m]")
     ax[4].set_xlabel("time [s]")
-    for a in ax:
-        a.grid(alpha=0.3)
-        if a.get_legend_handles_labels()[0]:
-            a.legend(fontsize=7, loc="upper right")
     return save_figure(fig, path, title or result.meta.get("scenario", ""))

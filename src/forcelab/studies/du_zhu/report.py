@@ -103,9 +103,6 @@ def figure(results, arm, method, path, title) -> Path:
     b.set_ylabel("f_est − f_true [N]")
     b.set_ylim(-5.0, 5.0)
     b.set_xlabel("time [s]")
-    for x in ax:
-        x.grid(alpha=0.3)
-        x.legend(fontsize=7, loc="upper right")
     return save_figure(fig, path, title)
 
 

@@ -96,10 +96,6 @@ def plot_subject(result, cfg, path, title) -> Path:
     ax[4].plot(t, np.linalg.norm(result.f_contact, axis=1), label="|f| true")
     ax[4].set_ylabel("interaction force [N]")
     ax[4].set_xlabel("time [s]")
-    for a in ax:
-        a.grid(alpha=0.3)
-        if a.get_legend_handles_labels()[0]:
-            a.legend(fontsize=7, loc="upper right")
     return save_figure(fig, path, title, dpi=100)
 
 

@@ -66,8 +66,6 @@ def _plot_errors(path, t, ex, ef, title):
     ax[1].plot(t, ex)
     ax[1].set_ylabel("motion error e_xc2 [m]")
     ax[1].set_xlabel("time [s]")
-    for a in ax:
-        a.grid(alpha=0.3)
     save_figure(fig, path, title)
 
 
@@ -76,7 +74,6 @@ def _plot_torques(path, result, title):
     for j in range(2):
         ax[j].plot(result.t, result.tau[:, j], lw=0.6)
         ax[j].set_ylabel(f"tau_{j + 1} [N m]")
-        ax[j].grid(alpha=0.3)
     ax[1].set_xlabel("time [s]")
     save_figure(fig, path, title)
 
@@ -91,7 +88,6 @@ def _plot_modules(path, runs):
     ax.set_ylim(0.0, 1.6)
     ax.set_xlabel("|e_xc2| [m]")
     ax.set_ylabel("|e_fc1| [N]")
-    ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     save_figure(fig, path, "Fig. 6: force-error module vs motion-error module")
 

@@ -89,7 +89,6 @@ def plot_torsion_curve(drive, path, tau_max=60.0):
     ax.set_title(f"harmonic-drive model: zero-torque band Ψ = {1e3 * drive.hysteresis_width:.2f}"
                  " mrad, stiffening with |τ_f|")
     ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
     save_figure(fig, path)
 
 
@@ -120,8 +119,6 @@ def plot_config(res, setup, label, fig_nums, out_dir):
         ax[0].set_ylabel(yl0)
         ax[1].set_ylabel(yl1)
         ax[1].set_xlabel("time [s]")
-        for a in ax:
-            a.grid(alpha=0.3)
         ax[0].legend(fontsize=7, loc="upper right")
         name = f"fig{num}_{stem}_{label.replace(' ', '_')}.png"
         paths.append(save_figure(fig, Path(out_dir) / name, f"Fig. {num} — {label}"))
