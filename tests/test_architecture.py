@@ -112,7 +112,7 @@ def test_the_import_graph_has_no_cycle_counting_imports_inside_functions():
 
 def test_the_cycle_finder_finds_a_planted_cycle():
     g = graph()
-    g["forcelab.controllers.base"] = g["forcelab.controllers.base"] | {"forcelab.studies.zhou.report"}
+    g["forcelab.controllers.base"] |= {"forcelab.studies.zhou.report"}
     assert find_cycle(g) is not None
 
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from forcelab.config import param
-from forcelab.controllers.decentralized_hybrid import DecentralizedHybrid, HybridGains, make_subsystems
+from forcelab.controllers.decentralized_hybrid import (DecentralizedHybrid, HybridGains,
+                                                       make_subsystems)
 from forcelab.estimators import JointTorqueObserver
 
 

@@ -119,9 +119,9 @@ def reproduce(out_dir, progress=None) -> str:
     write_table(out_dir / "robust_hybrid_metrics", header, rows)
     return (markdown_table(header, rows)
             + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
-              f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= {PAPER_CONFIG.task.transient} s; "
-              f"final window: the last {PAPER_CONFIG.task.final_window} s. True contact force and tip "
-              "position.\n")
+              f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= "
+              f"{PAPER_CONFIG.task.transient} s; final window: the last "
+              f"{PAPER_CONFIG.task.final_window} s. True contact force and tip position.\n")
 
 
 GROUP = Group("robust-hybrid", "Paper C: robust hybrid motion/force control, Figs. 3-6",
