@@ -8,10 +8,10 @@ Nothing here knows a paper.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-from forcelab.config import apply_overrides, to_dict
+from forcelab.config import apply_overrides, flatten, to_dict
 from forcelab.sim.simulate import simulate
 from forcelab.validation import choice
 
@@ -82,10 +82,39 @@ class Group:
     reproduce: Callable
 
 
-def index(*scenarios: Scenario) -> dict[str, Scenario]:
-    """``{name: scenario}``, refusing a name given twice."""
+#: The realistic condition: what the controller is told differs from the true plant as a
+#: real cell's would (true masses +10 %, true environment stiffness −20 % and true drive
+#: compliance +5 % against the controller's values), and the sensors are noisy: encoders
+#: 1e-5 rad, wrist force/torque sensor 0.05 N (a larger noise a scenario already has stays).
+REALISTIC = {"nominal.mass_scale": 1.0 / 1.1, "nominal.stiffness_scale": 1.0 / 0.8,
+             "nominal.drive_scale": 1.0 / 1.05}
+REALISTIC_NOISE = {"sensors.encoder_noise_std": 1e-5, "sensors.force_noise_std": 0.05}
+
+
+def realistic_overrides(config) -> dict:
+    """The :data:`REALISTIC` overrides that ``config`` has keys for (noise: never lowered)."""
+    values = {p.key: p.value for p in flatten(config)}
+    out = {k: v for k, v in REALISTIC.items() if k in values}
+    out |= {k: max(v, values[k]) for k, v in REALISTIC_NOISE.items() if k in values}
+    return out
+
+
+def realistic(scenario: Scenario) -> Scenario:
+    """The ``<name>-realistic`` twin of a scenario: the same task and controller under the
+    realistic condition (:func:`realistic_overrides`)."""
+    over = realistic_overrides(scenario.config)
+    desc = ", ".join(f"{k.split('.')[-1]} {v:.4g}" for k, v in over.items())
+    return replace(scenario, name=f"{scenario.name}-realistic",
+                   summary=f"{scenario.summary} — realistic condition ({desc})",
+                   config=scenario.configure(over))
+
+
+def index(*scenarios: Scenario, with_realistic: bool = True) -> dict[str, Scenario]:
+    """``{name: scenario}`` with each scenario's realistic twin (:func:`realistic`) after it,
+    refusing a name given twice."""
     out: dict[str, Scenario] = {}
-    for sc in scenarios:
+    twins = [realistic(sc) for sc in scenarios] if with_realistic else []
+    for sc in (*scenarios, *twins):
         if sc.name in out:
             raise ValueError(f"scenario {sc.name!r} defined twice")
         out[sc.name] = sc

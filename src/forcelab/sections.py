@@ -58,3 +58,20 @@ def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=Non
     dist = SinusoidalDisturbance(cfg.disturbance_amplitude, cfg.disturbance_omega)
     return ModelPlant(robot, environment, transmission=transmission, friction=friction,
                       disturbance=dist, payload_mass=cfg.payload_mass)
+
+
+@dataclass(frozen=True)
+class NominalConfig:
+    """What the controller is told, relative to the true plant (1: exact, the papers' setting).
+
+    The ``robot.*``, ``environment.*`` and ``drive.*`` sections describe the true plant; the
+    controller's models are built from those values times these factors.
+    """
+
+    mass_scale: float = param(1.0, "", "masses and inertias of the controller's model / true")
+
+
+def nominal_robot(robot, nominal: NominalConfig):
+    """The controller's own :class:`~forcelab.robots.RobotModel`: a copy of the true arm with
+    its masses and inertias scaled by ``nominal.mass_scale`` (never the plant's object)."""
+    return robot.scaled(nominal.mass_scale)

@@ -2,6 +2,7 @@
 
     python tests/golden/make_golden.py            # rewrite tests/golden/metrics.json
     python tests/golden/make_golden.py --check    # compare only (what the test does)
+    python tests/golden/make_golden.py --add      # record new scenarios, keep the others
 
 The golden pins ``metrics.summary`` of each scenario's true signals, plus the final joint
 state and contact force (a cheap, sharper fingerprint). A refactor or an optimisation keeps
@@ -75,6 +76,15 @@ def differences(expected, actual, path: str = "") -> list[str]:
 
 
 def main(argv) -> int:
+    if "--add" in argv:
+        import forcelab.scenarios
+
+        golden = json.loads(GOLDEN.read_text())
+        new = [n for n in forcelab.scenarios.names() if n not in golden]
+        golden.update(compute(new, verbose=True))
+        GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+        print(f"added {len(new)} scenarios to {GOLDEN}")
+        return 0
     actual = compute(verbose=True)
     if "--check" in argv:
         diffs = differences(json.loads(GOLDEN.read_text()), actual)

@@ -195,6 +195,20 @@ class RobotModel:
         return RobotModel(copy.deepcopy(self.model), self.ee_frame, self.R_TW, self.p_WT,
                           self.name)
 
+    def scaled(self, mass_scale: float) -> "RobotModel":
+        """A copy whose every link mass and inertia is ``mass_scale`` times this one's (the
+        geometry, centres of mass and limits unchanged): a nominal model that is off by a
+        known factor. ``mass_scale = 1`` gives an exact, independent copy."""
+        if not (np.isfinite(mass_scale) and mass_scale > 0):
+            raise ValueError(f"mass scale must be a finite number > 0, got {mass_scale!r}")
+        model = copy.deepcopy(self.model)
+        if mass_scale != 1.0:
+            for i, I in enumerate(model.inertias):
+                model.inertias[i] = pin.Inertia(I.mass * mass_scale, I.lever.copy(),
+                                                I.inertia * mass_scale)
+        name = self.name if mass_scale == 1.0 else f"{self.name} (masses x{mass_scale:g})"
+        return RobotModel(model, self.ee_frame, self.R_TW, self.p_WT, name)
+
     def with_payload(self, mass: float) -> "RobotModel":
         """A copy carrying a point mass [kg] at the end effector (for the *true* plant only).
 

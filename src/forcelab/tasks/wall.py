@@ -16,7 +16,7 @@ from forcelab import robots
 from forcelab.config import param, section
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Sine, TrajectoryReference, check_reachable
-from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, WallConfig
+from forcelab.sections import NominalConfig, PlantConfig, SensorsConfig, SimConfig, WallConfig
 
 MOTION_AXES, FORCE_AXES = [1], [0]
 #: IK seed: elbow bent, the arm reaching toward +x.
@@ -48,6 +48,7 @@ class WallScenarioConfig:
     sensors: SensorsConfig = section(SensorsConfig)
     plant: PlantConfig = section(PlantConfig)
     task: WallTaskConfig = section(WallTaskConfig)
+    nominal: NominalConfig = section(NominalConfig)
 
 
 def wall_task(cfg: WallScenarioConfig, start_gap: float = 0.0):

@@ -14,7 +14,7 @@ from forcelab.config import section
 from forcelab.controllers.impedance import CartesianImpedance, ImpedanceGains
 from forcelab.controllers.parallel_force import ParallelForceGains, ParallelForcePosition
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import make_plant, make_sensors
+from forcelab.sections import make_plant, make_sensors, nominal_robot
 from forcelab.tasks.wall import FORCE_AXES, MOTION_AXES, WallScenarioConfig, wall_task
 
 
@@ -31,7 +31,8 @@ class ParallelWallConfig(WallScenarioConfig):
 def _wall_setup(cfg, plant_kind, controller_cls) -> Setup:
     robot, wall, ref, q0 = wall_task(cfg)
     return Setup(make_plant(plant_kind, robot, wall, cfg.plant),
-                 controller_cls(robot, cfg.controller), ref, cfg.sim.duration,
+                 controller_cls(nominal_robot(robot, cfg.nominal), cfg.controller), ref,
+                 cfg.sim.duration,
                  cfg.sim.dt_control, cfg.sim.substeps, make_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": MOTION_AXES, "force_axes": FORCE_AXES})
 

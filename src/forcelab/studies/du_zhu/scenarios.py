@@ -33,7 +33,8 @@ from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, Hy
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, make_plant, make_sensors
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig, make_plant,
+                               make_sensors, nominal_robot)
 from forcelab.tasks.wall import FORCE_AXES, MOTION_AXES, WallScenarioConfig, wall_task
 from forcelab.validation import choice
 
@@ -86,6 +87,7 @@ class Arm3Config:
     plant: PlantConfig = section(PlantConfig)
     task: CircleTaskConfig = section(CircleTaskConfig)
     start: StartConfig = section(StartConfig)
+    nominal: NominalConfig = section(NominalConfig)
 
 
 # The arm's sections, then the method's gains as its `controller` section.
@@ -200,7 +202,8 @@ def _arm3(cfg):
 
 def _setup(cfg, plant_kind, arm, method, gains=None) -> Setup:
     robot, env, ref, q0, motion, force = arm(cfg)
-    ctl = CONTROLLERS[method](robot, force, cfg.controller if gains is None else gains)
+    ctl = CONTROLLERS[method](nominal_robot(robot, cfg.nominal), force,
+                              cfg.controller if gains is None else gains)
     return Setup(make_plant(plant_kind, robot, env, cfg.plant), ctl, ref, cfg.sim.duration,
                  cfg.sim.dt_control, cfg.sim.substeps, make_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": motion, "force_axes": force, "method": method})

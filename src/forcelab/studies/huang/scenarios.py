@@ -62,7 +62,8 @@ from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, Admitta
 from forcelab.environments.human import Subject, subjects
 from forcelab.references import Sine, TrajectoryReference
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import PlantConfig, SensorsConfig, make_plant, make_sensors
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, make_plant,
+                               make_sensors, nominal_robot)
 from forcelab.validation import positive
 
 CENTER = (-1.2, 0.9)
@@ -114,6 +115,7 @@ class HuangConfig:
         disturbance_amplitude=0.5, disturbance_omega=1.0))
     task: ExoTaskConfig = section(ExoTaskConfig)
     controller: AdmittanceGains = section(AdmittanceGains)
+    nominal: NominalConfig = section(NominalConfig)
 
 
 def human_config(s: Subject) -> HumanConfig:
@@ -168,7 +170,7 @@ def build(cfg: HuangConfig, plant_kind: str) -> Setup:
     n_sub = substeps(cfg.sim)
     positive(cfg.sim.duration, "sim.duration [s]")
     robot = _robot(cfg)
-    controller = AdaptiveAdmittance(robot, cfg.controller)   # validates the gains first
+    controller = AdaptiveAdmittance(nominal_robot(robot, cfg.nominal), cfg.controller)
     ratios = sampled_loop_ratios(robot, cfg)
     if np.any(ratios >= 1.0):
         raise ValueError(f"sampled velocity loop K2*Ts/M_ii = {np.round(ratios, 3).tolist()} "

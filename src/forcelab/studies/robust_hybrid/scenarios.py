@@ -13,6 +13,7 @@ diag(0, 1)`` (x force-controlled, y motion-controlled), ``x_cd2 = 0.5 + 0.2 cos(
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -31,6 +32,7 @@ from forcelab.environments import SpringWall
 from forcelab.references import Cosine
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (
+    NominalConfig,
     PlantConfig,
     SensorsConfig,
     SimConfig,
@@ -76,6 +78,15 @@ class RHTaskConfig:
 
 
 @dataclass(frozen=True)
+class RHNominal(NominalConfig):
+    """Paper C's controller is told θ₀ (the paper's nominal masses and k̂_e = 800 N/m); these
+    factors scale it further: masses by ``mass_scale``, ``k̂_e`` by ``stiffness_scale``."""
+
+    mass_scale: float = param(1.0, "", "θ₀'s masses m1, m2 × this (1: the paper's θ₀)")
+    stiffness_scale: float = param(1.0, "", "θ₀'s k̂_e × this (1: the paper's 800 N/m)")
+
+
+@dataclass(frozen=True)
 class RobustHybridConfig:
     sim: RHSimConfig = section(RHSimConfig)
     robot: ArmConfig = section(ArmConfig)
@@ -84,6 +95,7 @@ class RobustHybridConfig:
     plant: PlantConfig = section(PlantConfig)
     task: RHTaskConfig = section(RHTaskConfig)
     controller: RobustHybridGains = section(RobustHybridGains)
+    nominal: RHNominal = section(RHNominal)
 
 
 def make_task(cfg, frame=None) -> HybridTask:
@@ -99,8 +111,13 @@ def make_task(cfg, frame=None) -> HybridTask:
 
 def make_controller(cfg, task) -> RobustHybridMotionForce:
     """The controller of ``cfg.controller`` (variant included) for ``task``'s frame and ``S``;
-    its nominal model is the regressor with the known link lengths."""
-    return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), cfg.controller,
+    its nominal model is the regressor with the known link lengths and ``θ₀`` scaled by the
+    ``nominal`` section (``θ₀ = [m1, m1/k̂_e, m2, m2/k̂_e]``)."""
+    n = cfg.nominal
+    scale = np.tile([n.mass_scale, n.mass_scale / n.stiffness_scale], 2)
+    gains = dataclasses.replace(cfg.controller,
+                                theta0=tuple(np.asarray(cfg.controller.theta0) * scale))
+    return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
                                    task.frame, task.S)
 
 

@@ -34,7 +34,8 @@ from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, make_plant
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig, make_plant,
+                               nominal_robot)
 from forcelab.sensors import Channel, Sensors
 from forcelab.sim.simulate import simulate
 from forcelab.synthesis import (
@@ -152,6 +153,15 @@ class TaskB:
 
 
 @dataclass(frozen=True)
+class ZhouNominal(NominalConfig):
+    """Paper B's controller and estimator are told the arm and the drive: ``mass_scale`` and
+    the drive's compliances ``1/L_fo``, ``1/L_go`` × ``drive_scale`` (1: exact)."""
+
+    drive_scale: float = param(1.0, "", "flexspline and wave-generator compliance of the "
+                               "controller's drive model / true")
+
+
+@dataclass(frozen=True)
 class _ZhouBase:
     sim: ZhouSimConfig = section(ZhouSimConfig)
     robot: ArmConfig = section(ArmConfig)
@@ -161,6 +171,7 @@ class _ZhouBase:
     constraint: ConstraintConfig = section(ConstraintConfig)
     synthesis: SynthesisConfig = section(SynthesisConfig)
     controller: NonFragileHinfGains = section(NonFragileHinfGains)
+    nominal: ZhouNominal = section(ZhouNominal)
 
 
 @dataclass(frozen=True)
@@ -242,9 +253,12 @@ def synthesise(leak: float, centre: float, radius: float):
                                None, DiskRegion(centre, radius))
 
 
-def make_drive(cfg: DriveConfig) -> HarmonicDrive:
-    return HarmonicDrive(cfg.ratio, cfg.motor_inertia, cfg.motor_damping, cfg.L_fo, cfg.a_f,
-                         cfg.L_go, cfg.a_g, cfg.torsion_damping)
+def make_drive(cfg: DriveConfig, compliance_scale: float = 1.0) -> HarmonicDrive:
+    """The drive of ``cfg``; ``compliance_scale`` multiplies its flexspline and wave-generator
+    compliances ``1/L_fo``, ``1/L_go`` (a nominal drive that is off by that factor)."""
+    return HarmonicDrive(cfg.ratio, cfg.motor_inertia, cfg.motor_damping,
+                         cfg.L_fo / compliance_scale, cfg.a_f, cfg.L_go / compliance_scale,
+                         cfg.a_g, cfg.torsion_damping)
 
 
 @lru_cache(maxsize=8)
@@ -262,9 +276,12 @@ def make_controller(cfg, task, printed_gains: bool = False,
     """The controller of ``cfg``: gains = its ``controller`` section (a
     :class:`NonFragileHinfHybridGains` builds the hybrid variant), the cached design of its
     ``synthesis`` section, and its own nominal robot, drive and constraint, built by ``task``
-    and :func:`make_drive` from the same config values (fresh objects, not the plant's)."""
+    and :func:`make_drive` from the config values and the ``nominal`` section (fresh objects,
+    never the plant's; the constraint geometry is known, Assumption 2)."""
     robot, constraint, _, _ = task(cfg)
-    drive, dof = make_drive(cfg.drive), design(cfg.synthesis, printed_gains)
+    robot = nominal_robot(robot, cfg.nominal)
+    drive = make_drive(cfg.drive, cfg.nominal.drive_scale)
+    dof = design(cfg.synthesis, printed_gains)
     if isinstance(cfg.controller, NonFragileHinfHybridGains):
         if free_space_torque is not None:
             raise ValueError("the hybrid controller estimates λ without a free-space record")

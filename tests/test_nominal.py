@@ -1,0 +1,67 @@
+"""Nominal is not true: the controller's models are its own objects, built from the
+``nominal`` section; every scenario has a realistic twin."""
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab import robots, scenarios
+from forcelab.controllers.base import Controller
+from forcelab.scenario import REALISTIC, realistic_overrides
+
+
+def test_scaled_model_scales_mass_matrix_and_gravity_only():
+    r = robots.get("reconfigurable-3dof")
+    s = r.scaled(1.2)
+    q, v = np.array([0.3, -0.4, 1.1]), np.array([0.5, -0.2, 0.7])
+    np.testing.assert_allclose(s.mass_matrix(q), 1.2 * r.mass_matrix(q), rtol=1e-12)
+    np.testing.assert_allclose(s.bias(q, v), 1.2 * r.bias(q, v), rtol=1e-12)
+    np.testing.assert_array_equal(s.fk(q), r.fk(q))
+    assert s.model is not r.model and s.data is not r.data
+    with pytest.raises(ValueError, match="mass scale"):
+        r.scaled(0.0)
+
+
+class Replay(Controller):
+    """Open loop: the recorded command of tick k."""
+
+    def __init__(self, tau):
+        super().__init__()
+        self.tau = tau
+
+    def step(self, t, meas, ref):
+        k = int(round(t / self.dt))
+        return self.tau[k]
+
+
+def test_mass_scale_changes_the_controller_model_and_not_the_plant():
+    name, over = "baseline/parallel-force-wall", {"sim.duration": 0.3}
+    exact = scenarios.build(name, over)
+    off = scenarios.build(name, {**over, "nominal.mass_scale": 1.2})
+    q = exact.q0
+    assert off.controller.robot.mass_matrix(q)[0, 0] == pytest.approx(
+        1.2 * exact.controller.robot.mass_matrix(q)[0, 0], rel=1e-12)
+    assert off.controller.robot is not off.plant.robot
+    np.testing.assert_array_equal(off.plant.robot.mass_matrix(q), exact.plant.robot.mass_matrix(q))
+    # The closed loop with the wrong model, replayed open loop on the exact scenario's plant:
+    # the same plant, so the same trajectory, bit for bit.
+    closed = off.simulate()
+    replay = forcelab.simulate(exact.plant, Replay(closed.tau), exact.reference, 0.3,
+                               exact.dt_control, exact.substeps, q0=exact.q0)
+    np.testing.assert_array_equal(replay.q, closed.q)
+    np.testing.assert_array_equal(replay.f_contact, closed.f_contact)
+    assert not np.array_equal(closed.tau, forcelab.run(name, over).tau)   # the model mattered
+
+
+@pytest.mark.parametrize("name", [n for n in scenarios.names() if not n.endswith("-realistic")])
+def test_every_scenario_has_a_realistic_twin_with_the_stated_values(name):
+    base, twin = scenarios.get(name), scenarios.get(name + "-realistic")
+    over = realistic_overrides(base.config)
+    assert over["nominal.mass_scale"] == REALISTIC["nominal.mass_scale"]
+    assert over["sensors.encoder_noise_std"] >= 1e-5
+    for p_base, p_twin in zip(scenarios.describe(name), scenarios.describe(twin.name)):
+        assert p_base.key == p_twin.key
+        if p_base.key in over:
+            assert p_twin.value == over[p_base.key]
+        else:
+            assert p_twin.value == p_base.value, p_base.key
