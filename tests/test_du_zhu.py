@@ -81,7 +81,7 @@ def test_every_scenario_accepts_the_common_overrides():
     keys = {"sim.duration", "sim.dt_control", "environment.stiffness",
             "sensors.force_noise_std", "plant.payload_mass"}
     names = [n for n in registry.names() if n.startswith("du-zhu/")]
-    assert len(names) == 11
+    assert len(names) == 22        # 11 and their realistic twins
     for n in names:
         assert keys <= {p.key for p in registry.describe(n)}, n
 

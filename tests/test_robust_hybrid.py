@@ -425,6 +425,11 @@ def test_scenarios_accept_the_required_override_keys(name):
 def test_variant_is_a_controller_key(name, variant):
     setup = forcelab.scenarios.build(name)
     assert setup.controller.variant == variant and setup.meta["variant"] == variant
-    assert setup.controller.gains is forcelab.scenarios.get(name).config.controller
+    assert setup.controller.gains == forcelab.scenarios.get(name).config.controller
+    # the nominal section scales θ₀ = [m1, m1/k̂_e, m2, m2/k̂_e] (masses, then k̂_e)
+    off = forcelab.scenarios.build(name, {"nominal.mass_scale": 1.1,
+                                          "nominal.stiffness_scale": 1.25}).controller
+    np.testing.assert_allclose(off.theta0, np.array(setup.controller.theta0)
+                               * [1.1, 1.1 / 1.25, 1.1, 1.1 / 1.25], rtol=1e-15)
     other = "sat" if variant == "sign" else "sign"
     assert forcelab.scenarios.build(name, {"controller.variant": other}).controller.variant == other

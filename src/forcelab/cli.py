@@ -75,7 +75,7 @@ def describe(name: str) -> None:
 @app.command()
 def run(name: str,
         set_: Optional[List[str]] = typer.Option(None, "--set", help="override key=value"),
-        plant: str = typer.Option("model", help="plant: model"),
+        plant: str = typer.Option("model", help="true plant: model (RK4 on the rigid-body model) or mujoco"),
         out: Path = typer.Option(Path("forcelab-out/runs"), help="output folder"),
         seed: int = typer.Option(0, help="noise seed"),
         plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
@@ -110,15 +110,19 @@ def run(name: str,
 
 @app.command()
 def reproduce(group: Optional[str] = typer.Argument(None, help="group (default: all)"),
-              out: Path = typer.Option(Path("forcelab-out"), help="output folder")) -> None:
+              plant: str = typer.Option("model", help="true plant: model or mujoco"),
+              out: Optional[Path] = typer.Option(
+                  None, help="output folder (default: forcelab-out, or forcelab-out/mujoco)")
+              ) -> None:
     """Reproduce the papers' simulations: figures, tables and summary.md."""
+    out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
     from forcelab import scenarios
 
     try:
         with _progress() as prog:
             bar = _Bar(prog)
             path = scenarios.reproduce(
-                group, out, progress=bar,
+                group, out, progress=bar, plant=plant,
                 announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
     except ValueError as exc:
         _fail(exc)

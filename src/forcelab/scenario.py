@@ -12,10 +12,9 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 from forcelab.config import apply_overrides, flatten, to_dict
+from forcelab.sections import PLANTS
 from forcelab.sim.simulate import simulate
 from forcelab.validation import choice
-
-PLANTS = ("model",)
 
 
 @dataclass
@@ -75,7 +74,7 @@ class Scenario:
 
 @dataclass(frozen=True)
 class Group:
-    """A reproduce group: ``reproduce(out_dir, progress) -> markdown summary``."""
+    """A reproduce group: ``reproduce(out_dir, progress, plant) -> markdown summary``."""
 
     name: str
     summary: str

@@ -9,6 +9,9 @@ from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
 from forcelab.sensors import Channel, Sensors
 from forcelab.validation import choice
 
+#: The true plants a scenario can run on.
+PLANTS = ("model", "mujoco")
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -34,6 +37,8 @@ class PlantConfig:
     coulomb_friction: float = param(0.0, "N m", "Coulomb joint friction, true plant only")
     disturbance_amplitude: float = param(0.0, "N m", "sinusoidal joint disturbance amplitude")
     disturbance_omega: float = param(1.0, "rad/s", "sinusoidal joint disturbance frequency")
+    contact_friction: float = param(0.0, "", "Coulomb friction of wall contacts (MuJoCo plant "
+                                    "only; the model plant's walls are frictionless)")
 
 
 @dataclass(frozen=True)
@@ -52,10 +57,17 @@ def make_sensors(cfg: SensorsConfig) -> Sensors:
 
 
 def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=None):
-    """The true plant of the requested kind (``"model"``; ``"mujoco"`` where available)."""
-    choice(kind, ("model",), "plant")
+    """The true plant: ``"model"`` (:class:`ModelPlant`, RK4 on the rigid-body model) or
+    ``"mujoco"`` (:class:`MujocoPlant`, the same description on MuJoCo)."""
+    choice(kind, PLANTS, "plant")
     friction = JointFriction(cfg.viscous_friction, cfg.coulomb_friction)
     dist = SinusoidalDisturbance(cfg.disturbance_amplitude, cfg.disturbance_omega)
+    if kind == "mujoco":
+        from forcelab.plants.mujoco_plant import MujocoPlant   # mujoco loads on first use
+
+        return MujocoPlant(robot, environment, transmission=transmission, friction=friction,
+                           disturbance=dist, payload_mass=cfg.payload_mass,
+                           contact_friction=cfg.contact_friction)
     return ModelPlant(robot, environment, transmission=transmission, friction=friction,
                       disturbance=dist, payload_mass=cfg.payload_mass)
 

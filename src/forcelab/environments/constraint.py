@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -10,6 +11,23 @@ from forcelab.environments.base import Environment
 from forcelab.validation import as_vector, positive
 
 _FD_STEP = 1e-6
+
+
+@dataclass(frozen=True)
+class PlaneSurface:
+    """What ``φ`` is, for a physics engine: the end effector on the task-frame plane
+    ``nᵀx = offset``, pressed along ``n`` (``φ = nᵀx − offset``, ``|n| = 1``)."""
+
+    normal: tuple
+    offset: float
+
+
+@dataclass(frozen=True)
+class JointLock:
+    """What ``φ`` is, for a physics engine: joint ``joint`` held at ``value`` [rad]."""
+
+    joint: int
+    value: float
 
 
 class HolonomicConstraint(Environment):
@@ -34,13 +52,15 @@ class HolonomicConstraint(Environment):
         ``J̇_φ(q, v) v``; finite differences of ``jacobian`` along ``v`` if omitted.
     alpha, beta : float
         Baumgarte gains [1/s]: constraint drift obeys ``φ̈ + 2α φ̇ + β² φ = 0``.
+    geometry : PlaneSurface or JointLock, optional
+        The same constraint as a shape another engine can build (the MuJoCo plant needs it).
     """
 
     kind = "constraint"
 
     def __init__(self, phi: Callable, jacobian: Callable | None = None,
                  jdot_v: Callable | None = None, alpha: float = 20.0, beta: float = 20.0,
-                 name: str = "constraint"):
+                 name: str = "constraint", geometry=None):
         if not callable(phi):
             raise ValueError("phi must be a callable q -> constraint values")
         self.phi_fn = phi
@@ -49,6 +69,9 @@ class HolonomicConstraint(Environment):
         self.alpha = positive(alpha, "Baumgarte alpha", allow_zero=True)
         self.beta = positive(beta, "Baumgarte beta", allow_zero=True)
         self.name = name
+        if geometry is not None and not isinstance(geometry, (PlaneSurface, JointLock)):
+            raise ValueError("geometry must be a PlaneSurface or a JointLock")
+        self.geometry = geometry
 
     def force_dim(self, robot) -> int:
         return int(np.atleast_1d(self.phi_fn(robot.neutral())).shape[0])
@@ -90,4 +113,5 @@ class HolonomicConstraint(Environment):
         n = n / np.linalg.norm(n)
         return cls(lambda q: np.array([n @ robot.fk(q) - offset]),
                    lambda q: (n @ robot.jacobian(q))[None, :],
-                   lambda q, v: np.array([n @ robot.jacobian_dot_v(q, v)]), name="plane", **kw)
+                   lambda q, v: np.array([n @ robot.jacobian_dot_v(q, v)]), name="plane",
+                   geometry=PlaneSurface(tuple(n), float(offset)), **kw)

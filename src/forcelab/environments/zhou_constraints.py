@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.environments.constraint import HolonomicConstraint
+from forcelab.environments.constraint import HolonomicConstraint, JointLock, PlaneSurface
 from forcelab.validation import positive
 
 
@@ -38,7 +38,8 @@ def config_a_plane(l1: float = 1.0, l2: float = 1.0, offset: float = 1.0,
         w12 = v[0] + v[1]
         return np.array([-l1 * np.cos(q[0]) * v[0] ** 2 - l2 * np.cos(q[0] + q[1]) * w12 ** 2])
 
-    return HolonomicConstraint(phi, jac, jdv, name="zhou-config-a-plane", **kw)
+    return HolonomicConstraint(phi, jac, jdv, name="zhou-config-a-plane",
+                               geometry=PlaneSurface((1.0, 0.0), float(offset)), **kw)
 
 
 def config_b_cylinder(l1: float = 1.0, l2: float = 1.0, radius: float = 1.5,
@@ -59,4 +60,8 @@ def config_b_cylinder(l1: float = 1.0, l2: float = 1.0, radius: float = 1.5,
     def jdv(q, v):
         return np.array([-l2 * np.cos(q[1]) * v[1] ** 2])
 
-    return HolonomicConstraint(phi, jac, jdv, name="zhou-config-b-cylinder", **kw)
+    if not abs(radius - l1) < l2:
+        raise ValueError(f"the cylinder r = {radius} m is out of reach of l1 = {l1}, l2 = {l2} m")
+    # φ = 0 ⇔ q2 = ±arccos((r − l1)/l2): the arm keeps the elbow-up root.
+    lock = JointLock(1, float(np.arccos((radius - l1) / l2)))
+    return HolonomicConstraint(phi, jac, jdv, name="zhou-config-b-cylinder", geometry=lock, **kw)

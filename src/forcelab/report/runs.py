@@ -8,10 +8,11 @@ from forcelab.metrics import summary
 from forcelab.report.figures import plot_run
 
 
-def run_and_report(scenario, out_dir, progress=None, overrides=None, seed: int = 0) -> list:
+def run_and_report(scenario, out_dir, progress=None, overrides=None, seed: int = 0,
+                   plant: str = "model") -> list:
     """Run a :class:`~forcelab.scenario.Scenario`; write ``<out>/<name>/`` (NPZ, CSV, MAT,
     PNG); return its metrics row."""
-    result = scenario.run(overrides, seed=seed, progress=progress)
+    result = scenario.run(overrides, plant, seed=seed, progress=progress)
     d = Path(out_dir) / scenario.name.replace("/", "_")
     result.save(d)
     plot_run(result, d / "run.png")

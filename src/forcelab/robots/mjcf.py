@@ -24,11 +24,31 @@ def _quat(R) -> str:
     return _vec([q.w, q.x, q.y, q.z])
 
 
-def to_mjcf(robot, timestep: float = 1e-3, integrator: str = "RK4") -> str:
-    """MJCF text of ``robot`` (fixed base, serial chain of 1-DOF joints, no contacts)."""
+def to_mjcf(robot, timestep: float = 1e-3, integrator: str = "RK4", limits: bool = False,
+            damping=None, frictionloss=None, ee_geom: str = "", world: str = "",
+            extra: str = "", motors: bool = True) -> str:
+    """MJCF text of ``robot`` (fixed base, serial chain of 1-DOF joints).
+
+    Parameters
+    ----------
+    limits : bool
+        Enforce the joint position limits as MuJoCo joint ranges (finite limits only).
+    damping, frictionloss : (nq,) array_like, optional
+        Joint viscous damping [N m s/rad] and dry friction [N m].
+    ee_geom : str
+        MJCF placed in the end effector's link (a contact geom); ``{pos}`` is replaced by the
+        ``ee`` site's position in that link.
+    world, extra : str
+        MJCF added to ``<worldbody>`` and after it (``<equality>``, more actuators, ...).
+    motors : bool
+        One ``<motor>`` (gear 1, unlimited) per arm joint, in joint order.
+    """
     model = robot.model
     g = model.gravity.linear
-    lines = [f'<mujoco model="{robot.name}">',
+    nq = model.nv
+    damping = np.zeros(nq) if damping is None else np.broadcast_to(damping, (nq,))
+    frictionloss = np.zeros(nq) if frictionloss is None else np.broadcast_to(frictionloss, (nq,))
+    lines = [f'<mujoco model="{robot.name}">', '  <compiler angle="radian"/>',
              f'  <option timestep="{timestep}" gravity="{_vec(g)}" integrator="{integrator}"/>',
              '  <worldbody>']
     ee = model.frames[robot.ee_id]
@@ -47,20 +67,30 @@ def to_mjcf(robot, timestep: float = 1e-3, integrator: str = "RK4") -> str:
         Ifull = V @ np.diag(w) @ V.T
         ind = "  " * (depth + 2)
         lo, hi = model.lowerPositionLimit[i - 1], model.upperPositionLimit[i - 1]
-        lines += [f'{ind}<body name="link{i}" pos="{_vec(M.translation)}" quat="{_quat(M.rotation)}">',
+        limited = "true" if limits and np.isfinite(lo) and np.isfinite(hi) and hi - lo < 1e6 else "false"
+        inertia = _vec([Ifull[0, 0], Ifull[1, 1], Ifull[2, 2], Ifull[0, 1], Ifull[0, 2],
+                        Ifull[1, 2]])
+        lines += [f'{ind}<body name="link{i}" pos="{_vec(M.translation)}" '
+                  f'quat="{_quat(M.rotation)}">',
                   f'{ind}  <joint name="{model.names[i]}" type="{kind}" axis="{_vec(axis)}" '
-                  f'range="{lo:.9g} {hi:.9g}" limited="false"/>',
-                  f'{ind}  <inertial pos="{_vec(I.lever)}" mass="{max(I.mass, _MIN_INERTIA):.12g}" '
-                  f'fullinertia="{_vec([Ifull[0, 0], Ifull[1, 1], Ifull[2, 2], Ifull[0, 1], Ifull[0, 2], Ifull[1, 2]])}"/>']
+                  f'range="{lo:.9g} {hi:.9g}" limited="{limited}" '
+                  f'damping="{damping[i - 1]:.12g}" frictionloss="{frictionloss[i - 1]:.12g}"/>',
+                  f'{ind}  <inertial pos="{_vec(I.lever)}" '
+                  f'mass="{max(I.mass, _MIN_INERTIA):.12g}" fullinertia="{inertia}"/>']
         if i == ee.parentJoint:
-            lines.append(f'{ind}  <site name="ee" pos="{_vec(ee.placement.translation)}"/>')
+            pos = _vec(ee.placement.translation)
+            lines.append(f'{ind}  <site name="ee" pos="{pos}"/>')
+            if ee_geom:   # the link's <inertial> wins: the geom adds no mass
+                lines.append(f'{ind}  ' + ee_geom.format(pos=pos))
         depth += 1
     for d in range(depth, 0, -1):
         lines.append("  " * (d + 1) + "</body>")
-    lines += ['  </worldbody>']
-    lines += ['  <actuator>'] + [f'    <motor joint="{model.names[i]}" gear="1"/>'
-                                 for i in range(1, model.njoints)] + ['  </actuator>', '</mujoco>']
-    return "\n".join(lines)
+    lines += [world, '  </worldbody>', extra]
+    if motors:
+        lines += ['  <actuator>'] + [f'    <motor joint="{model.names[i]}" gear="1"/>'
+                                     for i in range(1, model.njoints)] + ['  </actuator>']
+    lines.append('</mujoco>')
+    return "\n".join(line for line in lines if line)
 
 
 def _axis_from_name(short: str):

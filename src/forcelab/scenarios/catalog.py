@@ -90,24 +90,28 @@ def run(name: str, overrides: dict | None = None, plant: str = "model", seed: in
     return get(name).run(overrides, plant, seed, progress)
 
 
-def reproduce(group: str | None, out_dir, progress=None, announce=None) -> Path:
-    """Run one reproduce group (or all) and write ``summary.md`` into ``out_dir``.
+def reproduce(group: str | None, out_dir, progress=None, announce=None,
+              plant: str = "model") -> Path:
+    """Run one reproduce group (or all) on ``plant`` and write ``summary.md`` into ``out_dir``.
 
     ``announce(group)`` is called as each group starts (the CLI prints a line).
     """
+    from forcelab.sections import PLANTS
+
+    choice(plant, PLANTS, "plant")
     all_groups = groups()
     if group is not None:
         choice(group, all_groups, "reproduce group")
     selected = [all_groups[group]] if group else list(all_groups.values())
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    parts = ["# forcelab reproduction summary\n"]
+    parts = [f"# forcelab reproduction summary ({plant} plant)\n"]
     for g in selected:
         if announce is not None:
             announce(g)
         gdir = out / g.name
         gdir.mkdir(parents=True, exist_ok=True)
         parts.append(f"## {g.name}: {g.summary}\n")
-        parts.append(g.reproduce(gdir, progress))
+        parts.append(g.reproduce(gdir, progress, plant))
     (out / "summary.md").write_text("\n".join(parts))
     return out

@@ -11,8 +11,8 @@ HEADER = ["scenario", "IAE pos [m s]", "RMS pos [m]", "IAE force [N s]", "RMS fo
           "chattering [N m/s]", "wall [s]"]
 
 
-def reproduce(out_dir, progress=None) -> str:
-    rows = [run_and_report(sc, out_dir, progress) for sc in SCENARIOS.values()]
+def reproduce(out_dir, progress=None, plant: str = "model") -> str:
+    rows = [run_and_report(sc, out_dir, progress, plant=plant) for sc in SCENARIOS.values()]
     write_table(out_dir / "baseline_metrics", HEADER, rows)
     return markdown_table(HEADER, rows)
 

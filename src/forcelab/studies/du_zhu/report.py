@@ -42,9 +42,9 @@ def errors(result, t_to: float = 10.0) -> dict:
             "max_estimate_after_1s": max_abs(e_est[late])}
 
 
-def run_all(progress=None, overrides=None) -> dict:
+def run_all(progress=None, overrides=None, plant: str = "model") -> dict:
     """``{(arm, method): SimResult}`` for both arms and every method."""
-    return {(arm, m): SCENARIOS[scenario_name(m, arm)].run(overrides, progress=progress)
+    return {(arm, m): SCENARIOS[scenario_name(m, arm)].run(overrides, plant, progress=progress)
             for arm in ("2dof", "3dof") for m in COLUMNS}
 
 
@@ -106,11 +106,12 @@ def figure(results, arm, method, path, title) -> Path:
     return save_figure(fig, path, title)
 
 
-def transition_rows(progress=None) -> list:
+def transition_rows(progress=None, plant: str = "model") -> list:
     """Free space → wall: first-contact time, peak force, overshoot over ``f_d``."""
     rows = []
     for m in COLUMNS:
-        r = SCENARIOS["du-zhu/transition-2dof"].run({"transition.method": m}, progress=progress)
+        r = SCENARIOS["du-zhu/transition-2dof"].run({"transition.method": m}, plant,
+                                                    progress=progress)
         f, fd, t = r.f_contact[:, 0], r.f_des[:, 0], r.t
         hit = np.nonzero(f > 0)[0]
         if hit.size == 0:
@@ -123,14 +124,15 @@ def transition_rows(progress=None) -> list:
     return rows
 
 
-def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None) -> list:
+def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None,
+                           plant: str = "model") -> list:
     """Sensitivity of the baseline to its gain ``l``: a diverging run is reported as such."""
     rows = []
     for arm in ("2dof", "3dof"):
         for bw in bandwidths:
             try:
-                e = errors(SCENARIOS[f"du-zhu/observer-{arm}"].run({"controller.bandwidth": bw},
-                                                                   progress=progress))
+                e = errors(SCENARIOS[f"du-zhu/observer-{arm}"].run(
+                    {"controller.bandwidth": bw}, plant, progress=progress))
                 rows.append([arm, bw, e["iae_force"], e["rms_force"], e["rms_estimate_after_1s"],
                              "completed"])
             except SimulationDiverged as exc:
@@ -139,9 +141,9 @@ def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None) -> li
     return rows
 
 
-def reproduce(out_dir, progress=None) -> str:
+def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     out = Path(out_dir)
-    results = run_all(progress)
+    results = run_all(progress, plant=plant)
     for (arm, m), r in results.items():
         d = out / f"{m}-{arm}"
         r.save(d)
@@ -174,12 +176,12 @@ def reproduce(out_dir, progress=None) -> str:
     md.append("### Table 1 ordering on true signals\n\n" + markdown_table(ord_header, ord_rows))
     tr_header = ["method", "first contact [s]", "peak force 0.5 s [N]",
                  "max overshoot over f_d [N]", "RMS force error after contact [N]"]
-    tr_rows = transition_rows(progress)
+    tr_rows = transition_rows(progress, plant)
     write_table(out / "transition", tr_header, tr_rows)
     md.append("### free space → contact (transition-2dof)\n\n" + markdown_table(tr_header, tr_rows))
     bw_header = ["arm", "observer l [1/s]", "IAE force [N s]", "RMS force [N]",
                  "RMS f_est−f after 1 s [N]", "run"]
-    bw_rows = observer_bandwidth_rows(progress=progress)
+    bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
     return "\n".join(md)

@@ -116,14 +116,14 @@ def row(name, m) -> list:
             m["stiffness_rel_err_last5"], m["violations"], m["min_margin"], m["wall_s"]]
 
 
-def reproduce(out_dir, progress=None) -> str:
+def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Run the subjects (published and improved) and the ablations; write figures, tables."""
     out_dir = Path(out_dir)
     names = [n for s in SUBJECT_SCENARIOS for n in (s, s + "-improved")]
     rows, abl = [], []
     for name in names:
         sc = SCENARIOS[name]
-        cfg, res = sc.config, sc.run(progress=progress)
+        cfg, res = sc.config, sc.run(None, plant, progress=progress)
         res.save(out_dir / name.replace("/", "_"))
         plot_subject(res, cfg, out_dir / f"{name.replace('/', '_')}.png", name)
         rows.append(row(name, metrics(res, cfg)))
@@ -132,7 +132,7 @@ def reproduce(out_dir, progress=None) -> str:
             over = {} if k == 1 else {f"environment.{f}": v for f, v in
                                       _human_overrides(k).items()}
             sc = SCENARIOS[base]
-            cfg, res = sc.configure(over), sc.run(over, progress=progress)
+            cfg, res = sc.configure(over), sc.run(over, plant, progress=progress)
             label = f"{base} (subject {k})"
             abl.append(row(label, metrics(res, cfg)))
     write_table(out_dir / "huang_subjects", HEADER, rows)

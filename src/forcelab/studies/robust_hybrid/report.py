@@ -92,11 +92,11 @@ def _plot_modules(path, runs):
     save_figure(fig, path, "Fig. 6: force-error module vs motion-error module")
 
 
-def reproduce(out_dir, progress=None) -> str:
+def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Figs. 3–6 and the metrics table of the sign, 1 kHz sign, sat and rotated-wall runs."""
     rows, errs, torques = [], {}, {}
     for label, name, overrides in _RUNS:
-        result = SCENARIOS[name].run(overrides, progress=progress)
+        result = SCENARIOS[name].run(overrides, plant, progress=progress)
         torques[label] = result
         d = out_dir / label.split(" (")[0].replace(" ", "_").replace("@", "at")
         result.save(d)

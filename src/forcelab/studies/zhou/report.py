@@ -46,14 +46,14 @@ def torque_estimation_error(result) -> np.ndarray:
     return np.sqrt(np.mean((est - result.tau_joint) ** 2, 0))
 
 
-def run_metrics(name, overrides=None, seed=0, window=2.0):
+def run_metrics(name, overrides=None, seed=0, window=2.0, plant: str = "model"):
     """Run one scenario; returns ``(result or partial, setup, metrics dict)`` from true
     signals."""
     sc = SCENARIOS[name]
-    setup = sc.setup(sc.configure(overrides))
+    setup = sc.setup(sc.configure(overrides), plant)
     t0 = time.perf_counter()
     try:
-        res, diverged = sc.run(overrides, seed=seed), None
+        res, diverged = sc.run(overrides, plant, seed=seed), None
     except SimulationDiverged as exc:
         res, diverged = exc.result, exc.t
     wall = time.perf_counter() - t0
@@ -150,7 +150,7 @@ LMI_HEADER = ["gains / plant", "γ", "nominal ‖T‖∞", "scipy sweep", "worst
               "passed"]
 
 
-def reproduce(out_dir, progress=None) -> str:
+def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Write Figs. 3, 6–11, the metric and LMI tables; return the Markdown summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -165,7 +165,7 @@ def reproduce(out_dir, progress=None) -> str:
             "zhou/config-a-hybrid": (6, 7, 8), "zhou/config-b-hybrid": (9, 10, 11),
             "zhou/config-a-printed-gains": (6, 7, 8)}
     for name in RUNS:
-        res, setup, m = run_metrics(name)
+        res, setup, m = run_metrics(name, plant=plant)
         res.save(out / name.replace("/", "_"))
         plot_config(res, setup, name.split("/")[1], figs[name], out)
         rms_tau = torque_estimation_error(res.until(3.0))

@@ -334,12 +334,12 @@ def _setup(cfg, plant_kind, task, printed=False, free_space_torque=None) -> Setu
                  meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True})
 
 
-def free_space_torque(cfg, task):
+def free_space_torque(cfg, task, plant_kind: str = "model"):
     """Eq. (15) read literally: run the same controller and motion without the constraint
-    (and without force feed-forward or force loop) and record its Eq. (14) joint-torque
-    estimates."""
+    (and without force feed-forward or force loop) on the same kind of true plant, and record
+    its Eq. (14) joint-torque estimates (a calibration run of the real arm in free space)."""
     robot, _env, ref, q0 = task(cfg)
-    plant = make_plant("model", robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
+    plant = make_plant(plant_kind, robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
     free = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, force_gain=0.0))
     ctrl = make_controller(free, task)
     free_ref = TrajectoryReference(joint=list(ref.joint))
@@ -350,7 +350,7 @@ def free_space_torque(cfg, task):
 
 
 def _force_setup(cfg, plant_kind, task) -> Setup:
-    table = free_space_torque(cfg, task) if cfg.force.calibration else None
+    table = free_space_torque(cfg, task, plant_kind) if cfg.force.calibration else None
     return _setup(cfg, plant_kind, task, free_space_torque=table)
 
 

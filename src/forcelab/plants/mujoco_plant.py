@@ -1,0 +1,364 @@
+"""The true plant on MuJoCo: an independent physics engine with its own contact model.
+
+Built from the same description as the true :class:`~forcelab.robots.RobotModel` (its
+Pinocchio model exported by :func:`forcelab.robots.mjcf.to_mjcf`), it runs the same
+controllers under zero-order hold and reports the same :class:`~forcelab.signals.Truth`
+signals as :class:`~forcelab.plants.ModelPlant`:
+
+- **compliant walls** (:class:`~forcelab.environments.SpringWall`) are MuJoCo contacts between
+  a small sphere at the end effector and a plane. Their ``solref`` is MuJoCo's direct
+  ``(−stiffness, −damping)`` format, which is an *acceleration* per metre, calibrated so that
+  the static contact force is ``K_e δ`` and the damping ``D δ̇`` in newtons (see
+  :func:`contact_solref`); friction ``μ`` is a parameter (0: frictionless, ``condim 1``);
+- **rigid constraints** (:class:`~forcelab.environments.HolonomicConstraint` with a
+  ``geometry``) are a stiff plane contact (:class:`PlaneSurface`) or a joint equality
+  (:class:`JointLock`), at MuJoCo's stiffest stable setting (``timeconst = 2 h``); the
+  multiplier is recovered from MuJoCo's generalized constraint force;
+- **other compliant environments** (the human arm of Paper D) apply their force, evaluated
+  from MuJoCo's end-effector state, to the end effector at every physics step;
+- **harmonic drives**: each motor rotor is its own hinge joint (inertia ``J_m``, damping
+  ``b_m``, actuated with ``u/δ``), coupled to its link by the same Eqs. (7)–(14) law as
+  :class:`~forcelab.transmissions.HarmonicDrive`, applied as a torque pair at every physics
+  step and integrated by MuJoCo (semi-implicit Euler);
+- joint limits are MuJoCo joint ranges; viscous and dry joint friction are MuJoCo's joint
+  ``damping`` and ``frictionloss``; a payload is part of the exported inertia; the joint
+  disturbance is an applied torque.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from forcelab.environments.base import CompliantEnvironment, Environment, FreeSpace
+from forcelab.environments.constraint import JointLock, PlaneSurface
+from forcelab.environments.wall import SpringWall
+from forcelab.plants.friction import JointFriction
+from forcelab.robots.mjcf import to_mjcf
+from forcelab.robots.model import RobotModel
+from forcelab.signals import Truth
+from forcelab.transmissions.harmonic_drive import HarmonicDrive
+from forcelab.transmissions.rigid import RigidTransmission, Transmission
+from forcelab.validation import as_vector, positive
+
+#: Radius of the end-effector contact sphere [m]; the plane is set back by it, so contact
+#: starts when the end-effector *point* reaches the wall, as on the model plant.
+EE_RADIUS = 0.005
+#: Constant impedance ``d`` of the calibrated compliant contacts (small: the contact behaves
+#: as the spring–damper; its added inertia is ``d/(1 − d)`` of the body's inverse weight).
+WALL_IMPEDANCE = 0.01
+#: Impedance of the rigid constraints (MuJoCo's stiffest).
+RIGID_IMPEDANCE = 0.99
+
+
+def _quat_z_to(n) -> str:
+    """Quaternion rotating +z onto the unit vector ``n`` (MJCF ``w x y z``)."""
+    n = np.asarray(n, float) / np.linalg.norm(n)
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(z @ n)
+    if c < -1 + 1e-12:
+        return "0 1 0 0"
+    axis = np.cross(z, n)
+    w = 1.0 + c
+    q = np.array([w, *axis]) / math.sqrt(w * w + axis @ axis)
+    return " ".join(f"{v:.12g}" for v in q)
+
+
+def contact_solref(stiffness: float, damping: float, invweight: float,
+                   impedance: float = WALL_IMPEDANCE) -> str:
+    """Direct ``solref`` for a contact of ``stiffness`` [N/m] and ``damping`` [N s/m].
+
+    MuJoCo's soft contact in the direct format gives, at constant impedance ``d`` and with
+    ``Â`` the contact row's approximate inverse inertia (``efc_diagApprox``: the body's
+    translational ``invweight0``), ``f = −(k' r + b' ṙ)/((1 − d) Â) − d/((1 − d) Â) r̈``
+    (``R f = a_ref − a₁``, ``R = (1−d)Â/d``, ``k = k'/d``, ``b = b'/d``). Setting
+    ``k' = K_e (1 − d) Â`` and ``b' = D (1 − d) Â`` gives ``f = K_e δ + D δ̇`` plus a small
+    added inertia ``d/((1−d)Â)``; in statics the force is exactly ``K_e δ``.
+    """
+    s = (1.0 - impedance) * invweight
+    return f"{-stiffness * s:.12g} {-damping * s:.12g}"
+
+
+class MujocoPlant:
+    """The true plant integrated by MuJoCo (same interface as :class:`ModelPlant`).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The true arm (a payload is added to a copy).
+    environment : Environment, optional
+        ``FreeSpace``, ``SpringWall``, a ``HolonomicConstraint`` with a ``geometry``, or any
+        other compliant environment (applied as a force at the end effector).
+    transmission : Transmission, optional
+        Rigid (default) or :class:`~forcelab.transmissions.HarmonicDrive`.
+    friction : JointFriction, optional
+        Viscous → joint ``damping``; Coulomb → ``frictionloss`` (MuJoCo's dry friction, not
+        the model plant's smoothed ``tanh``).
+    disturbance : callable ``(t, nq) -> (nq,)``, optional
+    payload_mass : float
+        Point mass at the end effector [kg].
+    contact_friction : float
+        Coulomb friction ``μ`` of wall contacts (0: frictionless, like the model plant).
+    physics_dt : float, optional
+        Upper bound of MuJoCo's step [s]; default: the plant step ``dt/substeps`` (with a
+        harmonic drive, 1e-4 s: the explicit coupling needs it).
+    """
+
+    def __init__(self, robot: RobotModel, environment: Environment | None = None,
+                 transmission: Transmission | None = None, friction: JointFriction | None = None,
+                 disturbance=None, payload_mass: float = 0.0, contact_friction: float = 0.0,
+                 physics_dt: float | None = None):
+        positive(payload_mass, "payload_mass [kg]", allow_zero=True)
+        self.robot = robot.with_payload(payload_mass)
+        self.environment = environment if environment is not None else FreeSpace()
+        self.environment.check(self.robot)
+        self.transmission = transmission or RigidTransmission()
+        self.transmission.bind(robot.nq)
+        self.drive = self.transmission if isinstance(self.transmission, HarmonicDrive) else None
+        if not isinstance(self.transmission, (RigidTransmission, HarmonicDrive)):
+            raise ValueError(f"the MuJoCo plant models rigid joints and harmonic drives, not "
+                             f"{type(self.transmission).__name__}")
+        self.friction = friction if friction is not None and friction.active else None
+        self.disturbance = disturbance if disturbance is not None and getattr(
+            disturbance, "active", True) else None
+        self.mu = positive(contact_friction, "contact friction coefficient", allow_zero=True)
+        default_dt = 1e-4 if self.drive is not None else None
+        self.physics_dt = (default_dt if physics_dt is None
+                           else positive(physics_dt, "MuJoCo physics_dt [s]"))
+        self.nq = robot.nq
+        self._kind = self._environment_kind()
+        self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
+        self._set_contact_stiffness()
+        self.data = mujoco.MjData(self.model)
+        self._site = self.model.site("ee").id
+        self._ee_body = self.model.site_bodyid[self._site]
+        self._jac = np.zeros((3, self.model.nv))
+        self._f6 = np.zeros(6)
+        self._force_dim = self.environment.force_dim(self.robot)
+        self.t = 0.0
+        self._u = np.zeros(self.nq)
+
+    # ------------------------------------------------------------------ model
+    def _environment_kind(self) -> str:
+        env = self.environment
+        if env.kind == "constraint":
+            geom = getattr(env, "geometry", None)
+            if isinstance(geom, PlaneSurface):
+                return "plane"
+            if isinstance(geom, JointLock):
+                return "lock"
+            raise ValueError(f"the MuJoCo plant needs the geometry of constraint {env.name!r} "
+                             "(HolonomicConstraint(..., geometry=PlaneSurface/JointLock))")
+        if isinstance(env, SpringWall):
+            return "wall"
+        if isinstance(env, FreeSpace):
+            return "free"
+        if isinstance(env, CompliantEnvironment):
+            return "applied"
+        raise ValueError(f"the MuJoCo plant cannot model the environment {type(env).__name__}")
+
+    def _plane_xml(self, normal_task, offset: float) -> str:
+        """A world plane whose solid side is ``nᵀx > offset`` (task frame), set back by the
+        end-effector sphere's radius."""
+        r = self.robot
+        n_w = r.R_TW.T @ np.asarray(normal_task, float)
+        n_w = n_w / np.linalg.norm(n_w)
+        point = r.p_WT + n_w * (offset + EE_RADIUS)
+        return (f'    <geom name="wall" type="plane" size="0 0 1" '
+                f'pos="{" ".join(f"{v:.12g}" for v in point)}" quat="{_quat_z_to(-n_w)}" '
+                f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
+
+    def _mjcf(self, timestep: float) -> str:
+        nq, kind, env = self.nq, self._kind, self.environment
+        names = [self.robot.model.names[i] for i in range(1, self.robot.model.njoints)]
+        world, extra, ee_geom = [], [], ""
+        rigid = f'solref="{2 * (self.physics_dt or 1e-3):.6g} 1" ' \
+                f'solimp="{RIGID_IMPEDANCE} {RIGID_IMPEDANCE} 0.001"'
+        if kind in ("wall", "plane"):
+            ee_geom = (f'<geom name="ee_ball" type="sphere" size="{EE_RADIUS}" pos="{{pos}}" '
+                       f'condim="{3 if self.mu > 0 else 1}"/>')
+            if kind == "wall":
+                world.append(self._plane_xml(env.normal, env.offset))
+            else:
+                world.append(self._plane_xml(env.geometry.normal, env.geometry.offset)
+                             .replace("/>", f" {rigid}/>"))
+        if kind == "lock":
+            lock = env.geometry
+            extra.append(f'  <equality><joint joint1="{names[lock.joint]}" '
+                         f'polycoef="{lock.value:.15g} 0 0 0 0" {rigid}/></equality>')
+        motors = [f'    <motor joint="{n}" gear="1"/>' for n in names]
+        if self.drive is not None:
+            d = self.drive
+            for i in range(nq):   # rotors on the world: the drive law couples them to the links
+                world.append(f'    <body name="rotor{i}" pos="0 0 {-10.0 - i:.1f}">'
+                             f'<joint name="rotor{i}" type="hinge" axis="0 0 1" '
+                             f'damping="{d.bm:.12g}"/><inertial pos="0 0 0" mass="1e-3" '
+                             f'diaginertia="{d.Jm:.12g} {d.Jm:.12g} {d.Jm:.12g}"/></body>')
+            motors = [f'    <motor joint="rotor{i}" gear="1"/>' for i in range(nq)]
+        extra.append("  <actuator>\n" + "\n".join(motors) + "\n  </actuator>")
+        fr = self.friction
+        integrator = "Euler" if self.drive is not None else "RK4"
+        return to_mjcf(self.robot, timestep, integrator, limits=True,
+                       damping=None if fr is None else fr.viscous,
+                       frictionloss=None if fr is None else fr.coulomb,
+                       ee_geom=ee_geom, world="\n".join(world), extra="\n".join(extra),
+                       motors=False)
+
+    def _set_contact_stiffness(self):
+        """Calibrate the wall's direct solref with the end-effector body's inverse weight."""
+        if self._kind != "wall":
+            return
+        m = self.model
+        g = m.geom("wall").id
+        body = m.geom_bodyid[m.geom("ee_ball").id]
+        invweight = float(m.body_invweight0[body, 0])
+        env = self.environment
+        vals = [float(v) for v in contact_solref(env.stiffness, env.damping, invweight).split()]
+        m.geom_solref[g] = vals
+        m.geom_solref[m.geom("ee_ball").id] = vals
+        m.geom_solimp[g, :3] = m.geom_solimp[m.geom("ee_ball").id, :3] = (
+            WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def q(self) -> np.ndarray:
+        return self.data.qpos[: self.nq]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.data.qvel[: self.nq]
+
+    @property
+    def y(self) -> np.ndarray:
+        """The whole state ``[qpos, qvel]`` (links, then rotors)."""
+        return np.concatenate([self.data.qpos, self.data.qvel])
+
+    def _z(self) -> np.ndarray:
+        """Harmonic-drive states ``[θ_m, ω_m]`` (motor side), as the transmission defines."""
+        n = self.nq
+        return np.concatenate([self.data.qpos[n:2 * n], self.data.qvel[n:2 * n]])
+
+    def reset(self, q0, v0=None, t0: float = 0.0, tau0=None) -> None:
+        """Set the initial state. ``tau0`` pre-loads a harmonic drive statically."""
+        q0 = as_vector(q0, self.nq, "initial joint angles q0")
+        v0 = np.zeros(self.nq) if v0 is None else as_vector(v0, self.nq, "initial velocity v0")
+        if not self.robot.within_limits(q0):
+            raise ValueError(f"initial q0 {q0.tolist()} violates the joint limits "
+                             f"[{self.robot.limits.lower.tolist()}, "
+                             f"{self.robot.limits.upper.tolist()}]")
+        mujoco.mj_resetData(self.model, self.data)
+        n = self.nq
+        self.data.qpos[:n], self.data.qvel[:n] = q0, v0
+        if self.drive is not None:
+            tau0 = self.robot.gravity(q0) if tau0 is None else as_vector(tau0, n, "tau0")
+            z = self.drive.initial_state(q0, v0, tau0)
+            self.data.qpos[n:2 * n], self.data.qvel[n:2 * n] = z[:n], z[n:]
+        self.t = float(t0)
+        mujoco.mj_forward(self.model, self.data)
+
+    def restart_clock(self, t0: float = 0.0) -> None:
+        """Keep the state, set the plant's time to ``t0`` [s] (a new run from here)."""
+        self.t = float(t0)
+
+    # ------------------------------------------------------------------ forces
+    def _ee_state(self):
+        """End-effector position and velocity in the task frame, and the world Jacobian."""
+        d, r = self.data, self.robot
+        mujoco.mj_jacSite(self.model, d, self._jac, None, self._site)
+        Jw = self._jac[:, : self.nq]
+        x = r.R_TW @ (d.site_xpos[self._site] - r.p_WT)
+        return x, r.R_TW @ (Jw @ self.v), Jw
+
+    def _link_torque(self, u) -> np.ndarray:
+        if self.drive is None:
+            return u
+        return self.drive.link_torque(self.q, self.v, self._z(), u)
+
+    def _apply(self, u) -> None:
+        """Actuation and applied forces for the current instant (held over one step)."""
+        d, n = self.data, self.nq
+        d.qfrc_applied[:] = 0.0
+        if self.drive is None:
+            d.ctrl[:] = u
+        else:
+            tau = self._link_torque(u)
+            d.ctrl[:] = u / self.drive.ratio
+            d.qfrc_applied[:n] += tau
+            d.qfrc_applied[n:2 * n] -= tau / self.drive.ratio
+        if self.disturbance is not None:
+            d.qfrc_applied[:n] -= self.disturbance(self.t, n)
+        if self._kind == "applied":      # positions after the last step: refresh first
+            mujoco.mj_kinematics(self.model, d)
+            mujoco.mj_comPos(self.model, d)
+            x, xd, Jw = self._ee_state()
+            f = self.environment.force(self.t, x, xd)      # the robot's force on the human
+            d.qfrc_applied[:n] -= Jw.T @ (self.robot.R_TW.T @ f)
+
+    def _rows_force(self, keep) -> np.ndarray:
+        """Generalized force on the arm's joints of the constraint rows ``keep(efc_type)``."""
+        d, n = self.data, self.nq
+        rows = np.flatnonzero(keep(d.efc_type))
+        if rows.size == 0:
+            return np.zeros(n)
+        J = d.efc_J.reshape(d.nefc, self.model.nv)[rows, :n]
+        return J.T @ d.efc_force[rows]
+
+    def _constraint_force(self) -> np.ndarray:
+        """Generalized force of the contact and equality rows on the arm's joints."""
+        c = mujoco.mjtConstraint
+        return self._rows_force(lambda t: (t != c.mjCNSTR_FRICTION_DOF)
+                                & (t != c.mjCNSTR_LIMIT_JOINT))
+
+    def _joint_friction(self) -> np.ndarray:
+        """MuJoCo's joint friction torque on the links: damping and dry friction [N m]."""
+        dry = self._rows_force(lambda t: t == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
+        return -(self.data.qfrc_passive[: self.nq] + dry)
+
+    def _contact_force(self) -> np.ndarray:
+        """``f_contact``: the force the robot exerts on its environment (model-plant sign)."""
+        kind, r = self._kind, self.robot
+        if kind == "free":
+            return np.zeros(self._force_dim)
+        if kind == "applied":
+            x, xd, _ = self._ee_state()
+            return np.array(self.environment.force(self.t, x, xd), float)
+        if kind == "wall":
+            d, m = self.data, self.model
+            ball = m.geom("ee_ball").id
+            f_w = np.zeros(3)
+            for i in range(d.ncon):
+                c = d.contact[i]
+                if ball not in (c.geom1, c.geom2):
+                    continue
+                mujoco.mj_contactForce(m, d, i, self._f6)
+                on_geom2 = c.frame.reshape(3, 3).T @ self._f6[:3]   # normal: geom1 → geom2
+                f_w += on_geom2 if c.geom1 == ball else -on_geom2   # on the wall = −on the ball
+            return r.R_TW @ f_w
+        # rigid constraint: −J_φᵀ λ is what the environment applies to the joints
+        J = np.atleast_2d(self.environment.jacobian(self.q))
+        return -np.linalg.solve(J @ J.T, J @ self._constraint_force())
+
+    # ------------------------------------------------------------------ loop
+    def step(self, u: np.ndarray, dt: float, substeps: int = 1) -> None:
+        """Advance by ``dt`` [s], the command ``u`` held, in MuJoCo steps of at most
+        ``physics_dt`` (default ``dt/substeps``); applied forces are held over each step."""
+        h = dt / substeps
+        n = substeps if self.physics_dt is None else substeps * max(
+            1, math.ceil(h / self.physics_dt - 1e-9))
+        self.model.opt.timestep = dt / n
+        for _ in range(n):
+            self._apply(u)
+            mujoco.mj_step(self.model, self.data)
+            self.t += dt / n
+
+    def observe(self, u: np.ndarray) -> Truth:
+        """True signals now, the constraint and contact forces solved under command ``u``."""
+        self._apply(u)
+        mujoco.mj_forward(self.model, self.data)
+        x, xd, _ = self._ee_state()
+        tau = self._link_torque(u) - self._joint_friction()
+        aux = self._z()[: self.nq].copy() if self.drive is not None else np.zeros(0)
+        return Truth(self.t, self.q.copy(), self.v.copy(), x, xd, self._contact_force(), tau,
+                     aux)

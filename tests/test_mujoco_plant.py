@@ -1,0 +1,142 @@
+"""The MuJoCo plant against the model plant and closed forms: the same description, an
+independent engine (its own integrator, contact model and constraint solver)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab import robots
+from forcelab.environments import SpringWall, config_a_plane, config_b_cylinder
+from forcelab.plants import JointFriction, ModelPlant
+from forcelab.plants.mujoco_plant import MujocoPlant
+from forcelab.transmissions import HarmonicDrive
+
+
+def replay(plant, q0, commands, dt=1e-3, substeps=1):
+    """Open loop: the same command sequence on a plant; ``(q, f_contact, aux)`` per tick."""
+    plant.reset(q0)
+    out = []
+    for u in commands:
+        tr = plant.observe(u)
+        out.append((tr.q, tr.f_contact, tr.aux))
+        plant.step(u, dt, substeps)
+    return [np.array(c) for c in zip(*out)]
+
+
+def wobble(robot, q0, n=1000, amplitude=0.3, dt=1e-3):
+    """Gravity at ``q0`` plus a sinusoid per joint, for ``n`` ticks."""
+    g = robot.gravity(q0)
+    return [g + amplitude * np.sin(3 * k * dt + np.arange(robot.nq)) for k in range(n)]
+
+
+# Measured over 1 s (RK4 on both, 1 ms): 3.6e-13, 1.7e-9, 2.4e-10 rad; bounds 100x that.
+@pytest.mark.parametrize("name, tol", [("planar-2dof", 1e-10), ("reconfigurable-3dof", 2e-7),
+                                       ("vertical-2link-point-mass", 3e-8)])
+def test_free_motion_matches_the_model_plant(name, tol):
+    r = robots.get(name)
+    q0, u = r.neutral(), wobble(r, r.neutral())
+    a, b = replay(ModelPlant(r), q0, u)[0], replay(MujocoPlant(r), q0, u)[0]
+    assert np.abs(a - a[0]).max() > 0.2                 # it really moves
+    assert np.abs(a - b).max() < tol
+
+
+def test_viscous_friction_is_mujocos_joint_damping():
+    r = robots.get("planar-2dof")
+    q0, u = r.neutral(), wobble(r, r.neutral())
+    fr = JointFriction(viscous=0.5)
+    a = replay(ModelPlant(r, friction=fr), q0, u)[0]
+    b = replay(MujocoPlant(r, friction=fr), q0, u)[0]
+    assert np.abs(a - b).max() < 1e-10                  # measured 1.1e-13
+
+
+@pytest.mark.parametrize("stiffness", [1000.0, 10000.0])
+def test_static_press_force_is_stiffness_times_penetration(stiffness):
+    """A Cartesian PD presses 5 N into a wall: MuJoCo's contact force, read from the solver,
+    equals K_e × penetration (measured to 1e-9 relative; the issue asks 5 %)."""
+    r = robots.get("planar-2dof")
+    plant = MujocoPlant(r, SpringWall((1.0, 0.0), 1.2, stiffness))
+    plant.reset(r.inverse_kinematics(np.array([1.19, 0.2]), np.array([-0.5, 1.5])))
+    u = np.zeros(2)
+    for _ in range(3000):
+        tr = plant.observe(u)
+        x, J = r.kinematics(tr.q)
+        F = np.array([5.0, 2000.0 * (0.2 - x[1])]) - 40.0 * (J @ tr.v)
+        u = J.T @ F + r.gravity(tr.q)
+        plant.step(u, 1e-3)
+    tr = plant.observe(u)
+    depth = tr.x[0] - 1.2
+    assert depth > 0
+    assert tr.f_contact[0] == pytest.approx(stiffness * depth, rel=1e-6)
+    assert tr.f_contact[0] == pytest.approx(5.0, rel=1e-6)
+    assert abs(tr.f_contact[1]) < 1e-9                  # frictionless: no tangential force
+
+
+def test_harmonic_drive_matches_the_model_plant():
+    """Same law (Eqs. 7–14), MuJoCo's semi-implicit Euler at 0.1 ms against RK4 at 0.5 ms:
+    measured 3.4e-5 rad on the link angle and 1.0e-6 rad (0.1 %) on the torsion over 1 s."""
+    r = robots.get("config-a")
+    q0 = np.array([1.0, 0.5])
+    u = wobble(r, q0, amplitude=2.0)
+    a = replay(ModelPlant(r, transmission=HarmonicDrive()), q0, u, substeps=2)
+    b = replay(MujocoPlant(r, transmission=HarmonicDrive()), q0, u, substeps=2)
+    torsion_a, torsion_b = a[2] / 100.0 - a[0], b[2] / 100.0 - b[0]
+    assert np.abs(a[0] - b[0]).max() < 1e-4
+    assert np.abs(torsion_a - torsion_b).max() < 3e-6
+    assert np.abs(torsion_a).max() > 5e-4               # the spring really twists
+
+
+def test_joint_lock_carries_the_cylinders_force():
+    """Configuration b's cylinder is a MuJoCo joint equality (q2 held): λ from MuJoCo's
+    generalized constraint force, against the model plant's KKT multiplier (measured
+    9.7e-3 N on a 1.15 N peak; q within 1.2e-7 rad)."""
+    r = robots.get("config-b")
+    q0 = np.array([1.0, math.pi / 3])
+    u = wobble(r, q0, amplitude=1.0)
+    a = replay(ModelPlant(r, config_b_cylinder()), q0, u)
+    b = replay(MujocoPlant(r, config_b_cylinder()), q0, u)
+    assert np.abs(a[0] - b[0]).max() < 3e-7
+    assert np.abs(a[1] - b[1]).max() < 0.02
+
+
+def test_stiff_plane_carries_the_planes_force():
+    """Configuration a's plane is a stiff MuJoCo contact (timeconst 2 h): holding 10 N on it
+    statically, MuJoCo's λ is within 0.5 % of the model plant's (measured 10.046 N)."""
+    r = robots.get("config-a")
+    q1 = 1.0
+    q0 = np.array([q1, math.acos(1 - math.cos(q1)) - q1])
+    u = [r.gravity(q0) + r.jacobian(q0).T @ np.array([10.0, 0.0])] * 1000
+    a = replay(ModelPlant(r, config_a_plane()), q0, u)
+    b = replay(MujocoPlant(r, config_a_plane()), q0, u)
+    assert a[1][-1, 0] == pytest.approx(10.0, rel=1e-6)
+    assert b[1][-1, 0] == pytest.approx(10.0, rel=0.01)
+
+
+def test_joint_limits_are_felt():
+    r = robots.get("exoskeleton-2dof")           # limits ±2.6 rad
+    plant = MujocoPlant(r)
+    plant.reset(np.array([-1.2, 2.0]))
+    for _ in range(2000):
+        plant.step(np.array([0.0, 5.0]) + r.gravity(plant.q), 1e-3)
+    assert 2.5 < plant.q[1] < 2.6 + 0.02
+
+
+def test_a_constraint_without_geometry_is_refused():
+    from forcelab.environments import HolonomicConstraint
+
+    c = HolonomicConstraint(lambda q: np.array([q[0] - 0.3]))
+    with pytest.raises(ValueError, match="needs the geometry"):
+        MujocoPlant(robots.get("planar-2dof"), c)
+
+
+@pytest.mark.parametrize("name", [n for n in forcelab.scenarios.names()
+                                  if not n.endswith("-realistic")])
+def test_every_scenario_runs_on_mujoco(name):
+    try:
+        res = forcelab.run(name, {"sim.duration": 0.2}, plant="mujoco")
+    except forcelab.SimulationDiverged as exc:      # the printed gains diverge on both plants
+        assert name == "zhou/config-a-printed-gains", exc
+        return
+    assert res.meta["plant"] == "mujoco" and np.all(np.isfinite(res.q))
+    assert res.t[-1] == pytest.approx(0.2)
