@@ -100,17 +100,20 @@ def test_joint_lock_carries_the_cylinders_force():
     assert np.abs(a[1] - b[1]).max() < 0.02
 
 
-def test_stiff_plane_carries_the_planes_force():
-    """Configuration a's plane is a stiff MuJoCo contact (timeconst 2 h): holding 10 N on it
-    statically, MuJoCo's λ is within 0.5 % of the model plant's (measured 10.046 N)."""
+def test_plane_equality_carries_the_planes_force():
+    """Configuration a's plane is a bilateral MuJoCo equality (the end effector connected to
+    a carriage sliding in the plane, timeconst 2 ms): pushing 10 N into it, open loop, MuJoCo's
+    λ after 0.1 s is within 0.2 % of the model plant's 10 N (measured 10.008 N; the soft
+    equality yields 0.4 mm, after which the open-loop arm drifts along the plane)."""
     r = robots.get("config-a")
     q1 = 1.0
     q0 = np.array([q1, math.acos(1 - math.cos(q1)) - q1])
-    u = [r.gravity(q0) + r.jacobian(q0).T @ np.array([10.0, 0.0])] * 1000
+    u = [r.gravity(q0) + r.jacobian(q0).T @ np.array([10.0, 0.0])] * 101
     a = replay(ModelPlant(r, config_a_plane()), q0, u)
     b = replay(MujocoPlant(r, config_a_plane()), q0, u)
     assert a[1][-1, 0] == pytest.approx(10.0, rel=1e-6)
-    assert b[1][-1, 0] == pytest.approx(10.0, rel=0.01)
+    assert b[1][-1, 0] == pytest.approx(10.0, rel=2e-3)
+    assert abs(b[2].size) == 0                          # rigid joints: no motor encoders
 
 
 def test_joint_limits_are_felt():

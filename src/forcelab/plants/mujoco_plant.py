@@ -11,9 +11,11 @@ signals as :class:`~forcelab.plants.ModelPlant`:
   the static contact force is ``K_e δ`` and the damping ``D δ̇`` in newtons (see
   :func:`contact_solref`); friction ``μ`` is a parameter (0: frictionless, ``condim 1``);
 - **rigid constraints** (:class:`~forcelab.environments.HolonomicConstraint` with a
-  ``geometry``) are a stiff plane contact (:class:`PlaneSurface`) or a joint equality
-  (:class:`JointLock`), at MuJoCo's stiffest stable setting (``timeconst = 2 h``); the
-  multiplier is recovered from MuJoCo's generalized constraint force;
+  ``geometry``) are MuJoCo equality constraints, bilateral like ``φ(q) = 0``: a plane
+  (:class:`PlaneSurface`) connects the end-effector site to a light carriage that slides in
+  the plane; a :class:`JointLock` is a joint equality. Both at MuJoCo's stiffest stable
+  setting (``timeconst = 2 h``); the multiplier is recovered from MuJoCo's generalized
+  constraint force on the arm's joints;
 - **other compliant environments** (the human arm of Paper D) apply their force, evaluated
   from MuJoCo's end-effector state, to the end effector at every physics step;
 - **harmonic drives**: each motor rotor is its own hinge joint (inertia ``J_m``, damping
@@ -51,6 +53,8 @@ EE_RADIUS = 0.005
 WALL_IMPEDANCE = 0.01
 #: Impedance of the rigid constraints (MuJoCo's stiffest).
 RIGID_IMPEDANCE = 0.99
+#: Mass of the carriage that carries a plane constraint [kg]: light against the arm.
+CARRIAGE_MASS = 1e-3
 
 
 def _quat_z_to(n) -> str:
@@ -132,6 +136,11 @@ class MujocoPlant:
         self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
         self._set_contact_stiffness()
         self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._rotor_q = np.array([m.jnt_qposadr[m.joint(f"rotor{i}").id]
+                                  for i in range(self.nq)] if self.drive else [], int)
+        self._rotor_v = np.array([m.jnt_dofadr[m.joint(f"rotor{i}").id]
+                                  for i in range(self.nq)] if self.drive else [], int)
         self._site = self.model.site("ee").id
         self._ee_body = self.model.site_bodyid[self._site]
         self._jac = np.zeros((3, self.model.nv))
@@ -170,20 +179,37 @@ class MujocoPlant:
                 f'pos="{" ".join(f"{v:.12g}" for v in point)}" quat="{_quat_z_to(-n_w)}" '
                 f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
 
+    def _carriage_xml(self, plane: PlaneSurface) -> str:
+        """A light body sliding freely in the plane ``nᵀx = offset`` (task frame): the end
+        effector, connected to it, is held on the plane in both directions."""
+        r = self.robot
+        n_w = r.R_TW.T @ np.asarray(plane.normal, float)
+        n_w = n_w / np.linalg.norm(n_w)
+        t1 = np.cross(n_w, [0.0, 0.0, 1.0] if abs(n_w[2]) < 0.9 else [1.0, 0.0, 0.0])
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(n_w, t1)
+        p = r.p_WT + n_w * plane.offset
+        vec = (lambda a: " ".join(f"{v:.12g}" for v in a))   # noqa: E731
+        return (f'    <body name="carriage" pos="{vec(p)}">'
+                f'<joint name="carriage_t1" type="slide" axis="{vec(t1)}"/>'
+                f'<joint name="carriage_t2" type="slide" axis="{vec(t2)}"/>'
+                f'<inertial pos="0 0 0" mass="{CARRIAGE_MASS}" diaginertia="1e-6 1e-6 1e-6"/>'
+                '<site name="carriage"/></body>')
+
     def _mjcf(self, timestep: float) -> str:
         nq, kind, env = self.nq, self._kind, self.environment
         names = [self.robot.model.names[i] for i in range(1, self.robot.model.njoints)]
         world, extra, ee_geom = [], [], ""
         rigid = f'solref="{2 * (self.physics_dt or 1e-3):.6g} 1" ' \
                 f'solimp="{RIGID_IMPEDANCE} {RIGID_IMPEDANCE} 0.001"'
-        if kind in ("wall", "plane"):
+        if kind == "wall":
             ee_geom = (f'<geom name="ee_ball" type="sphere" size="{EE_RADIUS}" pos="{{pos}}" '
                        f'condim="{3 if self.mu > 0 else 1}"/>')
-            if kind == "wall":
-                world.append(self._plane_xml(env.normal, env.offset))
-            else:
-                world.append(self._plane_xml(env.geometry.normal, env.geometry.offset)
-                             .replace("/>", f" {rigid}/>"))
+            world.append(self._plane_xml(env.normal, env.offset))
+        if kind == "plane":
+            world.append(self._carriage_xml(env.geometry))
+            extra.append(f'  <equality><connect site1="ee" site2="carriage" {rigid}/>'
+                         '</equality>')
         if kind == "lock":
             lock = env.geometry
             extra.append(f'  <equality><joint joint1="{names[lock.joint]}" '
@@ -237,8 +263,7 @@ class MujocoPlant:
 
     def _z(self) -> np.ndarray:
         """Harmonic-drive states ``[θ_m, ω_m]`` (motor side), as the transmission defines."""
-        n = self.nq
-        return np.concatenate([self.data.qpos[n:2 * n], self.data.qvel[n:2 * n]])
+        return np.concatenate([self.data.qpos[self._rotor_q], self.data.qvel[self._rotor_v]])
 
     def reset(self, q0, v0=None, t0: float = 0.0, tau0=None) -> None:
         """Set the initial state. ``tau0`` pre-loads a harmonic drive statically."""
@@ -254,9 +279,24 @@ class MujocoPlant:
         if self.drive is not None:
             tau0 = self.robot.gravity(q0) if tau0 is None else as_vector(tau0, n, "tau0")
             z = self.drive.initial_state(q0, v0, tau0)
-            self.data.qpos[n:2 * n], self.data.qvel[n:2 * n] = z[:n], z[n:]
+            self.data.qpos[self._rotor_q], self.data.qvel[self._rotor_v] = z[:n], z[n:]
+        if self._kind == "plane":
+            self._place_carriage()
         self.t = float(t0)
         mujoco.mj_forward(self.model, self.data)
+
+    def _place_carriage(self) -> None:
+        """Start the carriage under the end effector, moving with it (no initial violation)."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_jacSite(m, d, self._jac, None, self._site)
+        vel = self._jac @ d.qvel
+        for name in ("carriage_t1", "carriage_t2"):
+            j = m.joint(name).id
+            axis, origin = m.jnt_axis[j], m.body_pos[m.jnt_bodyid[j]]
+            d.qpos[m.jnt_qposadr[j]] = axis @ (d.site_xpos[self._site] - origin)
+            d.qvel[m.jnt_dofadr[j]] = axis @ vel
 
     def restart_clock(self, t0: float = 0.0) -> None:
         """Keep the state, set the plant's time to ``t0`` [s] (a new run from here)."""
@@ -286,7 +326,7 @@ class MujocoPlant:
             tau = self._link_torque(u)
             d.ctrl[:] = u / self.drive.ratio
             d.qfrc_applied[:n] += tau
-            d.qfrc_applied[n:2 * n] -= tau / self.drive.ratio
+            d.qfrc_applied[self._rotor_v] -= tau / self.drive.ratio
         if self.disturbance is not None:
             d.qfrc_applied[:n] -= self.disturbance(self.t, n)
         if self._kind == "applied":      # positions after the last step: refresh first

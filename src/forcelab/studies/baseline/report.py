@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from forcelab.metrics import rms, task_errors
+from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
+from forcelab.report.conditions import Key, conditions_table
 from forcelab.report.runs import run_and_report
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -11,10 +14,25 @@ HEADER = ["scenario", "IAE pos [m s]", "RMS pos [m]", "IAE force [N s]", "RMS fo
           "chattering [N m/s]", "wall [s]"]
 
 
+def _rms_after(index: int):
+    """RMS of the true task error (0: position [m], 1: force [N]) after the first second."""
+    return lambda r, cfg: rms(task_errors(r)[index], r.t, 1.0)
+
+
+#: Headline runs for the three-condition table.
+KEYS = tuple(Key(name, {"RMS force error after 1 s": (_rms_after(1), "N", ""),
+                        "RMS position error after 1 s": (_rms_after(0), "m", "")})
+             for name in ("baseline/impedance-wall", "baseline/parallel-force-wall"))
+
+
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
-    rows = [run_and_report(sc, out_dir, progress, plant=plant) for sc in SCENARIOS.values()]
+    names = [n for n in SCENARIOS if not n.endswith("-realistic")]
+    rows = [run_and_report(SCENARIOS[n], out_dir, progress, plant=plant) for n in names]
     write_table(out_dir / "baseline_metrics", HEADER, rows)
-    return markdown_table(HEADER, rows)
+    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
+            + markdown_table(CONDITIONS_HEADER, cond))
 
 
 GROUP = Group("baseline", "textbook impedance and parallel force control on the wall task",

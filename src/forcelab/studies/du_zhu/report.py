@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.metrics import iae, max_abs, rms, task_errors
+from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
+from forcelab.report.conditions import Key, conditions_table
 from forcelab.report.figures import new_figure, plot_run, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -40,6 +42,18 @@ def errors(result, t_to: float = 10.0) -> dict:
             "max_position_after_1s": max_abs(e_x[late]), "max_force_after_1s": max_abs(e_f[late]),
             "rms_estimate": rms(e_est), "rms_estimate_after_1s": rms(e_est[late]),
             "max_estimate_after_1s": max_abs(e_est[late])}
+
+
+def _err(key: str):
+    return lambda r, cfg: errors(r)[key]
+
+
+#: Headline runs for the three-condition table: the force-informed estimates (the faithful
+#: soft sensors do not estimate the force under any condition, see docs/du-zhu.md).
+KEYS = tuple(Key(scenario_name(m, arm), {
+    "RMS force error after 1 s": (_err("rms_force_after_1s"), "N", ""),
+    "RMS estimate error after 1 s": (_err("rms_estimate_after_1s"), "N", "")})
+    for arm in ("2dof", "3dof") for m in ("observer", "method1-improved", "method2-improved"))
 
 
 def run_all(progress=None, overrides=None, plant: str = "model") -> dict:
@@ -184,6 +198,9 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
+    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    write_table(out / "conditions", CONDITIONS_HEADER, cond)
+    md.append("### three conditions (true signals)\n\n" + markdown_table(CONDITIONS_HEADER, cond))
     return "\n".join(md)
 
 

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.environments.human import subjects
+from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
+from forcelab.report.conditions import Key, conditions_table
 from forcelab.report.figures import new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -116,6 +118,23 @@ def row(name, m) -> list:
             m["stiffness_rel_err_last5"], m["violations"], m["min_margin"], m["wall_s"]]
 
 
+def _m(key: str):
+    return lambda r, cfg: metrics(r, cfg)[key]
+
+
+def _force_ratio(r, cfg) -> float:
+    m = metrics(r, cfg)
+    return m["rms_force_last5"] / m["rms_force_first5"]
+
+
+#: Headline runs for the three-condition table.
+KEYS = tuple(Key(name, {
+    "RMS |f| last 5 s / first 5 s": (_force_ratio, "", "decreases"),
+    "final tracking error (RMS last 5 s)": (_m("final_error"), "rad", "converges"),
+    "stiffness relative error, last 5 s": (_m("stiffness_rel_err_last5"), "", "converges")})
+    for name in ("huang/subject-1", "huang/subject-1-improved"))
+
+
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Run the subjects (published and improved) and the ablations; write figures, tables."""
     out_dir = Path(out_dir)
@@ -137,8 +156,12 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             abl.append(row(label, metrics(res, cfg)))
     write_table(out_dir / "huang_subjects", HEADER, rows)
     write_table(out_dir / "huang_ablations", HEADER, abl)
+    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
     return ("### Subjects (published method and improved variant)\n\n"
-            + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl))
+            + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl)
+            + "\n### Three conditions (true signals)\n\n"
+            + markdown_table(CONDITIONS_HEADER, cond))
 
 
 def _human_overrides(k: int) -> dict:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.metrics import chattering_index, final_window_max, rms
+from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
+from forcelab.report.conditions import Key, conditions_table
 from forcelab.report.figures import new_figure, plot_run, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -92,6 +94,17 @@ def _plot_modules(path, runs):
     save_figure(fig, path, "Fig. 6: force-error module vs motion-error module")
 
 
+def _final(key: str):
+    return lambda r, cfg: run_metrics(r)[key]
+
+
+#: Headline runs for the three-condition table (the paper's sat bounds, Eq. 4.30).
+KEYS = tuple(Key(name, {
+    "final-window max |e_xc2|": (_final("final_ex"), "m", f"<= {PAPER_BOUND_X} (sat)"),
+    "final-window max |e_fc1|": (_final("final_ef"), "N", f"<= {PAPER_BOUND_F} (sat)")})
+    for name in ("robust-hybrid/sat", "robust-hybrid/sign", "robust-hybrid/rotated-wall"))
+
+
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Figs. 3–6 and the metrics table of the sign, 1 kHz sign, sat and rotated-wall runs."""
     rows, errs, torques = [], {}, {}
@@ -117,7 +130,10 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "max abs e_xc2 after transient [m]", "max abs e_fc1 after transient [N]",
               "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
     write_table(out_dir / "robust_hybrid_metrics", header, rows)
-    return (markdown_table(header, rows)
+    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    return (markdown_table(header, rows) + "\n### Three conditions (true signals)\n\n"
+            + markdown_table(CONDITIONS_HEADER, cond)
             + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
               f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= "
               f"{PAPER_CONFIG.task.transient} s; final window: the last "

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
+from forcelab.report.conditions import Key, conditions_table
 from forcelab.report.figures import new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -44,6 +46,27 @@ def torque_estimation_error(result) -> np.ndarray:
     the *true* link torque ``tau_joint`` at the same tick [N m]."""
     est = np.column_stack([result[f"diag/tau_fe_est{i + 1}"] for i in range(result.q.shape[1])])
     return np.sqrt(np.mean((est - result.tau_joint) ** 2, 0))
+
+
+def _late(r, window: float = 2.0):
+    return r.t >= r.t[-1] - window
+
+
+def force_error_late(r, cfg) -> float:
+    """``max |λ − λ_d|`` over the last 2 s [N] (true constraint force)."""
+    return float(np.abs(r.f_contact - r.f_des)[_late(r)].max())
+
+
+def joint_error_late(r, cfg) -> float:
+    """``max |q − q_d|`` over the last 2 s, both joints [rad] (true joint angles)."""
+    return float(np.abs(r.q - r.q_des)[_late(r)].max())
+
+
+#: Headline runs for the three-condition table (paper: < 0.01 N force error).
+KEYS = tuple(Key(name, {"max |λ−λd| last 2 s": (force_error_late, "N", "< 0.01"),
+                        "max |q−qd| last 2 s": (joint_error_late, "rad", "")})
+             for name in ("zhou/config-a-hybrid", "zhou/config-b-hybrid",
+                          "zhou/config-b-force-improved", "zhou/config-b-improved"))
 
 
 def run_metrics(name, overrides=None, seed=0, window=2.0, plant: str = "model"):
@@ -178,10 +201,14 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "max|τeq err2| last 2 s", "RMS f_est−λ [N]", "RMS τ̂_f−τ_f joint 1 (3 s) [N m]",
               "RMS τ̂_f−τ_f joint 2 (3 s) [N m]", "max|u| [N m]", "wall [s]"]
     write_table(out / "zhou_metrics", header, mrows)
+    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    write_table(out / "conditions", CONDITIONS_HEADER, cond)
     return ("### Paper B (Zhou, Dong & Li)\n\n"
             f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
             f"(disk D({res_lmi.region.centre}, {res_lmi.region.radius})); paper: γ = 1.0.\n\n"
-            + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows) + "\n")
+            + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows)
+            + "\n### Three conditions (true signals)\n\n"
+            + markdown_table(CONDITIONS_HEADER, cond) + "\n")
 
 
 GROUP = Group("zhou", "Paper B: Figs. 6–11 on both configurations, LMI γ and verification, "

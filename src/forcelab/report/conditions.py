@@ -1,0 +1,63 @@
+"""Key results under three conditions: the exact model, the realistic mismatch, MuJoCo.
+
+A study names its headline runs as :class:`Key`s (a scenario and metrics of its true
+signals); :func:`conditions_table` runs each under
+
+1. the exact model (the paper's setting: nominal = true, model plant);
+2. the realistic condition (the scenario's ``-realistic`` twin, model plant);
+3. the realistic condition on the MuJoCo plant (an independent engine and contact model),
+
+and returns one row per metric, so a result that holds only with the exact model shows it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from forcelab.sim.simulate import SimulationDiverged
+
+#: (column, scenario-name suffix, plant)
+CONDITIONS = (("exact model", "", "model"), ("realistic", "-realistic", "model"),
+              ("realistic, MuJoCo", "-realistic", "mujoco"))
+HEADER = ["scenario", "metric", "unit", "paper", *(c[0] for c in CONDITIONS)]
+
+
+@dataclass(frozen=True)
+class Key:
+    """A headline run: ``metrics`` maps a label to ``(fn(result, cfg) -> float, unit,
+    paper's value or claim)``, each computed from the run's true signals."""
+
+    scenario: str
+    metrics: dict
+
+
+def _value(run, fn: Callable):
+    result, cfg, diverged = run
+    if diverged is not None:
+        return f"diverged at {diverged:.2f} s"
+    return float(fn(result, cfg))
+
+
+def conditions_table(keys, scenarios: dict, progress=None, plant: str | None = None) -> list:
+    """Rows ``[scenario, metric, unit, paper, exact, realistic, realistic MuJoCo]``.
+
+    ``scenarios`` is the study's ``SCENARIOS``; ``plant`` (optional) restricts the table to
+    the conditions on that plant (``reproduce --plant mujoco`` writes only the MuJoCo column).
+    """
+    rows = []
+    for key in keys:
+        runs = []
+        for _, suffix, kind in CONDITIONS:
+            if plant is not None and kind != plant:
+                runs.append(None)
+                continue
+            sc = scenarios[key.scenario + suffix]
+            try:
+                runs.append((sc.run(None, kind, progress=progress), sc.config, None))
+            except SimulationDiverged as exc:
+                runs.append((exc.result, sc.config, exc.t))
+        for label, (fn, unit, paper) in key.metrics.items():
+            rows.append([key.scenario, label, unit, paper,
+                         *("" if r is None else _value(r, fn) for r in runs)])
+    return rows
