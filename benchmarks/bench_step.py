@@ -53,6 +53,12 @@ def main(repeats: int = 15, ticks: int = 2000) -> dict:
     d.qpos[:] = setup.q0
     mj_us = _median_us(lambda: mujoco.mj_step(m, d), ticks, repeats)
 
+    mj_setup = scenarios.build("baseline/impedance-wall", plant="mujoco")
+    mplant = mj_setup.plant
+    mplant.reset(setup.q0)
+    mj_plant_us = _median_us(lambda: mplant.step(u, dt, setup.substeps), ticks, repeats)
+    mj_obs_us = _median_us(lambda: sensors.measure(mplant.observe(u), rng), ticks, repeats)
+
     t0 = time.perf_counter()
     forcelab.run("baseline/impedance-wall")
     scenario_s = time.perf_counter() - t0
@@ -61,6 +67,8 @@ def main(repeats: int = 15, ticks: int = 2000) -> dict:
     out = {"plant_step_us": plant_us, "controller_step_us": ctl_us, "observe_measure_us": obs_us,
            "closed_loop_tick_us": tick, "mj_step_us": mj_us,
            "plant_over_mj_step": plant_us / mj_us, "tick_over_mj_step": tick / mj_us,
+           "mujoco_plant_step_us": mj_plant_us, "mujoco_observe_measure_us": mj_obs_us,
+           "mujoco_tick_over_mj_step": (mj_plant_us + ctl_us + mj_obs_us) / mj_us,
            "scenario_10s_at_1kHz_s": scenario_s}
     print(f"median over {repeats} blocks of {ticks} ticks (baseline/impedance-wall, RK4, "
           f"{setup.substeps} substep):")
