@@ -1,0 +1,65 @@
+"""Claims under a mismatch no doc names, and on MuJoCo under the realistic condition.
+
+The realistic condition's values are written in the docs; nothing is tuned to them. Here a
+different mismatch (masses +6 % in the controller's model, K̂_e −10 %, drive compliance
+±2–3 %) must leave each claim standing, or move the error exactly where the model error
+says it should. MuJoCo runs are graded on MuJoCo's own contact forces.
+"""
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab.metrics import rms, task_errors
+from forcelab.studies.du_zhu.report import errors
+from forcelab.studies.huang.report import metrics as huang_metrics
+from forcelab.studies.robust_hybrid.report import PAPER_BOUND_F, PAPER_BOUND_X, run_metrics
+
+pytestmark = pytest.mark.slow
+UNNAMED = {"nominal.mass_scale": 1.06}
+
+
+def late_mean_force_error(res, window=2.0):
+    late = res.t >= res.t[-1] - window
+    return float(np.mean((res.f_contact - res.f_des)[late]))
+
+
+@pytest.mark.parametrize("plant", ["model", "mujoco"])
+def test_sensorless_force_error_sits_at_the_drive_calibration_floor(plant):
+    """Paper B's hybrid estimate inverts the drive law: a compliance the controller believes
+    2 % too high reads the torque 2 % low, so λ settles |Δ|·λ_d = 0.12 N above λ_d
+    (measured +0.130 N on both plants; the exact model gives 8e-5 N)."""
+    res = forcelab.run("zhou/config-b-hybrid", {"nominal.drive_scale": 1.02}, plant=plant)
+    assert late_mean_force_error(res) == pytest.approx(0.02 * 6.0, rel=0.25)
+
+
+def test_paper_c_bounds_hold_under_an_unnamed_mismatch_and_on_mujoco():
+    res = forcelab.run("robust-hybrid/sat", {**UNNAMED, "nominal.stiffness_scale": 0.9})
+    m = run_metrics(res)                       # measured 4.5e-3 m, 0.089 N
+    assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F
+    m = run_metrics(forcelab.run("robust-hybrid/sat-realistic", plant="mujoco"))
+    assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F   # 6.0e-3, 0.38
+
+
+def test_paper_a_improved_estimate_degrades_with_the_model_error():
+    """The momentum-residual teacher uses the nominal M, C, G: a 6 % mass error leaves a
+    0.19 N RMS force error (exact model: 0.0085 N); under the realistic condition MuJoCo and
+    the model plant agree (1.30 vs 1.29 N)."""
+    e = errors(forcelab.run("du-zhu/method1-2dof-improved", UNNAMED))
+    assert 0.02 < e["rms_force_after_1s"] < 0.4
+    model = errors(forcelab.run("du-zhu/method1-2dof-improved-realistic"))
+    mj = errors(forcelab.run("du-zhu/method1-2dof-improved-realistic", plant="mujoco"))
+    assert mj["rms_force_after_1s"] == pytest.approx(model["rms_force_after_1s"], rel=0.05)
+
+
+def test_paper_d_improved_on_mujoco_under_the_realistic_condition():
+    sc = forcelab.scenarios.get("huang/subject-1-improved-realistic")
+    m = huang_metrics(sc.run(None, "mujoco"), sc.config)
+    assert m["final_error"] < 0.018                 # measured 0.0089 rad
+    assert m["rms_force_last5"] < m["rms_force_first5"]
+    assert m["stiffness_rel_err_last5"] < 0.1       # measured 0.047
+
+
+def test_parallel_force_control_on_mujoco_under_the_realistic_condition():
+    res = forcelab.run("baseline/parallel-force-wall-realistic", plant="mujoco")
+    assert rms(task_errors(res)[1], res.t, 1.0) < 0.02     # measured 0.0101 N
