@@ -57,6 +57,10 @@ RIGID_IMPEDANCE = 0.99
 CARRIAGE_MASS = 1e-3
 
 
+def _fmt(values) -> str:
+    return " ".join(f"{float(v):.12g}" for v in np.ravel(values))
+
+
 def _quat_z_to(n) -> str:
     """Quaternion rotating +z onto the unit vector ``n`` (MJCF ``w x y z``)."""
     n = np.asarray(n, float) / np.linalg.norm(n)
@@ -66,12 +70,11 @@ def _quat_z_to(n) -> str:
         return "0 1 0 0"
     axis = np.cross(z, n)
     w = 1.0 + c
-    q = np.array([w, *axis]) / math.sqrt(w * w + axis @ axis)
-    return " ".join(f"{v:.12g}" for v in q)
+    return _fmt(np.array([w, *axis]) / math.sqrt(w * w + axis @ axis))
 
 
 def contact_solref(stiffness: float, damping: float, invweight: float,
-                   impedance: float = WALL_IMPEDANCE) -> str:
+                   impedance: float = WALL_IMPEDANCE) -> tuple[float, float]:
     """Direct ``solref`` for a contact of ``stiffness`` [N/m] and ``damping`` [N s/m].
 
     MuJoCo's soft contact in the direct format gives, at constant impedance ``d`` and with
@@ -82,7 +85,7 @@ def contact_solref(stiffness: float, damping: float, invweight: float,
     added inertia ``d/((1−d)Â)``; in statics the force is exactly ``K_e δ``.
     """
     s = (1.0 - impedance) * invweight
-    return f"{-stiffness * s:.12g} {-damping * s:.12g}"
+    return -stiffness * s, -damping * s
 
 
 class MujocoPlant:
@@ -176,7 +179,7 @@ class MujocoPlant:
         n_w = n_w / np.linalg.norm(n_w)
         point = r.p_WT + n_w * (offset + EE_RADIUS)
         return (f'    <geom name="wall" type="plane" size="0 0 1" '
-                f'pos="{" ".join(f"{v:.12g}" for v in point)}" quat="{_quat_z_to(-n_w)}" '
+                f'pos="{_fmt(point)}" quat="{_quat_z_to(-n_w)}" '
                 f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
 
     def _carriage_xml(self, plane: PlaneSurface) -> str:
@@ -189,10 +192,9 @@ class MujocoPlant:
         t1 /= np.linalg.norm(t1)
         t2 = np.cross(n_w, t1)
         p = r.p_WT + n_w * plane.offset
-        vec = (lambda a: " ".join(f"{v:.12g}" for v in a))   # noqa: E731
-        return (f'    <body name="carriage" pos="{vec(p)}">'
-                f'<joint name="carriage_t1" type="slide" axis="{vec(t1)}"/>'
-                f'<joint name="carriage_t2" type="slide" axis="{vec(t2)}"/>'
+        return (f'    <body name="carriage" pos="{_fmt(p)}">'
+                f'<joint name="carriage_t1" type="slide" axis="{_fmt(t1)}"/>'
+                f'<joint name="carriage_t2" type="slide" axis="{_fmt(t2)}"/>'
                 f'<inertial pos="0 0 0" mass="{CARRIAGE_MASS}" diaginertia="1e-6 1e-6 1e-6"/>'
                 '<site name="carriage"/></body>')
 
@@ -241,7 +243,7 @@ class MujocoPlant:
         body = m.geom_bodyid[m.geom("ee_ball").id]
         invweight = float(m.body_invweight0[body, 0])
         env = self.environment
-        vals = [float(v) for v in contact_solref(env.stiffness, env.damping, invweight).split()]
+        vals = contact_solref(env.stiffness, env.damping, invweight)
         m.geom_solref[g] = vals
         m.geom_solref[m.geom("ee_ball").id] = vals
         m.geom_solimp[g, :3] = m.geom_solimp[m.geom("ee_ball").id, :3] = (
