@@ -69,7 +69,7 @@ class Scenario:
         cfg = self.configure(overrides)
         setup = self.setup(cfg, plant)
         return setup.simulate(seed, progress, {"scenario": self.name, "plant": plant,
-                                               "config": to_dict(cfg), **setup.meta})
+                                               "config": to_dict(cfg)})
 
 
 @dataclass(frozen=True)

@@ -150,7 +150,6 @@ class MujocoPlant:
         self._f6 = np.zeros(6)
         self._force_dim = self.environment.force_dim(self.robot)
         self.t = 0.0
-        self._u = np.zeros(self.nq)
 
     # ------------------------------------------------------------------ model
     def _environment_kind(self) -> str:

@@ -39,20 +39,28 @@ def _value(run, fn: Callable):
     return float(fn(result, cfg))
 
 
-def conditions_table(keys, scenarios: dict, progress=None, plant: str | None = None) -> list:
+def conditions_table(keys, scenarios: dict, progress=None, plant: str = "model",
+                     known: dict | None = None) -> list:
     """Rows ``[scenario, metric, unit, paper, exact, realistic, realistic MuJoCo]``.
 
-    ``scenarios`` is the study's ``SCENARIOS``; ``plant`` (optional) restricts the table to
-    the conditions on that plant (``reproduce --plant mujoco`` writes only the MuJoCo column).
+    ``scenarios`` is the study's ``SCENARIOS``; ``plant`` is the plant the report runs on:
+    ``"model"`` fills every condition, another plant only its own (``reproduce --plant
+    mujoco`` writes the MuJoCo column). ``known`` maps ``(name, plant)`` to a result the
+    report already has of ``scenarios[name].run(None, plant)``, which is not run again.
     """
+    known = known or {}
     rows = []
     for key in keys:
         runs = []
         for _, suffix, kind in CONDITIONS:
-            if plant is not None and kind != plant:
+            if plant != "model" and kind != plant:
                 runs.append(None)
                 continue
-            sc = scenarios[key.scenario + suffix]
+            name = key.scenario + suffix
+            sc = scenarios[name]
+            if (name, kind) in known:
+                runs.append((known[name, kind], sc.config, None))
+                continue
             try:
                 runs.append((sc.run(None, kind, progress=progress), sc.config, None))
             except SimulationDiverged as exc:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from forcelab.config import flatten
 from forcelab.scenario import Group, Scenario
+from forcelab.sections import PLANTS
 from forcelab.validation import choice
 
 _SCENARIOS: dict[str, Scenario] = {}
@@ -96,8 +97,6 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
 
     ``announce(group)`` is called as each group starts (the CLI prints a line).
     """
-    from forcelab.sections import PLANTS
-
     choice(plant, PLANTS, "plant")
     all_groups = groups()
     if group is not None:

@@ -29,7 +29,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     names = [n for n in SCENARIOS if not n.endswith("-realistic")]
     rows = [run_and_report(SCENARIOS[n], out_dir, progress, plant=plant) for n in names]
     write_table(out_dir / "baseline_metrics", HEADER, rows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    cond = conditions_table(KEYS, SCENARIOS, progress, plant)
     write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
     return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
             + markdown_table(CONDITIONS_HEADER, cond))

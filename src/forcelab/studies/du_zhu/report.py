@@ -198,7 +198,8 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
-    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    known = {(scenario_name(m, arm), plant): r for (arm, m), r in results.items()}
+    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
     write_table(out / "conditions", CONDITIONS_HEADER, cond)
     md.append("### three conditions (true signals)\n\n" + markdown_table(CONDITIONS_HEADER, cond))
     return "\n".join(md)

@@ -139,10 +139,11 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Run the subjects (published and improved) and the ablations; write figures, tables."""
     out_dir = Path(out_dir)
     names = [n for s in SUBJECT_SCENARIOS for n in (s, s + "-improved")]
-    rows, abl = [], []
+    rows, abl, known = [], [], {}
     for name in names:
         sc = SCENARIOS[name]
         cfg, res = sc.config, sc.run(None, plant, progress=progress)
+        known[name, plant] = res
         res.save(out_dir / name.replace("/", "_"))
         plot_subject(res, cfg, out_dir / f"{name.replace('/', '_')}.png", name)
         rows.append(row(name, metrics(res, cfg)))
@@ -156,7 +157,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             abl.append(row(label, metrics(res, cfg)))
     write_table(out_dir / "huang_subjects", HEADER, rows)
     write_table(out_dir / "huang_ablations", HEADER, abl)
-    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
     write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
     return ("### Subjects (published method and improved variant)\n\n"
             + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl)

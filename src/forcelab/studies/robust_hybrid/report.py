@@ -107,10 +107,12 @@ KEYS = tuple(Key(name, {
 
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Figs. 3–6 and the metrics table of the sign, 1 kHz sign, sat and rotated-wall runs."""
-    rows, errs, torques = [], {}, {}
+    rows, errs, torques, known = [], {}, {}, {}
     for label, name, overrides in _RUNS:
         result = SCENARIOS[name].run(overrides, plant, progress=progress)
         torques[label] = result
+        if overrides is None:
+            known[name, plant] = result
         d = out_dir / label.split(" (")[0].replace(" ", "_").replace("@", "at")
         result.save(d)
         plot_run(result, d / "run.png", title=f"{name} ({label})")
@@ -130,7 +132,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "max abs e_xc2 after transient [m]", "max abs e_fc1 after transient [N]",
               "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
     write_table(out_dir / "robust_hybrid_metrics", header, rows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
     write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
     return (markdown_table(header, rows) + "\n### Three conditions (true signals)\n\n"
             + markdown_table(CONDITIONS_HEADER, cond)

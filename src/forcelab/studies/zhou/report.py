@@ -187,8 +187,11 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             "zhou/config-b-force-improved": (9, 10, 11),
             "zhou/config-a-hybrid": (6, 7, 8), "zhou/config-b-hybrid": (9, 10, 11),
             "zhou/config-a-printed-gains": (6, 7, 8)}
+    known = {}
     for name in RUNS:
         res, setup, m = run_metrics(name, plant=plant)
+        if m["diverged_at"] is None:
+            known[name, plant] = res
         res.save(out / name.replace("/", "_"))
         plot_config(res, setup, name.split("/")[1], figs[name], out)
         rms_tau = torque_estimation_error(res.until(3.0))
@@ -201,7 +204,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "max|τeq err2| last 2 s", "RMS f_est−λ [N]", "RMS τ̂_f−τ_f joint 1 (3 s) [N m]",
               "RMS τ̂_f−τ_f joint 2 (3 s) [N m]", "max|u| [N m]", "wall [s]"]
     write_table(out / "zhou_metrics", header, mrows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, None if plant == "model" else plant)
+    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
     write_table(out / "conditions", CONDITIONS_HEADER, cond)
     return ("### Paper B (Zhou, Dong & Li)\n\n"
             f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
