@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from forcelab.files import atomic_write_all, load_npz, npz_writer, text_writer
+
 STANDARD = ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des", "f_est",
             "q_des")
 
@@ -81,32 +83,61 @@ class SimResult:
         return cols
 
     def save(self, directory) -> Path:
-        """Write ``result.npz``, ``result.csv``, ``result.mat`` and ``meta.json``."""
+        """Write ``result.csv``, ``result.mat``, ``meta.json`` and ``result.npz``.
+
+        All four are written to temporary names first and renamed only once all are complete
+        (:func:`forcelab.files.atomic_write_all`), so a crash or error never leaves half a
+        file, and an error in a writer leaves an earlier result untouched. ``result.npz`` is
+        renamed last: in a new folder its presence means a complete save.
+        """
         from scipy.io import savemat
 
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(out / "result.npz", **{k.replace("/", "__"): v
-                                                   for k, v in self.signals.items()})
         cols = self.columns()
         names = list(cols)
-        np.savetxt(out / "result.csv", np.column_stack([cols[n] for n in names]), delimiter=",",
-                   header=",".join(names), comments="", fmt="%.10g")
-        savemat(out / "result.mat", {n: cols[n] for n in names} |
+        atomic_write_all([
+            (out / "result.csv", lambda fh: np.savetxt(
+                fh, np.column_stack([cols[n] for n in names]), delimiter=",",
+                header=",".join(names), comments="", fmt="%.10g")),
+            (out / "result.mat", lambda fh: savemat(
+                fh, {n: cols[n] for n in names} |
                 {"signals_" + k.replace("/", "_"): v for k, v in self.signals.items()
-                 if v.ndim > 1}, do_compression=True)
-        (out / "meta.json").write_text(json.dumps(self.meta, indent=2, default=_jsonable))
+                 if v.ndim > 1}, do_compression=True)),
+            (out / "meta.json", text_writer(json.dumps(self.meta, indent=2,
+                                                       default=_jsonable))),
+            (out / "result.npz", npz_writer({k.replace("/", "__"): v
+                                             for k, v in self.signals.items()})),
+        ])
         return out
 
     @classmethod
     def load(cls, directory) -> "SimResult":
-        """Read a result written by :meth:`save` (from its NPZ and JSON files)."""
+        """Read a result written by :meth:`save` (from its NPZ and JSON files).
+
+        Raises ``ValueError`` naming the file for a missing, truncated or foreign file: one
+        that is not an NPZ archive, holds pickled data, lacks the time base ``t``, has signals
+        of another length than ``t``, or a ``meta.json`` that is not a JSON object.
+        """
         d = Path(directory)
-        if not (d / "result.npz").is_file():
+        npz = d / "result.npz"
+        if not npz.is_file():
             raise ValueError(f"no saved result in {d} (expected result.npz)")
-        with np.load(d / "result.npz") as z:
-            signals = {k.replace("__", "/"): z[k] for k in z.files}
-        meta = json.loads((d / "meta.json").read_text()) if (d / "meta.json").is_file() else {}
+        signals = {k.replace("__", "/"): v for k, v in load_npz(npz, required=("t",)).items()}
+        n = signals["t"].shape[0] if signals["t"].ndim == 1 else None
+        bad = sorted(k for k, v in signals.items() if v.ndim == 0 or v.shape[0] != n)
+        if n is None or bad:
+            raise ValueError(f"{npz}: not a forcelab result (signals {bad or ['t']} do not "
+                             "have one row per entry of the 1-D time base t)")
+        meta = {}
+        if (d / "meta.json").is_file():
+            try:
+                meta = json.loads((d / "meta.json").read_text(encoding="utf-8"))
+            except (ValueError, UnicodeDecodeError) as exc:
+                raise ValueError(f"{d / 'meta.json'}: not valid JSON ({exc})") from exc
+            if not isinstance(meta, dict):
+                raise ValueError(f"{d / 'meta.json'}: expected a JSON object, "
+                                 f"got {type(meta).__name__}")
         return cls(signals, meta)
 
 
