@@ -11,7 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-from forcelab.config import apply_overrides, flatten, to_dict
+import numpy as np
+
+from forcelab.config import apply_overrides, flatten, to_dict, validate
 from forcelab.sections import PLANTS
 from forcelab.sim.simulate import simulate
 from forcelab.validation import choice
@@ -55,9 +57,17 @@ class Scenario:
         return apply_overrides(self.config, overrides)
 
     def setup(self, cfg=None, plant: str = "model") -> Setup:
-        """The closed loop built from ``cfg`` (default: the scenario's own configuration)."""
+        """The closed loop built from ``cfg`` (default: the scenario's own configuration),
+        after every field is checked against its declared range (:func:`validate`)."""
         choice(plant, self.plants, "plant")
-        return self.build(self.config if cfg is None else cfg, plant)
+        cfg = validate(self.config if cfg is None else cfg)
+        try:
+            with np.errstate(over="raise", invalid="raise", divide="raise"):
+                return self.build(cfg, plant)
+        except (FloatingPointError, OverflowError, ZeroDivisionError) as exc:
+            changed = ", ".join(f"{k} = {v!r}" for k, v in changed_values(self.config, cfg))
+            raise ValueError(f"{self.name}: no finite closed loop can be built ({exc}) with "
+                             f"{changed or 'the default configuration'}") from None
 
     def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,
             progress=None):
@@ -70,6 +80,12 @@ class Scenario:
         setup = self.setup(cfg, plant)
         return setup.simulate(seed, progress, {"scenario": self.name, "plant": plant,
                                                "config": to_dict(cfg)})
+
+
+def changed_values(default, cfg) -> list[tuple[str, Any]]:
+    """``[(key, value)]`` of the fields of ``cfg`` that differ from ``default``'s."""
+    base = {p.key: p.value for p in flatten(default)}
+    return [(p.key, p.value) for p in flatten(cfg) if base.get(p.key, p.value) != p.value]
 
 
 @dataclass(frozen=True)

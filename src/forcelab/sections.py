@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from forcelab.config import param
+from forcelab.config import NATURAL, NONNEG, POSITIVE, PROBABILITY, UNIT_OPEN, param
 from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
 from forcelab.sensors import Channel, Sensors
 from forcelab.validation import choice
@@ -15,37 +15,69 @@ PLANTS = ("model", "mujoco")
 
 @dataclass(frozen=True)
 class SimConfig:
-    duration: float = param(10.0, "s", "simulated time")
-    dt_control: float = param(1e-3, "s", "control period (command held in between)")
+    duration: float = param(10.0, "s", "simulated time", check=POSITIVE)
+    dt_control: float = param(1e-3, "s", "control period (command held in between)", check=POSITIVE)
     substeps: int = param(1, "", "RK4 plant steps per control period")
 
 
 @dataclass(frozen=True)
 class SensorsConfig:
-    encoder_noise_std: float = param(0.0, "rad", "encoder noise, standard deviation")
-    velocity_noise_std: float = param(0.0, "rad/s", "velocity estimate noise")
-    torque_noise_std: float = param(0.0, "N m", "joint-torque sensor noise")
-    force_noise_std: float = param(0.0, "N", "wrist force/torque sensor noise")
+    encoder_noise_std: float = param(0.0, "rad", "encoder noise, standard deviation", check=NONNEG)
+    velocity_noise_std: float = param(0.0, "rad/s", "velocity estimate noise", check=NONNEG)
+    torque_noise_std: float = param(0.0, "N m", "joint-torque sensor noise", check=NONNEG)
+    force_noise_std: float = param(0.0, "N", "wrist force/torque sensor noise", check=NONNEG)
     force_bias: float = param(0.0, "N", "wrist force/torque sensor bias")
-    dropout: float = param(0.0, "", "probability that a sample is dropped (held)")
+    dropout: float = param(0.0, "", "probability that a sample is dropped (held)", check=UNIT_OPEN)
 
 
 @dataclass(frozen=True)
 class PlantConfig:
-    payload_mass: float = param(0.0, "kg", "point mass at the end effector, true plant only")
-    viscous_friction: float = param(0.0, "N m s/rad", "viscous joint friction, true plant only")
-    coulomb_friction: float = param(0.0, "N m", "Coulomb joint friction, true plant only")
+    payload_mass: float = param(0.0, "kg", "point mass at the end effector, true plant only",
+                                check=NONNEG)
+    viscous_friction: float = param(0.0, "N m s/rad", "viscous joint friction, true plant only",
+                                    check=NONNEG)
+    coulomb_friction: float = param(0.0, "N m", "Coulomb joint friction, true plant only",
+                                    check=NONNEG)
     disturbance_amplitude: float = param(0.0, "N m", "sinusoidal joint disturbance amplitude")
-    disturbance_omega: float = param(1.0, "rad/s", "sinusoidal joint disturbance frequency")
+    disturbance_omega: float = param(1.0, "rad/s", "sinusoidal joint disturbance frequency",
+                                     check=NONNEG)
     contact_friction: float = param(0.0, "", "Coulomb friction of wall contacts (MuJoCo plant "
-                                    "only; the model plant's walls are frictionless)")
+                                    "only; the model plant's walls are frictionless)", check=NONNEG)
 
 
 @dataclass(frozen=True)
 class WallConfig:
     offset: float = param(1.2, "m", "wall position along its normal")
-    stiffness: float = param(5000.0, "N/m", "wall stiffness K_e")
-    damping: float = param(0.0, "N s/m", "wall damping")
+    stiffness: float = param(5000.0, "N/m", "wall stiffness K_e", check=POSITIVE)
+    damping: float = param(0.0, "N s/m", "wall damping", check=NONNEG)
+
+
+@dataclass(frozen=True)
+class FaultsConfig:
+    """Faults of a real robot cell, injected into the closed loop (0: off, the default).
+
+    The one-off faults (``dropout_burst``, ``stuck_sensor``, ``contact_loss``) begin at
+    ``at`` × the run's duration; the others last the whole run.
+    """
+
+    at: float = param(0.5, "", "start of the one-off faults, as a fraction of the run",
+                      check=PROBABILITY)
+    dropout_burst: float = param(0.0, "s", "every sensor delivers nothing for this long, once",
+                                 check=NONNEG)
+    nan_rate: float = param(0.0, "", "probability that a measurement sample is non-finite",
+                            check=PROBABILITY)
+    stuck_sensor: float = param(0.0, "s", "the wrist and joint-torque sensors freeze this long",
+                                check=NONNEG)
+    delay_ticks: int = param(0, "", "the command reaches the plant this many ticks late",
+                             check=NATURAL)
+    jitter: float = param(0.0, "", "the control period varies by up to this fraction",
+                          check=UNIT_OPEN)
+    torque_limit: float = param(0.0, "N m", "actuator saturation |tau| <= this (0: none)",
+                                check=NONNEG)
+    force_saturation: float = param(0.0, "N", "the F/T sensor clips at this (0: none)",
+                                    check=NONNEG)
+    contact_loss: float = param(0.0, "s", "the surface retracts by 2 cm for this long, once",
+                                check=NONNEG)
 
 
 def make_sensors(cfg: SensorsConfig) -> Sensors:
@@ -80,7 +112,8 @@ class NominalConfig:
     controller's models are built from those values times these factors.
     """
 
-    mass_scale: float = param(1.0, "", "masses and inertias of the controller's model / true")
+    mass_scale: float = param(1.0, "", "masses and inertias of the controller's model / true",
+                              check=POSITIVE)
 
 
 def nominal_robot(robot, nominal: NominalConfig):

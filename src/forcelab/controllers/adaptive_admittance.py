@@ -68,7 +68,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forcelab.config import param
+from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import DisturbanceObserver, StiffnessObserver
 from forcelab.references import BezierFit, ReferenceAdaptation
@@ -82,25 +82,32 @@ class AdmittanceGains:
     section (dotted keys ``controller.<field>``). Paper values where the paper gives them
     (§IV), otherwise chosen (``docs/huang.md``)."""
 
-    K1: tuple = param((24.5, 30.6), "1/s", "backstepping gain K1, Eqs. (23)-(27) (paper)")
-    K2: tuple = param((3.3, 2.1), "N m s/rad", "backstepping gain K2, Eq. (27) (paper)")
-    Kd: tuple = param((1.2, 1.8), "1/s", "disturbance observer gain K_d, Eq. (28) (paper)")
-    gamma: float = param(0.01, "", "Gamma_i, update law (29) (paper)")
-    gamma_d: float = param(0.04, "", "Gamma_di, update law (30) (paper)")
-    theta: float = param(0.5, "", "sigma-modification theta_i, law (29) (paper)")
-    theta_d: float = param(0.1, "", "sigma-modification theta_di, law (30) (paper)")
-    learning_gain: float = param(0.02, "s", "L of Eq. (13); chosen (L/dt well below 1)")
-    alpha: float = param(10.0, "1/m", "stiffness observer gain, Eq. (11); chosen")
-    sigma0: float = param(1000.0, "N/m", "initial stiffness estimate (a stiff, safe start)")
+    K1: tuple = param((24.5, 30.6), "1/s", "backstepping gain K1, Eqs. (23)-(27) (paper)",
+                      check=POSITIVE)
+    K2: tuple = param((3.3, 2.1), "N m s/rad", "backstepping gain K2, Eq. (27) (paper)",
+                      check=POSITIVE)
+    Kd: tuple = param((1.2, 1.8), "1/s", "disturbance observer gain K_d, Eq. (28) (paper)",
+                      check=POSITIVE)
+    gamma: float = param(0.01, "", "Gamma_i, update law (29) (paper)", check=POSITIVE)
+    gamma_d: float = param(0.04, "", "Gamma_di, update law (30) (paper)", check=POSITIVE)
+    theta: float = param(0.5, "", "sigma-modification theta_i, law (29) (paper)", check=POSITIVE)
+    theta_d: float = param(0.1, "", "sigma-modification theta_di, law (30) (paper)", check=POSITIVE)
+    learning_gain: float = param(0.02, "s", "L of Eq. (13); chosen (L/dt well below 1)",
+                                 check=POSITIVE)
+    alpha: float = param(10.0, "1/m", "stiffness observer gain, Eq. (11); chosen", check=POSITIVE)
+    sigma0: float = param(1000.0, "N/m", "initial stiffness estimate (a stiff, safe start)",
+                          check=POSITIVE)
     observer_damping: float = param(10.0, "N s/m", "damping of the observer's force model, "
-                                    "Eq. (7); chosen")
-    k_c: tuple = param((2.0, 2.0), "rad", "position constraints |q_i| < k_c,i")
-    k_d: tuple = param((1.9, 1.9), "rad", "reference bound |x_r,i| <= k_d,i (Assumption 1)")
+                                    "Eq. (7); chosen", check=NONNEG)
+    k_c: tuple = param((2.0, 2.0), "rad", "position constraints |q_i| < k_c,i", check=POSITIVE)
+    k_d: tuple = param((1.9, 1.9), "rad", "reference bound |x_r,i| <= k_d,i (Assumption 1)",
+                       check=POSITIVE)
     adapt_reference: bool = param(True, "", "False: plain tracking of x_d (ablation)")
     use_dob: bool = param(True, "", "False: disturbance observer off (ablation)")
-    probe_amplitude: float = param(0.0, "rad", "joint dither for the observer (0: faithful)")
-    probe_frequencies: tuple = param((3.7, 4.3), "Hz", "dither frequency per joint")
-    highpass_hz: float = param(0.0, "Hz", "observer band selection (0: faithful)")
+    probe_amplitude: float = param(0.0, "rad", "joint dither for the observer (0: faithful)",
+                                   check=NONNEG)
+    probe_frequencies: tuple = param((3.7, 4.3), "Hz", "dither frequency per joint", check=POSITIVE)
+    highpass_hz: float = param(0.0, "Hz", "observer band selection (0: faithful)", check=NONNEG)
     dob_parameters_in_tau: bool = param(False, "", "tau also gets the DOB's learnt "
                                         "Y(x1,x2,x2,0) W_d (False: faithful, Eq. 27)")
     dob_nominal_init: bool = param(False, "", "W_d starts at and leaks toward the nominal "

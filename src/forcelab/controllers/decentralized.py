@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from forcelab.config import param
+from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import MomentumObserver
 from forcelab.validation import positive
@@ -119,8 +119,9 @@ class DecentralizedTaskController(Controller):
 class TeacherGains:
     """The teacher of the ``-improved`` soft sensors (ours, not in Paper A)."""
 
-    eta_teacher: float = param(400.0, "1/s", "bandwidth of the supervised soft-sensor term")
-    bandwidth: float = param(400.0, "1/s", "momentum-residual bandwidth L")
+    eta_teacher: float = param(400.0, "1/s", "bandwidth of the supervised soft-sensor term",
+                               check=POSITIVE)
+    bandwidth: float = param(400.0, "1/s", "momentum-residual bandwidth L", check=POSITIVE)
 
 
 class MomentumTaught:

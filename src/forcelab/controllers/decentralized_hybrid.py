@@ -9,7 +9,7 @@ import numpy as np
 
 from forcelab.adaptive_laws import rbf_gradient_step
 from forcelab.approximators import RBFNetwork
-from forcelab.config import param, section
+from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
                                                 TeacherGains)
 from forcelab.estimators import RBFForceSoftSensor
@@ -22,18 +22,18 @@ from forcelab.validation import choice, positive, positive_fields
 class HybridGains:
     """Gains of one Method-1 subsystem, Eqs. (5)–(6) (all chosen: the paper gives none)."""
 
-    k_p: float = param(20.0, "1/s", "position P gain of x_r-dot")
-    lam: float = param(100.0, "1/s^2", "position I gain of x_r-dot")
-    k_f: float = param(0.02, "m/(N s)", "force P gain")
-    gamma: float = param(0.5, "m/(N s^2)", "force I gain")
-    m: float = param(100.0, "N s/m", "m_j of Eq. (5-a)")
-    e_f: float = param(0.2, "N", "bound E_1f of Eq. (5-b)")
-    e_h: float = param(0.2, "N", "bound E_1h of Eq. (5-b)")
-    k_tau: float = param(0.1, "", "k_j-tau of Eq. (5-c)")
-    eta_h: float = param(200.0, "", "eta_j2 of Eq. (6-b)")
-    eta_hc: float = param(0.5, "", "eta_j5 of Eq. (6-e)")
-    eta_hb: float = param(0.5, "", "eta_j6 of Eq. (6-f)")
-    eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)")
+    k_p: float = param(20.0, "1/s", "position P gain of x_r-dot", check=POSITIVE)
+    lam: float = param(100.0, "1/s^2", "position I gain of x_r-dot", check=POSITIVE)
+    k_f: float = param(0.02, "m/(N s)", "force P gain", check=POSITIVE)
+    gamma: float = param(0.5, "m/(N s^2)", "force I gain", check=POSITIVE)
+    m: float = param(100.0, "N s/m", "m_j of Eq. (5-a)", check=POSITIVE)
+    e_f: float = param(0.2, "N", "bound E_1f of Eq. (5-b)", check=NONNEG)
+    e_h: float = param(0.2, "N", "bound E_1h of Eq. (5-b)", check=NONNEG)
+    k_tau: float = param(0.1, "", "k_j-tau of Eq. (5-c)", check=NONNEG)
+    eta_h: float = param(200.0, "", "eta_j2 of Eq. (6-b)", check=POSITIVE)
+    eta_hc: float = param(0.5, "", "eta_j5 of Eq. (6-e)", check=NONNEG)
+    eta_hb: float = param(0.5, "", "eta_j6 of Eq. (6-f)", check=NONNEG)
+    eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)", check=NONNEG)
 
     def validate(self) -> "HybridGains":
         positive_fields(self, ("k_p", "lam", "k_f", "gamma", "m"), "Method-1 gain")
@@ -48,10 +48,10 @@ class RBFSensorGains:
     """The RBF force soft sensor of Appendix I and Eq. (6-a, c, d) (chosen values)."""
 
     n_hidden: int = param(5, "", "hidden nodes (Appendix I)")
-    width: float = param(1.0, "", "initial Gaussian width b_j")
-    eta_w: float = param(50.0, "", "eta_j1, Eq. (6-a)")
-    eta_c: float = param(0.5, "", "eta_j3, Eq. (6-c)")
-    eta_b: float = param(0.5, "", "eta_j4, Eq. (6-d)")
+    width: float = param(1.0, "", "initial Gaussian width b_j", check=POSITIVE)
+    eta_w: float = param(50.0, "", "eta_j1, Eq. (6-a)", check=POSITIVE)
+    eta_c: float = param(0.5, "", "eta_j3, Eq. (6-c)", check=NONNEG)
+    eta_b: float = param(0.5, "", "eta_j4, Eq. (6-d)", check=NONNEG)
 
     def sensor(self, eta_teacher: float = 0.0) -> RBFForceSoftSensor:
         return RBFForceSoftSensor(self.n_hidden, widths=self.width, eta_w=self.eta_w,

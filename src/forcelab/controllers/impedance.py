@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from forcelab.config import param
+from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.validation import positive_definite
 
@@ -14,8 +14,10 @@ class ImpedanceGains:
     """Diagonal task-space impedance, one entry per task axis (defaults: the planar wall task,
     normal x then tangent y)."""
 
-    stiffness: tuple = param((100.0, 2000.0), "N/m", "impedance stiffness K per task axis")
-    damping: tuple = param((60.0, 90.0), "N s/m", "impedance damping D per task axis")
+    stiffness: tuple = param((100.0, 2000.0), "N/m", "impedance stiffness K per task axis",
+                             check=POSITIVE)
+    damping: tuple = param((60.0, 90.0), "N s/m", "impedance damping D per task axis",
+                           check=POSITIVE)
 
 
 class CartesianImpedance(Controller):

@@ -10,7 +10,7 @@ import numpy as np
 
 from forcelab.adaptive_laws import fuzzy_gradient_step
 from forcelab.approximators import APPENDIX_II_CENTRES, FuzzyBasis
-from forcelab.config import param, section
+from forcelab.config import NONNEG, POSITIVE, UNIT_OPEN, param, section
 from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
                                                 TeacherGains)
 from forcelab.estimators import FuzzyForceSoftSensor
@@ -32,23 +32,23 @@ class ImpedanceGains:
     (measured with ``m_d = 1``: a 0–7 N contact limit cycle on the 5000 N/m surface).
     """
 
-    m_d: float = param(2.0, "kg", "target inertia, Eq. (10)")
-    b_d: float = param(80.0, "N s/m", "target damping, Eq. (10)")
-    k_d: float = param(800.0, "N/m", "target stiffness, Eq. (10)")
-    m: float = param(100.0, "N s/m", "m_j of Eq. (12-a)")
-    d_m: float = param(0.02, "", "bound d_m of Eq. (12-b)")
-    d_c: float = param(0.02, "", "bound d_c of Eq. (12-b)")
-    d_g: float = param(0.1, "N", "bound d_g of Eq. (12-b)")
-    d_f: float = param(0.05, "N", "bound d_f of Eq. (12-b)")
-    d_z: float = param(0.05, "N", "bound d_z of Eq. (12-b)")
-    d_fc: float = param(0.1, "N", "bound d_fc of Eq. (12-b)")
-    k_a: float = param(0.1, "", "k_ja of Eq. (12-c)")
-    eta_m: float = param(20.0, "", "eta_j1 of Eq. (13)")
-    eta_c: float = param(20.0, "", "eta_j2 of Eq. (13)")
-    eta_g: float = param(400.0, "", "eta_j3 of Eq. (13)")
-    eta_z: float = param(100.0, "", "eta_j4 of Eq. (13)")
-    eta_f: float = param(100.0, "", "eta_j6 of Eq. (13)")
-    eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)")
+    m_d: float = param(2.0, "kg", "target inertia, Eq. (10)", check=POSITIVE)
+    b_d: float = param(80.0, "N s/m", "target damping, Eq. (10)", check=POSITIVE)
+    k_d: float = param(800.0, "N/m", "target stiffness, Eq. (10)", check=POSITIVE)
+    m: float = param(100.0, "N s/m", "m_j of Eq. (12-a)", check=POSITIVE)
+    d_m: float = param(0.02, "", "bound d_m of Eq. (12-b)", check=NONNEG)
+    d_c: float = param(0.02, "", "bound d_c of Eq. (12-b)", check=NONNEG)
+    d_g: float = param(0.1, "N", "bound d_g of Eq. (12-b)", check=NONNEG)
+    d_f: float = param(0.05, "N", "bound d_f of Eq. (12-b)", check=NONNEG)
+    d_z: float = param(0.05, "N", "bound d_z of Eq. (12-b)", check=NONNEG)
+    d_fc: float = param(0.1, "N", "bound d_fc of Eq. (12-b)", check=NONNEG)
+    k_a: float = param(0.1, "", "k_ja of Eq. (12-c)", check=NONNEG)
+    eta_m: float = param(20.0, "", "eta_j1 of Eq. (13)", check=POSITIVE)
+    eta_c: float = param(20.0, "", "eta_j2 of Eq. (13)", check=POSITIVE)
+    eta_g: float = param(400.0, "", "eta_j3 of Eq. (13)", check=POSITIVE)
+    eta_z: float = param(100.0, "", "eta_j4 of Eq. (13)", check=POSITIVE)
+    eta_f: float = param(100.0, "", "eta_j6 of Eq. (13)", check=POSITIVE)
+    eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)", check=NONNEG)
 
     def validate(self) -> "ImpedanceGains":
         positive_fields(self, ("m_d", "b_d", "k_d", "m", "eta_m", "eta_c", "eta_g", "eta_z",
@@ -62,13 +62,14 @@ class ImpedanceGains:
 class OuterLoopGains:
     """§3.2.1's fuzzy-prediction outer loop and our ``F_p → x_r`` step (chosen)."""
 
-    alpha: float = param(0.9, "", "softness coefficient alpha in [0, 1)")
+    alpha: float = param(0.9, "", "softness coefficient alpha in [0, 1)", check=UNIT_OPEN)
     horizon: int = param(5, "", "prediction step i")
-    beta: float = param(1.0, "", "correction coefficient beta_i")
-    rate: float = param(20.0, "1/s", "omega of x_r-dot = rho omega (F_d - F_p)/k_d")
-    rho_min: float = param(0.5, "", "fuzzy scaling factor rho at small force error")
-    rho_max: float = param(1.5, "", "fuzzy scaling factor rho at large force error")
-    force_scale: float = param(2.0, "N", "force error mapped to the top membership centre")
+    beta: float = param(1.0, "", "correction coefficient beta_i", check=NONNEG)
+    rate: float = param(20.0, "1/s", "omega of x_r-dot = rho omega (F_d - F_p)/k_d", check=POSITIVE)
+    rho_min: float = param(0.5, "", "fuzzy scaling factor rho at small force error", check=POSITIVE)
+    rho_max: float = param(1.5, "", "fuzzy scaling factor rho at large force error", check=POSITIVE)
+    force_scale: float = param(2.0, "N", "force error mapped to the top membership centre",
+                               check=POSITIVE)
 
     def validate(self) -> "OuterLoopGains":
         if not 0.0 <= self.alpha < 1.0:
@@ -87,7 +88,7 @@ class OuterLoopGains:
 class FuzzySensorGains:
     """The fuzzy force soft sensor of Eq. (13-e)."""
 
-    eta: float = param(50.0, "", "eta_j5, Eq. (13-e)")
+    eta: float = param(50.0, "", "eta_j5, Eq. (13-e)", check=POSITIVE)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from forcelab.config import param
+from forcelab.config import NONNEG, param
 from forcelab.controllers.base import Controller
 from forcelab.validation import positive_vector
 
@@ -13,8 +13,8 @@ from forcelab.validation import positive_vector
 class JointPDGains:
     """Diagonal joint gains; a scalar applies to every joint."""
 
-    kp: tuple | float = param(100.0, "N m/rad", "joint stiffness K_p")
-    kd: tuple | float = param(20.0, "N m s/rad", "joint damping K_d")
+    kp: tuple | float = param(100.0, "N m/rad", "joint stiffness K_p", check=NONNEG)
+    kd: tuple | float = param(20.0, "N m s/rad", "joint damping K_d", check=NONNEG)
 
 
 class JointPDGravity(Controller):

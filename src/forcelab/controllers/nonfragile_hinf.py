@@ -19,7 +19,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from forcelab.approximators import RBFNetwork
-from forcelab.config import param
+from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.robots.model import RobotModel
@@ -38,21 +38,24 @@ class NonFragileHinfGains:
     controller (no force feedback).
     """
 
-    eta_f: float = param(0.002, "", "Eq. (35) gain (§5)")
-    eta_g: float = param(0.002, "", "Eq. (36) gain (§5)")
-    eta_h: float = param(500.0, "", "Eq. (37) gain (§5)")
-    lam: float = param(0.002, "", "Eq. (38) gain (§5)")
+    eta_f: float = param(0.002, "", "Eq. (35) gain (§5)", check=NONNEG)
+    eta_g: float = param(0.002, "", "Eq. (36) gain (§5)", check=NONNEG)
+    eta_h: float = param(500.0, "", "Eq. (37) gain (§5)", check=NONNEG)
+    lam: float = param(0.002, "", "Eq. (38) gain (§5)", check=NONNEG)
     g0: tuple = param((0.5, 2.0), "1/(kg m^2)", "nominal ĝ per joint module (chosen; the "
-                      "paper's ĝ has no offset)")
-    g_min: float = param(0.1, "1/(kg m^2)", "lower bound of ĝ (projection, ours)")
+                      "paper's ĝ has no offset)", check=POSITIVE)
+    g_min: float = param(0.1, "1/(kg m^2)", "lower bound of ĝ (projection, ours)", check=POSITIVE)
     rbf_per_axis: int = param(5, "", "RBF grid nodes per input")
-    q_range: float = param(2.0, "rad", "input scale of the f̂, ĝ grids in q (chosen)")
-    v_range: float = param(6.0, "rad/s", "input scale of the f̂ grid in q̇ (chosen)")
-    e_range: float = param(0.05, "rad", "input scale of the ĥ grid in e (chosen)")
-    ed_range: float = param(0.5, "rad/s", "input scale of the ĥ grid in ė (chosen)")
-    velocity_bandwidth: float = param(300.0, "rad/s", "encoder differentiation filter")
+    q_range: float = param(2.0, "rad", "input scale of the f̂, ĝ grids in q (chosen)",
+                           check=POSITIVE)
+    v_range: float = param(6.0, "rad/s", "input scale of the f̂ grid in q̇ (chosen)",
+                           check=POSITIVE)
+    e_range: float = param(0.05, "rad", "input scale of the ĥ grid in e (chosen)", check=POSITIVE)
+    ed_range: float = param(0.5, "rad/s", "input scale of the ĥ grid in ė (chosen)", check=POSITIVE)
+    velocity_bandwidth: float = param(300.0, "rad/s", "encoder differentiation filter",
+                                      check=POSITIVE)
     force_gain: float = param(0.0, "1/s", "k_F of the improved force loop u += J_φᵀζ (ours; "
-                              "0: the paper's controller, no force feedback)")
+                              "0: the paper's controller, no force feedback)", check=NONNEG)
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,7 @@ class NonFragileHinfHybridGains(NonFragileHinfGains):
     and the reading of Eq. (15) for the force estimate."""
 
     force_gain: float = param(100.0, "1/s", "k_F of the hybrid force loop along J_φᵀ (ours, "
-                              "> 0)")
+                              "> 0)", check=POSITIVE)
     estimate: str = param("constrained", "", "λ̂ from torsion and the rigid 'constrained' "
                           "relation (no q̈), or 'inverse-dynamics' (measured q̈)")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from forcelab.config import param
+from forcelab.config import POSITIVE, param
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybrid, HybridGains,
                                                        make_subsystems)
 from forcelab.estimators import JointTorqueObserver
@@ -15,7 +15,8 @@ from forcelab.estimators import JointTorqueObserver
 class HybridObserverGains(HybridGains):
     """Method 1's subsystem gains and the observer's."""
 
-    bandwidth: float = param(400.0, "1/s", "observer gain l_i = 1/(a_i M_i0), Appendix III")
+    bandwidth: float = param(400.0, "1/s", "observer gain l_i = 1/(a_i M_i0), Appendix III",
+                             check=POSITIVE)
 
 
 class DecentralizedHybridObserver(DecentralizedHybrid):

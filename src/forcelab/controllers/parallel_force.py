@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forcelab.config import param
+from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.filters import Integrator
 from forcelab.validation import positive_definite
@@ -17,10 +17,13 @@ class ParallelForceGains:
     """Diagonal gains, one entry per task axis (defaults: the planar wall task, normal x then
     tangent y; the force loop acts along the normal only)."""
 
-    stiffness: tuple = param((100.0, 2000.0), "N/m", "position gain K_p per task axis")
-    damping: tuple = param((60.0, 90.0), "N s/m", "damping K_d per task axis")
-    force_p: tuple = param((0.5, 0.0), "", "proportional force gain K_F per task axis")
-    force_i: tuple = param((30.0, 0.0), "1/s", "integral force gain K_I per task axis")
+    stiffness: tuple = param((100.0, 2000.0), "N/m", "position gain K_p per task axis",
+                             check=POSITIVE)
+    damping: tuple = param((60.0, 90.0), "N s/m", "damping K_d per task axis", check=POSITIVE)
+    force_p: tuple = param((0.5, 0.0), "", "proportional force gain K_F per task axis",
+                           check=NONNEG)
+    force_i: tuple = param((30.0, 0.0), "1/s", "integral force gain K_I per task axis",
+                           check=NONNEG)
 
 
 class ParallelForcePosition(Controller):

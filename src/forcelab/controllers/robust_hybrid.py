@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab import robust_terms
-from forcelab.config import param
+from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.filters import FirstOrderLag
 from forcelab.references.signals import as_signal
@@ -226,18 +226,21 @@ class RobustHybridGains:
     """
 
     theta0: tuple = param((3.0, 0.00375, 1.0, 0.00125), "kg, kg m/N",
-                          "nominal θ₀ = [m1, m1/k_e, m2, m2/k_e] (k̂_e = 800 N/m)")
+                          "nominal θ₀ = [m1, m1/k_e, m2, m2/k_e] (k̂_e = 800 N/m)", check=POSITIVE)
     K: tuple = param((1.2, 0.001, 1.2, 0.001), "kg, kg m/N",
-                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19); paper |θ̃| = [1, 2.5e-4, 1, 7.5e-4]")
+                     "robust gains K_i ≥ |θ₀,i − θ_i| (Eq. 4.19); paper |θ̃| = "
+                     "[1, 2.5e-4, 1, 7.5e-4]",
+                     check=NONNEG)
     variant: str = param("sat", "", "robust term: 'sign' (Eq. 4.13) or 'sat' (Eq. 4.21)")
-    eps: float = param(0.05, "N m/s", "sat boundary layer ε (Eq. 4.21; unused by sign)")
-    lam: float = param(30.0, "1/s", "filter bandwidth λ")
-    Mm: float = param(1.0, "", "motion target inertia")
-    Bm: float = param(10.0, "1/s", "motion target damping")
-    Km: float = param(25.0, "1/s^2", "motion target stiffness")
-    Mf: float = param(1.0, "", "force target inertia")
-    Bf: float = param(10.0, "1/s", "force target damping")
-    Kf: float = param(250.0, "1/s^2", "force target stiffness")
+    eps: float = param(0.05, "N m/s", "sat boundary layer ε (Eq. 4.21; unused by sign)",
+                       check=POSITIVE)
+    lam: float = param(30.0, "1/s", "filter bandwidth λ", check=POSITIVE)
+    Mm: float = param(1.0, "", "motion target inertia", check=POSITIVE)
+    Bm: float = param(10.0, "1/s", "motion target damping", check=POSITIVE)
+    Km: float = param(25.0, "1/s^2", "motion target stiffness", check=POSITIVE)
+    Mf: float = param(1.0, "", "force target inertia", check=POSITIVE)
+    Bf: float = param(10.0, "1/s", "force target damping", check=POSITIVE)
+    Kf: float = param(250.0, "1/s^2", "force target stiffness", check=POSITIVE)
 
 
 #: The :class:`Reference` fields the controller reads, base frame (``HybridTask`` fills them).

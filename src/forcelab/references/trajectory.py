@@ -51,14 +51,22 @@ def check_reachable(robot, reference, duration: float, samples: int = 50, q0=Non
     """
     q = robot.neutral() if q0 is None else np.asarray(q0, float)
     for t in np.linspace(0.0, duration, samples):
-        x = reference(t).x
+        try:
+            x = reference(t).x
+        except (OverflowError, FloatingPointError):
+            x = np.array([np.inf])
         if x is None:
             return
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"the position reference is not finite at t = {t:.3f} s "
+                             f"(x_des = {x.tolist()} m): check the task's amplitudes and "
+                             "frequencies")
         if axes is not None:
             xf = robot.fk(q)
             x = np.where(np.isin(np.arange(x.size), axes), x, xf)
         try:
-            q = robot.inverse_kinematics(x, q)
-        except ValueError:
+            with np.errstate(over="raise", invalid="raise"):
+                q = robot.inverse_kinematics(x, q)
+        except (ValueError, FloatingPointError):
             raise ValueError(f"the reference leaves the workspace of {robot.name!r} at "
                              f"t = {t:.3f} s (x_des = {np.round(x, 4).tolist()} m)") from None

@@ -20,8 +20,28 @@ class SimulationDiverged(RuntimeError):
         self.t = t
 
 
-def _nan_like(ref_value, size):
-    return np.full(size, np.nan) if ref_value is None else ref_value
+#: The longest run :func:`simulate` accepts (its log holds about 30 floats a tick).
+MAX_TICKS = 1e8
+
+_DERIVATIVES = {"x": ("xd", "xdd"), "f": ("fd", "fdd"), "q": ("qd", "qdd")}
+
+
+def check_reference(ref, sizes: dict) -> None:
+    """``ValueError`` unless every signal of ``ref`` that is given is a finite vector of the
+    task's size (``sizes``: ``{"x": task dim, "f": force dim, "q": joints}``), derivatives
+    included, so a wrong reference fails before the first tick, by name."""
+    for base, size in sizes.items():
+        for name in (base, *_DERIVATIVES[base]):
+            value = getattr(ref, name)
+            if value is None:
+                continue
+            arr = np.asarray(value)
+            if arr.shape != (size,):
+                raise ValueError(f"the reference's {name} has shape {arr.shape}; this task "
+                                 f"needs ({size},)")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"the reference's {name} is not finite at t = 0: "
+                                 f"{arr.tolist()}")
 
 
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
@@ -73,6 +93,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         plant.restart_clock()
     sensors.reset()
     controller.reset(dt)
+    if duration / dt > MAX_TICKS:
+        raise ValueError(f"sim.duration / sim.dt_control = {duration / dt:.3g} control ticks; "
+                         f"at most {MAX_TICKS:.0e} fit in memory")
     n = int(round(duration / dt)) + 1
 
     nq = plant.nq
@@ -80,6 +103,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     truth = plant.observe(u)
     ref0 = reference(0.0)
     k_dim, f_dim = truth.x.shape[0], truth.f_contact.shape[0]
+    check_reference(ref0, {"x": k_dim, "f": f_dim, "q": nq})
     diag_names = tuple(controller.diag_names)
     logs = {
         "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),

@@ -21,6 +21,8 @@ printed LMI (49) is garbled, the derivation we implement is in ``docs/zhou.md``.
 
 from __future__ import annotations
 
+import warnings
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -305,17 +307,23 @@ _CLARABEL_SETTINGS = ({}, {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas":
 
 
 def _solve(prob, what: str) -> str:
+    """The solver status, with any warning cvxpy raised appended (``"optimal_inaccurate:
+    Solution may be inaccurate…"``): recorded in the synthesis status, never printed, since
+    every result is verified afterwards."""
     import cvxpy as cp
 
     err = None
     for opts in _CLARABEL_SETTINGS:
         try:
-            prob.solve(solver=cp.CLARABEL, **opts)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                prob.solve(solver=cp.CLARABEL, **opts)
         except cp.error.SolverError as exc:
             err = exc
             continue
         if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return prob.status
+            notes = sorted({str(w.message).split(".")[0] for w in caught})
+            return prob.status + "".join(f": {n}" for n in notes)
         raise SynthesisError(f"{what}: LMI {prob.status} (solver status {prob.status!r})")
     raise SynthesisError(f"{what}: solver failure, Clarabel status NumericalError ({err})")
 

@@ -13,10 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab import robots
-from forcelab.config import param, section
+from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Sine, TrajectoryReference, check_reachable
-from forcelab.sections import NominalConfig, PlantConfig, SensorsConfig, SimConfig, WallConfig
+from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+                               WallConfig)
 
 MOTION_AXES, FORCE_AXES = [1], [0]
 #: IK seed: elbow bent, the arm reaching toward +x.
@@ -27,15 +28,15 @@ Q_SEED = (-0.5, 1.5)
 class WallTaskConfig:
     force_offset: float = param(1.0, "N", "f_d = offset + amplitude sin(omega t)")
     force_amplitude: float = param(1.0, "N", "")
-    force_omega: float = param(1.0, "rad/s", "")
+    force_omega: float = param(1.0, "rad/s", "", check=NONNEG)
     y_amplitude: float = param(0.5, "m", "y_d = amplitude sin(omega t)")
-    y_omega: float = param(1.0, "rad/s", "")
+    y_omega: float = param(1.0, "rad/s", "", check=NONNEG)
 
 
 @dataclass(frozen=True)
 class Planar2Config:
-    lengths: tuple = param((1.0, 1.0), "m", "link lengths")
-    masses: tuple = param((1.0, 1.0), "kg", "link masses (uniform rods)")
+    lengths: tuple = param((1.0, 1.0), "m", "link lengths", check=POSITIVE)
+    masses: tuple = param((1.0, 1.0), "kg", "link masses (uniform rods)", check=POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,7 @@ class WallScenarioConfig:
     plant: PlantConfig = section(PlantConfig)
     task: WallTaskConfig = section(WallTaskConfig)
     nominal: NominalConfig = section(NominalConfig)
+    faults: FaultsConfig = section(FaultsConfig)
 
 
 def wall_task(cfg: WallScenarioConfig, start_gap: float = 0.0):

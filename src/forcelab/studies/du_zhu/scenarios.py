@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab import robots
-from forcelab.config import param, section
+from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF,
                                                        DecentralizedHybridRBFImproved,
                                                        HybridRBFGains, HybridRBFImprovedGains)
@@ -33,8 +33,8 @@ from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, Hy
 from forcelab.environments import SpringWall
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig, make_plant,
-                               make_sensors, nominal_robot)
+from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+                               make_plant, make_sensors, nominal_robot)
 from forcelab.tasks.wall import FORCE_AXES, MOTION_AXES, WallScenarioConfig, wall_task
 from forcelab.validation import choice
 
@@ -44,31 +44,34 @@ METHODS = ("method1", "method2", "observer", "method1-improved", "method2-improv
 # ----------------------------------------------------------------------------- config
 @dataclass(frozen=True)
 class Reconf3Config:
-    base_height: float = param(0.5, "m", "vertical base column (shoulder height)")
-    yaw_limit: float = param(12.0, "rad", "base-yaw joint limit (the 10 s circle turns 10 rad)")
-    lengths: tuple = param((0.8, 0.8), "m", "upper arm and forearm")
-    masses: tuple = param((2.0, 1.0, 1.0), "kg", "column, upper arm, forearm")
+    base_height: float = param(0.5, "m", "vertical base column (shoulder height)", check=NONNEG)
+    yaw_limit: float = param(12.0, "rad", "base-yaw joint limit (the 10 s circle turns 10 rad)",
+                             check=POSITIVE)
+    lengths: tuple = param((0.8, 0.8), "m", "upper arm and forearm", check=POSITIVE)
+    masses: tuple = param((2.0, 1.0, 1.0), "kg", "column, upper arm, forearm", check=POSITIVE)
 
 
 @dataclass(frozen=True)
 class SurfaceConfig:
     offset: float = param(0.0, "m", "surface position along task z (task z = -world z)")
-    stiffness: float = param(5000.0, "N/m", "surface stiffness K_e")
-    damping: float = param(0.0, "N s/m", "surface damping")
+    stiffness: float = param(5000.0, "N/m", "surface stiffness K_e", check=POSITIVE)
+    damping: float = param(0.0, "N s/m", "surface damping", check=NONNEG)
 
 
 @dataclass(frozen=True)
 class CircleTaskConfig:
     force_offset: float = param(1.0, "N", "f_d = offset + amplitude sin(omega t) along z")
     force_amplitude: float = param(1.0, "N", "")
-    force_omega: float = param(1.0, "rad/s", "")
-    radius: float = param(1.0, "m", "x_d = radius sin(omega t), y_d = radius cos(omega t)")
-    omega: float = param(1.0, "rad/s", "")
+    force_omega: float = param(1.0, "rad/s", "", check=NONNEG)
+    radius: float = param(1.0, "m", "x_d = radius sin(omega t), y_d = radius cos(omega t)",
+                          check=NONNEG)
+    omega: float = param(1.0, "rad/s", "", check=NONNEG)
 
 
 @dataclass(frozen=True)
 class StartConfig:
-    start_gap: float = param(0.0, "m", "initial distance in front of the surface (0: on it)")
+    start_gap: float = param(0.0, "m", "initial distance in front of the surface (0: on it)",
+                             check=NONNEG)
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,7 @@ class Arm3Config:
     task: CircleTaskConfig = section(CircleTaskConfig)
     start: StartConfig = section(StartConfig)
     nominal: NominalConfig = section(NominalConfig)
+    faults: FaultsConfig = section(FaultsConfig)
 
 
 # The arm's sections, then the method's gains as its `controller` section.

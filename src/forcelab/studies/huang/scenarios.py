@@ -57,12 +57,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from forcelab import robots
-from forcelab.config import param, section
+from forcelab.config import NONNEG, POSITIVE, TIME_OR_NEVER, param, section
 from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, AdmittanceGains
 from forcelab.environments.human import Subject, subjects
 from forcelab.references import Sine, TrajectoryReference
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, make_plant,
+from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, make_plant,
                                make_sensors, nominal_robot)
 from forcelab.validation import positive
 
@@ -71,31 +71,39 @@ CENTER = (-1.2, 0.9)
 
 @dataclass(frozen=True)
 class HuangSimConfig:
-    duration: float = param(40.0, "s", "simulated time")
-    dt_control: float = param(0.04, "s", "control period (the paper: 25 Hz); command held")
-    plant_dt: float = param(0.001, "s", "plant RK4 step; dt_control must be a multiple of it")
+    duration: float = param(40.0, "s", "simulated time", check=POSITIVE)
+    dt_control: float = param(0.04, "s", "control period (the paper: 25 Hz); command held",
+                              check=POSITIVE)
+    plant_dt: float = param(0.001, "s", "plant RK4 step; dt_control must be a multiple of it",
+                            check=POSITIVE)
 
 
 @dataclass(frozen=True)
 class ExoRobotConfig:
-    lengths: tuple = param((0.30, 0.32), "m", "upper arm, forearm (exoskeleton + human)")
-    masses: tuple = param((3.0, 2.0), "kg", "segment masses (exoskeleton + human arm)")
+    lengths: tuple = param((0.30, 0.32), "m", "upper arm, forearm (exoskeleton + human)",
+                           check=POSITIVE)
+    masses: tuple = param((3.0, 2.0), "kg", "segment masses (exoskeleton + human arm)",
+                          check=POSITIVE)
     inertia: tuple = param((0.3, 0.2), "kg m^2", "link inertia about the centre of mass "
-                           "(exoskeleton links, motors and gearboxes, human arm); chosen")
+                           "(exoskeleton links, motors and gearboxes, human arm); chosen",
+                           check=NONNEG)
 
 
 @dataclass(frozen=True)
 class HumanConfig:
-    stiffness: float = param(250.0, "N/m", "relaxed endpoint stiffness K_h")
-    stiffness_braced: float = param(400.0, "N/m", "stiffness while the subject braces")
-    t_stiffen: float = param(14.0, "s", "bracing starts (2 s ramp)")
-    t_relax: float = param(24.0, "s", "bracing ends (inf: stays braced)")
-    damping: float = param(8.0, "N s/m", "endpoint damping D_h")
+    stiffness: float = param(250.0, "N/m", "relaxed endpoint stiffness K_h", check=POSITIVE)
+    stiffness_braced: float = param(400.0, "N/m", "stiffness while the subject braces",
+                                    check=POSITIVE)
+    t_stiffen: float = param(14.0, "s", "bracing starts (2 s ramp)", check=TIME_OR_NEVER)
+    t_relax: float = param(24.0, "s", "bracing ends (inf: stays braced)", check=TIME_OR_NEVER)
+    damping: float = param(8.0, "N s/m", "endpoint damping D_h", check=NONNEG)
     amplitude: tuple = param((0.40, 0.46), "rad", "intended joint amplitudes")
     phase: tuple = param((0.25, 0.20), "rad", "intended phase lead over x_d")
-    period: float = param(8.0, "s", "back-and-forth period (the robot's x_d uses it too)")
+    period: float = param(8.0, "s", "back-and-forth period (the robot's x_d uses it too)",
+                          check=POSITIVE)
     shift: tuple = param((0.08, -0.06), "rad", "change of intended posture")
-    t_shift: float = param(9.0, "s", "time of the change of intention (2 s ramp)")
+    t_shift: float = param(9.0, "s", "time of the change of intention (2 s ramp)",
+                           check=TIME_OR_NEVER)
 
 
 @dataclass(frozen=True)
@@ -116,6 +124,7 @@ class HuangConfig:
     task: ExoTaskConfig = section(ExoTaskConfig)
     controller: AdmittanceGains = section(AdmittanceGains)
     nominal: NominalConfig = section(NominalConfig)
+    faults: FaultsConfig = section(FaultsConfig)
 
 
 def human_config(s: Subject) -> HumanConfig:

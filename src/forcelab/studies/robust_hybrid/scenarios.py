@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab import robots
-from forcelab.config import param, section
+from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.controllers.robust_hybrid import (
     ComplianceFrame,
     HybridTask,
@@ -32,6 +32,7 @@ from forcelab.environments import SpringWall
 from forcelab.references import Cosine
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (
+    FaultsConfig,
     NominalConfig,
     PlantConfig,
     SensorsConfig,
@@ -44,22 +45,26 @@ from forcelab.sections import (
 
 @dataclass(frozen=True)
 class RHSimConfig(SimConfig):
-    duration: float = param(12.0, "s", "simulated time (three periods of the references)")
-    dt_control: float = param(1e-3, "s", "control period (command held in between)")
+    duration: float = param(12.0, "s", "simulated time (three periods of the references)",
+                            check=POSITIVE)
+    dt_control: float = param(1e-3, "s", "control period (command held in between)", check=POSITIVE)
     substeps: int = param(2, "", "RK4 plant steps per control period")
 
 
 @dataclass(frozen=True)
 class ArmConfig:
-    masses: tuple = param((4.0, 2.0), "kg", "TRUE point masses m1 (elbow), m2 (tip)")
-    lengths: tuple = param((1.0, 1.0), "m", "link lengths (known to the controller)")
+    masses: tuple = param((4.0, 2.0), "kg", "TRUE point masses m1 (elbow), m2 (tip)",
+                          check=POSITIVE)
+    lengths: tuple = param((1.0, 1.0), "m", "link lengths (known to the controller)",
+                           check=POSITIVE)
 
 
 @dataclass(frozen=True)
 class RHWallConfig(WallConfig):
     offset: float = param(1.0, "m", "wall position x_e along its normal")
-    stiffness: float = param(1000.0, "N/m", "TRUE wall stiffness K_e")
-    damping: float = param(0.0, "N s/m", "wall damping (0: the paper's static spring)")
+    stiffness: float = param(1000.0, "N/m", "TRUE wall stiffness K_e", check=POSITIVE)
+    damping: float = param(0.0, "N s/m", "wall damping (0: the paper's static spring)",
+                           check=NONNEG)
     angle: float = param(0.0, "deg", "wall normal's angle from +x (R = rotation by it)")
 
 
@@ -67,14 +72,15 @@ class RHWallConfig(WallConfig):
 class RHTaskConfig:
     y_offset: float = param(0.5, "m", "x_cd2 = offset + amplitude cos(omega t)")
     y_amplitude: float = param(0.2, "m", "")
-    y_omega: float = param(math.pi / 2, "rad/s", "")
+    y_omega: float = param(math.pi / 2, "rad/s", "", check=NONNEG)
     force_offset: float = param(1.0, "N", "F_cd1 = offset + amplitude cos(omega t)")
     force_amplitude: float = param(0.5, "N", "")
-    force_omega: float = param(math.pi / 2, "rad/s", "")
+    force_omega: float = param(math.pi / 2, "rad/s", "", check=NONNEG)
     initial_motion_error: float = param(0.02, "m", "x_cd2(0) − x_c2(0) (chosen)")
     initial_penetration: float = param(0.0, "m", "x_c1(0) − x_e: 0 = touching, no force")
-    transient: float = param(2.0, "s", "errors after this are 'after the transient'")
-    final_window: float = param(4.0, "s", "final window (one reference period) for max errors")
+    transient: float = param(2.0, "s", "errors after this are 'after the transient'", check=NONNEG)
+    final_window: float = param(4.0, "s", "final window (one reference period) for max errors",
+                                check=POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -82,8 +88,10 @@ class RHNominal(NominalConfig):
     """Paper C's controller is told θ₀ (the paper's nominal masses and k̂_e = 800 N/m); these
     factors scale it further: masses by ``mass_scale``, ``k̂_e`` by ``stiffness_scale``."""
 
-    mass_scale: float = param(1.0, "", "θ₀'s masses m1, m2 × this (1: the paper's θ₀)")
-    stiffness_scale: float = param(1.0, "", "θ₀'s k̂_e × this (1: the paper's 800 N/m)")
+    mass_scale: float = param(1.0, "", "θ₀'s masses m1, m2 × this (1: the paper's θ₀)",
+                              check=POSITIVE)
+    stiffness_scale: float = param(1.0, "", "θ₀'s k̂_e × this (1: the paper's 800 N/m)",
+                                   check=POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -96,6 +104,7 @@ class RobustHybridConfig:
     task: RHTaskConfig = section(RHTaskConfig)
     controller: RobustHybridGains = section(RobustHybridGains)
     nominal: RHNominal = section(RHNominal)
+    faults: FaultsConfig = section(FaultsConfig)
 
 
 def make_task(cfg, frame=None) -> HybridTask:

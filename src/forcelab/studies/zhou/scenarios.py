@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from forcelab import robots
-from forcelab.config import param, section
+from forcelab.config import NEGATIVE, NONNEG, POSITIVE, param, section
 from forcelab.controllers.nonfragile_hinf import (
     DOFDesign,
     NonFragileHinfDecentralized,
@@ -34,10 +34,10 @@ from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig, make_plant,
-                               nominal_robot)
+from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+                               make_plant, nominal_robot)
 from forcelab.sensors import Channel, Sensors
-from forcelab.sim.simulate import simulate
+from forcelab.sim.simulate import SimulationDiverged, simulate
 from forcelab.synthesis import (
     ZHOU_PRINTED_GAINS,
     DiskRegion,
@@ -51,8 +51,9 @@ from forcelab.transmissions import HarmonicDrive
 # ------------------------------------------------------------------ configuration
 @dataclass(frozen=True)
 class ZhouSimConfig(SimConfig):
-    duration: float = param(10.0, "s", "simulated time (chosen; the paper's plots are not legible)")
-    dt_control: float = param(1e-3, "s", "control period")
+    duration: float = param(10.0, "s", "simulated time (chosen; the paper's plots are not legible)",
+                            check=POSITIVE)
+    dt_control: float = param(1e-3, "s", "control period", check=POSITIVE)
     substeps: int = param(2, "", "RK4 plant steps per control period (stiff drive)")
 
 
@@ -61,45 +62,53 @@ class HybridSimConfig(ZhouSimConfig):
     """2 kHz: the wave-generator compliance passes a command step straight to the link torque,
     so each held command leaves a within-sample sawtooth in λ ∝ the step (``docs/zhou.md``)."""
 
-    dt_control: float = param(5e-4, "s", "control period (2 kHz, see the class docstring)")
+    dt_control: float = param(5e-4, "s", "control period (2 kHz, see the class docstring)",
+                              check=POSITIVE)
     substeps: int = param(1, "", "RK4 plant steps per control period (h = 0.5 ms as before)")
 
 
 @dataclass(frozen=True)
 class ArmConfig:
-    lengths: tuple = param((1.0, 1.0), "m", "link lengths l1, l2 (§5)")
-    masses: tuple = param((1.0, 1.0), "kg", "link masses, uniform rods (chosen)")
+    lengths: tuple = param((1.0, 1.0), "m", "link lengths l1, l2 (§5)", check=POSITIVE)
+    masses: tuple = param((1.0, 1.0), "kg", "link masses, uniform rods (chosen)", check=POSITIVE)
 
 
 @dataclass(frozen=True)
 class DriveConfig:
-    ratio: float = param(100.0, "", "gear ratio δ (chosen)")
-    motor_inertia: float = param(1e-5, "kg m^2", "motor inertia, motor side (chosen)")
-    motor_damping: float = param(1e-4, "N m s/rad", "motor viscous damping (chosen)")
-    L_fo: float = param(1e4, "N m/rad", "flexspline stiffness at zero torque (chosen)")
-    a_f: float = param(0.02, "1/(N m)", "flexspline stiffening, Eq. (7) (chosen)")
-    L_go: float = param(5.0, "N m/rad", "wave-generator stiffness, motor side, Eq. (10) (chosen)")
-    a_g: float = param(10.0, "1/(N m)", "wave-generator stiffening (chosen)")
-    torsion_damping: float = param(20.0, "N m s/rad", "structural damping of the torsion (chosen)")
+    ratio: float = param(100.0, "", "gear ratio δ (chosen)", check=POSITIVE)
+    motor_inertia: float = param(1e-5, "kg m^2", "motor inertia, motor side (chosen)",
+                                 check=POSITIVE)
+    motor_damping: float = param(1e-4, "N m s/rad", "motor viscous damping (chosen)", check=NONNEG)
+    L_fo: float = param(1e4, "N m/rad", "flexspline stiffness at zero torque (chosen)",
+                        check=POSITIVE)
+    a_f: float = param(0.02, "1/(N m)", "flexspline stiffening, Eq. (7) (chosen)", check=POSITIVE)
+    L_go: float = param(5.0, "N m/rad", "wave-generator stiffness, motor side, Eq. (10) (chosen)",
+                        check=POSITIVE)
+    a_g: float = param(10.0, "1/(N m)", "wave-generator stiffening (chosen)", check=POSITIVE)
+    torsion_damping: float = param(20.0, "N m s/rad", "structural damping of the torsion (chosen)",
+                                   check=NONNEG)
 
 
 @dataclass(frozen=True)
 class ZhouSensorsConfig(SensorsConfig):
-    motor_encoder_noise_std: float = param(0.0, "rad", "motor-side encoder noise (motor side)")
+    motor_encoder_noise_std: float = param(0.0, "rad", "motor-side encoder noise (motor side)",
+                                           check=NONNEG)
 
 
 @dataclass(frozen=True)
 class ConstraintConfig:
-    baumgarte_alpha: float = param(20.0, "1/s", "constraint stabilisation (plant)")
-    baumgarte_beta: float = param(20.0, "1/s", "")
+    baumgarte_alpha: float = param(20.0, "1/s", "constraint stabilisation (plant)", check=NONNEG)
+    baumgarte_beta: float = param(20.0, "1/s", "", check=NONNEG)
 
 
 @dataclass(frozen=True)
 class SynthesisConfig:
-    disk_centre: float = param(-12.0, "1/s", "pole disk D(q, r) centre q (chosen)")
-    disk_radius: float = param(10.0, "1/s", "pole disk radius r (chosen)")
-    leak: float = param(1.0, "1/s", "leak of σ2 that makes Eq. (21) stabilisable (ours)")
-    perturbation_F: float = param(1.0, "", "F_a = F_b = F_c = F_d = F·I in the loop (§5: I)")
+    disk_centre: float = param(-12.0, "1/s", "pole disk D(q, r) centre q (chosen)", check=NEGATIVE)
+    disk_radius: float = param(10.0, "1/s", "pole disk radius r (chosen)", check=POSITIVE)
+    leak: float = param(1.0, "1/s", "leak of σ2 that makes Eq. (21) stabilisable (ours)",
+                        check=POSITIVE)
+    perturbation_F: float = param(1.0, "", "F_a = F_b = F_c = F_d = F·I in the loop (§5: I)",
+                                  check=NONNEG)
 
 
 @dataclass(frozen=True)
@@ -110,17 +119,18 @@ class AdaptiveImproved(NonFragileHinfGains):
     ``ĥ`` by ~500 rad/s² per second and configuration a diverges (see ``docs/zhou.md``).
     """
 
-    eta_f: float = param(0.2, "", "Eq. (35) gain (rescaled, ours)")
-    eta_g: float = param(2e-4, "", "Eq. (36) gain (rescaled, ours)")
-    eta_h: float = param(0.05, "", "Eq. (37) gain (rescaled, ours)")
-    lam: float = param(0.2, "", "Eq. (38) gain (rescaled, ours)")
+    eta_f: float = param(0.2, "", "Eq. (35) gain (rescaled, ours)", check=NONNEG)
+    eta_g: float = param(2e-4, "", "Eq. (36) gain (rescaled, ours)", check=NONNEG)
+    eta_h: float = param(0.05, "", "Eq. (37) gain (rescaled, ours)", check=NONNEG)
+    lam: float = param(0.2, "", "Eq. (38) gain (rescaled, ours)", check=NONNEG)
 
 
 @dataclass(frozen=True)
 class ForceImproved(AdaptiveImproved):
     """:class:`AdaptiveImproved` with the force loop on the Eq. (15) estimate (ours)."""
 
-    force_gain: float = param(100.0, "1/s", "k_F of the improved force loop (ours, not in paper)")
+    force_gain: float = param(100.0, "1/s", "k_F of the improved force loop (ours, not in paper)",
+                              check=NONNEG)
 
 
 @dataclass(frozen=True)
@@ -128,10 +138,10 @@ class HybridImproved(NonFragileHinfHybridGains):
     """The hybrid controller's gains with :class:`AdaptiveImproved`'s adaptation gains (the
     same values: its joint loop is ``-improved``'s)."""
 
-    eta_f: float = param(0.2, "", "Eq. (35) gain (rescaled, ours)")
-    eta_g: float = param(2e-4, "", "Eq. (36) gain (rescaled, ours)")
-    eta_h: float = param(0.05, "", "Eq. (37) gain (rescaled, ours)")
-    lam: float = param(0.2, "", "Eq. (38) gain (rescaled, ours)")
+    eta_f: float = param(0.2, "", "Eq. (35) gain (rescaled, ours)", check=NONNEG)
+    eta_g: float = param(2e-4, "", "Eq. (36) gain (rescaled, ours)", check=NONNEG)
+    eta_h: float = param(0.05, "", "Eq. (37) gain (rescaled, ours)", check=NONNEG)
+    lam: float = param(0.2, "", "Eq. (38) gain (rescaled, ours)", check=NONNEG)
 
 
 @dataclass(frozen=True)
@@ -149,7 +159,7 @@ class TaskA:
 @dataclass(frozen=True)
 class TaskB:
     f_d: float = param(6.0, "N", "desired force on the cylinder, Eq. (75)")
-    radius: float = param(1.5, "m", "cylinder radius (§5)")
+    radius: float = param(1.5, "m", "cylinder radius (§5)", check=POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -158,7 +168,7 @@ class ZhouNominal(NominalConfig):
     the drive's compliances ``1/L_fo``, ``1/L_go`` × ``drive_scale`` (1: exact)."""
 
     drive_scale: float = param(1.0, "", "flexspline and wave-generator compliance of the "
-                               "controller's drive model / true")
+                               "controller's drive model / true", check=POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -172,6 +182,7 @@ class _ZhouBase:
     synthesis: SynthesisConfig = section(SynthesisConfig)
     controller: NonFragileHinfGains = section(NonFragileHinfGains)
     nominal: ZhouNominal = section(ZhouNominal)
+    faults: FaultsConfig = section(FaultsConfig)
 
 
 @dataclass(frozen=True)
@@ -306,10 +317,14 @@ def task_a(cfg):
     env = config_a_plane(l1, l2, cfg.task.offset, alpha=cfg.constraint.baumgarte_alpha,
                          beta=cfg.constraint.baumgarte_beta)
     q1 = Sine(0.0, math.sqrt(2.0), math.pi, math.pi / 4)        # cos πt + sin πt, Eq. (70)
-    ref = TrajectoryReference(joint=[q1, ConfigAElbow(q1, l1, l2, cfg.task.offset)],
+    elbow = ConfigAElbow(q1, l1, l2, cfg.task.offset)
+    if any(abs(elbow._u(t)[0]) >= 1.0 for t in np.linspace(0.0, 2.0, 201)):   # one period
+        raise ValueError(f"task.offset = {cfg.task.offset!r} m: the arm (lengths {l1:g}, "
+                         f"{l2:g} m) cannot follow q1d of Eq. (70) on the plane x = offset")
+    ref = TrajectoryReference(joint=[q1, elbow],
                               force=[cfg.task.f_d])
     # q(0) = [1, 1] is off the plane; keep q1(0) = 1 and put q2 on it (= q2d(0)).
-    q0 = np.array([1.0, ConfigAElbow(q1, l1, l2, cfg.task.offset).value(0.0)])
+    q0 = np.array([1.0, elbow.value(0.0)])
     return robot, env, ref, q0
 
 
@@ -349,8 +364,26 @@ def free_space_torque(cfg, task, plant_kind: str = "model"):
         [res[f"diag/tau_fe_est{i + 1}"] for i in range(robot.nq)]))
 
 
+class RecordedOnFirstUse:
+    """``t -> τ_fo(t)`` from :func:`free_space_torque`, recorded at the first call, so that a
+    build never simulates; a calibration run that diverges is a ``ValueError`` about it."""
+
+    def __init__(self, cfg, task, plant_kind: str):
+        self._args, self._table = (cfg, task, plant_kind), None
+
+    def __call__(self, t: float):
+        if self._table is None:
+            try:
+                self._table = free_space_torque(*self._args)
+            except SimulationDiverged as exc:
+                raise ValueError(f"the free-space calibration run of τ_fo (Eq. 15) diverged: "
+                                 f"{exc}; set force.calibration=false or change the gains"
+                                 ) from None
+        return self._table(t)
+
+
 def _force_setup(cfg, plant_kind, task) -> Setup:
-    table = free_space_torque(cfg, task, plant_kind) if cfg.force.calibration else None
+    table = RecordedOnFirstUse(cfg, task, plant_kind) if cfg.force.calibration else None
     return _setup(cfg, plant_kind, task, free_space_torque=table)
 
 
