@@ -63,11 +63,12 @@ def test_unknown_key_names_close_matches_briefly(name, key, close):
 
 
 @pytest.mark.parametrize("overrides, match", [
-    ({"environment.stiffness": -10}, "stiffness K_e"),
-    ({"robot.masses": (-1.0, 1.0)}, "link mass"),
+    ({"environment.stiffness": -10}, r"environment.stiffness = -10.0: expected a finite "
+                                     r"number > 0 \[N/m\]"),
+    ({"robot.masses": (-1.0, 1.0)}, r"robot.masses = \(-1.0, 1.0\): expected"),
     ({"task.y_amplitude": 3.0}, "leaves the workspace"),
     ({"plant.payload_mass": -0.1}, "payload_mass"),
-    ({"controller.stiffness": (-1.0, 2000.0)}, "positive definite"),
+    ({"controller.stiffness": (-1.0, 2000.0)}, "controller.stiffness"),
 ])
 def test_bad_scenario_inputs_are_rejected_clearly(overrides, match):
     with pytest.raises(ValueError, match=match):
