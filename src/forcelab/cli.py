@@ -1,25 +1,57 @@
-"""Command-line interface (thin: it parses arguments and calls the library)."""
+"""Command-line interface (thin: it parses arguments and calls the library).
+
+Exit status: 0 done; 1 an unexpected error (a bug); 2 bad input (a usage error or a value the
+library refuses); 3 a simulation diverged (its partial result is saved); 130 interrupted.
+Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
+``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback.
+"""
 
 from __future__ import annotations
 
+import ast
+import os
 import sys
 from pathlib import Path
-from typing import List, Optional
+from typing import NoReturn
 
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+try:  # typer >= 0.22 carries its own click, whose usage errors derive from TyperException
+    from typer import TyperException as UsageLikeError
+except ImportError:  # older typer runs on click itself
+    from click import ClickException as UsageLikeError
+
+PROG = "forcelab"
+#: What reading a user's values may raise: each means bad input (exit 2), not a bug.
+BAD_INPUT = (ValueError, TypeError, ArithmeticError)
+
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="forcelab: force/position control of robot manipulators.")
 console = Console()
-err = Console(stderr=True)
+err = Console(stderr=True)  # progress bars only: errors bypass rich, which wraps long lines
 
 
-def _fail(exc: Exception) -> None:
-    err.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
-    raise typer.Exit(2)
+def _say(message) -> None:
+    """``message`` as exactly one line on stderr, however long or multi-line it is."""
+    print(f"{PROG}: {' '.join(str(message).split())}", file=sys.stderr, flush=True)
+
+
+def _text(exc: BaseException) -> str:
+    return str(exc) or type(exc).__name__
+
+
+def _fail(what, code: int = 2) -> NoReturn:
+    """Report ``what`` (an exception or a message) as one error line and exit with ``code``."""
+    _say("error: " + (_text(what) if isinstance(what, BaseException) else what))
+    raise typer.Exit(code)
+
+
+def _diverged(exc, directory: Path) -> NoReturn:
+    d = exc.result.save(directory)
+    _fail(f"{exc}; partial result saved in {d}", 3)
 
 
 class _Bar:
@@ -74,10 +106,10 @@ def describe(name: str) -> None:
 
 @app.command()
 def run(name: str,
-        set_: Optional[List[str]] = typer.Option(None, "--set", help="override key=value"),
+        set_: list[str] | None = typer.Option(None, "--set", help="override key=value"),
         plant: str = typer.Option("model", help="true plant: model (RK4 on the rigid-body model) or mujoco"),
         out: Path = typer.Option(Path("forcelab-out/runs"), help="output folder"),
-        seed: int = typer.Option(0, help="noise seed"),
+        seed: int = typer.Option(0, min=0, help="noise seed"),
         plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
     """Run one scenario; save NPZ, CSV and MAT results (and a figure with --plot)."""
     from forcelab import SimulationDiverged, scenarios
@@ -86,16 +118,20 @@ def run(name: str,
 
     try:
         overrides = parse_assignments(set_)
+        scenarios.config(name, overrides)  # refuse bad values here, before any work
+    except BAD_INPUT as exc:
+        _fail(exc)
+    try:
         with _progress() as prog:
             bar = _Bar(prog)
             bar.start(name)
             result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar)
-    except ValueError as exc:
+    except ValueError as exc:  # the library's refusal of a parameter it checks at build time
         _fail(exc)
     except SimulationDiverged as exc:
-        d = exc.result.save(out / (name.replace("/", "_") + "-partial"))
-        err.print(f"[red]error:[/red] {exc}; partial result saved in {d}")
-        raise typer.Exit(3)
+        _diverged(exc, out / (name.replace("/", "_") + "-partial"))
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
     d = result.save(out / name.replace("/", "_"))
     if plot:
         from forcelab.report.figures import plot_run
@@ -109,14 +145,14 @@ def run(name: str,
 
 
 @app.command()
-def reproduce(group: Optional[str] = typer.Argument(None, help="group (default: all)"),
+def reproduce(group: str | None = typer.Argument(None, help="group (default: all)"),
               plant: str = typer.Option("model", help="true plant: model or mujoco"),
-              out: Optional[Path] = typer.Option(
+              out: Path | None = typer.Option(
                   None, help="output folder (default: forcelab-out, or forcelab-out/mujoco)")
               ) -> None:
     """Reproduce the papers' simulations: figures, tables and summary.md."""
     out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
-    from forcelab import scenarios
+    from forcelab import SimulationDiverged, scenarios
 
     try:
         with _progress() as prog:
@@ -126,52 +162,120 @@ def reproduce(group: Optional[str] = typer.Argument(None, help="group (default: 
                 announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
     except ValueError as exc:
         _fail(exc)
+    except SimulationDiverged as exc:
+        _diverged(exc, out / "diverged-partial")
     console.print(f"wrote {path / 'summary.md'}")
 
 
-@app.command()
-def sweep(name: str,
-          grid: List[str] = typer.Option(..., "--grid", help="key=v1,v2,... (repeatable)"),
-          seeds: int = typer.Option(1, help="number of seeds per point (0..n-1)"),
-          dask: bool = typer.Option(False, "--dask", help="run on a local dask cluster"),
-          out: Path = typer.Option(Path("forcelab-out/sweeps"), help="output folder")) -> None:
-    """Sweep a scenario over a parameter grid; write a CSV/Markdown table of true-signal metrics."""
-    import ast
+def _parse_grid(items) -> dict:
+    """``["k=1,2", "m=a"]`` → ``{"k": [1, 2], "m": ["a"]}``; text that is not a Python literal
+    stays text, for the configuration to coerce or refuse by name."""
+    spec = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"expected key=v1,v2,..., got {item!r}")
+        key, vals = item.split("=", 1)
+        spec[key.strip()] = [_literal(v.strip()) for v in vals.split(",")]
+    return spec
 
-    from forcelab.report.tables import write_table
-    from forcelab.scenarios.sweeps import sweep as run_sweep
 
+def _literal(text: str):
+    if text[:1] not in tuple("0123456789-.(["):
+        return text
     try:
-        spec = {}
-        for item in grid:
-            if "=" not in item:
-                raise ValueError(f"expected key=v1,v2,..., got {item!r}")
-            key, vals = item.split("=", 1)
-            spec[key.strip()] = [ast.literal_eval(v) if v.strip()[:1] in "0123456789-.(["
-                                 else v.strip() for v in vals.split(",")]
-        with _progress() as prog:
-            bar = _Bar(prog)
-            bar.start(f"sweep {name}")
-            points = run_sweep(name, spec, range(seeds), client="dask" if dask else None,
-                               progress=bar)
-    except ValueError as exc:
-        _fail(exc)
+        return ast.literal_eval(text)
+    except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
+        return text
+
+
+def _sweep_table(stem: Path, spec: dict, points: list) -> Path:
+    from forcelab.report.tables import write_table
+
     keys = sorted({k for p in points if p.metrics for k in p.metrics})
     header = list(spec) + ["seed"] + keys + ["error"]
     rows = [[p.overrides[k] for k in spec] + [p.seed] +
             [p.metrics.get(k, float("nan")) if p.metrics else float("nan") for k in keys] +
             [p.error or ""] for p in points]
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path, md_path = write_table(out / name.replace("/", "_"), header, rows)
-    console.print(md_path.read_text())
-    console.print(f"saved {csv_path}")
+    return write_table(stem, header, rows)[0]
 
 
-def main() -> None:
+@app.command()
+def sweep(name: str,
+          grid: list[str] = typer.Option(..., "--grid", help="key=v1,v2,... (repeatable)"),
+          seeds: int = typer.Option(1, min=1, help="number of seeds per point (0..n-1)"),
+          dask: bool = typer.Option(False, "--dask", help="run on a local dask cluster"),
+          out: Path = typer.Option(Path("forcelab-out/sweeps"), help="output folder")) -> None:
+    """Sweep a scenario over a parameter grid; write a CSV/Markdown table of true-signal metrics.
+
+    Each point is also saved in OUT/NAME-points/ as it finishes, so an interrupted sweep keeps
+    what it finished.
+    """
+    from forcelab import scenarios
+    from forcelab.scenarios.sweeps import grid_points
+    from forcelab.scenarios.sweeps import sweep as run_sweep
+
     try:
-        app()
+        spec = _parse_grid(grid)
+        combos = grid_points(spec)
+        for p in combos:  # every point's values, not only the first's, before any work
+            scenarios.config(name, p)
+    except BAD_INPUT as exc:
+        _fail(exc)
+    stem = out / name.replace("/", "_")
+    points_dir = stem.with_name(stem.name + "-points")
+    for old in points_dir.glob("point-*.json"):  # a previous sweep's points would mix in
+        old.unlink()
+    if dask:  # else the workers log several lines each when Ctrl-C cancels their tasks
+        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+
+    def kept() -> str:
+        n = len(list(points_dir.glob("point-*.json")))
+        return f"kept {n} of {len(combos) * seeds} sweep points in {points_dir}"
+
+    try:
+        with _progress() as prog:
+            bar = _Bar(prog)
+            bar.start(f"sweep {name}")
+            points = run_sweep(name, spec, range(seeds), client="dask" if dask else None,
+                               progress=bar, out=points_dir)
     except KeyboardInterrupt:
-        sys.exit(130)
+        _fail(f"interrupted; {kept()}", 130)
+    except ValueError as exc:  # a value the library checks only when it builds a point
+        _fail(f"{_text(exc)} ({kept()})")
+    csv_path = _sweep_table(stem, spec, points)
+    # as written: a unit such as "[s]" in an error is no rich markup, a wrapped row no table
+    console.print(csv_path.with_suffix(".md").read_text(), markup=False, highlight=False,
+                  soft_wrap=True)
+    console.print(f"saved {csv_path}")
+    diverged = sum(1 for p in points if p.error)
+    if diverged:
+        _fail(f"{diverged} of {len(points)} sweep points diverged; see the error column of "
+              f"{csv_path}", 3)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """The console entry point: every way the app can fail becomes one stderr line and a status."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    code = 0
+    try:
+        # standalone_mode=False: usage errors come back as exceptions, not as click's boxed panel;
+        # a bare "forcelab" shows the help, as --help does
+        code = app(args=args or ["--help"], prog_name=PROG, standalone_mode=False)
+    except UsageLikeError as exc:  # unknown option or command, missing argument, bad option value
+        _say(f"error: {exc.format_message() or type(exc).__name__}")
+        code = getattr(exc, "exit_code", 2)
+    except typer.Abort:
+        _say("error: aborted")
+        code = 1
+    except KeyboardInterrupt:  # before a command starts (typer turns one inside into 130)
+        _say("interrupted")
+        code = 130
+    except Exception as exc:  # a bug, not bad input: named, but without the traceback
+        if os.environ.get("FORCELAB_TRACEBACK"):
+            raise
+        _say(f"error: {type(exc).__name__}: {_text(exc)} (FORCELAB_TRACEBACK=1 shows where)")
+        code = 1
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

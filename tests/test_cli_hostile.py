@@ -1,0 +1,204 @@
+"""Hostile invocations of the real entry point, ``python -m forcelab``, each in a subprocess.
+
+Bad input exits 2 with exactly one line on stderr and never a traceback; an unexpected error
+exits 1 naming its type; a divergence exits 3 with its partial result saved; Ctrl-C exits 130
+and keeps the points a sweep finished. The invocations run in parallel, once per module.
+"""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+S = "baseline/impedance-wall"
+SHORT = ["--set", "sim.duration=0.05"]  # every run that gets as far as simulating stays short
+
+#: id -> the arguments after ``forcelab``; every one is bad input (exit 2).
+BAD = {
+    "unknown-scenario": ["run", "nope", *SHORT],
+    "unknown-key": ["run", S, "--set", "nope=1"],
+    "empty-key": ["run", S, "--set", "=1"],
+    "nan": ["run", S, "--set", "sim.dt_control=nan"],
+    "inf": ["run", S, "--set", "sim.dt_control=inf"],
+    "negative": ["run", S, "--set", "sim.dt_control=-1", *SHORT],
+    "text-for-number": ["run", S, "--set", "sim.dt_control=abc"],
+    "empty-value": ["run", S, "--set", "sim.dt_control="],
+    "missing-equals": ["run", S, "--set", "sim.dt_control"],
+    "overflowing-literal": ["run", S, "--set", "environment.stiffness=1e400"],
+    "complex": ["run", S, "--set", "environment.stiffness=1j"],
+    "none": ["run", S, "--set", "environment.stiffness=None"],
+    "code-injection": ["run", S, "--set", "sim.duration=__import__('os')"],
+    "unbalanced-brackets": ["run", S, "--set", "sim.duration=" + "(" * 200],
+    "newline-in-value": ["run", S, "--set", "sim.duration=0.05\nsecond line"],
+    "negative-duration": ["run", S, "--set", "sim.duration=-1"],
+    "huge-duration": ["run", S, "--set", "sim.duration=1e300"],
+    "fractional-integer": ["run", S, "--set", "sim.substeps=1.5", *SHORT],
+    "zero-integer": ["run", S, "--set", "sim.substeps=0", *SHORT],
+    "probability-above-one": ["run", S, "--set", "sensors.dropout=2", *SHORT],
+    "too-many-lengths": ["run", S, "--set", "robot.lengths=1,1,1", *SHORT],
+    "tuple-wrong-length": ["run", S, "--set", "controller.stiffness=(1,2,3)", *SHORT],
+    "unknown-plant": ["run", S, "--plant", "nope", *SHORT],
+    "seed-not-integer": ["run", S, "--seed", "abc", *SHORT],
+    "seed-negative": ["run", S, "--seed", "-1", *SHORT],
+    "non-ascii-key": ["run", S, "--set", "é☃\u2028ß=1"],
+    "non-utf8-scenario": [b"run", b"\xff\xfe-junk"],
+    "very-long-key": ["run", S, "--set", "k" * 5000 + "=1"],
+    "unknown-option": ["--foo"],
+    "unknown-run-option": ["run", S, "--frobnicate", *SHORT],
+    "missing-argument": ["run"],
+    "unknown-command": ["frobnicate"],
+    "extra-argument": ["list", "extra"],
+    "describe-unknown": ["describe", "nope"],
+    "reproduce-unknown-group": ["reproduce", "nope"],
+    "reproduce-unknown-plant": ["reproduce", "--plant", "nope"],
+    "sweep-nan": ["sweep", S, "--grid", "sim.duration=0.05,nan"],
+    "sweep-bad-later-value": ["sweep", S, "--grid", "sim.duration=0.05,0.05,-1"],
+    "sweep-unknown-key": ["sweep", S, "--grid", "nope=1,2"],
+    "sweep-missing-equals": ["sweep", S, "--grid", "sim.duration"],
+    "sweep-empty-value": ["sweep", S, "--grid", "sim.duration="],
+    "sweep-lone-minus": ["sweep", S, "--grid", "sim.duration=-"],
+    "sweep-zero-seeds": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "0"],
+    "sweep-seeds-not-integer": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "x"],
+    "sweep-missing-grid": ["sweep", S],
+}
+
+#: id -> (arguments, expected exit status) for the other outcomes, run in the same pool.
+OTHER = {
+    "ok": (["run", S, *SHORT, "--out", "ok"], 0),
+    "help": (["--help"], 0),
+    "run-help": (["run", "--help"], 0),
+    "bare": ([], 0),
+    # a control period far too long for the wall makes the run diverge within 0.1 s
+    "diverge-run": (["run", S, "--set", "sim.dt_control=0.02", "--set", "sim.duration=0.2",
+                     "--out", "div"], 3),
+    "diverge-sweep": (["sweep", S, "--grid", "sim.dt_control=0.001,0.02",
+                       "--grid", "sim.duration=0.2", "--out", "divsweep"], 3),
+    # an output folder that is a file: not a refused value but an OSError, so exit 1
+    "out-is-a-file": (["run", S, *SHORT, "--out", "a-file"], 1),
+}
+
+
+def _env() -> dict:
+    env = dict(os.environ, MPLBACKEND="Agg", COLUMNS="40")  # narrow: rich would wrap errors
+    env.pop("FORCELAB_TRACEBACK", None)
+    return env
+
+
+def _forcelab(args, cwd, **kw):
+    return subprocess.run([sys.executable, "-m", "forcelab", *args], cwd=cwd, env=_env(),
+                          capture_output=True, timeout=120, check=False, **kw)
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("hostile")
+    (d / "a-file").write_text("not a folder")
+    return d
+
+
+@pytest.fixture(scope="module")
+def results(work) -> dict:
+    """Every invocation of BAD and OTHER, run in parallel; id -> CompletedProcess (bytes)."""
+    cases = {k: a for k, a in BAD.items()} | {k: a for k, (a, _) in OTHER.items()}
+    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
+        futures = {k: pool.submit(_forcelab, a, work) for k, a in cases.items()}
+        return {k: f.result() for k, f in futures.items()}
+
+
+def _one_error_line(proc) -> str:
+    """The single stderr line of ``proc``, after checking that it is one and no traceback."""
+    err = proc.stderr.decode("utf-8", "backslashreplace")
+    out = proc.stdout.decode("utf-8", "backslashreplace")
+    assert "Traceback" not in err + out, err
+    # split on "\n" only: str.splitlines would also split on characters a terminal shows inline
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    assert err.startswith("forcelab: error: ") and err.strip() != "forcelab: error:", err
+    return err.strip()
+
+
+def test_there_are_at_least_30_hostile_invocations():
+    assert len(BAD) >= 30
+
+
+#: Bad input the library may still accept (exit 0) until its config-field validation lands.
+ACCEPTED_TODAY = {"too-many-lengths": "robot.lengths of the wrong length is refused only once "
+                                      "the config layer checks tuple lengths (issue 12)"}
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(k, marks=pytest.mark.xfail(strict=False, reason=ACCEPTED_TODAY[k]))
+    if k in ACCEPTED_TODAY else k for k in BAD])
+def test_bad_input_is_one_line_and_exit_2(results, case):
+    proc = results[case]
+    assert proc.returncode == 2, (case, proc.returncode, proc.stderr)
+    _one_error_line(proc)
+
+
+def test_a_multiline_value_is_still_one_line(results):
+    line = _one_error_line(results["newline-in-value"])
+    assert "sim.duration" in line
+
+
+@pytest.mark.parametrize("case", ["ok", "help", "run-help", "bare"])
+def test_good_invocations_exit_0_without_stderr(results, case):
+    proc = results[case]
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == b""
+    if case != "ok":
+        assert b"Usage" in proc.stdout
+
+
+def test_an_unexpected_error_names_its_type_and_exits_1(results):
+    proc = results["out-is-a-file"]
+    assert proc.returncode == 1, proc.stderr
+    assert re.search(r"error: \w+Error: ", _one_error_line(proc))
+
+
+def test_a_diverging_run_exits_3_and_saves_the_partial_result(results, work):
+    proc = results["diverge-run"]
+    assert proc.returncode == OTHER["diverge-run"][1], proc.stderr
+    assert "diverged" in _one_error_line(proc)
+    assert (work / "div" / "baseline_impedance-wall-partial" / "result.npz").stat().st_size > 0
+
+
+def test_a_sweep_with_a_diverging_point_exits_3_and_keeps_every_point(results, work):
+    proc = results["diverge-sweep"]
+    assert proc.returncode == 3, proc.stderr
+    assert "1 of 2 sweep points diverged" in _one_error_line(proc)
+    table = (work / "divsweep" / "baseline_impedance-wall.csv").read_text().splitlines()
+    assert len(table) == 3 and "diverged" in table[2]
+    points = sorted((work / "divsweep" / "baseline_impedance-wall-points").glob("point-*.json"))
+    assert [json.loads(p.read_text())["error"] is None for p in points] == [True, False]
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process needs POSIX")
+def test_ctrl_c_exits_130_and_keeps_the_finished_sweep_points(tmp_path):
+    points = tmp_path / "baseline_impedance-wall-points"
+    # 40 points of 3 s simulated each: many seconds of work, interrupted after the first point.
+    # A shell that started pytest in the background ignores SIGINT, and so would the child:
+    # restore the default (preexec_fn is safe here, the pool's threads are gone)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "forcelab", "sweep", S, "--grid",
+         "sim.duration=" + ",".join(["3"] * 40), "--out", str(tmp_path)],
+        env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # noqa: PLW1509
+    deadline = time.monotonic() + 60
+    while not list(points.glob("point-*.json")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no sweep point was written within 60 s"
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    done = subprocess.CompletedProcess(proc.args, proc.wait(60), *proc.communicate(timeout=60))
+    assert done.returncode == 130, done.stderr
+    line = _one_error_line(done)
+    kept = sorted(points.glob("point-*.json"))
+    assert f"kept {len(kept)} of 40 sweep points in" in line and 1 <= len(kept) < 40
+    for p in kept:  # whole files, each one a finished point
+        assert json.loads(p.read_text())["metrics"]["rms_force"] > 0
