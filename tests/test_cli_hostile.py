@@ -128,13 +128,7 @@ def test_there_are_at_least_30_hostile_invocations():
 
 
 #: Bad input the library may still accept (exit 0) until its config-field validation lands.
-ACCEPTED_TODAY = {"too-many-lengths": "robot.lengths of the wrong length is refused only once "
-                                      "the config layer checks tuple lengths (issue 12)"}
-
-
-@pytest.mark.parametrize("case", [
-    pytest.param(k, marks=pytest.mark.xfail(strict=False, reason=ACCEPTED_TODAY[k]))
-    if k in ACCEPTED_TODAY else k for k in BAD])
+@pytest.mark.parametrize("case", BAD)
 def test_bad_input_is_one_line_and_exit_2(results, case):
     proc = results[case]
     assert proc.returncode == 2, (case, proc.returncode, proc.stderr)

@@ -156,7 +156,7 @@ def test_constraints_never_violated(runs):
     ({"sim.plant_dt": 0.003}, "not a multiple"),
     ({"controller.K1": (0.0, 30.6)}, "K1"),
     ({"controller.K2": (3.3, -1.0)}, "K2"),
-    ({"controller.gamma": 0.0}, "Gamma"),
+    ({"controller.gamma": 0.0}, "controller.gamma"),
     ({"environment.stiffness": -50.0}, "stiffness"),
     ({"environment.stiffness_braced": 0.0}, "stiffness"),
     ({"robot.inertia": (0.001, 0.001)}, "well below 2"),
