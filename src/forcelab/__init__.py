@@ -6,7 +6,7 @@ cheap and ``forcelab.robots``, ``forcelab.controllers``, ... import on first use
 
 Entry points: :func:`run` (a scenario by name), :func:`simulate` (any plant, controller and
 reference), :func:`sweep`, :func:`reproduce`, :class:`SimResult`,
-:class:`SimulationDiverged`.
+:class:`SimulationDiverged`, :class:`SafeStop` and :class:`Faults` (fault injection).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ __version__ = "0.1.0"
 
 #: Public subpackages and modules, importable as attributes of ``forcelab``.
 SUBMODULES = ("adaptive_laws", "approximators", "config", "controllers", "environments",
-              "estimators", "filters", "metrics", "plants", "references", "report",
+              "estimators", "faults", "filters", "metrics", "plants", "references", "report",
               "robots", "robust_terms", "scenario", "scenarios", "sections", "sensors",
               "signals", "sim", "studies", "synthesis", "tasks", "transmissions",
               "validation")
@@ -30,6 +30,8 @@ ENTRY_POINTS = {
     "simulate": ("forcelab.sim.simulate", "simulate"),
     "SimResult": ("forcelab.sim.result", "SimResult"),
     "SimulationDiverged": ("forcelab.sim.simulate", "SimulationDiverged"),
+    "SafeStop": ("forcelab.faults", "SafeStop"),
+    "Faults": ("forcelab.faults", "Faults"),
 }
 
 __all__ = [*ENTRY_POINTS, *SUBMODULES]

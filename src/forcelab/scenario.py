@@ -14,6 +14,7 @@ from typing import Any, Callable
 import numpy as np
 
 from forcelab.config import apply_overrides, flatten, to_dict, validate
+from forcelab.faults import Faults
 from forcelab.sections import PLANTS
 from forcelab.sim.simulate import simulate
 from forcelab.validation import choice
@@ -21,7 +22,11 @@ from forcelab.validation import choice
 
 @dataclass
 class Setup:
-    """Everything :func:`forcelab.simulate` needs, built from a scenario's configuration."""
+    """Everything :func:`forcelab.simulate` needs, built from a scenario's configuration.
+
+    ``faults`` (a :class:`~forcelab.faults.Faults`, ``None``: none) is attached by
+    :meth:`Scenario.setup` from the configuration's ``faults`` section.
+    """
 
     plant: Any
     controller: Any
@@ -33,13 +38,15 @@ class Setup:
     q0: Any = None
     v0: Any = None
     meta: dict = field(default_factory=dict)
+    faults: Any = None
 
     def simulate(self, seed: int = 0, progress=None, meta: dict | None = None):
-        """Run this closed loop once with :func:`forcelab.simulate` (same arguments)."""
+        """Run this closed loop once with :func:`forcelab.simulate` (same arguments), under
+        its ``faults``."""
         return simulate(self.plant, self.controller, self.reference, self.duration,
                         self.dt_control, self.substeps, seed=seed, sensors=self.sensors,
                         q0=self.q0, v0=self.v0, progress=progress,
-                        meta={**self.meta, **(meta or {})})
+                        meta={**self.meta, **(meta or {})}, faults=self.faults)
 
 
 @dataclass(frozen=True)
@@ -58,16 +65,25 @@ class Scenario:
 
     def setup(self, cfg=None, plant: str = "model") -> Setup:
         """The closed loop built from ``cfg`` (default: the scenario's own configuration),
-        after every field is checked against its declared range (:func:`validate`)."""
+        after every field is checked against its declared range (:func:`validate`), with the
+        configuration's ``faults`` attached (``ValueError`` where one does not apply)."""
         choice(plant, self.plants, "plant")
         cfg = validate(self.config if cfg is None else cfg)
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise"):
-                return self.build(cfg, plant)
+                setup = self.build(cfg, plant)
         except (FloatingPointError, OverflowError, ZeroDivisionError) as exc:
             changed = ", ".join(f"{k} = {v!r}" for k, v in changed_values(self.config, cfg))
             raise ValueError(f"{self.name}: no finite closed loop can be built ({exc}) with "
                              f"{changed or 'the default configuration'}") from None
+        section = getattr(cfg, "faults", None)
+        if section is not None:
+            setup.faults = Faults.from_config(section)
+            try:
+                setup.faults.check(setup.plant)
+            except ValueError as exc:
+                raise ValueError(f"{self.name}: {exc}") from None
+        return setup
 
     def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,
             progress=None):

@@ -4,6 +4,12 @@ Each channel adds a constant bias and white Gaussian noise and, with a given pro
 per sample, drops out (the last good sample is held, as a real fieldbus driver does). All
 randomness comes from the ``numpy.random.Generator`` the simulator seeds, so a seed gives
 bitwise-identical runs.
+
+:class:`SensorDriver` is the fieldbus driver between the channels and a controller, used
+when faults are injected (:mod:`forcelab.faults`): it checks every sample, and a missing or
+non-finite one is replaced by the channel's last valid sample and flagged in
+``Measurement.stale``. Without faults the loop reads :meth:`Sensors.measure` directly (no
+per-tick check: a non-finite true state stops the loop before it reaches the sensors).
 """
 
 from __future__ import annotations
@@ -14,6 +20,13 @@ import numpy as np
 
 from forcelab.signals import Measurement, Truth
 from forcelab.validation import positive
+
+#: The channels of a :class:`Sensors` suite, in :class:`~forcelab.signals.Measurement` order.
+CHANNELS = ("encoder", "velocity", "joint_torque", "force", "aux")
+#: What each channel is, for messages.
+LABELS = {"encoder": "encoders", "velocity": "velocity estimate",
+          "joint_torque": "joint-torque sensors", "force": "wrist force sensor",
+          "aux": "motor encoders"}
 
 
 @dataclass
@@ -77,3 +90,45 @@ class Sensors:
         return Measurement(truth.t, self.encoder(truth.q, rng), self.velocity(truth.v, rng),
                            self.joint_torque(truth.tau_joint, rng),
                            self.force(truth.f_contact, rng), self.aux(truth.aux, rng))
+
+    def samples(self, truth: Truth, rng: np.random.Generator) -> list:
+        """The raw samples of every channel, in :data:`CHANNELS` order, with the same random
+        draws as :meth:`measure` (so injected faults leave the noise sequence unchanged)."""
+        return [self.encoder(truth.q, rng), self.velocity(truth.v, rng),
+                self.joint_torque(truth.tau_joint, rng), self.force(truth.f_contact, rng),
+                self.aux(truth.aux, rng)]
+
+
+class SensorDriver:
+    """The driver between the channels and the controller, as a fieldbus driver behaves.
+
+    :meth:`deliver` takes one raw sample per channel (``None``: nothing arrived) and checks
+    each: a missing or non-finite sample is replaced by that channel's last valid sample and
+    the channel is named in ``Measurement.stale``. So a non-finite value, injected or true,
+    never reaches a controller; how long a controller may run on held samples is its own
+    policy (``Controller.max_stale``, enforced by the loop).
+    """
+
+    def __init__(self):
+        self._valid = [None] * len(CHANNELS)
+
+    def reset(self) -> None:
+        self._valid = [None] * len(CHANNELS)
+
+    def deliver(self, t: float, samples: list) -> Measurement:
+        """The measurement of one tick from ``samples`` (modified in place).
+
+        Raises ``ValueError`` where a channel has never delivered a valid sample (nothing to
+        hold: the loop cannot start on it).
+        """
+        stale = []
+        for i, y in enumerate(samples):
+            if y is not None and (y.size == 0 or np.isfinite(y).all()):
+                self._valid[i] = y
+                continue
+            if self._valid[i] is None:
+                raise ValueError(f"the {LABELS[CHANNELS[i]]} delivered no valid sample "
+                                 f"by t = {t:.4g} s: nothing to hold")
+            samples[i] = self._valid[i]
+            stale.append(CHANNELS[i])
+        return Measurement(t, *samples, stale=tuple(stale))

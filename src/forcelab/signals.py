@@ -34,6 +34,9 @@ class Measurement(NamedTuple):
     tau_joint: np.ndarray  # joint-torque sensors [N m]
     f: np.ndarray          # wrist force/torque sensor, task frame [N]
     aux: np.ndarray        # transmission-side encoders (e.g. motor angles) [rad]
+    #: Channels (``forcelab.sensors.CHANNELS`` names) whose sample this tick is a held one:
+    #: the driver got nothing or a non-finite value (only when faults are injected).
+    stale: tuple = ()
 
 
 class Reference(NamedTuple):

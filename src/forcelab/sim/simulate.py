@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
-from forcelab.sensors import Sensors
+from forcelab.faults import Faults, SafeStop
+from forcelab.sensors import CHANNELS, Sensors
 from forcelab.sim.result import SimResult
 from forcelab.validation import positive
 
@@ -46,7 +48,8 @@ def check_reference(ref, sizes: dict) -> None:
 
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
              substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
-             max_speed: float = 200.0, progress=None, meta: dict | None = None) -> SimResult:
+             max_speed: float = 200.0, progress=None, meta: dict | None = None,
+             faults=None) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` seconds, sample-and-hold.
 
     At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
@@ -74,11 +77,22 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         A joint speed above this [rad/s] counts as divergence.
     progress : callable ``(k, n) -> None``, optional
         Called every 1 % of the run (the CLI hooks a progress bar here).
+    faults : forcelab.faults.Faults (or a scenario's ``faults`` section), optional
+        Faults injected into the loop (see :mod:`forcelab.faults`). ``None`` or all off: the
+        run is bitwise what it is without them. On, the log adds ``tau_applied`` (what the
+        plant received), ``stale/<channel>`` (1 where the driver held the sample) and, under
+        ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
 
     Raises
     ------
     SimulationDiverged
-        With the time, the offending signal, and the partial result attached.
+        With the time, the offending signal, and the partial result attached. A non-finite
+        plant state is caught at the sample, before the sensors and the controller see it.
+    SafeStop
+        The controller, or the loop's stale-sample policy (``Controller.max_stale`` for the
+        channels in ``Controller.channels``), stopped the run; partial result attached.
+    ValueError
+        A fault that does not apply to this plant (``contact_loss`` on a rigid constraint).
     """
     duration = positive(duration, "sim.duration [s]")
     dt = positive(dt_control, "sim.dt_control [s]")
@@ -97,6 +111,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         raise ValueError(f"sim.duration / sim.dt_control = {duration / dt:.3g} control ticks; "
                          f"at most {MAX_TICKS:.0e} fit in memory")
     n = int(round(duration / dt)) + 1
+    if faults is not None and not isinstance(faults, Faults):
+        faults = Faults.from_config(faults)        # a scenario's faults section
+    inj = None
+    if faults is not None and faults.active:
+        inj = faults.start(plant, sensors, controller, dt, n, seed)
+        inj.tick(0)
 
     nq = plant.nq
     u = np.zeros(nq)
@@ -114,53 +134,85 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     }
     if truth.aux.size:
         logs["aux"] = np.empty((n, truth.aux.size))
+    if inj is not None:
+        logs["tau_applied"] = np.empty((n, nq))
+        stale_logs = {c: np.zeros(n) for c, size in zip(CHANNELS, _sizes(truth)) if size}
+        logs |= {f"stale/{c}": v for c, v in stale_logs.items()}
+        if faults.jitter:
+            logs["t_control"] = np.empty(n)
     diag = np.empty((n, len(diag_names)))
     nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
     every = max(1, n // 100)
     t_wall = time.perf_counter()
     meta = dict(meta or {})
     meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
+    if inj is not None:
+        meta["faults"] = dataclasses.asdict(faults)
 
-    for k in range(n):
-        t = k * dt
-        if k:
-            truth = plant.observe(u)
-        ref = ref0 if k == 0 else reference(t)
-        meas = sensors.measure(truth, rng)
-        u = np.asarray(controller.step(t, meas, ref), dtype=float)
+    try:
+        for k in range(n):
+            t = k * dt
+            if k:
+                if inj is not None:
+                    inj.tick(k)
+                truth = plant.observe(u)
+            if not np.all(np.isfinite(plant.y)):   # caught before any sensor sees it
+                result = _result(logs, diag, diag_names, meta, k, t_wall)
+                raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: the plant "
+                                         "state is not finite", result, t)
+            ref = ref0 if k == 0 else reference(t)
+            try:
+                meas = sensors.measure(truth, rng) if inj is None else inj.measure(truth, rng, k)
+                u = np.asarray(controller.step(t, meas, ref), dtype=float)
+            except SafeStop as exc:
+                exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall), t
+                raise
 
-        logs["t"][k] = t
-        logs["q"][k], logs["v"][k], logs["tau"][k] = truth.q, truth.v, u
-        logs["tau_joint"][k] = truth.tau_joint
-        logs["x"][k], logs["f_contact"][k] = truth.x, truth.f_contact
-        logs["x_des"][k] = nan_x if ref.x is None else ref.x
-        logs["f_des"][k] = nan_f if ref.f is None else ref.f
-        logs["q_des"][k] = nan_q if ref.q is None else ref.q
-        f_est = controller.f_est
-        logs["f_est"][k] = nan_f if f_est is None else f_est
-        if truth.aux.size:
-            logs["aux"][k] = truth.aux
-        diag[k] = controller.diag
+            logs["t"][k] = t
+            logs["q"][k], logs["v"][k], logs["tau"][k] = truth.q, truth.v, u
+            logs["tau_joint"][k] = truth.tau_joint
+            logs["x"][k], logs["f_contact"][k] = truth.x, truth.f_contact
+            logs["x_des"][k] = nan_x if ref.x is None else ref.x
+            logs["f_des"][k] = nan_f if ref.f is None else ref.f
+            logs["q_des"][k] = nan_q if ref.q is None else ref.q
+            f_est = controller.f_est
+            logs["f_est"][k] = nan_f if f_est is None else f_est
+            if truth.aux.size:
+                logs["aux"][k] = truth.aux
+            diag[k] = controller.diag
 
-        problem = _divergence(u, plant, max_speed)
-        if problem:
-            result = _result(logs, diag, diag_names, meta, k + 1, t_wall)
-            raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: {problem}", result, t)
-        if k < n - 1:
-            plant.step(u, dt, substeps)
-        if progress is not None and k % every == 0:
-            progress(k, n)
+            problem = _divergence(u, plant, max_speed)
+            if problem:
+                result = _result(logs, diag, diag_names, meta, k + 1, t_wall)
+                raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: {problem}",
+                                         result, t)
+            if inj is not None:
+                if faults.jitter:           # the log's t is the true time
+                    logs["t"][k], logs["t_control"][k] = inj.t_true, t
+                for c in meas.stale:
+                    stale_logs[c][k] = 1.0
+                u = inj.command(u, k)          # what reaches the plant
+                logs["tau_applied"][k] = u
+            if k < n - 1:
+                plant.step(u, dt if inj is None else inj.period(k), substeps)
+            if progress is not None and k % every == 0:
+                progress(k, n)
+    finally:
+        if inj is not None:
+            inj.close()
     if progress is not None:
         progress(n, n)
     return _result(logs, diag, diag_names, meta, n, t_wall)
 
 
+def _sizes(truth) -> tuple:
+    return (truth.q.size, truth.v.size, truth.tau_joint.size, truth.f_contact.size,
+            truth.aux.size)
+
+
 def _divergence(u, plant, max_speed) -> str:
     if not np.all(np.isfinite(u)):
         return f"the controller's command is not finite (tau = {u.tolist()})"
-    y = plant.y
-    if not np.all(np.isfinite(y)):
-        return "the plant state is not finite"
     speed = np.max(np.abs(plant.v))
     if speed > max_speed:
         return f"joint speed {speed:.1f} rad/s exceeds the bound {max_speed} rad/s"
