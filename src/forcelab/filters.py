@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from forcelab.validation import positive
+from forcelab.validation import count, positive
 
 
 class FirstOrderLag:
@@ -61,8 +61,9 @@ class SecondOrderHighPass:
     """Butterworth high-pass, 2nd order, bilinear transform at sample time ``dt``, per channel."""
 
     def __init__(self, cutoff_hz: float, dt: float, size: int):
-        positive(cutoff_hz, "high-pass cutoff [Hz]")
-        positive(dt, "high-pass sample time [s]")
+        positive(cutoff_hz, "high-pass cutoff_hz [Hz]")
+        positive(dt, "high-pass sample time dt [s]")
+        size = count(size, "high-pass size (channels)")
         if cutoff_hz >= 0.5 / dt:
             raise ValueError(f"high-pass cutoff {cutoff_hz} Hz must be below the Nyquist "
                              f"frequency {0.5 / dt} Hz")

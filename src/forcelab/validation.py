@@ -10,43 +10,106 @@ import difflib
 import numpy as np
 
 
-def as_vector(value, size: int | None, name: str) -> np.ndarray:
-    """``value`` as a float vector of length ``size`` (scalars are broadcast)."""
+def as_array(value, name: str, finite: bool = True) -> np.ndarray:
+    """``value`` as a new float array. ``None``, strings and what is not numeric are refused by
+    ``name``; so are NaN entries and, with ``finite`` (the default), ±inf entries."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be numeric, got {value!r}")
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numeric, got {value!r}") from None
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"{name} must be numeric, got {_short(value)}") from None
+    check_finite(arr, name, allow_inf=not finite)
+    return arr
+
+
+def as_vector(value, size: int | None, name: str, finite: bool = True) -> np.ndarray:
+    """``value`` as a float vector of length ``size`` (scalars are broadcast), finite unless
+    ``finite=False`` (which still refuses NaN)."""
+    arr = as_array(value, name, finite)
     if arr.ndim == 0 and size is not None:
         arr = np.full(size, float(arr))
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):
         want = f"({size},)" if size is not None else "a vector"
         raise ValueError(f"{name} must have shape {want}, got shape {arr.shape}")
-    return arr.copy()
+    return arr
 
 
-def as_matrix(value, shape: tuple[int, int], name: str) -> np.ndarray:
-    """``value`` as a float matrix of ``shape``; a scalar or vector becomes a diagonal matrix."""
-    arr = np.asarray(value, dtype=float)
+def as_matrix(value, shape: tuple[int, int], name: str, finite: bool = True) -> np.ndarray:
+    """``value`` as a finite float matrix of ``shape``; a scalar or vector becomes a diagonal
+    matrix."""
+    arr = as_array(value, name, finite)
     if arr.ndim == 0:
         arr = float(arr) * np.eye(shape[0])
     elif arr.ndim == 1 and shape[0] == shape[1] and arr.shape[0] == shape[0]:
         arr = np.diag(arr)
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape} (or be a scalar/diagonal), got {arr.shape}")
-    return arr.copy()
+    return arr
 
 
-def check_finite(arr, name: str) -> None:
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
+def check_finite(arr, name: str, allow_inf: bool = False) -> None:
+    """``ValueError`` naming ``name`` and the first bad entry if ``arr`` has a NaN (or, unless
+    ``allow_inf``, an infinite) entry."""
+    arr = np.asarray(arr)
+    bad = np.isnan(arr) if allow_inf else ~np.isfinite(arr)
+    if np.any(bad):
+        where = "" if arr.ndim == 0 else f" (entry {np.argwhere(bad)[0].tolist()})"
+        raise ValueError(f"{name} must be {'a number' if allow_inf else 'finite'}, got "
+                         f"{arr[bad].flat[0]}{where}")
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def finite(value, name: str, allow_inf: bool = False) -> float:
+    """A finite real number (``allow_inf``: +inf too, "never" for a time)."""
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {_short(value)}") from None
+    if not (np.isfinite(v) or (allow_inf and v == np.inf)):
+        raise ValueError(f"{name} must be {'a number or inf' if allow_inf else 'finite'}, "
+                         f"got {value!r}")
+    return v
+
+
+def count(value, name: str, minimum: int = 1) -> int:
+    """A whole number ``>= minimum`` (an integral float such as ``5.0`` is accepted)."""
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {_short(value)}") from None
+    if not (np.isfinite(v) and v == int(v) and v >= minimum):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(v)
+
+
+def indices(value, size: int, name: str) -> tuple[int, ...]:
+    """Distinct integer indices into ``range(size)`` (a single index is accepted)."""
+    if isinstance(value, (str, bytes)) or value is None:
+        raise ValueError(f"{name} must be indices in 0..{size - 1}, got {value!r}")
+    items = tuple(np.ravel(np.asarray(value, dtype=object)))
+    out = tuple(count(i, f"{name} entry", minimum=0) for i in items)
+    if any(i >= size for i in out) or len(set(out)) != len(out):
+        raise ValueError(f"{name} {list(out)} must be distinct indices in 0..{size - 1}")
+    return out
 
 
 def positive(value, name: str, allow_zero: bool = False) -> float:
     """A positive (or non-negative) finite scalar."""
+    if value is None or isinstance(value, bool):
+        raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+        raise ValueError(f"{name} must be a number, got {_short(value)}") from None
     ok = v >= 0 if allow_zero else v > 0
     if not (ok and np.isfinite(v)):
         raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {value!r}")
@@ -62,7 +125,7 @@ def positive_fields(obj, names, label: str, allow_zero: bool = False) -> None:
 def positive_vector(value, size: int | None, name: str, allow_zero: bool = False) -> np.ndarray:
     arr = as_vector(value, size, name)
     bad = arr < 0 if allow_zero else arr <= 0
-    if np.any(bad) or not np.all(np.isfinite(arr)):
+    if np.any(bad):
         raise ValueError(f"every entry of {name} must be {'>= 0' if allow_zero else '> 0'}, "
                          f"got {arr.tolist()}")
     return arr

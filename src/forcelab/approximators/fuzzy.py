@@ -15,7 +15,7 @@ from functools import reduce
 
 import numpy as np
 
-from forcelab.validation import positive
+from forcelab.validation import as_array, as_vector, count, positive
 
 APPENDIX_II_CENTRES = (-2.0, -4.0 / 3.0, -2.0 / 3.0, 0.0, 2.0 / 3.0, 4.0 / 3.0, 2.0)
 APPENDIX_II_SPREAD = 0.2831  # the denominator of Appendix II: exp(-(x-c)^2 / 0.2831)
@@ -37,17 +37,22 @@ class FuzzyBasis:
 
     def __init__(self, n_inputs: int, centres=APPENDIX_II_CENTRES, spread=APPENDIX_II_SPREAD,
                  n_outputs: int = 1, theta0=None):
-        if n_inputs < 1:
-            raise ValueError(f"FuzzyBasis needs >= 1 input, got {n_inputs}")
-        self.n = int(n_inputs)
-        self.centres = np.asarray(centres, float)
-        if self.centres.ndim != 1 or self.centres.size < 2:
+        self.n = count(n_inputs, "FuzzyBasis n_inputs")
+        self.centres = as_vector(centres, None, "fuzzy membership centres")
+        if self.centres.size < 2:
             raise ValueError("fuzzy membership centres must be a vector of >= 2 values")
         self.spread = positive(spread, "fuzzy membership spread")
         self.n_rules = self.centres.size ** self.n
-        self.p = int(n_outputs)
-        self._theta0 = (np.zeros((self.n_rules, self.p)) if theta0 is None
-                        else np.asarray(theta0, float).reshape(self.n_rules, self.p))
+        self.p = count(n_outputs, "FuzzyBasis n_outputs")
+        if theta0 is None:
+            self._theta0 = np.zeros((self.n_rules, self.p))
+        else:
+            theta0 = as_array(theta0, "FuzzyBasis theta0")
+            if theta0.size != self.n_rules * self.p:
+                raise ValueError(f"FuzzyBasis theta0 needs {self.n_rules}x{self.p} values (the "
+                                 f"rules of {self.centres.size} centres on {self.n} inputs x "
+                                 f"outputs), got shape {theta0.shape}")
+            self._theta0 = theta0.reshape(self.n_rules, self.p)
         self.reset()
 
     def reset(self) -> None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.validation import as_vector, positive_vector
+from forcelab.validation import as_array, as_vector, count, positive, positive_vector
 
 
 def gaussian_basis(z: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
@@ -38,17 +38,16 @@ class RBFNetwork:
 
     def __init__(self, n_inputs: int, n_hidden: int, n_outputs: int = 1, centres=None,
                  widths=1.0, weights=None):
-        if min(n_inputs, n_hidden, n_outputs) < 1:
-            raise ValueError(f"RBF network sizes must be >= 1, got inputs={n_inputs}, "
-                             f"hidden={n_hidden}, outputs={n_outputs}")
-        self.n, self.m, self.p = int(n_inputs), int(n_hidden), int(n_outputs)
+        self.n = count(n_inputs, "RBF network n_inputs")
+        self.m = count(n_hidden, "RBF network n_hidden (hidden nodes)")
+        self.p = count(n_outputs, "RBF network n_outputs")
         if centres is None:
             centres = np.repeat(np.linspace(-1, 1, self.m)[:, None], self.n, axis=1)
-        c = np.asarray(centres, float)
+        c = as_array(centres, "RBF centres")
         if c.shape != (self.m, self.n):
             raise ValueError(f"RBF centres must have shape ({self.m}, {self.n}), got {c.shape}")
         b = positive_vector(widths, self.m, "RBF widths")
-        W = np.zeros((self.m, self.p)) if weights is None else np.asarray(weights, float)
+        W = np.zeros((self.m, self.p)) if weights is None else as_array(weights, "RBF weights")
         if W.shape != (self.m, self.p):
             raise ValueError(f"RBF weights must have shape ({self.m}, {self.p}), got {W.shape}")
         self._init = (c.copy(), b.copy(), W.copy())
@@ -95,7 +94,13 @@ class RBFNetwork:
     @classmethod
     def grid(cls, lows, highs, per_axis: int, n_outputs: int = 1, width_scale: float = 1.0):
         """Centres on a regular grid over the box ``[lows, highs]``, widths = grid spacing."""
-        lows, highs = as_vector(lows, None, "lows"), as_vector(highs, lows.size, "highs")
+        lows = as_vector(lows, None, "RBF grid lows")
+        highs = as_vector(highs, None, "RBF grid highs")
+        if highs.size != lows.size:
+            raise ValueError(f"RBF grid lows and highs need one entry per input each, got "
+                             f"{lows.size} and {highs.size}")
+        per_axis = count(per_axis, "RBF grid per_axis")
+        width_scale = positive(width_scale, "RBF grid width_scale")
         axes = [np.linspace(lo, hi, per_axis) for lo, hi in zip(lows, highs)]
         c = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, lows.size)
         spacing = np.max((highs - lows) / max(per_axis - 1, 1))

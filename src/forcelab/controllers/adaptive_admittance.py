@@ -118,9 +118,9 @@ class Dither:
     """Known joint dither ``p_i = a sin(2π f_i t)`` with its derivatives (the probe; our
     addition, not in the paper)."""
 
-    def __init__(self, amplitude: float, freqs):
+    def __init__(self, amplitude: float, freqs, size: int | None = None):
         self.a = positive(amplitude, "controller.probe_amplitude [rad]")
-        self.w = 2.0 * np.pi * positive_vector(freqs, None, "controller.probe_frequencies [Hz]")
+        self.w = 2.0 * np.pi * positive_vector(freqs, size, "controller.probe_frequencies [Hz]")
 
     def __call__(self, t):
         s, c = np.sin(self.w * t), np.cos(self.w * t)
@@ -153,6 +153,7 @@ class AdaptiveAdmittance(Controller):
     reference must give ``q`` (``qd``, ``qdd``: 0 where absent).
     """
 
+    channels = ("encoder", "velocity", "force")
     diag_names = ("x_r1", "x_r2", "z1_1", "z1_2", "sigma_hat", "K_P1", "K_P2", "K_D1", "K_D2",
                   "f_hat1", "f_hat2", "tau_e1", "tau_e2", "constraint_margin", "violations",
                   "W_norm")
@@ -184,8 +185,15 @@ class AdaptiveAdmittance(Controller):
             raise ValueError("dob_nominal_init needs dob_parameters_in_tau: otherwise the "
                              "nominal C x2 + G sits in W_d, which the control law never uses")
         probe = positive(g.probe_amplitude, "controller.probe_amplitude [rad]", allow_zero=True)
-        self.probe = Dither(probe, g.probe_frequencies) if probe > 0 else None
+        positive_vector(g.probe_frequencies, n, "controller.probe_frequencies [Hz]")
+        self.probe = Dither(probe, g.probe_frequencies, n) if probe > 0 else None
         hp = positive(g.highpass_hz, "controller.highpass_hz [Hz]", allow_zero=True)
+        # What the observers check again, named here by the gains' own fields:
+        positive_vector(g.Kd, n, "disturbance observer gain Kd")
+        positive_vector(g.gamma_d, n, "adaptation gains gamma_d")
+        positive_vector(g.theta_d, n, "sigma-modification theta_d")
+        positive(g.sigma0, "initial stiffness estimate sigma0 [N/m]")
+        positive(g.observer_damping, "stiffness observer_damping [N s/m]", allow_zero=True)
         Wd0 = np.tile(planar_2r_parameters(robot), (n, 1)) if self.dob_nominal_init else None
         # The period-dependent parts are built without a period; reset(dt) gives it.
         self.dob = DisturbanceObserver(planar_2r_regressor, m, n, g.Kd, g.gamma_d, g.theta_d,

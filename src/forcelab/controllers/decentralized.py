@@ -18,7 +18,7 @@ import numpy as np
 from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import MomentumObserver
-from forcelab.validation import positive
+from forcelab.validation import indices, positive
 
 
 class TaskSignals(NamedTuple):
@@ -52,6 +52,7 @@ class DecentralizedTaskController(Controller):
         Force-controlled directions; the subsystems' modes must agree.
     """
 
+    channels = ("encoder", "velocity", "joint_torque")
     method = "this method"
     diag_per_axis: tuple = ()
 
@@ -61,9 +62,7 @@ class DecentralizedTaskController(Controller):
             raise ValueError(f"{self.method} maps F_u = J^-T τ_joint and needs a square "
                              f"Jacobian; {robot.name!r} has task_dim={k}, nq={robot.nq}")
         self.robot = robot
-        self.force_axes = tuple(int(a) for a in force_axes)
-        if any(not 0 <= a < k for a in self.force_axes):
-            raise ValueError(f"force_axes {list(self.force_axes)} outside the task space (dim {k})")
+        self.force_axes = indices(force_axes, k, "force_axes (task directions)")
         self.subsystems = tuple(subsystems)
         if len(self.subsystems) != k:
             raise ValueError(f"need one subsystem per task direction ({k}), "

@@ -54,6 +54,7 @@ class RBFSensorGains:
     eta_b: float = param(0.5, "", "eta_j4, Eq. (6-d)", check=NONNEG)
 
     def sensor(self, eta_teacher: float = 0.0) -> RBFForceSoftSensor:
+        positive(self.width, "soft-sensor initial Gaussian width")
         return RBFForceSoftSensor(self.n_hidden, widths=self.width, eta_w=self.eta_w,
                                   eta_c=self.eta_c, eta_b=self.eta_b, eta_teacher=eta_teacher)
 

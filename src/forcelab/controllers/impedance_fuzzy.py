@@ -16,7 +16,7 @@ from forcelab.controllers.decentralized import (DecentralizedTaskController, Mom
 from forcelab.estimators import FuzzyForceSoftSensor
 from forcelab.filters import FirstOrderLag
 from forcelab.robust_terms import switch
-from forcelab.validation import choice, positive, positive_fields
+from forcelab.validation import choice, count, finite, indices, positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -72,12 +72,13 @@ class OuterLoopGains:
                                check=POSITIVE)
 
     def validate(self) -> "OuterLoopGains":
-        if not 0.0 <= self.alpha < 1.0:
+        if not 0.0 <= finite(self.alpha, "softness coefficient alpha") < 1.0:
             raise ValueError(f"softness coefficient alpha must be in [0, 1), got {self.alpha}")
-        if int(self.horizon) != self.horizon or self.horizon < 1:
-            raise ValueError(f"prediction horizon must be a positive integer, got {self.horizon}")
+        count(self.horizon, "prediction horizon")
+        positive(self.beta, "correction coefficient beta", allow_zero=True)
         positive(self.rate, "outer-loop rate")
         positive(self.rho_min, "rho_min")
+        positive(self.rho_max, "rho_max")
         positive(self.force_scale, "outer-loop force_scale")
         if self.rho_max < self.rho_min:
             raise ValueError(f"rho_max ({self.rho_max}) must be >= rho_min ({self.rho_min})")
@@ -261,7 +262,7 @@ class ImpedanceFuzzyForce(DecentralizedTaskController):
 
     def __init__(self, robot, force_axes, gains: ImpedanceFuzzyGains = ImpedanceFuzzyGains()):
         k = robot.task_dim
-        axes = tuple(int(a) for a in force_axes)
+        axes = indices(force_axes, k, "force_axes (task directions)")
         eta_t = self._eta_teacher(gains)
         subsystems = [ImpedanceSubsystem("force" if j in axes else "motion", gains,
                                          FuzzyForceSoftSensor(gains.soft_sensor.eta,

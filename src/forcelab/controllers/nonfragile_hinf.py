@@ -25,7 +25,7 @@ from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.robots.model import RobotModel
 from forcelab.synthesis.nonfragile_hinf import DOFGains, DOFSynthesis, GainPerturbation
 from forcelab.transmissions.harmonic_drive import HarmonicDrive, torque_from_torsion
-from forcelab.validation import choice, positive, positive_fields
+from forcelab.validation import as_array, choice, count, finite, positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ class DOFDesign:
             raise ValueError("the DOF gains must act on the 4-dim output [σ1, σ2, e, ė] and give "
                              f"one command; got Bc {g.Bc.shape}, Cc {g.Cc.shape}, "
                              f"Dc {g.Dc.shape}")
-        Y, N = np.asarray(self.Y, float), np.asarray(self.N, float)
+        Y, N = as_array(self.Y, "certificate block Y"), as_array(self.N, "certificate block N")
         if Y.shape != (4, 4) or N.shape != (4, nc):
             raise ValueError(f"Y must be 4x4 and N 4x{nc}, got {Y.shape}, {N.shape}")
         object.__setattr__(self, "Y", Y)
@@ -112,7 +112,7 @@ class DOFDesign:
         object.__setattr__(self, "leak", positive(self.leak, "σ2 leak [1/s]"))
         if self.perturbation is not None and not isinstance(self.perturbation, GainPerturbation):
             raise ValueError("perturbation must be a GainPerturbation or None")
-        object.__setattr__(self, "perturbation_F", float(self.perturbation_F))
+        object.__setattr__(self, "perturbation_F", finite(self.perturbation_F, "perturbation_F"))
 
     @classmethod
     def from_synthesis(cls, syn: DOFSynthesis, leak: float,
@@ -196,6 +196,8 @@ class NonFragileHinfDecentralized(Controller):
         subsystem model.
     """
 
+    channels = ("encoder", "aux")
+
     def __init__(self, robot: RobotModel, drive: HarmonicDrive, gains: NonFragileHinfGains,
                  design: DOFDesign, constraint, free_space_torque=None):
         if not isinstance(robot, RobotModel):
@@ -216,11 +218,13 @@ class NonFragileHinfDecentralized(Controller):
         positive_fields(gains, ("eta_f", "eta_g", "eta_h", "lam", "force_gain"),
                         "NonFragileHinfGains", allow_zero=True)
         positive_fields(gains, ("velocity_bandwidth", "q_range", "v_range", "e_range",
-                                "ed_range", "rbf_per_axis"), "NonFragileHinfGains")
-        g0 = np.asarray(gains.g0, float)
+                                "ed_range"), "NonFragileHinfGains")
+        count(gains.rbf_per_axis, "NonFragileHinfGains rbf_per_axis")
+        g0 = as_array(gains.g0, "NonFragileHinfGains g0")
         if g0.size not in (1, nq):
             raise ValueError(f"g0 needs 1 or nq={nq} entries, got {g0.tolist()}")
         g0 = np.broadcast_to(g0.reshape(-1), (nq,)).copy()
+        finite(gains.g_min, "NonFragileHinfGains g_min")
         if not (0 < gains.g_min and np.all(g0 >= gains.g_min)):
             raise ValueError(f"need 0 < g_min <= g0, got g_min={gains.g_min}, g0={g0.tolist()}")
         if free_space_torque is not None and not callable(free_space_torque):

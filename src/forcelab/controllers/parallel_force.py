@@ -50,6 +50,7 @@ class ParallelForcePosition(Controller):
     manipulators", IEEE Trans. Robot. Autom., 9(4), 1993.
     """
 
+    channels = ("encoder", "velocity", "force")
     diag_names = ("force_integral_norm",)
 
     def __init__(self, robot, gains: ParallelForceGains = ParallelForceGains()):
@@ -58,8 +59,9 @@ class ParallelForcePosition(Controller):
         self.robot = robot
         self.Kp = positive_definite(gains.stiffness, k, "position gain (stiffness) K_p")
         self.Kd = positive_definite(gains.damping, k, "damping gain K_d")
-        self.Kf = positive_definite(gains.force_p, k, "force gain K_F", semi=True)
-        self.Ki = positive_definite(gains.force_i, k, "force integral gain K_I", semi=True)
+        self.Kf = positive_definite(gains.force_p, k, "force gain force_p (K_F)", semi=True)
+        self.Ki = positive_definite(gains.force_i, k, "force integral gain force_i (K_I)",
+                                    semi=True)
         self._integral = Integrator(k)
 
     def reset(self, dt):

@@ -28,7 +28,7 @@ from forcelab import robust_terms
 from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.filters import FirstOrderLag
-from forcelab.references.signals import as_signal
+from forcelab.references.signals import as_signal, as_signals
 from forcelab.signals import Reference
 from forcelab.validation import (
     as_vector,
@@ -59,7 +59,7 @@ class ComplianceFrame:
     dim = 2
 
     def __init__(self, angle=0.0):
-        self.angle = as_signal(angle)
+        self.angle = as_signal(angle, "compliance-frame angle [rad]")
 
     def at(self, t: float):
         """``(R, Ṙ, R̈)`` at time ``t``."""
@@ -96,11 +96,8 @@ class HybridTask:
         self.frame = frame
         self.S = selection_matrix(selection, n, "selection matrix S")
         self.Sp = np.eye(n) - self.S
-        self.position = tuple(as_signal(s) for s in position)
-        self.force = tuple(as_signal(s) for s in force)
-        if len(self.position) != n or len(self.force) != n:
-            raise ValueError(f"position and force need {n} signals each (one per compliance "
-                             f"axis), got {len(self.position)} and {len(self.force)}")
+        self.position = as_signals(position, "task position x_cd", n)
+        self.force = as_signals(force, "task force F_cd", n)
         self.surface = as_vector(surface, n, "surface position x_ec")
         self.stiffness = positive(stiffness, "logging stiffness k_e [N/m]")
         self.n = n
@@ -311,6 +308,7 @@ class RobustHybridMotionForce(Controller):
     them) and raises ``ValueError`` if one is ``None``.
     """
 
+    channels = ("encoder", "velocity", "force")
     diag_names = ("eta_norm", "robust_norm", "n_saturated")
 
     def __init__(self, regressor, gains: RobustHybridGains, frame, selection):
@@ -337,7 +335,7 @@ class RobustHybridMotionForce(Controller):
         self.Mmi_Km = np.linalg.solve(target["Mm"], target["Km"])
         self.Mfi_Bf = np.linalg.solve(target["Mf"], target["Bf"])
         self.Mfi_Kf = np.linalg.solve(target["Mf"], target["Kf"])
-        self.lam = positive(gains.lam, "filter bandwidth lambda [1/s]")
+        self.lam = positive(gains.lam, "filter bandwidth lam (λ) [1/s]")
         self.variant = choice(gains.variant, ("sign", "sat"), "robust-term variant")
         if self.variant == "sat":
             if gains.eps is None:

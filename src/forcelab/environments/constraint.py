@@ -8,7 +8,7 @@ from typing import Callable
 import numpy as np
 
 from forcelab.environments.base import Environment
-from forcelab.validation import as_vector, positive
+from forcelab.validation import as_vector, count, finite, positive
 
 _FD_STEP = 1e-6
 
@@ -21,6 +21,12 @@ class PlaneSurface:
     normal: tuple
     offset: float
 
+    def __post_init__(self):
+        n = as_vector(self.normal, None, "plane normal")
+        if not np.linalg.norm(n) > 0:
+            raise ValueError("plane normal must be non-zero")
+        finite(self.offset, "plane offset [m]")
+
 
 @dataclass(frozen=True)
 class JointLock:
@@ -28,6 +34,10 @@ class JointLock:
 
     joint: int
     value: float
+
+    def __post_init__(self):
+        count(self.joint, "locked joint index", minimum=0)
+        finite(self.value, "locked joint value [rad]")
 
 
 class HolonomicConstraint(Environment):
@@ -57,6 +67,7 @@ class HolonomicConstraint(Environment):
     """
 
     kind = "constraint"
+    no_retraction = "a rigid bilateral constraint holds the end effector on it"
 
     def __init__(self, phi: Callable, jacobian: Callable | None = None,
                  jdot_v: Callable | None = None, alpha: float = 20.0, beta: float = 20.0,
@@ -110,7 +121,10 @@ class HolonomicConstraint(Environment):
     def plane(cls, robot, normal, offset: float, **kw) -> "HolonomicConstraint":
         """End effector held on the task-frame plane ``nᵀx = offset`` (rigid, bilateral)."""
         n = as_vector(normal, robot.task_dim, "plane normal")
+        if not np.linalg.norm(n) > 0:
+            raise ValueError("plane normal must be non-zero")
         n = n / np.linalg.norm(n)
+        offset = finite(offset, "plane offset [m]")
         return cls(lambda q: np.array([n @ robot.fk(q) - offset]),
                    lambda q: (n @ robot.jacobian(q))[None, :],
                    lambda q, v: np.array([n @ robot.jacobian_dot_v(q, v)]), name="plane",

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab.environments.base import CompliantEnvironment
-from forcelab.references.signals import Constant, Signal, Sine, Sum, as_signal
-from forcelab.validation import positive
+from forcelab.references.signals import Constant, Signal, Sine, Sum, as_signal, as_signals
+from forcelab.validation import as_vector, count, finite, positive
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,9 @@ class SmoothStep(Signal):
     ramp: float = 2.0
 
     def __post_init__(self):
+        finite(self.v0, "smooth-step v0")
+        finite(self.v1, "smooth-step v1")
+        finite(self.t0, "smooth-step t0 [s] (inf: never)", allow_inf=True)
         positive(self.ramp, "smooth-step ramp duration [s]")
 
     def _s(self, t):
@@ -94,6 +97,8 @@ class HumanArm(CompliantEnvironment):
     ẋ_h)`` (the environment convention of :mod:`forcelab.environments`).
     """
 
+    no_retraction = "the human holds the end effector; there is no surface to retract"
+
     def __init__(self, intention, stiffness, damping: float):
         if not callable(intention):
             raise ValueError("intention must be a callable t -> (x_h, xd_h)")
@@ -131,9 +136,7 @@ class JointSpaceIntention:
 
     def __init__(self, robot, signals):
         self.robot = robot
-        self.signals = tuple(as_signal(s) for s in signals)
-        if len(self.signals) != robot.nq:
-            raise ValueError(f"intention needs {robot.nq} joint signals, got {len(self.signals)}")
+        self.signals = as_signals(signals, "intention signals", robot.nq)
 
     def joints(self, t):
         return (np.array([s.value(t) for s in self.signals]),
@@ -172,10 +175,20 @@ class Subject:
     ramp: float = 2.0
 
     def __post_init__(self):
+        count(self.age, f"{self.name}: age", minimum=0)
+        positive(self.mass, f"{self.name}: body mass [kg]", allow_zero=True)
         positive(self.stiffness, f"{self.name}: stiffness [N/m]")
-        positive(self.stiffness_braced, f"{self.name}: braced stiffness [N/m]")
+        positive(self.stiffness_braced, f"{self.name}: stiffness_braced [N/m]")
         positive(self.damping, f"{self.name}: damping [N s/m]", allow_zero=True)
         positive(self.period, f"{self.name}: intention period [s]")
+        positive(self.ramp, f"{self.name}: stiffening ramp [s]")
+        for key in ("t_stiffen", "t_relax", "t_shift"):
+            t = finite(getattr(self, key), f"{self.name}: {key} [s] (inf: never)", allow_inf=True)
+            if t < 0:
+                raise ValueError(f"{self.name}: {key} must be >= 0 s, got {t}")
+        n = len(as_vector(self.amplitude, None, f"{self.name}: amplitude [rad]"))
+        for key in ("phase", "shift"):
+            as_vector(getattr(self, key), n, f"{self.name}: {key} [rad] (one per amplitude)")
         if not self.t_relax > self.t_stiffen:
             raise ValueError(f"{self.name}: t_relax ({self.t_relax}) must come after "
                              f"t_stiffen ({self.t_stiffen})")
@@ -189,6 +202,7 @@ class Subject:
     def intention_signals(self, center) -> tuple:
         """Joint-space intended motion around ``center`` [rad], with the mid-run shift."""
         w = 2.0 * math.pi / self.period
+        as_vector(center, len(self.amplitude), f"{self.name}: intention center [rad]")
         return tuple(SmoothStep(c, c + d, self.t_shift, 2.0) + Sine(0.0, a, w, p)
                      for c, d, a, p in zip(center, self.shift, self.amplitude, self.phase))
 

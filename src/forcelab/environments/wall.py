@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.environments.base import CompliantEnvironment
-from forcelab.validation import as_vector, positive
+from forcelab.validation import as_vector, finite, positive
 
 
 class SpringWall(CompliantEnvironment):
@@ -36,7 +36,7 @@ class SpringWall(CompliantEnvironment):
         if norm == 0:
             raise ValueError("wall normal must be non-zero")
         self.normal = n / norm
-        self.offset = float(offset)
+        self.offset = finite(offset, "wall offset [m]")
         self.stiffness = positive(stiffness, "wall stiffness K_e [N/m]")
         self.damping = positive(damping, "wall damping [N s/m]", allow_zero=True)
         self._zero = np.zeros_like(self.normal)
@@ -45,6 +45,12 @@ class SpringWall(CompliantEnvironment):
         if self.normal.shape[0] != robot.task_dim:
             raise ValueError(f"wall normal has {self.normal.shape[0]} components but the robot's "
                              f"task space has {robot.task_dim}")
+
+    def retract(self, distance: float) -> None:
+        """Move the wall ``distance`` [m] away from the robot along ``normal`` (0: back to
+        where it was built, exactly), the ``contact_loss`` fault."""
+        home = self.__dict__.setdefault("_home_offset", self.offset)
+        self.offset = home + float(distance) if distance else home
 
     def penetration(self, x) -> float:
         """``δ = nᵀx − offset`` [m]; positive inside the wall."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.environments.constraint import HolonomicConstraint, JointLock, PlaneSurface
-from forcelab.validation import positive
+from forcelab.validation import finite, positive
 
 
 def config_a_plane(l1: float = 1.0, l2: float = 1.0, offset: float = 1.0,
@@ -26,6 +26,7 @@ def config_a_plane(l1: float = 1.0, l2: float = 1.0, offset: float = 1.0,
     polishes the vertical plane ``x = offset`` (normal +x).
     """
     positive(l1, "l1 [m]"), positive(l2, "l2 [m]")
+    offset = finite(offset, "plane offset [m]")
 
     def phi(q):
         return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]) - offset])

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.validation import positive, positive_vector
+from forcelab.validation import as_array, count, positive, positive_vector
 
 
 class DisturbanceObserver:
@@ -71,10 +71,15 @@ class DisturbanceObserver:
     def __init__(self, regressor, n_params: int, nq: int, gain, gamma, theta,
                  dt: float | None = None, W0=None, leak_to_prior: bool = False):
         self.regressor = regressor
-        self.nq, self.m = int(nq), int(n_params)
+        if not callable(regressor):   # ValueError: the contract's error
+            raise ValueError(  # noqa: TRY004
+                f"the disturbance observer's regressor must be a callable "
+                f"(q, v, zeta, zetad, out) -> Y, got {type(regressor).__name__}")
+        self.nq = nq = count(nq, "disturbance observer nq (joints)")
+        self.m = n_params = count(n_params, "disturbance observer n_params")
         self.Kd = positive_vector(gain, nq, "disturbance observer gain K_d")
-        self.gamma = positive_vector(gamma, nq, "observer adaptation gains Gamma_d")
-        self.theta = positive_vector(theta, nq, "observer sigma-modification theta_d")
+        self.gamma = positive_vector(gamma, nq, "observer adaptation gains gamma (Γ_d)")
+        self.theta = positive_vector(theta, nq, "observer sigma-modification theta (θ_d)")
         self.W0 = np.zeros((nq, n_params)) if W0 is None else _matrix(W0, nq, n_params)
         self._prior = self.W0 if leak_to_prior else np.zeros((nq, n_params))
         self._Ym = np.empty((nq, n_params))
@@ -87,7 +92,7 @@ class DisturbanceObserver:
         """Re-initialise ``ẑ``, ``f̂`` and ``Ŵ_d = W0``; with ``dt`` [s], first (re)set the
         sample time and the lag it gives (``None`` keeps the current one)."""
         if dt is not None:
-            self.dt = positive(dt, "disturbance observer sample time [s]")
+            self.dt = positive(dt, "disturbance observer sample time dt [s]")
             self._a = np.exp(-self.Kd * self.dt)
         self.W = self.W0.copy()
         self.z = None
@@ -118,7 +123,8 @@ class DisturbanceObserver:
 
 
 def _matrix(W, n, m) -> np.ndarray:
-    W = np.asarray(W, float)
-    if W.size != n * m or not np.all(np.isfinite(W)):
-        raise ValueError(f"initial parameters need {n}x{m} finite values, got shape {W.shape}")
-    return W.reshape(n, m).copy()
+    W = as_array(W, "disturbance observer initial parameters W0")
+    if W.size != n * m:
+        raise ValueError(f"disturbance observer initial parameters W0 need {n}x{m} values, got "
+                         f"shape {W.shape}")
+    return W.reshape(n, m)

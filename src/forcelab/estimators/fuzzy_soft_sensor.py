@@ -40,7 +40,7 @@ class FuzzyForceSoftSensor:
     def __init__(self, eta: float = 50.0, centres=APPENDIX_II_CENTRES,
                  spread=APPENDIX_II_SPREAD, eta_teacher: float = 0.0):
         self.eta = positive(eta, "fuzzy soft-sensor learning rate eta")
-        self.eta_teacher = positive(eta_teacher, "fuzzy soft-sensor teacher rate",
+        self.eta_teacher = positive(eta_teacher, "fuzzy soft-sensor teacher rate eta_teacher",
                                     allow_zero=True)
         self.basis = FuzzyBasis(self.n_inputs, centres, spread)
         self.reset()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.transmissions.harmonic_drive import HarmonicDrive, torque_from_torsion
+from forcelab.validation import as_array, as_vector
 
 
 class HarmonicDriveTorqueEstimator:
@@ -57,12 +58,11 @@ class FreeSpaceTorqueTable:
     """
 
     def __init__(self, t, tau):
-        t, tau = np.asarray(t, float), np.atleast_2d(np.asarray(tau, float))
-        if t.ndim != 1 or tau.shape[0] != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
-            raise ValueError("FreeSpaceTorqueTable needs increasing times and one torque row "
-                             f"per time, got t {t.shape}, tau {tau.shape}")
-        if not np.all(np.isfinite(tau)):
-            raise ValueError("the free-space torque record is not finite (did the run diverge?)")
+        t = as_vector(t, None, "free-space torque table times t")
+        tau = np.atleast_2d(as_array(tau, "free-space torque record tau (did the run diverge?)"))
+        if tau.ndim != 2 or tau.shape[0] != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
+            raise ValueError("FreeSpaceTorqueTable needs increasing times t and one torque row "
+                             f"tau per time, got t {t.shape}, tau {tau.shape}")
         self.t, self.tau = t, tau
 
     def __call__(self, t: float) -> np.ndarray:

@@ -49,7 +49,8 @@ class RBFForceSoftSensor:
         self.eta_w = positive(eta_w, "soft-sensor weight learning rate eta_w")
         self.eta_c = positive(eta_c, "soft-sensor centre learning rate eta_c", allow_zero=True)
         self.eta_b = positive(eta_b, "soft-sensor width learning rate eta_b", allow_zero=True)
-        self.eta_teacher = positive(eta_teacher, "soft-sensor teacher rate", allow_zero=True)
+        self.eta_teacher = positive(eta_teacher, "soft-sensor teacher rate eta_teacher",
+                                    allow_zero=True)
         self.net = RBFNetwork(self.n_inputs, n_hidden, 1, centres, widths)
         self.reset()
 

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.filters import SecondOrderHighPass
-from forcelab.validation import positive
+from forcelab.validation import count, positive
 
 
 class StiffnessObserver:
@@ -68,16 +68,16 @@ class StiffnessObserver:
                  inertia: float = 0.0, damping: float = 0.0, sigma_min: float = 1.0,
                  sigma_max: float = 1e4, highpass_hz: float | None = None):
         self.alpha = positive(alpha, "stiffness observer gain alpha [1/m]")
-        self.sigma0 = positive(sigma0, "initial stiffness estimate [N/m]")
+        self.sigma0 = positive(sigma0, "initial stiffness estimate sigma0 [N/m]")
         self.m = positive(inertia, "stiffness observer model inertia [kg]", allow_zero=True)
         self.d = positive(damping, "stiffness observer model damping [N s/m]", allow_zero=True)
         self.sigma_min = positive(sigma_min, "sigma_min [N/m]")
         self.sigma_max = positive(sigma_max, "sigma_max [N/m]")
         if not self.sigma_min <= self.sigma0 <= self.sigma_max:
             raise ValueError(f"initial stiffness {sigma0} N/m outside [{sigma_min}, {sigma_max}]")
-        self.size = int(size)
+        self.size = count(size, "stiffness observer size")
         self.highpass_hz = (None if highpass_hz is None
-                            else positive(highpass_hz, "stiffness observer high-pass [Hz]"))
+                            else positive(highpass_hz, "stiffness observer highpass_hz [Hz]"))
         self.dt, self._hp = None, None
         self.reset(dt)
 
@@ -86,7 +86,7 @@ class StiffnessObserver:
         sample time and build the band-selection filters for it (``None`` keeps the current
         one)."""
         if dt is not None:
-            self.dt = positive(dt, "stiffness observer sample time [s]")
+            self.dt = positive(dt, "stiffness observer sample time dt [s]")
             if self.highpass_hz is not None:
                 self._hp = tuple(SecondOrderHighPass(self.highpass_hz, self.dt, self.size)
                                  for _ in range(3))

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forcelab.validation import positive
+from forcelab.validation import finite, positive
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,11 @@ class SinusoidalDisturbance:
     amplitude: float = 0.0
     omega: float = 1.0
     phase: float = 0.0
+
+    def __post_init__(self):
+        finite(self.amplitude, "disturbance amplitude [N m]")
+        finite(self.omega, "disturbance omega [rad/s]")
+        finite(self.phase, "disturbance phase [rad]")
 
     def __call__(self, t: float, nq: int) -> np.ndarray:
         return np.full(nq, self.amplitude * np.sin(self.omega * t + self.phase))

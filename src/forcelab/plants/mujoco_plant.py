@@ -130,7 +130,7 @@ class MujocoPlant:
         self.friction = friction if friction is not None and friction.active else None
         self.disturbance = disturbance if disturbance is not None and getattr(
             disturbance, "active", True) else None
-        self.mu = positive(contact_friction, "contact friction coefficient", allow_zero=True)
+        self.mu = positive(contact_friction, "contact_friction coefficient", allow_zero=True)
         default_dt = 1e-4 if self.drive is not None else None
         self.physics_dt = (default_dt if physics_dt is None
                            else positive(physics_dt, "MuJoCo physics_dt [s]"))
@@ -247,6 +247,17 @@ class MujocoPlant:
         m.geom_solref[m.geom("ee_ball").id] = vals
         m.geom_solimp[g, :3] = m.geom_solimp[m.geom("ee_ball").id, :3] = (
             WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001)
+
+    def retract(self, distance: float) -> None:
+        """Move the wall plane ``distance`` [m] away from the robot along its normal (0: back
+        to its built position, exactly), the ``contact_loss`` fault; ``ValueError`` where
+        the environment cannot retract (a rigid constraint, the human arm, free space)."""
+        self.environment.retract(distance)      # raises where it does not apply
+        g = self.model.geom("wall").id
+        home = self.__dict__.setdefault("_wall_home", self.model.geom_pos[g].copy())
+        n_w = self.robot.R_TW.T @ self.environment.normal
+        self.model.geom_pos[g] = home + (distance / np.linalg.norm(n_w)) * n_w if distance \
+            else home
 
     # ------------------------------------------------------------------ state
     @property

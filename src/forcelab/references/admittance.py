@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.validation import positive, positive_vector
+from forcelab.validation import count, positive, positive_vector
 
 
 class ReferenceAdaptation:
@@ -46,10 +46,10 @@ class ReferenceAdaptation:
     """
 
     def __init__(self, nq: int, dt: float | None, learning_gain, bound, force_gain=1.0):
-        self.nq = int(nq)
-        self.L = positive_vector(learning_gain, nq, "reference adaptation gain L [s]")
+        self.nq = nq = count(nq, "reference adaptation nq (joints)")
+        self.L = positive_vector(learning_gain, nq, "reference adaptation learning_gain L [s]")
         self.bound = positive_vector(bound, nq, "reference bound k_d [rad]")
-        self.KF = positive_vector(force_gain, nq, "admittance force gain K_F")
+        self.KF = positive_vector(force_gain, nq, "admittance force_gain K_F")
         self.dt = None
         self.reset(None, dt)
 
@@ -57,7 +57,7 @@ class ReferenceAdaptation:
         """``x_r(t0) = x_d(t0)`` (``x0``; ``None``: 0); zero filtered force. With ``dt`` [s],
         first (re)set the period ``Δt`` (``None`` keeps the current one)."""
         if dt is not None:
-            self.dt = positive(dt, "reference adaptation period Δt [s]")
+            self.dt = positive(dt, "reference adaptation period dt [s]")
         x0 = np.zeros(self.nq) if x0 is None else np.asarray(x0, float)
         self.x_r = np.clip(x0, -self.bound, self.bound)
         self.f_e = np.zeros(self.nq)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.validation import positive
+from forcelab.validation import count, positive
 
 
 def bezier_coefficients(A) -> np.ndarray:
@@ -62,7 +62,7 @@ class BezierFit:
     """
 
     def __init__(self, size: int, dt: float | None = None):
-        self.size = int(size)
+        self.size = count(size, "Bezier fit size")
         self.dt = None
         self.reset(None, None, dt)
 
@@ -70,7 +70,7 @@ class BezierFit:
         """Start from two points: ``x_r(t_{−1})`` and ``x_r(t_0)`` (``None``: 0). With ``dt``
         [s], first (re)set the point spacing (``None`` keeps the current one)."""
         if dt is not None:
-            self.dt = positive(dt, "Bezier fit point spacing [s]")
+            self.dt = positive(dt, "Bezier fit point spacing dt [s]")
         zero = np.zeros(self.size)
         self._P = [zero if p_prev is None else np.asarray(p_prev, float).copy(),
                    zero.copy() if p0 is None else np.asarray(p0, float).copy()]

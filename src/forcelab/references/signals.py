@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+
+from forcelab.validation import finite
 
 
 class Signal:
-    """A scalar function of time with derivatives: ``value``, ``d1``, ``d2``."""
+    """A scalar function of time with derivatives: ``value``, ``d1``, ``d2``.
+
+    The dataclass signals check at construction that their parameters are finite numbers.
+    """
+
+    def __post_init__(self):
+        for f in fields(self):
+            finite(getattr(self, f.name), f"{type(self).__name__} signal {f.name}")
 
     def value(self, t: float) -> float:
         raise NotImplementedError
@@ -57,12 +66,18 @@ class Sine(Signal):
 
 def Cosine(offset=0.0, amplitude=1.0, omega=1.0, phase=0.0) -> Sine:
     """``offset + amplitude · cos(ω t + phase)``."""
-    return Sine(offset, amplitude, omega, phase + math.pi / 2)
+    return Sine(offset, amplitude, omega, finite(phase, "Cosine signal phase") + math.pi / 2)
 
 
 @dataclass(frozen=True)
 class Sum(Signal):
     terms: tuple
+
+    def __post_init__(self):
+        if not (isinstance(self.terms, (tuple, list)) and self.terms
+                and all(isinstance(s, Signal) for s in self.terms)):
+            raise ValueError(f"Sum signal terms must be a non-empty tuple of Signals, got "
+                             f"{self.terms!r}"[:300])
 
     def value(self, t):
         return sum(s.value(t) for s in self.terms)
@@ -91,11 +106,26 @@ class Ramp(Signal):
         return 0.0
 
 
-def as_signal(s) -> Signal:
-    """A number becomes a :class:`Constant`; a :class:`Signal` passes through."""
+def as_signal(s, name: str = "signal") -> Signal:
+    """A finite number becomes a :class:`Constant`; a :class:`Signal` passes through;
+    anything else is refused by ``name``."""
     if isinstance(s, Signal):
         return s
+    if isinstance(s, (str, bytes, bool)) or s is None:
+        raise ValueError(f"{name} must be a Signal or a finite number, got {s!r}")
     try:
-        return Constant(float(s))
-    except (TypeError, ValueError):
-        raise ValueError(f"expected a Signal or a number, got {s!r}") from None
+        return Constant(finite(s, name))
+    except ValueError:
+        raise ValueError(f"{name} must be a Signal or a finite number, got {s!r}"[:300]) from None
+
+
+def as_signals(seq, name: str, size: int | None = None) -> tuple:
+    """A tuple of :func:`as_signal` results (one per axis), refused by ``name`` if it is not a
+    sequence, has an entry that is not a signal or a finite number, or (with ``size``) has
+    another length."""
+    if isinstance(seq, (str, bytes, Signal)) or not hasattr(seq, "__len__") \
+            or getattr(seq, "ndim", 1) != 1:
+        raise ValueError(f"{name} must be a sequence of Signals or numbers, got {seq!r}"[:300])
+    if size is not None and len(seq) != size:
+        raise ValueError(f"{name} needs {size} signals (one per axis), got {len(seq)}")
+    return tuple(as_signal(s, f"{name}[{i}]") for i, s in enumerate(seq))

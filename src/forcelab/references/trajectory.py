@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.references.signals import as_signal
+from forcelab.references.signals import as_signals
 from forcelab.signals import Reference
 
 
@@ -32,8 +32,10 @@ class TrajectoryReference:
     """
 
     def __init__(self, position=None, force=None, joint=None):
-        conv = (lambda seq: None if seq is None else tuple(as_signal(s) for s in seq))
-        self.position, self.force, self.joint = conv(position), conv(force), conv(joint)
+        conv = (lambda seq, name: None if seq is None else as_signals(seq, name))
+        self.position = conv(position, "reference position")
+        self.force = conv(force, "reference force")
+        self.joint = conv(joint, "reference joint")
 
     def __call__(self, t: float) -> Reference:
         p, j = self.position, self.joint

@@ -12,13 +12,31 @@ import numpy as np
 
 from forcelab.robots.model import RobotModel
 from forcelab.robots.modules import JointModule, LinkModule, assemble
-from forcelab.validation import choice
+from forcelab.validation import as_vector, choice, finite, positive
 
 G = 9.81
 
 
+def _sized(value, n: int, key: str, robot: str) -> np.ndarray:
+    """One finite entry per link: ``ValueError`` naming ``key`` for another count (never
+    silently truncated or broadcast)."""
+    if np.ndim(value) == 0 and value is not None and not isinstance(value, str):
+        raise ValueError(f"{robot} {key} needs {n} values (one per link), got {value!r}")
+    return as_vector(value, n, f"{robot} {key}")
+
+
 def _planar(lengths, masses, point_masses=None, gravity=(0.0, -G, 0.0), inertia=None,
-            com=None, limits=(-np.pi, np.pi), name="planar", effort=200.0):
+            com=None, limits=(-np.pi, np.pi), name="planar", effort=200.0, n=2):
+    lengths = _sized(lengths, n, "lengths", name)
+    masses = _sized(masses, n, "masses", name)
+    if point_masses is not None:
+        point_masses = _sized(point_masses, n, "masses", name)
+    if inertia is not None:
+        inertia = _sized(inertia, n, "inertia", name)
+        if np.any(inertia < 0):
+            raise ValueError(f"{name} inertia must be >= 0, got {inertia.tolist()}")
+    limits = _sized(limits, 2, "limits", name)
+    gravity = as_vector(gravity, 3, f"{name} gravity")
     modules = []
     for i, (L, m) in enumerate(zip(lengths, masses)):
         modules.append(JointModule("z", limits[0], limits[1], effort_limit=effort))
@@ -47,6 +65,12 @@ def reconfigurable_3dof(base_height=0.5, lengths=(0.8, 0.8), masses=(2.0, 1.0, 1
     (a continuous base joint, as Paper A's circle ``x_d = sin t, y_d = cos t`` over 10 s
     needs, takes a larger value).
     """
+    name = "reconfigurable-3dof"
+    base_height = finite(base_height, f"{name} base_height [m]")
+    lengths = _sized(lengths, 2, "lengths", name)
+    masses = _sized(masses, 3, "masses", name)
+    yaw_limit = positive(yaw_limit, f"{name} yaw_limit [rad]")
+    gravity = as_vector(gravity, 3, f"{name} gravity")
     modules = [
         JointModule("z", -yaw_limit, yaw_limit), LinkModule((0, 0, base_height), masses[0]),
         JointModule("y", -np.pi, np.pi), LinkModule(lengths[0], masses[1]),
@@ -73,6 +97,9 @@ def config_b(lengths=(1.0, 1.0), masses=(1.0, 1.0), gravity=(0.0, 0.0, -G)) -> R
     ``l1 + l2 cos q2``, which makes ``φ = l1 + l2 cos q2 − 1.5`` a cylinder of radius 1.5 m.
     ``l1 = l2 = 1`` m as in the paper; masses chosen. Task frame: world x, y, z.
     """
+    lengths = _sized(lengths, 2, "lengths", "config-b")
+    masses = _sized(masses, 2, "masses", "config-b")
+    gravity = as_vector(gravity, 3, "config-b gravity")
     modules = [JointModule("z"), LinkModule(lengths[0], masses[0]),
                JointModule("y"), LinkModule(lengths[1], masses[1])]
     return assemble(modules, gravity=gravity, task_rows=np.eye(3), name="config-b")
@@ -82,6 +109,7 @@ def vertical_2link_point_mass(masses=(4.0, 2.0), lengths=(1.0, 1.0)) -> RobotMod
     """Paper C, §V: two massless unit links with point masses ``m1 = 4``, ``m2 = 2`` kg at
     their distal ends, in the vertical plane, gravity −y, base at the origin, angles from +x,
     ``q2`` relative (`robust-hybrid-motion-force.txt`)."""
+    masses = _sized(masses, 2, "masses", "vertical-2link-point-mass")
     return _planar(lengths, (0.0, 0.0), point_masses=masses, name="vertical-2link-point-mass")
 
 

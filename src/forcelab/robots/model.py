@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from forcelab.validation import as_vector, check_finite
+from forcelab.validation import as_array, as_vector, check_finite
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -31,6 +31,23 @@ class JointLimits:
     upper: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
+
+    def __post_init__(self):
+        arrays = {name: as_vector(getattr(self, name), None, f"joint limits {name}", finite=False)
+                  for name in ("lower", "upper", "velocity", "effort")}
+        sizes = {name: a.shape[0] for name, a in arrays.items()}
+        if len(set(sizes.values())) != 1:
+            raise ValueError(f"joint limits lower, upper, velocity and effort need one entry per "
+                             f"joint each, got {sizes}")
+        lower = arrays["lower"]
+        if np.any(lower == np.inf) or np.any(arrays["upper"] == -np.inf):
+            raise ValueError(f"joint limits lower {lower.tolist()} / upper "
+                             f"{arrays['upper'].tolist()} must not be +inf / -inf")
+        for name in ("velocity", "effort"):
+            if np.any(arrays[name] < 0):
+                raise ValueError(f"joint limits {name} must be >= 0, got {arrays[name].tolist()}")
+        for name, arr in arrays.items():
+            object.__setattr__(self, name, arr)
 
 
 class RobotModel:
@@ -65,8 +82,9 @@ class RobotModel:
         self.data = model.createData()
         self.ee_frame = ee_frame
         self.ee_id = model.getFrameId(ee_frame)
-        rows = np.eye(3)[:2] if task_rows is None else np.atleast_2d(np.asarray(task_rows, float))
-        if rows.shape[1] != 3 or rows.shape[0] not in (1, 2, 3):
+        rows = np.eye(3)[:2] if task_rows is None else np.atleast_2d(as_array(task_rows,
+                                                                              "task_rows"))
+        if rows.ndim != 2 or rows.shape[1] != 3 or rows.shape[0] not in (1, 2, 3):
             raise ValueError(f"task_rows must have shape (k, 3) with k in 1..3, got {rows.shape}")
         if not np.allclose(rows @ rows.T, np.eye(rows.shape[0]), atol=1e-9):
             raise ValueError("task_rows must be orthonormal rows of a rotation matrix")
@@ -93,66 +111,119 @@ class RobotModel:
         return self.R_TW.shape[0]
 
     # ------------------------------------------------------------- dynamics
+    # Every entry point hands its arrays to Pinocchio unchecked (the hot path); when Pinocchio
+    # refuses one, _bad_input names it (a ``try`` costs nothing until it raises).
+    def _bad_input(self, error, **arrays) -> Exception:
+        """A ``ValueError`` naming the first of ``arrays`` that is not a numeric numpy vector
+        of the right length (``x``: task_dim, the others: nq); ``error`` if they all are."""
+        for name, a in arrays.items():
+            want = self.task_dim if name == "x" else self.nq
+            if not (isinstance(a, np.ndarray) and a.shape == (want,) and a.dtype.kind in "fiu"):
+                got = (f"shape {a.shape}" if isinstance(a, np.ndarray) and a.dtype.kind in "fiu"
+                       else repr(a) if len(repr(a)) <= 60 else type(a).__name__)
+                return ValueError(f"{name} must be a numpy float array of shape ({want},) for "
+                                  f"{self.name!r}, got {got}")
+        return error
+
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia ``M(q)`` [kg m^2], symmetric, shape (nq, nq)."""
-        M = pin.crba(self.model, self.data, q)
+        try:
+            M = pin.crba(self.model, self.data, q)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
         return np.triu(M) + np.triu(M, 1).T
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """Coriolis/centrifugal matrix ``C(q, v)`` in Christoffel form, shape (nq, nq)."""
-        return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+        try:
+            return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q, v=v) from None
 
     def gravity(self, q) -> np.ndarray:
         """Gravity torque ``G(q)`` [N m], shape (nq,)."""
-        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+        try:
+            return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
 
     def bias(self, q, v) -> np.ndarray:
         """``C(q, v) v + G(q)`` [N m], shape (nq,)."""
-        return pin.nonLinearEffects(self.model, self.data, q, v).copy()
+        try:
+            return pin.nonLinearEffects(self.model, self.data, q, v).copy()
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q, v=v) from None
 
     def forward_dynamics(self, q, v, tau, tau_ext=None) -> np.ndarray:
         """Joint acceleration from ``M a + C v + G = tau + tau_ext`` [rad/s^2]."""
-        u = tau if tau_ext is None else tau + tau_ext
-        return pin.aba(self.model, self.data, q, v, u).copy()
+        try:
+            u = tau if tau_ext is None else tau + tau_ext
+            return pin.aba(self.model, self.data, q, v, u).copy()
+        except (TypeError, ValueError) as e:
+            extra = {} if tau_ext is None else {"tau_ext": tau_ext}
+            raise self._bad_input(e, q=q, v=v, tau=tau, **extra) from None
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """``M a + C v + G`` [N m] (recursive Newton-Euler)."""
-        return pin.rnea(self.model, self.data, q, v, a).copy()
+        try:
+            return pin.rnea(self.model, self.data, q, v, a).copy()
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q, v=v, a=a) from None
 
     def kinetic_energy(self, q, v) -> float:
         """``½ vᵀ M v`` [J]."""
-        return float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        try:
+            return float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q, v=v) from None
 
     def potential_energy(self, q) -> float:
         """Gravitational potential energy [J], zero at the world origin height."""
-        return float(pin.computePotentialEnergy(self.model, self.data, q))
+        try:
+            return float(pin.computePotentialEnergy(self.model, self.data, q))
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
 
     # ------------------------------------------------------------ kinematics
     def fk(self, q) -> np.ndarray:
         """End-effector position in the task frame, ``p_TE`` [m], shape (task_dim,)."""
-        pin.forwardKinematics(self.model, self.data, q)
+        try:
+            pin.forwardKinematics(self.model, self.data, q)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
         p_WE = pin.updateFramePlacement(self.model, self.data, self.ee_id).translation
         return self.R_TW @ (p_WE - self.p_WT)
 
     def jacobian(self, q) -> np.ndarray:
         """Task-frame translational Jacobian ``J(q)``, ``ẋ = J v``, shape (task_dim, nq)."""
-        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        try:
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
         return self.R_TW @ J.reshape(6, -1)[:3]  # eigenpy returns a 6x1 matrix as a vector
 
     def kinematics(self, q) -> tuple[np.ndarray, np.ndarray]:
         """``(fk(q), jacobian(q))`` from one kinematics pass (the hot-path form)."""
-        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        try:
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
         x = self.R_TW @ (self.data.oMf[self.ee_id].translation - self.p_WT)
         return x, self.R_TW @ J.reshape(6, -1)[:3]
 
     def jacobian_dot_v(self, q, v) -> np.ndarray:
         """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""
-        pin.forwardKinematics(self.model, self.data, q, v, self._zero)
+        try:
+            pin.forwardKinematics(self.model, self.data, q, v, self._zero)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q, v=v) from None
         acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.ee_id, _LWA)
         return self.R_TW @ acc.linear
 
     def task_velocity(self, q, v) -> np.ndarray:
         """End-effector velocity in the task frame, ``ẋ = J(q) v`` [m/s]."""
+        if np.shape(v) != (self.nq,):
+            raise self._bad_input(None, v=v)
         return self.jacobian(q) @ v
 
     def inverse_kinematics(self, x, q0=None, tol=1e-10, max_iter=200) -> np.ndarray:
@@ -187,6 +258,8 @@ class RobotModel:
 
     def within_limits(self, q) -> bool:
         """True if ``q`` respects the position limits."""
+        if np.shape(q) != (self.nq,):
+            raise self._bad_input(None, q=q)
         return bool(np.all(q >= self.limits.lower - 1e-12) and np.all(q <= self.limits.upper + 1e-12))
 
     # -------------------------------------------------------------- variants

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from forcelab.robots.model import RobotModel
-from forcelab.validation import as_matrix, as_vector, positive
+from forcelab.validation import as_matrix, as_vector, finite, positive
 
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 
@@ -46,11 +46,23 @@ class JointModule:
     prismatic: bool = False
     name: str = ""
 
+    def __post_init__(self):
+        label = f"joint module {self.name}".rstrip()
+        self.axis_vector()
+        lower = finite(self.lower, f"{label} lower limit")
+        upper = finite(self.upper, f"{label} upper limit")
+        if not lower < upper:
+            raise ValueError(f"{label}: lower limit {lower} must be below upper {upper}")
+        positive(self.velocity_limit, f"{label} velocity_limit [rad/s]")
+        positive(self.effort_limit, f"{label} effort_limit [N m]")
+
     def axis_vector(self) -> np.ndarray:
         if isinstance(self.axis, str):
             if self.axis not in _AXES:
                 raise ValueError(f"joint axis must be one of x, y, z or a vector, got {self.axis!r}")
             return _AXES[self.axis]
+        if self.axis is None or np.ndim(self.axis) == 0:
+            raise ValueError(f"joint axis must be one of x, y, z or a vector, got {self.axis!r}")
         a = as_vector(self.axis, 3, "joint axis")
         n = np.linalg.norm(a)
         if n == 0:
@@ -81,9 +93,12 @@ class LinkModule:
     inertia: float | tuple | None = None
     name: str = ""
 
+    def __post_init__(self):
+        self.spatial_inertia()          # checks length, mass, com and inertia
+
     def vector(self) -> np.ndarray:
-        if np.isscalar(self.length):
-            return np.array([float(self.length), 0.0, 0.0])
+        if np.isscalar(self.length) and not isinstance(self.length, str):
+            return np.array([finite(self.length, "link length"), 0.0, 0.0])
         return as_vector(self.length, 3, "link length vector")
 
     def spatial_inertia(self) -> pin.Inertia:

@@ -86,13 +86,15 @@ class HarmonicDrive(Transmission):
     def __init__(self, ratio=100.0, motor_inertia=1e-5, motor_damping=1e-4, L_fo=1e4,
                  a_f=0.02, L_go=5.0, a_g=10.0, torsion_damping=20.0):
         self.ratio = positive(ratio, "harmonic drive ratio δ")
-        self.Jm = positive(motor_inertia, "motor inertia J_m [kg m^2]")
-        self.bm = positive(motor_damping, "motor damping b_m [N m s/rad]", allow_zero=True)
+        self.Jm = positive(motor_inertia, "harmonic drive motor_inertia J_m [kg m^2]")
+        self.bm = positive(motor_damping, "harmonic drive motor_damping b_m [N m s/rad]",
+                           allow_zero=True)
         self.L_fo = positive(L_fo, "flexspline stiffness L_fo [N m/rad]")
         self.a_f = positive(a_f, "flexspline stiffening a_f [1/(N m)]")
         self.L_go = positive(L_go, "wave-generator stiffness L_go [N m/rad]")
         self.a_g = positive(a_g, "wave-generator stiffening a_g [1/(N m)]")
-        self.df = positive(torsion_damping, "torsion damping d_f [N m s/rad]", allow_zero=True)
+        self.df = positive(torsion_damping, "harmonic drive torsion_damping d_f [N m s/rad]",
+                           allow_zero=True)
 
     @property
     def params(self) -> tuple:
