@@ -119,7 +119,7 @@ class Faults:
         object.__setattr__(self, "delay_ticks", int(d))
 
     @classmethod
-    def from_config(cls, cfg) -> "Faults":
+    def from_config(cls, cfg) -> Faults:
         """From any dataclass with these fields (a scenario's ``faults`` section)."""
         return cls(**dataclasses.asdict(cfg))
 
@@ -138,7 +138,7 @@ class Faults:
                                  "it cannot move its environment")
             retract(0.0)          # a no-op where it applies, the ValueError where it does not
 
-    def start(self, plant, sensors, controller, dt: float, n: int, seed) -> "Injection":
+    def start(self, plant, sensors, controller, dt: float, n: int, seed) -> Injection:
         """The per-run state of these faults (:func:`forcelab.simulate` calls this)."""
         self.check(plant)
         return Injection(self, plant, sensors, controller, dt, n, seed)

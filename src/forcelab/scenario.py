@@ -90,7 +90,8 @@ class Scenario:
         """Configure (overrides applied once), build and simulate; a :class:`SimResult`.
 
         Raises ``ValueError`` for an unknown plant or override key, and
-        :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges.
+        :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges,
+        :class:`~forcelab.SafeStop` (likewise) if injected faults stop it.
         """
         cfg = self.configure(overrides)
         setup = self.setup(cfg, plant)

@@ -44,9 +44,24 @@ class Controller:
         The controller's latest contact-force estimate, same frame as ``f_contact``.
     dt : float or None
         The control period of the current run (``None`` before :meth:`reset`).
+    channels : tuple of str
+        The sensor channels the method reads (``forcelab.sensors.CHANNELS`` names),
+        declared once per class. Under injected faults the sensor driver holds a missing or
+        non-finite sample (flagged in ``Measurement.stale``); the controller runs on held
+        samples of these channels for at most ``max_stale`` [s], then the loop stops it
+        with :class:`~forcelab.SafeStop`. A channel not listed may stay silent.
+    max_stale : float
+        [s] How long the method may run open-loop on held samples: 50 ms, a few periods of
+        the fastest loop, well below the time a wall contact or a human's motion changes.
+
+    **Stopping.** ``step`` may itself raise :class:`~forcelab.SafeStop` with a clear reason;
+    the loop attaches the partial result. It never returns a non-finite command (the loop
+    would stop with :class:`~forcelab.SimulationDiverged`).
     """
 
     diag_names: tuple = ()
+    channels: tuple = ("encoder", "velocity")
+    max_stale: float = 0.05
 
     def __init__(self):
         self.dt = None

@@ -81,6 +81,11 @@ class ModelPlant:
         """Keep the state, set the plant's time to ``t0`` [s] (a new run from here)."""
         self.t = float(t0)
 
+    def retract(self, distance: float) -> None:
+        """Move the environment's surface ``distance`` [m] away from the robot (0: back), the
+        ``contact_loss`` fault; ``ValueError`` where the environment cannot retract."""
+        self.environment.retract(distance)
+
     # ------------------------------------------------------------- dynamics
     def _accel(self, t, q, v, tau_link):
         """Joint acceleration and contact force at one instant."""

@@ -86,7 +86,8 @@ def run(name: str, overrides: dict | None = None, plant: str = "model", seed: in
     """Build and simulate a scenario; returns a :class:`~forcelab.SimResult`.
 
     Raises ``ValueError`` for an unknown scenario, plant or override key, and
-    :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges.
+    :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges,
+    :class:`~forcelab.SafeStop` (likewise) if injected faults stop it.
     """
     return get(name).run(overrides, plant, seed, progress)
 

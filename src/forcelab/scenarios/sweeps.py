@@ -13,6 +13,7 @@ import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from forcelab.faults import SafeStop
 from forcelab.files import atomic_write_text
 from forcelab.metrics import summary
 from forcelab.scenarios.catalog import config, run
@@ -41,7 +42,7 @@ def grid_points(grid: dict) -> list[dict]:
 def _run_point(name: str, overrides: dict, seed: int) -> SweepPoint:
     try:
         return SweepPoint(overrides, seed, summary(run(name, overrides, seed=seed)))
-    except SimulationDiverged as exc:
+    except (SimulationDiverged, SafeStop) as exc:      # a point's outcome, not an error
         return SweepPoint(overrides, seed, None, str(exc))
 
 

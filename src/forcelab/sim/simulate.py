@@ -87,7 +87,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     ------
     SimulationDiverged
         With the time, the offending signal, and the partial result attached. A non-finite
-        plant state is caught at the sample, before the sensors and the controller see it.
+        plant state is caught at the sample, before the sensors and the controller see it; a
+        non-finite command is neither applied nor logged (the partial result ends before it).
     SafeStop
         The controller, or the loop's stale-sample policy (``Controller.max_stale`` for the
         channels in ``Controller.channels``), stopped the run; partial result attached.
@@ -182,8 +183,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             diag[k] = controller.diag
 
             problem = _divergence(u, plant, max_speed)
-            if problem:
-                result = _result(logs, diag, diag_names, meta, k + 1, t_wall)
+            if problem:              # a non-finite command never enters the log or the plant
+                rows = k + 1 if np.all(np.isfinite(u)) else k
+                result = _result(logs, diag, diag_names, meta, rows, t_wall)
                 raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: {problem}",
                                          result, t)
             if inj is not None:
