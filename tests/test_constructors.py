@@ -403,6 +403,25 @@ def test_hostile_arguments_are_refused_by_name(spec):
         f"  {k} = <{lab}>: {what}" for k, lab, what in failures)
 
 
+def test_known_gaps_are_still_open():
+    """A gap listed in :data:`KNOWN` that has been closed must leave the list."""
+    for label, key in KNOWN:
+        spec = next(s for s in SPECS if s.label == label)
+        failures, _ = run_spec(spec)
+        assert any(f[0] == key for f in failures), \
+            f"{label} {key} now refuses hostile values: remove it from KNOWN"
+
+
+def test_joint_limits_admit_infinite_bounds_never_nan():
+    inf = math.inf
+    lim = robots.JointLimits([-inf, -1.0], [inf, 1.0], [inf, 10.0], [inf, 200.0])
+    assert lim.upper[0] == inf
+    with pytest.raises(ValueError, match="lower"):
+        robots.JointLimits([math.nan, -1.0], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="one entry per joint"):
+        robots.JointLimits([-1.0, -1.0], [1.0], [1.0, 1.0], [1.0, 1.0])
+
+
 def test_corpus_size():
     n = sum(len(s.arguments()) * len(HOSTILE) for s in SPECS)
     assert len(SPECS) >= 60 and n >= 1000, (len(SPECS), n)
