@@ -335,12 +335,7 @@ SPECS = [
 NOT_BUILT = {}
 
 #: Cases known to fail, owned elsewhere: ``(label, argument): reason``.
-KNOWN = {
-    ("sensors.Channel", "bias"): "sensors.py belongs to the fault-injection work: Channel "
-                                 "does not check its bias (nan, a string, None accepted)",
-    ("sensors.Channel", "dropout"): "sensors.py belongs to the fault-injection work: "
-                                    "Channel compares dropout unchecked (TypeError)",
-}
+KNOWN: dict = {}   # (label, argument) -> why a hostile value is still accepted
 
 
 def _exported():

@@ -240,7 +240,7 @@ def test_other_bad_inputs():
         _controller(K=[1.0, -1e-3, 1.0, 1e-3])
     with pytest.raises(ValueError, match="different stiffnesses"):
         _controller(theta0=[3.0, 0.003, 1.0, 0.00125])
-    with pytest.raises(ValueError, match="lambda"):
+    with pytest.raises(ValueError, match="lam"):
         _controller(lam=0.0)
     with pytest.raises(ValueError, match="unknown robust-term variant"):
         _controller(variant="tanh")

@@ -80,12 +80,16 @@ class FaultsConfig:
                                 check=NONNEG)
 
 
-def make_sensors(cfg: SensorsConfig) -> Sensors:
+def make_sensors(cfg: SensorsConfig, motor_encoder_noise_std: float | None = None) -> Sensors:
+    """The sensor suite of ``cfg``; an arm with motor-side encoders (a compliant drive) gives
+    their noise, and they drop out like the others."""
     d = cfg.dropout
+    aux = Channel() if motor_encoder_noise_std is None else Channel(motor_encoder_noise_std,
+                                                                      0.0, d)
     return Sensors(encoder=Channel(cfg.encoder_noise_std, 0.0, d),
                    velocity=Channel(cfg.velocity_noise_std, 0.0, d),
                    joint_torque=Channel(cfg.torque_noise_std, 0.0, d),
-                   force=Channel(cfg.force_noise_std, cfg.force_bias, d))
+                   force=Channel(cfg.force_noise_std, cfg.force_bias, d), aux=aux)
 
 
 def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=None):

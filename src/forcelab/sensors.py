@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab.signals import Measurement, Truth
-from forcelab.validation import positive
+from forcelab.validation import finite, positive
 
 #: The channels of a :class:`Sensors` suite, in :class:`~forcelab.signals.Measurement` order.
 CHANNELS = ("encoder", "velocity", "joint_torque", "force", "aux")
@@ -38,7 +38,9 @@ class Channel:
     dropout: float = 0.0
 
     def __post_init__(self):
-        positive(self.noise_std, "sensor noise_std", allow_zero=True)
+        self.noise_std = positive(self.noise_std, "sensor noise_std", allow_zero=True)
+        self.bias = finite(self.bias, "sensor bias")
+        self.dropout = finite(self.dropout, "sensor dropout")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"sensor dropout probability must be in [0, 1), got {self.dropout}")
         self._last = None

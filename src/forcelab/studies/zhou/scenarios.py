@@ -35,8 +35,8 @@ from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
-                               make_plant, nominal_robot)
-from forcelab.sensors import Channel, Sensors
+                               make_plant, make_sensors, nominal_robot)
+from forcelab.sensors import Sensors
 from forcelab.sim.simulate import SimulationDiverged, simulate
 from forcelab.synthesis import (
     ZHOU_PRINTED_GAINS,
@@ -302,12 +302,7 @@ def make_controller(cfg, task, printed_gains: bool = False,
 
 
 def make_zhou_sensors(cfg: ZhouSensorsConfig) -> Sensors:
-    d = cfg.dropout
-    return Sensors(encoder=Channel(cfg.encoder_noise_std, 0.0, d),
-                   velocity=Channel(cfg.velocity_noise_std, 0.0, d),
-                   joint_torque=Channel(cfg.torque_noise_std, 0.0, d),
-                   force=Channel(cfg.force_noise_std, cfg.force_bias, d),
-                   aux=Channel(cfg.motor_encoder_noise_std, 0.0, d))
+    return make_sensors(cfg, cfg.motor_encoder_noise_std)
 
 
 def task_a(cfg):
