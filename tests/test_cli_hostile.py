@@ -67,6 +67,9 @@ BAD = {
     "sweep-zero-seeds": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "0"],
     "sweep-seeds-not-integer": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "x"],
     "sweep-missing-grid": ["sweep", S],
+    "faults-unknown-scenario": ["faults", "nope"],
+    "faults-negative-duration": ["faults", S, "--duration", "-1"],
+    "faults-unknown-plant": ["faults", S, "--plant", "nope"],
 }
 
 #: id -> (arguments, expected exit status) for the other outcomes, run in the same pool.
@@ -80,6 +83,10 @@ OTHER = {
                      "--out", "div"], 3),
     "diverge-sweep": (["sweep", S, "--grid", "sim.dt_control=0.001,0.02",
                        "--grid", "sim.duration=0.2", "--out", "divsweep"], 3),
+    # a 100 ms sensor dropout: every controller stops safely past its 50 ms, exit 4
+    "safe-stop": (["run", S, "--set", "faults.dropout_burst=0.1", "--set", "sim.duration=0.4",
+                   "--out", "stop"], 4),
+    "faults": (["faults", S, "--duration", "0.2", "--out", "matrix"], 0),
     # an output folder that is a file: not a refused value but an OSError, so exit 1
     "out-is-a-file": (["run", S, *SHORT, "--out", "a-file"], 1),
 }
@@ -160,6 +167,22 @@ def test_a_diverging_run_exits_3_and_saves_the_partial_result(results, work):
     assert proc.returncode == OTHER["diverge-run"][1], proc.stderr
     assert "diverged" in _one_error_line(proc)
     assert (work / "div" / "baseline_impedance-wall-partial" / "result.npz").stat().st_size > 0
+
+
+def test_a_safe_stop_exits_4_and_saves_the_partial_result(results, work):
+    proc = results["safe-stop"]
+    assert proc.returncode == 4, proc.stderr
+    line = _one_error_line(proc)
+    assert "stopped safely" in line and "silent for" in line
+    assert (work / "stop" / "baseline_impedance-wall-partial" / "result.npz").stat().st_size > 0
+
+
+def test_the_fault_matrix_command_writes_one_row_per_fault(results, work):
+    proc = results["faults"]
+    assert proc.returncode == 0, proc.stderr
+    rows = (work / "matrix" / "faults.csv").read_text().splitlines()
+    assert len(rows) == 1 + 8 and all(S in r for r in rows[1:])
+    assert "## Fault matrix" in (work / "matrix" / "faults.md").read_text()
 
 
 def test_a_sweep_with_a_diverging_point_exits_3_and_keeps_every_point(results, work):

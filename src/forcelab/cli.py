@@ -1,7 +1,9 @@
 """Command-line interface (thin: it parses arguments and calls the library).
 
 Exit status: 0 done; 1 an unexpected error (a bug); 2 bad input (a usage error or a value the
-library refuses); 3 a simulation diverged (its partial result is saved); 130 interrupted.
+library refuses); 3 a simulation diverged (its partial result is saved); 4 a controller stopped
+safely (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is
+saved); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
 ``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback.
 """
@@ -50,8 +52,14 @@ def _fail(what, code: int = 2) -> NoReturn:
 
 
 def _diverged(exc, directory: Path) -> NoReturn:
+    """A :class:`SimulationDiverged` (exit 3) or :class:`SafeStop` (exit 4): the partial
+    result saved in ``directory``, one line naming it."""
+    from forcelab import SafeStop
+
     d = exc.result.save(directory)
-    _fail(f"{exc}; partial result saved in {d}", 3)
+    stopped = isinstance(exc, SafeStop)
+    _fail(f"{'stopped safely: ' if stopped else ''}{exc}; partial result saved in {d}",
+          4 if stopped else 3)
 
 
 class _Bar:
@@ -112,7 +120,7 @@ def run(name: str,
         seed: int = typer.Option(0, min=0, help="noise seed"),
         plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
     """Run one scenario; save NPZ, CSV and MAT results (and a figure with --plot)."""
-    from forcelab import SimulationDiverged, scenarios
+    from forcelab import SafeStop, SimulationDiverged, scenarios
     from forcelab.config import parse_assignments
     from forcelab.metrics import summary
 
@@ -128,7 +136,7 @@ def run(name: str,
             result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar)
     except ValueError as exc:  # the library's refusal of a parameter it checks at build time
         _fail(exc)
-    except SimulationDiverged as exc:
+    except (SimulationDiverged, SafeStop) as exc:
         _diverged(exc, out / (name.replace("/", "_") + "-partial"))
     except KeyboardInterrupt:
         _fail("interrupted; nothing saved", 130)
@@ -152,7 +160,7 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
               ) -> None:
     """Reproduce the papers' simulations: figures, tables and summary.md."""
     out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
-    from forcelab import SimulationDiverged, scenarios
+    from forcelab import SafeStop, SimulationDiverged, scenarios
 
     try:
         with _progress() as prog:
@@ -162,7 +170,7 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
                 announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
     except ValueError as exc:
         _fail(exc)
-    except SimulationDiverged as exc:
+    except (SimulationDiverged, SafeStop) as exc:
         _diverged(exc, out / "diverged-partial")
     console.print(f"wrote {path / 'summary.md'}")
 
@@ -251,6 +259,46 @@ def sweep(name: str,
     if diverged:
         _fail(f"{diverged} of {len(points)} sweep points diverged; see the error column of "
               f"{csv_path}", 3)
+
+
+@app.command()
+def faults(names: list[str] | None = typer.Argument(
+               None, help="scenarios (default: one per controller of forcelab)"),
+           duration: float = typer.Option(2.0, help="each run's sim.duration [s]"),
+           plant: str = typer.Option("model", help="true plant: model or mujoco"),
+           seed: int = typer.Option(0, min=0, help="noise and fault seed"),
+           out: Path = typer.Option(Path("forcelab-out/faults"), help="output folder")) -> None:
+    """Run each scenario fault-free and under every fault; write the fault matrix.
+
+    faults.csv and faults.md say, for each scenario × fault, whether it survived (with its
+    true-signal errors beside the fault-free run's), stopped safely, diverged, or the fault
+    does not apply.
+    """
+    from forcelab import scenarios
+    from forcelab.report.faults import EVERY_CONTROLLER, fault_matrix, matrix_markdown
+    from forcelab.report.faults import write_fault_matrix
+    from forcelab.validation import choice
+
+    names = list(names or EVERY_CONTROLLER)
+    try:
+        choice(plant, ("model", "mujoco"), "plant")
+        for name in names:  # every name and the duration, before any work
+            scenarios.config(name, {"sim.duration": duration})
+    except BAD_INPUT as exc:
+        _fail(exc)
+    try:
+        with _progress() as prog:
+            bar = _Bar(prog)
+            bar.start("fault matrix")
+            rows = fault_matrix(names, duration=duration, plant=plant, seed=seed,
+                                progress=lambda k, n, label: bar(k, n))
+    except ValueError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
+    csv_path, _ = write_fault_matrix(rows, out / "faults")
+    console.print(matrix_markdown(rows), markup=False, highlight=False, soft_wrap=True)
+    console.print(f"saved {csv_path} and {csv_path.with_suffix('.md')}")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -55,6 +55,17 @@ DEFAULT_FAULTS: dict[str, dict] = {
     "contact loss 50 ms": {"contact_loss": 0.05},
 }
 
+#: One scenario per controller of forcelab, each paper's faithful method and its improved
+#: variant: the default of ``forcelab faults``.
+EVERY_CONTROLLER = (
+    "baseline/impedance-wall", "baseline/parallel-force-wall",
+    "du-zhu/method1-2dof", "du-zhu/method1-2dof-improved", "du-zhu/method2-2dof",
+    "du-zhu/method2-2dof-improved", "du-zhu/observer-2dof",
+    "zhou/config-a", "zhou/config-a-force-improved", "zhou/config-a-hybrid",
+    "robust-hybrid/sign", "robust-hybrid/sat",
+    "huang/subject-1", "huang/subject-1-improved",
+)
+
 #: The sensor channels each sensor fault acts on (a note says when the controller reads none).
 _FAULT_CHANNELS = {"dropout_burst": CHANNELS, "nan_rate": CHANNELS,
                    "stuck_sensor": ("joint_torque", "force"), "force_saturation": ("force",)}
@@ -180,16 +191,28 @@ def _fault_row(sc, label, setting, base, free, m_free, ctrl, plant, seed) -> Fau
                                                                    if detail else notes))
 
 
+def _worsening(row: FaultRow) -> float:
+    """The true force RMS error (the motion error where the task has no force) under the
+    fault, as a multiple of the fault-free run's."""
+    for err, free in ((row.rms_force, row.rms_force_free), (row.rms_motion, row.rms_motion_free)):
+        if math.isfinite(err) and math.isfinite(free) and free > 0:
+            return err / free
+    return math.nan
+
+
 def _cell(row: FaultRow) -> str:
     if row.outcome == "survived":
-        return "survived"
+        ratio = _worsening(row)
+        return "survived" if not math.isfinite(ratio) else f"survived ×{ratio:.3g}"
     if row.outcome == "not applicable":
         return "n/a"
     return f"{row.outcome} at {row.t:.3g} s"
 
 
 def matrix_markdown(rows: Sequence[FaultRow]) -> str:
-    """The compact grid: one line per scenario, one column per fault."""
+    """The compact grid: one line per scenario, one column per fault; a survivor's cell gives
+    its true force error (motion error without a force task) as a multiple of the fault-free
+    run's RMS."""
     faults = list(dict.fromkeys(r.fault for r in rows))
     grid: dict[str, dict[str, str]] = {}
     for r in rows:
@@ -201,7 +224,5 @@ def matrix_markdown(rows: Sequence[FaultRow]) -> str:
 def write_fault_matrix(rows: Sequence[FaultRow], stem) -> tuple[Path, Path]:
     """Write ``<stem>.csv`` (every field of every row) and ``<stem>.md`` (the grid, then the
     rows); returns both paths."""
-    csv_path, md_path = write_table(stem, FaultRow.header(), [astuple(r) for r in rows])
-    md_path.write_text("## Fault matrix\n\n" + matrix_markdown(rows) + "\n## Runs\n\n"
-                       + md_path.read_text())
-    return csv_path, md_path
+    return write_table(stem, FaultRow.header(), [astuple(r) for r in rows],
+                       preamble="## Fault matrix\n\n" + matrix_markdown(rows) + "\n## Runs\n\n")

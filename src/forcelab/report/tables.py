@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
+
+from forcelab.files import atomic_write_all, text_writer
 
 
 def _fmt(v) -> str:
@@ -17,13 +20,17 @@ def markdown_table(header, rows) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_table(stem, header, rows) -> tuple[Path, Path]:
-    """Write ``stem.csv`` and ``stem.md``; returns both paths."""
+def write_table(stem, header, rows, preamble: str = "") -> tuple[Path, Path]:
+    """Write ``stem.csv`` and ``stem.md`` (``preamble`` before the Markdown table), both
+    whole or neither (:func:`~forcelab.files.atomic_write_all`), creating the folder;
+    returns both paths."""
     stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
     csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
-    with open(csv_path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
-    md_path.write_text(markdown_table(header, rows))
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(header)
+    w.writerows(rows)
+    atomic_write_all([(csv_path, text_writer(buf.getvalue())),
+                      (md_path, text_writer(preamble + markdown_table(header, rows)))])
     return csv_path, md_path

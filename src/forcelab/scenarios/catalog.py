@@ -14,6 +14,7 @@ import pkgutil
 from pathlib import Path
 
 from forcelab.config import flatten
+from forcelab.files import atomic_write_text
 from forcelab.scenario import Group, Scenario
 from forcelab.sections import PLANTS
 from forcelab.validation import choice
@@ -113,5 +114,5 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
         gdir.mkdir(parents=True, exist_ok=True)
         parts.append(f"## {g.name}: {g.summary}\n")
         parts.append(g.reproduce(gdir, progress, plant))
-    (out / "summary.md").write_text("\n".join(parts))
+    atomic_write_text(out / "summary.md", "\n".join(parts))
     return out
