@@ -301,6 +301,44 @@ def faults(names: list[str] | None = typer.Argument(
     console.print(f"saved {csv_path} and {csv_path.with_suffix('.md')}")
 
 
+@app.command()
+def bench(names: list[str] | None = typer.Argument(
+              None, help="scenarios (default: one per controller of forcelab)"),
+          ticks: int = typer.Option(500, min=10, help="ticks per timed block"),
+          repeats: int = typer.Option(7, min=1, help="timed blocks (the median is reported)"),
+          reproduce_: bool = typer.Option(False, "--reproduce",
+                                          help="also time every reproduce group"),
+          out: Path = typer.Option(Path("forcelab-out/bench"), help="output folder")) -> None:
+    """Time each controller's step, each plant's step and each closed-loop tick, as
+    multiples of MuJoCo's mj_step on the same arm measured in the same run."""
+    from dataclasses import astuple
+
+    from forcelab import scenarios
+    from forcelab.report.bench import BenchRow, bench_reproduce
+    from forcelab.report.bench import bench as run_bench
+    from forcelab.report.faults import EVERY_CONTROLLER
+    from forcelab.report.tables import write_table
+
+    names = list(names or EVERY_CONTROLLER)
+    try:
+        for name in names:
+            scenarios.get(name)
+    except BAD_INPUT as exc:
+        _fail(exc)
+    with _progress() as prog:
+        bar = _Bar(prog)
+        bar.start("bench")
+        rows = run_bench(names, ticks, repeats, progress=bar)
+        times = bench_reproduce(scenarios.groups(), out / "reproduce") if reproduce_ else {}
+    csv_path, md_path = write_table(out / "bench", BenchRow.header(), [astuple(r) for r in rows])
+    console.print(md_path.read_text(), markup=False, highlight=False, soft_wrap=True)
+    if times:
+        write_table(out / "reproduce", ["group", "wall_s"], list(times.items()))
+        console.print(" ".join(f"{g} {t:.1f} s" for g, t in times.items())
+                      + f"; total {sum(times.values()):.1f} s")
+    console.print(f"saved {csv_path}")
+
+
 def main(argv: list[str] | None = None) -> None:
     """The console entry point: every way the app can fail becomes one stderr line and a status."""
     args = sys.argv[1:] if argv is None else list(argv)

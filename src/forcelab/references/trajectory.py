@@ -4,18 +4,34 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.references.signals import as_signals
+from forcelab.references.signals import Constant, as_signals
 from forcelab.signals import Reference
 
 
-def _stack(signals, t, order):
-    if signals is None:
-        return None
-    if order == 0:
-        return np.array([s.value(t) for s in signals])
-    if order == 1:
-        return np.array([s.d1(t) for s in signals])
-    return np.array([s.d2(t) for s in signals])
+class _Axes:
+    """One group of per-axis signals, evaluated with their first two derivatives. A group of
+    constants is evaluated once (read-only arrays: a consumer that wrote into a reference
+    would corrupt the next tick's)."""
+
+    def __init__(self, signals):
+        self.value = [s.value for s in signals]
+        self.d1 = [s.d1 for s in signals]
+        self.d2 = [s.d2 for s in signals]
+        self.fixed = None
+        if all(isinstance(s, Constant) for s in signals):
+            self.fixed = tuple(self._frozen(fs, 0.0) for fs in (self.value, self.d1, self.d2))
+
+    @staticmethod
+    def _frozen(fns, t):
+        a = np.array([f(t) for f in fns])
+        a.flags.writeable = False
+        return a
+
+    def __call__(self, t):
+        if self.fixed is not None:
+            return self.fixed
+        return (np.array([f(t) for f in self.value]), np.array([f(t) for f in self.d1]),
+                np.array([f(t) for f in self.d2]))
 
 
 class TrajectoryReference:
@@ -36,12 +52,18 @@ class TrajectoryReference:
         self.position = conv(position, "reference position")
         self.force = conv(force, "reference force")
         self.joint = conv(joint, "reference joint")
+        axes = (lambda seq: None if seq is None else _Axes(seq))
+        self._p, self._f, self._j = axes(self.position), axes(self.force), axes(self.joint)
 
     def __call__(self, t: float) -> Reference:
-        p, j = self.position, self.joint
-        return Reference(_stack(p, t, 0), _stack(p, t, 1), _stack(p, t, 2),
-                         _stack(self.force, t, 0), _stack(j, t, 0), _stack(j, t, 1),
-                         _stack(j, t, 2))
+        x, xd, xdd = _NONE if self._p is None else self._p(t)
+        q, qd, qdd = _NONE if self._j is None else self._j(t)
+        f = None if self._f is None else (self._f.fixed[0] if self._f.fixed is not None
+                                          else np.array([g(t) for g in self._f.value]))
+        return Reference(x, xd, xdd, f, q, qd, qdd)
+
+
+_NONE = (None, None, None)
 
 
 def check_reachable(robot, reference, duration: float, samples: int = 50, q0=None,

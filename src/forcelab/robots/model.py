@@ -50,6 +50,17 @@ class JointLimits:
             object.__setattr__(self, name, arr)
 
 
+def _axis_selection(rows: np.ndarray):
+    """``(indices, signs or None)`` when each row of ``rows`` is a signed world axis (then
+    ``rows @ p`` is ``signs * p[indices]`` exactly: products by 1, −1 and 0), else ``None``."""
+    nonzero = rows != 0.0
+    if not (np.all(nonzero.sum(axis=1) == 1) and np.all(np.abs(rows[nonzero]) == 1.0)):
+        return None
+    idx = np.argmax(nonzero, axis=1)
+    sign = rows[np.arange(rows.shape[0]), idx]
+    return idx, (None if np.all(sign == 1.0) else sign.copy())
+
+
 class RobotModel:
     """A fixed-base serial manipulator with revolute or prismatic joints.
 
@@ -91,6 +102,7 @@ class RobotModel:
         self.R_TW = rows
         self.p_WT = np.zeros(3) if task_origin is None else as_vector(task_origin, 3, "task_origin")
         self.name = name or model.name
+        self._axes = None if np.any(self.p_WT) else _axis_selection(rows)
         self._zero = np.zeros(model.nv)
         self.limits = JointLimits(
             lower=np.array(model.lowerPositionLimit, float),
@@ -208,8 +220,13 @@ class RobotModel:
             J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q) from None
+        J6, sel = J.reshape(6, -1), self._axes
+        if sel is not None:         # R_TW picks (and flips) world axes: the same numbers, faster
+            idx, sign = sel
+            t = self.data.oMf[self.ee_id].translation
+            return (t[idx], J6[idx]) if sign is None else (t[idx] * sign, J6[idx] * sign[:, None])
         x = self.R_TW @ (self.data.oMf[self.ee_id].translation - self.p_WT)
-        return x, self.R_TW @ J.reshape(6, -1)[:3]
+        return x, self.R_TW @ J6[:3]
 
     def jacobian_dot_v(self, q, v) -> np.ndarray:
         """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -150,6 +151,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     if inj is not None:
         meta["faults"] = dataclasses.asdict(faults)
 
+    # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
+    log_t, log_q, log_v, log_tau = logs["t"], logs["q"], logs["v"], logs["tau"]
+    log_tj, log_x, log_f = logs["tau_joint"], logs["x"], logs["f_contact"]
+    log_xd, log_fd, log_qd, log_fe = logs["x_des"], logs["f_des"], logs["q_des"], logs["f_est"]
+    log_aux = logs.get("aux")
+    speed2 = max_speed * max_speed
     try:
         for k in range(n):
             t = k * dt
@@ -157,7 +164,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 if inj is not None:
                     inj.tick(k)
                 truth = plant.observe(u)
-            if not np.all(np.isfinite(plant.y)):   # caught before any sensor sees it
+            if not _finite(plant.y):   # caught before any sensor sees it
                 result = _result(logs, diag, diag_names, meta, k, t_wall)
                 raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: the plant "
                                          "state is not finite", result, t)
@@ -169,25 +176,27 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall), t
                 raise
 
-            logs["t"][k] = t
-            logs["q"][k], logs["v"][k], logs["tau"][k] = truth.q, truth.v, u
-            logs["tau_joint"][k] = truth.tau_joint
-            logs["x"][k], logs["f_contact"][k] = truth.x, truth.f_contact
-            logs["x_des"][k] = nan_x if ref.x is None else ref.x
-            logs["f_des"][k] = nan_f if ref.f is None else ref.f
-            logs["q_des"][k] = nan_q if ref.q is None else ref.q
+            log_t[k] = t
+            log_q[k], log_v[k], log_tau[k] = truth.q, truth.v, u
+            log_tj[k] = truth.tau_joint
+            log_x[k], log_f[k] = truth.x, truth.f_contact
+            log_xd[k] = nan_x if ref.x is None else ref.x
+            log_fd[k] = nan_f if ref.f is None else ref.f
+            log_qd[k] = nan_q if ref.q is None else ref.q
             f_est = controller.f_est
-            logs["f_est"][k] = nan_f if f_est is None else f_est
-            if truth.aux.size:
-                logs["aux"][k] = truth.aux
+            log_fe[k] = nan_f if f_est is None else f_est
+            if log_aux is not None:
+                log_aux[k] = truth.aux
             diag[k] = controller.diag
 
-            problem = _divergence(u, plant, max_speed)
-            if problem:              # a non-finite command never enters the log or the plant
-                rows = k + 1 if np.all(np.isfinite(u)) else k
-                result = _result(logs, diag, diag_names, meta, rows, t_wall)
-                raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: {problem}",
-                                         result, t)
+            v = truth.v
+            if not _finite(u) or float(v @ v) > speed2:
+                problem = _divergence(u, plant, max_speed)
+                if problem:          # a non-finite command never enters the log or the plant
+                    rows = k + 1 if np.all(np.isfinite(u)) else k
+                    result = _result(logs, diag, diag_names, meta, rows, t_wall)
+                    raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: "
+                                             f"{problem}", result, t)
             if inj is not None:
                 if faults.jitter:           # the log's t is the true time
                     logs["t"][k], logs["t_control"][k] = inj.t_true, t
@@ -210,6 +219,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
 def _sizes(truth) -> tuple:
     return (truth.q.size, truth.v.size, truth.tau_joint.size, truth.f_contact.size,
             truth.aux.size)
+
+
+def _finite(a: np.ndarray) -> bool:
+    """Every entry of ``a`` finite: one dot product (a NaN or inf makes it non-finite), the
+    exact test only when it is not (a finite ``a`` beyond 1e154 overflows the dot)."""
+    return math.isfinite(a @ a) or bool(np.all(np.isfinite(a)))
 
 
 def _divergence(u, plant, max_speed) -> str:

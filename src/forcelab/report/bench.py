@@ -1,0 +1,163 @@
+"""``forcelab bench``: what a tick costs, as multiples of MuJoCo's ``mj_step`` on the same arm.
+
+The machines are noisy, so every figure is a median over repeated blocks, and every ratio is
+against ``mj_step`` measured in the same process, on the arm of the same scenario (its links,
+joints and time step; no contact). Timed here, never in the test suite.
+
+    rows = bench(["baseline/impedance-wall"], ticks=500, repeats=7)
+    write_table("out/bench", BenchRow.header(), [astuple(r) for r in rows])
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from forcelab.scenarios import get
+
+
+@dataclass
+class BenchRow:
+    """One scenario's costs [µs] and ratios to ``mj_step`` (``*_x``)."""
+
+    scenario: str
+    controller: str
+    mj_step_us: float
+    controller_step_us: float
+    controller_step_p99_us: float
+    plant_step_us: float
+    tick_us: float
+    tick_x: float
+    run_tick_us: float
+    run_tick_x: float
+    mujoco_plant_step_us: float
+    mujoco_tick_us: float
+    mujoco_tick_x: float
+
+    @classmethod
+    def header(cls) -> list[str]:
+        return [f.name for f in fields(cls)]
+
+
+def _median_us(fn: Callable, ticks: int, repeats: int) -> float:
+    """Median over ``repeats`` blocks of the mean cost of ``fn()`` in a block of ``ticks``."""
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(ticks):
+            fn()
+        samples.append((time.perf_counter() - t0) / ticks * 1e6)
+    return statistics.median(samples)
+
+
+def _each_us(fn: Callable, calls: int) -> np.ndarray:
+    """The cost of each of ``calls`` calls [µs] (for tail latencies)."""
+    out = np.empty(calls)
+    clock = time.perf_counter_ns
+    for i in range(calls):
+        t0 = clock()
+        fn()
+        out[i] = (clock() - t0) * 1e-3
+    return out
+
+
+def _mj_step_us(setup, ticks: int, repeats: int) -> float:
+    """``mj_step`` of the scenario's bare arm at its plant step (no contact, no drive)."""
+    import mujoco
+
+    from forcelab.robots.mjcf import mujoco_model
+
+    robot = setup.plant.robot
+    m = mujoco_model(robot, timestep=setup.dt_control / setup.substeps)
+    d = mujoco.MjData(m)
+    q0 = setup.q0 if setup.q0 is not None else robot.neutral()
+    d.qpos[: robot.nq] = q0
+    return _median_us(lambda: mujoco.mj_step(m, d), ticks, repeats) * setup.substeps
+
+
+def _loop_us(setup, ticks: int, repeats: int) -> float:
+    """A closed-loop tick of ``simulate`` (sensors, controller, log, plant), median."""
+    short = replace(setup, duration=(ticks - 1) * setup.dt_control)
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        short.simulate()
+        samples.append((time.perf_counter() - t0) / ticks * 1e6)
+    return statistics.median(samples)
+
+
+def _run_us(name: str, ticks: int, repeats: int, dt: float) -> float:
+    """``forcelab.run`` of ``ticks`` ticks, set-up included, per tick, median."""
+    sc = get(name)
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sc.run({"sim.duration": (ticks - 1) * dt})
+        samples.append((time.perf_counter() - t0) / ticks * 1e6)
+    return statistics.median(samples)
+
+
+def bench_one(name: str, ticks: int = 500, repeats: int = 7) -> BenchRow:
+    """Every figure of :class:`BenchRow` for one scenario."""
+    sc = get(name)
+    setup = sc.setup(sc.config, "model")
+    plant, ctl = setup.plant, setup.controller
+    if setup.q0 is not None:
+        plant.reset(setup.q0, setup.v0)
+    ctl.reset(setup.dt_control)
+    u = np.zeros(plant.nq)
+    truth = plant.observe(u)
+    rng = np.random.default_rng(0)
+    sensors = setup.sensors
+    meas = sensors.measure(truth, rng)
+    ref = setup.reference(0.0)
+    each = _each_us(lambda: ctl.step(0.0, meas, ref), ticks * repeats)
+    y0 = plant.y.copy()
+    plant_us = _median_us(lambda: plant.step(u, setup.dt_control, setup.substeps), ticks,
+                          repeats)
+    plant.y = y0
+    mj = _mj_step_us(setup, ticks, repeats)
+    tick = _loop_us(setup, ticks, repeats)
+    run = _run_us(name, ticks, max(3, repeats // 2), setup.dt_control)
+    mj_plant, mj_tick = _mujoco(sc, ticks, repeats)
+    return BenchRow(name, type(ctl).__name__, mj, float(np.median(each)),
+                    float(np.percentile(each, 99)), plant_us, tick, tick / mj, run, run / mj,
+                    mj_plant, mj_tick, mj_tick / mj)
+
+
+def _mujoco(sc, ticks: int, repeats: int) -> tuple[float, float]:
+    """The MuJoCo plant's step and closed-loop tick [µs]."""
+    setup = sc.setup(sc.config, "mujoco")
+    plant = setup.plant
+    if setup.q0 is not None:
+        plant.reset(setup.q0, setup.v0)
+    u = np.zeros(plant.nq)
+    step = _median_us(lambda: plant.step(u, setup.dt_control, setup.substeps), ticks, repeats)
+    return step, _loop_us(setup, ticks, repeats)
+
+
+def bench(names: Sequence[str], ticks: int = 500, repeats: int = 7,
+          progress: Callable | None = None) -> list[BenchRow]:
+    """:func:`bench_one` of each scenario; ``progress(k, n)`` after each."""
+    rows = []
+    for k, name in enumerate(names):
+        rows.append(bench_one(name, ticks, repeats))
+        if progress is not None:
+            progress(k + 1, len(names))
+    return rows
+
+
+def bench_reproduce(groups: Sequence[str], out_dir, progress=None) -> dict[str, float]:
+    """Wall time [s] of ``forcelab reproduce GROUP`` for each group, run here in turn."""
+    from forcelab.scenarios import reproduce
+
+    times = {}
+    for g in groups:
+        t0 = time.perf_counter()
+        reproduce(g, out_dir, progress=progress)
+        times[g] = time.perf_counter() - t0
+    return times
