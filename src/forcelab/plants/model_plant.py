@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from forcelab.environments.base import Environment, FreeSpace
 from forcelab.plants.friction import JointFriction
@@ -53,6 +54,9 @@ class ModelPlant:
             disturbance, "active", True) else None
         self.nq = robot.nq
         self._constraint = self.environment.kind == "constraint"
+        plain = (isinstance(self.transmission, RigidTransmission) and not self._constraint
+                 and self.friction is None and self.disturbance is None)
+        self._fast = self._wall_derivative if plain else None
         self.t = 0.0
         self.y = np.zeros(2 * self.nq + self.transmission.n_states)
 
@@ -103,6 +107,15 @@ class ModelPlant:
         f = env.force(t, x, J @ v)
         return self.robot.forward_dynamics(q, v, rhs - J.T @ f), f
 
+    def _wall_derivative(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """:meth:`derivative` for rigid joints on a compliant environment without friction
+        or disturbance (the common case), the same operations in the same order, inlined."""
+        n, r = self.nq, self.robot
+        q, v = y[:n], y[n:]
+        x, J = r.kinematics(q)
+        f = self.environment.force(t, x, J @ v)
+        return np.concatenate([v, pin.aba(r.model, r.data, q, v, u - J.T @ f)])
+
     def derivative(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``ẏ`` of the full state ``y = [q, v, z]`` under the held command ``u``."""
         n = self.nq
@@ -117,7 +130,7 @@ class ModelPlant:
         """Advance by ``dt`` [s] in ``substeps`` RK4 steps, the command ``u`` held."""
         h = dt / substeps
         y, t = self.y, self.t
-        f = self.derivative
+        f = self._fast or self.derivative
         for _ in range(substeps):
             k1 = f(t, y, u)
             k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)

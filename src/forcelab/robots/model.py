@@ -58,6 +58,8 @@ def _axis_selection(rows: np.ndarray):
         return None
     idx = np.argmax(nonzero, axis=1)
     sign = rows[np.arange(rows.shape[0]), idx]
+    if np.array_equal(idx, np.arange(idx.size)):
+        idx = slice(0, idx.size)               # a leading block: slicing beats fancy indexing
     return idx, (None if np.all(sign == 1.0) else sign.copy())
 
 
@@ -103,6 +105,7 @@ class RobotModel:
         self.p_WT = np.zeros(3) if task_origin is None else as_vector(task_origin, 3, "task_origin")
         self.name = name or model.name
         self._axes = None if np.any(self.p_WT) else _axis_selection(rows)
+        self._ee_placement = self.data.oMf[self.ee_id]   # a reference into Data, kept current
         self._zero = np.zeros(model.nv)
         self.limits = JointLimits(
             lower=np.array(model.lowerPositionLimit, float),
@@ -137,6 +140,7 @@ class RobotModel:
                                   f"{self.name!r}, got {got}")
         return error
 
+    # Pinocchio's algorithms return new arrays, not views of Data: nothing below copies them.
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia ``M(q)`` [kg m^2], symmetric, shape (nq, nq)."""
         try:
@@ -148,21 +152,21 @@ class RobotModel:
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """Coriolis/centrifugal matrix ``C(q, v)`` in Christoffel form, shape (nq, nq)."""
         try:
-            return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+            return pin.computeCoriolisMatrix(self.model, self.data, q, v)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q, v=v) from None
 
     def gravity(self, q) -> np.ndarray:
         """Gravity torque ``G(q)`` [N m], shape (nq,)."""
         try:
-            return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+            return pin.computeGeneralizedGravity(self.model, self.data, q)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q) from None
 
     def bias(self, q, v) -> np.ndarray:
         """``C(q, v) v + G(q)`` [N m], shape (nq,)."""
         try:
-            return pin.nonLinearEffects(self.model, self.data, q, v).copy()
+            return pin.nonLinearEffects(self.model, self.data, q, v)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q, v=v) from None
 
@@ -170,7 +174,7 @@ class RobotModel:
         """Joint acceleration from ``M a + C v + G = tau + tau_ext`` [rad/s^2]."""
         try:
             u = tau if tau_ext is None else tau + tau_ext
-            return pin.aba(self.model, self.data, q, v, u).copy()
+            return pin.aba(self.model, self.data, q, v, u)
         except (TypeError, ValueError) as e:
             extra = {} if tau_ext is None else {"tau_ext": tau_ext}
             raise self._bad_input(e, q=q, v=v, tau=tau, **extra) from None
@@ -178,7 +182,7 @@ class RobotModel:
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """``M a + C v + G`` [N m] (recursive Newton-Euler)."""
         try:
-            return pin.rnea(self.model, self.data, q, v, a).copy()
+            return pin.rnea(self.model, self.data, q, v, a)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q, v=v, a=a) from None
 
@@ -223,8 +227,10 @@ class RobotModel:
         J6, sel = J.reshape(6, -1), self._axes
         if sel is not None:         # R_TW picks (and flips) world axes: the same numbers, faster
             idx, sign = sel
-            t = self.data.oMf[self.ee_id].translation
-            return (t[idx], J6[idx]) if sign is None else (t[idx] * sign, J6[idx] * sign[:, None])
+            t = self._ee_placement.translation       # a view of Data: copied by the indexing
+            if sign is None:
+                return (t[idx].copy(), J6[idx]) if isinstance(idx, slice) else (t[idx], J6[idx])
+            return t[idx] * sign, J6[idx] * sign[:, None]
         x = self.R_TW @ (self.data.oMf[self.ee_id].translation - self.p_WT)
         return x, self.R_TW @ J6[:3]
 
