@@ -156,7 +156,9 @@ def run(name: str,
 def reproduce(group: str | None = typer.Argument(None, help="group (default: all)"),
               plant: str = typer.Option("model", help="true plant: model or mujoco"),
               out: Path | None = typer.Option(
-                  None, help="output folder (default: forcelab-out, or forcelab-out/mujoco)")
+                  None, help="output folder (default: forcelab-out, or forcelab-out/mujoco)"),
+              workers: int | None = typer.Option(
+                  None, min=1, help="groups run in parallel processes (default: one per core)")
               ) -> None:
     """Reproduce the papers' simulations: figures, tables and summary.md."""
     out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
@@ -166,7 +168,7 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
         with _progress() as prog:
             bar = _Bar(prog)
             path = scenarios.reproduce(
-                group, out, progress=bar, plant=plant,
+                group, out, progress=bar, plant=plant, workers=workers,
                 announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
     except ValueError as exc:
         _fail(exc)

@@ -21,6 +21,11 @@ APPENDIX_II_CENTRES = (-2.0, -4.0 / 3.0, -2.0 / 3.0, 0.0, 2.0 / 3.0, 4.0 / 3.0, 
 APPENDIX_II_SPREAD = 0.2831  # the denominator of Appendix II: exp(-(x-c)^2 / 0.2831)
 
 
+def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.outer(a, b).ravel()`` for vectors: the same products, without its wrapper."""
+    return (a[:, None] * b[None, :]).ravel()
+
+
 class FuzzyBasis:
     """Normalised fuzzy basis over ``n_inputs`` inputs.
 
@@ -42,6 +47,8 @@ class FuzzyBasis:
         if self.centres.size < 2:
             raise ValueError("fuzzy membership centres must be a vector of >= 2 values")
         self.spread = positive(spread, "fuzzy membership spread")
+        self._centre_row = self.centres[None, :]
+        self._lo, self._hi = self.centres[0], self.centres[-1]
         self.n_rules = self.centres.size ** self.n
         self.p = count(n_outputs, "FuzzyBasis n_outputs")
         if theta0 is None:
@@ -62,7 +69,7 @@ class FuzzyBasis:
         """``μ_k(x_i)``, shape (n_inputs, n_memberships)."""
         if x.shape != (self.n,):
             raise ValueError(f"fuzzy input must have shape ({self.n},), got {x.shape}")
-        return np.exp(-((x[:, None] - self.centres[None, :]) ** 2) / self.spread)
+        return np.exp(-((x[:, None] - self._centre_row) ** 2) / self.spread)
 
     def basis(self, x: np.ndarray) -> np.ndarray:
         """Normalised rule firing strengths ``ξ(x)``, shape (n_rules,), summing to 1.
@@ -71,14 +78,14 @@ class FuzzyBasis:
         Inputs far outside the centres are clipped to the outermost centre so the basis
         never degenerates to 0/0.
         """
-        x = np.clip(x, self.centres[0], self.centres[-1])
+        x = x.clip(self._lo, self._hi)
         mu = self.memberships(x)
         mu = mu / mu.sum(axis=1, keepdims=True)
-        return reduce(lambda a, b: np.outer(a, b).ravel(), mu)  # = kron, without its overhead
+        return reduce(_outer, mu)  # = kron, without its overhead
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self.theta.T @ self.basis(x)
 
     def integrate(self, dt: float, d_theta) -> None:
         """One explicit-Euler step of an adaptive law ``θ̇``."""
-        self.theta += dt * np.reshape(d_theta, self.theta.shape)
+        self.theta += dt * d_theta.reshape(self.theta.shape)

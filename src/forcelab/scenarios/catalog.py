@@ -10,6 +10,7 @@ dependency runs one way.
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 from pathlib import Path
 
@@ -94,10 +95,13 @@ def run(name: str, overrides: dict | None = None, plant: str = "model", seed: in
 
 
 def reproduce(group: str | None, out_dir, progress=None, announce=None,
-              plant: str = "model") -> Path:
+              plant: str = "model", workers: int | None = None) -> Path:
     """Run one reproduce group (or all) on ``plant`` and write ``summary.md`` into ``out_dir``.
 
-    ``announce(group)`` is called as each group starts (the CLI prints a line).
+    ``announce(group)`` is called as each group starts (the CLI prints a line). With several
+    groups and ``workers`` > 1 (default: one per core, at most one per group) the groups run
+    in parallel processes; each writes only its own folder and the summary keeps the groups'
+    order, so the output is the serial run's. ``progress(k, n)`` then counts finished groups.
     """
     choice(plant, PLANTS, "plant")
     all_groups = groups()
@@ -106,13 +110,42 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
     selected = [all_groups[group]] if group else list(all_groups.values())
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    parts = [f"# forcelab reproduction summary ({plant} plant)\n"]
     for g in selected:
-        if announce is not None:
-            announce(g)
-        gdir = out / g.name
-        gdir.mkdir(parents=True, exist_ok=True)
-        parts.append(f"## {g.name}: {g.summary}\n")
-        parts.append(g.reproduce(gdir, progress, plant))
+        (out / g.name).mkdir(parents=True, exist_ok=True)
+    workers = min(len(selected), os.cpu_count() or 1) if workers is None else int(workers)
+    if workers > 1 and len(selected) > 1:
+        texts = _reproduce_parallel(selected, out, progress, announce, plant, workers)
+    else:
+        texts = []
+        for g in selected:
+            if announce is not None:
+                announce(g)
+            texts.append(g.reproduce(out / g.name, progress, plant))
+    parts = [f"# forcelab reproduction summary ({plant} plant)\n"]
+    for g, text in zip(selected, texts):
+        parts += [f"## {g.name}: {g.summary}\n", text]
     atomic_write_text(out / "summary.md", "\n".join(parts))
     return out
+
+
+def _reproduce_group(name: str, gdir: Path, plant: str) -> str:
+    """One group's report, in a worker process (found again by name: groups hold lambdas)."""
+    return groups()[name].reproduce(gdir, None, plant)
+
+
+def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers) -> list[str]:
+    """Every group of ``selected`` in a process pool; their texts in the order given."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    texts: dict[str, str] = {}
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {}
+        for g in selected:
+            if announce is not None:
+                announce(g)
+            futures[pool.submit(_reproduce_group, g.name, out / g.name, plant)] = g.name
+        for k, fut in enumerate(as_completed(futures)):
+            texts[futures[fut]] = fut.result()       # a group's exception propagates here
+            if progress is not None:
+                progress(k + 1, len(selected))
+    return [texts[g.name] for g in selected]
