@@ -110,6 +110,7 @@ class HumanArm(CompliantEnvironment):
             raise ValueError(f"human stiffness K_h(t) must stay > 0 N/m; it reaches {k_min:.4g}")
         self.damping = positive(damping, "human damping D_h [N s/m]", allow_zero=True)
         self.intention = intention
+        self._t = None                   # the time of the memo below
 
     def check(self, robot) -> None:
         x_h, _ = self.intention(0.0)
@@ -122,8 +123,10 @@ class HumanArm(CompliantEnvironment):
         return self.stiffness.value(t)
 
     def force(self, t, x, xd):
-        x_h, xd_h = self.intention(t)
-        return self.stiffness.value(t) * (x - x_h) + self.damping * (xd - xd_h)
+        if t != self._t:    # the human's side depends on t only: RK4's stages share times
+            self._t, (self._x_h, self._xd_h) = t, self.intention(t)
+            self._k = self.stiffness.value(t)
+        return self._k * (x - self._x_h) + self.damping * (xd - self._xd_h)
 
 
 class JointSpaceIntention:
