@@ -113,7 +113,9 @@ class HolonomicConstraint(Environment):
         phi = self.phi(q)
         m = J.shape[0]
         gamma = -self.jdot_v(q, v) - 2.0 * self.alpha * (J @ v) - self.beta**2 * phi
-        K = np.block([[M, J.T], [J, np.zeros((m, m))]])
+        n = M.shape[0]
+        K = np.zeros((n + m, n + m))          # [[M, Jᵀ], [J, 0]], without np.block's checks
+        K[:n, :n], K[:n, n:], K[n:, :n] = M, J.T, J
         sol = np.linalg.solve(K, np.concatenate([rhs_tau, gamma]))
         return sol[:-m], sol[-m:]
 

@@ -107,6 +107,7 @@ class RobotModel:
         self._axes = None if np.any(self.p_WT) else _axis_selection(rows)
         self._ee_placement = self.data.oMf[self.ee_id]   # a reference into Data, kept current
         self._zero = np.zeros(model.nv)
+        self._lower = np.tril_indices(model.nv, -1)
         self.limits = JointLimits(
             lower=np.array(model.lowerPositionLimit, float),
             upper=np.array(model.upperPositionLimit, float),
@@ -147,7 +148,8 @@ class RobotModel:
             M = pin.crba(self.model, self.data, q)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q) from None
-        return np.triu(M) + np.triu(M, 1).T
+        M[self._lower] = M.T[self._lower]       # crba fills the upper triangle only
+        return M
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """Coriolis/centrifugal matrix ``C(q, v)`` in Christoffel form, shape (nq, nq)."""
