@@ -96,6 +96,8 @@ class HybridTask:
         self.frame = frame
         self.S = selection_matrix(selection, n, "selection matrix S")
         self.Sp = np.eye(n) - self.S
+        # S and I − S are diagonal 0/1: S @ v is s * v exactly (products by 0 and 1)
+        self._s, self._sp = np.diag(self.S).copy(), np.diag(self.Sp).copy()
         self.position = as_signals(position, "task position x_cd", n)
         self.force = as_signals(force, "task force F_cd", n)
         self.surface = as_vector(surface, n, "surface position x_ec")
@@ -120,11 +122,11 @@ class HybridTask:
         """
         xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = self.desired(t)
         R, Rd, Rdd = self.frame.at(t)
-        S, Sp, ke = self.S, self.Sp, self.stiffness
-        xc = S @ xcd + Sp @ (self.surface + fcd / ke)
-        xc_d = S @ xcd_d + Sp @ (fcd_d / ke)
-        xc_dd = S @ xcd_dd + Sp @ (fcd_dd / ke)
-        fc, fc_d, fc_dd = Sp @ fcd, Sp @ fcd_d, Sp @ fcd_dd
+        S, Sp, ke = self._s, self._sp, self.stiffness
+        xc = S * xcd + Sp * (self.surface + fcd / ke)
+        xc_d = S * xcd_d + Sp * (fcd_d / ke)
+        xc_dd = S * xcd_dd + Sp * (fcd_dd / ke)
+        fc, fc_d, fc_dd = Sp * fcd, Sp * fcd_d, Sp * fcd_dd
         return Reference(x=R @ xc, xd=R @ xc_d + Rd @ xc,
                          xdd=R @ xc_dd + 2.0 * (Rd @ xc_d) + Rdd @ xc,
                          f=R @ fc, fd=R @ fc_d + Rd @ fc,
@@ -322,6 +324,8 @@ class RobustHybridMotionForce(Controller):
         self.regressor, self.frame, self.gains, self.n, self.m = regressor, frame, gains, n, m
         self.S = selection_matrix(selection, n, "selection matrix S")
         self.Sp = np.eye(n) - self.S
+        # S and I − S are diagonal 0/1: S @ v is s * v exactly (products by 0 and 1)
+        self._s, self._sp = np.diag(self.S).copy(), np.diag(self.Sp).copy()
         self.theta0 = positive_vector(gains.theta0, m, "theta0 (nominal parameters)")
         ke = self.theta0[0::2] / self.theta0[1::2]
         if not np.allclose(ke, ke[0], rtol=1e-9):
@@ -373,21 +377,21 @@ class RobustHybridMotionForce(Controller):
 
     def _loop_signals(self, x, xd, F, R, Rd, des):
         """Compliance-frame ``(ẋ_c, v_c0, v_c1, u_c0, u_c1)`` and the filter inputs."""
-        S, Sp, lam = self.S, self.Sp, self.lam
+        S, Sp, lam = self._s, self._sp, self.lam          # diagonal S, I − S (see __init__)
         xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = des
         xc, xc_d, Fc = R.T @ x, Rd.T @ x + R.T @ xd, R.T @ F
-        e, ed = S @ (xcd - xc), S @ (xcd_d - xc_d)
-        ef = Sp @ (fcd - Fc)
+        e, ed = S * (xcd - xc), S * (xcd_d - xc_d)
+        ef = Sp * (fcd - Fc)
         # filter inputs divided by λ, because FirstOrderLag is λ/(r+λ)
-        wm = S @ (self.Mmi_Bm @ ed + self.Mmi_Km @ e - lam * ed) / lam
-        w0 = -Sp @ (self.Mfi_Bf @ (Sp @ xc_d) - lam * (Sp @ xc_d)) / lam
-        w1 = Sp @ (self.Mfi_Bf @ (Sp @ fcd_d) + self.Mfi_Kf @ ef - lam * fcd_d) / lam
+        wm = S * (self.Mmi_Bm @ ed + self.Mmi_Km @ e - lam * ed) / lam
+        w0 = -Sp * (self.Mfi_Bf @ (Sp * xc_d) - lam * (Sp * xc_d)) / lam
+        w1 = Sp * (self.Mfi_Bf @ (Sp * fcd_d) + self.Mfi_Kf @ ef - lam * fcd_d) / lam
         zm_d, z0_d, z1_d = (self._zm.derivative(wm), self._z0.derivative(w0),
                             self._z1.derivative(w1))
-        vc0 = S @ (xcd_d + self._zm.y) + Sp @ self._z0.y
-        vc1 = Sp @ (fcd_d + self._z1.y)
-        vc0_d = S @ (xcd_dd + zm_d) + Sp @ z0_d
-        vc1_d = Sp @ (fcd_dd + z1_d)
+        vc0 = S * (xcd_d + self._zm.y) + Sp * self._z0.y
+        vc1 = Sp * (fcd_d + self._z1.y)
+        vc0_d = S * (xcd_dd + zm_d) + Sp * z0_d
+        vc1_d = Sp * (fcd_dd + z1_d)
         uc0 = vc0_d - lam * (xc_d - vc0)
         uc1 = vc1_d + lam * vc1
         return (xc_d, vc0, vc1, uc0, uc1), (wm, w0, w1)
