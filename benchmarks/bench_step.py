@@ -10,16 +10,15 @@ run. Run on demand, never in CI:
 from __future__ import annotations
 
 import argparse
-from dataclasses import astuple
 
 from forcelab.report.bench import BenchRow, bench
 from forcelab.report.faults import EVERY_CONTROLLER
-from forcelab.report.tables import markdown_table
+from forcelab.report.tables import markdown_table, records
 
 
 def main(names, repeats: int = 7, ticks: int = 500) -> list[BenchRow]:
     rows = bench(names or EVERY_CONTROLLER, ticks, repeats)
-    print(markdown_table(BenchRow.header(), [astuple(r) for r in rows]))
+    print(markdown_table(*records(rows)))
     return rows
 
 

@@ -313,13 +313,11 @@ def bench(names: list[str] | None = typer.Argument(
           out: Path = typer.Option(Path("forcelab-out/bench"), help="output folder")) -> None:
     """Time each controller's step, each plant's step and each closed-loop tick, as
     multiples of MuJoCo's mj_step on the same arm measured in the same run."""
-    from dataclasses import astuple
-
     from forcelab import scenarios
-    from forcelab.report.bench import BenchRow, bench_reproduce
+    from forcelab.report.bench import bench_reproduce
     from forcelab.report.bench import bench as run_bench
     from forcelab.report.faults import EVERY_CONTROLLER
-    from forcelab.report.tables import write_table
+    from forcelab.report.tables import write_records, write_table
 
     names = list(names or EVERY_CONTROLLER)
     try:
@@ -332,7 +330,7 @@ def bench(names: list[str] | None = typer.Argument(
         bar.start("bench")
         rows = run_bench(names, ticks, repeats, progress=bar)
         times = bench_reproduce(scenarios.groups(), out / "reproduce") if reproduce_ else {}
-    csv_path, md_path = write_table(out / "bench", BenchRow.header(), [astuple(r) for r in rows])
+    csv_path, md_path = write_records(out / "bench", rows)
     console.print(md_path.read_text(), markup=False, highlight=False, soft_wrap=True)
     if times:
         write_table(out / "reproduce", ["group", "wall_s"], list(times.items()))

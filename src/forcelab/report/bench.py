@@ -5,7 +5,7 @@ against ``mj_step`` measured in the same process, on the arm of the same scenari
 joints and time step; no contact). Timed here, never in the test suite.
 
     rows = bench(["baseline/impedance-wall"], ticks=500, repeats=7)
-    write_table("out/bench", BenchRow.header(), [astuple(r) for r in rows])
+    write_records("out/bench", rows)
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -37,10 +37,6 @@ class BenchRow:
     mujoco_plant_step_us: float
     mujoco_tick_us: float
     mujoco_tick_x: float
-
-    @classmethod
-    def header(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
 
 
 def _median_us(fn: Callable, ticks: int, repeats: int) -> float:

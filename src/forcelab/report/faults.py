@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import astuple, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from forcelab.faults import SafeStop
 from forcelab.metrics import summary
-from forcelab.report.tables import markdown_table, write_table
+from forcelab.report.tables import markdown_table, write_records
 from forcelab.scenarios import get
 from forcelab.sensors import CHANNELS
 from forcelab.sim.simulate import SimulationDiverged
@@ -91,10 +91,6 @@ class FaultRow:
     rms_motion_free: float
     command_finite: bool
     detail: str
-
-    @classmethod
-    def header(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
 
 
 def _motion(m: dict) -> float:
@@ -224,5 +220,4 @@ def matrix_markdown(rows: Sequence[FaultRow]) -> str:
 def write_fault_matrix(rows: Sequence[FaultRow], stem) -> tuple[Path, Path]:
     """Write ``<stem>.csv`` (every field of every row) and ``<stem>.md`` (the grid, then the
     rows); returns both paths."""
-    return write_table(stem, FaultRow.header(), [astuple(r) for r in rows],
-                       preamble="## Fault matrix\n\n" + matrix_markdown(rows) + "\n## Runs\n\n")
+    return write_records(stem, rows, preamble="## Fault matrix\n\n" + matrix_markdown(rows) + "\n## Runs\n\n")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 from pathlib import Path
 
@@ -34,3 +35,15 @@ def write_table(stem, header, rows, preamble: str = "") -> tuple[Path, Path]:
     atomic_write_all([(csv_path, text_writer(buf.getvalue())),
                       (md_path, text_writer(preamble + markdown_table(header, rows)))])
     return csv_path, md_path
+
+
+def records(rows) -> tuple[list[str], list[tuple]]:
+    """``(header, rows)`` of a sequence of dataclass instances: field names, field values."""
+    rows = list(rows)
+    header = [f.name for f in dataclasses.fields(rows[0])] if rows else []
+    return header, [dataclasses.astuple(r) for r in rows]
+
+
+def write_records(stem, rows, preamble: str = "") -> tuple[Path, Path]:
+    """:func:`write_table` of dataclass rows, one column per field."""
+    return write_table(stem, *records(rows), preamble=preamble)
