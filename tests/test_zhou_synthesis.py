@@ -23,7 +23,7 @@ def syn():
 
 def test_synthesis_is_verified(syn):
     v = syn.verification
-    assert syn.status in ("optimal", "optimal_inaccurate")
+    assert syn.status.split(";")[0] in ("optimal", "optimal_inaccurate")
     assert v.passed and v.n_checked >= 1017 and v.tol == VERIFY_TOL
     assert v.n_failed_eig == 0 and v.n_failed_norm == 0
     assert v.worst_norm <= syn.gamma * (1 + VERIFY_TOL)
@@ -123,3 +123,18 @@ def test_bad_inputs():
         nonfragile_hinf_dof(zhou_augmented_plant(1.0), bad, None, REGION)
     with pytest.raises(ValueError, match="gamma"):
         nonfragile_hinf_dof(zhou_augmented_plant(1.0), PERT, -1.0, REGION)
+
+
+def test_solver_warnings_are_recorded_in_the_status_not_printed():
+    """The §5 LMIs make cvxpy warn "Solution may be inaccurate" (measured); the warning
+    reaches neither the user's terminal nor a warnings filter, only the status."""
+    import warnings
+
+    from forcelab.synthesis import GainPerturbation, nonfragile_hinf_dof, zhou_augmented_plant
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = nonfragile_hinf_dof(zhou_augmented_plant(1.0), GainPerturbation.zhou_section5(),
+                                  None, REGION, n_samples=50)
+    assert res.status.startswith("optimal")
+    assert "solver warnings: Solution may be inaccurate" in res.status

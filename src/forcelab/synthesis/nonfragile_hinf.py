@@ -307,23 +307,17 @@ _CLARABEL_SETTINGS = ({}, {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas":
 
 
 def _solve(prob, what: str) -> str:
-    """The solver status, with any warning cvxpy raised appended (``"optimal_inaccurate:
-    Solution may be inaccurate…"``): recorded in the synthesis status, never printed, since
-    every result is verified afterwards."""
     import cvxpy as cp
 
     err = None
     for opts in _CLARABEL_SETTINGS:
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                prob.solve(solver=cp.CLARABEL, **opts)
+            prob.solve(solver=cp.CLARABEL, **opts)
         except cp.error.SolverError as exc:
             err = exc
             continue
         if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            notes = sorted({str(w.message).split(".")[0] for w in caught})
-            return prob.status + "".join(f": {n}" for n in notes)
+            return prob.status
         raise SynthesisError(f"{what}: LMI {prob.status} (solver status {prob.status!r})")
     raise SynthesisError(f"{what}: solver failure, Clarabel status NumericalError ({err})")
 
@@ -457,7 +451,24 @@ def nonfragile_hinf_dof(plant_matrices: PlantMatrices, perturbation: GainPerturb
     SynthesisError
         With the solver status when an LMI is infeasible or the solver fails, when the
         certified ``γ`` exceeds the requested one, or when verification fails.
+
+    Warnings the LMI solves raise (cvxpy's "Solution may be inaccurate") are caught and
+    appended to the result's ``status``, never printed: every result is verified
+    independently afterwards.
     """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = _nonfragile_hinf_dof(plant_matrices, perturbation, gamma, region, iterations,
+                                   gain_bound, n_samples, seed, nominal_shrink, regularisation)
+    notes = sorted({str(w.message).split(".")[0] for w in caught})
+    if notes:
+        object.__setattr__(res, "status", res.status + "; solver warnings: " + "; ".join(notes))
+    return res
+
+
+def _nonfragile_hinf_dof(plant_matrices, perturbation, gamma, region, iterations, gain_bound,
+                         n_samples, seed, nominal_shrink, regularisation) -> DOFSynthesis:
+    """The synthesis itself (see :func:`nonfragile_hinf_dof`)."""
     if not isinstance(plant_matrices, PlantMatrices):
         raise ValueError("plant_matrices must be a PlantMatrices")
     if not isinstance(region, DiskRegion):

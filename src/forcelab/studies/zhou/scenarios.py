@@ -339,9 +339,12 @@ def _setup(cfg, plant_kind, task, printed=False, free_space_torque=None) -> Setu
     robot, env, ref, q0 = task(cfg)
     plant = make_plant(plant_kind, robot, env, cfg.plant, transmission=make_drive(cfg.drive))
     ctrl = make_controller(cfg, task, printed, free_space_torque)
+    syn = synthesise(cfg.synthesis.leak, cfg.synthesis.disk_centre, cfg.synthesis.disk_radius)
     return Setup(plant, ctrl, ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_zhou_sensors(cfg.sensors), q0=q0,
-                 meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True})
+                 meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True,
+                       # the LMI solver's status and warnings, recorded rather than printed
+                       "synthesis_status": syn.status, "synthesis_gamma": syn.gamma})
 
 
 def free_space_torque(cfg, task, plant_kind: str = "model"):
