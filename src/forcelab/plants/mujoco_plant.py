@@ -149,6 +149,8 @@ class MujocoPlant:
         self._jac = np.zeros((3, self.model.nv))
         self._f6 = np.zeros(6)
         self._force_dim = self.environment.force_dim(self.robot)
+        self._dry = bool(np.any(m.dof_frictionloss > 0))   # else no dry-friction rows exist
+        self._ball = m.geom("ee_ball").id if self._kind == "wall" else -1
         self.t = 0.0
 
     # ------------------------------------------------------------------ model
@@ -365,6 +367,8 @@ class MujocoPlant:
 
     def _joint_friction(self) -> np.ndarray:
         """MuJoCo's joint friction torque on the links: damping and dry friction [N m]."""
+        if not self._dry:
+            return -self.data.qfrc_passive[: self.nq]
         dry = self._rows_force(lambda t: t == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
         return -(self.data.qfrc_passive[: self.nq] + dry)
 
@@ -378,7 +382,7 @@ class MujocoPlant:
             return np.array(self.environment.force(self.t, x, xd), float)
         if kind == "wall":
             d, m = self.data, self.model
-            ball = m.geom("ee_ball").id
+            ball = self._ball
             f_w = np.zeros(3)
             for i in range(d.ncon):
                 c = d.contact[i]
