@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from forcelab.config import NATURAL, NONNEG, PROBABILITY, UNIT_OPEN, param, validate
 from forcelab.sensors import CHANNELS, LABELS, SensorDriver
 from forcelab.validation import positive
 
@@ -67,56 +68,38 @@ class SafeStop(RuntimeError):
 
 @dataclass(frozen=True)
 class Faults:
-    """The faults of one run (0: off). The same fields as a scenario's ``faults`` section.
-
-    Attributes
-    ----------
-    at : float
-        Start of the one-off faults, as a fraction of the run, in [0, 1].
-    dropout_burst : float
-        Every sensor delivers nothing for this long [s], once.
-    nan_rate : float
-        Probability that a channel's sample is NaN, per tick, in [0, 1].
-    stuck_sensor : float
-        The wrist F/T and joint-torque sensors repeat their value for this long [s], once.
-    delay_ticks : int
-        The command reaches the plant this many control ticks late.
-    jitter : float
-        Each control period lasts ``dt (1 + jitter u)``, ``u ~ U[−1, 1]``; in [0, 1).
-    torque_limit : float
-        Actuator saturation: the plant receives ``clip(u, ±torque_limit)`` [N m].
-    force_saturation : float
-        The wrist F/T measurement clips at ``±force_saturation`` per component [N].
-    contact_loss : float
-        The surface retracts by :data:`RETRACTION` for this long [s], once.
+    """The faults of one run (0: off), and a scenario's ``faults`` config section: each
+    field's unit, meaning and legal range are declared once, here (``faults.<field>``).
+    The one-off faults (``dropout_burst``, ``stuck_sensor``, ``contact_loss``) begin at
+    ``at`` × the run's duration; the others last the whole run. Torque limit ``|τ| <=
+    torque_limit`` [N m] and F/T saturation ``±force_saturation`` [N] per component; under
+    ``jitter`` each control period lasts ``dt (1 + jitter u)``, ``u ~ U[−1, 1]``.
     """
 
-    at: float = 0.5
-    dropout_burst: float = 0.0
-    nan_rate: float = 0.0
-    stuck_sensor: float = 0.0
-    delay_ticks: int = 0
-    jitter: float = 0.0
-    torque_limit: float = 0.0
-    force_saturation: float = 0.0
-    contact_loss: float = 0.0
+    at: float = param(0.5, "", "start of the one-off faults, as a fraction of the run",
+                      check=PROBABILITY)
+    dropout_burst: float = param(0.0, "s", "every sensor delivers nothing for this long, once",
+                                 check=NONNEG)
+    nan_rate: float = param(0.0, "", "probability that a measurement sample is non-finite",
+                            check=PROBABILITY)
+    stuck_sensor: float = param(0.0, "s", "the wrist and joint-torque sensors freeze this long",
+                                check=NONNEG)
+    delay_ticks: int = param(0, "", "the command reaches the plant this many ticks late",
+                             check=NATURAL)
+    jitter: float = param(0.0, "", "the control period varies by up to this fraction",
+                          check=UNIT_OPEN)
+    torque_limit: float = param(0.0, "N m", "actuator saturation |tau| <= this (0: none)",
+                                check=NONNEG)
+    force_saturation: float = param(0.0, "N", "the F/T sensor clips at this (0: none)",
+                                    check=NONNEG)
+    contact_loss: float = param(0.0, "s", "the surface retracts by 2 cm for this long, once",
+                                check=NONNEG)
 
     def __post_init__(self):
-        for name in ("at", "dropout_burst", "nan_rate", "stuck_sensor", "jitter",
-                     "torque_limit", "force_saturation", "contact_loss"):
-            object.__setattr__(self, name, positive(getattr(self, name), f"faults.{name}",
-                                                    allow_zero=True))
-        for name, hi, closed in (("at", 1.0, True), ("nan_rate", 1.0, True),
-                                 ("jitter", 1.0, False)):
-            v = getattr(self, name)
-            if v > hi or (v == hi and not closed):
-                raise ValueError(f"faults.{name} must be in [0, 1{']' if closed else ')'}, "
-                                 f"got {v!r}")
-        d = self.delay_ticks
-        if (isinstance(d, bool) or not isinstance(d, (int, np.integer, float))
-                or not math.isfinite(d) or d != int(d) or d < 0):
-            raise ValueError(f"faults.delay_ticks must be an integer >= 0, got {d!r}")
-        object.__setattr__(self, "delay_ticks", int(d))
+        if isinstance(self.delay_ticks, np.integer):
+            object.__setattr__(self, "delay_ticks", int(self.delay_ticks))
+        validate(self, "faults.")                  # the declared ranges, also when built here
+        object.__setattr__(self, "delay_ticks", int(self.delay_ticks))
 
     @classmethod
     def from_config(cls, cfg) -> Faults:

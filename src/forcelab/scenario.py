@@ -76,9 +76,9 @@ class Scenario:
             changed = ", ".join(f"{k} = {v!r}" for k, v in changed_values(self.config, cfg))
             raise ValueError(f"{self.name}: no finite closed loop can be built ({exc}) with "
                              f"{changed or 'the default configuration'}") from None
-        section = getattr(cfg, "faults", None)
-        if section is not None:
-            setup.faults = Faults.from_config(section)
+        faults = getattr(cfg, "faults", None)
+        if faults is not None:
+            setup.faults = faults if isinstance(faults, Faults) else Faults.from_config(faults)
             try:
                 setup.faults.check(setup.plant)
             except ValueError as exc:

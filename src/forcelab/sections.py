@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from forcelab.config import NATURAL, NONNEG, POSITIVE, PROBABILITY, UNIT_OPEN, param
+from forcelab.config import NONNEG, POSITIVE, UNIT_OPEN, param
 from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
 from forcelab.sensors import Channel, Sensors
 from forcelab.validation import choice
@@ -50,34 +50,6 @@ class WallConfig:
     offset: float = param(1.2, "m", "wall position along its normal")
     stiffness: float = param(5000.0, "N/m", "wall stiffness K_e", check=POSITIVE)
     damping: float = param(0.0, "N s/m", "wall damping", check=NONNEG)
-
-
-@dataclass(frozen=True)
-class FaultsConfig:
-    """Faults of a real robot cell, injected into the closed loop (0: off, the default).
-
-    The one-off faults (``dropout_burst``, ``stuck_sensor``, ``contact_loss``) begin at
-    ``at`` × the run's duration; the others last the whole run.
-    """
-
-    at: float = param(0.5, "", "start of the one-off faults, as a fraction of the run",
-                      check=PROBABILITY)
-    dropout_burst: float = param(0.0, "s", "every sensor delivers nothing for this long, once",
-                                 check=NONNEG)
-    nan_rate: float = param(0.0, "", "probability that a measurement sample is non-finite",
-                            check=PROBABILITY)
-    stuck_sensor: float = param(0.0, "s", "the wrist and joint-torque sensors freeze this long",
-                                check=NONNEG)
-    delay_ticks: int = param(0, "", "the command reaches the plant this many ticks late",
-                             check=NATURAL)
-    jitter: float = param(0.0, "", "the control period varies by up to this fraction",
-                          check=UNIT_OPEN)
-    torque_limit: float = param(0.0, "N m", "actuator saturation |tau| <= this (0: none)",
-                                check=NONNEG)
-    force_saturation: float = param(0.0, "N", "the F/T sensor clips at this (0: none)",
-                                    check=NONNEG)
-    contact_loss: float = param(0.0, "s", "the surface retracts by 2 cm for this long, once",
-                                check=NONNEG)
 
 
 def make_sensors(cfg: SensorsConfig, motor_encoder_noise_std: float | None = None) -> Sensors:

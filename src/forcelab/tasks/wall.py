@@ -15,8 +15,9 @@ import numpy as np
 from forcelab import robots
 from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
+from forcelab.faults import Faults
 from forcelab.references import Constant, Sine, TrajectoryReference, check_reachable
-from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
                                WallConfig)
 
 MOTION_AXES, FORCE_AXES = [1], [0]
@@ -50,7 +51,7 @@ class WallScenarioConfig:
     plant: PlantConfig = section(PlantConfig)
     task: WallTaskConfig = section(WallTaskConfig)
     nominal: NominalConfig = section(NominalConfig)
-    faults: FaultsConfig = section(FaultsConfig)
+    faults: Faults = section(Faults)
 
 
 def wall_task(cfg: WallScenarioConfig, start_gap: float = 0.0):

@@ -31,9 +31,10 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
                                                   ImpedanceFuzzyImprovedGains)
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
 from forcelab.environments import SpringWall
+from forcelab.faults import Faults
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
                                make_plant, make_sensors, nominal_robot)
 from forcelab.tasks.wall import FORCE_AXES, MOTION_AXES, WallScenarioConfig, wall_task
 from forcelab.validation import choice
@@ -91,7 +92,7 @@ class Arm3Config:
     task: CircleTaskConfig = section(CircleTaskConfig)
     start: StartConfig = section(StartConfig)
     nominal: NominalConfig = section(NominalConfig)
-    faults: FaultsConfig = section(FaultsConfig)
+    faults: Faults = section(Faults)
 
 
 # The arm's sections, then the method's gains as its `controller` section.

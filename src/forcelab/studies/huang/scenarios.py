@@ -60,9 +60,10 @@ from forcelab import robots
 from forcelab.config import NONNEG, POSITIVE, TIME_OR_NEVER, param, section
 from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, AdmittanceGains
 from forcelab.environments.human import Subject, subjects
+from forcelab.faults import Faults
 from forcelab.references import Sine, TrajectoryReference
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, make_plant,
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, make_plant,
                                make_sensors, nominal_robot)
 from forcelab.validation import positive
 
@@ -124,7 +125,7 @@ class HuangConfig:
     task: ExoTaskConfig = section(ExoTaskConfig)
     controller: AdmittanceGains = section(AdmittanceGains)
     nominal: NominalConfig = section(NominalConfig)
-    faults: FaultsConfig = section(FaultsConfig)
+    faults: Faults = section(Faults)
 
 
 def human_config(s: Subject) -> HumanConfig:

@@ -29,10 +29,10 @@ from forcelab.controllers.robust_hybrid import (
     RobustHybridMotionForce,
 )
 from forcelab.environments import SpringWall
+from forcelab.faults import Faults
 from forcelab.references import Cosine
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (
-    FaultsConfig,
     NominalConfig,
     PlantConfig,
     SensorsConfig,
@@ -104,7 +104,7 @@ class RobustHybridConfig:
     task: RHTaskConfig = section(RHTaskConfig)
     controller: RobustHybridGains = section(RobustHybridGains)
     nominal: RHNominal = section(RHNominal)
-    faults: FaultsConfig = section(FaultsConfig)
+    faults: Faults = section(Faults)
 
 
 def make_task(cfg, frame=None) -> HybridTask:

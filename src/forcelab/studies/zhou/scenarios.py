@@ -31,10 +31,11 @@ from forcelab.controllers.nonfragile_hinf import (
 )
 from forcelab.environments import FreeSpace, config_a_plane, config_b_cylinder
 from forcelab.estimators import FreeSpaceTorqueTable
+from forcelab.faults import Faults
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (FaultsConfig, NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
                                make_plant, make_sensors, nominal_robot)
 from forcelab.sensors import Sensors
 from forcelab.sim.simulate import SimulationDiverged, simulate
@@ -182,7 +183,7 @@ class _ZhouBase:
     synthesis: SynthesisConfig = section(SynthesisConfig)
     controller: NonFragileHinfGains = section(NonFragileHinfGains)
     nominal: ZhouNominal = section(ZhouNominal)
-    faults: FaultsConfig = section(FaultsConfig)
+    faults: Faults = section(Faults)
 
 
 @dataclass(frozen=True)
