@@ -14,24 +14,29 @@ class _Axes:
     would corrupt the next tick's)."""
 
     def __init__(self, signals):
-        self.value = [s.value for s in signals]
-        self.d1 = [s.d1 for s in signals]
-        self.d2 = [s.d2 for s in signals]
+        self._fns = ([s.value for s in signals], [s.d1 for s in signals],
+                     [s.d2 for s in signals])
         self.fixed = None
         if all(isinstance(s, Constant) for s in signals):
-            self.fixed = tuple(self._frozen(fs, 0.0) for fs in (self.value, self.d1, self.d2))
+            self.fixed = tuple(self._frozen(fns) for fns in self._fns)
 
     @staticmethod
-    def _frozen(fns, t):
-        a = np.array([f(t) for f in fns])
+    def _frozen(fns):
+        a = np.array([f(0.0) for f in fns])
         a.flags.writeable = False
         return a
 
+    def values(self, t):
+        """The signals' values at ``t`` (no derivatives)."""
+        if self.fixed is not None:
+            return self.fixed[0]
+        return np.array([f(t) for f in self._fns[0]])
+
     def __call__(self, t):
+        """``(values, first derivatives, second derivatives)`` at ``t``."""
         if self.fixed is not None:
             return self.fixed
-        return (np.array([f(t) for f in self.value]), np.array([f(t) for f in self.d1]),
-                np.array([f(t) for f in self.d2]))
+        return tuple(np.array([f(t) for f in fns]) for fns in self._fns)
 
 
 class TrajectoryReference:
@@ -58,8 +63,7 @@ class TrajectoryReference:
     def __call__(self, t: float) -> Reference:
         x, xd, xdd = _NONE if self._p is None else self._p(t)
         q, qd, qdd = _NONE if self._j is None else self._j(t)
-        f = None if self._f is None else (self._f.fixed[0] if self._f.fixed is not None
-                                          else np.array([g(t) for g in self._f.value]))
+        f = None if self._f is None else self._f.values(t)
         return Reference(x, xd, xdd, f, q, qd, qdd)
 
 
