@@ -64,14 +64,20 @@ def _short(value) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
+def _real(value, name: str, expected: str) -> float:
+    """``float(value)``, refusing ``None``, booleans, strings and what is not a number with
+    ``"<name> must be <expected>, got …"``."""
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {expected}, got {_short(value)}") from None
+
+
 def finite(value, name: str, allow_inf: bool = False) -> float:
     """A finite real number (``allow_inf``: +inf too, "never" for a time)."""
-    if isinstance(value, (str, bytes, bool)) or value is None:
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {_short(value)}") from None
+    v = _real(value, name, "a number")
     if not (np.isfinite(v) or (allow_inf and v == np.inf)):
         raise ValueError(f"{name} must be {'a number or inf' if allow_inf else 'finite'}, "
                          f"got {value!r}")
@@ -80,12 +86,7 @@ def finite(value, name: str, allow_inf: bool = False) -> float:
 
 def count(value, name: str, minimum: int = 1) -> int:
     """A whole number ``>= minimum`` (an integral float such as ``5.0`` is accepted)."""
-    if isinstance(value, (str, bytes, bool)) or value is None:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {_short(value)}") from None
+    v = _real(value, name, f"an integer >= {minimum}")
     if not (np.isfinite(v) and v == int(v) and v >= minimum):
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(v)
