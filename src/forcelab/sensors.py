@@ -89,13 +89,11 @@ class Sensors:
             ch.reset()
 
     def measure(self, truth: Truth, rng: np.random.Generator) -> Measurement:
-        return Measurement(truth.t, self.encoder(truth.q, rng), self.velocity(truth.v, rng),
-                           self.joint_torque(truth.tau_joint, rng),
-                           self.force(truth.f_contact, rng), self.aux(truth.aux, rng))
+        return Measurement(truth.t, *self.samples(truth, rng))
 
     def samples(self, truth: Truth, rng: np.random.Generator) -> list:
-        """The raw samples of every channel, in :data:`CHANNELS` order, with the same random
-        draws as :meth:`measure` (so injected faults leave the noise sequence unchanged)."""
+        """The raw samples of every channel, in :data:`CHANNELS` order: what :meth:`measure`
+        delivers, with the same random draws (so injected faults leave the noise unchanged)."""
         return [self.encoder(truth.q, rng), self.velocity(truth.v, rng),
                 self.joint_torque(truth.tau_joint, rng), self.force(truth.f_contact, rng),
                 self.aux(truth.aux, rng)]
