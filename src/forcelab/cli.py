@@ -279,11 +279,12 @@ def faults(names: list[str] | None = typer.Argument(
     from forcelab import scenarios
     from forcelab.report.faults import EVERY_CONTROLLER, fault_matrix, matrix_markdown
     from forcelab.report.faults import write_fault_matrix
+    from forcelab.sections import PLANTS
     from forcelab.validation import choice
 
     names = list(names or EVERY_CONTROLLER)
     try:
-        choice(plant, ("model", "mujoco"), "plant")
+        choice(plant, PLANTS, "plant")
         for name in names:  # every name and the duration, before any work
             scenarios.config(name, {"sim.duration": duration})
     except BAD_INPUT as exc:
