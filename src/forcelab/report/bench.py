@@ -78,23 +78,13 @@ def _mj_step_us(setup, ticks: int, repeats: int) -> float:
 def _loop_us(setup, ticks: int, repeats: int) -> float:
     """A closed-loop tick of ``simulate`` (sensors, controller, log, plant), median."""
     short = replace(setup, duration=(ticks - 1) * setup.dt_control)
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        short.simulate()
-        samples.append((time.perf_counter() - t0) / ticks * 1e6)
-    return statistics.median(samples)
+    return _median_us(short.simulate, 1, repeats) / ticks
 
 
 def _run_us(name: str, ticks: int, repeats: int, dt: float) -> float:
     """``forcelab.run`` of ``ticks`` ticks, set-up included, per tick, median."""
     sc = get(name)
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sc.run({"sim.duration": (ticks - 1) * dt})
-        samples.append((time.perf_counter() - t0) / ticks * 1e6)
-    return statistics.median(samples)
+    return _median_us(lambda: sc.run({"sim.duration": (ticks - 1) * dt}), 1, repeats) / ticks
 
 
 def bench_one(name: str, ticks: int = 500, repeats: int = 7) -> BenchRow:
@@ -107,9 +97,7 @@ def bench_one(name: str, ticks: int = 500, repeats: int = 7) -> BenchRow:
     ctl.reset(setup.dt_control)
     u = np.zeros(plant.nq)
     truth = plant.observe(u)
-    rng = np.random.default_rng(0)
-    sensors = setup.sensors
-    meas = sensors.measure(truth, rng)
+    meas = setup.sensors.measure(truth, np.random.default_rng(0))
     ref = setup.reference(0.0)
     each = _each_us(lambda: ctl.step(0.0, meas, ref), ticks * repeats)
     y0 = plant.y.copy()
