@@ -8,7 +8,7 @@ import pytest
 
 import forcelab
 from forcelab import SimResult, files
-from forcelab.sim.result import _jsonable
+from forcelab.files import jsonable
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_save_then_load_round_trips_signals_and_meta_exactly(result, tmp_path):
         assert back[key].dtype == arr.dtype
         np.testing.assert_array_equal(back[key], arr)
     # JSON has no tuples: the meta comes back as its JSON form, otherwise unchanged
-    assert back.meta == json.loads(json.dumps(result.meta, default=_jsonable))
+    assert back.meta == json.loads(json.dumps(result.meta, default=jsonable))
     assert back.meta["config"]["environment"]["stiffness"] == 5000.0
     assert sorted(p.name for p in d.iterdir()) == ["meta.json", "result.csv", "result.mat",
                                                    "result.npz"]

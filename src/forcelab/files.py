@@ -16,6 +16,16 @@ from typing import Callable, Iterable
 import numpy as np
 
 
+def jsonable(obj):
+    """``json.dumps``'s ``default``: numpy arrays and scalars as lists and numbers, anything
+    else as its text."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return str(obj)
+
+
 def atomic_write(path, writer: Callable, *, binary: bool = True) -> Path:
     """Write ``path`` by calling ``writer(fh)`` on a temporary file, then rename it into place.
 

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from forcelab.faults import SafeStop
-from forcelab.files import atomic_write_text
+from forcelab.files import atomic_write_text, jsonable
 from forcelab.metrics import summary
 from forcelab.scenarios.catalog import config, run
 from forcelab.sim.simulate import SimulationDiverged
@@ -53,12 +53,8 @@ def point_path(out, k: int) -> Path:
 
 def _write_point(out, name: str, k: int, point: SweepPoint) -> None:
     text = json.dumps({"scenario": name, "index": k, **asdict(point)}, indent=2,
-                      default=_jsonable)
+                      default=jsonable)
     atomic_write_text(point_path(out, k), text)
-
-
-def _jsonable(obj):
-    return obj.tolist() if hasattr(obj, "tolist") else str(obj)  # numpy values, else text
 
 
 def sweep(name: str, grid: dict, seeds=(0,), client=None, progress=None,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forcelab.files import atomic_write_all, load_npz, npz_writer, text_writer
+from forcelab.files import atomic_write_all, jsonable, load_npz, npz_writer, text_writer
 
 STANDARD = ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des", "f_est",
             "q_des")
@@ -105,7 +105,7 @@ class SimResult:
                 {"signals_" + k.replace("/", "_"): v for k, v in self.signals.items()
                  if v.ndim > 1}, do_compression=True)),
             (out / "meta.json", text_writer(json.dumps(self.meta, indent=2,
-                                                       default=_jsonable))),
+                                                       default=jsonable))),
             (out / "result.npz", npz_writer({k.replace("/", "__"): v
                                              for k, v in self.signals.items()})),
         ])
@@ -139,11 +139,3 @@ class SimResult:
                 raise ValueError(f"{d / 'meta.json'}: expected a JSON object, "
                                  f"got {type(meta).__name__}")
         return cls(signals, meta)
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    return str(obj)
