@@ -273,3 +273,17 @@ def test_a_sweep_records_a_safe_stop_as_the_point_outcome():
     points = forcelab.sweep(WALL, {"sim.duration": [0.4], "faults.dropout_burst": [0.0, 0.1]})
     assert points[0].error is None and points[0].metrics
     assert points[1].metrics is None and "silent for 51 ms > 50 ms" in points[1].error
+
+
+def test_a_run_that_diverges_under_faults_logs_its_last_row_whole():
+    """The partial result of a diverged faulty run ends with a complete row: the applied
+    command of the tick that diverged is logged too (it was once left unwritten)."""
+    sc = forcelab.scenarios.get("huang/subject-1")
+    with pytest.raises(SimulationDiverged) as info:
+        sc.run({"faults.delay_ticks": 2, "faults.jitter": 0.1, "sim.duration": 2.0})
+    res = info.value.result
+    assert len(res) > 2
+    for key in ("tau", "tau_applied", "t", "t_control"):
+        assert np.all(np.isfinite(res[key])), key
+    np.testing.assert_array_equal(res["tau_applied"][-1], res["tau"][-3])   # 2 ticks late
+    assert res["t_control"][-1] == (len(res) - 1) * 0.04

@@ -188,6 +188,13 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             if log_aux is not None:
                 log_aux[k] = truth.aux
             diag[k] = controller.diag
+            if inj is not None:             # the whole row is logged before any stop below
+                if faults.jitter:           # the log's t is the true time
+                    log_t[k], logs["t_control"][k] = inj.t_true, t
+                for c in meas.stale:
+                    stale_logs[c][k] = 1.0
+                applied = inj.command(u, k)          # what reaches the plant
+                logs["tau_applied"][k] = applied
 
             v = truth.v
             if not _finite(u) or float(v @ v) > speed2:
@@ -198,12 +205,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                     raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: "
                                              f"{problem}", result, t)
             if inj is not None:
-                if faults.jitter:           # the log's t is the true time
-                    logs["t"][k], logs["t_control"][k] = inj.t_true, t
-                for c in meas.stale:
-                    stale_logs[c][k] = 1.0
-                u = inj.command(u, k)          # what reaches the plant
-                logs["tau_applied"][k] = u
+                u = applied
             if k < n - 1:
                 plant.step(u, dt if inj is None else inj.period(k), substeps)
             if progress is not None and k % every == 0:
