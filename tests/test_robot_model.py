@@ -40,9 +40,9 @@ def test_mdot_minus_2c_is_skew(name, rng):
         assert np.abs(N).max() > 1e-3 or np.abs(v).max() < 1e-3  # non-trivial check
 
 
-@pytest.mark.parametrize("name", robots.names() + ["panda"])
+@pytest.mark.parametrize("name", robots.names())
 def test_matches_mujoco(name, rng):
-    r = robots.panda() if name == "panda" else robots.get(name)
+    r = robots.get(name)
     m = mujoco_model(r)
     d = mujoco.MjData(m)
     for _ in range(5):
@@ -99,7 +99,8 @@ def test_inverse_kinematics_round_trip(rng):
 
 def test_assembly_and_names():
     assert set(robots.names()) == {"planar-2dof", "reconfigurable-3dof", "config-a", "config-b",
-                                   "vertical-2link-point-mass", "exoskeleton-2dof"}
+                                   "vertical-2link-point-mass", "exoskeleton-2dof", "panda", "ur5"}
+    assert robots.get("panda").nq == 7 and robots.get("ur5").nq == 6
     r = robots.get("vertical-2link-point-mass")
     q = np.zeros(2)
     # point masses 4 kg at 1 m and 2 kg at 2 m: M11 = 4 + 2*4, G1 = (4*1 + 2*2) g
@@ -111,7 +112,7 @@ def test_assembly_and_names():
 
 
 @pytest.mark.parametrize("call, match", [
-    (lambda: robots.get("nope"), "unknown robot 'nope'; valid choices"),
+    (lambda: robots.get("nope"), "unknown robot 'nope' \\(8 are known\\)"),
     (lambda: robots.get("planar-2dof", colour="red"), "unknown parameter 'colour'"),
     (lambda: robots.get("planar-2dof", masses=(-1.0, 1.0)), "link mass must be >= 0"),
     (lambda: assemble([LinkModule()]), "alternate"),

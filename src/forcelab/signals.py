@@ -23,6 +23,9 @@ class Truth(NamedTuple):
     f_contact: np.ndarray  # (m,) force the robot exerts on the environment [N]
     tau_joint: np.ndarray  # (nq,) torque transmitted to the links [N m]
     aux: np.ndarray        # transmission signals, e.g. motor-side angles; empty if rigid
+    #: End-effector orientation in the task frame, unit quaternion (w, x, y, z), for a
+    #: spatial task (``task_dim == 3``); empty for a planar one.
+    quat: np.ndarray = np.zeros(0)
 
 
 class Measurement(NamedTuple):
@@ -51,3 +54,4 @@ class Reference(NamedTuple):
     qdd: np.ndarray | None = None
     fd: np.ndarray | None = None    # desired force rate, same frame as f [N/s]
     fdd: np.ndarray | None = None   # its derivative, same frame as f [N/s^2]
+    R: np.ndarray | None = None     # end-effector orientation, task frame (3, 3) rotation

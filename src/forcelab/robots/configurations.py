@@ -10,6 +10,7 @@ import inspect
 
 import numpy as np
 
+from forcelab.robots import example_robots
 from forcelab.robots.model import RobotModel
 from forcelab.robots.modules import JointModule, LinkModule, assemble
 from forcelab.validation import as_vector, choice, finite, positive
@@ -138,11 +139,13 @@ _BUILDERS = {
     "config-b": config_b,
     "vertical-2link-point-mass": vertical_2link_point_mass,
     "exoskeleton-2dof": exoskeleton_2dof,
+    "panda": example_robots.panda,       # real arms, from example-robot-data
+    "ur5": example_robots.ur5,
 }
 
 
 def names() -> list[str]:
-    """Names of the papers' arms."""
+    """Names of the arms: the papers' and the real ones (``panda``, ``ur5``)."""
     return sorted(_BUILDERS)
 
 
@@ -154,7 +157,8 @@ def parameters(name: str) -> dict:
 
 
 def get(name: str, **overrides) -> RobotModel:
-    """Build one of the papers' arms; keywords override its chosen parameters."""
+    """Build an arm by name; keywords override a paper arm's chosen parameters (a real arm
+    takes none)."""
     choice(name, _BUILDERS, "robot")
     valid = parameters(name)
     for key in overrides:

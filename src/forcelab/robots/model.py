@@ -236,6 +236,49 @@ class RobotModel:
         x = self.R_TW @ (self.data.oMf[self.ee_id].translation - self.p_WT)
         return x, self.R_TW @ J6[:3]
 
+    @property
+    def spatial(self) -> bool:
+        """True when the task frame is a full rotation of the world (``task_dim == 3``): the
+        end effector then has an orientation in it (:meth:`pose`)."""
+        return self.task_dim == 3
+
+    def pose(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(x, R, J6)`` from one kinematics pass, for a spatial task: the position ``p_TE``
+        [m], the orientation ``R_TE`` (3, 3) and the (6, nq) Jacobian ``[J_v; J_ω]`` of the
+        end effector's linear and angular velocity, both in the task frame.
+
+        ``ValueError`` for a planar task (its end effector has no orientation in it)."""
+        if not self.spatial:
+            raise ValueError(f"{self.name!r} has a {self.task_dim}-D task frame: a pose needs "
+                             "a spatial task (task_rows of shape (3, 3))")
+        try:
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
+        M, R_TW = self._ee_placement, self.R_TW
+        J6 = J.reshape(6, -1)
+        return (R_TW @ (M.translation - self.p_WT), R_TW @ M.rotation,
+                np.vstack([R_TW @ J6[:3], R_TW @ J6[3:]]))
+
+    def task_space_inertia(self, q, J=None) -> np.ndarray:
+        """Operational-space inertia ``Λ(q) = (J M⁻¹ Jᵀ)⁻¹`` [kg (or kg m² for rotation
+        rows)] of the task Jacobian ``J`` (default: the translational one, :meth:`jacobian`;
+        pass ``pose(q)[2]`` for the full pose). Symmetric positive definite away from
+        singularities (Khatib, IEEE J. Robot. Autom. 3(1), 1987, Eq. (26)); computed by two
+        solves, no explicit inverse of ``M``. ``ValueError`` at a singularity."""
+        J = self.jacobian(q) if J is None else np.asarray(J, float)
+        if J.ndim != 2 or J.shape[1] != self.nq:
+            raise ValueError(f"J must have shape (k, {self.nq}), got {np.shape(J)}")
+        inv = J @ np.linalg.solve(self.mass_matrix(q), J.T)
+        inv = 0.5 * (inv + inv.T)
+        try:
+            c = np.linalg.cholesky(inv)
+        except np.linalg.LinAlgError:
+            raise ValueError(f"task_space_inertia: J M⁻¹ Jᵀ is singular at q = "
+                             f"{np.round(q, 4).tolist()} (a kinematic singularity)") from None
+        ci = np.linalg.solve(c, np.eye(len(inv)))
+        return ci.T @ ci
+
     def jacobian_dot_v(self, q, v) -> np.ndarray:
         """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""
         try:
