@@ -215,12 +215,16 @@ SPECS = [
     # ----------------------------------------------------------------- controllers
     Spec("Controller", controllers.Controller, {}),
     Spec("JointPDGravity", controllers.JointPDGravity,
-         {"robot": R2, "gains": controllers.JointPDGains(kp=(100.0, 100.0), kd=(20.0, 20.0))},
+         {"robot": R2, "gains": controllers.JointPDGains(stiffness=(100.0, 100.0), damping=(20.0, 20.0))},
          expand=("gains",)),
     Spec("CartesianImpedance", controllers.CartesianImpedance,
          {"robot": R2, "gains": controllers.ImpedanceGains()}, expand=("gains",)),
     Spec("ParallelForcePosition", controllers.ParallelForcePosition,
          {"robot": R2, "gains": controllers.ParallelForceGains()}, expand=("gains",)),
+    Spec("OperationalSpaceControl", controllers.OperationalSpaceControl,
+         {"robot": R2, "gains": controllers.ModalForceGains(
+             natural_frequency=(12.0, 12.0), damping_ratio=(1.0, 1.0), force_kp=(0.5, 0.0),
+             force_ki=(20.0, 0.0))}, expand=("gains",)),
     Spec("DecentralizedHybridRBF", controllers.DecentralizedHybridRBF,
          {"robot": R2, "force_axes": (0,), "gains": controllers.HybridRBFGains()}, expand=("gains",)),
     Spec("DecentralizedHybridRBFImproved", controllers.DecentralizedHybridRBFImproved,
@@ -332,7 +336,7 @@ SPECS = [
 ]
 
 #: Public classes that are not built by a spec, and why.
-NOT_BUILT = {}
+NOT_BUILT = {"GainWarning": "a warning category, raised by the task-space controllers"}
 
 #: Cases known to fail, owned elsewhere: ``(label, argument): reason``.
 KNOWN: dict = {}   # (label, argument) -> why a hostile value is still accepted

@@ -11,6 +11,8 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
                                                   ImpedanceFuzzyGains,
                                                   ImpedanceFuzzyImprovedGains)
 from forcelab.controllers.joint_pd import JointPDGains, JointPDGravity
+from forcelab.controllers.operational_space import OperationalSpaceControl
+from forcelab.controllers.task_space import GainWarning, ModalForceGains, ModalGains
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
 from forcelab.controllers.parallel_force import ParallelForceGains, ParallelForcePosition
 from forcelab.controllers.robust_hybrid import RobustHybridMotionForce
@@ -21,4 +23,5 @@ __all__ = ["Controller", "JointPDGravity", "JointPDGains", "CartesianImpedance",
            "HybridRBFImprovedGains", "DecentralizedHybridObserver", "HybridObserverGains",
            "ImpedanceFuzzyForce", "ImpedanceFuzzyForceImproved", "ImpedanceFuzzyGains",
            "ImpedanceFuzzyImprovedGains", "RobustHybridMotionForce", "AdaptiveAdmittance",
-           "AdmittanceGains"]
+           "AdmittanceGains", "OperationalSpaceControl", "ModalGains", "ModalForceGains",
+           "GainWarning"]

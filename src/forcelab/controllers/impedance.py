@@ -1,23 +1,62 @@
-"""Cartesian impedance control (Hogan, 1985)."""
+"""Cartesian impedance control (Hogan, 1985), on planar and n-joint spatial arms."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+import numpy as np
 
 from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
-from forcelab.validation import positive_definite
+from forcelab.controllers.task_space import (ModalGains, PoseTask, rotation_gains,
+                                             scaled_posture, warn_if_unstable)
+from forcelab.validation import positive, positive_definite, positive_vector
 
 
 @dataclass(frozen=True)
 class ImpedanceGains:
     """Diagonal task-space impedance, one entry per task axis (defaults: the planar wall task,
-    normal x then tangent y)."""
+    normal x then tangent y), and the orientation and posture gains an arm of six or more
+    joints uses (ignored by a planar or non-redundant arm)."""
 
     stiffness: tuple = param((100.0, 2000.0), "N/m", "impedance stiffness K per task axis",
                              check=POSITIVE)
     damping: tuple = param((60.0, 90.0), "N s/m", "impedance damping D per task axis",
                            check=POSITIVE)
+    rotational_stiffness: float = param(20.0, "N m/rad", "orientation stiffness (arms of six "
+                                        "or more joints)", check=POSITIVE)
+    rotational_damping: float = param(2.0, "N m s/rad", "orientation damping", check=POSITIVE)
+    posture_stiffness: float = param(10.0, "N m/rad", "null-space posture stiffness per joint "
+                                     "(redundant arms)", check=POSITIVE)
+    posture_damping: float = param(2.0, "N m s/rad", "null-space posture damping per joint",
+                                   check=POSITIVE)
+
+    @classmethod
+    def from_modal(cls, robot, q, modal: ModalGains = ModalGains()) -> "ImpedanceGains":
+        """The fixed gains that give ``modal``'s natural frequencies and damping ratios to
+        ``robot`` at the pose ``q``: ``K_i = Λ_ii ω_i²``, ``D_i = 2 ζ_i ω_i Λ_ii`` from the
+        diagonal of the task-space inertia ``Λ(q)`` (its off-diagonal terms are not
+        represented by diagonal gains); the orientation from the rotational block of the
+        pose inertia, the posture per joint from ``M(q)``'s diagonal. The way to carry one
+        gain setting from one arm to another for a fixed-gain law."""
+        task = PoseTask(robot)
+        q = np.asarray(q, float)
+        k = robot.task_dim
+        if task.full_pose:
+            J = robot.pose(q)[2]
+        else:
+            J = robot.jacobian(q)
+        Lam, M = task.inertia(q, J)
+        lam = np.diag(Lam)[:k]
+        w = np.broadcast_to(np.asarray(modal.natural_frequency, float), (k,))
+        z = np.broadcast_to(np.asarray(modal.damping_ratio, float), (k,))
+        base = cls()
+        kr, dr = (rotation_gains(Lam, modal.rotation_frequency, modal.rotation_damping_ratio)
+                  if task.full_pose else (base.rotational_stiffness, base.rotational_damping))
+        kp, dp = scaled_posture(M, modal.posture_frequency, modal.posture_damping_ratio)
+        return replace(base, stiffness=tuple(lam * w * w), damping=tuple(2.0 * z * w * lam),
+                       rotational_stiffness=kr, rotational_damping=dr,
+                       posture_stiffness=tuple(kp), posture_damping=tuple(dp))
 
 
 class CartesianImpedance(Controller):
@@ -30,32 +69,110 @@ class CartesianImpedance(Controller):
     there), so a soft normal stiffness tracks the force and a stiff tangential one the
     position. No force is measured.
 
+    On a spatial arm of six or more joints the law acts on the full pose
+    (:class:`~forcelab.controllers.task_space.PoseTask`): ``J`` is the 6-row Jacobian and the
+    wrench adds ``−K_r e_o − D_r ω``, the orientation error ``e_o`` the axis-angle of
+    ``R_dᵀ R`` (in the task frame; ``R_d = ref.R``, else the orientation at the first tick).
+    On a redundant arm the posture torque ``K₀ (q_n − q) − D₀ q̇`` is added through the
+    dynamically consistent null-space projector (Khatib 1987), as in franka_ros's
+    ``cartesian_impedance_example_controller``. ``G`` is the nominal model's. At the first
+    tick a :class:`~forcelab.controllers.task_space.GainWarning` says if ``K, D`` are not
+    stable on this arm at its start (sampled at the run's ``dt``).
+
     Parameters
     ----------
     robot : RobotModel
-        Nominal model (``J``, ``G``).
+        Nominal model (``J``, ``G``, ``M`` for the null space).
     gains : ImpedanceGains
-        ``K`` [N/m] and ``D`` [N s/m], diagonal, positive.
+        ``K`` [N/m] and ``D`` [N s/m], diagonal, positive (:meth:`ImpedanceGains.from_modal`
+        derives them from natural frequency and damping ratio on a given arm).
+    posture : (nq,) array_like, optional
+        Null-space posture ``q_n``; default: the joint angles at the first tick.
 
     References
     ----------
     N. Hogan, "Impedance control: an approach to manipulation", ASME J. Dyn. Sys. Meas.
-    Control, 107(1), 1985.
+    Control, 107(1), 1985. O. Khatib, "A unified approach for motion and force control of
+    robot manipulators: the operational space formulation", IEEE J. Robot. Autom. 3(1),
+    1987 (null space, Eq. (54)).
     """
 
-    def __init__(self, robot, gains: ImpedanceGains = ImpedanceGains()):
+    def __init__(self, robot, gains: ImpedanceGains = ImpedanceGains(), posture=None):
+        self.task = PoseTask(robot, posture)      # before the base: diag_names need it
         super().__init__()
         k = robot.task_dim
         self.robot = robot
         self.K = positive_definite(gains.stiffness, k, "impedance stiffness K")
         self.D = positive_definite(gains.damping, k, "impedance damping D")
+        self._pose_law = self.task.full_pose or self.task.redundant
+        self.K6, self.D6 = _pose_matrices(self.task, self.K, self.D, gains)
+        self.K0 = positive_vector(gains.posture_stiffness, robot.nq, "posture_stiffness")
+        self.D0 = positive_vector(gains.posture_damping, robot.nq, "posture_damping")
+        self._checked = False
+
+    @property
+    def diag_names(self) -> tuple:
+        return POSE_DIAG if self.task.full_pose else ()
+
+    def reset(self, dt):
+        super().reset(dt)
+        self.task.reset()
+        self._checked = False
 
     def step(self, t, meas, ref):
+        if self._pose_law:
+            return self._pose_step(meas, ref)
         r = self.robot
         x, J = r.kinematics(meas.q)
+        if not self._checked:
+            self._check_gains(meas.q, J)
         e = ref.x - x
         ed = (0.0 if ref.xd is None else ref.xd) - J @ meas.v
         F = self.K @ e + self.D @ ed
         if ref.f is not None:
             F = F + ref.f
         return J.T @ F + r.gravity(meas.q)
+
+    def _pose_step(self, meas, ref):
+        q, v = meas.q, meas.v
+        J, e, ed = self.task.errors(q, v, ref)
+        if not self._checked:
+            self._check_gains(q, J)
+        F = self.K6 @ e + self.D6 @ ed
+        if ref.f is not None:
+            F[:ref.f.shape[0]] += ref.f
+        tau = J.T @ F + self.robot.gravity(q)
+        if self.task.redundant:
+            tau = tau + self.task.null_space(q, v, J, self.K0, self.D0)
+        pose_diagnostics(self, e, q)
+        return tau
+
+    def _check_gains(self, q, J):
+        self._checked = True
+        Lam, _ = self.task.inertia(q, J)
+        warn_if_unstable(type(self).__name__, self.robot, Lam, self.K6, self.D6, self.dt)
+
+
+#: Diagnostics of the full-pose laws: the true-model-free orientation error and the
+#: posture's distance from ``q_n`` (both from the controller's own kinematics).
+POSE_DIAG = ("orientation_error", "posture_error")
+
+
+def pose_diagnostics(ctrl, e, q, first: int = 0) -> None:
+    """Fill ``ctrl.diag[first:first + 2]`` with :data:`POSE_DIAG` (the angle of ``e_o``
+    [rad], ``‖q_n − q‖`` [rad])."""
+    if ctrl.task.full_pose:
+        ctrl.diag[first] = float(np.linalg.norm(e[3:]))
+        ctrl.diag[first + 1] = float(np.linalg.norm(ctrl.task.posture - q))
+
+
+def _pose_matrices(task, K, D, gains):
+    """The controlled rows' stiffness and damping: ``K, D`` on the position rows and
+    ``K_r I, D_r I`` on the orientation rows of a full-pose task."""
+    kr = positive(gains.rotational_stiffness, "rotational_stiffness [N m/rad]")
+    dr = positive(gains.rotational_damping, "rotational_damping [N m s/rad]")
+    if not task.full_pose:          # checked all the same: a planar arm ignores them
+        return K, D
+    z, eye = np.zeros((3, 3)), np.eye(3)
+    return np.block([[K, z], [z, kr * eye]]), np.block([[D, z], [z, dr * eye]])
+

@@ -13,8 +13,8 @@ from forcelab.validation import positive_vector
 class JointPDGains:
     """Diagonal joint gains; a scalar applies to every joint."""
 
-    kp: tuple | float = param(100.0, "N m/rad", "joint stiffness K_p", check=NONNEG)
-    kd: tuple | float = param(20.0, "N m s/rad", "joint damping K_d", check=NONNEG)
+    stiffness: tuple | float = param(100.0, "N m/rad", "joint stiffness K_p", check=NONNEG)
+    damping: tuple | float = param(20.0, "N m s/rad", "joint damping K_d", check=NONNEG)
 
 
 class JointPDGravity(Controller):
@@ -33,8 +33,8 @@ class JointPDGravity(Controller):
     def __init__(self, robot, gains: JointPDGains = JointPDGains()):
         super().__init__()
         self.robot = robot
-        self.kp = positive_vector(gains.kp, robot.nq, "joint stiffness kp")
-        self.kd = positive_vector(gains.kd, robot.nq, "joint damping kd")
+        self.kp = positive_vector(gains.stiffness, robot.nq, "joint stiffness K_p")
+        self.kd = positive_vector(gains.damping, robot.nq, "joint damping K_d")
 
     def step(self, t, meas, ref):
         if ref.q is None:

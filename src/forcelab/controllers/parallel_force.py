@@ -1,32 +1,40 @@
-"""Parallel force/position control (Chiaverini & Sciavicco, 1993)."""
+"""Parallel force/position control (Chiaverini & Sciavicco, 1993), planar and n-joint."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from forcelab.config import NONNEG, POSITIVE, param
-from forcelab.controllers.base import Controller
+from forcelab.config import NONNEG, param
+from forcelab.controllers.impedance import (POSE_DIAG, CartesianImpedance, ImpedanceGains,
+                                            pose_diagnostics)
+from forcelab.controllers.task_space import ModalForceGains
 from forcelab.filters import Integrator
 from forcelab.validation import positive_definite
 
 
 @dataclass(frozen=True)
-class ParallelForceGains:
-    """Diagonal gains, one entry per task axis (defaults: the planar wall task, normal x then
-    tangent y; the force loop acts along the normal only)."""
+class ParallelForceGains(ImpedanceGains):
+    """:class:`~forcelab.controllers.impedance.ImpedanceGains` (the position loop:
+    ``stiffness`` is ``K_p``, ``damping`` ``K_d``) plus the PI force loop, one entry per task
+    axis (defaults: the planar wall task, normal x then tangent y; the force loop acts along
+    the normal only)."""
 
-    stiffness: tuple = param((100.0, 2000.0), "N/m", "position gain K_p per task axis",
-                             check=POSITIVE)
-    damping: tuple = param((60.0, 90.0), "N s/m", "damping K_d per task axis", check=POSITIVE)
-    force_p: tuple = param((0.5, 0.0), "", "proportional force gain K_F per task axis",
-                           check=NONNEG)
-    force_i: tuple = param((30.0, 0.0), "1/s", "integral force gain K_I per task axis",
-                           check=NONNEG)
+    force_kp: tuple = param((0.5, 0.0), "", "proportional force gain K_F per task axis",
+                            check=NONNEG)
+    force_ki: tuple = param((30.0, 0.0), "1/s", "integral force gain K_I per task axis",
+                            check=NONNEG)
+
+    @classmethod
+    def from_modal(cls, robot, q, modal: ModalForceGains = ModalForceGains()):
+        """:meth:`ImpedanceGains.from_modal` for the position loop, ``modal``'s force gains
+        (forces need no inertia scaling)."""
+        gains = super().from_modal(robot, q, modal)
+        return replace(gains, force_kp=tuple(modal.force_kp), force_ki=tuple(modal.force_ki))
 
 
-class ParallelForcePosition(Controller):
+class ParallelForcePosition(CartesianImpedance):
     """PD on position in parallel with PI on the measured wrist force.
 
     ``F = K_p (x_d − x) − K_d ẋ + f_d + K_F (f_d − f_m) + K_I ∫(f_d − f_m) dt``,
@@ -36,6 +44,11 @@ class ParallelForcePosition(Controller):
     measured force converges to ``f_d`` on a stiff wall while the position is tracked along
     the free directions (the "parallel" property).
 
+    On a spatial arm of six or more joints, or a redundant one, the position loop is
+    :class:`~forcelab.controllers.impedance.CartesianImpedance`'s full-pose law (orientation
+    on SO(3), posture in the null space, damping on ``ẋ_d − ẋ``) and the force loop adds to
+    its translational rows.
+
     Parameters
     ----------
     robot : RobotModel
@@ -43,6 +56,8 @@ class ParallelForcePosition(Controller):
     gains : ParallelForceGains
         Position stiffness [N/m] and damping [N s/m] (positive), proportional [-] and
         integral [1/s] force gains (non-negative), diagonal.
+    posture : (nq,) array_like, optional
+        Null-space posture (redundant arms); default: the joint angles at the first tick.
 
     References
     ----------
@@ -51,26 +66,39 @@ class ParallelForcePosition(Controller):
     """
 
     channels = ("encoder", "velocity", "force")
-    diag_names = ("force_integral_norm",)
 
-    def __init__(self, robot, gains: ParallelForceGains = ParallelForceGains()):
-        super().__init__()
+    def __init__(self, robot, gains: ParallelForceGains = ParallelForceGains(), posture=None):
+        super().__init__(robot, gains, posture)
         k = robot.task_dim
-        self.robot = robot
-        self.Kp = positive_definite(gains.stiffness, k, "position gain (stiffness) K_p")
-        self.Kd = positive_definite(gains.damping, k, "damping gain K_d")
-        self.Kf = positive_definite(gains.force_p, k, "force gain force_p (K_F)", semi=True)
-        self.Ki = positive_definite(gains.force_i, k, "force integral gain force_i (K_I)",
+        self.Kp, self.Kd = self.K, self.D
+        self.Kf = positive_definite(gains.force_kp, k, "force gain force_kp (K_F)", semi=True)
+        self.Ki = positive_definite(gains.force_ki, k, "force integral gain force_ki (K_I)",
                                     semi=True)
         self._integral = Integrator(k)
+
+    @property
+    def diag_names(self) -> tuple:
+        return ("force_integral_norm",) + (POSE_DIAG if self.task.full_pose else ())
 
     def reset(self, dt):
         super().reset(dt)
         self._integral.reset()
 
+    def _force(self, meas, ref):
+        """``(f_d + K_F e_f + K_I ∫e_f)``, the integral's norm logged."""
+        ef = ref.f - meas.f
+        integral = self._integral.step(ef, self._elapsed())
+        self.diag[0] = np.linalg.norm(integral)
+        self.f_est = meas.f
+        return ref.f + self.Kf @ ef + self.Ki @ integral
+
     def step(self, t, meas, ref):
+        if self._pose_law:
+            return self._pose_step(meas, ref)
         r = self.robot
         x, J = r.kinematics(meas.q)
+        if not self._checked:
+            self._check_gains(meas.q, J)
         ef = ref.f - meas.f
         integral = self._integral.step(ef, self._elapsed())
         F = (self.Kp @ (ref.x - x) - self.Kd @ (J @ meas.v) + ref.f + self.Kf @ ef
@@ -78,3 +106,16 @@ class ParallelForcePosition(Controller):
         self.diag[0] = np.linalg.norm(integral)
         self.f_est = meas.f
         return J.T @ F + r.gravity(meas.q)
+
+    def _pose_step(self, meas, ref):
+        q, v = meas.q, meas.v
+        J, e, ed = self.task.errors(q, v, ref)
+        if not self._checked:
+            self._check_gains(q, J)
+        F = self.K6 @ e + self.D6 @ ed
+        F[:ref.f.shape[0]] += self._force(meas, ref)
+        tau = J.T @ F + self.robot.gravity(q)
+        if self.task.redundant:
+            tau = tau + self.task.null_space(q, v, J, self.K0, self.D0)
+        pose_diagnostics(self, e, q, first=1)
+        return tau

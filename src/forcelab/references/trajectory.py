@@ -6,6 +6,7 @@ import numpy as np
 
 from forcelab.references.signals import Constant, as_signals
 from forcelab.signals import Reference
+from forcelab.validation import as_matrix
 
 
 class _Axes:
@@ -50,24 +51,40 @@ class TrajectoryReference:
         Desired contact force per component, same frame as ``f_contact`` [N].
     joint : sequence of Signal or float, optional
         Joint positions [rad].
+    orientation : (3, 3) array_like, optional
+        A constant desired end-effector orientation in the task frame (a rotation matrix).
     """
 
-    def __init__(self, position=None, force=None, joint=None):
+    def __init__(self, position=None, force=None, joint=None, orientation=None):
         conv = (lambda seq, name: None if seq is None else as_signals(seq, name))
         self.position = conv(position, "reference position")
         self.force = conv(force, "reference force")
         self.joint = conv(joint, "reference joint")
         axes = (lambda seq: None if seq is None else _Axes(seq))
         self._p, self._f, self._j = axes(self.position), axes(self.force), axes(self.joint)
+        self.orientation = None if orientation is None else _rotation(orientation)
 
     def __call__(self, t: float) -> Reference:
         x, xd, xdd = _NONE if self._p is None else self._p(t)
         q, qd, qdd = _NONE if self._j is None else self._j(t)
         f = None if self._f is None else self._f.values(t)
-        return Reference(x, xd, xdd, f, q, qd, qdd)
+        if self.orientation is None:
+            return Reference(x, xd, xdd, f, q, qd, qdd)
+        return Reference(x, xd, xdd, f, q, qd, qdd, R=self.orientation)
 
 
 _NONE = (None, None, None)
+
+
+def _rotation(R) -> np.ndarray:
+    """A read-only copy of the rotation matrix ``R``; ``ValueError`` if it is not one."""
+    R = as_matrix(R, (3, 3), "reference orientation")
+    if not (np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0):
+        raise ValueError(f"reference orientation must be a rotation matrix (RᵀR = I, det R = "
+                         f"+1), got {np.round(R, 6).tolist()}")
+    R = R.copy()
+    R.flags.writeable = False
+    return R
 
 
 def check_reachable(robot, reference, duration: float, samples: int = 50, q0=None,

@@ -10,7 +10,7 @@ import inspect
 
 import numpy as np
 
-from forcelab.robots import example_robots
+from forcelab.robots.example_robots import panda, ur5
 from forcelab.robots.model import RobotModel
 from forcelab.robots.modules import JointModule, LinkModule, assemble
 from forcelab.validation import as_vector, choice, finite, positive
@@ -139,8 +139,8 @@ _BUILDERS = {
     "config-b": config_b,
     "vertical-2link-point-mass": vertical_2link_point_mass,
     "exoskeleton-2dof": exoskeleton_2dof,
-    "panda": example_robots.panda,       # real arms, from example-robot-data
-    "ur5": example_robots.ur5,
+    "panda": panda,       # real arms, from example-robot-data
+    "ur5": ur5,
 }
 
 

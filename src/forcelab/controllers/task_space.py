@@ -1,0 +1,212 @@
+"""What the task-space controllers share on an n-joint arm: the pose error, the
+dynamically consistent null space, gains given as natural frequency and damping ratio, and a
+check that a gain set is stable on the arm it is given to.
+
+Which rows are controlled (:class:`PoseTask`):
+
+- a planar task, or a spatial one on an arm of fewer than six joints: the end-effector
+  position only (the arm has no spare freedom for its orientation);
+- a spatial task on an arm of six or more joints: the full pose, position and orientation,
+  with the orientation error taken on SO(3) (:func:`forcelab.rotations.orientation_error`);
+- whatever freedom is left (``nq`` above the controlled rows: the Panda's elbow) is held at a
+  posture through the dynamically consistent null-space projector
+  ``Nᵀ = I − Jᵀ J̄ᵀ``, ``J̄ = M⁻¹ Jᵀ Λ`` (Khatib, IEEE J. Robot. Autom. 3(1), 1987, Eq. (54)):
+  a posture torque through it produces no task-space acceleration, so it never disturbs the
+  contact. ``Λ`` is inverted with a damping ``μ²`` (damped least squares), so the projector
+  stays bounded near a singularity.
+
+Nothing here knows a paper.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from forcelab.config import NONNEG, POSITIVE, param
+from forcelab.rotations import orientation_error
+from forcelab.validation import as_vector, finite, positive
+
+#: Damping ``μ`` of the task-space inertia's inverse near singularities [(m/s²)/N]: far
+#: below the smallest ``(J M⁻¹ Jᵀ)`` eigenvalue of an arm away from its singularities
+#: (about 0.1–1 for the Panda and the UR5), so it changes nothing there.
+SINGULAR_DAMPING = 1e-3
+
+
+class GainWarning(UserWarning):
+    """A gain set that the sampled closed loop cannot keep stable on this arm."""
+
+
+@dataclass(frozen=True)
+class ModalGains:
+    """Task-space motion gains as natural frequency and damping ratio, the form that carries
+    from one arm to another: the stiffness and damping in newtons follow from the arm's
+    task-space inertia ``Λ(q)`` (``K = Λ ω_n²``, ``D = 2 ζ ω_n Λ``), as in robosuite's OSC.
+    Defaults: a 10 Hz-class, critically damped pose and a soft, damped posture."""
+
+    natural_frequency: tuple = param((12.0, 12.0, 12.0), "rad/s",
+                                     "translational natural frequency per task axis",
+                                     check=POSITIVE)
+    damping_ratio: tuple = param((1.0, 1.0, 1.0), "", "translational damping ratio per task "
+                                 "axis", check=POSITIVE)
+    rotation_frequency: float = param(15.0, "rad/s", "orientation natural frequency (arms "
+                                      "of six or more joints)", check=POSITIVE)
+    rotation_damping_ratio: float = param(1.0, "", "orientation damping ratio",
+                                          check=POSITIVE)
+    posture_frequency: float = param(4.0, "rad/s", "null-space posture natural frequency "
+                                     "(redundant arms)", check=POSITIVE)
+    posture_damping_ratio: float = param(1.0, "", "null-space posture damping ratio",
+                                         check=POSITIVE)
+
+
+@dataclass(frozen=True)
+class ModalForceGains(ModalGains):
+    """:class:`ModalGains` plus the PI force loop of a parallel force/position law along the
+    force axes (the force loop acts on forces: it is not scaled by ``Λ``)."""
+
+    force_kp: tuple = param((0.0, 0.0, 0.5), "", "proportional force gain K_F per task axis",
+                            check=NONNEG)
+    force_ki: tuple = param((0.0, 0.0, 20.0), "1/s", "integral force gain K_I per task axis",
+                            check=NONNEG)
+
+
+class PoseTask:
+    """The controlled rows of an arm's end effector and their errors (see the module).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The controller's nominal model.
+    posture : (nq,) array_like, optional
+        The null-space posture; default: the joint angles at the first tick of a run.
+
+    Call :meth:`reset` at every run; :meth:`errors` at every tick.
+    """
+
+    def __init__(self, robot, posture=None):
+        self.robot = robot
+        self.full_pose = robot.spatial and robot.nq >= 6
+        self.rows = 6 if self.full_pose else robot.task_dim
+        self.redundant = robot.nq > self.rows
+        self.posture_given = None if posture is None else as_vector(posture, robot.nq,
+                                                                    "posture")
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the held posture and orientation (taken again at the next first tick)."""
+        self.posture = self.posture_given
+        self.R_hold = None
+
+    def errors(self, q, v, ref):
+        """``(J, e, ė)``: the controlled rows' Jacobian (rows × nq) and the pose error
+        ``e = [x_d − x; −e_o]`` and its rate ``ė = [ẋ_d − ẋ; −ω]`` (the desired angular
+        velocity is zero: the orientation is regulated). The desired orientation is
+        ``ref.R``, else the one held at the first tick."""
+        r = self.robot
+        if self.posture is None:
+            self.posture = np.array(q, float)
+        if not self.full_pose:
+            x, J = r.kinematics(q)
+            xd = 0.0 if ref.xd is None else ref.xd
+            return J, ref.x - x, xd - J @ v
+        x, R, J = r.pose(q)
+        if ref.R is not None:
+            R_d = ref.R
+        else:
+            if self.R_hold is None:
+                self.R_hold = R.copy()
+            R_d = self.R_hold
+        twist = J @ v
+        xd = 0.0 if ref.xd is None else ref.xd
+        e = np.concatenate([ref.x - x, -orientation_error(R, R_d)])
+        return J, e, np.concatenate([xd - twist[:3], -twist[3:]])
+
+    def inertia(self, q, J, M=None):
+        """``(Λ, M)``: the task-space inertia of the controlled rows, ``(J M⁻¹ Jᵀ + μ² I)⁻¹``
+        (damped near singularities), and the joint-space inertia it came from."""
+        M = self.robot.mass_matrix(q) if M is None else M
+        inv = J @ np.linalg.solve(M, J.T)
+        inv[np.diag_indices_from(inv)] += SINGULAR_DAMPING ** 2
+        return np.linalg.inv(0.5 * (inv + inv.T)), M
+
+    def null_space(self, q, v, J, stiffness, damping, Lam=None, M=None):
+        """``Nᵀ τ₀``: the posture torque ``τ₀ = K₀ (q_n − q) − D₀ q̇`` through the dynamically
+        consistent projector (zero on an arm with no spare freedom). ``stiffness`` and
+        ``damping`` are per joint [N m/rad, N m s/rad] (a scalar or an (nq,) array)."""
+        if not self.redundant:
+            return 0.0
+        if Lam is None:
+            Lam, M = self.inertia(q, J, M)
+        tau0 = stiffness * (self.posture - q) - damping * v
+        Jbar = np.linalg.solve(M, J.T) @ Lam          # dynamically consistent inverse
+        return tau0 - J.T @ (Jbar.T @ tau0)
+
+
+def modal_matrices(Lam, frequency, damping_ratio):
+    """``(K, D)`` of a desired modal behaviour shaped by the inertia ``Λ``:
+    ``K = Λ^½ Ω² Λ^½``, ``D = Λ^½ 2ZΩ Λ^½`` (per-axis ``ω_n`` and ``ζ`` in ``Ω``, ``Z``),
+    so that ``Λ ë + D ė + K e = 0`` has exactly those frequencies and damping ratios when
+    they are equal on every axis (the decoupled case robosuite uses: ``K = Λ ω_n²``)."""
+    w, V = np.linalg.eigh(0.5 * (Lam + Lam.T))
+    half = (V * np.sqrt(np.maximum(w, 0.0))) @ V.T
+    Om = np.asarray(frequency, float)
+    Z = np.asarray(damping_ratio, float)
+    return half @ np.diag(Om * Om) @ half, half @ np.diag(2.0 * Z * Om) @ half
+
+
+def sampled_spectral_radius(Lam, K, D, dt: float, environment_stiffness=None) -> float:
+    """Spectral radius of the sampled closed loop ``Λ ë = −K e − D ė (− K_e e)`` under a
+    zero-order hold of period ``dt`` (the controller acts on the sample, the environment
+    continuously): below 1 the linearised loop is stable at this pose.
+
+    ``environment_stiffness`` is an optional (k, k) stiffness of a contact acting on the
+    same coordinates. The plant ``[e, ė]`` is discretised exactly (``expm`` of the augmented
+    system), so the check holds for any ``dt``, not only for ``dt`` small against ``1/ω_n``.
+    """
+    k = Lam.shape[0]
+    Li = np.linalg.inv(Lam)
+    Ke = np.zeros((k, k)) if environment_stiffness is None else np.asarray(
+        environment_stiffness, float)
+    A = np.block([[np.zeros((k, k)), np.eye(k)], [-Li @ Ke, np.zeros((k, k))]])
+    B = np.vstack([np.zeros((k, k)), Li])
+    aug = np.zeros((3 * k, 3 * k))
+    aug[:2 * k, :2 * k], aug[:2 * k, 2 * k:] = A * dt, B * dt
+    E = expm(aug)
+    Phi, Gam = E[:2 * k, :2 * k], E[:2 * k, 2 * k:]
+    closed = Phi - Gam @ np.hstack([K, D])
+    return float(np.max(np.abs(np.linalg.eigvals(closed))))
+
+
+def warn_if_unstable(name: str, robot, Lam, K, D, dt: float) -> float:
+    """Issue a :class:`GainWarning` when ``K``, ``D`` [N/m, N s/m] are not stable on ``robot``
+    at this pose (task-space inertia ``Λ``, sampled at ``dt``); return the spectral radius."""
+    rho = sampled_spectral_radius(Lam, K, D, dt)
+    if not rho < 1.0:
+        w = np.linalg.eigvalsh(0.5 * (Lam + Lam.T))
+        warnings.warn(
+            f"{name}: the gains are unstable on {robot.name!r} at its start (sampled loop "
+            f"spectral radius {rho:.3g} >= 1 at dt = {dt:g} s; task-space inertia "
+            f"{w.min():.3g}..{w.max():.3g} kg): give them as natural frequency and damping "
+            "ratio (ModalGains, or ImpedanceGains.from_modal) for this arm",
+            GainWarning, stacklevel=3)
+    return rho
+
+
+def scaled_posture(M, frequency: float, damping_ratio: float):
+    """Per-joint posture stiffness and damping ``(M_ii ω², 2 ζ ω M_ii)`` [N m/rad,
+    N m s/rad] from the joint-space inertia's diagonal: a posture mode of about ``ω`` on
+    every joint, light joints (the wrist) as well as heavy ones."""
+    m = np.diag(M).copy()
+    positive(frequency, "posture frequency [rad/s]")
+    finite(damping_ratio, "posture damping ratio")
+    return m * frequency ** 2, 2.0 * damping_ratio * frequency * m
+
+
+def rotation_gains(Lam6, frequency: float, damping_ratio: float):
+    """Scalar rotational stiffness and damping ``(λ_r ω², 2 ζ ω λ_r)`` [N m/rad,
+    N m s/rad] from the mean of the rotational diagonal ``λ_r`` of a 6×6 pose inertia."""
+    lam = float(np.mean(np.diag(Lam6)[3:]))
+    return lam * frequency ** 2, 2.0 * damping_ratio * frequency * lam

@@ -1,0 +1,1 @@
+"""Real arms: the task-space controllers on the Franka Panda and the UR5 (table press)."""

@@ -1,0 +1,70 @@
+"""The real-arms reproduce group: every press scenario on one plant, 20 s, its success
+measures (force held, orientation drift, joint margins, null-space rest) and figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from forcelab import robots
+from forcelab.report.figures import new_figure, save_figure
+from forcelab.report.tables import markdown_table, write_table
+from forcelab.scenario import Group
+from forcelab.sim.simulate import SimulationDiverged
+from forcelab.studies.arms.scenarios import SCENARIOS
+from forcelab.tasks.press import ARMS, press_metrics
+
+DURATION = 20.0
+HEADER = ["scenario", "plant", "force held, last 1 s [N]", "worst force error [%]",
+          "orientation drift over 20 s [deg]", "smallest joint margin [rad] (joint)",
+          "null-space speed, last 1 s [rad/s]", "RMS slide error [m]", "wall [s]"]
+
+
+def _row(name, result, plant) -> list:
+    arm = result.meta["arm"]
+    m = press_metrics(result, robots.get(arm))
+    return [name, plant, f"{m['force_mean']:.3f} ({m['force_min']:.2f}..{m['force_max']:.2f})",
+            m["force_error_pct"], m["orientation_drift_deg"],
+            f"{m['joint_margin']:.3f} (q{m['joint_margin_joint'] + 1})", m["null_space_speed"],
+            m["rms_slide"], result.meta["wall_time_s"]]
+
+
+def _figure(arm, runs, out_dir: Path, plant: str) -> None:
+    fig, (af, ao) = new_figure(2, 1, figsize=(7, 5.5), sharex=True)
+    for name, r in runs:
+        af.plot(r.t, -r.f_contact[:, 2], lw=0.9, label=name.split("/")[1])
+        quat = r.signals.get("quat")
+        if quat is not None:
+            from forcelab.rotations import quaternion_angles
+            ao.plot(r.t, np.degrees(quaternion_angles(quat)), lw=0.9, label=name.split("/")[1])
+    af.axhline(10.0, color="k", ls=":", lw=0.8, label="f_d")
+    af.set_ylabel("normal force on the table [N]")
+    ao.set_ylabel("tool orientation drift [deg]")
+    ao.set_xlabel("t [s]")
+    save_figure(fig, out_dir / f"{arm}_press_{plant}.png", f"{arm}: table press ({plant} plant)")
+
+
+def reproduce(out_dir, progress=None, plant: str = "model") -> str:
+    out_dir = Path(out_dir)
+    rows = []
+    for arm in ARMS:
+        runs = []
+        for name, sc in SCENARIOS.items():
+            if not name.startswith(f"{arm}-press/") or name.endswith("-realistic"):
+                continue
+            try:
+                result = sc.run({"sim.duration": DURATION}, plant, progress=progress)
+            except SimulationDiverged as exc:
+                rows.append([name, plant, f"diverged at {exc.t:.2f} s", *[""] * 6])
+                continue
+            result.save(out_dir / name.replace("/", "_"))
+            runs.append((name, result))
+            rows.append(_row(name, result, plant))
+        _figure(arm, runs, out_dir, plant)
+    write_table(out_dir / "arms_press", HEADER, rows)
+    return markdown_table(HEADER, rows)
+
+
+GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "
+              "parallel force/position and operational-space control", reproduce)

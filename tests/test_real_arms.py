@@ -1,0 +1,175 @@
+"""Real arms: full-pose interaction control on the Panda (7 joints) and the UR5 (6 joints).
+
+Every claim is checked on the plant's true signals (``f_contact``, ``q``, ``quat``); bounds
+are about twice what is measured (the measured values are in the comments).
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import forcelab
+from forcelab import robots
+from forcelab.controllers import (CartesianImpedance, GainWarning, ImpedanceGains, ModalGains,
+                                  OperationalSpaceControl, ParallelForceGains,
+                                  ParallelForcePosition)
+from forcelab.controllers.task_space import PoseTask, sampled_spectral_radius
+from forcelab.references import TrajectoryReference
+from forcelab.rotations import angle_between, exp3, orientation_error
+from forcelab.sections import PlantConfig, make_plant
+from forcelab.tasks.press import PressScenarioConfig, press_metrics, press_task
+
+from closed_form import dynamics
+
+DURATION = 4.0
+#: Worst force error over the last second [%] per controller: measured 3.7 / 2.7
+#: (impedance: no force sensor, f = f_d K_e / (K_e + K_n)), 0.16 / 0.01 (parallel),
+#: 0.005 / 0.002 (OSC with the force loop) on the Panda / UR5.
+FORCE_ERROR_PCT = {"impedance": 7.5, "parallel": 0.4, "osc": 0.02}
+
+
+@pytest.fixture(scope="module")
+def press_runs():
+    return {(arm, c): forcelab.run(f"{arm}-press/{c}", {"sim.duration": DURATION})
+            for arm in ("panda", "ur5") for c in ("impedance", "parallel", "osc")}
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+@pytest.mark.parametrize("controller", ["impedance", "parallel", "osc"])
+def test_press_holds_force_pose_and_limits(press_runs, arm, controller):
+    r = press_runs[arm, controller]
+    robot = robots.get(arm)
+    m = press_metrics(r, robot)
+    assert m["force_error_pct"] < min(10.0, FORCE_ERROR_PCT[controller]), m
+    assert m["orientation_drift_deg"] < 2.0, m          # measured ≤ 1.28° (Panda impedance)
+    # inside the limits with room to spare: measured 0.63 rad (Panda q4), 1.46 rad (UR5 q3)
+    assert m["joint_margin"] > {"panda": 0.3, "ur5": 0.7}[arm], m
+    assert robot.within_limits(r.q.min(axis=0)) or np.all(r.q >= robot.limits.lower)
+    # the self-motion is at rest: measured 2.4e-4 rad/s (Panda), none on the UR5
+    assert m["null_space_speed"] < 5e-4, m
+    assert np.all(r.diag("orientation_error") < np.radians(2.0))
+
+
+def test_same_classes_and_gain_settings_on_both_arms():
+    for c in ("impedance", "parallel", "osc"):
+        p, u = forcelab.scenarios.get(f"panda-press/{c}"), forcelab.scenarios.get(f"ur5-press/{c}")
+        assert p.config == u.config
+        cp = p.setup().controller
+        cu = u.setup().controller
+        assert type(cp) is type(cu)
+    # the fixed-gain laws' newtons differ because the arms' inertias do
+    gp = forcelab.scenarios.get("panda-press/impedance").setup().controller.K
+    gu = forcelab.scenarios.get("ur5-press/impedance").setup().controller.K
+    assert not np.allclose(gp, gu)
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_press_on_mujoco(arm):
+    r = forcelab.run(f"{arm}-press/osc", {"sim.duration": 3.0}, plant="mujoco")
+    m = press_metrics(r, robots.get(arm))
+    assert m["force_error_pct"] < 0.05 and m["orientation_drift_deg"] < 0.5, m
+
+
+def test_press_realistic_twin_holds_force():
+    r = forcelab.run("panda-press/parallel-realistic", {"sim.duration": DURATION})
+    assert press_metrics(r, robots.get("panda"))["force_error_pct"] < 10.0
+
+
+# ------------------------------------------------------------------ task-space inertia
+def test_task_space_inertia_matches_closed_form_2link(rng):
+    arm = robots.get("planar-2dof")
+    for _ in range(20):
+        q = np.array([rng.uniform(-1.5, 1.5), rng.uniform(0.3, 2.5)])   # away from q2 = 0
+        M, _, _, _, J, _ = dynamics(q, np.zeros(2))
+        expected = np.linalg.inv(J @ np.linalg.inv(M) @ J.T)
+        np.testing.assert_allclose(arm.task_space_inertia(q), expected, rtol=1e-9)
+
+
+def test_task_space_inertia_is_spd_on_the_panda(rng):
+    arm = robots.get("panda")
+    for _ in range(20):
+        q = rng.uniform(arm.limits.lower, arm.limits.upper)
+        for J in (None, arm.pose(q)[2]):
+            L = arm.task_space_inertia(q, J)
+            np.testing.assert_allclose(L, L.T, atol=1e-12 * np.abs(L).max())
+            assert np.linalg.eigvalsh(L).min() > 0
+
+
+def test_task_space_inertia_refuses_a_singularity():
+    with pytest.raises(ValueError, match="singular"):
+        robots.get("planar-2dof").task_space_inertia(np.array([0.3, 0.0]))
+
+
+# ------------------------------------------------------------------ SO(3) error
+def test_orientation_error_is_the_axis_angle_of_rd_t_r(rng):
+    for _ in range(200):
+        R_d = Rotation.random(random_state=rng.integers(1 << 31)).as_matrix()
+        R = Rotation.random(random_state=rng.integers(1 << 31)).as_matrix()
+        np.testing.assert_allclose(orientation_error(R_d, R_d), 0.0, atol=1e-12)
+        e = orientation_error(R, R_d)
+        expected = R @ Rotation.from_matrix(R_d.T @ R).as_rotvec()   # independent route
+        np.testing.assert_allclose(e, expected, atol=1e-8)
+        assert np.linalg.norm(e) == pytest.approx(angle_between(R_d, R), abs=1e-8)
+
+
+def test_orientation_error_drives_back_to_the_reference():
+    """A small error about a world axis is that axis times the angle (so −K e_o turns the
+    tool back)."""
+    R_d = exp3([0.2, -0.4, 0.1])
+    R = exp3([0.0, 0.0, 0.05]) @ R_d                     # 0.05 rad about world z
+    np.testing.assert_allclose(orientation_error(R, R_d), [0.0, 0.0, 0.05], atol=1e-12)
+
+
+def test_reference_orientation_must_be_a_rotation():
+    with pytest.raises(ValueError, match="rotation matrix"):
+        TrajectoryReference(position=[0, 0, 0], orientation=np.diag([1.0, 1.0, -1.0]))
+
+
+# ------------------------------------------------------------------ gains across arms
+def test_from_modal_gives_the_natural_frequency_on_each_arm():
+    for arm in ("panda", "ur5"):
+        robot = robots.get(arm)
+        q0 = press_task(arm, PressScenarioConfig())[3]
+        g = ImpedanceGains.from_modal(robot, q0, ModalGains(natural_frequency=(10.0, 10.0, 10.0)))
+        Lam = PoseTask(robot).inertia(q0, robot.pose(q0)[2])[0]
+        np.testing.assert_allclose(np.array(g.stiffness) / np.diag(Lam)[:3], 100.0)
+
+
+def test_unstable_gains_warn_and_are_unstable(rng):
+    """A damping too heavy for the UR5's light wrist is refused by the sampled-loop check,
+    and the run really does go unstable; the scenario's own gains raise no warning."""
+    robot, table, ref, q0 = press_task("ur5", PressScenarioConfig())
+    bad = ParallelForceGains(stiffness=(2000.0, 2000.0, 100.0), damping=(90.0, 90.0, 60.0),
+                             force_kp=(0, 0, 0.5), force_ki=(0, 0, 30.0),
+                             rotational_damping=60.0)
+    plant = make_plant("model", robot, table, PlantConfig())
+    with pytest.warns(GainWarning, match="unstable on 'ur5'"):
+        with pytest.raises(forcelab.SimulationDiverged):
+            forcelab.simulate(plant, ParallelForcePosition(robot.scaled(1.0), bad), ref, 2.0,
+                              q0=q0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", GainWarning)
+        forcelab.run("ur5-press/parallel", {"sim.duration": 0.05})
+        forcelab.run("baseline/parallel-force-wall", {"sim.duration": 0.05})
+
+
+def test_sampled_spectral_radius_matches_the_scalar_closed_form():
+    """One axis, ``m ë = −k e − d ė`` under ZOH at ``dt``. With ``k = 0`` the sampled loop
+    is ``v⁺ = (1 − d dt/m) v`` beside the position's integrator, so the radius is
+    ``max(1, |1 − d dt/m|)`` exactly; a light stiffness makes the moderate case stable."""
+    m, dt, one = 2.0, 1e-3, np.eye(1)
+    for d in (500.0, 3000.0, 5000.0):
+        rho = sampled_spectral_radius(one * m, one * 0.0, one * d, dt)
+        assert rho == pytest.approx(max(1.0, abs(1 - d * dt / m)), rel=1e-9)
+    assert sampled_spectral_radius(one * m, one * 100.0, one * 20.0, dt) < 1
+    assert sampled_spectral_radius(one * m, one * 100.0, one * 5000.0, dt) > 1
+
+
+def test_planar_arm_keeps_its_two_row_law():
+    """The planar wall task keeps its 2-row law: no pose, no posture, no new diagnostics."""
+    c = CartesianImpedance(robots.get("planar-2dof"))
+    assert not c.task.full_pose and not c.task.redundant and c.diag_names == ()
+    o = OperationalSpaceControl(robots.get("panda"))
+    assert o.task.full_pose and o.task.redundant and "orientation_error" in o.diag_names
