@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from forcelab import robots
+from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
+from forcelab.report.conditions import Key, conditions_table
 from forcelab.report.figures import new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -19,6 +21,19 @@ DURATION = 20.0
 HEADER = ["scenario", "plant", "force held, last 1 s [N]", "worst force error [%]",
           "orientation drift over 20 s [deg]", "smallest joint margin [rad] (joint)",
           "null-space speed, last 1 s [rad/s]", "RMS slide error [m]", "wall [s]"]
+
+
+def _metric(name: str):
+    """One of :func:`press_metrics`'s measures of a run, on the run's own (true) arm."""
+    return lambda r, cfg: press_metrics(r, robots.get(r.meta["arm"]))[name]
+
+
+#: Headline runs for the three-condition table (10 s, the scenarios' default).
+KEYS = tuple(Key(name, {"worst force error, last 1 s": (_metric("force_error_pct"), "%",
+                                                        "≤ 10 % (our target)"),
+                        "orientation drift": (_metric("orientation_drift_deg"), "deg",
+                                              "≤ 2° (our target)")})
+             for name in ("panda-press/impedance", "panda-press/parallel", "ur5-press/osc"))
 
 
 def _row(name, result, plant) -> list:
@@ -63,7 +78,10 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             rows.append(_row(name, result, plant))
         _figure(arm, runs, out_dir, plant)
     write_table(out_dir / "arms_press", HEADER, rows)
-    return markdown_table(HEADER, rows)
+    cond = conditions_table(KEYS, SCENARIOS, progress, plant)
+    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
+            + markdown_table(CONDITIONS_HEADER, cond))
 
 
 GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "
