@@ -173,3 +173,29 @@ def test_planar_arm_keeps_its_two_row_law():
     assert not c.task.full_pose and not c.task.redundant and c.diag_names == ()
     o = OperationalSpaceControl(robots.get("panda"))
     assert o.task.full_pose and o.task.redundant and "orientation_error" in o.diag_names
+
+
+@pytest.mark.parametrize("q5", [0.0, 1e-4])
+def test_osc_stays_bounded_at_the_ur5_wrist_singularity(q5):
+    """At ``q5 = 0`` the UR5's wrist axes align (the 6-row Jacobian loses rank). The damped
+    ``Λ`` keeps the torque for a 1 cm position error what it is at the regular READY pose
+    (measured 6.155 N m beyond gravity at both): no blow-up at, or next to, the singularity."""
+    from forcelab.robots.example_robots import READY
+    from forcelab.signals import Measurement, Reference
+
+    arm = robots.get("ur5")
+
+    def torque(q):
+        x, R, J = arm.pose(q)
+        c = OperationalSpaceControl(arm)
+        c.reset(1e-3)
+        meas = Measurement(0.0, q, np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(0))
+        ref = Reference(x=x + np.array([0.01, 0.0, 0.0]), xd=np.zeros(3), f=np.zeros(3), R=R)
+        return np.linalg.norm(c.step(0.0, meas, ref) - arm.gravity(q))
+
+    regular = np.array(READY["ur5"])
+    singular = regular.copy()
+    singular[4] = q5
+    assert np.linalg.svd(arm.pose(singular)[2], compute_uv=False).min() < 1e-3
+    assert np.isfinite(torque(singular))
+    assert torque(singular) == pytest.approx(torque(regular), rel=0.05)
