@@ -5,14 +5,19 @@ library refuses); 3 a simulation diverged (its partial result is saved); 4 a con
 safely (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is
 saved); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
-``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback.
+``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback. A run's warnings
+(:mod:`forcelab.sim.checks`: a mis-signed or unreachable wall; any warning forcelab issues)
+are one yellow line each, ``forcelab: warning: ...``, after the run and before its results
+or its error line; they never change the exit status.
 """
 
 from __future__ import annotations
 
 import ast
+import contextlib
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import NoReturn
 
@@ -41,6 +46,52 @@ def _say(message) -> None:
     print(f"{PROG}: {' '.join(str(message).split())}", file=sys.stderr, flush=True)
 
 
+def _warning(message) -> None:
+    """``message`` as one ``warning:`` line on stderr, yellow on a terminal."""
+    line = f"{PROG}: warning: {' '.join(str(message).split())}"
+    if sys.stderr.isatty() and not os.environ.get("NO_COLOR"):
+        line = f"\033[33m{line}\033[0m"
+    print(line, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def _run_warnings(seen: list):
+    """Collect into ``seen`` the warnings forcelab issues in this process (its own classes:
+    :class:`~forcelab.sim.checks.ContactWarning`, ...), for :func:`_show_warnings` to print
+    as one line each instead of Python's two-line format; a forked worker process, whose
+    list the CLI never sees, prints each as its line at once. Other warnings show as usual."""
+    from forcelab.sim.checks import ContactWarning
+
+    pid = os.getpid()
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ContactWarning)
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if not category.__module__.startswith("forcelab"):
+                return shown(message, category, filename, lineno, file, line)
+            if os.getpid() != pid:
+                return _warning(message)
+            if str(message) not in seen:
+                seen.append(str(message))
+            return None
+
+        warnings.showwarning = show
+        yield
+
+
+def _show_warnings(seen, *results) -> None:
+    """Print each warning once: those in ``result.meta["warnings"]`` of ``results`` (partial
+    results included), then the collected ones not among them."""
+    done: list[str] = []
+    for r in results:
+        for m in (getattr(r, "meta", None) or {}).get("warnings", []):
+            if m not in done:
+                done.append(m)
+    for m in done + [m for m in seen if m not in done]:
+        _warning(m)
+
+
 def _text(exc: BaseException) -> str:
     return str(exc) or type(exc).__name__
 
@@ -51,11 +102,12 @@ def _fail(what, code: int = 2) -> NoReturn:
     raise typer.Exit(code)
 
 
-def _diverged(exc, directory: Path) -> NoReturn:
+def _diverged(exc, directory: Path, seen=()) -> NoReturn:
     """A :class:`SimulationDiverged` (exit 3) or :class:`SafeStop` (exit 4): the partial
-    result saved in ``directory``, one line naming it."""
+    result saved in ``directory``, its warnings, and one line naming it."""
     from forcelab import SafeStop
 
+    _show_warnings(seen, exc.result)
     d = exc.result.save(directory)
     stopped = isinstance(exc, SafeStop)
     _fail(f"{'stopped safely: ' if stopped else ''}{exc}; partial result saved in {d}",
@@ -129,22 +181,22 @@ def run(name: str,
         scenarios.config(name, overrides)  # refuse bad values here, before any work
     except BAD_INPUT as exc:
         _fail(exc)
+    seen: list[str] = []
     try:
-        with _progress() as prog:
+        with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             bar.start(name)
             result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar)
     except ValueError as exc:  # the library's refusal of a parameter it checks at build time
         _fail(exc)
     except (SimulationDiverged, SafeStop) as exc:
-        _diverged(exc, out / (name.replace("/", "_") + "-partial"))
+        _diverged(exc, out / (name.replace("/", "_") + "-partial"), seen)
     except KeyboardInterrupt:
         _fail("interrupted; nothing saved", 130)
+    _show_warnings(seen, result)
     d = result.save(out / name.replace("/", "_"))
     if plot:
-        from forcelab.report.figures import plot_run
-
-        plot_run(result, d / "run.png")
+        result.plot(d / "run.png")
     table = Table("metric", "value", title=f"{name} (true signals)")
     for k, v in summary(result).items():
         table.add_row(k, f"{v:.5g}")
@@ -164,8 +216,9 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
     from forcelab import SafeStop, SimulationDiverged, scenarios
 
+    seen: list[str] = []
     try:
-        with _progress() as prog:
+        with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             path = scenarios.reproduce(
                 group, out, progress=bar, plant=plant, workers=workers,
@@ -173,7 +226,8 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     except ValueError as exc:
         _fail(exc)
     except (SimulationDiverged, SafeStop) as exc:
-        _diverged(exc, out / "diverged-partial")
+        _diverged(exc, out / "diverged-partial", seen)
+    _show_warnings(seen)
     console.print(f"wrote {path / 'summary.md'}")
 
 
@@ -242,8 +296,9 @@ def sweep(name: str,
         n = len(list(points_dir.glob("point-*.json")))
         return f"kept {n} of {len(combos) * seeds} sweep points in {points_dir}"
 
+    seen: list[str] = []
     try:
-        with _progress() as prog:
+        with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             bar.start(f"sweep {name}")
             points = run_sweep(name, spec, range(seeds), client="dask" if dask else None,
@@ -252,6 +307,7 @@ def sweep(name: str,
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:  # a value the library checks only when it builds a point
         _fail(f"{_text(exc)} ({kept()})")
+    _show_warnings(seen)
     csv_path = _sweep_table(stem, spec, points)
     # as written: a unit such as "[s]" in an error is no rich markup, a wrapped row no table
     console.print(csv_path.with_suffix(".md").read_text(), markup=False, highlight=False,
@@ -289,8 +345,9 @@ def faults(names: list[str] | None = typer.Argument(
             scenarios.config(name, {"sim.duration": duration})
     except BAD_INPUT as exc:
         _fail(exc)
+    seen: list[str] = []
     try:
-        with _progress() as prog:
+        with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             bar.start("fault matrix")
             rows = fault_matrix(names, duration=duration, plant=plant, seed=seed,
@@ -299,6 +356,7 @@ def faults(names: list[str] | None = typer.Argument(
         _fail(exc)
     except KeyboardInterrupt:
         _fail("interrupted; nothing saved", 130)
+    _show_warnings(seen)
     csv_path, _ = write_fault_matrix(rows, out / "faults")
     console.print(matrix_markdown(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {csv_path} and {csv_path.with_suffix('.md')}")

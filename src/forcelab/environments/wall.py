@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.environments.base import CompliantEnvironment
-from forcelab.validation import as_vector, finite, positive
+from forcelab.validation import as_array, as_vector, finite, positive
 
 
 class SpringWall(CompliantEnvironment):
@@ -15,7 +15,8 @@ class SpringWall(CompliantEnvironment):
     ----------
     normal : (k,) array_like
         Unit direction in the task frame pointing *into* the wall: the direction in which
-        the robot pushes. Normalised here.
+        the robot pushes. Normalised here. To give the surface's outward normal (toward the
+        robot) and a point on it instead, use :meth:`from_point_normal`.
     offset : float
         Wall position along ``normal`` [m]: contact begins at ``nᵀx = offset``.
     stiffness : float
@@ -40,6 +41,39 @@ class SpringWall(CompliantEnvironment):
         self.stiffness = positive(stiffness, "wall stiffness K_e [N/m]")
         self.damping = positive(damping, "wall damping [N s/m]", allow_zero=True)
         self._zero = np.zeros_like(self.normal)
+
+    @classmethod
+    def from_point_normal(cls, point, outward_normal, stiffness: float,
+                          damping: float = 0.0) -> SpringWall:
+        """The wall through ``point`` whose surface faces the robot along ``outward_normal``.
+
+        The natural description of a table or a wall: a point on its surface and the normal
+        pointing *out of* it, toward the robot (a table at height ``h``: ``point = (0, 0, h)``,
+        ``outward_normal = (0, 0, 1)``; contact below ``h``, ``f_contact`` along ``−z``).
+        The wall's own :attr:`normal` is the opposite, ``−outward_normal / ‖outward_normal‖``,
+        and ``offset = normalᵀ point``.
+
+        Raises ``ValueError`` for a non-finite or zero normal, a non-finite point, or a point
+        whose length is not the normal's.
+        """
+        m = as_vector(outward_normal, None, "wall outward normal")
+        p = as_array(point, "wall point")
+        if p.shape != m.shape:
+            raise ValueError(f"wall point has shape {p.shape} but its outward normal has "
+                             f"shape {m.shape}: give both in the same task frame")
+        scale = np.max(np.abs(m)) if m.size else 0.0
+        if scale == 0.0:
+            raise ValueError(f"wall outward normal must be non-zero, got {m.tolist()}")
+        n = 0.0 - m / scale             # not -(m / scale): no negative zeros
+        n /= np.linalg.norm(n)
+        with np.errstate(over="ignore", invalid="ignore"):
+            offset = float(n @ p)
+        return cls(n, finite(offset, "wall offset nᵀ point [m]"), stiffness, damping)
+
+    @property
+    def outward_normal(self) -> np.ndarray:
+        """Unit normal pointing out of the wall, toward the robot (``−normal``)."""
+        return 0.0 - self.normal
 
     def check(self, robot) -> None:
         if self.normal.shape[0] != robot.task_dim:

@@ -1,0 +1,110 @@
+"""Checks that catch a mis-described environment: warnings, not errors.
+
+A wall given with the wrong sign of its normal, or placed where the arm never reaches, still
+simulates; it just never makes the contact the task is about. :func:`force_direction` looks
+at the desired force before the run, :func:`no_contact` at the run's log after it. Each
+returns a message or ``None``; :func:`warn` issues a message as a :class:`ContactWarning` and
+:func:`record` keeps it in ``result.meta["warnings"]`` (a list of strings; the CLI prints
+each as one ``warning:`` line). Only :class:`~forcelab.environments.SpringWall` is judged;
+other environments give ``None``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from forcelab.environments.wall import SpringWall
+
+#: Relative tolerance of the sign test of ``f_dᵀ n`` (a desired force at right angles to
+#: the normal within it counts as "not along the normal").
+TOLERANCE = 1e-9
+
+
+class ContactWarning(UserWarning):
+    """The environment and the desired force do not fit: no contact, or the wrong side."""
+
+
+def _vec(a) -> str:
+    return "(" + ", ".join(f"{float(v):.4g}" for v in np.asarray(a).ravel()) + ")"
+
+
+def force_direction(environment, reference0) -> str | None:
+    """A message when the desired force cannot be exerted on ``environment``, else ``None``.
+
+    ``reference0`` is the reference at the start (a :class:`~forcelab.signals.Reference`);
+    its ``f`` is in the frame of ``f_contact``, the force the robot exerts on the wall, so a
+    wall can only take ``f = λ n`` with ``λ ≥ 0``. The message names ``n`` when ``f_dᵀ n``
+    is negative (``f_d`` pulls away from the surface) or zero while ``f_d`` is not (``f_d``
+    lies along the surface).
+    """
+    if not isinstance(environment, SpringWall):
+        return None
+    f = getattr(reference0, "f", None)
+    if f is None:
+        return None
+    f = np.asarray(f, float)
+    n = environment.normal
+    if f.shape != n.shape or not np.all(np.isfinite(f)):
+        return None
+    size = float(np.linalg.norm(f))
+    if size == 0.0:
+        return None
+    along = float(f @ n)
+    if along > TOLERANCE * size:
+        return None
+    how = ("pushes away from the surface" if along < -TOLERANCE * size
+           else "lies along the surface, not along its normal")
+    return (f"f_d = {_vec(f)} N {how}: the wall can only be pushed along its normal "
+            f"n = {_vec(n)} (f_d·n = {along:.4g} N); check the sign of f_d or of the wall "
+            "normal (SpringWall.normal points into the wall; "
+            "SpringWall.from_point_normal takes the outward one)")
+
+
+def no_contact(result, environment) -> str | None:
+    """A message when a run against a compliant wall, asked for a force, never touched it.
+
+    Fires when ``environment`` is a :class:`~forcelab.environments.SpringWall`, the logged
+    desired force ``f_des`` is finite and non-zero somewhere, and the *true* ``f_contact``
+    is zero in every row; it names the wall and the closest approach ``offset − max nᵀx``
+    [m]. Meant for a finished run (a partial one may stop before contact).
+    """
+    if not isinstance(environment, SpringWall) or len(result) == 0:
+        return None
+    f_des = np.asarray(result.f_des, float)
+    if not np.any(np.isfinite(f_des) & (f_des != 0.0)):
+        return None
+    if np.any(np.asarray(result.f_contact) != 0.0):
+        return None
+    n = environment.normal
+    x = np.asarray(result.x, float)
+    if x.ndim != 2 or x.shape[1] != n.shape[0]:
+        return None
+    gap = environment.offset - float(np.max(x @ n))
+    return (f"no contact in the whole run: the wall at offset {environment.offset:.4g} m "
+            f"along n = {_vec(n)} was never reached (closest approach {gap:.4g} m); check "
+            "the wall's offset and normal")
+
+
+def warn(message: str | None, stacklevel: int = 3) -> str | None:
+    """Issue ``message`` (if any) as a :class:`ContactWarning` and return it.
+
+    ``stacklevel=3`` names the caller of the function that calls this one (the user's call
+    of :func:`forcelab.simulate`), not forcelab's internals.
+    """
+    if message:
+        warnings.warn(message, ContactWarning, stacklevel=stacklevel)
+    return message
+
+
+def record(result, messages) -> list[str]:
+    """Append the messages that are not ``None`` to ``meta["warnings"]`` of ``result`` (a
+    :class:`~forcelab.sim.result.SimResult`, or a meta ``dict`` itself), once each; returns
+    that list."""
+    meta = result if isinstance(result, dict) else result.meta
+    out = meta.setdefault("warnings", [])
+    for m in messages:
+        if m and m not in out:
+            out.append(str(m))
+    return out

@@ -1,0 +1,190 @@
+"""Environments and results that are hard to get wrong: a wall from a point and its outward
+normal, and the contact checks that catch a mis-signed or unreachable wall."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab import robots
+from forcelab.controllers import ParallelForceGains, ParallelForcePosition
+from forcelab.environments import FreeSpace, SpringWall
+from forcelab.plants import ModelPlant
+from forcelab.references import Constant, Sine, TrajectoryReference
+from forcelab.signals import Reference
+from forcelab.sim import checks
+
+OFFSET = 1.2   # the planar wall task's wall, x = 1.2 m, normal +x
+
+
+def hand_built(wall, duration=1.0):
+    """The planar wall task built by hand and run with ``forcelab.simulate``: no meta."""
+    robot = robots.get("planar-2dof")
+    ref = TrajectoryReference(position=[Constant(OFFSET), Sine(0.0, 0.5, 1.0)],
+                              force=[Sine(1.0, 1.0, 1.0), 0.0])
+    q0 = robot.inverse_kinematics(np.array([OFFSET, 0.0]), np.array([-0.5, 1.5]))
+    controller = ParallelForcePosition(robot.copy(), ParallelForceGains())
+    return forcelab.simulate(ModelPlant(robot, wall), controller, ref, duration, q0=q0), ref
+
+
+@pytest.fixture(scope="module")
+def run():
+    result, ref = hand_built(SpringWall((1.0, 0.0), OFFSET, 5000.0))
+    return result, ref
+
+
+@pytest.fixture(scope="module")
+def baseline():
+    return forcelab.run("baseline/impedance-wall", {"sim.duration": 1.0})
+
+
+# ---------------------------------------------------------------- SpringWall.from_point_normal
+def test_a_table_touches_only_below_its_surface_and_is_pushed_down():
+    table = SpringWall.from_point_normal((0.3, -0.1, 0.2), (0.0, 0.0, 1.0), 1000.0)
+    np.testing.assert_array_equal(table.normal, [0.0, 0.0, -1.0])
+    np.testing.assert_array_equal(table.outward_normal, [0.0, 0.0, 1.0])
+    assert table.offset == pytest.approx(-0.2)
+    zero = np.zeros(3)
+    for above in ((0.0, 0.0, 0.2), (0.5, 0.5, 0.21), (-1.0, 2.0, 3.0)):
+        np.testing.assert_array_equal(table.force(0.0, np.array(above), zero), zero)
+    f = table.force(0.0, np.array([1.0, -2.0, 0.19]), zero)    # 1 cm below, anywhere in x, y
+    np.testing.assert_allclose(f, [0.0, 0.0, -10.0])            # the robot pushes down on it
+    assert table.penetration(np.array([0.0, 0.0, 0.19])) == pytest.approx(0.01)
+
+
+def test_from_point_normal_normalises_and_matches_the_inward_description():
+    a = SpringWall.from_point_normal((OFFSET, 0.3), (-4.0, 0.0), 5000.0, damping=2.0)
+    b = SpringWall((1.0, 0.0), OFFSET, 5000.0, 2.0)
+    np.testing.assert_array_equal(a.normal, b.normal)
+    assert (a.offset, a.stiffness, a.damping) == (b.offset, b.stiffness, b.damping)
+    tilted = SpringWall.from_point_normal((1.0, 1.0), (-1.0, -1.0), 10.0)
+    np.testing.assert_allclose(tilted.normal, [2 ** -0.5, 2 ** -0.5])
+    assert tilted.offset == pytest.approx(2 ** 0.5)            # the plane x + y = 2
+    tiny = SpringWall.from_point_normal((0.0, 0.0, 0.1), (0.0, 0.0, 1e-300), 10.0)
+    np.testing.assert_array_equal(tiny.normal, [0.0, 0.0, -1.0])
+
+
+@pytest.mark.parametrize("point, normal, match", [
+    ((0, 0, 0.2), (0, 0, 0), "non-zero"),
+    ((0, 0, 0.2), (0, np.nan, 1), "outward normal must be finite"),
+    ((0, 0, 0.2), (0, np.inf, 1), "outward normal must be finite"),
+    ((0, np.nan, 0.2), (0, 0, 1), "point must be finite"),
+    ((0, 0.2), (0, 0, 1), "shape"),
+    (0.2, (0, 0, 1), "shape"),
+    ((0, 0, 0.2), [[0, 0, 1]], "shape"),
+    ((0, 0, 0.2), "up", "numeric"),
+    ((1.7e308, 1.7e308, 0), (1, 1, 0), "offset"),
+])
+def test_from_point_normal_refuses_bad_geometry_by_name(point, normal, match):
+    with pytest.raises(ValueError, match=match):
+        SpringWall.from_point_normal(point, normal, 1000.0)
+
+
+def test_from_point_normal_checks_the_material_too():
+    with pytest.raises(ValueError, match="stiffness"):
+        SpringWall.from_point_normal((0, 0, 0.2), (0, 0, 1), -1.0)
+    with pytest.raises(ValueError, match="damping"):
+        SpringWall.from_point_normal((0, 0, 0.2), (0, 0, 1), 1.0, damping=-1.0)
+
+
+# ---------------------------------------------------------------- contact checks
+WALL = SpringWall((1.0, 0.0), OFFSET, 5000.0)
+
+
+def test_force_direction_accepts_a_push_along_the_normal():
+    assert checks.force_direction(WALL, Reference(f=np.array([2.0, 0.0]))) is None
+    assert checks.force_direction(WALL, Reference(f=np.array([2.0, 0.5]))) is None
+    assert checks.force_direction(WALL, Reference(f=np.zeros(2))) is None      # no force asked
+    assert checks.force_direction(WALL, Reference(x=np.zeros(2))) is None      # no f at all
+    assert checks.force_direction(FreeSpace(2), Reference(f=np.array([-1.0, 0.0]))) is None
+
+
+def test_force_direction_names_a_force_away_from_or_along_the_surface():
+    away = checks.force_direction(WALL, Reference(f=np.array([-1.0, 0.0])))
+    assert "pushes away from the surface" in away and "n = (1, 0)" in away
+    assert "check the sign of f_d or of the wall normal" in away
+    along = checks.force_direction(WALL, Reference(f=np.array([0.0, 1.0])))
+    assert "along the surface" in along and "n = (1, 0)" in along
+    # the classic slip: a table's outward normal given as SpringWall's (inward) normal
+    table = SpringWall((0.0, 0.0, 1.0), 0.2, 1000.0)
+    assert "pushes away" in checks.force_direction(table, Reference(f=np.array([0, 0, -5.0])))
+    table = SpringWall.from_point_normal((0, 0, 0.2), (0, 0, 1), 1000.0)
+    assert checks.force_direction(table, Reference(f=np.array([0, 0, -5.0]))) is None
+
+
+def test_a_mis_signed_wall_warns_that_f_d_pushes_away(run):
+    _, ref = run
+    flipped = SpringWall((-1.0, 0.0), -OFFSET, 5000.0)     # the same plane, the wrong side
+    message = checks.force_direction(flipped, ref(0.0))
+    assert "pushes away" in message and "n = (-1, 0)" in message
+
+
+def test_a_wall_out_of_reach_warns_no_contact_with_the_closest_approach():
+    far = SpringWall((1.0, 0.0), 2.5, 5000.0)              # the arm reaches 2 m
+    result, ref = hand_built(far, duration=0.5)
+    assert np.all(result.f_contact == 0.0)
+    assert checks.force_direction(far, ref(0.0)) is None   # the sign is right, only too far
+    message = checks.no_contact(result, far)
+    assert message.startswith("no contact in the whole run: the wall at offset 2.5 m")
+    assert "n = (1, 0)" in message
+    gap = float(message.split("closest approach ")[1].split(" m")[0])
+    assert gap == pytest.approx(2.5 - result.x[:, 0].max(), rel=1e-3) and 0 < gap < 2.5
+
+
+def test_no_warning_on_the_correct_runs(run, baseline):
+    result, ref = run
+    assert np.any(result.f_contact[:, 0] > 0)
+    assert checks.force_direction(WALL, ref(0.0)) is None
+    assert checks.no_contact(result, WALL) is None
+    setup = forcelab.scenarios.get("baseline/impedance-wall").setup()
+    wall = setup.plant.environment
+    assert checks.force_direction(wall, setup.reference(0.0)) is None
+    assert checks.no_contact(baseline, wall) is None
+    assert not baseline.meta.get("warnings")
+
+
+def test_no_contact_needs_a_force_reference_and_a_compliant_wall(run):
+    result, _ = run
+    quiet = result.truncated(len(result))
+    quiet.signals["f_contact"] = np.zeros_like(result.f_contact)
+    assert checks.no_contact(quiet, WALL) is not None
+    quiet.signals["f_des"] = np.full_like(result.f_des, np.nan)      # no force asked
+    assert checks.no_contact(quiet, WALL) is None
+    assert checks.no_contact(result, FreeSpace(2)) is None
+
+
+def test_warn_issues_a_contact_warning_and_record_keeps_each_message_once(run):
+    result, _ = run
+    with pytest.warns(checks.ContactWarning, match="no contact"):
+        assert checks.warn("no contact in the whole run") == "no contact in the whole run"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert checks.warn(None) is None                 # nothing to say: nothing issued
+    assert issubclass(checks.ContactWarning, UserWarning)
+    copy = result.truncated(len(result))
+    assert checks.record(copy, ["a", None, "b", "a"]) == ["a", "b"]
+    assert checks.record(copy, ["c"]) == ["a", "b", "c"] == copy.meta["warnings"]
+    meta = {}
+    checks.record(meta, ["d"])
+    assert meta == {"warnings": ["d"]}
+
+
+def test_the_cli_prints_each_warning_as_one_line_and_exits_0(baseline, tmp_path, monkeypatch,
+                                                             capsys):
+    from forcelab import cli, scenarios
+
+    def fake_run(*args, **kwargs):
+        checks.warn("f_d pushes away from the surface (issued)")
+        result = baseline.truncated(len(baseline))
+        checks.record(result, ["no contact in the whole run\n(recorded)",
+                               "f_d pushes away from the surface (issued)"])
+        return result
+
+    monkeypatch.setattr(scenarios, "run", fake_run)
+    with pytest.raises(SystemExit) as done:
+        cli.main(["run", "baseline/impedance-wall", "--out", str(tmp_path)])
+    assert done.value.code == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["forcelab: warning: no contact in the whole run (recorded)",
+                   "forcelab: warning: f_d pushes away from the surface (issued)"]
