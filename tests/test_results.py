@@ -1,19 +1,24 @@
 """Environments and results that are hard to get wrong: a wall from a point and its outward
-normal, and the contact checks that catch a mis-signed or unreachable wall."""
+normal, the contact checks that catch a mis-signed or unreachable wall, axes inferred from
+the reference, the standard figure of a hand-built run, and one spelling of diagnostic names
+in every file."""
 
+import json
 import warnings
 
 import numpy as np
 import pytest
+from scipy.io import loadmat
 
 import forcelab
-from forcelab import robots
+from forcelab import SimResult, metrics, robots
 from forcelab.controllers import ParallelForceGains, ParallelForcePosition
 from forcelab.environments import FreeSpace, SpringWall
 from forcelab.plants import ModelPlant
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.signals import Reference
 from forcelab.sim import checks
+from forcelab.sim.plot import PANELS
 
 OFFSET = 1.2   # the planar wall task's wall, x = 1.2 m, normal +x
 
@@ -188,3 +193,127 @@ def test_the_cli_prints_each_warning_as_one_line_and_exits_0(baseline, tmp_path,
     err = capsys.readouterr().err.splitlines()
     assert err == ["forcelab: warning: no contact in the whole run (recorded)",
                    "forcelab: warning: f_d pushes away from the surface (issued)"]
+
+
+# ---------------------------------------------------------------- axes and the figure
+def test_a_hand_built_run_infers_its_axes_and_has_a_force_error(run):
+    result, _ = run
+    assert "motion_axes" not in result.meta and "force_axes" not in result.meta
+    assert metrics.axes(result) == ([1], [0])
+    e_x, e_f = metrics.task_errors(result)
+    assert e_x.shape == (len(result), 1) and e_f.shape == (len(result), 1)
+    np.testing.assert_array_equal(e_f[:, 0], result.f_contact[:, 0] - result.f_des[:, 0])
+    s = metrics.summary(result)
+    assert s["rms_force"] > 0 and s["rms_position"] > 0
+
+
+def test_declared_axes_win_and_each_is_inferred_alone(run, baseline):
+    result, _ = run
+    assert metrics.axes(baseline) == (baseline.meta["motion_axes"], baseline.meta["force_axes"])
+    given = SimResult(result.signals, {"force_axes": [1]})
+    assert metrics.axes(given) == ([0], [1])
+    given = SimResult(result.signals, {"motion_axes": [0, 1]})
+    assert metrics.axes(given) == ([0, 1], [0])
+    free = dict(result.signals, f_des=np.full_like(result.f_des, np.nan))
+    assert metrics.axes(SimResult(free)) == ([0, 1], [])
+    no_x = dict(free, x_des=np.full_like(result.x_des, np.nan))
+    assert metrics.axes(SimResult(no_x)) == ([], [])
+
+
+def _panel(fig, label):
+    (ax,) = [a for a in fig.axes if a.get_ylabel() == label]
+    return ax
+
+
+def _finite_lines(ax):
+    lines = ax.get_lines()
+    assert lines, ax.get_ylabel()
+    for line in lines:
+        y = np.asarray(line.get_ydata(), float)
+        assert y.size and np.all(np.isfinite(y)), (ax.get_ylabel(), line.get_label())
+    return lines
+
+
+def test_a_hand_built_run_plots_non_empty_force_panels(run, tmp_path):
+    result, _ = run
+    fig = result.plot(tmp_path / "run.png", title="hand-built")
+    assert (tmp_path / "run.png").stat().st_size > 0
+    assert [a.get_ylabel() for a in fig.axes] == list(PANELS[:5])
+    force = _finite_lines(_panel(fig, "force [N]"))
+    labels = [line.get_label() for line in force]
+    assert "f[0] true" in labels and "f[0] desired" in labels
+    true = force[labels.index("f[0] true")].get_ydata()
+    np.testing.assert_array_equal(true, result.f_contact[:, 0])
+    assert np.max(true) > 0
+    _finite_lines(_panel(fig, "force error [N]"))
+    _finite_lines(_panel(fig, "position [m]"))
+    assert len(_finite_lines(_panel(fig, "joint torque [N m]"))) == 2
+    assert fig._suptitle.get_text() == "hand-built"
+
+
+def test_the_figure_adds_the_orientation_drift_in_degrees(run):
+    result, _ = run
+    angle = 0.1 * result.t                                  # about z, 0.1 rad/s
+    quat = np.column_stack([np.cos(angle / 2), 0 * angle, 0 * angle, np.sin(angle / 2)])
+    fig = SimResult(dict(result.signals, quat=quat), dict(result.meta)).plot()
+    assert fig.axes[-1].get_ylabel() == "orientation drift [deg]"
+    (line,) = _finite_lines(fig.axes[-1])
+    np.testing.assert_allclose(line.get_ydata(), np.degrees(angle), atol=1e-6)
+
+
+def test_report_keeps_its_figure_names(run, tmp_path):
+    from forcelab.report import figures
+
+    result, _ = run
+    assert figures.plot_run(result, tmp_path / "r.png").stat().st_size > 0
+    fig, ax = figures.new_figure(2, 1)
+    ax[0].plot([0, 1], [0, 1], label="a")
+    assert figures.save_figure(fig, tmp_path / "f.png", "t").is_file()
+    assert ax[0].get_legend() is not None
+
+
+# ---------------------------------------------------------------- one spelling in every file
+def _namespaced(tmp_path, run):
+    result, _ = run
+    signals = dict(result.signals)
+    signals["stale/force"] = (np.arange(len(result)) % 2).astype(float)
+    r = SimResult(signals, dict(result.meta))
+    assert r.diag_names
+    return r, r.save(tmp_path / "run")
+
+
+def test_diagnostics_are_diag_underscore_name_in_npz_csv_and_mat(run, tmp_path):
+    r, d = _namespaced(tmp_path, run)
+    wanted = {f"diag_{n}" for n in r.diag_names} | {"stale_force"}
+    with np.load(d / "result.npz") as z:
+        npz = set(z.files)
+    csv = set((d / "result.csv").read_text().splitlines()[0].split(","))
+    mat = {n for n in loadmat(d / "result.mat") if not n.startswith("__")}  # its header
+    for names in (npz, csv, mat):
+        assert wanted <= names
+        assert not any("/" in n or "__" in n for n in names)
+    back = SimResult.load(d)
+    assert set(back.signals) == set(r.signals)
+    for key in r.signals:
+        np.testing.assert_array_equal(back[key], r[key])
+    assert back.diag_names == r.diag_names
+    np.testing.assert_array_equal(back.diag(r.diag_names[0]), r.diag(r.diag_names[0]))
+
+
+def test_a_file_in_the_old_double_underscore_spelling_still_loads(tmp_path):
+    t = np.arange(4.0)
+    np.savez(tmp_path / "result.npz", t=t, q=np.ones((4, 2)), diag__gain=2 * t,
+             stale__force=np.zeros(4))
+    (tmp_path / "meta.json").write_text(json.dumps({"scenario": "old"}))
+    back = SimResult.load(tmp_path)
+    assert set(back.signals) == {"t", "q", "diag/gain", "stale/force"}
+    np.testing.assert_array_equal(back.diag("gain"), 2 * t)
+    assert back.diag_names == ["gain"] and back.meta == {"scenario": "old"}
+
+
+@pytest.mark.parametrize("key", ["odd/name", "diag/", "diag/_hidden", "diag_plain"])
+def test_a_name_that_would_not_read_back_is_refused_before_writing(key, tmp_path):
+    t = np.arange(3.0)
+    with pytest.raises(ValueError, match="signal"):
+        SimResult({"t": t, key: t}).save(tmp_path / "run")
+    assert not list((tmp_path / "run").glob("*"))

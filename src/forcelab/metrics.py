@@ -75,16 +75,42 @@ def settle_time(t, e, band: float) -> float:
     return float(t[i]) if i < t.size else float("inf")
 
 
+def axes(result) -> tuple[list[int], list[int]]:
+    """``(motion_axes, force_axes)`` of a run: ``result.meta``'s where given (not ``None``),
+    else inferred from the logged reference.
+
+    Inferred, the force axes are the columns of ``f_des`` that are finite and non-zero in some
+    row (a force is asked for there), and the motion axes the columns of ``x_des`` that are
+    finite in every row and are not force axes (the position a force axis logs is not
+    tracked). Force axes count as task axes only where ``f_des`` has as many columns as
+    ``x_des``; a constraint's multipliers do not. So a hand-built run without a scenario's
+    meta still has its force error and force panels.
+    """
+    meta = result.meta
+    fa = meta.get("force_axes")
+    if fa is None:
+        f_des = np.asarray(result.f_des, float)
+        fa = [j for j in range(f_des.shape[1])
+              if np.any(np.isfinite(f_des[:, j]) & (f_des[:, j] != 0.0))]
+    ma = meta.get("motion_axes")
+    if ma is None:
+        x_des = np.asarray(result.x_des, float)
+        skip = set(fa) if result.f_des.shape[1] == x_des.shape[1] else set()
+        ma = [j for j in range(x_des.shape[1])
+              if j not in skip and np.all(np.isfinite(x_des[:, j]))]
+    return [int(j) for j in ma], [int(j) for j in fa]
+
+
 def task_errors(result, motion_axes=None, force_axes=None):
     """True position and force errors of a run, on its motion- and force-controlled axes.
 
     ``e_x = x − x_des`` on ``motion_axes`` and ``e_f = f_contact − f_des`` on ``force_axes``
-    (defaults from ``result.meta``). Both come from the plant's *true* signals.
+    (defaults: :func:`axes`, from ``result.meta`` or inferred from the reference). Both come
+    from the plant's *true* signals.
     """
-    ma = result.meta.get("motion_axes") if motion_axes is None else motion_axes
-    fa = result.meta.get("force_axes") if force_axes is None else force_axes
-    ma = list(range(result.x.shape[1])) if ma is None else list(ma)
-    fa = [] if fa is None else list(fa)
+    ma, fa = axes(result)
+    ma = ma if motion_axes is None else list(motion_axes)
+    fa = fa if force_axes is None else list(force_axes)
     e_x = result.x[:, ma] - result.x_des[:, ma]
     e_f = result.f_contact[:, fa] - result.f_des[:, fa]
     return e_x, e_f

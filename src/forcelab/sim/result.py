@@ -12,6 +12,39 @@ from forcelab.files import atomic_write_all, jsonable, load_npz, npz_writer, tex
 
 STANDARD = ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des", "f_est",
             "q_des")
+#: Namespaced signals, ``<namespace>/<name>`` in memory and ``<namespace>_<name>`` in every
+#: file (NPZ, CSV, MAT): a MATLAB identifier, and one spelling everywhere.
+NAMESPACES = ("diag", "stale")
+
+
+def file_key(key: str) -> str:
+    """The name signal ``key`` has in a file: ``diag/<name>`` → ``diag_<name>``.
+
+    ``ValueError`` for a name that would not read back as itself (a '/' outside a namespace,
+    a plain name that looks namespaced, a namespaced name starting with '_', which the old
+    spelling ``diag__<name>`` claims), before anything is written.
+    """
+    ns, sep, name = key.partition("/")
+    if not sep:
+        if signal_key(key) != key:
+            raise ValueError(f"signal {key!r} would be read back as {signal_key(key)!r}; "
+                             f"name it {signal_key(key)!r}")
+        return key
+    if ns not in NAMESPACES or not name or name.startswith("_"):
+        raise ValueError(f"signal {key!r}: a '/' is allowed only after a namespace "
+                         f"{list(NAMESPACES)}, followed by a name not starting with '_', "
+                         "as in 'diag/<name>'")
+    return f"{ns}_{name}"
+
+
+def signal_key(name: str) -> str:
+    """The in-memory name of a file's signal ``name``: ``diag_<name>`` → ``diag/<name>``; the
+    old NPZ spelling ``diag__<name>`` is read too."""
+    for ns in NAMESPACES:
+        for sep in (f"{ns}__", f"{ns}_"):
+            if name.startswith(sep) and len(name) > len(sep):
+                return f"{ns}/{name[len(sep):]}"
+    return name
 
 
 @dataclass
@@ -26,9 +59,21 @@ class SimResult:
         transmission and friction, as a joint-torque sensor would read it);
         ``x, x_des`` (T, k) task frame [m]; ``f_contact`` (T, m) the *true* force the robot
         exerts on the environment [N]; ``f_des`` and ``f_est`` (T, m) [N] (NaN where absent);
-        ``diag/<name>`` (T,) controller-specific signals.
+        ``diag/<name>`` (T,) controller-specific signals (:meth:`diag`); under faults
+        ``stale/<channel>`` (T,), 1 where the driver held the sample.
     meta : dict
-        Scenario name, configuration, seed, wall-clock time, notes.
+        Scenario name, configuration, seed, wall-clock time, notes; ``motion_axes`` and
+        ``force_axes`` where a scenario declares them (else inferred from the reference:
+        :func:`forcelab.metrics.axes`); ``warnings``, the loop's checks' messages
+        (:mod:`forcelab.sim.checks`).
+
+    Notes
+    -----
+    Files spell a namespaced signal with ``_`` for ``/``: ``diag/<name>`` is ``diag_<name>``
+    and ``stale/<channel>`` is ``stale_<channel>`` in ``result.npz``, in ``result.csv``'s
+    header and in ``result.mat`` (a MATLAB identifier); a matrix signal is ``<key>_<j>``
+    per column in CSV and MAT, plus the whole matrix as ``signals_<key>`` in MAT.
+    :meth:`load` maps the names back, and reads the older NPZ spelling ``diag__<name>``.
     """
 
     signals: dict
@@ -69,12 +114,24 @@ class SimResult:
         """The rows with ``t ≤ t_end`` [s] (the same run, shorter)."""
         return self.truncated(int(np.searchsorted(self.signals["t"], t_end, side="right")))
 
+    def plot(self, path=None, title: str | None = None):
+        """The standard run figure (:func:`forcelab.sim.plot.run_figure`): positions on the
+        motion axes, forces (true, desired, estimated) on the force axes, their errors, the
+        joint torques, and the orientation drift when the run logs ``quat``. Written to
+        ``path`` if given; returns the :class:`~matplotlib.figure.Figure`."""
+        from forcelab.sim.plot import run_figure
+
+        fig = run_figure(self, title)
+        if path is not None:
+            fig.savefig(Path(path), dpi=110)
+        return fig
+
     # ----------------------------------------------------------------- I/O
     def columns(self) -> dict[str, np.ndarray]:
-        """Flat 1-D columns ``q_0, q_1, ..., diag_name`` for CSV and MATLAB."""
+        """Flat 1-D columns ``q_0, q_1, ..., diag_<name>`` for CSV and MATLAB."""
         cols = {}
         for key, arr in self.signals.items():
-            base = key.replace("/", "_")
+            base = file_key(key)
             if arr.ndim == 1:
                 cols[base] = arr
             else:
@@ -83,7 +140,8 @@ class SimResult:
         return cols
 
     def save(self, directory) -> Path:
-        """Write ``result.csv``, ``result.mat``, ``meta.json`` and ``result.npz``.
+        """Write ``result.csv``, ``result.mat``, ``meta.json`` and ``result.npz`` (signal names
+        as in the class notes: ``diag_<name>`` in every file).
 
         All four are written to temporary names first and renamed only once all are complete
         (:func:`forcelab.files.atomic_write_all`), so a crash or error never leaves half a
@@ -102,11 +160,11 @@ class SimResult:
                 header=",".join(names), comments="", fmt="%.10g")),
             (out / "result.mat", lambda fh: savemat(
                 fh, {n: cols[n] for n in names} |
-                {"signals_" + k.replace("/", "_"): v for k, v in self.signals.items()
+                {"signals_" + file_key(k): v for k, v in self.signals.items()
                  if v.ndim > 1}, do_compression=True)),
             (out / "meta.json", text_writer(json.dumps(self.meta, indent=2,
                                                        default=jsonable))),
-            (out / "result.npz", npz_writer({k.replace("/", "__"): v
+            (out / "result.npz", npz_writer({file_key(k): v
                                              for k, v in self.signals.items()})),
         ])
         return out
@@ -123,7 +181,7 @@ class SimResult:
         npz = d / "result.npz"
         if not npz.is_file():
             raise ValueError(f"no saved result in {d} (expected result.npz)")
-        signals = {k.replace("__", "/"): v for k, v in load_npz(npz, required=("t",)).items()}
+        signals = {signal_key(k): v for k, v in load_npz(npz, required=("t",)).items()}
         n = signals["t"].shape[0] if signals["t"].ndim == 1 else None
         bad = sorted(k for k, v in signals.items() if v.ndim == 0 or v.shape[0] != n)
         if n is None or bad:
