@@ -73,7 +73,8 @@ def press_task(arm: str, cfg: PressScenarioConfig):
     x0, R0, _ = robot.pose(q0)
     e, t = cfg.environment, cfg.task
     surface = x0[2] - e.gap
-    table = SpringWall((0.0, 0.0, -1.0), -surface, e.stiffness, e.damping)
+    table = SpringWall.from_point_normal((x0[0], x0[1], surface), (0.0, 0.0, 1.0),
+                                         e.stiffness, e.damping)
     ref = TrajectoryReference(
         position=[Sine(x0[0], 0.5 * t.stroke, 2.0 * math.pi / t.period), Constant(x0[1]),
                   Constant(surface)],
