@@ -127,7 +127,9 @@ def test_a_mis_signed_wall_warns_that_f_d_pushes_away(run):
 
 def test_a_wall_out_of_reach_warns_no_contact_with_the_closest_approach():
     far = SpringWall((1.0, 0.0), 2.5, 5000.0)              # the arm reaches 2 m
-    result, ref = hand_built(far, duration=0.5)
+    with warnings.catch_warnings(record=True) as issued:
+        warnings.simplefilter("always", checks.ContactWarning)
+        result, ref = hand_built(far, duration=0.5)
     assert np.all(result.f_contact == 0.0)
     assert checks.force_direction(far, ref(0.0)) is None   # the sign is right, only too far
     message = checks.no_contact(result, far)
@@ -135,6 +137,9 @@ def test_a_wall_out_of_reach_warns_no_contact_with_the_closest_approach():
     assert "n = (1, 0)" in message
     gap = float(message.split("closest approach ")[1].split(" m")[0])
     assert gap == pytest.approx(2.5 - result.x[:, 0].max(), rel=1e-3) and 0 < gap < 2.5
+    # where simulate runs the checks, it says the same, once, and records it
+    assert [str(w.message) for w in issued] in ([], [message])
+    assert result.meta.get("warnings", [message]) == [message]
 
 
 def test_no_warning_on_the_correct_runs(run, baseline):
@@ -149,11 +154,20 @@ def test_no_warning_on_the_correct_runs(run, baseline):
     assert not baseline.meta.get("warnings")
 
 
+def test_a_short_run_that_starts_on_the_wall_and_has_not_pressed_yet_does_not_warn(baseline):
+    short = baseline.until(0.05)                    # the arm starts on the surface
+    assert np.all(short.f_contact == 0.0)
+    wall = forcelab.scenarios.get("baseline/impedance-wall").setup().plant.environment
+    assert checks.no_contact(short, wall) is None
+    assert checks.no_contact(short, wall, reach=0.0) is not None
+
+
 def test_no_contact_needs_a_force_reference_and_a_compliant_wall(run):
     result, _ = run
     quiet = result.truncated(len(result))
     quiet.signals["f_contact"] = np.zeros_like(result.f_contact)
-    assert checks.no_contact(quiet, WALL) is not None
+    quiet.signals["x"] = np.full_like(result.x, 1.19)       # 1 cm short of the wall
+    assert "closest approach 0.01 m" in checks.no_contact(quiet, WALL)
     quiet.signals["f_des"] = np.full_like(result.f_des, np.nan)      # no force asked
     assert checks.no_contact(quiet, WALL) is None
     assert checks.no_contact(result, FreeSpace(2)) is None
@@ -170,7 +184,11 @@ def test_warn_issues_a_contact_warning_and_record_keeps_each_message_once(run):
     copy = result.truncated(len(result))
     assert checks.record(copy, ["a", None, "b", "a"]) == ["a", "b"]
     assert checks.record(copy, ["c"]) == ["a", "b", "c"] == copy.meta["warnings"]
+    shared = ["x"]
+    meta = {"warnings": shared}
+    assert checks.record(meta, ["y"]) == ["x", "y"] and shared == ["x"]   # not aliased
     meta = {}
+    assert checks.record(meta, [None]) == [] and meta == {}    # nothing said: meta untouched
     checks.record(meta, ["d"])
     assert meta == {"warnings": ["d"]}
 

@@ -17,6 +17,9 @@ import numpy as np
 
 from forcelab.environments.wall import SpringWall
 
+#: A closest approach within this [m] counts as reaching the wall: an arm that starts on
+#: the surface and has not pressed yet (a short run) is no mis-placed wall.
+REACH = 1e-3
 #: Relative tolerance of the sign test of ``f_dᵀ n`` (a desired force at right angles to
 #: the normal within it counts as "not along the normal").
 TOLERANCE = 1e-9
@@ -62,13 +65,14 @@ def force_direction(environment, reference0) -> str | None:
             "SpringWall.from_point_normal takes the outward one)")
 
 
-def no_contact(result, environment) -> str | None:
-    """A message when a run against a compliant wall, asked for a force, never touched it.
+def no_contact(result, environment, reach: float = REACH) -> str | None:
+    """A message when a run against a compliant wall, asked for a force, never reached it.
 
     Fires when ``environment`` is a :class:`~forcelab.environments.SpringWall`, the logged
-    desired force ``f_des`` is finite and non-zero somewhere, and the *true* ``f_contact``
-    is zero in every row; it names the wall and the closest approach ``offset − max nᵀx``
-    [m]. Meant for a finished run (a partial one may stop before contact).
+    desired force ``f_des`` is finite and non-zero somewhere, the *true* ``f_contact`` is
+    zero in every row, and the closest approach ``offset − max nᵀx`` exceeds ``reach`` [m]
+    (an arm that starts on the surface and has not pressed yet does not count); it names
+    the wall and that distance. Meant for a finished run (a partial one may stop early).
     """
     if not isinstance(environment, SpringWall) or len(result) == 0:
         return None
@@ -82,6 +86,8 @@ def no_contact(result, environment) -> str | None:
     if x.ndim != 2 or x.shape[1] != n.shape[0]:
         return None
     gap = environment.offset - float(np.max(x @ n))
+    if not gap > reach:
+        return None
     return (f"no contact in the whole run: the wall at offset {environment.offset:.4g} m "
             f"along n = {_vec(n)} was never reached (closest approach {gap:.4g} m); check "
             "the wall's offset and normal")
@@ -101,10 +107,13 @@ def warn(message: str | None, stacklevel: int = 3) -> str | None:
 def record(result, messages) -> list[str]:
     """Append the messages that are not ``None`` to ``meta["warnings"]`` of ``result`` (a
     :class:`~forcelab.sim.result.SimResult`, or a meta ``dict`` itself), once each; returns
-    that list."""
+    that list (a new one: a list shared with another meta is not changed). Without a
+    message the meta is left as it was (no empty list)."""
     meta = result if isinstance(result, dict) else result.meta
-    out = meta.setdefault("warnings", [])
-    for m in messages:
-        if m and m not in out:
-            out.append(str(m))
+    new = [str(m) for m in messages if m]
+    if not new:
+        return list(meta.get("warnings", []))
+    out = list(meta.get("warnings", []))     # a copy: a caller's meta is never changed
+    out += [m for k, m in enumerate(new) if m not in out and m not in new[:k]]
+    meta["warnings"] = out
     return out
