@@ -119,11 +119,16 @@ def results(work) -> dict:
         return {k: f.result() for k, f in futures.items()}
 
 
-def _one_error_line(proc) -> str:
-    """The single stderr line of ``proc``, after checking that it is one and no traceback."""
+def _one_error_line(proc, warns: bool = False) -> str:
+    """The single stderr error line of ``proc``, after checking that it is one and no
+    traceback; ``warns``: one-line ``forcelab: warning:`` lines may come before it."""
     err = proc.stderr.decode("utf-8", "backslashreplace")
     out = proc.stdout.decode("utf-8", "backslashreplace")
     assert "Traceback" not in err + out, err
+    if warns:
+        lines = err.split("\n")
+        assert all(w.startswith("forcelab: warning: ") for w in lines[:-2]), err
+        err = lines[-2] + "\n"
     # split on "\n" only: str.splitlines would also split on characters a terminal shows inline
     assert err.endswith("\n") and err.count("\n") == 1, err
     assert err.startswith("forcelab: error: ") and err.strip() != "forcelab: error:", err
@@ -165,7 +170,9 @@ def test_an_unexpected_error_names_its_type_and_exits_1(results):
 def test_a_diverging_run_exits_3_and_saves_the_partial_result(results, work):
     proc = results["diverge-run"]
     assert proc.returncode == OTHER["diverge-run"][1], proc.stderr
-    assert "diverged" in _one_error_line(proc)
+    assert "diverged" in _one_error_line(proc, warns=True)
+    # the absurd gain was flagged before the run: the sampled loop is unstable on this arm
+    assert b"warning: CartesianImpedance: the gains are unstable" in proc.stderr
     assert (work / "div" / "baseline_impedance-wall-partial" / "result.npz").stat().st_size > 0
 
 
@@ -188,7 +195,7 @@ def test_the_fault_matrix_command_writes_one_row_per_fault(results, work):
 def test_a_sweep_with_a_diverging_point_exits_3_and_keeps_every_point(results, work):
     proc = results["diverge-sweep"]
     assert proc.returncode == 3, proc.stderr
-    assert "1 of 2 sweep points diverged" in _one_error_line(proc)
+    assert "1 of 2 sweep points diverged" in _one_error_line(proc, warns=True)
     table = (work / "divsweep" / "baseline_impedance-wall.csv").read_text().splitlines()
     assert len(table) == 3 and "diverged" in table[2]
     points = sorted((work / "divsweep" / "baseline_impedance-wall-points").glob("point-*.json"))

@@ -14,7 +14,7 @@ STANDARD = ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des
             "q_des")
 #: Namespaced signals, ``<namespace>/<name>`` in memory and ``<namespace>_<name>`` in every
 #: file (NPZ, CSV, MAT): a MATLAB identifier, and one spelling everywhere.
-NAMESPACES = ("diag", "stale")
+NAMESPACES = ("diag", "stale", "limit")
 
 
 def file_key(key: str) -> str:
