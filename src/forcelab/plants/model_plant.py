@@ -1,6 +1,12 @@
-"""The model plant: rigid-body arm + transmission + environment + friction and disturbances."""
+"""The model plant: rigid-body arm + transmission + environment + friction and disturbances.
+
+Also home of :class:`LimitMonitor`, the record of an arm's declared-limit violations that both
+plants keep (``docs/limits.md``).
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -8,9 +14,180 @@ import pinocchio as pin
 from forcelab.environments.base import Environment, FreeSpace
 from forcelab.plants.friction import JointFriction
 from forcelab.robots.model import RobotModel
+from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
 from forcelab.transmissions.rigid import RigidTransmission, Transmission
 from forcelab.validation import as_vector, positive
+
+#: A position range this wide (or an infinite bound) is no limit: no stop, nothing logged
+#: (the ±1e6-style ranges of unlimited joints; the same rule as ``to_mjcf(limits=True)``).
+UNLIMITED_RANGE = 1e6
+#: ``ω h`` of the model plant's joint stops: their undamped frequency ``ω`` times the plant
+#: step ``h``. RK4 is stable to ``|λ h| ≈ 2.8``; 0.5 keeps a stop stable with margin (several
+#: stops at once, an inertia a few times below its start value) and still stiff: a joint
+#: driven into its stop at its effort limit settles ``τ h² / (0.25 m)`` beyond it.
+STOP_OMEGA_H = 0.5
+#: Damping ratio of the joint stops (critical: no bounce off the stop).
+STOP_DAMPING = 1.0
+#: A joint closer to its limit than ``2 |v| dt`` plus this [rad or m] at the start of a
+#: step is integrated with its stop evaluated at every RK4 stage (else the cheap path).
+STOP_BAND = 1e-2
+
+_EMPTY = np.zeros(0)
+_KINDS = ("position", "velocity", "effort")
+
+
+def _flag(value, name: str) -> bool:
+    """``value`` if it is a bool, else a ``ValueError`` naming ``name``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+class LimitMonitor:
+    """Watches an arm's declared limits at every control tick and records each violation.
+
+    A plant owns one and calls :meth:`observe` with each tick's true state and :meth:`command`
+    with each tick's command. Which limits count (``robot.limits``):
+
+    - **position**: joints with both bounds finite and a range narrower than
+      :data:`UNLIMITED_RANGE`;
+    - **velocity** and **effort**: finite and > 0 (0, like inf, means "not declared").
+
+    A violation is kept per (kind, joint) over the run: its first and last time, the number of
+    control ticks it lasted, the number of separate episodes and the worst excess beyond the
+    limit, with its unit (:meth:`report`, JSON-friendly). :attr:`excess` is ``None`` at a tick
+    with no position or velocity violation, else ``(position, velocity)`` (nq,) signed
+    excesses (0 inside); :attr:`command_excess` the same for the last command.
+    """
+
+    def __init__(self, robot: RobotModel):
+        L, m = robot.limits, robot.model
+        self.nq = robot.nq
+        self.names = [m.names[i] for i in range(1, m.njoints)]
+        prismatic = ["Prismatic" in m.joints[i].shortname() or
+                     m.joints[i].shortname().startswith("JointModelP")
+                     for i in range(1, m.njoints)]
+        self.units = {"position": ["m" if p else "rad" for p in prismatic],
+                      "velocity": ["m/s" if p else "rad/s" for p in prismatic],
+                      "effort": ["N" if p else "N m" for p in prismatic]}
+        lo, hi = L.lower, L.upper
+        self.position = [(i, float(lo[i]), float(hi[i])) for i in range(self.nq)
+                         if np.isfinite(lo[i]) and np.isfinite(hi[i])
+                         and hi[i] - lo[i] < UNLIMITED_RANGE]
+        self.velocity = [(i, float(L.velocity[i])) for i in range(self.nq)
+                         if np.isfinite(L.velocity[i]) and L.velocity[i] > 0]
+        self.effort = [(i, float(L.effort[i])) for i in range(self.nq)
+                       if np.isfinite(L.effort[i]) and L.effort[i] > 0]
+        eff = np.full(self.nq, np.inf)
+        for i, e in self.effort:
+            eff[i] = e
+        self.effort_bound = eff            # ±inf where no effort is declared
+        self.clear()
+
+    def clear(self) -> None:
+        """Forget every record (a new run)."""
+        self._records: dict = {}
+        self._open: set = set()            # (kind, joint) violating at the previous tick
+        self._open_cmd: set = set()
+        self.excess = None
+        self.command_excess = None
+
+    # ------------------------------------------------------------- per tick
+    def observe(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
+        """Check the true state at a control tick (pure Python on floats: no numpy call and
+        no allocation while every joint is inside its limits)."""
+        hits = None
+        if self.position:
+            ql = q.tolist()
+            for i, lo, hi in self.position:
+                x = ql[i]
+                if x > hi:
+                    hits = hits or []
+                    hits.append(("position", i, x - hi, hi))
+                elif x < lo:
+                    hits = hits or []
+                    hits.append(("position", i, x - lo, lo))
+        if self.velocity:
+            vl = v.tolist()
+            for i, vmax in self.velocity:
+                s = vl[i]
+                if s > vmax or s < -vmax:
+                    hits = hits or []
+                    hits.append(("velocity", i, s - math.copysign(vmax, s), vmax))
+        if hits is None:
+            self.excess = None
+            if self._open:
+                self._open = set()
+            return
+        pos, vel = np.zeros(self.nq), np.zeros(self.nq)
+        for kind, i, e, _ in hits:
+            (pos if kind == "position" else vel)[i] = e
+        self.excess = (pos, vel)
+        self._open = self._record(t, hits, self._open)
+
+    def quiet(self) -> None:
+        """A tick the plant knows to be inside every position and velocity limit."""
+        self.excess = None
+        if self._open:
+            self._open = set()
+
+    def command(self, t: float, u: np.ndarray, saturate: bool) -> np.ndarray:
+        """Check the command of a control tick against the effort limits; return it clipped
+        to them where ``saturate`` (else unchanged). No allocation while it is inside."""
+        hits = None
+        ul = u.tolist()
+        for i, e in self.effort:
+            s = ul[i]
+            if s > e or s < -e:
+                hits = hits or []
+                hits.append(("effort", i, s - math.copysign(e, s), e))
+        if hits is None:
+            self.command_excess = None
+            if self._open_cmd:
+                self._open_cmd = set()
+            return u
+        clipped = np.clip(u, -self.effort_bound, self.effort_bound)
+        self.command_excess = u - clipped
+        self._open_cmd = self._record(t, hits, self._open_cmd, saturate)
+        return clipped if saturate else u
+
+    def clip(self, u: np.ndarray) -> np.ndarray:
+        """``u`` clipped to the effort limits, recording nothing (``u`` itself if inside)."""
+        ul = u.tolist()
+        for i, e in self.effort:
+            if ul[i] > e or ul[i] < -e:
+                return np.clip(u, -self.effort_bound, self.effort_bound)
+        return u
+
+    def _record(self, t, hits, was_open, saturated=None) -> set:
+        now = set()
+        for kind, i, e, limit in hits:
+            key = (kind, i)
+            now.add(key)
+            r = self._records.get(key)
+            if r is None:
+                r = self._records[key] = {
+                    "kind": kind, "joint": i, "name": self.names[i], "first_t": float(t),
+                    "last_t": float(t), "ticks": 0, "episodes": 0, "worst": 0.0,
+                    "unit": self.units[kind][i], "limit": limit}
+                if saturated is not None:
+                    r["saturated"] = bool(saturated)
+            r["last_t"] = float(t)
+            r["ticks"] += 1
+            if key not in was_open:
+                r["episodes"] += 1
+            if abs(e) > r["worst"]:
+                r["worst"], r["limit"] = abs(e), limit
+        return now
+
+    # ------------------------------------------------------------- summary
+    def report(self) -> list[dict]:
+        """Every violation of the run: a list of dicts (kind, joint, name, first_t, last_t
+        [s], ticks, episodes, worst excess, its unit, the limit it exceeded; ``saturated``
+        for effort: whether the plant clipped the command), by kind then joint."""
+        keys = sorted(self._records, key=lambda k: (_KINDS.index(k[0]), k[1]))
+        return [dict(self._records[k]) for k in keys]
 
 
 class ModelPlant:
@@ -18,12 +195,36 @@ class ModelPlant:
 
     Dynamics (joint space)::
 
-        M(q) a + C(q, v) v + G(q) + τ_f(v) + d(t) = τ_link − Jᵀ f        (compliant)
-        M(q) a + C(q, v) v + G(q) + τ_f(v) + d(t) = τ_link − J_φᵀ λ,  φ(q) = 0  (constraint)
+        M(q) a + C(q, v) v + G(q) + τ_f(v) + d(t) = τ_link + τ_stop − Jᵀ f        (compliant)
+        M(q) a + C(q, v) v + G(q) + τ_f(v) + d(t) = τ_link + τ_stop − J_φᵀ λ,  φ(q) = 0
 
     where ``τ_link`` comes from the transmission (the command itself for a rigid joint), ``f``
     is the force the robot exerts on a compliant environment and ``λ`` the multiplier of a
     rigid constraint (see :mod:`forcelab.environments`).
+
+    **Joint stops** (``enforce_limits``): ``τ_stop`` is a one-sided spring–damper on each
+    joint with position limits, acting only while the joint is beyond one: with ``p > 0`` the
+    penetration and ``ṗ`` its rate, ``τ_stop = ∓max(0, k p + d ṗ)`` (it only pushes back, so a
+    joint leaving its stop is not held). Inside the range it is exactly zero: a run that
+    stays inside is bitwise what it was without stops. ``k_i = m_i ω²`` and ``d_i = 2 ζ m_i ω``
+    with ``ω = STOP_OMEGA_H / h`` (``h`` the RK4 step), ``ζ = STOP_DAMPING`` and ``m_i = 1 /
+    (M⁻¹)_ii`` at the start (``reset``): the inertia joint ``i`` shows with the others free,
+    the smallest it can show, so the stop's mode stays at ``ω h ≈ 0.5``, well inside RK4's
+    stability region, and the stop is as stiff as the step allows (a joint pressed by its
+    full effort ``τ`` settles ``τ/k`` beyond it: 1e-4 to 1e-2 rad for the catalog's arms at
+    ``h = 1 ms``, 0.027 on the exoskeleton's light distal joint). Far from every limit the
+    step takes its usual path (one scan of the state per step, :meth:`_scan`).
+
+    **Effort** (``saturate_effort``): the command is clipped to ``±robot.limits.effort``
+    where that is finite and > 0 (MuJoCo's ``ctrlrange``). With a harmonic drive the command
+    is the output-side torque ``u = δ τ_m``: clipping it bounds the motor torque to
+    ``effort/δ``, the link-side equivalent; the flexspline's torque may still exceed it in a
+    transient. Off by default: Paper B's config-A runs command up to 511 N m against the arm
+    modules' default 200 N m in their first second, and the golden pins them unsaturated
+    (``docs/limits.md``).
+
+    Every violation of a position, velocity or effort limit is recorded whether enforced or
+    not (:class:`LimitMonitor`; :meth:`limit_violations`); velocity limits are only logged.
 
     Parameters
     ----------
@@ -38,12 +239,19 @@ class ModelPlant:
     disturbance : callable ``(t, nq) -> (nq,)``, optional
     payload_mass : float
         Point mass at the end effector [kg], true plant only.
+    enforce_limits : bool
+        Joint stops at the position limits (default ``True``).
+    saturate_effort : bool
+        Clip the command to the effort limits (default ``False``).
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
-                 disturbance=None, payload_mass: float = 0.0):
+                 disturbance=None, payload_mass: float = 0.0, enforce_limits: bool = True,
+                 saturate_effort: bool = False):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
+        self.enforce_limits = _flag(enforce_limits, "enforce_limits")
+        self.saturate_effort = _flag(saturate_effort, "saturate_effort")
         self.robot = robot.with_payload(payload_mass)      # always a copy: its own Data
         self.environment = environment if environment is not None else FreeSpace()
         self.environment.check(self.robot)
@@ -57,6 +265,24 @@ class ModelPlant:
         plain = (isinstance(self.transmission, RigidTransmission) and not self._constraint
                  and self.friction is None and self.disturbance is None)
         self._fast = self._wall_derivative if plain else None
+        self._fast_stops = self._wall_derivative_stops if plain else self._derivative_stops
+        self.monitor = LimitMonitor(self.robot)
+        self._stops = self.monitor.position if self.enforce_limits else []
+        self._stop_gains: list = []        # (joint, lower, upper, k, d) for the step _stop_h
+        self._stop_h = None
+        self._stop_m = None                # effective inertias at the start
+        # (q index, v index, lower, upper, velocity bound), ±inf where a joint has no limit
+        bounds = {i: [-np.inf, np.inf, np.inf] for i in range(self.nq)}
+        for i, lo, hi in self.monitor.position:
+            bounds[i][:2] = lo, hi
+        for i, vmax in self.monitor.velocity:
+            bounds[i][2] = vmax
+        watched = {i for i, *_ in self.monitor.position} | {i for i, _ in self.monitor.velocity}
+        self._scanned = [(i, self.nq + i, *bounds[i]) for i in sorted(watched)]
+        self._watch = bool(self._scanned)
+        self._quiet_y = None               # the state known to be inside every limit
+        self._effort = bool(self.monitor.effort)
+        self._spatial = self.robot.spatial
         self.t = 0.0
         self.y = np.zeros(2 * self.nq + self.transmission.n_states)
 
@@ -80,24 +306,110 @@ class ModelPlant:
         z0 = self.transmission.initial_state(q0, v0, tau0)
         self.y = np.concatenate([q0, v0, z0])
         self.t = float(t0)
+        self._stop_m, self._stop_h = None, None          # stops sized at this start
+        if self._stops:
+            self._size_stops(None)
+        self.monitor.clear()
 
     def restart_clock(self, t0: float = 0.0) -> None:
         """Keep the state, set the plant's time to ``t0`` [s] (a new run from here)."""
         self.t = float(t0)
+        self.monitor.clear()
 
     def retract(self, distance: float) -> None:
         """Move the environment's surface ``distance`` [m] away from the robot (0: back), the
         ``contact_loss`` fault; ``ValueError`` where the environment cannot retract."""
         self.environment.retract(distance)
 
+    # --------------------------------------------------------------- limits
+    def limit_violations(self) -> list[dict]:
+        """The run's limit violations (see :meth:`LimitMonitor.report`)."""
+        return self.monitor.report()
+
+    @property
+    def limit_excess(self):
+        """``None`` when the last observed state is inside every limit, else the signed
+        ``(position, velocity)`` excesses (nq,) [rad, rad/s]."""
+        return self.monitor.excess
+
+    @property
+    def command_excess(self):
+        """``None`` when the last command was inside the effort limits, else ``u − clip(u)``
+        (nq,) [N m]."""
+        return self.monitor.command_excess
+
+    def stop_gains(self, h: float) -> np.ndarray:
+        """``(nq, 2)`` stiffness [N m/rad] and damping [N m s/rad] of the joint stops for the
+        RK4 step ``h`` [s] (0 where a joint has no stop)."""
+        h = positive(h, "plant step h [s]")
+        self._size_stops(h)
+        out = np.zeros((self.nq, 2))
+        for i, _, _, k, d in self._stop_gains:
+            out[i] = k, d
+        return out
+
+    def _size_stops(self, h: float | None) -> None:
+        """Stop gains for the step ``h`` (``None``: only take the inertias ``m_i`` now)."""
+        if self._stop_m is None:
+            q = np.clip(self.q, self.robot.limits.lower, self.robot.limits.upper)
+            self._stop_m = 1.0 / np.diag(np.linalg.inv(self.robot.mass_matrix(q)))
+        if h is None or h == self._stop_h:
+            return
+        w = STOP_OMEGA_H / h
+        m = self._stop_m
+        self._stop_gains = [(i, lo, hi, float(m[i] * w * w), float(2 * STOP_DAMPING * m[i] * w))
+                            for i, lo, hi in self._stops]
+        self._stop_h = h
+
+    def _scan(self, y: np.ndarray, dt: float) -> int:
+        """0 (*quiet*): every joint farther than ``2|v| dt + STOP_BAND`` from its position
+        limits and inside its velocity limit; 2: a joint beyond a position limit; 1:
+        otherwise. Python on floats: cheaper than numpy calls at these sizes."""
+        yl = y.tolist()
+        status, w = 0, 2.0 * dt
+        for i, j, lo, hi, vmax in self._scanned:
+            x, s = yl[i], yl[j]
+            if x > hi or x < lo:
+                return 2
+            if status == 0:
+                if s > vmax or s < -vmax:
+                    status = 1
+                    continue
+                m = (s if s > 0.0 else -s) * w + STOP_BAND
+                if x - lo < m or hi - x < m:
+                    status = 1
+        return status
+
+    def _stop_torque(self, q: np.ndarray, v: np.ndarray):
+        """``τ_stop`` (nq,) at ``(q, v)``, or ``None`` when no joint is beyond its limit."""
+        tau = None
+        ql = q.tolist()
+        for i, lo, hi, k, d in self._stop_gains:
+            x = ql[i]
+            if x > hi:
+                f = k * (x - hi) + d * float(v[i])
+                if f > 0.0:
+                    tau = np.zeros(self.nq) if tau is None else tau
+                    tau[i] = -f
+            elif x < lo:
+                f = k * (lo - x) - d * float(v[i])
+                if f > 0.0:
+                    tau = np.zeros(self.nq) if tau is None else tau
+                    tau[i] = f
+        return tau
+
     # ------------------------------------------------------------- dynamics
-    def _accel(self, t, q, v, tau_link):
+    def _accel(self, t, q, v, tau_link, stops: bool = False):
         """Joint acceleration and contact force at one instant."""
         rhs = tau_link
         if self.friction is not None:
             rhs = rhs - self.friction(v)
         if self.disturbance is not None:
             rhs = rhs - self.disturbance(t, self.nq)
+        if stops:
+            s = self._stop_torque(q, v)
+            if s is not None:
+                rhs = rhs + s
         env = self.environment
         if self._constraint:
             M = self.robot.mass_matrix(q)
@@ -116,21 +428,35 @@ class ModelPlant:
         f = self.environment.force(t, x, J @ v)
         return np.concatenate([v, pin.aba(r.model, r.data, q, v, u - J.T @ f)])
 
-    def derivative(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``ẏ`` of the full state ``y = [q, v, z]`` under the held command ``u``."""
+    def _wall_derivative_stops(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """:meth:`_wall_derivative` with the joint stops (a step near a limit)."""
+        n, r = self.nq, self.robot
+        q, v = y[:n], y[n:]
+        x, J = r.kinematics(q)
+        f = self.environment.force(t, x, J @ v)
+        rhs = u - J.T @ f
+        s = self._stop_torque(q, v)
+        if s is not None:
+            rhs = rhs + s
+        return np.concatenate([v, pin.aba(r.model, r.data, q, v, rhs)])
+
+    def derivative(self, t: float, y: np.ndarray, u: np.ndarray,
+                   stops: bool = False) -> np.ndarray:
+        """``ẏ`` of the full state ``y = [q, v, z]`` under the held command ``u`` (with the
+        joint stops where ``stops``; they act on the links, not on the transmission)."""
         n = self.nq
         q, v, z = y[:n], y[n: 2 * n], y[2 * n:]
         tau_link = self.transmission.link_torque(q, v, z, u)
-        a, _ = self._accel(t, q, v, tau_link)
+        a, _ = self._accel(t, q, v, tau_link, stops)
         if z.size:
             return np.concatenate([v, a, self.transmission.derivative(q, v, z, u, tau_link)])
         return np.concatenate([v, a])
 
-    def step(self, u: np.ndarray, dt: float, substeps: int = 1) -> None:
-        """Advance by ``dt`` [s] in ``substeps`` RK4 steps, the command ``u`` held."""
-        h = dt / substeps
-        y, t = self.y, self.t
-        f = self._fast or self.derivative
+    def _derivative_stops(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return self.derivative(t, y, u, True)
+
+    @staticmethod
+    def _rk4(f, y, t, u, h, substeps):
         for _ in range(substeps):
             k1 = f(t, y, u)
             k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
@@ -138,6 +464,40 @@ class ModelPlant:
             k4 = f(t + h, y + h * k3, u)
             y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             t += h
+        return y, t
+
+    def step(self, u: np.ndarray, dt: float, substeps: int = 1) -> None:
+        """Advance by ``dt`` [s] in ``substeps`` RK4 steps, the command ``u`` held (clipped to
+        the effort limits where ``saturate_effort``; a command beyond them is recorded).
+
+        The state is scanned once per step (:meth:`_scan`); a step starting near or beyond
+        a limit evaluates the stops at every stage, and a step that ends beyond a limit it
+        started far from is redone with them."""
+        if self._effort:
+            u = self.monitor.command(self.t, u, self.saturate_effort)
+        h = dt / substeps
+        y0 = y = self.y
+        near = 0 if y0 is self._quiet_y or not self._watch else self._scan(y0, dt)
+        if near and self._stops:
+            self._size_stops(h)
+            y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
+        else:
+            t = self.t
+            f = self._fast or self.derivative
+            for _ in range(substeps):
+                k1 = f(t, y, u)
+                k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
+                k3 = f(t + 0.5 * h, y + 0.5 * h * k2, u)
+                k4 = f(t + h, y + h * k3, u)
+                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                t += h
+        if self._watch:
+            after = self._scan(y, dt)
+            if after == 2 and not near and self._stops:   # crossed a limit within the step
+                self._size_stops(h)
+                y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
+                after = self._scan(y, dt)
+            self._quiet_y = y if after == 0 else None
         self.y, self.t = y, t
 
     # ------------------------------------------------------------ outputs
@@ -147,19 +507,31 @@ class ModelPlant:
         For a rigid constraint the multiplier depends on the command; the simulator passes the
         command held over the interval that just ended, so the logged ``f_contact`` is the
         value just before the command changes (what a wrist sensor reads at the sample).
+        The state is checked against the limits (a control tick of :class:`LimitMonitor`);
+        ``quat`` is the end effector's orientation in the task frame (spatial arms only).
         """
         n = self.nq
         q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
+        if self.saturate_effort and self._effort:
+            u = self.monitor.clip(u)
         x, J = self.robot.kinematics(q)
+        quat = _EMPTY
+        if self._spatial:     # the kinematics pass has just placed the end-effector frame
+            r = self.robot
+            quat = to_quaternion(r.R_TW @ r.data.oMf[r.ee_id].rotation)
         xd = J @ v
         tau_link = self.transmission.link_torque(q, v, z, u)
         if self._constraint:  # the multiplier depends on the command: solve the dynamics
-            f = self._accel(self.t, q, v, tau_link)[1]
+            f = self._accel(self.t, q, v, tau_link, bool(self._stops))[1]
         else:
             f = self.environment.force(self.t, x, xd)
         tau_joint = tau_link - (self.friction(v) if self.friction is not None else 0.0)
+        if self.y is self._quiet_y:        # the last step's scan found nothing to log
+            self.monitor.quiet()
+        else:
+            self.monitor.observe(self.t, q, v)
         return Truth(self.t, q.copy(), v.copy(), x, xd, np.array(f, dtype=float), tau_joint,
-                     self.transmission.aux(q, v, z))
+                     self.transmission.aux(q, v, z), quat)
 
     def energy(self) -> float:
         """Kinetic plus gravitational potential energy of the links [J]."""

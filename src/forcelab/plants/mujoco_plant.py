@@ -22,9 +22,14 @@ signals as :class:`~forcelab.plants.ModelPlant`:
   ``b_m``, actuated with ``u/δ``), coupled to its link by the same Eqs. (7)–(14) law as
   :class:`~forcelab.transmissions.HarmonicDrive`, applied as a torque pair at every physics
   step and integrated by MuJoCo (semi-implicit Euler);
-- joint limits are MuJoCo joint ranges; viscous and dry joint friction are MuJoCo's joint
-  ``damping`` and ``frictionloss``; a payload is part of the exported inertia; the joint
-  disturbance is an applied torque.
+- joint limits are MuJoCo joint ranges (``enforce_limits``), their constraint made as stiff
+  as the rigid constraints (``timeconst = 2 h``); MuJoCo's soft limits still let a joint
+  penetrate slightly, and each violation is recorded (:class:`LimitMonitor`, as on the model
+  plant); the effort limits are the actuators' ``ctrlrange`` (``saturate_effort``); viscous
+  and dry joint friction are MuJoCo's joint ``damping`` and ``frictionloss``; a payload is
+  part of the exported inertia; the joint disturbance is an applied torque;
+- ``Truth.quat`` of a spatial arm is read from MuJoCo's own frame of the ``ee`` site (which
+  ``to_mjcf`` orients as the end-effector frame).
 """
 
 from __future__ import annotations
@@ -38,8 +43,10 @@ from forcelab.environments.base import CompliantEnvironment, Environment, FreeSp
 from forcelab.environments.constraint import JointLock, PlaneSurface
 from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
+from forcelab.plants.model_plant import LimitMonitor, _flag
 from forcelab.robots.mjcf import to_mjcf
 from forcelab.robots.model import RobotModel
+from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
 from forcelab.transmissions.harmonic_drive import HarmonicDrive
 from forcelab.transmissions.rigid import RigidTransmission, Transmission
@@ -111,13 +118,22 @@ class MujocoPlant:
     physics_dt : float, optional
         Upper bound of MuJoCo's step [s]; default: the plant step ``dt/substeps`` (with a
         harmonic drive, 1e-4 s: the explicit coupling needs it).
+    enforce_limits : bool
+        The position limits as MuJoCo joint ranges (default ``True``).
+    saturate_effort : bool
+        The effort limits as the actuators' ``ctrlrange`` (default ``False``, as on the model
+        plant): the command is clipped to ``±effort`` (with a harmonic drive the rotor's
+        motor to ``±effort/δ``, the same bound on the output-side command).
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, contact_friction: float = 0.0,
-                 physics_dt: float | None = None):
+                 physics_dt: float | None = None, enforce_limits: bool = True,
+                 saturate_effort: bool = False):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
+        self.enforce_limits = _flag(enforce_limits, "enforce_limits")
+        self.saturate_effort = _flag(saturate_effort, "saturate_effort")
         self.robot = robot.with_payload(payload_mass)
         self.environment = environment if environment is not None else FreeSpace()
         self.environment.check(self.robot)
@@ -135,6 +151,9 @@ class MujocoPlant:
         self.physics_dt = (default_dt if physics_dt is None
                            else positive(physics_dt, "MuJoCo physics_dt [s]"))
         self.nq = robot.nq
+        self.monitor = LimitMonitor(self.robot)
+        self._effort = bool(self.monitor.effort)
+        self._spatial = self.robot.spatial
         self._kind = self._environment_kind()
         self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
         self._set_contact_stiffness()
@@ -151,6 +170,9 @@ class MujocoPlant:
         self._force_dim = self.environment.force_dim(self.robot)
         self._dry = bool(np.any(m.dof_frictionloss > 0))   # else no dry-friction rows exist
         self._ball = m.geom("ee_ball").id if self._kind == "wall" else -1
+        self._limited = np.array([m.joint(n).id for n in self.monitor.names
+                                  if m.jnt_limited[m.joint(n).id]], int)
+        self._limit_h = None
         self.t = 0.0
 
     # ------------------------------------------------------------------ model
@@ -217,7 +239,15 @@ class MujocoPlant:
             lock = env.geometry
             extra.append(f'  <equality><joint joint1="{names[lock.joint]}" '
                          f'polycoef="{lock.value:.15g} 0 0 0 0" {rigid}/></equality>')
-        motors = [f'    <motor joint="{n}" gear="1"/>' for n in names]
+        bound = self.monitor.effort_bound if self.saturate_effort else np.full(nq, np.inf)
+
+        def ctrl(i, scale=1.0):           # MuJoCo's own clamp of the command
+            if not np.isfinite(bound[i]):
+                return ""
+            e = bound[i] * scale
+            return f' ctrllimited="true" ctrlrange="{-e:.17g} {e:.17g}"'
+
+        motors = [f'    <motor joint="{n}" gear="1"{ctrl(i)}/>' for i, n in enumerate(names)]
         if self.drive is not None:
             d = self.drive
             for i in range(nq):   # rotors on the world: the drive law couples them to the links
@@ -225,11 +255,12 @@ class MujocoPlant:
                              f'<joint name="rotor{i}" type="hinge" axis="0 0 1" '
                              f'damping="{d.bm:.12g}"/><inertial pos="0 0 0" mass="1e-3" '
                              f'diaginertia="{d.Jm:.12g} {d.Jm:.12g} {d.Jm:.12g}"/></body>')
-            motors = [f'    <motor joint="rotor{i}" gear="1"/>' for i in range(nq)]
+            motors = [f'    <motor joint="rotor{i}" gear="1"{ctrl(i, 1.0 / d.ratio)}/>'
+                      for i in range(nq)]
         extra.append("  <actuator>\n" + "\n".join(motors) + "\n  </actuator>")
         fr = self.friction
         integrator = "Euler" if self.drive is not None else "RK4"
-        return to_mjcf(self.robot, timestep, integrator, limits=True,
+        return to_mjcf(self.robot, timestep, integrator, limits=self.enforce_limits,
                        damping=None if fr is None else fr.viscous,
                        frictionloss=None if fr is None else fr.coulomb,
                        ee_geom=ee_geom, world="\n".join(world), extra="\n".join(extra),
@@ -297,6 +328,7 @@ class MujocoPlant:
         if self._kind == "plane":
             self._place_carriage()
         self.t = float(t0)
+        self.monitor.clear()
         mujoco.mj_forward(self.model, self.data)
 
     def _place_carriage(self) -> None:
@@ -315,6 +347,34 @@ class MujocoPlant:
     def restart_clock(self, t0: float = 0.0) -> None:
         """Keep the state, set the plant's time to ``t0`` [s] (a new run from here)."""
         self.t = float(t0)
+        self.monitor.clear()
+
+    # ------------------------------------------------------------------ limits
+    def limit_violations(self) -> list[dict]:
+        """The run's limit violations (see :class:`~forcelab.plants.model_plant.LimitMonitor`)."""
+        return self.monitor.report()
+
+    @property
+    def limit_excess(self):
+        """``None`` when the last observed state is inside every limit, else the signed
+        ``(position, velocity)`` excesses (nq,)."""
+        return self.monitor.excess
+
+    @property
+    def command_excess(self):
+        """``None`` when the last command was inside the effort limits, else ``u − clip(u)``."""
+        return self.monitor.command_excess
+
+    def _stiffen_limits(self, h: float) -> None:
+        """Joint-limit constraints at MuJoCo's stiffest stable setting for the step ``h``
+        (``timeconst = 2 h``, impedance 0.99, as the rigid constraints): the default
+        (0.02 s, 0.9–0.95) lets a joint pressed by its effort sink far into its limit."""
+        if h == self._limit_h or not self._limited.size:
+            return
+        m = self.model
+        m.jnt_solref[self._limited] = (2.0 * h, 1.0)
+        m.jnt_solimp[self._limited, :3] = (RIGID_IMPEDANCE, RIGID_IMPEDANCE, 0.001)
+        self._limit_h = h
 
     # ------------------------------------------------------------------ forces
     def _ee_state(self):
@@ -400,21 +460,33 @@ class MujocoPlant:
     def step(self, u: np.ndarray, dt: float, substeps: int = 1) -> None:
         """Advance by ``dt`` [s], the command ``u`` held, in MuJoCo steps of at most
         ``physics_dt`` (default ``dt/substeps``); applied forces are held over each step."""
+        if self._effort:
+            u = self.monitor.command(self.t, u, self.saturate_effort)
         h = dt / substeps
         n = substeps if self.physics_dt is None else substeps * max(
             1, math.ceil(h / self.physics_dt - 1e-9))
         self.model.opt.timestep = dt / n
+        self._stiffen_limits(dt / n)
         for _ in range(n):
             self._apply(u)
             mujoco.mj_step(self.model, self.data)
             self.t += dt / n
 
     def observe(self, u: np.ndarray) -> Truth:
-        """True signals now, the constraint and contact forces solved under command ``u``."""
+        """True signals now, the constraint and contact forces solved under command ``u``
+        (clipped where ``saturate_effort``); the state is checked against the limits, and a
+        spatial arm's ``quat`` read from the ``ee`` site's frame."""
+        if self.saturate_effort and self._effort:
+            u = self.monitor.clip(u)
         self._apply(u)
         mujoco.mj_forward(self.model, self.data)
         x, xd, _ = self._ee_state()
         tau = self._link_torque(u) - self._joint_friction()
         aux = self._z()[: self.nq].copy() if self.drive is not None else np.zeros(0)
-        return Truth(self.t, self.q.copy(), self.v.copy(), x, xd, self._contact_force(), tau,
-                     aux)
+        quat = np.zeros(0)
+        if self._spatial:
+            R_WE = self.data.site_xmat[self._site].reshape(3, 3)
+            quat = to_quaternion(self.robot.R_TW @ R_WE)
+        q, v = self.q.copy(), self.v.copy()
+        self.monitor.observe(self.t, q, v)
+        return Truth(self.t, q, v, x, xd, self._contact_force(), tau, aux, quat)

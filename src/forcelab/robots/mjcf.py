@@ -4,7 +4,9 @@ Each Pinocchio joint becomes a MuJoCo body at the same placement with a hinge (o
 joint on the same axis and the same inertial parameters, so ``mj_fullM`` and ``qfrc_bias``
 are an independent route to ``M(q)`` and ``C(q, v) v + G(q)``. The end effector is a site
 ``ee``. MuJoCo rejects singular body inertias, so principal moments are floored at
-``1e-9`` kg m² (a thin rod's axial moment, which a planar arm never excites).
+``1e-9`` kg m² (a thin rod's axial moment, which a planar arm never excites). The ``ee``
+site carries the end-effector frame's placement, position and orientation, so MuJoCo's
+``site_xmat`` is the end effector's rotation.
 """
 
 from __future__ import annotations
@@ -79,7 +81,8 @@ def to_mjcf(robot, timestep: float = 1e-3, integrator: str = "RK4", limits: bool
                   f'mass="{max(I.mass, _MIN_INERTIA):.12g}" fullinertia="{inertia}"/>']
         if i == ee.parentJoint:
             pos = _vec(ee.placement.translation)
-            lines.append(f'{ind}  <site name="ee" pos="{pos}"/>')
+            quat = _quat(ee.placement.rotation)       # the site frame is the ee frame
+            lines.append(f'{ind}  <site name="ee" pos="{pos}" quat="{quat}"/>')
             if ee_geom:   # the link's <inertial> wins: the geom adds no mass
                 lines.append(f'{ind}  ' + ee_geom.format(pos=pos))
         depth += 1

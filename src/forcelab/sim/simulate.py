@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import warnings
 
 import numpy as np
 
@@ -12,6 +13,11 @@ from forcelab.faults import Faults, SafeStop
 from forcelab.sensors import CHANNELS, Sensors
 from forcelab.sim.result import SimResult
 from forcelab.validation import positive
+
+
+class LimitWarning(UserWarning):
+    """The run violated a joint's declared position, velocity or effort limit
+    (``result.meta["limit_violations"]`` lists each)."""
 
 
 class SimulationDiverged(RuntimeError):
@@ -84,6 +90,15 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         plant received), ``stale/<channel>`` (1 where the driver held the sample) and, under
         ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
 
+    Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
+    :class:`~forcelab.plants.model_plant.LimitMonitor`, as ``ModelPlant`` and ``MujocoPlant`` keep) gives
+    ``meta["limit_violations"]``, a list of dicts (kind ``position`` / ``velocity`` /
+    ``effort``, joint, name, first and last time, ticks, episodes, worst excess, unit, limit;
+    empty when none), and a run with any issues one :class:`LimitWarning`; from the first
+    tick with a violation the log adds ``limit/position``, ``limit/velocity`` (at each tick's
+    state) or ``limit/effort`` (the tick's command) (T, nq): the signed excess beyond the
+    limit, 0 inside. A spatial arm's ``Truth.quat`` is logged as ``quat`` (T, 4).
+
     Raises
     ------
     SimulationDiverged
@@ -136,6 +151,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     }
     if truth.aux.size:
         logs["aux"] = np.empty((n, truth.aux.size))
+    quat0 = getattr(truth, "quat", None)
+    log_quat = None
+    if quat0 is not None and quat0.size:
+        log_quat = logs["quat"] = np.empty((n, quat0.size))
+    monitor = getattr(plant, "monitor", None)      # a plant's LimitMonitor, if it keeps one
+    watch = monitor is not None
     if inj is not None:
         logs["tau_applied"] = np.empty((n, nq))
         stale_logs = {c: np.zeros(n) for c, size in zip(CHANNELS, _sizes(truth)) if size}
@@ -150,6 +171,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
     if inj is not None:
         meta["faults"] = dataclasses.asdict(faults)
+    limits = monitor.report if watch else None
 
     # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
     log_t, log_q, log_v, log_tau = logs["t"], logs["q"], logs["v"], logs["tau"]
@@ -165,7 +187,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                     inj.tick(k)
                 truth = plant.observe(u)
             if not _finite(plant.y):   # caught before any sensor sees it
-                result = _result(logs, diag, diag_names, meta, k, t_wall)
+                result = _result(logs, diag, diag_names, meta, k, t_wall, limits)
                 raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: the plant "
                                          "state is not finite", result, t)
             ref = ref0 if k == 0 else reference(t)
@@ -173,7 +195,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 meas = sensors.measure(truth, rng) if inj is None else inj.measure(truth, rng, k)
                 u = np.asarray(controller.step(t, meas, ref), dtype=float)
             except SafeStop as exc:
-                exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall), t
+                exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall, limits), t
                 raise
 
             log_t[k] = t
@@ -187,6 +209,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             log_fe[k] = nan_f if f_est is None else f_est
             if log_aux is not None:
                 log_aux[k] = truth.aux
+            if log_quat is not None:
+                log_quat[k] = truth.quat
+            if watch and monitor.excess is not None:
+                pos, vel = monitor.excess
+                _excess(logs, "limit/position", k, n, pos)
+                _excess(logs, "limit/velocity", k, n, vel)
             diag[k] = controller.diag
             if inj is not None:             # the whole row is logged before any stop below
                 if faults.jitter:           # the log's t is the true time
@@ -201,13 +229,15 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 problem = _divergence(u, plant, max_speed)
                 if problem:          # a non-finite command never enters the log or the plant
                     rows = k + 1 if np.all(np.isfinite(u)) else k
-                    result = _result(logs, diag, diag_names, meta, rows, t_wall)
+                    result = _result(logs, diag, diag_names, meta, rows, t_wall, limits)
                     raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: "
                                              f"{problem}", result, t)
             if inj is not None:
                 u = applied
             if k < n - 1:
                 plant.step(u, dt if inj is None else inj.period(k), substeps)
+                if watch and monitor.command_excess is not None:
+                    _excess(logs, "limit/effort", k, n, monitor.command_excess)
             if progress is not None and k % every == 0:
                 progress(k, n)
     finally:
@@ -215,7 +245,36 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             inj.close()
     if progress is not None:
         progress(n, n)
-    return _result(logs, diag, diag_names, meta, n, t_wall)
+    result = _result(logs, diag, diag_names, meta, n, t_wall, limits)
+    violations = result.meta.get("limit_violations")
+    if violations:
+        warnings.warn(f"{len(violations)} joint limit violation(s): "
+                      f"{summarize_violations(violations)}",
+                      LimitWarning, stacklevel=2)
+    return result
+
+
+def summarize_violations(violations: list[dict], most: int = 4) -> str:
+    """One line naming the violations of ``meta["limit_violations"]`` (at most ``most``)."""
+    parts = []
+    for r in violations[:most]:
+        what = {"position": "beyond", "velocity": "above", "effort": "above"}[r["kind"]]
+        parts.append(f"{r['kind']} of joint {r['joint']} ({r['name']}) {r['worst']:.3g} "
+                     f"{r['unit']} {what} its limit {r['limit']:.4g} for {r['ticks']} ticks "
+                     f"(t = {r['first_t']:.3f}..{r['last_t']:.3f} s)"
+                     + (", command clipped" if r.get("saturated") else ""))
+    more = len(violations) - most
+    return "; ".join(parts) + (f"; and {more} more" if more > 0 else "")
+
+
+def _excess(logs, name, k, n, row) -> None:
+    """Write a limit-excess ``row`` at tick ``k`` of ``logs[name]``, made (zeros) on first use."""
+    col = logs.get(name)
+    if col is None:
+        if not row.any():
+            return
+        col = logs[name] = np.zeros((n, row.shape[0]))
+    col[k] = row
 
 
 def _sizes(truth) -> tuple:
@@ -238,9 +297,11 @@ def _divergence(u, plant, max_speed) -> str:
     return ""
 
 
-def _result(logs, diag, diag_names, meta, n, t_wall) -> SimResult:
+def _result(logs, diag, diag_names, meta, n, t_wall, limits=None) -> SimResult:
     signals = {k: v[:n].copy() for k, v in logs.items()}
     for j, name in enumerate(diag_names):
         signals[f"diag/{name}"] = diag[:n, j].copy()
     meta = dict(meta, wall_time_s=time.perf_counter() - t_wall, diag_names=list(diag_names))
+    if limits is not None:
+        meta["limit_violations"] = limits()
     return SimResult(signals, meta)
