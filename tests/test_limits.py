@@ -289,5 +289,6 @@ def test_violations_are_json_friendly_and_cleared_by_every_run():
     res, _ = run(plant, push, start(), duration=0.2)
     text = json.dumps(res.meta["limit_violations"])
     assert json.loads(text) == res.meta["limit_violations"]
+    assert issubclass(LimitWarning, UserWarning)
     res, _ = run(plant, np.zeros(7), start(), duration=0.05)     # a new run, inside
     assert res.meta["limit_violations"] == []

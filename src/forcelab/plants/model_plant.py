@@ -220,7 +220,7 @@ class ModelPlant:
     is the output-side torque ``u = δ τ_m``: clipping it bounds the motor torque to
     ``effort/δ``, the link-side equivalent; the flexspline's torque may still exceed it in a
     transient. Off by default: Paper B's config-A runs command up to 511 N m against the arm
-    modules' default 200 N m in their first second, and the golden pins them unsaturated
+    modules' default 200 N m within 2 s, and the golden pins them unsaturated
     (``docs/limits.md``).
 
     Every violation of a position, velocity or effort limit is recorded whether enforced or

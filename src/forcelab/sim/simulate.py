@@ -91,8 +91,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
-    :class:`~forcelab.plants.model_plant.LimitMonitor`, as ``ModelPlant`` and ``MujocoPlant`` keep) gives
-    ``meta["limit_violations"]``, a list of dicts (kind ``position`` / ``velocity`` /
+    :class:`~forcelab.plants.model_plant.LimitMonitor`, as ``ModelPlant`` and
+    ``MujocoPlant`` keep) gives ``meta["limit_violations"]``, a list of dicts (kind ``position`` / ``velocity`` /
     ``effort``, joint, name, first and last time, ticks, episodes, worst excess, unit, limit;
     empty when none), and a run with any issues one :class:`LimitWarning`; from the first
     tick with a violation the log adds ``limit/position``, ``limit/velocity`` (at each tick's
@@ -258,10 +258,10 @@ def summarize_violations(violations: list[dict], most: int = 4) -> str:
     """One line naming the violations of ``meta["limit_violations"]`` (at most ``most``)."""
     parts = []
     for r in violations[:most]:
-        what = {"position": "beyond", "velocity": "above", "effort": "above"}[r["kind"]]
-        parts.append(f"{r['kind']} of joint {r['joint']} ({r['name']}) {r['worst']:.3g} "
-                     f"{r['unit']} {what} its limit {r['limit']:.4g} for {r['ticks']} ticks "
-                     f"(t = {r['first_t']:.3f}..{r['last_t']:.3f} s)"
+        unit = r["unit"]
+        parts.append(f"{r['kind']} of joint {r['joint']} ({r['name']}) past its limit "
+                     f"{r['limit']:.4g} {unit} by up to {r['worst']:.3g} {unit} for "
+                     f"{r['ticks']} ticks (t = {r['first_t']:.3f}..{r['last_t']:.3f} s)"
                      + (", command clipped" if r.get("saturated") else ""))
     more = len(violations) - most
     return "; ".join(parts) + (f"; and {more} more" if more > 0 else "")
