@@ -169,7 +169,10 @@ SPECS = [
          {"lower": np.array([-1.0, -1.0]), "upper": np.array([1.0, 1.0]),
               "velocity": np.array([10.0, 10.0]), "effort": np.array([200.0, 200.0])}),
     Spec("JointModule", robots.JointModule,
-         {"axis": (0.0, 0.0, 1.0), "lower": -1.0, "upper": 1.0, "velocity_limit": 10.0, "effort_limit": 200.0}),
+         {"axis": (0.0, 0.0, 1.0), "lower": -1.0, "upper": 1.0, "velocity_limit": 10.0, "effort_limit": 200.0},
+         # inf: a limit the arm does not declare (the papers' modules)
+         legal={"velocity_limit": NEVER, "effort_limit": NEVER, "lower": ("-inf",),
+                "upper": NEVER}),
     Spec("LinkModule", robots.LinkModule,
          {"length": (1.0, 0.0, 0.0), "mass": 1.0, "com": (0.5, 0.0, 0.0),
               "inertia": np.diag([0.01, 0.08, 0.08])},

@@ -182,7 +182,8 @@ def test_effort_saturation_clips_the_command_and_is_logged(kind):
     exact, _ = run(cls(PANDA, saturate_effort=True), at, q0, duration=0.03, const=True)
     assert np.array_equal(clipped.q, exact.q) and np.array_equal(clipped.v, exact.v)
     assert records(exact, "effort") == {}
-    free, _ = run(cls(PANDA), over, q0, duration=0.03, const=True)   # not clipped
+    free, _ = run(cls(PANDA, saturate_effort=False), over, q0, duration=0.03,
+                  const=True)                                        # logged, not clipped
     assert abs(free.q[-1, j] - q0[j]) > 1.5 * abs(clipped.q[-1, j] - q0[j])   # 20/12
     np.testing.assert_allclose(clipped.tau_joint[1:, j], bound, rtol=1e-12)
     r = records(clipped, "effort")[j]
@@ -197,7 +198,7 @@ def test_effort_saturation_clips_the_command_and_is_logged(kind):
 
 @pytest.mark.parametrize("kind", PLANTS)
 def test_effort_saturation_through_a_harmonic_drive_bounds_the_output_side_command(kind):
-    r = robots.get("planar-2dof")                 # 200 N m declared
+    r = with_limits(robots.get("planar-2dof"), effort=[200.0, 200.0])   # 200 N m declared
     q0 = np.array([0.3, 0.6])
     g = r.gravity(q0)
     over, at = np.array([300.0, g[1]]), np.array([200.0, g[1]])

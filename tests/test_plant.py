@@ -29,8 +29,8 @@ def point_mass_xy(mass=2.0, gravity=(0.0, -9.81, 0.0)):
 
 def test_unforced_arm_conserves_energy():
     r = robots.get("planar-2dof")
-    plant = ModelPlant(r, enforce_limits=False)     # joint 1 swings past -π at t = 1.21 s:
-    plant.reset([0.3, -0.4], [1.0, -0.5])           # its damped stop would take energy
+    plant = ModelPlant(r)             # joint 1 swings past -π: the arm declares no limit there
+    plant.reset([0.3, -0.4], [1.0, -0.5])
     u = np.zeros(2)
     e0 = plant.energy()
     drift = []

@@ -17,7 +17,7 @@ from forcelab.controllers import (CartesianImpedance, GainWarning, ImpedanceGain
                                   ParallelForcePosition)
 from forcelab.controllers.task_space import PoseTask, sampled_spectral_radius
 from forcelab.references import TrajectoryReference
-from forcelab.rotations import angle_between, exp3, orientation_error
+from forcelab.rotations import angle_between, exp3, orientation_error, quaternion_angles
 from forcelab.sections import PlantConfig, make_plant
 from forcelab.tasks.press import PressScenarioConfig, press_metrics, press_task
 
@@ -139,16 +139,31 @@ def test_from_modal_gives_the_natural_frequency_on_each_arm():
 
 def test_unstable_gains_warn_and_are_unstable(rng):
     """A damping too heavy for the UR5's light wrist is refused by the sampled-loop check,
-    and the run really does go unstable; the scenario's own gains raise no warning."""
+    and the run really is unstable: without effort limits it diverges; with the UR5's (28 N m
+    on the wrist) it chatters against them (measured: joint 6 saturated in 1,765 of 2,000
+    ticks, the tool 27° off). The scenario's own gains raise no warning."""
     robot, table, ref, q0 = press_task("ur5", PressScenarioConfig())
     bad = ParallelForceGains(stiffness=(2000.0, 2000.0, 100.0), damping=(90.0, 90.0, 60.0),
                              force_kp=(0, 0, 0.5), force_ki=(0, 0, 30.0),
                              rotational_damping=60.0)
-    plant = make_plant("model", robot, table, PlantConfig())
+
+    def run(saturate):
+        plant = make_plant("model", robot, table, PlantConfig(saturate_effort=saturate))
+        return forcelab.simulate(plant, ParallelForcePosition(robot.scaled(1.0), bad), ref,
+                                 2.0, q0=q0)
+
     with pytest.warns(GainWarning, match="unstable on 'ur5'"):
         with pytest.raises(forcelab.SimulationDiverged):
-            forcelab.simulate(plant, ParallelForcePosition(robot.scaled(1.0), bad), ref, 2.0,
-                              q0=q0)
+            run(False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = run(True)
+    kinds = {type(w.message).__name__: str(w.message) for w in caught}
+    assert "unstable on 'ur5'" in kinds["GainWarning"]
+    assert "wrist_3_joint" in kinds["LimitWarning"] and "clipped" in kinds["LimitWarning"]
+    wrist = [v for v in r.meta["limit_violations"] if v["kind"] == "effort" and v["joint"] == 5]
+    assert wrist and wrist[0]["ticks"] > 0.5 * len(r)
+    assert np.degrees(quaternion_angles(r.quat)).max() > 10.0
     with warnings.catch_warnings():
         warnings.simplefilter("error", GainWarning)
         forcelab.run("ur5-press/parallel", {"sim.duration": 0.05})

@@ -60,11 +60,14 @@ def _run_warnings(seen: list):
     :class:`~forcelab.sim.checks.ContactWarning`, ...), for :func:`_show_warnings` to print
     as one line each instead of Python's two-line format; a forked worker process, whose
     list the CLI never sees, prints each as its line at once. Other warnings show as usual."""
+    from forcelab.controllers.task_space import GainWarning
     from forcelab.sim.checks import ContactWarning
+    from forcelab.sim.simulate import LimitWarning
 
     pid = os.getpid()
     with warnings.catch_warnings():
-        warnings.simplefilter("always", ContactWarning)
+        for category in (ContactWarning, GainWarning, LimitWarning):
+            warnings.simplefilter("always", category)
         shown = warnings.showwarning
 
         def show(message, category, filename, lineno, file=None, line=None):

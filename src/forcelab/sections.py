@@ -43,6 +43,10 @@ class PlantConfig:
                                      check=NONNEG)
     contact_friction: float = param(0.0, "", "Coulomb friction of wall contacts (MuJoCo plant "
                                     "only; the model plant's walls are frictionless)", check=NONNEG)
+    joint_stops: bool = param(True, "", "stop the joints at their position limits (False: "
+                              "log the violations only)")
+    saturate_effort: bool = param(True, "", "clip the command at the arm's declared effort "
+                                  "limits (False: log them only)")
 
 
 @dataclass(frozen=True)
@@ -75,9 +79,11 @@ def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=Non
 
         return MujocoPlant(robot, environment, transmission=transmission, friction=friction,
                            disturbance=dist, payload_mass=cfg.payload_mass,
-                           contact_friction=cfg.contact_friction)
+                           contact_friction=cfg.contact_friction,
+                           enforce_limits=cfg.joint_stops, saturate_effort=cfg.saturate_effort)
     return ModelPlant(robot, environment, transmission=transmission, friction=friction,
-                      disturbance=dist, payload_mass=cfg.payload_mass)
+                      disturbance=dist, payload_mass=cfg.payload_mass,
+                      enforce_limits=cfg.joint_stops, saturate_effort=cfg.saturate_effort)
 
 
 @dataclass(frozen=True)

@@ -242,13 +242,14 @@ class ModelPlant:
     enforce_limits : bool
         Joint stops at the position limits (default ``True``).
     saturate_effort : bool
-        Clip the command to the effort limits (default ``False``).
+        Clip the command to the declared effort limits (default ``True``; an arm that
+        declares none, as the papers' arms, is not clipped).
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, enforce_limits: bool = True,
-                 saturate_effort: bool = False):
+                 saturate_effort: bool = True):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")

@@ -121,8 +121,8 @@ class MujocoPlant:
     enforce_limits : bool
         The position limits as MuJoCo joint ranges (default ``True``).
     saturate_effort : bool
-        The effort limits as the actuators' ``ctrlrange`` (default ``False``, as on the model
-        plant): the command is clipped to ``±effort`` (with a harmonic drive the rotor's
+        The declared effort limits as the actuators' ``ctrlrange`` (default ``True``, as on
+        the model plant): the command is clipped to ``±effort`` (with a harmonic drive the rotor's
         motor to ``±effort/δ``, the same bound on the output-side command).
     """
 
@@ -130,7 +130,7 @@ class MujocoPlant:
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, contact_friction: float = 0.0,
                  physics_dt: float | None = None, enforce_limits: bool = True,
-                 saturate_effort: bool = False):
+                 saturate_effort: bool = True):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")

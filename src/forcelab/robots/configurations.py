@@ -27,7 +27,7 @@ def _sized(value, n: int, key: str, robot: str) -> np.ndarray:
 
 
 def _planar(lengths, masses, point_masses=None, gravity=(0.0, -G, 0.0), inertia=None,
-            com=None, limits=(-np.pi, np.pi), name="planar", effort=200.0, n=2):
+            com=None, limits=(-np.inf, np.inf), name="planar", effort=np.inf, n=2):
     lengths = _sized(lengths, n, "lengths", name)
     masses = _sized(masses, n, "masses", name)
     if point_masses is not None:
@@ -36,7 +36,10 @@ def _planar(lengths, masses, point_masses=None, gravity=(0.0, -G, 0.0), inertia=
         inertia = _sized(inertia, n, "inertia", name)
         if np.any(inertia < 0):
             raise ValueError(f"{name} inertia must be >= 0, got {inertia.tolist()}")
-    limits = _sized(limits, 2, "limits", name)
+    limits = as_vector(limits, 2, f"{name} limits", finite=False)   # ±inf: not declared
+    if not limits[0] < limits[1]:
+        raise ValueError(f"{name} limits must be (lower, upper) with lower < upper (−inf / "
+                         f"+inf: not declared), got {limits.tolist()}")
     gravity = as_vector(gravity, 3, f"{name} gravity")
     modules = []
     for i, (L, m) in enumerate(zip(lengths, masses)):

@@ -29,11 +29,11 @@ class JointModule:
     axis : str or (3,) array
         Joint axis in the parent frame: ``"x"``, ``"y"``, ``"z"`` or a unit vector.
     lower, upper : float
-        Position limits [rad] (or [m] when ``prismatic``).
+        Position limits [rad] (or [m] when ``prismatic``); ``−inf`` / ``+inf``: not declared.
     velocity_limit : float
-        [rad/s].
+        [rad/s]; ``inf`` (the default): not declared (the papers give none).
     effort_limit : float
-        [N m].
+        [N m]; ``inf`` (the default): not declared. A plant saturates a declared effort.
     prismatic : bool
         A prismatic joint instead of a revolute one.
     """
@@ -41,20 +41,29 @@ class JointModule:
     axis: str | tuple = "z"
     lower: float = -np.pi
     upper: float = np.pi
-    velocity_limit: float = 10.0
-    effort_limit: float = 200.0
+    velocity_limit: float = np.inf
+    effort_limit: float = np.inf
     prismatic: bool = False
     name: str = ""
 
     def __post_init__(self):
         label = f"joint module {self.name}".rstrip()
         self.axis_vector()
-        lower = finite(self.lower, f"{label} lower limit")
-        upper = finite(self.upper, f"{label} upper limit")
+        lower, upper = (self._limit(self.lower, f"{label} lower limit", -np.inf),
+                        self._limit(self.upper, f"{label} upper limit", np.inf))
         if not lower < upper:
             raise ValueError(f"{label}: lower limit {lower} must be below upper {upper}")
-        positive(self.velocity_limit, f"{label} velocity_limit [rad/s]")
-        positive(self.effort_limit, f"{label} effort_limit [N m]")
+        for key in ("velocity_limit", "effort_limit"):     # > 0, inf: undeclared
+            value = getattr(self, key)
+            if value != np.inf:
+                positive(value, f"{label} {key} [{'rad/s' if 'vel' in key else 'N m'}] "
+                         "(inf: not declared)")
+
+    @staticmethod
+    def _limit(value, name: str, open_end: float) -> float:
+        """A finite limit, or ``open_end`` (−inf for a lower, +inf for an upper one): not
+        declared."""
+        return open_end if value == open_end else finite(value, name)
 
     def axis_vector(self) -> np.ndarray:
         if isinstance(self.axis, str):

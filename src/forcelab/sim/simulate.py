@@ -11,6 +11,7 @@ import numpy as np
 
 from forcelab.faults import Faults, SafeStop
 from forcelab.sensors import CHANNELS, Sensors
+from forcelab.sim.checks import force_direction, no_contact, record, warn
 from forcelab.sim.result import SimResult
 from forcelab.validation import positive
 
@@ -141,6 +142,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     ref0 = reference(0.0)
     k_dim, f_dim = truth.x.shape[0], truth.f_contact.shape[0]
     check_reference(ref0, {"x": k_dim, "f": f_dim, "q": nq})
+    environment = getattr(plant, "environment", None)     # a bare plant may have none
+    early = warn(force_direction(environment, ref0))       # f_d that the wall cannot take
     diag_names = tuple(controller.diag_names)
     logs = {
         "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),
@@ -171,6 +174,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
     if inj is not None:
         meta["faults"] = dataclasses.asdict(faults)
+    record(meta, [early])
     limits = monitor.report if watch else None
 
     # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
@@ -251,6 +255,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         warnings.warn(f"{len(violations)} joint limit violation(s): "
                       f"{summarize_violations(violations)}",
                       LimitWarning, stacklevel=2)
+    record(result, [warn(no_contact(result, environment))])      # a wall never reached
     return result
 
 
