@@ -10,7 +10,8 @@ import pytest
 from forcelab import robots
 from forcelab.controllers.base import Controller
 from forcelab.plants import ModelPlant, MujocoPlant
-from forcelab.plants.model_plant import STOP_OMEGA_H, LimitMonitor
+from forcelab.plants.limits import LimitMonitor
+from forcelab.plants.model_plant import STOP_OMEGA_H
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
 from forcelab.signals import Reference

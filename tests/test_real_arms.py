@@ -11,6 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import forcelab
+from closed_form import dynamics
 from forcelab import robots
 from forcelab.controllers import (CartesianImpedance, GainWarning, ImpedanceGains, ModalGains,
                                   OperationalSpaceControl, ParallelForceGains,
@@ -20,8 +21,6 @@ from forcelab.references import TrajectoryReference
 from forcelab.rotations import angle_between, exp3, orientation_error, quaternion_angles
 from forcelab.sections import PlantConfig, make_plant
 from forcelab.tasks.press import PressScenarioConfig, press_metrics, press_task
-
-from closed_form import dynamics
 
 DURATION = 4.0
 #: Worst force error over the last second [%] per controller: measured 3.7 / 2.7
@@ -201,7 +200,7 @@ def test_osc_stays_bounded_at_the_ur5_wrist_singularity(q5):
     arm = robots.get("ur5")
 
     def torque(q):
-        x, R, J = arm.pose(q)
+        x, R, _ = arm.pose(q)
         c = OperationalSpaceControl(arm)
         c.reset(1e-3)
         meas = Measurement(0.0, q, np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(0))

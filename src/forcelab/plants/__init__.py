@@ -3,7 +3,7 @@
 from forcelab.plants.friction import JointFriction, SinusoidalDisturbance
 from forcelab.plants.model_plant import ModelPlant
 
-__all__ = ["ModelPlant", "MujocoPlant", "JointFriction", "SinusoidalDisturbance"]
+__all__ = ["JointFriction", "ModelPlant", "MujocoPlant", "SinusoidalDisturbance"]
 
 
 def __getattr__(name):

@@ -43,7 +43,7 @@ from forcelab.environments.base import CompliantEnvironment, Environment, FreeSp
 from forcelab.environments.constraint import JointLock, PlaneSurface
 from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
-from forcelab.plants.model_plant import LimitMonitor, _flag
+from forcelab.plants.limits import LimitMonitor, _flag
 from forcelab.robots.mjcf import to_mjcf
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
@@ -351,7 +351,7 @@ class MujocoPlant:
 
     # ------------------------------------------------------------------ limits
     def limit_violations(self) -> list[dict]:
-        """The run's limit violations (see :class:`~forcelab.plants.model_plant.LimitMonitor`)."""
+        """The run's limit violations (see :class:`~forcelab.plants.limits.LimitMonitor`)."""
         return self.monitor.report()
 
     @property

@@ -92,7 +92,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
-    :class:`~forcelab.plants.model_plant.LimitMonitor`, as ``ModelPlant`` and
+    :class:`~forcelab.plants.limits.LimitMonitor`, as ``ModelPlant`` and
     ``MujocoPlant`` keep) gives ``meta["limit_violations"]``, a list of dicts (kind ``position`` / ``velocity`` /
     ``effort``, joint, name, first and last time, ticks, episodes, worst excess, unit, limit;
     empty when none), and a run with any issues one :class:`LimitWarning`; from the first
