@@ -46,7 +46,7 @@ class ImpedanceGains:
             J = robot.pose(q)[2]
         else:
             J = robot.jacobian(q)
-        Lam, M = task.inertia(q, J)
+        Lam, M, _ = task.inertia(q, J)
         lam = np.diag(Lam)[:k]
         w = np.broadcast_to(np.asarray(modal.natural_frequency, float), (k,))
         z = np.broadcast_to(np.asarray(modal.damping_ratio, float), (k,))
@@ -149,7 +149,7 @@ class CartesianImpedance(Controller):
 
     def _check_gains(self, q, J):
         self._checked = True
-        Lam, _ = self.task.inertia(q, J)
+        Lam = self.task.inertia(q, J)[0]
         warn_if_unstable(type(self).__name__, self.robot, Lam, self.K6, self.D6, self.dt)
 
 

@@ -91,7 +91,8 @@ class OperationalSpaceControl(Controller):
     def step(self, t, meas, ref):
         q, v, task = meas.q, meas.v, self.task
         J, e, ed = task.errors(q, v, ref)
-        Lam, M = task.inertia(q, J)
+        inertia = task.inertia(q, J)
+        Lam, M = inertia[0], inertia[1]
         a = self.Kw @ e + self.Dw @ ed
         if ref.xdd is not None:
             a[:ref.xdd.shape[0]] += ref.xdd
@@ -101,7 +102,7 @@ class OperationalSpaceControl(Controller):
         tau = J.T @ F + self.robot.gravity(q)
         if task.redundant:     # the posture mode ω₀ on every joint, light or heavy
             m = np.diag(M)
-            tau = tau + task.null_space(q, v, J, self.k0 * m, self.d0 * m, Lam, M)
+            tau = tau + task.null_space(q, v, J, self.k0 * m, self.d0 * m, inertia)
         pose_diagnostics(self, e, q, first=int(self.force_loop))
         return tau
 

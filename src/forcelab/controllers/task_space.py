@@ -125,23 +125,25 @@ class PoseTask:
         return J, e, np.concatenate([xd - twist[:3], -twist[3:]])
 
     def inertia(self, q, J, M=None):
-        """``(Λ, M)``: the task-space inertia of the controlled rows, ``(J M⁻¹ Jᵀ + μ² I)⁻¹``
-        (damped near singularities), and the joint-space inertia it came from."""
+        """``(Λ, M, M⁻¹Jᵀ)``: the task-space inertia of the controlled rows,
+        ``(J M⁻¹ Jᵀ + μ² I)⁻¹`` (damped near singularities), the joint-space inertia it came
+        from, and ``M⁻¹ Jᵀ`` (one solve, reused by the null-space projector)."""
         M = self.robot.mass_matrix(q) if M is None else M
-        inv = J @ np.linalg.solve(M, J.T)
+        MiJt = np.linalg.solve(M, J.T)
+        inv = J @ MiJt
         inv[np.diag_indices_from(inv)] += SINGULAR_DAMPING ** 2
-        return np.linalg.inv(0.5 * (inv + inv.T)), M
+        return np.linalg.inv(0.5 * (inv + inv.T)), M, MiJt
 
-    def null_space(self, q, v, J, stiffness, damping, Lam=None, M=None):
+    def null_space(self, q, v, J, stiffness, damping, inertia=None):
         """``Nᵀ τ₀``: the posture torque ``τ₀ = K₀ (q_n − q) − D₀ q̇`` through the dynamically
         consistent projector (zero on an arm with no spare freedom). ``stiffness`` and
-        ``damping`` are per joint [N m/rad, N m s/rad] (a scalar or an (nq,) array)."""
+        ``damping`` are per joint [N m/rad, N m s/rad] (a scalar or an (nq,) array);
+        ``inertia`` is :meth:`inertia`'s result at this ``q`` if the caller has it."""
         if not self.redundant:
             return 0.0
-        if Lam is None:
-            Lam, M = self.inertia(q, J, M)
+        Lam, _, MiJt = self.inertia(q, J) if inertia is None else inertia
         tau0 = stiffness * (self.posture - q) - damping * v
-        Jbar = np.linalg.solve(M, J.T) @ Lam          # dynamically consistent inverse
+        Jbar = MiJt @ Lam                              # dynamically consistent inverse
         return tau0 - J.T @ (Jbar.T @ tau0)
 
 
