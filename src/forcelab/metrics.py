@@ -132,3 +132,59 @@ def summary(result, t_from: float = 0.0) -> dict:
         out |= {"iae_force": iae(t, e_f, t_from), "rms_force": rms(e_f, t, t_from)}
     out["chattering"] = chattering_index(t, result.tau)
     return out
+
+
+def normal_force(f_contact, f_des) -> np.ndarray:
+    """The contact force along the desired force's direction (T,) [N]: ``f_contact`` (T, k)
+    projected on the unit direction of the first non-zero row of ``f_des`` (T, k) (the
+    push), so that pressing is positive whatever the frame (a table pressed along −z: −f_z).
+    With no non-zero ``f_des``, the norm of ``f_contact``."""
+    f = np.atleast_2d(np.asarray(f_contact, float).T).T
+    d = np.atleast_2d(np.asarray(f_des, float).T).T
+    if f.shape[1] == 0:
+        return np.zeros(f.shape[0])
+    rows = np.nonzero(np.all(np.isfinite(d), axis=1) & np.any(d != 0.0, axis=1))[0]
+    if rows.size == 0 or d.shape[1] != f.shape[1]:
+        return np.linalg.norm(f, axis=1)
+    n = d[rows[0]] / np.linalg.norm(d[rows[0]])
+    return f @ n
+
+
+def contact_mask(f_normal, threshold: float = 1e-6) -> np.ndarray:
+    """Samples in contact: a normal force above ``threshold`` [N]."""
+    return np.asarray(f_normal, float) > threshold
+
+
+def peak_impact_force(t, f_normal, window: float = 0.5, threshold: float = 1e-6) -> float:
+    """Largest normal force within ``window`` [s] of the first contact [N] (the impact; for
+    a run that starts in contact, its start-up transient); NaN if contact is never made."""
+    t = np.asarray(t, float)
+    f = np.asarray(f_normal, float)
+    on = np.nonzero(contact_mask(f, threshold))[0]
+    if on.size == 0:
+        return float("nan")
+    t0 = t[on[0]]
+    return float(np.max(f[(t >= t0 - 1e-12) & (t <= t0 + window + 1e-12)]))
+
+
+def contact_losses(f_normal, threshold: float = 1e-6) -> int:
+    """How many times contact is lost after it is first made: transitions from a normal
+    force above ``threshold`` [N] to one at or below it (a bounce counts once)."""
+    on = contact_mask(f_normal, threshold)
+    return int(np.count_nonzero(on[:-1] & ~on[1:]))
+
+
+def steady_state_error(t, e, window: float) -> float:
+    """Mean ``|e|`` over the last ``window`` seconds."""
+    t = np.asarray(t, float)
+    return float(np.mean(_norm(e)[t >= t[-1] - window - 1e-12]))
+
+
+def overshoot(y, target: float) -> float:
+    """Largest excursion of ``y`` past a constant ``target``, relative to ``|target|``
+    (0 if it never passes; ``target`` ≠ 0), for a step toward ``target`` from below."""
+    y = np.asarray(y, float)
+    if target == 0:
+        raise ValueError("overshoot needs a non-zero target")
+    s = np.sign(target)
+    return float(max(0.0, np.max(s * (y - target))) / abs(target))

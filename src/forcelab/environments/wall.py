@@ -23,6 +23,12 @@ class SpringWall(CompliantEnvironment):
         ``K_e`` [N/m], > 0.
     damping : float
         ``D`` [N s/m], ≥ 0. The force is clipped at zero so the wall never pulls (unilateral).
+    stiffness_steps : sequence of (time, stiffness), optional
+        A stiffness schedule: from ``time`` [s] on (plant time), ``K_e`` is ``stiffness``
+        [N/m] (the last step at or before ``t`` holds; before the first, ``stiffness``).
+        Empty (the default): ``K_e`` is constant and :meth:`force` is exactly the constant
+        wall's. :attr:`stiffness` stays the initial value (what a plant calibrates from at
+        build time; :meth:`stiffness_at` gives the value at ``t``).
 
     Notes
     -----
@@ -31,7 +37,8 @@ class SpringWall(CompliantEnvironment):
     environment ``F_c = K_e (x_c − x_ec)``, Eq. (3.2), are this model with ``D = 0``.
     """
 
-    def __init__(self, normal, offset: float, stiffness: float, damping: float = 0.0):
+    def __init__(self, normal, offset: float, stiffness: float, damping: float = 0.0,
+                 stiffness_steps=()):
         n = as_vector(normal, None, "wall normal")
         norm = np.linalg.norm(n)
         if norm == 0:
@@ -41,6 +48,23 @@ class SpringWall(CompliantEnvironment):
         self.stiffness = positive(stiffness, "wall stiffness K_e [N/m]")
         self.damping = positive(damping, "wall damping [N s/m]", allow_zero=True)
         self._zero = np.zeros_like(self.normal)
+        steps = []
+        for i, step in enumerate(stiffness_steps or ()):
+            if len(step) != 2:
+                raise ValueError(f"stiffness step {i} must be (time, stiffness), got {step!r}")
+            steps.append((finite(step[0], f"stiffness step {i} time [s]"),
+                          positive(step[1], f"stiffness step {i} K_e [N/m]")))
+        if any(b[0] < a[0] for a, b in zip(steps, steps[1:])):
+            raise ValueError(f"stiffness steps must be in time order, got {steps}")
+        self.stiffness_steps = tuple(steps)
+
+    def stiffness_at(self, t: float) -> float:
+        """``K_e`` [N/m] at plant time ``t`` [s] under :attr:`stiffness_steps`."""
+        k = self.stiffness
+        for t_i, k_i in self.stiffness_steps:
+            if t >= t_i:
+                k = k_i
+        return k
 
     @classmethod
     def from_point_normal(cls, point, outward_normal, stiffness: float,
@@ -94,5 +118,6 @@ class SpringWall(CompliantEnvironment):
         depth = self.normal @ x - self.offset
         if depth <= 0.0:
             return self._zero
-        mag = self.stiffness * depth + self.damping * (self.normal @ xd)
+        k = self.stiffness_at(t) if self.stiffness_steps else self.stiffness
+        mag = k * depth + self.damping * (self.normal @ xd)
         return self.normal * mag if mag > 0.0 else self._zero

@@ -1,0 +1,233 @@
+"""Run the comparison matrix and write its table and overlay figures.
+
+:func:`compare` runs each (task, controller, plant) asked for and returns one
+:class:`ComparisonRow` per triple, supported or not: the metrics from the plant's TRUE
+signals (:mod:`forcelab.metrics`), or ``"not supported: <reason>"``, ``"diverged at t = …
+s"``, ``"stopped: …"`` (a safe stop) or ``"failed: …"`` (the pair could not be built with
+these values). A divergence is a row, never an exception. :func:`write_comparison` writes
+``comparison.csv``/``.md`` (units in the headers) and ``overlay-<task>.png``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from forcelab import metrics
+from forcelab.comparison.registry import get_task, position_unit, scenario, supported
+from forcelab.faults import SafeStop
+from forcelab.report.tables import write_table
+from forcelab.sections import PLANTS
+from forcelab.sim.simulate import SimulationDiverged
+from forcelab.validation import unknown
+
+#: Column headers of the table, units in brackets, in :class:`ComparisonRow`'s field order.
+HEADER = ("task", "controller", "plant", "status", "position on", "position IAE [unit s]",
+          "position RMS [unit]", "force IAE [N s]", "force RMS [N]",
+          "final force error [N]", "peak impact force [N]", "contact losses",
+          "control effort [N^2 m^2 s]", "chattering [N m/s]", "wall-clock [s]", "warnings")
+#: The share of the run at its end over which the final force error is averaged.
+FINAL_SHARE = 0.2
+
+
+@dataclass
+class Trace:
+    """What the overlay figure draws of one run (true signals)."""
+
+    t: np.ndarray
+    force: np.ndarray          # normal force along f_d [N]
+    force_des: np.ndarray
+    position_error: np.ndarray  # |e_x| (or |e_q|) [m or rad]
+
+
+@dataclass
+class ComparisonRow:
+    task: str
+    controller: str
+    plant: str
+    status: str
+    position_on: str = ""
+    iae_position: float = math.nan
+    rms_position: float = math.nan
+    iae_force: float = math.nan
+    rms_force: float = math.nan
+    final_force_error: float = math.nan
+    peak_impact_force: float = math.nan
+    contact_losses: int | float = math.nan
+    control_effort: float = math.nan
+    chattering: float = math.nan
+    wall_clock: float = math.nan
+    warnings: str = ""
+    trace: Trace | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def cells(self) -> tuple:
+        return (self.task, self.controller, self.plant, self.status, self.position_on,
+                self.iae_position, self.rms_position, self.iae_force, self.rms_force,
+                self.final_force_error, self.peak_impact_force, self.contact_losses,
+                self.control_effort, self.chattering, self.wall_clock, self.warnings)
+
+
+def _names(asked, known, what) -> list[str]:
+    if asked is None:
+        return list(known)
+    if isinstance(asked, str):
+        asked = [asked]
+    asked = list(asked)
+    for name in asked:
+        if name not in known:
+            raise unknown(what, name, known)
+    return asked
+
+
+def _position_error(result, task):
+    if task.joint_space:
+        return result.q - result.signals["q_des"]
+    return metrics.task_errors(result)[0]
+
+
+def row_metrics(result, task) -> tuple[dict, Trace]:
+    """The table's metrics of one run, from its true signals."""
+    t = result.t
+    e_x = _position_error(result, task)
+    _, e_f = metrics.task_errors(result)
+    fa = list(task.force_axes)
+    f_n = metrics.normal_force(result.f_contact[:, fa], result.f_des[:, fa])
+    out = {"control_effort": metrics.control_effort(t, result.tau),
+           "chattering": metrics.chattering_index(t, result.tau),
+           "peak_impact_force": metrics.peak_impact_force(t, f_n),
+           "contact_losses": metrics.contact_losses(f_n)}
+    if e_x.shape[1] and np.all(np.isfinite(e_x)):
+        out |= {"iae_position": metrics.iae(t, e_x), "rms_position": metrics.rms(e_x)}
+    if e_f.shape[1] and np.all(np.isfinite(e_f)):
+        out |= {"iae_force": metrics.iae(t, e_f), "rms_force": metrics.rms(e_f),
+                "final_force_error": metrics.steady_state_error(
+                    t, e_f, FINAL_SHARE * (t[-1] - t[0]))}
+    f_d = metrics.normal_force(result.f_des[:, fa], result.f_des[:, fa])
+    step = max(1, len(t) // 2000)
+    trace = Trace(t[::step].copy(), f_n[::step].copy(), f_d[::step].copy(),
+                  np.linalg.norm(np.atleast_2d(e_x.T).T, axis=1)[::step].copy()
+                  if e_x.shape[1] else np.zeros(len(t[::step])))
+    return out, trace
+
+
+def run_one(task: str, controller: str, plant: str, duration: float | None = None,
+            overrides: dict | None = None, seed: int = 0) -> ComparisonRow:
+    """One row: run ``controller`` on ``task`` on ``plant`` (``duration`` [s]: the task's
+    own if ``None``; ``overrides``: dotted keys of the pair's scenario)."""
+    reason = supported(task, controller, plant)
+    if reason is not None:
+        return ComparisonRow(task, controller, plant, f"not supported: {reason}")
+    t = get_task(task)
+    over = dict(overrides or {})
+    if duration is not None:
+        over.setdefault("sim.duration", float(duration))
+    sc = scenario(task, controller)
+    row = ComparisonRow(task, controller, plant, "ok", position_on=position_unit(task))
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result = sc.run(over, plant, seed)
+        except SimulationDiverged as exc:
+            row.status = f"diverged at t = {exc.t:.3f} s"
+            result = None
+        except SafeStop as exc:
+            row.status = f"stopped: {exc}"
+            result = None
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+            row.status = f"failed: {exc}"
+            result = None
+    row.wall_clock = time.perf_counter() - start
+    kinds = sorted({w.category.__name__ for w in caught
+                    if w.category.__name__.endswith("Warning")})
+    row.warnings = ", ".join(kinds)
+    if result is not None:
+        values, row.trace = row_metrics(result, t)
+        for k, v in values.items():
+            setattr(row, k, v)
+    return row
+
+
+def compare(tasks=None, controllers=None, plants=("model",), duration: float | None = None,
+            progress: Callable | None = None, *, overrides: dict | None = None,
+            seed: int = 0) -> list[ComparisonRow]:
+    """One :class:`ComparisonRow` for every (task, controller, plant) asked (``None``: all
+    tasks, all controllers; ``plants``: ``"model"``, ``"mujoco"`` or both), in that order.
+
+    ``duration`` [s] replaces every task's own; ``overrides`` maps a controller name (or
+    ``"task/controller"``) to dotted-key overrides of its scenario. ``progress(k, n,
+    label)`` is called after each row. Names are checked before anything runs
+    (``ValueError`` naming the unknown one).
+    """
+    from forcelab.comparison.registry import CONTROLLERS, TASKS
+
+    tasks = _names(tasks, TASKS, "comparison task")
+    controllers = _names(controllers, CONTROLLERS, "comparison controller")
+    plants = _names(plants, PLANTS, "plant")
+    overrides = dict(overrides or {})
+    for key in overrides:
+        c = key.rpartition("/")[2]
+        if c not in CONTROLLERS:
+            raise unknown("comparison controller (in overrides)", key, CONTROLLERS)
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration = {duration!r}: expected a finite number > 0 [s]")
+    combos = [(t, c, p) for t in tasks for c in controllers for p in plants]
+    rows = []
+    for k, (t, c, p) in enumerate(combos, start=1):
+        over = {**overrides.get(c, {}), **overrides.get(f"{t}/{c}", {})}
+        rows.append(run_one(t, c, p, duration, over, seed))
+        if progress is not None:
+            progress(k, len(combos), f"{t}/{c} on {p}: {rows[-1].status}")
+    return rows
+
+
+def write_comparison(out_dir, rows, preamble: str = "") -> list[Path]:
+    """Write ``comparison.csv`` and ``comparison.md`` (one row per triple, units in the
+    headers) and ``overlay-<task>.png`` for each task with a run, into ``out_dir``;
+    returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = list(rows)
+    paths = list(write_table(out / "comparison", HEADER, [r.cells() for r in rows],
+                             preamble=preamble))
+    for task in dict.fromkeys(r.task for r in rows):
+        runs = [r for r in rows if r.task == task and r.trace is not None]
+        if runs:
+            paths.append(overlay_figure(out / f"overlay-{task}.png", task, runs))
+    return paths
+
+
+def overlay_figure(path, task: str, rows) -> Path:
+    """True normal force (with ``f_d``) and position-error norm of every run of ``task``."""
+    from forcelab.sim.plot import new_figure, save_figure
+
+    fig, ax = new_figure(2, 1, figsize=(8, 6), sharex=True)
+    styles = {"model": "-", "mujoco": "--"}
+    drawn_ref = False
+    for r in rows:
+        tr = r.trace
+        label = f"{r.controller} ({r.plant})"
+        ax[0].plot(tr.t, tr.force, styles.get(r.plant, "-"), lw=1, label=label)
+        ax[1].plot(tr.t, tr.position_error, styles.get(r.plant, "-"), lw=1, label=label)
+        if not drawn_ref:
+            ax[0].plot(tr.t, tr.force_des, "k:", lw=1.5, label="f_d")
+            drawn_ref = True
+    unit = position_unit(task)
+    ax[0].set_ylabel("true normal force [N]")
+    ax[1].set_ylabel(f"|position error| ({unit})")
+    ax[1].set_xlabel("t [s]")
+    return save_figure(fig, path, title=f"{task}: every controller (true signals)")
+
+
+__all__ = ["HEADER", "ComparisonRow", "Trace", "compare", "run_one", "row_metrics",
+           "write_comparison", "overlay_figure"]
