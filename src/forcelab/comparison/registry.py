@@ -279,11 +279,20 @@ def _point_masses(nominal) -> tuple[float, float]:
 
 
 def _robust_gains(task):
+    """Paper C's gains for this task: ``θ₀`` from the task's own arm and wall, and the
+    uncertainty bounds ``K`` at the paper's *relative* size (§V: ``K_i / θ₀_i`` of 0.4,
+    0.27, 1.2, 0.8). The paper's absolute ``K`` belong to its 4 kg / 2 kg arm on an 800 N/m
+    wall: on the 1 kg rods and a 5 kN/m wall its ``m/k̂_e`` bound would be five times the
+    parameter itself, and the sat term then dominates the law (measured: no contact, 1.6 N
+    RMS force error, chattering 2.8e4 N m/s; with the relative bounds 0.24 N and 450)."""
     cfg = task.config
     nom = nominal_robot(task.setup(cfg).robot, NominalConfig())
     m1, m2 = _point_masses(nom)
     k = cfg.environment.stiffness
-    return RobustHybridGains(theta0=(m1, m1 / k, m2, m2 / k))
+    theta0 = np.array([m1, m1 / k, m2, m2 / k])
+    paper = RobustHybridGains()
+    relative = np.asarray(paper.K) / np.asarray(paper.theta0)
+    return RobustHybridGains(theta0=tuple(theta0), K=tuple(theta0 * relative))
 
 
 def _robust(task, s, cfg):
