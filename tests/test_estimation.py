@@ -165,6 +165,9 @@ def test_results_are_deterministic_for_a_seed_and_tables_are_written(tmp_path):
     assert {"estimators.csv", "estimators.md", "estimation_wall-approach.png"} <= names
     md = (tmp_path / "estimators.md").read_text()
     assert "rms_error_N" in md and "delay_ms" in md and "harmonic drive" in md
+    header, lines = est.summary_table(a, conditions=("realistic",))
+    assert header[:4] == ["task", "estimator", "route", "realistic RMS [N]"]
+    assert any(str(line[3]).startswith("n/a: needs a harmonic drive") for line in lines)
 
 
 def test_bad_names_are_refused():
