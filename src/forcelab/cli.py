@@ -105,13 +105,34 @@ def _fail(what, code: int = 2) -> NoReturn:
     raise typer.Exit(code)
 
 
+def fresh_folder(path: Path) -> Path:
+    """``path`` if it is absent or an empty folder, else the first of ``path-2``, ``path-3``,
+    ... that is: an earlier result is never overwritten. The folder is created (claimed
+    with an exclusive ``mkdir``, so two runs at once never pick the same one)."""
+    path = Path(path)
+    for n in range(1, 100_000):
+        cand = path if n == 1 else path.with_name(f"{path.name}-{n}")
+        try:
+            cand.mkdir(parents=True)
+            return cand
+        except FileExistsError:
+            if cand.is_dir() and not any(cand.iterdir()):
+                return cand
+    raise FileExistsError(f"{path}: no free numbered folder beside it")
+
+
+def _kept_note(wanted: Path, got: Path, what: str) -> str:
+    return "" if wanted == got else f"; {wanted} holds an earlier {what}, kept as it was"
+
+
 def _diverged(exc, directory: Path, seen=()) -> NoReturn:
     """A :class:`SimulationDiverged` (exit 3) or :class:`SafeStop` (exit 4): the partial
-    result saved in ``directory``, its warnings, and one line naming it."""
+    result saved in ``directory`` (a numbered one beside it where that holds an earlier
+    result: :func:`fresh_folder`), its warnings, and one line naming it."""
     from forcelab import SafeStop
 
     _show_warnings(seen, exc.result)
-    d = exc.result.save(directory)
+    d = exc.result.save(fresh_folder(directory))
     stopped = isinstance(exc, SafeStop)
     _fail(f"{'stopped safely: ' if stopped else ''}{exc}; partial result saved in {d}",
           4 if stopped else 3)
@@ -197,14 +218,16 @@ def run(name: str,
     except KeyboardInterrupt:
         _fail("interrupted; nothing saved", 130)
     _show_warnings(seen, result)
-    d = result.save(out / name.replace("/", "_"))
+    wanted = out / name.replace("/", "_")
+    d = result.save(fresh_folder(wanted))
     if plot:
         result.plot(d / "run.png")
     table = Table("metric", "value", title=f"{name} (true signals)")
     for k, v in summary(result).items():
         table.add_row(k, f"{v:.5g}")
     console.print(table)
-    console.print(f"saved in {d} ({result.meta['wall_time_s']:.2f} s wall)")
+    console.print(f"saved in {d} ({result.meta['wall_time_s']:.2f} s wall)"
+                  + _kept_note(wanted, d, "run"), soft_wrap=True, highlight=False)
 
 
 @app.command()
@@ -213,18 +236,32 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
               out: Path | None = typer.Option(
                   None, help="output folder (default: forcelab-out, or forcelab-out/mujoco)"),
               workers: int | None = typer.Option(
-                  None, min=1, help="groups run in parallel processes (default: one per core)")
+                  None, min=1, help="groups run in parallel processes (default: one per core)"),
+              set_: list[str] | None = typer.Option(
+                  None, "--set", help="override key=value in every scenario of the group(s) "
+                                      "that has the key")
               ) -> None:
-    """Reproduce the papers' simulations: figures, tables and summary.md."""
+    """Reproduce the papers' simulations: figures, tables and summary.md.
+
+    --set applies to every scenario of the group (or of all groups) that has the key; a key
+    none of them has is refused before any work.
+    """
     out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
     from forcelab import SafeStop, SimulationDiverged, scenarios
+    from forcelab.config import parse_assignments
+    from forcelab.scenarios.catalog import check_group_overrides
 
+    try:
+        overrides = parse_assignments(set_)
+        check_group_overrides(group, overrides)
+    except BAD_INPUT as exc:
+        _fail(exc)
     seen: list[str] = []
     try:
         with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             path = scenarios.reproduce(
-                group, out, progress=bar, plant=plant, workers=workers,
+                group, out, progress=bar, plant=plant, workers=workers, overrides=overrides,
                 announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
     except ValueError as exc:
         _fail(exc)
@@ -255,45 +292,125 @@ def _literal(text: str):
         return text
 
 
-def _sweep_table(stem: Path, spec: dict, points: list) -> Path:
+def _sweep_table(stem: Path, spec: dict, points: list, units: dict) -> Path:
     from forcelab.report.tables import write_table
+    from forcelab.scenarios.sweeps import METRIC_UNITS, with_unit
 
     keys = sorted({k for p in points if p.metrics for k in p.metrics})
-    header = list(spec) + ["seed"] + keys + ["error"]
+    header = ([with_unit(k, units.get(k, "")) for k in spec] + ["seed"]
+              + [with_unit(k, METRIC_UNITS.get(k, "")) for k in keys] + ["error"])
     rows = [[p.overrides[k] for k in spec] + [p.seed] +
             [p.metrics.get(k, float("nan")) if p.metrics else float("nan") for k in keys] +
             [p.error or ""] for p in points]
-    return write_table(stem, header, rows)[0]
+    fixed = points[0].fixed if points else {}
+    pre = ("Fixed: " + ", ".join(f"{with_unit(k, units.get(k, ''))} = {v!r}"
+                                 for k, v in fixed.items()) + "\n\n") if fixed else ""
+    return write_table(stem, header, rows, preamble=pre)[0]
+
+
+def _fresh_stem(stem: Path) -> Path:
+    """``stem`` if neither its table nor its points folder holds an earlier sweep, else the
+    first free ``stem-2``, ``stem-3``, ...; its points folder is claimed."""
+    for n in range(1, 100_000):
+        cand = stem if n == 1 else stem.with_name(f"{stem.name}-{n}")
+        points = cand.with_name(cand.name + "-points")
+        if cand.with_suffix(".csv").exists() or cand.with_suffix(".md").exists():
+            continue
+        try:
+            points.mkdir(parents=True)
+            return cand
+        except FileExistsError:
+            if points.is_dir() and not any(points.iterdir()):
+                return cand
+    raise FileExistsError(f"{stem}: no free numbered name beside it")
+
+
+def _split(text: str | None) -> list[str]:
+    return [t.strip() for t in (text or "").split(",") if t.strip()]
 
 
 @app.command()
-def sweep(name: str,
-          grid: list[str] = typer.Option(..., "--grid", help="key=v1,v2,... (repeatable)"),
-          seeds: int = typer.Option(1, min=1, help="number of seeds per point (0..n-1)"),
-          dask: bool = typer.Option(False, "--dask", help="run on a local dask cluster"),
-          out: Path = typer.Option(Path("forcelab-out/sweeps"), help="output folder")) -> None:
-    """Sweep a scenario over a parameter grid; write a CSV/Markdown table of true-signal metrics.
+def sweep(name: str = typer.Argument(
+              ..., help="scenario (--grid), or with --samples: catalog scenarios a,b,... or "
+                        "a task (with --controllers)"),
+          grid: list[str] | None = typer.Option(None, "--grid",
+                                                help="key=v1,v2,... (repeatable)"),
+          set_: list[str] | None = typer.Option(None, "--set",
+                                                help="fixed override key=value (repeatable)"),
+          samples: int | None = typer.Option(
+              None, min=1, help="Monte Carlo: random conditions per controller"),
+          controllers: str | None = typer.Option(
+              None, help="Monte Carlo: controllers a,b,... of the task NAME "
+                         "(forcelab.comparison)"),
+          seed: int = typer.Option(0, min=0, help="Monte Carlo: the sweep's seed"),
+          seeds: int = typer.Option(1, min=1, help="grid: number of seeds per point (0..n-1)"),
+          scheduler: str | None = typer.Option(
+              None, help="run on an existing dask cluster: tcp://HOST:PORT"),
+          workers: int | None = typer.Option(
+              None, min=1, help="local worker processes (1: serial in this process; default: "
+                                "one per core for --samples, serial for --grid)"),
+          dask: bool = typer.Option(False, "--dask", help="grid: run on a local dask cluster"),
+          resume: bool = typer.Option(False, "--resume",
+                                      help="Monte Carlo: run only the points OUT lacks"),
+          plot: bool = typer.Option(True, "--plot/--no-plot", help="write the figure"),
+          out: Path | None = typer.Option(
+              None, help="grid: output folder (default forcelab-out/sweeps); Monte Carlo: the "
+                         "sweep's folder (default forcelab-out/sweeps/NAME-montecarlo)")) -> None:
+    """Sweep a scenario over a grid (--grid), or controllers over random conditions (--samples).
 
-    Each point is also saved in OUT/NAME-points/ as it finishes, so an interrupted sweep keeps
-    what it finished.
+    Grid: a CSV/Markdown table of true-signal metrics (units in the header) and a figure;
+    each point is also saved in OUT/NAME-points/ as it finishes. Monte Carlo: per controller
+    the median, 90th percentile and worst of each metric and the failure rate; each point in
+    OUT/points/<index>.json as it finishes, so --resume continues an interrupted sweep. A
+    folder holding an earlier sweep is never overwritten: a numbered one beside it is used
+    (and named), except with --resume. See docs/sweeps.md.
     """
+    if samples is None:
+        if not grid:
+            _fail("give --grid key=v1,v2,... (a grid sweep) or --samples N (Monte Carlo)")
+        if controllers or resume:
+            _fail(f"{'--controllers' if controllers else '--resume'} applies to Monte Carlo "
+                  "sweeps (--samples N), not to --grid")
+        _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out)
+    else:
+        if grid:
+            _fail("give either --grid (a grid sweep) or --samples (Monte Carlo), not both")
+        _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resume, plot,
+                    out)
+
+
+def _cluster_env(local: bool) -> None:
+    if local:  # else the workers log several lines each when Ctrl-C cancels their tasks
+        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+
+
+def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) -> None:
     from forcelab import scenarios
-    from forcelab.scenarios.sweeps import grid_points
+    from forcelab.config import flatten, parse_assignments
+    from forcelab.scenarios.sweeps import check_address, grid_points, open_client, plot_grid
     from forcelab.scenarios.sweeps import sweep as run_sweep
 
     try:
         spec = _parse_grid(grid)
+        fixed = parse_assignments(set_)
+        both = [k for k in fixed if k in spec]
+        if both:
+            raise ValueError(f"{both[0]!r} is given both in --set and in --grid")
         combos = grid_points(spec)
         for p in combos:  # every point's values, not only the first's, before any work
-            scenarios.config(name, p)
+            scenarios.config(name, {**fixed, **p})
+        held = {p.key: p.value for p in flatten(scenarios.config(name, fixed))}
+        fixed = {k: held[k] for k in fixed}   # as the configuration holds them: 0.3, not "0.3"
+        if scheduler is not None:
+            check_address(scheduler)
     except BAD_INPUT as exc:
         _fail(exc)
-    stem = out / name.replace("/", "_")
+    units = {p.key: p.unit for p in scenarios.describe(name)}
+    wanted = (out or Path("forcelab-out/sweeps")) / name.replace("/", "_")
+    stem = _fresh_stem(wanted)
     points_dir = stem.with_name(stem.name + "-points")
-    for old in points_dir.glob("point-*.json"):  # a previous sweep's points would mix in
-        old.unlink()
-    if dask:  # else the workers log several lines each when Ctrl-C cancels their tasks
-        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+    n_workers = workers if workers is not None else (None if dask else 1)
+    _cluster_env(n_workers != 1 and scheduler is None)
 
     def kept() -> str:
         n = len(list(points_dir.glob("point-*.json")))
@@ -301,25 +418,98 @@ def sweep(name: str,
 
     seen: list[str] = []
     try:
-        with _progress() as prog, _run_warnings(seen):
+        with open_client(scheduler, n_workers) as client, _progress() as prog, \
+                _run_warnings(seen):
             bar = _Bar(prog)
             bar.start(f"sweep {name}")
-            points = run_sweep(name, spec, range(seeds), client="dask" if dask else None,
-                               progress=bar, out=points_dir)
+            points = run_sweep(name, spec, range(seeds), client=client, progress=bar,
+                               out=points_dir, fixed=fixed)
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:  # a value the library checks only when it builds a point
         _fail(f"{_text(exc)} ({kept()})")
     _show_warnings(seen)
-    csv_path = _sweep_table(stem, spec, points)
+    csv_path = _sweep_table(stem, spec, points, units)
+    if plot:
+        plot_grid(points, spec, stem.with_suffix(".png"), f"sweep {name}")
     # as written: a unit such as "[s]" in an error is no rich markup, a wrapped row no table
     console.print(csv_path.with_suffix(".md").read_text(), markup=False, highlight=False,
                   soft_wrap=True)
-    console.print(f"saved {csv_path}")
+    console.print(f"saved {csv_path}" + _kept_note(wanted, stem, "sweep"), soft_wrap=True,
+                  highlight=False)
     diverged = sum(1 for p in points if p.error)
     if diverged:
         _fail(f"{diverged} of {len(points)} sweep points diverged; see the error column of "
               f"{csv_path}", 3)
+
+
+def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resume, plot,
+                out) -> None:
+    import time
+
+    from forcelab.config import parse_assignments
+    from forcelab.scenarios import montecarlo as mc
+    from forcelab.scenarios.sweeps import check_address, open_client
+
+    try:
+        fixed = parse_assignments(set_)
+        if controllers is not None:
+            chosen = _split(controllers)
+            if not chosen:
+                raise ValueError("--controllers: expected a,b,... (at least one name)")
+            items = mc.comparison_scenarios(name, chosen)
+        else:
+            items = _split(name)
+            if not items:
+                raise ValueError("expected a scenario name, or a,b,...")
+        ents = mc.entries(items, fixed)
+        todo = mc.plan(ents, samples, seed)
+        for p in todo:          # every sample's values, before any work
+            e = next(x for x in ents if x.name == p.name)
+            e.scenario.configure({**e.fixed, **p.overrides})
+        if scheduler is not None:
+            check_address(scheduler)
+    except BAD_INPUT as exc:
+        _fail(exc)
+    wanted = out or Path("forcelab-out/sweeps") / (
+        name.replace("/", "_").replace(",", "+") + "-montecarlo")
+    if resume:
+        folder = wanted
+        if not (folder / "points").is_dir():
+            _fail(f"--resume: {folder} holds no sweep points to continue (run without "
+                  "--resume to start one)")
+    else:
+        folder = fresh_folder(wanted)
+    items = [(e.scenario, e.ref) for e in ents]
+    _cluster_env(workers != 1 and scheduler is None)
+
+    def kept() -> str:
+        n = len(list((folder / "points").glob("*.json")))
+        return (f"kept {n} of {len(todo)} sweep points in {folder / 'points'}; "
+                f"--out {folder} --resume continues")
+
+    seen: list[str] = []
+    t0 = time.perf_counter()
+    try:
+        with open_client(scheduler, workers) as client, _progress() as prog, \
+                _run_warnings(seen):
+            bar = _Bar(prog)
+            bar.start(f"Monte Carlo {name}")
+            n_workers = 1 if client is None else len(client.scheduler_info()["workers"])
+            result = mc.montecarlo(items, samples, seed, fixed, client=client, out=folder,
+                                   resume=resume, progress=bar)
+    except KeyboardInterrupt:
+        _fail(f"interrupted; {kept()}", 130)
+    except ValueError as exc:
+        _fail(f"{_text(exc)} ({kept()})")
+    wall = time.perf_counter() - t0
+    _show_warnings(seen)
+    paths = mc.write_report(result, folder, plot_it=plot)
+    console.print(paths["summary.md"].read_text(), markup=False, highlight=False,
+                  soft_wrap=True)
+    console.print(f"saved {folder} ({len(todo)} points, {wall:.1f} s wall on {n_workers} "
+                  f"worker{'s' if n_workers != 1 else ''})" + _kept_note(wanted, folder, "sweep"),
+                  soft_wrap=True, highlight=False)
 
 
 @app.command()
@@ -336,8 +526,12 @@ def faults(names: list[str] | None = typer.Argument(
     does not apply.
     """
     from forcelab import scenarios
-    from forcelab.report.faults import EVERY_CONTROLLER, fault_matrix, matrix_markdown
-    from forcelab.report.faults import write_fault_matrix
+    from forcelab.report.faults import (
+        EVERY_CONTROLLER,
+        fault_matrix,
+        matrix_markdown,
+        write_fault_matrix,
+    )
     from forcelab.sections import PLANTS
     from forcelab.validation import choice
 
@@ -376,8 +570,8 @@ def bench(names: list[str] | None = typer.Argument(
     """Time each controller's step, each plant's step and each closed-loop tick, as
     multiples of MuJoCo's mj_step on the same arm measured in the same run."""
     from forcelab import scenarios
-    from forcelab.report.bench import bench_reproduce
     from forcelab.report.bench import bench as run_bench
+    from forcelab.report.bench import bench_reproduce
     from forcelab.report.faults import EVERY_CONTROLLER
     from forcelab.report.tables import write_records, write_table
 

@@ -9,6 +9,8 @@ dependency runs one way.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import importlib
 import os
 import pkgutil
@@ -22,6 +24,7 @@ from forcelab.validation import choice
 
 _SCENARIOS: dict[str, Scenario] = {}
 _GROUPS: dict[str, Group] = {}
+_GROUP_STUDY: dict[str, str] = {}
 
 
 def _studies() -> list[str]:
@@ -45,9 +48,10 @@ def _load_scenarios() -> dict[str, Scenario]:
 
 def _load_groups() -> dict[str, Group]:
     if not _GROUPS:
-        groups = [importlib.import_module(f"forcelab.studies.{s}.report").GROUP
+        groups = [(importlib.import_module(f"forcelab.studies.{s}.report").GROUP, s)
                   for s in _studies()]
-        _GROUPS.update(sorted((g.name, g) for g in groups))
+        _GROUPS.update(sorted((g.name, g) for g, _ in groups))
+        _GROUP_STUDY.update((g.name, s) for g, s in groups)
     return _GROUPS
 
 
@@ -94,19 +98,88 @@ def run(name: str, overrides: dict | None = None, plant: str = "model", seed: in
     return get(name).run(overrides, plant, seed, progress)
 
 
+def _group_scenarios(group: str) -> dict[str, Scenario]:
+    """The ``SCENARIOS`` dict of the study whose report is ``group`` (the object the report
+    reads its scenarios from); none for a group no study defines."""
+    _load_groups()
+    study = _GROUP_STUDY.get(group)
+    if study is None:
+        return {}
+    return importlib.import_module(f"forcelab.studies.{study}.scenarios").SCENARIOS
+
+
+def group_overrides(group: str | None, overrides: dict | None) -> dict[str, dict]:
+    """``{group: {scenario: overrides}}``: each override for every scenario of the group (of
+    every group, for ``None``) that has its key, checked against each one's ranges.
+
+    ``ValueError`` for an unknown group, a key no scenario of the selected groups has, or a
+    value a scenario refuses (naming it)."""
+    all_groups = groups()
+    if group is not None:
+        choice(group, all_groups, "reproduce group")
+    names = [group] if group else list(all_groups)
+    overrides = dict(overrides or {})
+    out: dict[str, dict] = {g: {} for g in names}
+    used: set[str] = set()
+    for g in names if overrides else ():
+        for name, sc in _group_scenarios(g).items():
+            have = {p.key for p in flatten(sc.config)}
+            mine = {k: v for k, v in overrides.items() if k in have}
+            if mine:
+                try:
+                    sc.configure(mine)
+                except ValueError as exc:
+                    raise ValueError(f"{name}: {exc}") from None
+                out[g][name] = mine
+                used |= set(mine)
+    for k in overrides:
+        if k not in used:
+            where = f"group {group!r}" if group else "any group"
+            raise ValueError(f"no scenario of {where} has the parameter {k!r} "
+                             f"(forcelab describe SCENARIO lists a scenario's parameters)")
+    return out
+
+
+def check_group_overrides(group: str | None, overrides: dict | None) -> None:
+    """Refuse, before any work, what :func:`group_overrides` refuses."""
+    group_overrides(group, overrides)
+
+
+@contextlib.contextmanager
+def _overridden(group: str, per_scenario: dict):
+    """The group's scenarios, while inside, configured with their overrides (entries of the
+    study's ``SCENARIOS`` replaced, and put back on exit): the report's runs, tables and
+    figures see them; a report's own per-run overrides still apply on top."""
+    if not per_scenario:
+        yield
+        return
+    table = _group_scenarios(group)
+    saved = {n: table[n] for n in per_scenario}
+    try:
+        for n, over in per_scenario.items():
+            table[n] = dataclasses.replace(saved[n], config=saved[n].configure(over))
+        yield
+    finally:
+        table.update(saved)
+
+
 def reproduce(group: str | None, out_dir, progress=None, announce=None,
-              plant: str = "model", workers: int | None = None) -> Path:
+              plant: str = "model", workers: int | None = None,
+              overrides: dict | None = None) -> Path:
     """Run one reproduce group (or all) on ``plant`` and write ``summary.md`` into ``out_dir``.
 
     ``announce(group)`` is called as each group starts (the CLI prints a line). With several
     groups and ``workers`` > 1 (default: one per core, at most one per group) the groups run
     in parallel processes; each writes only its own folder and the summary keeps the groups'
     order, so the output is the serial run's. ``progress(k, n)`` then counts finished groups.
+    ``overrides`` (dotted keys) apply to every scenario of the group(s) that has the key
+    (:func:`group_overrides`, which refuses a key none has) and are named in ``summary.md``.
     """
     choice(plant, PLANTS, "plant")
     all_groups = groups()
     if group is not None:
         choice(group, all_groups, "reproduce group")
+    per_group = group_overrides(group, overrides)
     selected = [all_groups[group]] if group else list(all_groups.values())
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -114,26 +187,33 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
         (out / g.name).mkdir(parents=True, exist_ok=True)
     workers = min(len(selected), os.cpu_count() or 1) if workers is None else int(workers)
     if workers > 1 and len(selected) > 1:
-        texts = _reproduce_parallel(selected, out, progress, announce, plant, workers)
+        texts = _reproduce_parallel(selected, out, progress, announce, plant, workers,
+                                    per_group)
     else:
         texts = []
         for g in selected:
             if announce is not None:
                 announce(g)
-            texts.append(g.reproduce(out / g.name, progress, plant))
+            with _overridden(g.name, per_group[g.name]):
+                texts.append(g.reproduce(out / g.name, progress, plant))
     parts = [f"# forcelab reproduction summary ({plant} plant)\n"]
+    if overrides:
+        parts.append("With overrides " + ", ".join(f"`{k} = {v}`" for k, v in overrides.items())
+                     + " in every scenario that has the key.\n")
     for g, text in zip(selected, texts):
         parts += [f"## {g.name}: {g.summary}\n", text]
     atomic_write_text(out / "summary.md", "\n".join(parts))
     return out
 
 
-def _reproduce_group(name: str, gdir: Path, plant: str) -> str:
+def _reproduce_group(name: str, gdir: Path, plant: str, per_scenario=None) -> str:
     """One group's report, in a worker process (found again by name: groups hold lambdas)."""
-    return groups()[name].reproduce(gdir, None, plant)
+    with _overridden(name, per_scenario or {}):
+        return groups()[name].reproduce(gdir, None, plant)
 
 
-def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers) -> list[str]:
+def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
+                        per_group=None) -> list[str]:
     """Every group of ``selected`` in a process pool; their texts in the order given."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -143,7 +223,8 @@ def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers)
         for g in selected:
             if announce is not None:
                 announce(g)
-            futures[pool.submit(_reproduce_group, g.name, out / g.name, plant)] = g.name
+            futures[pool.submit(_reproduce_group, g.name, out / g.name, plant,
+                                (per_group or {}).get(g.name, {}))] = g.name
         for k, fut in enumerate(as_completed(futures)):
             texts[futures[fut]] = fut.result()       # a group's exception propagates here
             if progress is not None:
