@@ -148,3 +148,37 @@ def test_the_contact_metrics_read_a_bounce():
     assert metrics.steady_state_error(t, f - 5.0, 0.3) == 0.0
     table = np.column_stack([np.zeros(11), -f, np.zeros(11)])
     np.testing.assert_array_equal(metrics.normal_force(table, np.tile([0, -10.0, 0], (11, 1))), f)
+
+
+# ------------------------------------------------------------------ the CLI
+def test_cli_compare_writes_one_row_per_pair_and_says_why(tmp_path):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+
+    res = CliRunner().invoke(app, ["compare", "--tasks", "wall-slide-2dof", "--controllers",
+                                   "impedance,joint-pd", "--duration", "0.2", "--out",
+                                   str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    rows = (tmp_path / "comparison.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2
+    assert "ok" in rows[1] and "not supported: needs a joint-space reference" in rows[2]
+    assert (tmp_path / "overlay-wall-slide-2dof.png").stat().st_size > 0
+
+
+def test_cli_compare_estimators_and_bad_input(tmp_path):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+
+    runner = CliRunner()
+    res = runner.invoke(app, ["compare", "--estimators", "--tasks", "wall-slide",
+                              "--estimator-names", "wrist-ft", "--duration", "0.2",
+                              "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert "wrist-ft" in (tmp_path / "estimators.csv").read_text()
+    for bad in (["--plant", "nope"], ["--tasks", "nope"], ["--controllers", "nope"],
+                ["--duration", "-1"], ["--estimator-names", "wrist-ft"],
+                ["--estimators", "--controllers", "osc"]):
+        res = runner.invoke(app, ["compare", *bad, "--out", str(tmp_path / "x")])
+        assert res.exit_code == 2, (bad, res.output)

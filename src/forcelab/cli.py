@@ -560,6 +560,92 @@ def faults(names: list[str] | None = typer.Argument(
 
 
 @app.command()
+def compare(tasks: str | None = typer.Option(
+                None, help="comma-separated tasks (default: every task)"),
+            controllers: str | None = typer.Option(
+                None, help="comma-separated controllers (default: every controller)"),
+            plant: str = typer.Option("model", help="true plant: model, mujoco or both"),
+            duration: float | None = typer.Option(
+                None, help="each run's sim.duration [s] (default: the task's)"),
+            estimators: bool = typer.Option(
+                False, "--estimators", help="score the force estimators instead"),
+            estimator_names: str | None = typer.Option(
+                None, "--estimator-names", help="with --estimators: comma-separated "
+                "estimators (default: every estimator)"),
+            out: Path = typer.Option(Path("forcelab-out/compare"), help="output folder")) -> None:
+    """Every controller on the common tasks (or, with --estimators, every force estimator
+    against the true contact force); write one table (CSV, Markdown) and one plot per task.
+
+    A pair that cannot run is a row saying why ("needs a wrist F/T sensor"); a diverged run
+    is a row saying when. Every error figure is from the plant's true signals.
+    """
+    names = (lambda s: None if s is None else [x.strip() for x in s.split(",") if x.strip()])
+    if estimators:
+        if controllers is not None:
+            _fail("--controllers does not apply to --estimators (use --estimator-names)")
+        return _compare_estimators(names(tasks), names(estimator_names), plant, duration, out)
+    if estimator_names is not None:
+        _fail("--estimator-names needs --estimators")
+    from forcelab.comparison import compare as run_compare
+    from forcelab.comparison import controller_names, task_names, write_comparison
+    from forcelab.validation import choice, unknown
+
+    try:
+        plants = {"model": ("model",), "mujoco": ("mujoco",),
+                  "both": ("model", "mujoco")}[choice(plant, ("model", "mujoco", "both"),
+                                                      "plant")]
+        for given, valid, what in ((names(tasks), task_names(), "task"),
+                                   (names(controllers), controller_names(), "controller")):
+            for n in given or ():
+                if n not in valid:
+                    raise unknown(what, n, valid)
+        if duration is not None and not duration > 0:
+            raise ValueError(f"--duration must be > 0 s, got {duration}")
+    except BAD_INPUT as exc:
+        _fail(exc)
+    seen: list[str] = []
+    try:
+        with _progress() as prog, _run_warnings(seen):
+            bar = _Bar(prog)
+            bar.start("compare")
+            rows = run_compare(names(tasks), names(controllers), plants, duration=duration,
+                               progress=lambda k, n, label: bar(k, n))
+    except ValueError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
+    _show_warnings(seen)
+    paths = write_comparison(out, rows)
+    console.print(f"saved {', '.join(str(p) for p in paths)}")
+
+
+def _compare_estimators(tasks, estimators, plant, duration, out) -> None:
+    """``forcelab compare --estimators``: the force-estimation benchmark (model plant)."""
+    from forcelab.comparison.estimation import (estimator_benchmark, summary_table,
+                                                write_estimator_table)
+    from forcelab.report.tables import markdown_table
+
+    if plant != "model":
+        _fail("--estimators runs on the model plant only (--plant model)")
+    seen: list[str] = []
+    try:
+        with _progress() as prog, _run_warnings(seen):
+            bar = _Bar(prog)
+            bar.start("force estimators")
+            rows = estimator_benchmark(tasks, estimators, duration=duration,
+                                       progress=lambda k, n, label: bar(k, n))
+    except ValueError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
+    _show_warnings(seen)
+    paths = write_estimator_table(out, rows)
+    console.print(markdown_table(*summary_table(rows)), markup=False, highlight=False,
+                  soft_wrap=True)
+    console.print(f"saved {', '.join(str(p) for p in paths)}")
+
+
+@app.command()
 def bench(names: list[str] | None = typer.Argument(
               None, help="scenarios (default: one per controller of forcelab)"),
           ticks: int = typer.Option(500, min=10, help="ticks per timed block"),
