@@ -48,7 +48,7 @@ def test_every_pair_is_supported_or_has_a_reason_and_every_controller_runs_somew
     assert "wrist F/T sensor" in supported("constrained-plane", "parallel-force")
     assert "rigid constraint" in supported("wall-slide-2dof", "hinf")
     assert "human partner" in supported("wall-slide-2dof", "adaptive-admittance")
-    assert supported("stiffness-step-2dof", "impedance", "mujoco").startswith("model plant only")
+    assert supported("stiffness-step-2dof", "impedance", "mujoco") is None
     with pytest.raises(ValueError, match="robust-hybrid does not run on ur5-press: 2-link"):
         scenario("ur5-press", "robust-hybrid")
 
@@ -63,8 +63,7 @@ def test_the_table_has_a_row_for_every_triple_asked_supported_or_not(tmp_path):
     assert status[("wall-slide-2dof", "osc", "model")] == "ok"
     assert status[("wall-slide-2dof", "osc", "mujoco")] == "ok"
     assert status[("wall-slide-2dof", "hinf", "model")].startswith("not supported: needs")
-    assert status[("stiffness-step-2dof", "osc", "mujoco")].startswith(
-        "not supported: model plant only")
+    assert status[("stiffness-step-2dof", "osc", "mujoco")] == "ok"
     ok = [r for r in rows if r.ok]
     assert all(np.isfinite(r.rms_force) and np.isfinite(r.iae_position) for r in ok)
     paths = write_comparison(tmp_path, rows)
@@ -121,6 +120,19 @@ def test_the_stiffness_step_multiplies_the_true_contact_stiffness_at_the_step_ti
     assert before.any() and after.any()
     np.testing.assert_allclose(k[before], 5000.0, rtol=1e-9)
     np.testing.assert_allclose(k[after], 50000.0, rtol=1e-9)
+
+
+def test_the_mujoco_plant_follows_the_stiffness_step():
+    """MuJoCo recalibrates its contact at the step: the force-per-depth of its own solver's
+    contact force is 5 kN/m before and 50 kN/m after (medians measured 5022 and 50101; its
+    soft contact adds some dynamics, so the median within 2 %)."""
+    sc = scenario("stiffness-step-2dof", "impedance")
+    res = sc.run({"sim.duration": 1.0}, "mujoco", 0)
+    depth = res.x[:, 0] - sc.configure({}).environment.offset
+    inside = depth > 1e-5
+    k, t = res.f_contact[inside, 0] / depth[inside], res.t[inside]
+    assert np.median(k[t < 0.5]) == pytest.approx(5000.0, rel=0.02)
+    assert np.median(k[t >= 0.5]) == pytest.approx(50000.0, rel=0.02)
 
 
 def test_a_wall_without_a_schedule_is_the_constant_wall_and_a_schedule_is_checked():

@@ -189,9 +189,6 @@ _PLANAR = frozenset({"compliant contact", "task-space reference", "wrist F/T sen
                      "2-link planar regressor"})
 _ARM = frozenset({"compliant contact", "task-space reference", "wrist F/T sensor",
                   "joint torque sensors", "spatial arm"})
-_STEP_NOTE = ("model plant only: the MuJoCo plant calibrates its contact solref from "
-              "environment.stiffness once, at build time, and cannot follow a stiffness "
-              "schedule")
 
 TASKS: dict[str, Task] = {t.name: t for t in (
     Task("wall-slide-2dof", "planar-2dof presses f_d = 1 + sin t N on a 5 kN/m wall while "
@@ -213,8 +210,7 @@ TASKS: dict[str, Task] = {t.name: t for t in (
          "arm", PressConfig(), _press("ur5"), (0, 1), (2,), _ARM),
     Task("stiffness-step-2dof", "the wall-slide task; the wall's stiffness jumps 10x at "
          "half the run", "planar-2dof", "wall2", StiffnessStepConfig(),
-         _wall_family(contact.stiffness_step_task), (1,), (0,), _PLANAR,
-         plants=("model",), plant_notes={"mujoco": _STEP_NOTE}),
+         _wall_family(contact.stiffness_step_task), (1,), (0,), _PLANAR),
 )}
 
 

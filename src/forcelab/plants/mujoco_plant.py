@@ -266,8 +266,9 @@ class MujocoPlant:
                        ee_geom=ee_geom, world="\n".join(world), extra="\n".join(extra),
                        motors=False)
 
-    def _set_contact_stiffness(self):
-        """Calibrate the wall's direct solref with the end-effector body's inverse weight."""
+    def _set_contact_stiffness(self, stiffness: float | None = None):
+        """Calibrate the wall's direct solref with the end-effector body's inverse weight, at
+        ``stiffness`` [N/m] (default: the wall's own, at build time)."""
         if self._kind != "wall":
             return
         m = self.model
@@ -275,11 +276,20 @@ class MujocoPlant:
         body = m.geom_bodyid[m.geom("ee_ball").id]
         invweight = float(m.body_invweight0[body, 0])
         env = self.environment
-        vals = contact_solref(env.stiffness, env.damping, invweight)
+        k = env.stiffness if stiffness is None else stiffness
+        self._stiffness_now = k
+        vals = contact_solref(k, env.damping, invweight)
         m.geom_solref[g] = vals
         m.geom_solref[m.geom("ee_ball").id] = vals
         m.geom_solimp[g, :3] = m.geom_solimp[m.geom("ee_ball").id, :3] = (
             WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001)
+
+    def _follow_stiffness(self) -> None:
+        """Recalibrate the contact where the wall's stiffness schedule has stepped (a wall
+        with ``stiffness_steps``; MuJoCo reads the solref at every step)."""
+        k = self.environment.stiffness_at(self.t)
+        if k != self._stiffness_now:
+            self._set_contact_stiffness(k)
 
     def retract(self, distance: float) -> None:
         """Move the wall plane ``distance`` [m] away from the robot along its normal (0: back
@@ -467,7 +477,10 @@ class MujocoPlant:
             1, math.ceil(h / self.physics_dt - 1e-9))
         self.model.opt.timestep = dt / n
         self._stiffen_limits(dt / n)
+        scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
         for _ in range(n):
+            if scheduled:
+                self._follow_stiffness()
             self._apply(u)
             mujoco.mj_step(self.model, self.data)
             self.t += dt / n
@@ -476,6 +489,8 @@ class MujocoPlant:
         """True signals now, the constraint and contact forces solved under command ``u``
         (clipped where ``saturate_effort``); the state is checked against the limits, and a
         spatial arm's ``quat`` read from the ``ee`` site's frame."""
+        if getattr(self.environment, "stiffness_steps", ()):
+            self._follow_stiffness()
         if self.saturate_effort and self._effort:
             u = self.monitor.clip(u)
         self._apply(u)
