@@ -208,20 +208,41 @@ def write_comparison(out_dir, rows, preamble: str = "") -> list[Path]:
 
 
 def overlay_figure(path, task: str, rows) -> Path:
-    """True normal force (with ``f_d``) and position-error norm of every run of ``task``."""
+    """True normal force (with ``f_d``) and position-error norm of every run of ``task``: one
+    colour per controller, solid on the model plant and dashed on MuJoCo, the legend beside
+    the panels; the force axis spans the runs' 1st–99th percentiles (and ``f_d``), so one
+    controller's impact spike does not flatten the others (the table has the peaks)."""
+    import numpy as np
+
     from forcelab.sim.plot import new_figure, save_figure
 
-    fig, ax = new_figure(2, 1, figsize=(8, 6), sharex=True)
+    fig, ax = new_figure(2, 1, figsize=(10, 6), sharex=True)
     styles = {"model": "-", "mujoco": "--"}
-    drawn_ref = False
+    colours = {}
+    cycle = [f"C{i}" for i in range(10)] + ["k", "tab:olive", "tab:cyan", "navy"]
+    drawn_ref, forces = False, []
     for r in rows:
         tr = r.trace
-        label = f"{r.controller} ({r.plant})"
-        ax[0].plot(tr.t, tr.force, styles.get(r.plant, "-"), lw=1, label=label)
-        ax[1].plot(tr.t, tr.position_error, styles.get(r.plant, "-"), lw=1, label=label)
+        colour = colours.setdefault(r.controller, cycle[len(colours) % len(cycle)])
+        ls = styles.get(r.plant, "-")
+        first = sum(1 for x in rows[:rows.index(r)] if x.controller == r.controller) == 0
+        label = r.controller if first else None
+        ax[0].plot(tr.t, tr.force, ls, color=colour, lw=1, label=label)
+        ax[1].plot(tr.t, tr.position_error, ls, color=colour, lw=1)
+        forces.append(np.asarray(tr.force)[np.isfinite(tr.force)])
         if not drawn_ref:
             ax[0].plot(tr.t, tr.force_des, "k:", lw=1.5, label="f_d")
+            forces.append(np.asarray(tr.force_des)[np.isfinite(tr.force_des)])
             drawn_ref = True
+    values = np.concatenate(forces) if forces else np.zeros(1)
+    if values.size:
+        lo, hi = np.percentile(values, [1, 99])
+        pad = 0.1 * max(hi - lo, 1e-3)
+        ax[0].set_ylim(lo - pad, hi + pad)
+    if len({r.plant for r in rows}) > 1:
+        ax[0].plot([], [], "k-", lw=1, label="model plant")
+        ax[0].plot([], [], "k--", lw=1, label="MuJoCo plant")
+    ax[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     unit = position_unit(task)
     ax[0].set_ylabel("true normal force [N]")
     ax[1].set_ylabel(f"|position error| ({unit})")
