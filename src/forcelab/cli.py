@@ -268,7 +268,21 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     except (SimulationDiverged, SafeStop) as exc:
         _diverged(exc, out / "diverged-partial", seen)
     _show_warnings(seen)
-    console.print(f"wrote {path / 'summary.md'}")
+    from forcelab.report.html import write_index
+
+    console.print(f"wrote {path / 'summary.md'} and {write_index(path)}")
+
+
+@app.command()
+def report(directory: Path = typer.Argument(..., help="a folder reproduce wrote")) -> None:
+    """Rebuild DIRECTORY/index.html from what is already there (nothing is rerun): the
+    claims with their verdicts, then each group's tables and figures."""
+    from forcelab.report.html import write_index
+
+    try:
+        console.print(f"wrote {write_index(directory)}")
+    except ValueError as exc:
+        _fail(exc)
 
 
 def _parse_grid(items) -> dict:

@@ -12,6 +12,7 @@ and returns one row per metric, so a result that holds only with the exact model
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Callable
 
@@ -69,3 +70,33 @@ def conditions_table(keys, scenarios: dict, progress=None, plant: str = "model",
             rows.append([key.scenario, label, unit, paper,
                          *("" if r is None else _value(r, fn) for r in runs)])
     return rows
+
+
+_BOUND = re.compile(r"^\s*(<=|≤|<|>=|≥|>)\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)")
+_OPS = {"<": float.__lt__, "<=": float.__le__, "≤": float.__le__, ">": float.__gt__,
+        ">=": float.__ge__, "≥": float.__ge__}
+
+
+def bound(paper: str):
+    """``(comparator, value)`` of a claim's bound as a :class:`Key` metric states it
+    (``"< 0.01"``, ``"≤ 10 % (our target)"``, ``"<= 0.56 (sat)"``), or ``None`` where the
+    claim is qualitative (``"converges"``) or absent."""
+    m = _BOUND.match(str(paper))
+    return None if m is None else (m.group(1), float(m.group(2)))
+
+
+def verdict(paper: str, measured) -> str:
+    """``"holds"`` / ``"does not hold"`` for a measured value against the claim's bound
+    (:func:`bound`); ``""`` where there is no bound or nothing was measured. A run that
+    diverged (a text such as ``"diverged at 0.02 s"``) does not hold. The one judgement
+    the report page and the tests share."""
+    b = bound(paper)
+    if b is None or measured is None or measured == "":
+        return ""
+    try:
+        value = float(measured)
+    except (TypeError, ValueError):
+        return "does not hold"
+    if value != value:                      # NaN: not measured
+        return ""
+    return "holds" if _OPS[b[0]](value, b[1]) else "does not hold"
