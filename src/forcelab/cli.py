@@ -182,7 +182,11 @@ def describe(name: str) -> None:
         params = scenarios.describe(name)
     except ValueError as exc:
         _fail(exc)
-    table = Table("key", "default", "unit", "description", title=name)
+    table = Table(title=name)
+    table.add_column("key", no_wrap=True)           # a key is never cut (it is what one types)
+    table.add_column("default", overflow="fold")
+    table.add_column("unit", no_wrap=True)
+    table.add_column("description", overflow="fold")
     for p in params:
         table.add_row(p.key, repr(p.value), p.unit, p.doc)
     console.print(table)
@@ -222,9 +226,11 @@ def run(name: str,
     d = result.save(fresh_folder(wanted))
     if plot:
         result.plot(d / "run.png")
-    table = Table("metric", "value", title=f"{name} (true signals)")
+    from forcelab.scenarios.sweeps import METRIC_UNITS
+
+    table = Table("metric", "value", "unit", title=f"{name} (true signals)")
     for k, v in summary(result).items():
-        table.add_row(k, f"{v:.5g}")
+        table.add_row(k, f"{v:.5g}", METRIC_UNITS.get(k, ""))
     console.print(table)
     console.print(f"saved in {d} ({result.meta['wall_time_s']:.2f} s wall)"
                   + _kept_note(wanted, d, "run"), soft_wrap=True, highlight=False)
