@@ -335,3 +335,15 @@ def test_a_name_that_would_not_read_back_is_refused_before_writing(key, tmp_path
     with pytest.raises(ValueError, match="signal"):
         SimResult({"t": t, key: t}).save(tmp_path / "run")
     assert not list((tmp_path / "run").glob("*"))
+
+
+def test_a_joint_space_run_draws_its_joints_not_empty_position_panels():
+    """zhou/config-a-hybrid has no task-space motion axis: the figure's motion panels show the
+    joints and their error instead of two empty panels (found in the report issue)."""
+    res = forcelab.run("zhou/config-a-hybrid", {"sim.duration": 0.05})
+    fig = res.plot()
+    top, err = fig.axes[0], fig.axes[1]
+    assert top.get_ylabel() == "joint angle [rad]" and err.get_ylabel() == "joint error [rad]"
+    assert len(top.lines) == 2 * res.q.shape[1] and len(err.lines) == res.q.shape[1]
+    assert all(np.isfinite(line.get_ydata()).all() and len(line.get_ydata()) for line in
+               top.lines + err.lines)

@@ -73,6 +73,15 @@ def run_figure(result, title: str | None = None):
     drift = quat is not None and quat.ndim == 2 and quat.shape[1] == 4 and len(quat) > 0
     n = 6 if drift else 5
     fig, ax = new_figure(n, 1, figsize=(8, 2.4 * n), sharex=True)
+    q_des = result.signals.get("q_des")
+    joint = not ma and q_des is not None and np.isfinite(q_des).all() and q_des.size > 0
+    labels = list(PANELS)
+    if joint:         # a joint-space reference: the motion panels show the joints instead
+        labels[:2] = ["joint angle [rad]", "joint error [rad]"]
+        for j in range(q_des.shape[1]):
+            ax[0].plot(t, result.q[:, j], label=f"q[{j}] true")
+            ax[0].plot(t, q_des[:, j], "--", label=f"q[{j}] desired")
+        ax[1].plot(t, result.q - q_des, label=[f"e_q[{j}]" for j in range(q_des.shape[1])])
     for j in ma:
         ax[0].plot(t, result.x[:, j], label=f"x[{j}] true")
         ax[0].plot(t, result.x_des[:, j], "--", label=f"x[{j}] desired")
@@ -85,7 +94,7 @@ def run_figure(result, title: str | None = None):
             ax[2].plot(t, result.f_est[:, j], ":", label=f"f[{j}] estimated")
     if e_f.shape[1]:
         ax[3].plot(t, e_f, label=[f"e_f[{j}]" for j in fa])
-    for a, what, given in ((ax[0], "motion", ma), (ax[2], "force", fa)):
+    for a, what, given in ((ax[0], "motion", ma or joint), (ax[2], "force", fa)):
         if not given:
             a.text(0.5, 0.5, f"no {what} axis", transform=a.transAxes, ha="center",
                    va="center", color="0.5")
@@ -94,7 +103,7 @@ def run_figure(result, title: str | None = None):
         from forcelab.rotations import quaternion_angles
 
         ax[5].plot(t, np.degrees(quaternion_angles(quat)), label="angle from start")
-    for a, label in zip(ax, PANELS):
+    for a, label in zip(ax, labels):
         a.set_ylabel(label)
     ax[-1].set_xlabel("time [s]")
     return style_figure(fig, result.meta.get("scenario", "") if title is None else title)
