@@ -64,9 +64,13 @@ class SurfaceScenarioConfig:
     faults: Faults = section(Faults)
 
 
-def surface_task(cfg: SurfaceScenarioConfig):
-    """``(robot, surface, reference, q0)``; ``ValueError`` if the circle leaves the
-    workspace within ``sim.duration``."""
+def surface_task(cfg, force=None, start_gap: float = 0.0):
+    """``(robot, surface, reference, q0)`` of the circle on the surface; the desired normal
+    force is the signal ``force`` (default: ``cfg.task.force``, constant) and the arm starts
+    ``start_gap`` [m] above the surface. ``cfg`` needs the ``robot``, ``environment``,
+    ``task`` (``radius``, ``omega``) and ``sim`` sections (Paper A's 3-DOF scenarios share
+    it with their own force profile). ``ValueError`` if the circle leaves the workspace
+    within ``sim.duration``."""
     r = cfg.robot
     robot = robots.get("reconfigurable-3dof", base_height=r.base_height, lengths=r.lengths,
                        masses=r.masses, yaw_limit=r.yaw_limit)
@@ -75,7 +79,8 @@ def surface_task(cfg: SurfaceScenarioConfig):
     ref = TrajectoryReference(
         position=[Sine(0.0, t.radius, t.omega), Cosine(0.0, t.radius, t.omega),
                   Constant(e.offset)],
-        force=[0.0, 0.0, t.force])
+        force=[0.0, 0.0, t.force if force is None else force])
     seed = np.array(Q_SEED)
     check_reachable(robot, ref, cfg.sim.duration, q0=seed)
-    return robot, surface, ref, robot.inverse_kinematics(ref(0.0).x, seed)
+    x0 = ref(0.0).x - np.array([0.0, 0.0, start_gap])
+    return robot, surface, ref, robot.inverse_kinematics(x0, seed)

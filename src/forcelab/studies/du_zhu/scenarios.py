@@ -18,10 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 
-from forcelab import robots
-from forcelab.config import NONNEG, POSITIVE, param, section
+from forcelab.config import NONNEG, param, section
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF,
                                                        DecentralizedHybridRBFImproved,
                                                        HybridRBFGains, HybridRBFImprovedGains)
@@ -30,12 +28,14 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
                                                   ImpedanceFuzzyGains,
                                                   ImpedanceFuzzyImprovedGains)
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
-from forcelab.environments import SpringWall
 from forcelab.faults import Faults
-from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
+from forcelab.references import Sine
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
                                make_plant, make_sensors, nominal_robot)
+from forcelab.tasks.surface import FORCE_AXES as SURFACE_FORCE_AXES
+from forcelab.tasks.surface import MOTION_AXES as SURFACE_MOTION_AXES
+from forcelab.tasks.surface import Reconf3Config, SurfaceConfig, surface_task
 from forcelab.tasks.wall import FORCE_AXES, MOTION_AXES, WallScenarioConfig, wall_task
 from forcelab.validation import choice
 
@@ -43,22 +43,6 @@ METHODS = ("method1", "method2", "observer", "method1-improved", "method2-improv
 
 
 # ----------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class Reconf3Config:
-    base_height: float = param(0.5, "m", "vertical base column (shoulder height)", check=NONNEG)
-    yaw_limit: float = param(12.0, "rad", "base-yaw joint limit (the 10 s circle turns 10 rad)",
-                             check=POSITIVE)
-    lengths: tuple = param((0.8, 0.8), "m", "upper arm and forearm", check=POSITIVE)
-    masses: tuple = param((2.0, 1.0, 1.0), "kg", "column, upper arm, forearm", check=POSITIVE)
-
-
-@dataclass(frozen=True)
-class SurfaceConfig:
-    offset: float = param(0.0, "m", "surface position along task z (task z = -world z)")
-    stiffness: float = param(5000.0, "N/m", "surface stiffness K_e", check=POSITIVE)
-    damping: float = param(0.0, "N s/m", "surface damping", check=NONNEG)
-
-
 @dataclass(frozen=True)
 class CircleTaskConfig:
     force_offset: float = param(1.0, "N", "f_d = offset + amplitude sin(omega t) along z")
@@ -187,22 +171,10 @@ def _arm2(cfg):
 
 
 def _arm3(cfg):
-    r = cfg.robot
-    robot = robots.get("reconfigurable-3dof", base_height=r.base_height, lengths=r.lengths,
-                       masses=r.masses, yaw_limit=r.yaw_limit)
-    env = SpringWall((0.0, 0.0, 1.0), cfg.environment.offset, cfg.environment.stiffness,
-                     cfg.environment.damping)
     t = cfg.task
-    ref = TrajectoryReference(
-        position=[Sine(0.0, t.radius, t.omega), Cosine(0.0, t.radius, t.omega),
-                  Constant(cfg.environment.offset)],
-        force=[0.0, 0.0, Sine(t.force_offset, t.force_amplitude, t.force_omega)])
-    # task y = -world y: facing task +y is yaw -pi/2; shoulder up, elbow bent, forearm down
-    seed = np.array([-np.pi / 2, -0.33, 1.59])
-    check_reachable(robot, ref, cfg.sim.duration, q0=seed)
-    x0 = ref(0.0).x - np.array([0.0, 0.0, cfg.start.start_gap])
-    q0 = robot.inverse_kinematics(x0, seed)
-    return robot, env, ref, q0, [0, 1], [2]
+    robot, env, ref, q0 = surface_task(
+        cfg, Sine(t.force_offset, t.force_amplitude, t.force_omega), cfg.start.start_gap)
+    return robot, env, ref, q0, SURFACE_MOTION_AXES, SURFACE_FORCE_AXES
 
 
 def _setup(cfg, plant_kind, arm, method, gains=None) -> Setup:
