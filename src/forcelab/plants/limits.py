@@ -98,9 +98,7 @@ class LimitMonitor:
                     hits = hits or []
                     hits.append(("velocity", i, s - math.copysign(vmax, s), vmax))
         if hits is None:
-            self.excess = None
-            if self._open:
-                self._open = set()
+            self.quiet()
             return
         pos, vel = np.zeros(self.nq), np.zeros(self.nq)
         for kind, i, e, _ in hits:

@@ -313,21 +313,13 @@ class ModelPlant:
         if self._effort:
             u = self.monitor.command(self.t, u, self.saturate_effort)
         h = dt / substeps
-        y0 = y = self.y
+        y0 = self.y
         near = 0 if y0 is self._quiet_y or not self._watch else self._scan(y0, dt)
         if near and self._stops:
             self._size_stops(h)
             y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
         else:
-            t = self.t
-            f = self._fast or self.derivative
-            for _ in range(substeps):
-                k1 = f(t, y, u)
-                k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
-                k3 = f(t + 0.5 * h, y + 0.5 * h * k2, u)
-                k4 = f(t + h, y + h * k3, u)
-                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                t += h
+            y, t = self._rk4(self._fast or self.derivative, y0, self.t, u, h, substeps)
         if self._watch:
             after = self._scan(y, dt)
             if after == 2 and not near and self._stops:   # crossed a limit within the step
