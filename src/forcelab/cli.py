@@ -105,20 +105,27 @@ def _fail(what, code: int = 2) -> NoReturn:
     raise typer.Exit(code)
 
 
+def _numbered(path: Path):
+    """``path``, then ``path-2``, ``path-3``, ... (the candidates for a fresh name)."""
+    for n in range(1, 100_000):
+        yield path if n == 1 else path.with_name(f"{path.name}-{n}")
+    raise FileExistsError(f"{path}: no free numbered name beside it")
+
+
+def _claim(folder: Path) -> bool:
+    """Create ``folder`` with an exclusive ``mkdir`` (two runs at once never both get it);
+    True if it is now ours: newly made, or already there and empty."""
+    try:
+        folder.mkdir(parents=True)
+        return True
+    except FileExistsError:
+        return folder.is_dir() and not any(folder.iterdir())
+
+
 def fresh_folder(path: Path) -> Path:
     """``path`` if it is absent or an empty folder, else the first of ``path-2``, ``path-3``,
-    ... that is: an earlier result is never overwritten. The folder is created (claimed
-    with an exclusive ``mkdir``, so two runs at once never pick the same one)."""
-    path = Path(path)
-    for n in range(1, 100_000):
-        cand = path if n == 1 else path.with_name(f"{path.name}-{n}")
-        try:
-            cand.mkdir(parents=True)
-            return cand
-        except FileExistsError:
-            if cand.is_dir() and not any(cand.iterdir()):
-                return cand
-    raise FileExistsError(f"{path}: no free numbered folder beside it")
+    ... that is: an earlier result is never overwritten. The folder is created."""
+    return next(c for c in _numbered(Path(path)) if _claim(c))
 
 
 def _kept_note(wanted: Path, got: Path, what: str) -> str:
@@ -331,18 +338,9 @@ def _sweep_table(stem: Path, spec: dict, points: list, units: dict) -> Path:
 def _fresh_stem(stem: Path) -> Path:
     """``stem`` if neither its table nor its points folder holds an earlier sweep, else the
     first free ``stem-2``, ``stem-3``, ...; its points folder is claimed."""
-    for n in range(1, 100_000):
-        cand = stem if n == 1 else stem.with_name(f"{stem.name}-{n}")
-        points = cand.with_name(cand.name + "-points")
-        if cand.with_suffix(".csv").exists() or cand.with_suffix(".md").exists():
-            continue
-        try:
-            points.mkdir(parents=True)
-            return cand
-        except FileExistsError:
-            if points.is_dir() and not any(points.iterdir()):
-                return cand
-    raise FileExistsError(f"{stem}: no free numbered name beside it")
+    return next(c for c in _numbered(stem)
+                if not (c.with_suffix(".csv").exists() or c.with_suffix(".md").exists())
+                and _claim(c.with_name(c.name + "-points")))
 
 
 def _split(text: str | None) -> list[str]:
@@ -599,7 +597,7 @@ def compare(tasks: str | None = typer.Option(
     A pair that cannot run is a row saying why ("needs a wrist F/T sensor"); a diverged run
     is a row saying when. Every error figure is from the plant's true signals.
     """
-    names = (lambda s: None if s is None else [x.strip() for x in s.split(",") if x.strip()])
+    names = (lambda text: None if text is None else _split(text))
     if estimators:
         if controllers is not None:
             _fail("--controllers does not apply to --estimators (use --estimator-names)")
