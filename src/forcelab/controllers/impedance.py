@@ -139,13 +139,21 @@ class CartesianImpedance(Controller):
         if not self._checked:
             self._check_gains(q, J)
         F = self.K6 @ e + self.D6 @ ed
-        if ref.f is not None:
-            F[:ref.f.shape[0]] += ref.f
+        f = self._task_force(meas, ref)
+        if f is not None:
+            F[:f.shape[0]] += f
         tau = J.T @ F + self.robot.gravity(q)
         if self.task.redundant:
             tau = tau + self.task.null_space(q, v, J, self.K0, self.D0)
-        pose_diagnostics(self, e, q)
+        pose_diagnostics(self, e, q, first=self._pose_diag_first)
         return tau
+
+    #: Where :data:`POSE_DIAG` starts in ``diag`` (after a subclass's own diagnostics).
+    _pose_diag_first = 0
+
+    def _task_force(self, meas, ref):
+        """The force added to the translational rows: Hogan's feed-forward ``f_d``."""
+        return ref.f
 
     def _check_gains(self, q, J):
         self._checked = True

@@ -7,6 +7,7 @@ import numpy as np
 
 from forcelab.controllers.base import Controller
 from forcelab.controllers.impedance import POSE_DIAG, pose_diagnostics
+from forcelab.controllers.parallel_force import pi_force
 from forcelab.controllers.task_space import ModalForceGains, ModalGains, PoseTask
 from forcelab.filters import Integrator
 from forcelab.validation import positive, positive_definite, positive_vector
@@ -98,17 +99,10 @@ class OperationalSpaceControl(Controller):
             a[:ref.xdd.shape[0]] += ref.xdd
         F = Lam @ a
         if ref.f is not None:
-            F[:ref.f.shape[0]] += self._force(meas, ref) if self.force_loop else ref.f
+            F[:ref.f.shape[0]] += pi_force(self, meas, ref) if self.force_loop else ref.f
         tau = J.T @ F + self.robot.gravity(q)
         if task.redundant:     # the posture mode ω₀ on every joint, light or heavy
             m = np.diag(M)
             tau = tau + task.null_space(q, v, J, self.k0 * m, self.d0 * m, inertia)
         pose_diagnostics(self, e, q, first=int(self.force_loop))
         return tau
-
-    def _force(self, meas, ref):
-        ef = ref.f - meas.f
-        integral = self._integral.step(ef, self._elapsed())
-        self.diag[0] = np.linalg.norm(integral)
-        self.f_est = meas.f
-        return ref.f + self.Kf @ ef + self.Ki @ integral

@@ -7,8 +7,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from forcelab.config import NONNEG, param
-from forcelab.controllers.impedance import (POSE_DIAG, CartesianImpedance, ImpedanceGains,
-                                            pose_diagnostics)
+from forcelab.controllers.impedance import POSE_DIAG, CartesianImpedance, ImpedanceGains
 from forcelab.controllers.task_space import ModalForceGains
 from forcelab.filters import Integrator
 from forcelab.validation import positive_definite
@@ -84,13 +83,10 @@ class ParallelForcePosition(CartesianImpedance):
         super().reset(dt)
         self._integral.reset()
 
-    def _force(self, meas, ref):
-        """``(f_d + K_F e_f + K_I ∫e_f)``, the integral's norm logged."""
-        ef = ref.f - meas.f
-        integral = self._integral.step(ef, self._elapsed())
-        self.diag[0] = np.linalg.norm(integral)
-        self.f_est = meas.f
-        return ref.f + self.Kf @ ef + self.Ki @ integral
+    _pose_diag_first = 1            # after force_integral_norm
+
+    def _task_force(self, meas, ref):
+        return pi_force(self, meas, ref)
 
     def step(self, t, meas, ref):
         if self._pose_law:
@@ -107,15 +103,14 @@ class ParallelForcePosition(CartesianImpedance):
         self.f_est = meas.f
         return J.T @ F + r.gravity(meas.q)
 
-    def _pose_step(self, meas, ref):
-        q, v = meas.q, meas.v
-        J, e, ed = self.task.errors(q, v, ref)
-        if not self._checked:
-            self._check_gains(q, J)
-        F = self.K6 @ e + self.D6 @ ed
-        F[:ref.f.shape[0]] += self._force(meas, ref)
-        tau = J.T @ F + self.robot.gravity(q)
-        if self.task.redundant:
-            tau = tau + self.task.null_space(q, v, J, self.K0, self.D0)
-        pose_diagnostics(self, e, q, first=1)
-        return tau
+
+def pi_force(ctrl, meas, ref):
+    """Chiaverini & Sciavicco's force loop, ``f_d + K_F e_f + K_I ∫e_f`` with ``e_f = f_d −
+    f_m`` the measured wrist-force error, for a controller holding ``Kf``, ``Ki`` and an
+    ``Integrator`` ``_integral``; logs ``‖∫e_f‖`` as ``diag[0]`` and the measured force as
+    ``f_est`` (the parallel and the operational-space laws share it)."""
+    ef = ref.f - meas.f
+    integral = ctrl._integral.step(ef, ctrl._elapsed())
+    ctrl.diag[0] = np.linalg.norm(integral)
+    ctrl.f_est = meas.f
+    return ref.f + ctrl.Kf @ ef + ctrl.Ki @ integral
