@@ -46,12 +46,6 @@ def to_quaternion(R: np.ndarray) -> np.ndarray:
     return out if out[0] >= 0 else -out
 
 
-def from_quaternion(quat) -> np.ndarray:
-    """The rotation of the unit quaternion ``(w, x, y, z)`` (normalised here)."""
-    w, x, y, z = np.asarray(quat, float) / np.linalg.norm(quat)
-    return np.asarray(pin.Quaternion(w, x, y, z).toRotationMatrix(), float)
-
-
 def quaternion_angles(quats: np.ndarray, reference=None) -> np.ndarray:
     """Angle [rad] of each row of ``quats`` (T, 4) from ``reference`` (default: the first
     row): ``2 acos |⟨q_ref, q⟩|``, the orientation drift of a logged run."""

@@ -147,18 +147,6 @@ class PoseTask:
         return tau0 - J.T @ (Jbar.T @ tau0)
 
 
-def modal_matrices(Lam, frequency, damping_ratio):
-    """``(K, D)`` of a desired modal behaviour shaped by the inertia ``Λ``:
-    ``K = Λ^½ Ω² Λ^½``, ``D = Λ^½ 2ZΩ Λ^½`` (per-axis ``ω_n`` and ``ζ`` in ``Ω``, ``Z``),
-    so that ``Λ ë + D ė + K e = 0`` has exactly those frequencies and damping ratios when
-    they are equal on every axis (the decoupled case robosuite uses: ``K = Λ ω_n²``)."""
-    w, V = np.linalg.eigh(0.5 * (Lam + Lam.T))
-    half = (V * np.sqrt(np.maximum(w, 0.0))) @ V.T
-    Om = np.asarray(frequency, float)
-    Z = np.asarray(damping_ratio, float)
-    return half @ np.diag(Om * Om) @ half, half @ np.diag(2.0 * Z * Om) @ half
-
-
 def sampled_spectral_radius(Lam, K, D, dt: float, environment_stiffness=None) -> float:
     """Spectral radius of the sampled closed loop ``Λ ë = −K e − D ė (− K_e e)`` under a
     zero-order hold of period ``dt`` (the controller acts on the sample, the environment
