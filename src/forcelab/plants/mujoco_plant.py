@@ -157,6 +157,8 @@ class MujocoPlant:
         self._kind = self._environment_kind()
         self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
         self._set_contact_stiffness()
+        #: A wall whose stiffness follows a schedule is recalibrated as it steps.
+        self._scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._rotor_q = np.array([m.jnt_qposadr[m.joint(f"rotor{i}").id]
@@ -477,9 +479,8 @@ class MujocoPlant:
             1, math.ceil(h / self.physics_dt - 1e-9))
         self.model.opt.timestep = dt / n
         self._stiffen_limits(dt / n)
-        scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
         for _ in range(n):
-            if scheduled:
+            if self._scheduled:
                 self._follow_stiffness()
             self._apply(u)
             mujoco.mj_step(self.model, self.data)
@@ -489,7 +490,7 @@ class MujocoPlant:
         """True signals now, the constraint and contact forces solved under command ``u``
         (clipped where ``saturate_effort``); the state is checked against the limits, and a
         spatial arm's ``quat`` read from the ``ee`` site's frame."""
-        if getattr(self.environment, "stiffness_steps", ()):
+        if self._scheduled:
             self._follow_stiffness()
         if self.saturate_effort and self._effort:
             u = self.monitor.clip(u)
