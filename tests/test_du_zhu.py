@@ -13,7 +13,10 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce, Impedance
                                                   OuterLoopGains)
 from forcelab.estimators import (FuzzyForceSoftSensor, JointTorqueObserver, MomentumObserver,
                                  RBFForceSoftSensor)
-from forcelab.studies.du_zhu.report import COLUMNS, errors, transition_rows
+from forcelab.report.claims import judge
+from forcelab.report.conditions import RunCache
+from forcelab.studies.du_zhu.report import CLAIMS, COLUMNS, errors, transition_rows
+from forcelab.studies.du_zhu.scenarios import SCENARIOS
 from forcelab import scenarios as registry
 from forcelab.studies.du_zhu.scenarios import scenario_name
 from forcelab.signals import Measurement, Reference
@@ -166,6 +169,22 @@ def runs():
 
 
 @pytest.fixture(scope="module")
+def claim_runs(runs):
+    """The report's run cache, seeded with the module's runs (the same default runs)."""
+    return RunCache(SCENARIOS, known={(scenario_name(m, arm), "model"): r
+                                      for (arm, m), r in runs.items()})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: c.id)
+def test_paper_claim_has_its_documented_verdict(claim, claim_runs):
+    """The page's verdict (forcelab.report.claims.judge, exact model) is the documented one
+    (docs/du-zhu.md, "The claims")."""
+    out = judge(claim, claim_runs)
+    assert out.verdict == claim.expected, out.measured
+
+
+@pytest.fixture(scope="module")
 def errs(runs):
     return {k: errors(r) for k, r in runs.items()}
 
@@ -265,8 +284,8 @@ def test_observer_error_is_largest_at_the_start(runs):
 
 
 @pytest.mark.slow
-def test_transition_impact_method1_vs_smooth_method2():
-    rows = {row[0]: row for row in transition_rows()}
+def test_transition_impact_method1_vs_smooth_method2(claim_runs):
+    rows = {row[0]: row for row in transition_rows(claim_runs)}
     peak = {k: v[2] for k, v in rows.items()}
     assert peak["Method 1"] > 10.0  # §3.1.2: an impact force on contact
     assert peak["Method 2 improved"] < 0.5 * peak["Method 1 improved"]  # §3.2.3 smooth

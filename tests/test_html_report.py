@@ -1,6 +1,6 @@
 """The report page: ``index.html`` over a reproduce folder, its verdicts, and a real browser."""
 
-import csv
+import re
 import shutil
 import subprocess
 from html.parser import HTMLParser
@@ -9,10 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import forcelab
-from forcelab.report.conditions import bound, verdict
+from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS, Claim, below, write_claims
+from forcelab.report.conditions import RunCache
+from forcelab.report.departures import write_departures
 from forcelab.report.html import verdict_rows, write_index
 from forcelab.scenarios import reproduce
+from forcelab.sim.simulate import SimulationDiverged
 
 
 class _Page(HTMLParser):
@@ -23,54 +25,50 @@ class _Page(HTMLParser):
     def __init__(self):
         super().__init__()
         self.images, self.stack, self.cells, self.errors = [], [], [], []
-        self._in_td = False
 
     def handle_starttag(self, tag, attrs):
         if tag == "img":
             self.images.append(dict(attrs)["src"])
         if tag not in self.VOID:
             self.stack.append(tag)
-        self._in_td = tag == "td"
 
     def handle_endtag(self, tag):
         if not self.stack or self.stack[-1] != tag:
             self.errors.append(f"</{tag}> closes {self.stack[-1:] or 'nothing'}")
         else:
             self.stack.pop()
-        self._in_td = False
 
     def handle_data(self, data):
-        if self._in_td:
+        if "td" in self.stack:
             self.cells.append(data)
 
 
-@pytest.mark.parametrize("paper, measured, expected", [
-    ("< 0.01", 0.005, "holds"), ("< 0.01", "8.1e-05", "holds"), ("< 0.01", 0.02, "does not hold"),
-    ("<= 0.56 (sat)", 0.56, "holds"), ("≤ 10 % (our target)", "47.6", "does not hold"),
-    ("≥ 2", 2.5, "holds"), ("< 0.01", "diverged at 0.02 s", "does not hold"),
-    ("converges", 1.0, ""), ("", 3.0, ""), ("< 1", "nan", ""), ("< 1", "", "")])
-def test_verdict_judges_a_measured_value_against_the_claims_bound(paper, measured, expected):
-    assert verdict(paper, measured) == expected
+def _measure(results):
+    return results[0]
 
 
-def test_bound_reads_the_claims_as_the_studies_state_them():
-    assert bound("< 0.01") == ("<", 0.01)
-    assert bound("<= 0.028 (sat)") == ("<=", 0.028)
-    assert bound("≤ 2° (our target)") == ("≤", 2.0)
-    assert bound("decreases") is None
+class _Value(float):
+    """A stand-in result: the measure returns it."""
 
 
 @pytest.fixture(scope="module")
 def page(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     reproduce("baseline", out)
-    claims = out / "claims"                     # a group with a bounded claim of each verdict
-    claims.mkdir()
-    with (claims / "conditions.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["scenario", "metric", "unit", "paper", "exact model", "realistic",
-                    "realistic, MuJoCo"])
-        w.writerow(["x/a", "force error", "N", "< 0.01", "0.004", "0.2", "diverged at 1 s"])
+    group = out / "claims"         # a group with a claim of each verdict, written as reproduce does
+    known = {("x/a", "model"): _Value(0.5), ("x/a-realistic", "model"): _Value(2.0),
+             ("x/b", "model"): _Value(3.0), ("x/b-improved", "model"): _Value(0.1),
+             ("x/a-realistic", "mujoco"): SimulationDiverged("boom", None, 1.0)}
+    runs = RunCache(dict.fromkeys(["x/a", "x/a-realistic", "x/b", "x/b-improved"]), known=known)
+    claims = [Claim("x-holds", "a holds", "< 1", "N", ("x/a",), _measure, below(1.0),
+                    doc="docs/architecture.md"),
+              Claim("x-fails", "b fails", "< 1", "N", ("x/b",), _measure, below(1.0),
+                    expected=FAILS),
+              Claim("x-improved", "b improved", "< 1", "N", ("x/b",), _measure, below(1.0),
+                    improved=("x/b-improved",), expected=IMPROVED)]
+    write_claims(group, claims, runs)
+    write_departures(group, "docs/architecture.md",
+                     (("A reading", "What the paper leaves open & what we chose.", "layout"),))
     return out, write_index(out)
 
 
@@ -87,19 +85,28 @@ def test_the_page_is_well_formed_and_every_image_exists(page):
     assert len(parser.images) == len(list(out.rglob("*.png")))
 
 
-def test_every_bounded_claim_has_its_verdict_on_the_page(page):
+def test_every_claim_has_its_verdict_on_the_page(page):
     out, path = page
     rows = verdict_rows(out)
-    assert {r[0] for r in rows} == {"baseline", "claims"}
-    cells = _Page()
-    cells.feed(path.read_text(encoding="utf-8"))
-    text = " ".join(cells.cells)
-    assert "0.004 (holds)" in text and "0.2 (does not hold)" in text
-    assert "diverged at 1 s (does not hold)" in text
+    assert [r["id"] for r in rows] == ["x-holds", "x-fails", "x-improved"]
+    parser = _Page()
+    parser.feed(path.read_text(encoding="utf-8"))
+    text = " ".join(parser.cells)
     for r in rows:
-        for value in r[5:]:
-            v = verdict(r[4], value)
-            assert (v == "") == (bound(r[4]) is None or value in ("", "nan")), r
+        assert r["exact model: verdict"] in VERDICTS, r
+    assert [r["exact model: verdict"] for r in rows] == [HOLDS, FAILS, IMPROVED]
+    for verdict in VERDICTS:
+        assert verdict in text
+    assert "x/a-realistic diverged at 1.00 s" in text
+    assert "3; improved: 0.1" in text
+
+
+def test_departures_are_shown_with_a_link_to_their_doc(page):
+    out, path = page
+    text = path.read_text(encoding="utf-8")
+    assert "<h4>A reading</h4>" in text and "What the paper leaves open &amp; what we chose." in text
+    href = re.search(r'href="([^"]*architecture\.md)#layout"', text).group(1)
+    assert (out / href).resolve() == (Path(__file__).parents[1] / "docs/architecture.md")
 
 
 def test_report_rebuilds_the_page_from_files_and_refuses_a_missing_folder(page, tmp_path):
@@ -113,17 +120,6 @@ def test_report_rebuilds_the_page_from_files_and_refuses_a_missing_folder(page, 
     assert res.exit_code == 0, res.output
     assert path.is_file()
     assert CliRunner().invoke(app, ["report", str(tmp_path / "nope")]).exit_code == 2
-
-
-def test_the_arms_claims_on_the_page_are_the_tests_verdicts():
-    """The verdict the page shows for a real-arms claim is :func:`verdict` of its bound on the
-    measured value; here the same call decides the test (exact model, 4 s)."""
-    from forcelab.studies.arms.report import KEYS
-
-    key = next(k for k in KEYS if k.scenario == "panda-press/parallel")
-    res = forcelab.run(key.scenario, {"sim.duration": 4.0})
-    for label, (fn, unit, paper) in key.metrics.items():
-        assert verdict(paper, fn(res, None)) == "holds", (label, fn(res, None))
 
 
 def test_chromium_renders_a_page_that_is_not_blank(page, tmp_path):
@@ -143,3 +139,53 @@ def test_chromium_renders_a_page_that_is_not_blank(page, tmp_path):
     assert pixels.std() > 0.05            # text, tables and figures, not a blank page
     assert (pixels < 0.5).mean() > 0.01   # dark ink on the page
     assert np.isfinite(pixels).all()
+
+
+def _anchors(doc: Path) -> set[str]:
+    """GitHub's heading anchors of a Markdown file (repeated headings get -1, -2, ...)."""
+    seen, out = {}, set()
+    for line in doc.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            continue
+        slug = re.sub(r"[^\w\- ]", "", line.lstrip("#").strip().lower()).replace(" ", "-")
+        n = seen.get(slug, 0)
+        seen[slug] = n + 1
+        out.add(slug if n == 0 else f"{slug}-{n}")
+    return out
+
+
+def _study_modules(name: str):
+    import importlib
+
+    return [importlib.import_module(f"forcelab.studies.{s}.{name}")
+            for s in ("du_zhu", "zhou", "robust_hybrid", "huang")]
+
+
+def test_every_departure_and_claim_links_to_a_heading_that_exists():
+    root = Path(__file__).parents[1]
+    for dep in _study_modules("departures"):
+        anchors = _anchors(root / dep.DOC)
+        assert 4 <= len(dep.DEPARTURES), dep.DOC
+        for title, text, anchor in dep.DEPARTURES:
+            assert anchor in anchors, (dep.DOC, title, anchor)
+            assert len(text) > 80 and "\n" not in text, title
+    for rep in _study_modules("report"):
+        for claim in rep.CLAIMS:
+            path, _, anchor = claim.doc.partition("#")
+            assert (root / path).is_file(), claim.id
+            assert not anchor or anchor in _anchors(root / path), (claim.id, anchor)
+
+
+def test_compare_into_the_same_folder_adds_its_table_and_plot_to_the_page(page):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+
+    out, path = page
+    res = CliRunner().invoke(app, ["compare", "--tasks", "wall-slide-2dof", "--controllers",
+                                   "impedance", "--duration", "0.2", "--out",
+                                   str(out / "compare")])
+    assert res.exit_code == 0, res.output
+    assert "updated" in res.output
+    text = path.read_text(encoding="utf-8")
+    assert '<h2 id="compare">' in text and 'src="compare/overlay-wall-slide-2dof.png"' in text

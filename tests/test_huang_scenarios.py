@@ -9,7 +9,10 @@ import pytest
 
 import forcelab
 from forcelab.scenarios import build, config
-from forcelab.studies.huang.report import metrics
+from forcelab.report.claims import judge
+from forcelab.report.conditions import RunCache
+from forcelab.studies.huang.report import CLAIMS, metrics
+from forcelab.studies.huang.scenarios import SCENARIOS
 
 pytestmark = pytest.mark.slow
 
@@ -26,6 +29,15 @@ def runs():
         res = forcelab.run(name)
         out[name] = (res, metrics(res, config(name)))
     return out
+
+
+@pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: c.id)
+def test_paper_claim_has_its_documented_verdict(claim, runs):
+    """The page's verdict (forcelab.report.claims.judge, exact model) on the module's runs
+    (the report's default runs) is the documented one (docs/huang.md)."""
+    cache = RunCache(SCENARIOS, known={(n, "model"): r for n, (r, _) in runs.items()})
+    out = judge(claim, cache)
+    assert out.verdict == claim.expected, out.measured
 
 
 def test_runs_are_25hz_with_1khz_plant(runs):

@@ -23,7 +23,7 @@ from forcelab.controllers.robust_hybrid import (
     cartesian_terms,
 )
 from forcelab.environments.base import CompliantEnvironment
-from forcelab.metrics import chattering_index
+from forcelab.metrics import roughness
 from forcelab.plants import ModelPlant
 from forcelab.references import Cosine, Sine
 from forcelab.signals import Measurement, Reference
@@ -50,14 +50,6 @@ def _controller(frame=None, selection=(0.0, 1.0), **gains):
     return RobustHybridMotionForce(PointMass2LinkRegressor(),
                                    dataclasses.replace(RobustHybridGains(), **gains),
                                    frame or ComplianceFrame(0.0), selection)
-
-
-def _roughness(t, tau, window=0.025):
-    """Total variation of ``τ`` over that of its ``window`` moving average (1 = smooth)."""
-    n = max(1, round(window / (t[1] - t[0])))
-    kern = np.ones(n) / n
-    smooth = np.column_stack([np.convolve(tau[:, j], kern, mode="valid") for j in range(2)])
-    return chattering_index(t, tau) / chattering_index(t[: len(smooth)], smooth)
 
 
 # ----------------------------------------------------------------------------- regressor
@@ -285,8 +277,8 @@ def test_sign_chatters_sat_does_not(runs):
     assert m["sign"]["chattering"] >= 3000 * m["sat"]["chattering"]
     assert m["sign_1khz"]["chattering"] >= 700 * m["sat"]["chattering"]
     sat, sign = res["sat"], res["sign"]
-    assert _roughness(sat.t[sat.t >= 2.0], sat.tau[sat.t >= 2.0]) < 1.1
-    assert _roughness(sign.t[sign.t >= 2.0], sign.tau[sign.t >= 2.0]) > 100   # measured 124
+    assert roughness(sat.t[sat.t >= 2.0], sat.tau[sat.t >= 2.0]) < 1.1
+    assert roughness(sign.t[sign.t >= 2.0], sign.tau[sign.t >= 2.0]) > 100   # measured 124
 
 
 @pytest.mark.slow
@@ -317,7 +309,7 @@ def test_sat_robust_within_K(masses, ke, ex_max, ef_max):
     m = run_metrics(r)
     assert m["max_ex"] <= PAPER_BOUND_X and m["max_ef"] <= PAPER_BOUND_F
     assert m["max_ex"] < ex_max and m["max_ef"] <= ef_max
-    assert _roughness(r.t[r.t >= 2], r.tau[r.t >= 2]) < 1.1
+    assert roughness(r.t[r.t >= 2], r.tau[r.t >= 2]) < 1.1
 
 
 @pytest.mark.slow
@@ -333,7 +325,7 @@ def test_sat_force_bound_fails_near_the_edge_of_K():
     m = run_metrics(r)
     assert m["max_ex"] < 0.007                              # measured 3.6 mm
     assert PAPER_BOUND_F < m["max_ef"] < 1.0                # measured 0.641 N
-    assert _roughness(r.t[r.t >= 2], r.tau[r.t >= 2]) < 1.1
+    assert roughness(r.t[r.t >= 2], r.tau[r.t >= 2]) < 1.1
 
 
 @pytest.mark.slow

@@ -397,6 +397,17 @@ def sweep(name: str = typer.Argument(
                     out)
 
 
+def _refresh_page(folder: Path) -> None:
+    """Rebuild the report page of the reproduce folder that ``folder`` lies in (up to two
+    levels above it), so that compare and sweep results show on it; nothing if none."""
+    from forcelab.report.html import write_index
+
+    for parent in list(Path(folder).resolve().parents)[:2]:
+        if (parent / "index.html").is_file():
+            console.print(f"updated {write_index(parent)}", highlight=False)
+            return
+
+
 def _cluster_env(local: bool) -> None:
     if local:  # else the workers log several lines each when Ctrl-C cancels their tasks
         os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
@@ -455,6 +466,7 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
                   soft_wrap=True)
     console.print(f"saved {csv_path}" + _kept_note(wanted, stem, "sweep"), soft_wrap=True,
                   highlight=False)
+    _refresh_page(stem.parent)
     diverged = sum(1 for p in points if p.error)
     if diverged:
         _fail(f"{diverged} of {len(points)} sweep points diverged; see the error column of "
@@ -528,6 +540,7 @@ def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resu
     console.print(f"saved {folder} ({len(todo)} points, {wall:.1f} s wall on {n_workers} "
                   f"worker{'s' if n_workers != 1 else ''})" + _kept_note(wanted, folder, "sweep"),
                   soft_wrap=True, highlight=False)
+    _refresh_page(folder)
 
 
 @app.command()
@@ -635,6 +648,7 @@ def compare(tasks: str | None = typer.Option(
     _show_warnings(seen)
     paths = write_comparison(out, rows)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
+    _refresh_page(out)
 
 
 def _compare_estimators(tasks, estimators, plant, duration, out) -> None:
@@ -661,6 +675,7 @@ def _compare_estimators(tasks, estimators, plant, duration, out) -> None:
     console.print(markdown_table(*summary_table(rows)), markup=False, highlight=False,
                   soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
+    _refresh_page(out)
 
 
 @app.command()

@@ -64,6 +64,19 @@ def chattering_index(t, tau) -> float:
     return float(np.sum(np.abs(np.diff(tau, axis=0))) / T) if T > 0 else 0.0
 
 
+def roughness(t, tau, window: float = 0.025) -> float:
+    """Chattering measure independent of scale: the total variation of ``τ``
+    (:func:`chattering_index`) over that of its ``window``-long moving average; about 1 for
+    a smooth command, far above 1 for a switching one."""
+    t, tau = np.asarray(t, float), np.asarray(tau, float)
+    tau = tau[:, None] if tau.ndim == 1 else tau
+    n = max(1, round(window / (t[1] - t[0])))
+    kern = np.ones(n) / n
+    smooth = np.column_stack([np.convolve(tau[:, j], kern, mode="valid")
+                              for j in range(tau.shape[1])])
+    return chattering_index(t, tau) / chattering_index(t[: len(smooth)], smooth)
+
+
 def settle_time(t, e, band: float) -> float:
     """First time after which ``|e|`` stays within ``band`` (``inf`` if never)."""
     a = _norm(e)

@@ -612,7 +612,7 @@ def estimation_figure(path, rows) -> Path | None:
     force (left) and each controller-log estimate over its own run's true force (right,
     truth dashed in the estimate's colour). The y range follows the true force (±50 %),
     so a runaway estimate leaves the panel. ``None`` where no row has a trace."""
-    from forcelab.sim.plot import new_figure, save_figure
+    from forcelab.sim.plot import method_colour, new_figure, save_figure
 
     rows = [r for r in rows if r.trace is not None]
     if not rows:
@@ -630,11 +630,13 @@ def estimation_figure(path, rows) -> Path | None:
                 if route == "passive":
                     if m == 0:
                         a.plot(t, truth, "k", lw=2.0, label="true f_contact")
-                    a.plot(t, est, lw=0.9, label=f"{r.estimator} (RMS {r.rms_error_N:.3g} N)")
+                    a.plot(t, est, lw=0.9, label=f"{r.estimator} (RMS {r.rms_error_N:.3g} N)",
+                           color=method_colour(r.estimator))
                 else:
-                    line, = a.plot(t, est, lw=0.9,
-                                   label=f"{r.estimator} (RMS {r.rms_error_N:.3g} N)")
-                    a.plot(t, truth, "--", lw=1.2, color=line.get_color())
+                    colour = method_colour(r.estimator)
+                    a.plot(t, est, lw=0.9, label=f"{r.estimator} (RMS {r.rms_error_N:.3g} N)",
+                           color=colour)
+                    a.plot(t, truth, "--", lw=1.2, color=colour)
             if sel:
                 pad = max(0.5 * (hi - lo), 0.5)
                 a.set_ylim(lo - pad, hi + pad)

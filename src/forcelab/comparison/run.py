@@ -214,16 +214,14 @@ def overlay_figure(path, task: str, rows) -> Path:
     controller's impact spike does not flatten the others (the table has the peaks)."""
     import numpy as np
 
-    from forcelab.sim.plot import new_figure, save_figure
+    from forcelab.sim.plot import method_colour, new_figure, save_figure
 
     fig, ax = new_figure(2, 1, figsize=(10, 6), sharex=True)
     styles = {"model": "-", "mujoco": "--"}
-    colours = {}
-    cycle = [f"C{i}" for i in range(10)] + ["k", "tab:olive", "tab:cyan", "navy"]
     drawn_ref, forces = False, []
     for r in rows:
         tr = r.trace
-        colour = colours.setdefault(r.controller, cycle[len(colours) % len(cycle)])
+        colour = method_colour(r.controller)
         ls = styles.get(r.plant, "-")
         first = sum(1 for x in rows[:rows.index(r)] if x.controller == r.controller) == 0
         label = r.controller if first else None

@@ -12,7 +12,6 @@ and returns one row per metric, so a result that holds only with the exact model
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from typing import Callable
 
@@ -40,63 +39,77 @@ def _value(run, fn: Callable):
     return float(fn(result, cfg))
 
 
+def spec(run) -> tuple[str, dict]:
+    """``(name, overrides)`` of a run spec: a scenario name, or ``(name, {key: value})``."""
+    return (run, {}) if isinstance(run, str) else (run[0], dict(run[1]))
+
+
+def with_suffix(run, suffix: str):
+    """The same run spec on the scenario ``name + suffix`` (its ``-realistic`` twin)."""
+    name, over = spec(run)
+    return name + suffix if not over else (name + suffix, over)
+
+
+class RunCache:
+    """Each ``(run spec, plant)`` run once, so that the conditions table and the claims
+    (:mod:`forcelab.report.claims`) share their runs; a spec is a scenario name (its default
+    configuration) or ``(name, overrides)``. A run that diverged is remembered and raises
+    again. ``known`` seeds results the report already has, keyed ``(spec, plant)``."""
+
+    def __init__(self, scenarios: dict, progress=None, known: dict | None = None):
+        self.scenarios, self.progress = scenarios, progress
+        self._done = {self._key(r, p): v for (r, p), v in (known or {}).items()}
+
+    @staticmethod
+    def _key(run, plant):
+        name, over = spec(run)
+        return name, tuple(sorted(over.items())), plant
+
+    def has(self, run) -> bool:
+        return spec(run)[0] in self.scenarios
+
+    def add(self, run, plant: str, result) -> None:
+        self._done[self._key(run, plant)] = result
+
+    def __call__(self, run, plant: str = "model"):
+        key = self._key(run, plant)
+        if key not in self._done:
+            name, over = spec(run)
+            try:
+                self._done[key] = self.scenarios[name].run(over or None, plant,
+                                                            progress=self.progress)
+            except SimulationDiverged as exc:
+                self._done[key] = exc
+        done = self._done[key]
+        if isinstance(done, SimulationDiverged):
+            raise done
+        return done
+
+
 def conditions_table(keys, scenarios: dict, progress=None, plant: str = "model",
-                     known: dict | None = None) -> list:
+                     known: dict | None = None, runs: RunCache | None = None) -> list:
     """Rows ``[scenario, metric, unit, paper, exact, realistic, realistic MuJoCo]``.
 
     ``scenarios`` is the study's ``SCENARIOS``; ``plant`` is the plant the report runs on:
     ``"model"`` fills every condition, another plant only its own (``reproduce --plant
     mujoco`` writes the MuJoCo column). ``known`` maps ``(name, plant)`` to a result the
-    report already has of ``scenarios[name].run(None, plant)``, which is not run again.
+    report already has, which is not run again; ``runs`` (a :class:`RunCache`) shares the
+    runs with the claims table instead.
     """
-    known = known or {}
+    runs = runs or RunCache(scenarios, progress, known)
     rows = []
     for key in keys:
-        runs = []
+        results = []
         for _, suffix, kind in CONDITIONS:
             if plant != "model" and kind != plant:
-                runs.append(None)
+                results.append(None)
                 continue
             name = key.scenario + suffix
-            sc = scenarios[name]
-            if (name, kind) in known:
-                runs.append((known[name, kind], sc.config, None))
-                continue
             try:
-                runs.append((sc.run(None, kind, progress=progress), sc.config, None))
+                results.append((runs(name, kind), scenarios[name].config, None))
             except SimulationDiverged as exc:
-                runs.append((exc.result, sc.config, exc.t))
+                results.append((exc.result, scenarios[name].config, exc.t))
         for label, (fn, unit, paper) in key.metrics.items():
             rows.append([key.scenario, label, unit, paper,
-                         *("" if r is None else _value(r, fn) for r in runs)])
+                         *("" if r is None else _value(r, fn) for r in results)])
     return rows
-
-
-_BOUND = re.compile(r"^\s*(<=|≤|<|>=|≥|>)\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)")
-_OPS = {"<": float.__lt__, "<=": float.__le__, "≤": float.__le__, ">": float.__gt__,
-        ">=": float.__ge__, "≥": float.__ge__}
-
-
-def bound(paper: str):
-    """``(comparator, value)`` of a claim's bound as a :class:`Key` metric states it
-    (``"< 0.01"``, ``"≤ 10 % (our target)"``, ``"<= 0.56 (sat)"``), or ``None`` where the
-    claim is qualitative (``"converges"``) or absent."""
-    m = _BOUND.match(str(paper))
-    return None if m is None else (m.group(1), float(m.group(2)))
-
-
-def verdict(paper: str, measured) -> str:
-    """``"holds"`` / ``"does not hold"`` for a measured value against the claim's bound
-    (:func:`bound`); ``""`` where there is no bound or nothing was measured. A run that
-    diverged (a text such as ``"diverged at 0.02 s"``) does not hold. The one judgement
-    the report page and the tests share."""
-    b = bound(paper)
-    if b is None or measured is None or measured == "":
-        return ""
-    try:
-        value = float(measured)
-    except (TypeError, ValueError):
-        return "does not hold"
-    if value != value:                      # NaN: not measured
-        return ""
-    return "holds" if _OPS[b[0]](value, b[1]) else "does not hold"

@@ -6,6 +6,16 @@ no report); the report's names are kept here for the studies.
 
 from __future__ import annotations
 
-from forcelab.sim.plot import PANELS, new_figure, plot_run, run_figure, save_figure, style_figure
+from forcelab.sim.plot import (
+                               PANELS,
+                               draw_bound,
+                               method_colour,
+                               new_figure,
+                               plot_run,
+                               run_figure,
+                               save_figure,
+                               style_figure,
+)
 
-__all__ = ["PANELS", "new_figure", "plot_run", "run_figure", "save_figure", "style_figure"]
+__all__ = ["PANELS", "draw_bound", "method_colour", "new_figure", "plot_run", "run_figure",
+           "save_figure", "style_figure"]

@@ -1,114 +1,232 @@
 """``forcelab-out/index.html``: one self-contained page over what ``reproduce`` wrote.
 
-At the top, the verdict table: every headline claim of every group (its ``conditions.csv``,
-written by :func:`forcelab.report.conditions.conditions_table`), the paper's value, the
-measured value under each condition and the verdict of :func:`~forcelab.report.conditions.
-verdict` (the one function that judges a claim against its bound). Then one section per
-group: its tables (the Markdown files it wrote, as HTML tables) and its figures, by relative
-path. No JavaScript, no network: a browser opens the folder as it is.
+At the top, the verdict table: every claim of every group, read back from the group's
+``claims.csv`` (written by :func:`forcelab.report.claims.write_claims`, whose verdicts the
+tests assert): the paper's value, the value measured under each condition and the verdict,
+with a link to the doc that explains it. Then one section per group: its departures from the
+paper (``departures.json``, one paragraph each, linked to its doc), its tables (the Markdown
+files it wrote, as HTML tables) and its figures, by relative path. Folders that ``compare``
+and ``sweep`` wrote into the same place get a section too. No JavaScript, no network: a
+browser opens the folder as it is.
 """
 
 from __future__ import annotations
 
 import csv
 import html
+import json
+import os
 from pathlib import Path
 
 from forcelab.files import atomic_write_text
-from forcelab.report.conditions import CONDITIONS, verdict
+from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS
+from forcelab.report.conditions import CONDITIONS
+
+#: Files a section shows in its own way, not as a plain table.
+_SPECIAL = {"claims.md", "departures.md"}
+_CLASS = {HOLDS: "holds", IMPROVED: "improved", FAILS: "fails"}
 
 _STYLE = """
-body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1200px; color: #222; }
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1300px; color: #222;
+       padding: 0 1em; }
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.85em; }
-th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: left; }
+th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }
 th { background: #eee; }
-td.holds { background: #d9f2d9; } td.fails { background: #f7d4d4; }
-img { max-width: 100%; border: 1px solid #ddd; margin: 0.5em 0; }
+td.holds { background: #d9f2d9; } td.improved { background: #fff1c2; }
+td.fails { background: #f7d4d4; }
+.figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(560px, 1fr));
+           gap: 0.5em; }
+figure { margin: 0; } img { width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.8em; color: #555; }
 nav a { margin-right: 1em; }
+th.group { background: #dde4ee; font-size: 1.05em; }
+table.claims td:first-child { min-width: 18em; }
+code { font-size: 0.95em; background: #f3f3f3; padding: 0 0.15em; }
+.departure h4 { margin-bottom: 0.2em; } .departure p { margin-top: 0; }
 """
 
 
-def _cell(text: str, cls: str = "") -> str:
+def _cell(text: str, cls: str = "", tag: str = "td") -> str:
     attr = f' class="{cls}"' if cls else ""
-    return f"<td{attr}>{html.escape(text)}</td>"
+    return f"<{tag}{attr}>{html.escape(text)}</{tag}>"
+
+
+def _table(head, body_rows, cls: str = "") -> str:
+    """``body_rows``: rows of ready ``<td>`` strings."""
+    attr = f' class="{cls}"' if cls else ""
+    return (f"<table{attr}><tr>" + "".join(_cell(h, tag="th") for h in head) + "</tr>"
+            + "".join("<tr>" + "".join(r) + "</tr>" for r in body_rows) + "</table>")
 
 
 def _md_table(text: str) -> str:
     """A Markdown pipe table (as :func:`~forcelab.report.tables.markdown_table` writes it)
-    as an HTML table; other lines as paragraphs."""
+    as an HTML table; headings as headings, other lines as paragraphs."""
     out, rows = [], []
 
     def flush():
         if rows:
-            head, body = rows[0], rows[1:]
-            out.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head)
-                       + "</tr>" + "".join("<tr>" + "".join(_cell(c) for c in r) + "</tr>"
-                                           for r in body) + "</table>")
+            out.append(_table(rows[0], [[_cell(c) for c in r] for r in rows[1:]]))
             rows.clear()
 
     for line in text.splitlines():
         if line.startswith("|"):
             if set(line.strip()) <= set("|-: "):        # the header separator
                 continue
-            cells = [c.strip().replace("\\|", "|") for c in line.strip().strip("|").split(" | ")]
-            rows.append(cells)
+            rows.append([c.strip().replace("\\|", "|")
+                         for c in line.strip().strip("|").split(" | ")])
             continue
         flush()
-        if line.strip() and not line.startswith("#"):
-            out.append(f"<p>{html.escape(line)}</p>")
-        elif line.startswith("#"):
+        if line.startswith("#"):
             out.append(f"<h4>{html.escape(line.lstrip('#').strip())}</h4>")
+        elif line.strip():
+            out.append(f"<p>{html.escape(line)}</p>")
     flush()
     return "\n".join(out)
 
 
-def verdict_rows(out_dir) -> list[list[str]]:
-    """``[group, scenario, metric, unit, paper, (value, verdict) per condition...]`` from
-    every ``<group>/conditions.csv`` under ``out_dir``."""
+def docs_dir() -> Path | None:
+    """The project's ``docs/`` beside the source tree (an editable install), or ``None``."""
+    d = Path(__file__).resolve().parents[3] / "docs"
+    return d if d.is_dir() else None
+
+
+def _doc_link(doc: str, root: Path) -> str:
+    """``doc`` (``docs/x.md#anchor``) as a link relative to the page, where the docs are
+    on this machine; else as text."""
+    if not doc:
+        return ""
+    path, _, anchor = doc.partition("#")
+    docs = docs_dir()
+    if docs is None or not (docs.parent / path).is_file():
+        return html.escape(doc)
+    href = os.path.relpath(docs.parent / path, root).replace(os.sep, "/")
+    href += f"#{anchor}" if anchor else ""
+    return f'<a href="{html.escape(href)}">{html.escape(path)}</a>'
+
+
+def verdict_rows(out_dir) -> list[dict]:
+    """Every ``<group>/claims.csv`` row under ``out_dir`` as a dict, with its ``group``."""
     rows = []
-    for path in sorted(Path(out_dir).glob("*/conditions.csv")):
+    for path in sorted(Path(out_dir).glob("*/claims.csv")):
         with path.open(newline="", encoding="utf-8") as fh:
-            for r in csv.DictReader(fh):
-                values = [r.get(label, "") for label, _, _ in CONDITIONS]
-                rows.append([path.parent.name, r["scenario"], r["metric"], r["unit"],
-                             r["paper"], *values])
+            rows += [{"group": path.parent.name, **r} for r in csv.DictReader(fh)]
     return rows
 
 
-def _verdict_table(rows) -> str:
-    head = ["group", "scenario", "claim", "unit", "paper / bound",
-            *(label for label, _, _ in CONDITIONS)]
-    body = []
+def _verdict_cell(measured: str, verdict: str) -> str:
+    if not verdict:
+        return _cell(measured or "not judged", "")
+    return (f'<td class="{_CLASS.get(verdict, "")}"><b>{html.escape(verdict)}</b><br>'
+            f"{html.escape(measured)}</td>")
+
+
+def descriptions(root: Path) -> dict[str, str]:
+    """``{group: description}`` from the ``## name: description`` headings of the folder's
+    ``summary.md`` (what ``reproduce`` wrote); empty without one."""
+    path = root / "summary.md"
+    if not path.is_file():
+        return {}
+    out = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("## ") and ": " in line:
+            name, _, text = line[3:].partition(": ")
+            out[name.strip()] = text.strip()
+    return out
+
+
+def _group_order(rows, groups) -> list[str]:
+    """Groups with claims in the order of their first claim id (the studies name Paper A's
+    claims ``A-…``, B's ``B-…``, …), then the others by name."""
+    first = {}
     for r in rows:
-        cells = [_cell(c) for c in r[:5]]
-        for value in r[5:]:
-            v = verdict(r[4], value)
-            cls = {"holds": "holds", "does not hold": "fails"}.get(v, "")
-            shown = _short(value) + (f" ({v})" if v else "")
-            cells.append(_cell(shown, cls))
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return ("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"
-            + "".join(body) + "</table>")
+        first[r["group"]] = min(first.get(r["group"], r["id"]), r["id"])
+    return sorted(first, key=first.get) + sorted(g for g in groups if g not in first)
 
 
-def _short(value: str) -> str:
-    try:
-        return f"{float(value):.4g}"
-    except ValueError:
-        return value
+def _verdict_table(rows, order, about, root: Path) -> str:
+    head = ["claim", "paper's value", "unit", *(label for label, _, _ in CONDITIONS), "doc"]
+    body = []
+    for g in order:
+        mine = [r for r in rows if r["group"] == g]
+        if not mine:
+            continue
+        title = f'<a href="#{html.escape(g)}">{html.escape(g)}</a>'
+        if about.get(g):
+            title += f" — {html.escape(about[g])}"
+        body.append([f'<th colspan="{len(head)}" class="group">{title}</th>'])
+        for r in mine:
+            cells = [_cell(r["claim"]), _cell(r["paper"]), _cell(r["unit"])]
+            cells += [_verdict_cell(r[f"{label}: measured"], r[f"{label}: verdict"])
+                      for label, _, _ in CONDITIONS]
+            cells.append(f"<td>{_doc_link(r['doc'], root)}</td>")
+            body.append(cells)
+    return _table(head, body, "claims")
 
 
-def _section(group_dir: Path, root: Path) -> str:
+def _tally(rows, order) -> str:
+    """Verdicts under the exact model, counted per group."""
+    label = CONDITIONS[0][0]
+    body = []
+    for g in order:
+        got = [r[f"{label}: verdict"] for r in rows if r["group"] == g]
+        if not got:
+            continue
+        body.append([f'<td><a href="#{html.escape(g)}">{html.escape(g)}</a></td>',
+                     _cell(str(len(got)))]
+                    + [_cell(str(got.count(v)), _CLASS[v] if got.count(v) else "")
+                       for v in VERDICTS])
+    return _table(["group", "claims", *(f"{v} ({label})" for v in VERDICTS)], body)
+
+
+def _prose(text: str) -> str:
+    """Plain text with ``code`` spans, as HTML."""
+    parts = html.escape(text).split("`")
+    return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
+
+
+def _departures(group_dir: Path, root: Path) -> str:
+    path = group_dir / "departures.json"
+    if not path.is_file():
+        return ""
+    data = json.loads(path.read_text(encoding="utf-8"))
+    parts = ["<h3>Departures from the paper</h3>"]
+    for item in data["departures"]:
+        link = _doc_link(f"{data['doc']}#{item['anchor']}", root)
+        parts.append(f'<div class="departure"><h4>{_prose(item["title"])}</h4>'
+                     f"<p>{_prose(item['text'])} ({link})</p></div>")
+    return "\n".join(parts)
+
+
+def _section(group_dir: Path, root: Path, about: str = "") -> str:
     name = group_dir.name
-    parts = [f'<h2 id="{html.escape(name)}">{html.escape(name)}</h2>']
-    for md in sorted(group_dir.glob("*.md")):
-        parts.append(f"<h3>{html.escape(md.stem)}</h3>")
+    parts = [f'<h2 id="{html.escape(name)}">{html.escape(name)}</h2>',
+             f"<p>{html.escape(about)}</p>" if about else "", _departures(group_dir, root)]
+    tables = sorted(group_dir.rglob("*.md"), key=lambda p: (p.stem == "conditions", str(p)))
+    for md in tables:
+        if md.name in _SPECIAL and md.parent == group_dir:
+            continue
+        parts.append(f"<h3>{html.escape(md.relative_to(group_dir).with_suffix('').as_posix())}"
+                     "</h3>")
         parts.append(_md_table(md.read_text(encoding="utf-8")))
+    figures = []
     for png in sorted(group_dir.rglob("*.png")):
         rel = png.relative_to(root).as_posix()
-        parts.append(f'<figure><img src="{html.escape(rel)}" alt="{html.escape(rel)}">'
-                     f"<figcaption>{html.escape(rel)}</figcaption></figure>")
-    return "\n".join(parts)
+        figures.append(f'<figure><img src="{html.escape(rel)}" alt="{html.escape(rel)}">'
+                       f"<figcaption>{html.escape(rel)}</figcaption></figure>")
+    if figures:
+        parts.append('<h3>Figures</h3><div class="figures">' + "".join(figures) + "</div>")
+    return "\n".join(p for p in parts if p)
+
+
+_INTRO = (
+    "Each row is one claim of a paper (SPEC.md and the paper's page in docs/) or one of "
+    "forcelab's own targets, judged on the plant's true signals under the exact model (the "
+    "paper's setting), under the realistic mismatch (the controller's model, environment and "
+    "drive off by the amounts its doc names, noisy sensors), and under that mismatch on "
+    "MuJoCo. <b>holds</b>: the faithful method meets it; <b>holds for the improved variant"
+    "</b>: only forcelab's named improvement does (the doc says why); <b>does not hold</b>: "
+    "neither does. The verdicts are computed by forcelab.report.claims.judge, the function "
+    "the tests assert them with.")
 
 
 def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
@@ -117,22 +235,22 @@ def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
     root = Path(out_dir)
     if not root.is_dir():
         raise ValueError(f"no reproduce output in {root} (not a folder)")
-    groups = sorted(p for p in root.iterdir() if p.is_dir()
-                    and (any(p.glob("*.md")) or any(p.rglob("*.png"))))
+    folders = {p.name: p for p in root.iterdir() if p.is_dir()
+               and (any(p.rglob("*.md")) or any(p.rglob("*.png")))}
     rows = verdict_rows(root)
-    nav = " ".join(f'<a href="#{html.escape(g.name)}">{html.escape(g.name)}</a>'
-                   for g in groups)
+    order = _group_order(rows, folders)
+    about = descriptions(root)
+    nav = " ".join(f'<a href="#{html.escape(g)}">{html.escape(g)}</a>' for g in order
+                   if g in folders)
+    claims = ([_tally(rows, order), _verdict_table(rows, order, about, root)] if rows
+              else ["<p>No claims tables (claims.csv) found.</p>"])
     page = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
         f"<h1>{html.escape(title)}</h1>", f"<nav>{nav}</nav>",
-        "<h2>Claims and verdicts (true signals)</h2>",
-        "<p>Each row is a headline result of a group's <code>conditions.csv</code>: the "
-        "paper's value or bound, and what forcelab measured with the exact model, under the "
-        "realistic mismatch and on MuJoCo. The verdict compares the measured value with the "
-        "bound (forcelab.report.conditions.verdict); a row without a bound has none.</p>",
-        _verdict_table(rows) if rows else "<p>No conditions tables found.</p>",
-        *(_section(g, root) for g in groups), "</body></html>"]
+        "<h2>Claims and verdicts (true signals)</h2>", f"<p>{_INTRO}</p>", *claims,
+        *(_section(folders[g], root, about.get(g, "")) for g in order if g in folders),
+        "</body></html>"]
     path = root / "index.html"
     atomic_write_text(path, "\n".join(page))
     return path

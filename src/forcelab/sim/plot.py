@@ -29,6 +29,58 @@ def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7, 5), **subplots):
     return fig, fig.subplots(nrows, ncols, **subplots)
 
 
+#: One colour per method in every figure, keyed by the comparison registry's controller
+#: names (:data:`forcelab.comparison.registry.CONTROLLERS`); :data:`_ALIASES` maps the
+#: names the papers' figures use onto them.
+METHOD_COLOURS = {
+    "impedance": "#1f77b4", "parallel-force": "#ff7f0e", "osc": "#2ca02c",
+    "joint-pd": "#7f7f7f", "hybrid-rbf": "#d62728", "hybrid-rbf-improved": "#ff9896",
+    "hybrid-observer": "#9467bd", "impedance-fuzzy": "#8c564b",
+    "impedance-fuzzy-improved": "#c49c94", "robust-hybrid": "#17becf", "sign": "#1a237e",
+    "sign-1khz": "#6b6ecf", "hinf": "#e377c2", "hinf-improved": "#f7b6d2",
+    "hinf-force-improved": "#ad494a", "hinf-hybrid": "#bcbd22",
+    "adaptive-admittance": "#393b79", "adaptive-admittance-improved": "#637939",
+}
+_ALIASES = {
+    "parallel": "parallel-force", "method 1": "hybrid-rbf", "method1": "hybrid-rbf",
+    "method 1 improved": "hybrid-rbf-improved", "method1-improved": "hybrid-rbf-improved",
+    "method 2": "impedance-fuzzy", "method2": "impedance-fuzzy",
+    "method 2 improved": "impedance-fuzzy-improved",
+    "method2-improved": "impedance-fuzzy-improved", "reference [15]": "hybrid-observer",
+    "ref. [15]": "hybrid-observer", "observer": "hybrid-observer", "sat": "robust-hybrid",
+    "sign @ 1 khz": "sign-1khz", "config-a": "hinf", "config-b": "hinf",
+    "config-a-improved": "hinf-improved", "config-b-improved": "hinf-improved",
+    "config-a-force-improved": "hinf-force-improved",
+    "config-b-force-improved": "hinf-force-improved", "config-a-hybrid": "hinf-hybrid",
+    "config-b-hybrid": "hinf-hybrid", "published": "adaptive-admittance",
+    "improved": "adaptive-admittance-improved",
+}
+#: Colours for names outside the table (estimators, user controllers): picked by a stable
+#: hash of the name, so a name keeps its colour from figure to figure and run to run.
+_SPARE = ("#aec7e8", "#ffbb78", "#98df8a", "#c5b0d5", "#dbdb8d", "#9edae5", "#843c39",
+          "#e7ba52", "#5254a3", "#8ca252", "#bd9e39", "#a55194")
+
+
+def method_colour(name: str) -> str:
+    """The colour of a method (a controller, variant or estimator) in every figure."""
+    key = name.strip().lower()
+    key = _ALIASES.get(key, key)
+    if key in METHOD_COLOURS:
+        return METHOD_COLOURS[key]
+    import zlib
+
+    return _SPARE[zlib.crc32(key.encode("utf-8")) % len(_SPARE)]
+
+
+def draw_bound(ax, value: float, label: str | None, axis: str = "y", symmetric: bool = False):
+    """A paper's bound on a panel: a dashed black line at ``value`` (and at ``-value`` when
+    ``symmetric``), labelled once for the legend."""
+    line = ax.axhline if axis == "y" else ax.axvline
+    line(value, ls="--", c="k", lw=0.9, label=label)
+    if symmetric:
+        line(-value, ls="--", c="k", lw=0.9)
+
+
 def style_figure(fig, title: str | None = None):
     """Grid every panel, add a legend to each panel with labelled lines that has none, title
     (if given) and lay out: one style for every figure. Returns ``fig``."""

@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from forcelab import robots
+from forcelab.report.claims import Claim, at_most, write_claims
 from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, conditions_table
-from forcelab.report.figures import new_figure, save_figure
+from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.figures import draw_bound, method_colour, new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
@@ -36,6 +37,26 @@ KEYS = tuple(Key(name, {"worst force error, last 1 s": (_metric("force_error_pct
              for name in ("panda-press/impedance", "panda-press/parallel", "ur5-press/osc"))
 
 
+DOC = "docs/real-arms.md"
+PRESS = ("panda-press/impedance", "panda-press/parallel", "ur5-press/osc")
+
+
+def _per_run(name: str):
+    return lambda results: {r.meta["scenario"].split("-realistic")[0]: _metric(name)(r, None)
+                            for r in results}
+
+
+#: forcelab's own targets for the real arms (not a paper's): judged like the papers' claims.
+CLAIMS = (
+    Claim("arms-force", "Panda and UR5 hold 10 N on the table while sliding (forcelab target: "
+          "worst force error over the last 1 s within 10 %)", "≤ 10 % (our target)", "%",
+          PRESS, _per_run("force_error_pct"), at_most(10.0), doc=DOC),
+    Claim("arms-orientation", "The tool keeps its orientation (forcelab target: drift within "
+          "2°)", "≤ 2° (our target)", "deg", PRESS, _per_run("orientation_drift_deg"),
+          at_most(2.0), doc=DOC),
+)
+
+
 def _row(name, result, plant) -> list:
     arm = result.meta["arm"]
     m = press_metrics(result, robots.get(arm))
@@ -48,12 +69,17 @@ def _row(name, result, plant) -> list:
 def _figure(arm, runs, out_dir: Path, plant: str) -> None:
     fig, (af, ao) = new_figure(2, 1, figsize=(7, 5.5), sharex=True)
     for name, r in runs:
-        af.plot(r.t, -r.f_contact[:, 2], lw=0.9, label=name.split("/")[1])
+        method = name.split("/")[1]
+        af.plot(r.t, -r.f_contact[:, 2], lw=0.9, label=method, color=method_colour(method))
         quat = r.signals.get("quat")
         if quat is not None:
             from forcelab.rotations import quaternion_angles
-            ao.plot(r.t, np.degrees(quaternion_angles(quat)), lw=0.9, label=name.split("/")[1])
+            ao.plot(r.t, np.degrees(quaternion_angles(quat)), lw=0.9, label=method,
+                    color=method_colour(method))
     af.axhline(10.0, color="k", ls=":", lw=0.8, label="f_d")
+    draw_bound(af, 11.0, "target f_d ± 10 % (last 1 s)")
+    draw_bound(af, 9.0, None)
+    draw_bound(ao, 2.0, "target 2°")
     af.set_ylabel("normal force on the table [N]")
     ao.set_ylabel("tool orientation drift [deg]")
     ao.set_xlabel("t [s]")
@@ -78,10 +104,13 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             rows.append(_row(name, result, plant))
         _figure(arm, runs, out_dir, plant)
     write_table(out_dir / "arms_press", HEADER, rows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, plant)
+    runs = RunCache(SCENARIOS, progress)
+    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
     write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond))
+            + markdown_table(CONDITIONS_HEADER, cond)
+            + "\n### Targets (true signals)\n\n" + claims_md)
 
 
 GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "

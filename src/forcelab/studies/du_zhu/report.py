@@ -11,12 +11,15 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.metrics import iae, max_abs, rms, task_errors
+from forcelab.report.claims import FAILS, IMPROVED, Claim, above, at_most, increasing, write_claims
 from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, conditions_table
-from forcelab.report.figures import new_figure, plot_run, save_figure
+from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.departures import write_departures
+from forcelab.report.figures import method_colour, new_figure, plot_run, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
+from forcelab.studies.du_zhu import departures
 from forcelab.studies.du_zhu.scenarios import SCENARIOS, scenario_name
 
 # Table 1 of the paper (2-DOF); the metric is not stated. Table 2 (3-DOF) is empty there.
@@ -54,6 +57,87 @@ KEYS = tuple(Key(scenario_name(m, arm), {
     "RMS force error after 1 s": (_err("rms_force_after_1s"), "N", ""),
     "RMS estimate error after 1 s": (_err("rms_estimate_after_1s"), "N", "")})
     for arm in ("2dof", "3dof") for m in ("observer", "method1-improved", "method2-improved"))
+
+
+DOC = "docs/du-zhu.md#the-claims"
+TRANSITION = "du-zhu/transition-2dof"
+
+
+def _ranked(key: str, labels=("Method 2", "Method 1", "Ref. [15]")):
+    """``{label: errors(r)[key]}`` of runs given in the claimed order, best first."""
+    return lambda results: {lab: errors(r)[key] for lab, r in zip(labels, results)}
+
+
+def _ordering_claim(arm: str, quantity: str, unit: str) -> Claim:
+    table = "Table 1" if arm == "2dof" else "Table 2 (empty in the paper; Table 1's order)"
+    return Claim(
+        f"A-order-{quantity}-{arm}",
+        f"{table}, {arm}: {quantity} error Method 2 < Method 1 < Ref. [15] (IAE 0-10 s, "
+        "our reading of the unstated metric)",
+        "M2 0.6271 < M1 0.8932 < [15] 1.5214" if (arm, quantity) == ("2dof", "position")
+        else "M2 0.3946 < M1 1.5543 < [15] 5.5298" if arm == "2dof" else "M2 < M1 < [15]",
+        f"{unit} s", tuple(scenario_name(m, arm) for m in ("method2", "method1", "observer")),
+        _ranked(f"iae_{quantity}"), increasing,
+        improved=tuple(scenario_name(m, arm)
+                       for m in ("method2-improved", "method1-improved", "observer")),
+        doc=DOC, expected=FAILS)
+
+
+def _observer_start_ratio(results) -> dict:
+    """RMS of the observer's true estimation error over 0–0.5 s over its RMS after 1 s."""
+    out = {}
+    for arm, r in zip(("2-DOF", "3-DOF"), results):
+        fa = r.meta["force_axes"]
+        e = (r.f_est[:, fa] - r.f_contact[:, fa])[:, 0]
+        out[arm] = rms(e[r.t <= 0.5]) / rms(e[r.t >= 1.0])
+    return out
+
+
+def contact_transient(r) -> dict:
+    """First contact [s], peak force in the 0.5 s after it, its overshoot over ``f_d`` and
+    the RMS force error after contact [N] (true force; NaN without contact)."""
+    f, fd, t = r.f_contact[:, 0], r.f_des[:, 0], r.t
+    hit = np.nonzero(f > 0)[0]
+    if hit.size == 0:
+        return dict.fromkeys(("t_contact", "peak", "overshoot", "rms_after", "f_d"), float("nan"))
+    k0 = hit[0]
+    win = slice(k0, min(k0 + round(0.5 / (t[1] - t[0])), f.size))
+    return {"t_contact": float(t[k0]), "peak": float(f[win].max()),
+            "overshoot": float((f[win] - fd[win]).max()), "rms_after": float(rms(f[k0:] - fd[k0:])),
+            "f_d": float(np.abs(fd[win]).max())}
+
+
+def _transition(method: str):
+    return (TRANSITION, {"transition.method": method})
+
+
+def _peak_over_fd(results) -> float:
+    c = contact_transient(results[0])
+    return c["peak"] / c["f_d"]
+
+
+def _overshoot_over_fd(results) -> float:
+    c = contact_transient(results[0])
+    return c["overshoot"] / c["f_d"]
+
+
+#: Paper A's claims (SPEC.md, docs/du-zhu.md "The claims"), judged on true signals.
+CLAIMS = (
+    _ordering_claim("2dof", "position", "m"), _ordering_claim("2dof", "force", "N"),
+    _ordering_claim("3dof", "position", "m"), _ordering_claim("3dof", "force", "N"),
+    Claim("A-observer-start", "The observer's force-estimation error is large in the first "
+          "0.5 s (our reading: its RMS there is over twice its RMS after 1 s)", "large",
+          "ratio", (scenario_name("observer", "2dof"), scenario_name("observer", "3dof")),
+          _observer_start_ratio, above(2.0), doc=DOC),
+    Claim("A-impact-method1", "Method 1 causes an impact force on the free-space → contact "
+          "transition (§3.1.2; our reading: its peak in the first 0.5 s of contact exceeds "
+          "twice f_d)", "impact", "peak / f_d", (_transition("method1"),), _peak_over_fd,
+          above(2.0), doc=DOC),
+    Claim("A-smooth-method2", "Method 2 makes the transition smoothly (§3.2.3; our reading: "
+          "overshoot over f_d within half of f_d)", "smooth", "overshoot / f_d",
+          (_transition("method2"),), _overshoot_over_fd, at_most(0.5),
+          improved=(_transition("method2-improved"),), doc=DOC, expected=IMPROVED),
+)
 
 
 def run_all(progress=None, overrides=None, plant: str = "model") -> dict:
@@ -101,40 +185,37 @@ def figure(results, arm, method, path, title) -> Path:
     for i, j in enumerate(motion):
         ax[i].plot(t, r0.x_des[:, j], "k--", lw=1, label="desired")
         for m, _ in runs:
-            ax[i].plot(t, results[(arm, m)].x[:, j], lw=1, label=LABELS[m])
+            ax[i].plot(t, results[(arm, m)].x[:, j], lw=1, label=LABELS[m],
+                       color=method_colour(m))
         ax[i].set_ylabel(f"{names[j]} [m]")
     fj = force[0]
     a = ax[len(motion)]
     a.plot(t, r0.f_des[:, fj], "k--", lw=1, label="desired")
     for m, _ in runs:
-        a.plot(t, results[(arm, m)].f_contact[:, fj], lw=1, label=f"{LABELS[m]} (true)")
+        a.plot(t, results[(arm, m)].f_contact[:, fj], lw=1, label=f"{LABELS[m]} (true)",
+               color=method_colour(m))
     a.set_ylabel(f"f_{names[fj]} true [N]")
     a.set_ylim(-0.5, 5.0)
     b = ax[len(motion) + 1]
     for m, _ in runs:
         r = results[(arm, m)]
-        b.plot(t, r.f_est[:, fj] - r.f_contact[:, fj], lw=1, label=LABELS[m])
+        b.plot(t, r.f_est[:, fj] - r.f_contact[:, fj], lw=1, label=LABELS[m],
+               color=method_colour(m))
     b.set_ylabel("f_est − f_true [N]")
     b.set_ylim(-5.0, 5.0)
     b.set_xlabel("time [s]")
     return save_figure(fig, path, title)
 
 
-def transition_rows(progress=None, plant: str = "model") -> list:
+def transition_rows(runs: RunCache, plant: str = "model") -> list:
     """Free space → wall: first-contact time, peak force, overshoot over ``f_d``."""
     rows = []
     for m in COLUMNS:
-        r = SCENARIOS["du-zhu/transition-2dof"].run({"transition.method": m}, plant,
-                                                    progress=progress)
-        f, fd, t = r.f_contact[:, 0], r.f_des[:, 0], r.t
-        hit = np.nonzero(f > 0)[0]
-        if hit.size == 0:
+        c = contact_transient(runs(_transition(m), plant))
+        if c["t_contact"] != c["t_contact"]:
             rows.append([LABELS[m], "no contact", float("nan"), float("nan"), float("nan")])
             continue
-        k0 = hit[0]
-        win = slice(k0, min(k0 + 500, f.size))  # 0.5 s after first contact
-        rows.append([LABELS[m], float(t[k0]), float(f[win].max()),
-                     float((f[win] - fd[win]).max()), float(rms(f[k0:] - fd[k0:]))])
+        rows.append([LABELS[m], c["t_contact"], c["peak"], c["overshoot"], c["rms_after"]])
     return rows
 
 
@@ -157,6 +238,7 @@ def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None,
 
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     out = Path(out_dir)
+    write_departures(out, departures.DOC, departures.DEPARTURES)
     results = run_all(progress, plant=plant)
     for (arm, m), r in results.items():
         d = out / f"{m}-{arm}"
@@ -190,7 +272,9 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     md.append("### Table 1 ordering on true signals\n\n" + markdown_table(ord_header, ord_rows))
     tr_header = ["method", "first contact [s]", "peak force 0.5 s [N]",
                  "max overshoot over f_d [N]", "RMS force error after contact [N]"]
-    tr_rows = transition_rows(progress, plant)
+    runs = RunCache(SCENARIOS, progress,
+                    {(scenario_name(m, arm), plant): r for (arm, m), r in results.items()})
+    tr_rows = transition_rows(runs, plant)
     write_table(out / "transition", tr_header, tr_rows)
     md.append("### free space → contact (transition-2dof)\n\n" + markdown_table(tr_header, tr_rows))
     bw_header = ["arm", "observer l [1/s]", "IAE force [N s]", "RMS force [N]",
@@ -198,10 +282,10 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
-    known = {(scenario_name(m, arm), plant): r for (arm, m), r in results.items()}
-    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
+    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
     write_table(out / "conditions", CONDITIONS_HEADER, cond)
     md.append("### three conditions (true signals)\n\n" + markdown_table(CONDITIONS_HEADER, cond))
+    md.append("### the paper's claims (true signals)\n\n" + write_claims(out, CLAIMS, runs, plant))
     return "\n".join(md)
 
 

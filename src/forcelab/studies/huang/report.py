@@ -8,11 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.environments.human import subjects
+from forcelab.report.claims import IMPROVED, Claim, above, below, write_claims
 from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, conditions_table
+from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.departures import write_departures
 from forcelab.report.figures import new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
+from forcelab.studies.huang import departures
 from forcelab.studies.huang.scenarios import SCENARIOS, human_config, subject_of
 
 SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
@@ -135,9 +138,45 @@ KEYS = tuple(Key(name, {
     for name in ("huang/subject-1", "huang/subject-1-improved"))
 
 
+DOC = "docs/huang.md#results-measured-seed-0-all-errors-from-true-signals"
+IMPROVED_SUBJECTS = tuple(n + "-improved" for n in SUBJECT_SCENARIOS)
+
+
+def _per_subject(fn):
+    """``{"S1": fn(metrics of subject 1), ...}`` over the three subjects' runs."""
+    return lambda results: {f"S{k}": fn(metrics(r, SCENARIOS[r.meta["scenario"]].config))
+                            for k, r in enumerate(results, 1)}
+
+
+#: Paper D's claims (SPEC.md, docs/huang.md "Results"), judged on true signals for the three
+#: subjects; the improved variant is ours (docs/huang.md "Departures").
+CLAIMS = (
+    Claim("D-tracking", "The tracking error is bounded and convergent (our reading: bounded "
+          "by 0.25 rad, and its RMS over the last 10 s below that over 10–20 s)",
+          "bounded, → 0", "last 10 s / 10–20 s", SUBJECT_SCENARIOS,
+          _per_subject(lambda m: m["rms_error_last10"] / m["rms_error_10to20"]
+                       if m["max_error"] < 0.25 else float("inf")),
+          below(1.0), improved=IMPROVED_SUBJECTS, doc=DOC, expected=IMPROVED),
+    Claim("D-stiffness", "The stiffness estimate converges to the subject's stiffness within "
+          "a band (our reading: mean |σ̂ − K_h|/K_h over the last 5 s below 10 %)", "within a band",
+          "relative", SUBJECT_SCENARIOS, _per_subject(lambda m: m["stiffness_rel_err_last5"]),
+          below(0.10), improved=IMPROVED_SUBJECTS, doc=DOC, expected=IMPROVED),
+    Claim("D-force-decreases", "The interaction force decreases over time as the robot "
+          "complies (RMS |f| over the last 5 s below that over the first 5 s)", "decreases",
+          "last 5 s / first 5 s", SUBJECT_SCENARIOS,
+          _per_subject(lambda m: m["rms_force_last5"] / m["rms_force_first5"]), below(1.0),
+          improved=IMPROVED_SUBJECTS, doc=DOC),
+    Claim("D-constraints", "The position constraints hold (smallest margin of the true joint "
+          "angles to k_c over the run)", "> 0", "rad", SUBJECT_SCENARIOS,
+          _per_subject(lambda m: m["min_margin"]), above(0.0), improved=IMPROVED_SUBJECTS,
+          doc=DOC),
+)
+
+
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Run the subjects (published and improved) and the ablations; write figures, tables."""
     out_dir = Path(out_dir)
+    write_departures(out_dir, departures.DOC, departures.DEPARTURES)
     names = [n for s in SUBJECT_SCENARIOS for n in (s, s + "-improved")]
     rows, abl, known = [], [], {}
     for name in names:
@@ -157,12 +196,15 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             abl.append(row(label, metrics(res, cfg)))
     write_table(out_dir / "huang_subjects", HEADER, rows)
     write_table(out_dir / "huang_ablations", HEADER, abl)
-    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
+    runs = RunCache(SCENARIOS, progress, known)
+    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
     write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return ("### Subjects (published method and improved variant)\n\n"
             + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl)
             + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond))
+            + markdown_table(CONDITIONS_HEADER, cond)
+            + "\n### The paper's claims (true signals)\n\n" + claims_md)
 
 
 def _human_overrides(k: int) -> dict:

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.metrics import chattering_index, final_window_max, rms
+from forcelab.metrics import chattering_index, final_window_max, rms, roughness
+from forcelab.report.claims import Claim, above, at_most, below, write_claims
 from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, conditions_table
-from forcelab.report.figures import new_figure, plot_run, save_figure
+from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.departures import write_departures
+from forcelab.report.figures import draw_bound, method_colour, new_figure, plot_run, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
+from forcelab.studies.robust_hybrid import departures
 from forcelab.studies.robust_hybrid.scenarios import PAPER_CONFIG, SCENARIOS, make_task
 
 #: The paper's ultimate bounds for the sat variant (§V, from Eq. 4.30).
@@ -61,11 +64,14 @@ _RUNS = (("sign", "robust-hybrid/sign", None),
          ("rotated wall (sat, 30 deg)", "robust-hybrid/rotated-wall", None))
 
 
-def _plot_errors(path, t, ex, ef, title):
+def _plot_errors(path, t, ex, ef, title, variant):
+    """Fig. 3: the force and motion errors of one variant, with the paper's sat bounds."""
     fig, ax = new_figure(2, 1, figsize=(7, 5), sharex=True)
-    ax[0].plot(t, ef)
+    ax[0].plot(t, ef, color=method_colour(variant), label=f"e_fc1 ({variant})")
+    draw_bound(ax[0], PAPER_BOUND_F, f"paper's sat bound ±{PAPER_BOUND_F} N", symmetric=True)
     ax[0].set_ylabel("force error e_fc1 [N]")
-    ax[1].plot(t, ex)
+    ax[1].plot(t, ex, color=method_colour(variant), label=f"e_xc2 ({variant})")
+    draw_bound(ax[1], PAPER_BOUND_X, f"paper's sat bound ±{PAPER_BOUND_X} m", symmetric=True)
     ax[1].set_ylabel("motion error e_xc2 [m]")
     ax[1].set_xlabel("time [s]")
     save_figure(fig, path, title)
@@ -83,9 +89,9 @@ def _plot_torques(path, result, title):
 def _plot_modules(path, runs):
     fig, ax = new_figure(figsize=(6, 5))
     for label, (t, ex, ef) in runs:
-        ax.plot(np.abs(ex), np.abs(ef), lw=0.8, label=label)
-    ax.axvline(PAPER_BOUND_X, ls="--", c="k")
-    ax.axhline(PAPER_BOUND_F, ls="--", c="k", label="paper's bounds 0.028 m, 0.56 N")
+        ax.plot(np.abs(ex), np.abs(ef), lw=0.8, label=label, color=method_colour(label))
+    draw_bound(ax, PAPER_BOUND_X, None, axis="x")
+    draw_bound(ax, PAPER_BOUND_F, f"paper's bounds {PAPER_BOUND_X} m, {PAPER_BOUND_F} N")
     ax.set_xlim(0.0, 1.1 * PAPER_BOUND_X)
     ax.set_ylim(0.0, 1.6)
     ax.set_xlabel("|e_xc2| [m]")
@@ -105,8 +111,48 @@ KEYS = tuple(Key(name, {
     for name in ("robust-hybrid/sat", "robust-hybrid/sign", "robust-hybrid/rotated-wall"))
 
 
+DOC = "docs/robust-hybrid.md#3-results-true-tip-position-and-contact-force-compliance-frame"
+
+
+def _sign_residual(results) -> dict:
+    """The sign run's errors after the transient, as fractions of the paper's sat bounds."""
+    m = run_metrics(results[0])
+    return {"motion": m["max_ex"] / PAPER_BOUND_X, "force": m["max_ef"] / PAPER_BOUND_F}
+
+
+def _roughness_after_transient(results) -> float:
+    r = results[0]
+    after = r.t >= r.meta["transient"]
+    return roughness(r.t[after], r.tau[after])
+
+
+def _after_transient(key: str):
+    return lambda results: run_metrics(results[0])[key]
+
+
+#: Paper C's claims (SPEC.md, docs/robust-hybrid.md §3), judged on true signals after the
+#: transient, in the compliance frame.
+CLAIMS = (
+    Claim("C-sign-converges", "With sign, the motion and force errors converge to zero (our "
+          "reading: within a tenth of the sat bounds after the transient, at 5 kHz)", "→ 0",
+          "× sat bound", ("robust-hybrid/sign",), _sign_residual, below(0.1), doc=DOC),
+    Claim("C-sign-chatters", "… while the sign torques chatter (our reading: roughness, total "
+          "variation over that of its 25 ms average, above 10)", "chatter", "ratio",
+          ("robust-hybrid/sign",), _roughness_after_transient, above(10.0), doc=DOC),
+    Claim("C-sat-smooth", "With sat there is no chattering (roughness below 1.1)", "smooth",
+          "ratio", ("robust-hybrid/sat",), _roughness_after_transient, below(1.1), doc=DOC),
+    Claim("C-sat-motion-bound", "With sat, |e_mc| stays ultimately bounded by 0.028 m (Eq. "
+          "4.30; max after the transient)", f"≤ {PAPER_BOUND_X}", "m", ("robust-hybrid/sat",),
+          _after_transient("max_ex"), at_most(PAPER_BOUND_X), doc=DOC),
+    Claim("C-sat-force-bound", "With sat, |e_fc| stays ultimately bounded by 0.56 N (Eq. "
+          "4.30; max after the transient)", f"≤ {PAPER_BOUND_F}", "N", ("robust-hybrid/sat",),
+          _after_transient("max_ef"), at_most(PAPER_BOUND_F), doc=DOC),
+)
+
+
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Figs. 3–6 and the metrics table of the sign, 1 kHz sign, sat and rotated-wall runs."""
+    write_departures(out_dir, departures.DOC, departures.DEPARTURES)
     rows, errs, torques, known = [], {}, {}, {}
     for label, name, overrides in _RUNS:
         result = SCENARIOS[name].run(overrides, plant, progress=progress)
@@ -123,7 +169,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
                      m["wall_s"]])
     for v in ("sign", "sat"):
         _plot_errors(out_dir / f"fig3_errors_{v}.png", *errs[v],
-                     f"Fig. 3: force and motion errors, {v} (true signals)")
+                     f"Fig. 3: force and motion errors, {v} (true signals)", v)
     _plot_torques(out_dir / "fig4_torques_sign.png", torques["sign"], "Fig. 4: torques, sign")
     _plot_torques(out_dir / "fig5_torques_sat.png", torques["sat"], "Fig. 5: torques, sat")
     _plot_modules(out_dir / "fig6_error_modules.png",
@@ -132,10 +178,13 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "max abs e_xc2 after transient [m]", "max abs e_fc1 after transient [N]",
               "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
     write_table(out_dir / "robust_hybrid_metrics", header, rows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
+    runs = RunCache(SCENARIOS, progress, known)
+    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
     write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return (markdown_table(header, rows) + "\n### Three conditions (true signals)\n\n"
             + markdown_table(CONDITIONS_HEADER, cond)
+            + "\n### The paper's claims (true signals)\n\n" + claims_md
             + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
               f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= "
               f"{PAPER_CONFIG.task.transient} s; final window: the last "

@@ -11,16 +11,28 @@ from pathlib import Path
 
 import numpy as np
 
+from forcelab.metrics import roughness
+from forcelab.report.claims import FAILS, IMPROVED, Claim, at_most, below, write_claims
 from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, conditions_table
-from forcelab.report.figures import new_figure, save_figure
+from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.departures import write_departures
+from forcelab.report.figures import draw_bound, new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
+from forcelab.studies.zhou import departures
 from forcelab.studies.zhou.scenarios import SCENARIOS, ZhouAConfig, make_drive, synthesise
-from forcelab.synthesis import (ZHOU_PRINTED_GAINS, GainPerturbation, verify_dof,
-                                zhou_augmented_plant, zhou_paper_plant)
+from forcelab.synthesis import (
+    ZHOU_PRINTED_GAINS,
+    GainPerturbation,
+    verify_dof,
+    zhou_augmented_plant,
+    zhou_paper_plant,
+)
 from forcelab.transmissions.harmonic_drive import torsion
+
+#: The paper's claimed force-error bound [N] (§5).
+PAPER_FORCE_BOUND = 0.01
 
 RUNS = ("zhou/config-a", "zhou/config-b", "zhou/config-a-improved",
              "zhou/config-b-improved", "zhou/config-a-force-improved",
@@ -67,6 +79,72 @@ KEYS = tuple(Key(name, {"max |λ−λd| last 2 s": (force_error_late, "N", "< 0.
                         "max |q−qd| last 2 s": (joint_error_late, "rad", "")})
              for name in ("zhou/config-a-hybrid", "zhou/config-b-hybrid",
                           "zhou/config-b-force-improved", "zhou/config-b-improved"))
+
+
+DOC = "docs/zhou.md#7-measured-results-10-s-forcelab-reproduce-zhou-true-signals-last-2-s"
+FAITHFUL = ("zhou/config-a", "zhou/config-b")
+HYBRID = ("zhou/config-a-hybrid", "zhou/config-b-hybrid")
+
+
+def _per_config(fn):
+    """``{"a": fn(r_a), "b": fn(r_b)}`` of the runs of configurations a and b."""
+    return lambda results: {c: fn(r, None) for c, r in zip("ab", results)}
+
+
+def tau_eq_decay(r, cfg=None) -> float:
+    """``max |J_φᵀ(λ − λ_d)|`` over the last 2 s over its maximum in the first second (true
+    constraint force; the constraint of the run's own scenario)."""
+    env = SCENARIOS[r.meta["scenario"]].setup().plant.environment
+    tau_eq, tau_d = equivalent_torques(r, env)
+    err = np.abs(tau_eq - tau_d).max(1)
+    return float(err[_late(r)].max() / err[r.t <= 1.0].max())
+
+
+def effort_roughness(r, cfg=None) -> float:
+    """:func:`~forcelab.metrics.roughness` of the command after the first second."""
+    late = r.t >= 1.0
+    return roughness(r.t[late], r.tau[late])
+
+
+def _one_controller(results) -> dict:
+    """Whether the two configurations ran with the same controller and synthesis sections,
+    and the worst of their joint errors over the last 2 s [rad] (a diverged run never gets
+    here: it does not hold)."""
+    ca, cb = (r.meta["config"] for r in results)
+    return {"same controller and synthesis": all(ca[k] == cb[k] for k in ("controller",
+                                                                          "synthesis")),
+            "worst max |q − q_d|, last 2 s": max(joint_error_late(r, None) for r in results)}
+
+
+def _serves_both(value: dict) -> bool:
+    return value["same controller and synthesis"] and value["worst max |q − q_d|, last 2 s"] <= 0.1
+
+
+#: Paper B's claims (SPEC.md, docs/zhou.md §7), judged on true signals; the improved
+#: variant is the hybrid (ours, docs/zhou.md §6).
+CLAIMS = (
+    Claim("B-positions", "Positions track and overlap the desired ones (our reading: max "
+          "|q − q_d| over the last 2 s within 0.01 rad)", "overlap", "rad", FAITHFUL,
+          _per_config(joint_error_late), at_most(0.01), improved=HYBRID, doc=DOC,
+          expected=FAILS),
+    Claim("B-torque-error", "The equivalent joint-torque error converges to zero (our "
+          "reading: its last-2-s max within 1 % of its first-second max)", "→ 0",
+          "ratio", FAITHFUL, _per_config(tau_eq_decay), at_most(0.01), improved=HYBRID,
+          doc=DOC, expected=IMPROVED),
+    Claim("B-force", "The force error converges below 0.01 N (max |λ − λ_d|, last 2 s)",
+          f"< {PAPER_FORCE_BOUND}", "N", FAITHFUL, _per_config(force_error_late),
+          below(PAPER_FORCE_BOUND),
+          improved=HYBRID, doc=DOC, expected=IMPROVED),
+    Claim("B-smooth", "Control effort is smooth (our reading: roughness, total variation "
+          "over that of its 25 ms average, below 1.1 after 1 s)", "smooth", "ratio",
+          FAITHFUL, _per_config(effort_roughness), below(1.1), improved=HYBRID, doc=DOC,
+          expected=IMPROVED),
+    Claim("B-one-controller", "One controller serves both configurations without retuning "
+          "(our reading: the same controller and synthesis track both, max |q − q_d| over the "
+          "last 2 s within 0.1 rad)", "yes", "rad", FAITHFUL, _one_controller, _serves_both,
+          improved=HYBRID, doc=DOC,
+          expected=IMPROVED),
+)
 
 
 def run_metrics(name, overrides=None, seed=0, window=2.0, plant: str = "model"):
@@ -138,7 +216,10 @@ def plot_config(res, setup, label, fig_nums, out_dir):
             style = c[2] if len(c) > 2 else "-"
             for j in range(c[0].shape[1]):
                 ax[0].plot(t, c[0][:, j], style, label=f"{c[1]} [{j + 1}]")
-        ax[1].plot(t, err)
+        ax[1].plot(t, err, label=[f"error [{j + 1}]" for j in range(err.shape[1])])
+        if stem == "force":
+            draw_bound(ax[1], PAPER_FORCE_BOUND, f"paper: |λ − λ_d| < {PAPER_FORCE_BOUND} N",
+                       symmetric=True)
         ax[0].set_ylabel(yl0)
         ax[1].set_ylabel(yl1)
         ax[1].set_xlabel("time [s]")
@@ -177,6 +258,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Write Figs. 3, 6–11, the metric and LMI tables; return the Markdown summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    write_departures(out, departures.DOC, departures.DEPARTURES)
     plot_torsion_curve(make_drive(ZhouAConfig().drive), out / "fig3_torque_torsion_model.png")
     res_lmi, rows = lmi_rows()
     write_table(out / "zhou_lmi", LMI_HEADER, rows)
@@ -204,14 +286,17 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "max|τeq err2| last 2 s", "RMS f_est−λ [N]", "RMS τ̂_f−τ_f joint 1 (3 s) [N m]",
               "RMS τ̂_f−τ_f joint 2 (3 s) [N m]", "max|u| [N m]", "wall [s]"]
     write_table(out / "zhou_metrics", header, mrows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, plant, known)
+    runs = RunCache(SCENARIOS, progress, known)
+    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
     write_table(out / "conditions", CONDITIONS_HEADER, cond)
+    claims_md = write_claims(out, CLAIMS, runs, plant)
     return ("### Paper B (Zhou, Dong & Li)\n\n"
             f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
             f"(disk D({res_lmi.region.centre}, {res_lmi.region.radius})); paper: γ = 1.0.\n\n"
             + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows)
             + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond) + "\n")
+            + markdown_table(CONDITIONS_HEADER, cond)
+            + "\n### The paper's claims (true signals)\n\n" + claims_md + "\n")
 
 
 GROUP = Group("zhou", "Paper B: Figs. 6–11 on both configurations, LMI γ and verification, "

@@ -1,0 +1,112 @@
+"""Claims and their verdicts (:mod:`forcelab.report.claims`): the judgement itself, and the
+documented verdict of every claim of Papers B and C and of the real-arms targets, under the
+exact model, by the function the report page uses. (Papers A and D are judged in their own
+test modules, on the runs those modules share.)"""
+
+import pytest
+
+from forcelab.report.claims import (
+    FAILS,
+    HOLDS,
+    IMPROVED,
+    Claim,
+    above,
+    at_most,
+    below,
+    claims_table,
+    increasing,
+    judge,
+)
+from forcelab.report.conditions import RunCache
+from forcelab.sim.simulate import SimulationDiverged
+
+
+class _Run:
+    """A stand-in result: the measure reads ``value``."""
+
+    def __init__(self, value):
+        self.value = value
+
+
+def _claim(**kw):
+    base = dict(id="x", statement="s", paper="< 1", unit="N", runs=("x/a",),
+                measure=lambda rs: rs[0].value, holds=below(1.0))
+    return Claim(**base | kw)
+
+
+def _lookup(values: dict):
+    def run(name):
+        v = values[name if isinstance(name, str) else name[0]]
+        if isinstance(v, SimulationDiverged):
+            raise v
+        return _Run(v)
+    return run
+
+
+def _diverged(t=0.5):
+    return SimulationDiverged("boom", t=t, result=None)
+
+
+@pytest.mark.parametrize("values, improved, verdict, measured", [
+    ({"x/a": 0.5}, (), HOLDS, "0.5"),
+    ({"x/a": 2.0}, (), FAILS, "2"),
+    ({"x/a": 2.0, "x/b": 0.1}, ("x/b",), IMPROVED, "2; improved: 0.1"),
+    ({"x/a": 2.0, "x/b": 3.0}, ("x/b",), FAILS, "2; improved: 3"),
+    ({"x/a": float("nan")}, (), FAILS, "nan"),
+])
+def test_judge_gives_each_verdict(values, improved, verdict, measured):
+    out = judge(_claim(improved=improved), _lookup(values))
+    assert (out.verdict, out.measured) == (verdict, measured)
+
+
+def test_a_diverged_run_does_not_hold_and_names_the_run():
+    out = judge(_claim(improved=("x/b",)), _lookup({"x/a": _diverged(5.13), "x/b": 0.2}))
+    assert out.verdict == IMPROVED and out.faithful == "x/a diverged at 5.13 s"
+
+
+def test_the_common_judgements():
+    assert increasing({"a": 1, "b": 2, "c": 3}) and not increasing({"a": 1, "b": 1})
+    assert below(1)({"a": 0.5, "b": 0.9}) and not below(1)({"a": 0.5, "b": 1.0})
+    assert at_most(1)(1.0) and above(2)(2.5) and not above(2)(2.0)
+
+
+def test_a_claim_refuses_an_unknown_or_impossible_expected_verdict():
+    with pytest.raises(ValueError, match="expected must be one of"):
+        _claim(expected="mostly")
+    with pytest.raises(ValueError, match="names none"):
+        _claim(expected=IMPROVED)
+
+
+def test_claims_table_judges_each_condition_on_its_twin_and_leaves_missing_ones_empty():
+    known = {("x/a", "model"): _Run(0.5), ("x/a-realistic", "model"): _Run(2.0),
+             ("x/a-realistic", "mujoco"): _diverged(1.0)}
+    runs = RunCache({"x/a": None, "x/a-realistic": None}, known=known)
+    row = claims_table([_claim()], runs)[0]
+    assert row[5:] == ["0.5", HOLDS, "2", FAILS, "x/a-realistic diverged at 1.00 s", FAILS]
+    only_exact = _claim(conditions=("exact model",))
+    assert claims_table([only_exact], runs)[0][7:] == ["", "", "", ""]
+    no_twin = RunCache({"x/a": None}, known={("x/a", "model"): _Run(0.5)})
+    assert claims_table([_claim()], no_twin)[0][5:] == ["0.5", HOLDS, "", "", "", ""]
+    assert claims_table([_claim()], runs, plant="mujoco")[0][5:9] == ["", "", "", ""]
+
+
+# ------------------------------------------------- the studies' claims, exact model
+def _study_claims():
+    from forcelab.studies.arms import report as arms
+    from forcelab.studies.robust_hybrid import report as robust
+    from forcelab.studies.zhou import report as zhou
+
+    return [(m, c) for m in (zhou, robust, arms) for c in m.CLAIMS]
+
+
+_CACHES = {}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("study, claim", _study_claims(), ids=lambda x: getattr(x, "id", ""))
+def test_claim_has_its_documented_verdict(study, claim):
+    """What the page shows (judge, exact model, the report's default runs) is what the doc
+    reports; the runs are shared between a study's claims."""
+    runs = _CACHES.setdefault(study.__name__, RunCache(study.SCENARIOS))
+    out = judge(claim, runs)
+    assert out.verdict == claim.expected, out.measured
