@@ -460,7 +460,7 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
     _show_warnings(seen)
     csv_path = _sweep_table(stem, spec, points, units)
     if plot:
-        plot_grid(points, spec, stem.with_suffix(".png"), f"sweep {name}")
+        plot_grid(points, spec, stem.with_suffix(".png"), f"sweep {name}", units)
     # as written: a unit such as "[s]" in an error is no rich markup, a wrapped row no table
     console.print(csv_path.with_suffix(".md").read_text(), markup=False, highlight=False,
                   soft_wrap=True)

@@ -258,10 +258,12 @@ def sweep(name: str, grid: dict, seeds=(0,), client=None, progress=None,
     return run_points(_run_point, args, client, done)
 
 
-def plot_grid(points: list[SweepPoint], spec: dict, path, title: str | None = None):
+def plot_grid(points: list[SweepPoint], spec: dict, path, title: str | None = None,
+              units: dict | None = None):
     """One panel per metric: its value at each point against the first grid key (its
-    values where they are numbers, else the point's index), one marker per point; a
-    diverged point is left out. Returns the path written."""
+    values where they are numbers, else the point's index; ``units`` maps a key to its unit
+    for the axis label), one marker per point; a diverged point is left out. Returns the
+    path written."""
     from forcelab.sim.plot import new_figure, save_figure
 
     keys = sorted({k for p in points if p.metrics for k in p.metrics})
@@ -277,7 +279,8 @@ def plot_grid(points: list[SweepPoint], spec: dict, path, title: str | None = No
         pts = [(x, p.metrics[key]) for x, p in zip(xs, points) if p.metrics and key in p.metrics]
         a.plot([x for x, _ in pts], [v for _, v in pts], "o")
         a.set_ylabel(with_unit(key, METRIC_UNITS.get(key, "")), fontsize=8)
-        a.set_xlabel(first if numeric and first else "point", fontsize=8)
+        a.set_xlabel(with_unit(first, (units or {}).get(first, "")) if numeric and first
+                     else "point", fontsize=8)
         pos = [x for x, _ in pts]
         if numeric and pos and min(pos) > 0 and max(pos) > 10 * min(pos):
             a.set_xscale("log")
