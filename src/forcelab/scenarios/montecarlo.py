@@ -510,8 +510,9 @@ def _csv(header, rows) -> str:
 
 def plot(mc: MonteCarlo, path, title: str | None = None) -> Path:
     """Box plots: one panel per metric, one box per scenario (its finished runs; whiskers
-    1.5 IQR, the other runs as points), the failure rate in each label."""
-    from forcelab.sim.plot import new_figure, save_figure
+    1.5 IQR, the other runs as points) in its method's colour, the failure rate in each
+    label."""
+    from forcelab.sim.plot import method_colour, new_figure, save_figure
 
     keys = metric_names(mc.points)
     rates = {r[0]: r[4] for r in summarize(mc)[0]}
@@ -522,7 +523,10 @@ def plot(mc: MonteCarlo, path, title: str | None = None) -> Path:
     for a, key in zip(axs.flat, keys):
         data = [[p.metrics[key] for p in mc.points
                  if p.name == n and p.metrics and key in p.metrics] for n in mc.names]
-        a.boxplot([d if d else [math.nan] for d in data], tick_labels=labels)
+        boxes = a.boxplot([d if d else [math.nan] for d in data], tick_labels=labels,
+                          patch_artist=True)
+        for box, n in zip(boxes["boxes"], mc.names):
+            box.set(facecolor=method_colour(n.rsplit("/", 1)[-1]), alpha=0.6)
         a.set_ylabel(with_unit(key, METRIC_UNITS.get(key, "")), fontsize=8)
         a.tick_params(axis="x", labelsize=7)
         v = [x for d in data for x in d]
