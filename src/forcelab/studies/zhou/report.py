@@ -211,18 +211,23 @@ def plot_config(res, setup, label, fig_nums, out_dir):
          "constraint force [N]", "force error [N]"),
     ]
     for num, (stem, curves, err, yl0, yl1) in zip(fig_nums, panels):
-        fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
+        force = stem == "force"
+        fig, ax = new_figure(3 if force else 2, 1, figsize=(7, 8 if force else 6))
+        ax[1].sharex(ax[0])
         for c in curves:
             style = c[2] if len(c) > 2 else "-"
             for j in range(c[0].shape[1]):
                 ax[0].plot(t, c[0][:, j], style, label=f"{c[1]} [{j + 1}]")
         ax[1].plot(t, err, label=[f"error [{j + 1}]" for j in range(err.shape[1])])
-        if stem == "force":
-            draw_bound(ax[1], PAPER_FORCE_BOUND, f"paper: |λ − λ_d| < {PAPER_FORCE_BOUND} N",
-                       symmetric=True)
         ax[0].set_ylabel(yl0)
         ax[1].set_ylabel(yl1)
-        ax[1].set_xlabel("time [s]")
+        ax[-1].set_xlabel("time [s]")
+        if force:      # the claim's window, where the paper's bound can be seen
+            late = _late(res)
+            ax[2].plot(t[late], err[late], label="error [1], last 2 s")
+            draw_bound(ax[2], PAPER_FORCE_BOUND, f"paper: |λ − λ_d| < {PAPER_FORCE_BOUND} N",
+                       symmetric=True)
+            ax[2].set_ylabel(yl1)
         ax[0].legend(fontsize=7, loc="upper right")
         name = f"fig{num}_{stem}_{label.replace(' ', '_')}.png"
         paths.append(save_figure(fig, Path(out_dir) / name, f"Fig. {num} — {label}"))
