@@ -244,6 +244,7 @@ def overlay_figure(path, task: str, rows) -> Path:
     unit = position_unit(task)
     ax[0].set_ylabel("true normal force [N]")
     ax[1].set_ylabel(f"|position error| ({unit})")
+    ax[1].set_title("each controller in its colour of the legend above", fontsize=8)
     ax[1].set_xlabel("t [s]")
     return save_figure(fig, path, title=f"{task}: every controller (true signals)")
 
