@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.metrics import iae, max_abs, rms, task_errors
-from forcelab.report.claims import FAILS, IMPROVED, Claim, above, at_most, increasing, write_claims
+from forcelab.report.claims import (FAILS, IMPROVED, Claim, above, at_most, below, increasing,
+                                    write_claims)
 from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
 from forcelab.report.conditions import Key, RunCache, conditions_table
 from forcelab.report.departures import write_departures
@@ -121,10 +122,31 @@ def _overshoot_over_fd(results) -> float:
     return c["overshoot"] / c["f_d"]
 
 
+_METHODS = tuple((m, arm) for arm in ("2dof", "3dof") for m in ("method1", "method2"))
+
+
+def _per_method(fn):
+    """``{"M1 2dof": fn(errors), ...}`` of Methods 1 and 2 on both arms, in ``_METHODS``."""
+    return lambda results: {f"M{m[-1]} {arm}": fn(errors(r))
+                            for (m, arm), r in zip(_METHODS, results)}
+
+
 #: Paper A's claims (SPEC.md, docs/du-zhu.md "The claims"), judged on true signals.
 CLAIMS = (
     _ordering_claim("2dof", "position", "m"), _ordering_claim("2dof", "force", "N"),
     _ordering_claim("3dof", "position", "m"), _ordering_claim("3dof", "force", "N"),
+    Claim("A-position-tracking", "Methods 1 and 2 track the position: bounded and shrinking "
+          "(our reading: the RMS error after 1 s below the RMS over 0–10 s)", "bounded, → 0",
+          "after 1 s / 0–10 s", tuple(scenario_name(m, arm) for m, arm in _METHODS),
+          _per_method(lambda e: e["rms_position_after_1s"] / e["rms_position"]), below(1.0),
+          improved=tuple(scenario_name(m + "-improved", arm) for m, arm in _METHODS), doc=DOC,
+          expected=IMPROVED),
+    Claim("A-force-tracking", "Methods 1 and 2 regulate the contact force (our reading: RMS "
+          "of the true force error after 1 s below 0.5 N, a quarter of f_d's 2 N peak)",
+          "regulated", "N", tuple(scenario_name(m, arm) for m, arm in _METHODS),
+          _per_method(lambda e: e["rms_force_after_1s"]), below(0.5),
+          improved=tuple(scenario_name(m + "-improved", arm) for m, arm in _METHODS), doc=DOC,
+          expected=IMPROVED),
     Claim("A-observer-start", "The observer's force-estimation error is large in the first "
           "0.5 s (our reading: its RMS there is over twice its RMS after 1 s)", "large",
           "ratio", (scenario_name("observer", "2dof"), scenario_name("observer", "3dof")),
