@@ -83,8 +83,6 @@ def test_claims_table_judges_each_condition_on_its_twin_and_leaves_missing_ones_
     runs = RunCache({"x/a": None, "x/a-realistic": None}, known=known)
     row = claims_table([_claim()], runs)[0]
     assert row[5:] == ["0.5", HOLDS, "2", FAILS, "x/a-realistic diverged at 1.00 s", FAILS]
-    only_exact = _claim(conditions=("exact model",))
-    assert claims_table([only_exact], runs)[0][7:] == ["", "", "", ""]
     no_twin = RunCache({"x/a": None}, known={("x/a", "model"): _Run(0.5)})
     assert claims_table([_claim()], no_twin)[0][5:] == ["0.5", HOLDS, "", "", "", ""]
     assert claims_table([_claim()], runs, plant="mujoco")[0][5:9] == ["", "", "", ""]

@@ -33,25 +33,24 @@ class Claim:
     """One claim of a paper.
 
     ``measure(results) -> value`` takes the :class:`~forcelab.sim.result.SimResult` of each
-    of ``runs`` (in order; a run is a scenario name or ``(name, overrides)``) and returns a float or a ``{label: float}``, from true signals
-    only; ``holds(value) -> bool`` is the claim. ``improved`` lists the improved variant's
-    runs in the same roles (judged only when the faithful runs fail). ``paper`` is the
-    paper's value or wording, ``doc`` the page of ``docs/`` that explains the measurement,
-    ``expected`` the verdict under the exact model that the docs report (the tests assert
-    it), and ``conditions`` the conditions it is judged under (all three by default).
+    of ``runs`` (in order; a run is a scenario name or ``(name, overrides)``) and returns a
+    float, a bool or a ``{label: value}``, from true signals only; ``holds(value) -> bool``
+    is the claim. ``improved`` lists the improved variant's runs in the same roles (judged
+    only when the faithful runs fail). ``paper`` is the paper's value or wording, ``doc``
+    the page of ``docs/`` that explains the measurement, and ``expected`` the verdict under
+    the exact model that the docs report (the tests assert it).
     """
 
     id: str
     statement: str
     paper: str
     unit: str
-    runs: tuple[str, ...]
+    runs: tuple
     measure: Callable[[list], Any]
     holds: Callable[[Any], bool]
-    improved: tuple[str, ...] = ()
+    improved: tuple = ()
     doc: str = ""
     expected: str = HOLDS
-    conditions: tuple[str, ...] = tuple(c[0] for c in CONDITIONS)
 
     def __post_init__(self):
         if self.expected not in VERDICTS:
@@ -113,14 +112,14 @@ def judge(claim: Claim, run: Callable[[str], Any]) -> Outcome:
 def claims_table(claims, runs: RunCache, plant: str = "model") -> list[list]:
     """One row per claim (:data:`HEADER`): measured value and verdict under each condition.
     ``plant="model"`` fills every condition; another plant only its own column. A condition
-    is left empty where a run has no twin for it, or the claim is not judged there."""
+    is left empty where a run has no twin for it."""
     rows = []
     for claim in claims:
         row = [claim.id, claim.statement, claim.paper, claim.unit, claim.doc]
-        for label, suffix, kind in CONDITIONS:
+        for _, suffix, kind in CONDITIONS:
             variant = replace(claim, runs=tuple(with_suffix(r, suffix) for r in claim.runs),
                               improved=tuple(with_suffix(r, suffix) for r in claim.improved))
-            if ((plant != "model" and kind != plant) or label not in claim.conditions
+            if ((plant != "model" and kind != plant)
                     or not all(runs.has(r) for r in (*variant.runs, *variant.improved))):
                 row += ["", ""]
                 continue
