@@ -83,6 +83,8 @@ def test_the_page_is_well_formed_and_every_image_exists(page):
     for src in parser.images:
         assert (out / src).is_file(), src
     assert len(parser.images) == len(list(out.rglob("*.png")))
+    # the saved runs' standard figures (baseline's) are folded, the group's own shown
+    assert text.count("<details>") == 1 and "Figures of the saved runs (2)" in text
 
 
 def test_every_claim_has_its_verdict_on_the_page(page):

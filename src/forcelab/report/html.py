@@ -5,7 +5,8 @@ At the top, the verdict table: every claim of every group, read back from the gr
 tests assert): the paper's value, the value measured under each condition and the verdict,
 with a link to the doc that explains it. Then one section per group: its departures from the
 paper (``departures.json``, one paragraph each, linked to its doc), its tables (the Markdown
-files it wrote, as HTML tables) and its figures, by relative path. Folders that ``compare``
+files it wrote, as HTML tables) and its figures, by relative path (each run folder's standard
+figure folded in a ``<details>``). Folders that ``compare``
 and ``sweep`` wrote into the same place get a section too. No JavaScript, no network: a
 browser opens the folder as it is.
 """
@@ -43,6 +44,7 @@ th.group { background: #dde4ee; font-size: 1.05em; }
 table.claims td:first-child { min-width: 18em; }
 code { font-size: 0.95em; background: #f3f3f3; padding: 0 0.15em; }
 .departure h4 { margin-bottom: 0.2em; } .departure p { margin-top: 0; }
+summary { cursor: pointer; font-weight: bold; margin: 0.5em 0; }
 """
 
 
@@ -208,14 +210,26 @@ def _section(group_dir: Path, root: Path, about: str = "") -> str:
         parts.append(f"<h3>{html.escape(md.relative_to(group_dir).with_suffix('').as_posix())}"
                      "</h3>")
         parts.append(_md_table(md.read_text(encoding="utf-8")))
-    figures = []
-    for png in sorted(group_dir.rglob("*.png")):
-        rel = png.relative_to(root).as_posix()
-        figures.append(f'<figure><img src="{html.escape(rel)}" alt="{html.escape(rel)}">'
-                       f"<figcaption>{html.escape(rel)}</figcaption></figure>")
-    if figures:
-        parts.append('<h3>Figures</h3><div class="figures">' + "".join(figures) + "</div>")
+    # the group's own figures shown; the figures of saved runs (a folder with a meta.json)
+    # folded away
+    pngs = sorted(group_dir.rglob("*.png"))
+    runs = [p for p in pngs if (p.parent / "meta.json").is_file()]
+    own = [p for p in pngs if p not in runs]
+    if own:
+        parts.append("<h3>Figures</h3>" + _figures(own, root))
+    if runs:
+        parts.append(f"<details><summary>Figures of the saved runs ({len(runs)})</summary>"
+                     + _figures(runs, root) + "</details>")
     return "\n".join(p for p in parts if p)
+
+
+def _figures(paths, root: Path) -> str:
+    cells = []
+    for png in paths:
+        rel = png.relative_to(root).as_posix()
+        cells.append(f'<figure><img src="{html.escape(rel)}" alt="{html.escape(rel)}">'
+                     f"<figcaption>{html.escape(rel)}</figcaption></figure>")
+    return '<div class="figures">' + "".join(cells) + "</div>"
 
 
 _INTRO = (
