@@ -166,8 +166,10 @@ def _verdict_table(rows, order, about, root: Path) -> str:
 
 
 def _tally(rows, order) -> str:
-    """Verdicts under the exact model, counted per group."""
-    label = CONDITIONS[0][0]
+    """Verdicts counted per group, under the first condition that was judged (the exact
+    model, unless ``reproduce --plant mujoco`` wrote only the MuJoCo column)."""
+    label = next((c for c, _, _ in CONDITIONS if any(r[f"{c}: verdict"] for r in rows)),
+                 CONDITIONS[0][0])
     body = []
     for g in order:
         got = [r[f"{label}: verdict"] for r in rows if r["group"] == g]
