@@ -100,7 +100,7 @@ def test_every_claim_has_its_verdict_on_the_page(page):
     for verdict in VERDICTS:
         assert verdict in text
     assert "x/a-realistic diverged at 1.00 s" in text
-    assert "3; improved: 0.1" in text
+    assert re.search(r"\b3 improved: +0\.1\b", text)      # faithful, then the improved variant
 
 
 def test_departures_are_shown_with_a_link_to_their_doc(page):

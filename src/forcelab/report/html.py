@@ -118,8 +118,10 @@ def verdict_rows(out_dir) -> list[dict]:
 def _verdict_cell(measured: str, verdict: str) -> str:
     if not verdict:
         return _cell(measured or "not judged", "")
-    return (f'<td class="{_CLASS.get(verdict, "")}"><b>{html.escape(verdict)}</b><br>'
-            f"{html.escape(measured)}</td>")
+    faithful, _, improved = measured.partition("; improved: ")
+    text = html.escape(faithful) + (f"<br><i>improved:</i> {html.escape(improved)}"
+                                    if improved else "")
+    return f'<td class="{_CLASS.get(verdict, "")}"><b>{html.escape(verdict)}</b><br>{text}</td>'
 
 
 def descriptions(root: Path) -> dict[str, str]:
