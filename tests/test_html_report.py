@@ -191,3 +191,23 @@ def test_compare_into_the_same_folder_adds_its_table_and_plot_to_the_page(page):
     assert "updated" in res.output
     text = path.read_text(encoding="utf-8")
     assert '<h2 id="compare">' in text and 'src="compare/overlay-wall-slide-2dof.png"' in text
+
+
+@pytest.mark.parametrize("name, text, match", [
+    ("claims.csv", "id,claim\nx,y\n", "not a claims table"),
+    ("departures.json", "{not json", "not a departures file"),
+    ("departures.json", '{"doc": "docs/x.md", "departures": [{"title": "t"}]}',
+     "not a departures file")])
+def test_report_refuses_a_damaged_file_by_name_and_keeps_the_old_page(tmp_path, name, text,
+                                                                      match):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+
+    (tmp_path / "g").mkdir()
+    (tmp_path / "g" / "t.md").write_text("| a |\n|---|\n| 1 |\n")
+    old = write_index(tmp_path).read_text(encoding="utf-8")
+    (tmp_path / "g" / name).write_text(text)
+    res = CliRunner().invoke(app, ["report", str(tmp_path)])
+    assert res.exit_code == 2 and match in res.output and name in res.output, res.output
+    assert (tmp_path / "index.html").read_text(encoding="utf-8") == old

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from forcelab.files import atomic_write_text
 from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS
+from forcelab.report.claims import HEADER as CLAIMS_HEADER
 from forcelab.report.conditions import CONDITIONS
 
 #: Files a section shows in its own way, not as a plain table.
@@ -107,11 +108,17 @@ def _doc_link(doc: str, root: Path) -> str:
 
 
 def verdict_rows(out_dir) -> list[dict]:
-    """Every ``<group>/claims.csv`` row under ``out_dir`` as a dict, with its ``group``."""
+    """Every ``<group>/claims.csv`` row under ``out_dir`` as a dict, with its ``group``; a
+    file that is not a claims table (:data:`~forcelab.report.claims.HEADER`) is refused by
+    name."""
     rows = []
     for path in sorted(Path(out_dir).glob("*/claims.csv")):
         with path.open(newline="", encoding="utf-8") as fh:
-            rows += [{"group": path.parent.name, **r} for r in csv.DictReader(fh)]
+            reader = csv.DictReader(fh)
+            missing = [c for c in CLAIMS_HEADER if c not in (reader.fieldnames or ())]
+            if missing:
+                raise ValueError(f"{path}: not a claims table (no column {missing[0]!r})")
+            rows += [{"group": path.parent.name, **r} for r in reader]
     return rows
 
 
@@ -194,12 +201,17 @@ def _departures(group_dir: Path, root: Path) -> str:
     path = group_dir / "departures.json"
     if not path.is_file():
         return ""
-    data = json.loads(path.read_text(encoding="utf-8"))
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        items = [(i["title"], i["text"], i["anchor"]) for i in data["departures"]]
+        doc = str(data["doc"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a departures file ({type(exc).__name__}: {exc})") from None
     parts = ["<h3>Departures from the paper</h3>"]
-    for item in data["departures"]:
-        link = _doc_link(f"{data['doc']}#{item['anchor']}", root)
-        parts.append(f'<div class="departure"><h4>{_prose(item["title"])}</h4>'
-                     f"<p>{_prose(item['text'])} ({link})</p></div>")
+    for title, text, anchor in items:
+        link = _doc_link(f"{doc}#{anchor}", root)
+        parts.append(f'<div class="departure"><h4>{_prose(title)}</h4>'
+                     f"<p>{_prose(text)} ({link})</p></div>")
     return "\n".join(parts)
 
 
