@@ -1,5 +1,6 @@
 """The report page: ``index.html`` over a reproduce folder, its verdicts, and a real browser."""
 
+import csv
 import re
 import shutil
 import subprocess
@@ -101,6 +102,10 @@ def test_every_claim_has_its_verdict_on_the_page(page):
         assert verdict in text
     assert "x/a-realistic diverged at 1.00 s" in text
     assert re.search(r"\b3 improved: +0\.1\b", text)      # faithful, then the improved variant
+    with (out / "claims.csv").open(newline="", encoding="utf-8") as fh:   # for other tools
+        table = list(csv.DictReader(fh))
+    assert [(r["group"], r["id"], r["exact model: verdict"]) for r in table] == [
+        ("claims", r["id"], r["exact model: verdict"]) for r in rows]
 
 
 def test_departures_are_shown_with_a_link_to_their_doc(page):

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import csv
 import html
+import io
 import json
 import os
 from pathlib import Path
 
-from forcelab.files import atomic_write_text
+from forcelab.files import atomic_write_all, text_writer
 from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS
 from forcelab.report.claims import HEADER as CLAIMS_HEADER
 from forcelab.report.conditions import CONDITIONS
@@ -261,7 +262,9 @@ _INTRO = (
 
 def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
     """Write ``out_dir/index.html`` from the folders ``reproduce`` (and ``compare``,
-    ``sweep``) wrote there; returns its path. Rebuilds from files only: nothing is run."""
+    ``sweep``) wrote there, and ``out_dir/claims.csv``, the verdict table for other tools
+    (a ``group`` column, then :data:`~forcelab.report.claims.HEADER`); returns the page's
+    path. Rebuilds from files only: nothing is run."""
     root = Path(out_dir)
     if not root.is_dir():
         raise ValueError(f"no reproduce output in {root} (not a folder)")
@@ -282,5 +285,16 @@ def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
         *(_section(folders[g], root, about.get(g, "")) for g in order if g in folders),
         "</body></html>"]
     path = root / "index.html"
-    atomic_write_text(path, "\n".join(page))
+    atomic_write_all([(root / "claims.csv", text_writer(_claims_csv(rows, order))),
+                      (path, text_writer("\n".join(page)))])
     return path
+
+
+def _claims_csv(rows, order) -> str:
+    """Every group's claims in one table, in the page's order, for other tools."""
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(["group", *CLAIMS_HEADER])
+    for g in order:
+        w.writerows([g, *(r[c] for c in CLAIMS_HEADER)] for r in rows if r["group"] == g)
+    return buf.getvalue()
