@@ -288,8 +288,9 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
 
 @app.command()
 def report(directory: Path = typer.Argument(..., help="a folder reproduce wrote")) -> None:
-    """Rebuild DIRECTORY/index.html from what is already there (nothing is rerun): the
-    claims with their verdicts, then each group's tables and figures."""
+    """Rebuild DIRECTORY/index.html (and DIRECTORY/claims.csv) from what is already there,
+    rerunning nothing: every paper's claims with their verdicts, then each group's
+    departures from its paper, tables and figures. See docs/report.md."""
     from forcelab.report.html import write_index
 
     try:
