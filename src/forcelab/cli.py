@@ -168,6 +168,24 @@ def _progress() -> Progress:
                     TimeElapsedColumn(), console=err, transient=True, disable=not err.is_terminal)
 
 
+def _batch(label: str, work):
+    """``work(progress)`` under one progress bar (``progress(k, n, label)``), its warnings
+    printed after, one line each: the library's refusal of a value is a one-line error
+    (exit 2), Ctrl-C exits 130 with nothing saved. Returns what ``work`` returned."""
+    seen: list[str] = []
+    try:
+        with _progress() as prog, _run_warnings(seen):
+            bar = _Bar(prog)
+            bar.start(label)
+            out = work(lambda k, n, _label: bar(k, n))
+    except ValueError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
+    _show_warnings(seen)
+    return out
+
+
 @app.command("list")
 def list_() -> None:
     """List the scenarios and reproduce groups."""
@@ -574,18 +592,8 @@ def faults(names: list[str] | None = typer.Argument(
             scenarios.config(name, {"sim.duration": duration})
     except BAD_INPUT as exc:
         _fail(exc)
-    seen: list[str] = []
-    try:
-        with _progress() as prog, _run_warnings(seen):
-            bar = _Bar(prog)
-            bar.start("fault matrix")
-            rows = fault_matrix(names, duration=duration, plant=plant, seed=seed,
-                                progress=lambda k, n, label: bar(k, n))
-    except ValueError as exc:
-        _fail(exc)
-    except KeyboardInterrupt:
-        _fail("interrupted; nothing saved", 130)
-    _show_warnings(seen)
+    rows = _batch("fault matrix", lambda progress: fault_matrix(
+        names, duration=duration, plant=plant, seed=seed, progress=progress))
     csv_path, _ = write_fault_matrix(rows, out / "faults")
     console.print(matrix_markdown(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {csv_path} and {csv_path.with_suffix('.md')}")
@@ -635,18 +643,8 @@ def compare(tasks: str | None = typer.Option(
             raise ValueError(f"--duration must be > 0 s, got {duration}")
     except BAD_INPUT as exc:
         _fail(exc)
-    seen: list[str] = []
-    try:
-        with _progress() as prog, _run_warnings(seen):
-            bar = _Bar(prog)
-            bar.start("compare")
-            rows = run_compare(names(tasks), names(controllers), plants, duration=duration,
-                               progress=lambda k, n, label: bar(k, n))
-    except ValueError as exc:
-        _fail(exc)
-    except KeyboardInterrupt:
-        _fail("interrupted; nothing saved", 130)
-    _show_warnings(seen)
+    rows = _batch("compare", lambda progress: run_compare(
+        names(tasks), names(controllers), plants, duration=duration, progress=progress))
     paths = write_comparison(out, rows)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
     _refresh_page(out)
@@ -660,18 +658,8 @@ def _compare_estimators(tasks, estimators, plant, duration, out) -> None:
 
     if plant != "model":
         _fail("--estimators runs on the model plant only (--plant model)")
-    seen: list[str] = []
-    try:
-        with _progress() as prog, _run_warnings(seen):
-            bar = _Bar(prog)
-            bar.start("force estimators")
-            rows = estimator_benchmark(tasks, estimators, duration=duration,
-                                       progress=lambda k, n, label: bar(k, n))
-    except ValueError as exc:
-        _fail(exc)
-    except KeyboardInterrupt:
-        _fail("interrupted; nothing saved", 130)
-    _show_warnings(seen)
+    rows = _batch("force estimators", lambda progress: estimator_benchmark(
+        tasks, estimators, duration=duration, progress=progress))
     paths = write_estimator_table(out, rows)
     console.print(markdown_table(*summary_table(rows)), markup=False, highlight=False,
                   soft_wrap=True)
