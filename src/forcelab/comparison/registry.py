@@ -80,33 +80,37 @@ class CompareNominal(NominalConfig):
 
 
 @dataclass(frozen=True)
-class WallSlideConfig(wall.WallScenarioConfig):
+class _CompareSections:
+    """What a common task adds to its task's configuration: the comparison's nominal section
+    and a controller section (the adapter fills it)."""
+
     nominal: CompareNominal = section(CompareNominal)
     controller: Any = None
 
 
 @dataclass(frozen=True)
-class FreeToContactConfig(contact.FreeToContactScenarioConfig):
-    nominal: CompareNominal = section(CompareNominal)
-    controller: Any = None
+class WallSlideConfig(_CompareSections, wall.WallScenarioConfig):
+    pass
 
 
 @dataclass(frozen=True)
-class StiffnessStepConfig(contact.StiffnessStepScenarioConfig):
-    nominal: CompareNominal = section(CompareNominal)
-    controller: Any = None
+class FreeToContactConfig(_CompareSections, contact.FreeToContactScenarioConfig):
+    pass
 
 
 @dataclass(frozen=True)
-class SurfaceCircleConfig(surface.SurfaceScenarioConfig):
-    nominal: CompareNominal = section(CompareNominal)
-    controller: Any = None
+class StiffnessStepConfig(_CompareSections, contact.StiffnessStepScenarioConfig):
+    pass
 
 
 @dataclass(frozen=True)
-class PressConfig(press.PressScenarioConfig):
-    nominal: CompareNominal = section(CompareNominal)
-    controller: Any = None
+class SurfaceCircleConfig(_CompareSections, surface.SurfaceScenarioConfig):
+    pass
+
+
+@dataclass(frozen=True)
+class PressConfig(_CompareSections, press.PressScenarioConfig):
+    pass
 
 
 @dataclass(frozen=True)
