@@ -76,8 +76,6 @@ class Outcome:
 
 def show(value) -> str:
     """A measured value as the table prints it."""
-    if isinstance(value, str):
-        return value
     if isinstance(value, dict):
         return ", ".join(f"{k} {show(v)}" for k, v in value.items())
     if isinstance(value, bool):

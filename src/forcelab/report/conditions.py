@@ -68,9 +68,6 @@ class RunCache:
     def has(self, run) -> bool:
         return spec(run)[0] in self.scenarios
 
-    def add(self, run, plant: str, result) -> None:
-        self._done[self._key(run, plant)] = result
-
     def __call__(self, run, plant: str = "model"):
         key = self._key(run, plant)
         if key not in self._done:
@@ -86,17 +83,15 @@ class RunCache:
         return done
 
 
-def conditions_table(keys, scenarios: dict, progress=None, plant: str = "model",
-                     known: dict | None = None, runs: RunCache | None = None) -> list:
+def conditions_table(keys, runs: RunCache, plant: str = "model") -> list:
     """Rows ``[scenario, metric, unit, paper, exact, realistic, realistic MuJoCo]``.
 
-    ``scenarios`` is the study's ``SCENARIOS``; ``plant`` is the plant the report runs on:
-    ``"model"`` fills every condition, another plant only its own (``reproduce --plant
-    mujoco`` writes the MuJoCo column). ``known`` maps ``(name, plant)`` to a result the
-    report already has, which is not run again; ``runs`` (a :class:`RunCache`) shares the
-    runs with the claims table instead.
+    ``runs`` is a :class:`RunCache` over the study's ``SCENARIOS`` (shared with its claims
+    table, and seeded with the runs the report already has); ``plant`` is the plant the
+    report runs on: ``"model"`` fills every condition, another plant only its own
+    (``reproduce --plant mujoco`` writes the MuJoCo column).
     """
-    runs = runs or RunCache(scenarios, progress, known)
+    scenarios = runs.scenarios
     rows = []
     for key in keys:
         results = []
@@ -113,3 +108,15 @@ def conditions_table(keys, scenarios: dict, progress=None, plant: str = "model",
             rows.append([key.scenario, label, unit, paper,
                          *("" if r is None else _value(r, fn) for r in results)])
     return rows
+
+
+def write_conditions(out_dir, keys, runs: RunCache, plant: str = "model") -> str:
+    """:func:`conditions_table`, written to ``out_dir/conditions.csv`` and ``.md``; returns
+    the Markdown table."""
+    from pathlib import Path
+
+    from forcelab.report.tables import markdown_table, write_table
+
+    rows = conditions_table(keys, runs, plant)
+    write_table(Path(out_dir) / "conditions", HEADER, rows)
+    return markdown_table(HEADER, rows)

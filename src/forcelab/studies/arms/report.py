@@ -9,8 +9,7 @@ import numpy as np
 
 from forcelab import robots
 from forcelab.report.claims import Claim, at_most, write_claims
-from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.figures import draw_bound, method_colour, new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -105,11 +104,10 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
         _figure(arm, runs, out_dir, plant)
     write_table(out_dir / "arms_press", HEADER, rows)
     runs = RunCache(SCENARIOS, progress)
-    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
-    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond)
+            + cond_md
             + "\n### Targets (true signals)\n\n" + claims_md)
 
 

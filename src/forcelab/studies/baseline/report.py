@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from forcelab.metrics import rms, task_errors
-from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, conditions_table
+from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.runs import run_and_report
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
@@ -29,10 +28,8 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     names = [n for n in SCENARIOS if not n.endswith("-realistic")]
     rows = [run_and_report(SCENARIOS[n], out_dir, progress, plant=plant) for n in names]
     write_table(out_dir / "baseline_metrics", HEADER, rows)
-    cond = conditions_table(KEYS, SCENARIOS, progress, plant)
-    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
     return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond))
+            + write_conditions(out_dir, KEYS, RunCache(SCENARIOS, progress), plant))
 
 
 GROUP = Group("baseline", "textbook impedance and parallel force control on the wall task",

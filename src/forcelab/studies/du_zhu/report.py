@@ -11,10 +11,17 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.metrics import iae, max_abs, rms, task_errors
-from forcelab.report.claims import (FAILS, IMPROVED, Claim, above, at_most, below, increasing,
-                                    write_claims)
-from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.claims import (
+    FAILS,
+    IMPROVED,
+    Claim,
+    above,
+    at_most,
+    below,
+    increasing,
+    write_claims,
+)
+from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.departures import write_departures
 from forcelab.report.figures import method_colour, new_figure, plot_run, save_figure
 from forcelab.report.tables import markdown_table, write_table
@@ -304,9 +311,8 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
-    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
-    write_table(out / "conditions", CONDITIONS_HEADER, cond)
-    md.append("### three conditions (true signals)\n\n" + markdown_table(CONDITIONS_HEADER, cond))
+    md.append("### three conditions (true signals)\n\n"
+              + write_conditions(out, KEYS, runs, plant))
     md.append("### the paper's claims (true signals)\n\n" + write_claims(out, CLAIMS, runs, plant))
     return "\n".join(md)
 

@@ -9,8 +9,7 @@ import numpy as np
 
 from forcelab.environments.human import subjects
 from forcelab.report.claims import IMPROVED, Claim, above, below, write_claims
-from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.departures import write_departures
 from forcelab.report.figures import new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
@@ -197,13 +196,12 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     write_table(out_dir / "huang_subjects", HEADER, rows)
     write_table(out_dir / "huang_ablations", HEADER, abl)
     runs = RunCache(SCENARIOS, progress, known)
-    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
-    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return ("### Subjects (published method and improved variant)\n\n"
             + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl)
             + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond)
+            + cond_md
             + "\n### The paper's claims (true signals)\n\n" + claims_md)
 
 

@@ -6,8 +6,7 @@ import numpy as np
 
 from forcelab.metrics import chattering_index, final_window_max, rms, roughness
 from forcelab.report.claims import Claim, above, at_most, below, write_claims
-from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.departures import write_departures
 from forcelab.report.figures import draw_bound, method_colour, new_figure, plot_run, save_figure
 from forcelab.report.tables import markdown_table, write_table
@@ -179,11 +178,10 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "RMS e_xc2 [m]", "RMS e_fc1 [N]", "chattering [N m/s]", "wall [s]"]
     write_table(out_dir / "robust_hybrid_metrics", header, rows)
     runs = RunCache(SCENARIOS, progress, known)
-    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
-    write_table(out_dir / "conditions", CONDITIONS_HEADER, cond)
+    cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return (markdown_table(header, rows) + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond)
+            + cond_md
             + "\n### The paper's claims (true signals)\n\n" + claims_md
             + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "
               f"|e_fc1| <= {PAPER_BOUND_F} N. 'After transient': t >= "

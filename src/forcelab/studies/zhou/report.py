@@ -13,8 +13,7 @@ import numpy as np
 
 from forcelab.metrics import roughness
 from forcelab.report.claims import FAILS, IMPROVED, Claim, at_most, below, write_claims
-from forcelab.report.conditions import HEADER as CONDITIONS_HEADER
-from forcelab.report.conditions import Key, RunCache, conditions_table
+from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.departures import write_departures
 from forcelab.report.figures import draw_bound, new_figure, save_figure
 from forcelab.report.tables import markdown_table, write_table
@@ -292,15 +291,14 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
               "RMS τ̂_f−τ_f joint 2 (3 s) [N m]", "max|u| [N m]", "wall [s]"]
     write_table(out / "zhou_metrics", header, mrows)
     runs = RunCache(SCENARIOS, progress, known)
-    cond = conditions_table(KEYS, SCENARIOS, plant=plant, runs=runs)
-    write_table(out / "conditions", CONDITIONS_HEADER, cond)
+    cond_md = write_conditions(out, KEYS, runs, plant)
     claims_md = write_claims(out, CLAIMS, runs, plant)
     return ("### Paper B (Zhou, Dong & Li)\n\n"
             f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
             f"(disk D({res_lmi.region.centre}, {res_lmi.region.radius})); paper: γ = 1.0.\n\n"
             + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows)
             + "\n### Three conditions (true signals)\n\n"
-            + markdown_table(CONDITIONS_HEADER, cond)
+            + cond_md
             + "\n### The paper's claims (true signals)\n\n" + claims_md + "\n")
 
 
