@@ -13,6 +13,7 @@ import numpy as np
 from forcelab.metrics import iae, max_abs, rms, task_errors
 from forcelab.report.claims import (
     FAILS,
+    HOLDS,
     IMPROVED,
     Claim,
     above,
@@ -196,9 +197,9 @@ def _ordering(results, arm) -> list:
             for metric, key in (("IAE 0-10 s", f"iae_{quantity}"),
                                 ("RMS after 1 s", f"rms_{quantity}_after_1s")):
                 v = [errors(results[(arm, m)])[key] for m in triple]
-                holds = v[0] < v[1] < v[2]
+                verdict = HOLDS if increasing(dict(zip(triple, v))) else FAILS
                 out.append([arm, quantity, metric, " < ".join(LABELS[m] for m in triple),
-                            "holds" if holds else "does not hold"] + v)
+                            verdict] + v)
     return out
 
 
