@@ -5,10 +5,9 @@ At the top, the verdict table: every claim of every group, read back from the gr
 tests assert): the paper's value, the value measured under each condition and the verdict,
 with a link to the doc that explains it. Then one section per group: its departures from the
 paper (``departures.json``, one paragraph each, linked to its doc), its tables (the Markdown
-files it wrote, as HTML tables) and its figures, by relative path (each run folder's standard
-figure folded in a ``<details>``). Folders that ``compare``
-and ``sweep`` wrote into the same place get a section too. No JavaScript, no network: a
-browser opens the folder as it is.
+files it wrote, as HTML tables) and its figures, by relative path (those of its saved runs
+folded in a ``<details>``). Folders that ``compare`` and ``sweep`` wrote into the same place
+get a section too. No JavaScript, no network: a browser opens the folder as it is.
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ never loads it. A reusable part: :meth:`forcelab.SimResult.plot` draws with it, 
 
 from __future__ import annotations
 
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -67,8 +68,6 @@ def method_colour(name: str) -> str:
     key = _ALIASES.get(key, key)
     if key in METHOD_COLOURS:
         return METHOD_COLOURS[key]
-    import zlib
-
     return _SPARE[zlib.crc32(key.encode("utf-8")) % len(_SPARE)]
 
 
