@@ -22,6 +22,7 @@ from forcelab import robots
 from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
 from forcelab.faults import Faults
+from forcelab.metrics import rms
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.robots.example_robots import READY
 from forcelab.rotations import angle_between, quaternion_angles
@@ -122,4 +123,4 @@ def press_metrics(result, robot, window: float = 1.0) -> dict:
             "orientation_drift_deg": float(np.degrees(drift.max())),
             "joint_margin": float(margins.min()), "joint_margin_joint": int(margins.argmin()),
             "null_space_speed": null,
-            "rms_slide": float(np.sqrt(np.mean((result.x[:, 0] - result.x_des[:, 0]) ** 2)))}
+            "rms_slide": rms(result.x[:, 0] - result.x_des[:, 0])}
