@@ -30,7 +30,7 @@ def test_parallel_groups_write_what_the_serial_run_writes(tmp_path, monkeypatch)
     serial = catalog.reproduce(None, tmp_path / "serial", workers=1)
     parallel = catalog.reproduce(None, tmp_path / "parallel", workers=2)
     files = sorted(p.relative_to(serial) for p in serial.rglob("*") if p.is_file())
-    assert len(files) == 7                       # summary.md and each group's CSV + Markdown
+    assert len(files) == 8       # summary.md, provenance.json and each group's CSV + Markdown
     assert files == sorted(p.relative_to(parallel) for p in parallel.rglob("*") if p.is_file())
     for f in files:
         assert (serial / f).read_bytes() == (parallel / f).read_bytes(), f

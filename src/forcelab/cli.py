@@ -3,7 +3,8 @@
 Exit status: 0 done; 1 an unexpected error (a bug); 2 bad input (a usage error or a value the
 library refuses); 3 a simulation diverged (its partial result is saved); 4 a controller stopped
 safely (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is
-saved); 130 interrupted.
+saved); 5 some reproduce groups failed (every other group, ``summary.md`` and the page are
+written; one line per failed group names it and why); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
 ``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback. A run's warnings
 (:mod:`forcelab.sim.checks`: a mis-signed or unreachable wall; any warning forcelab issues)
@@ -275,12 +276,13 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     """Reproduce the papers' simulations: figures, tables and summary.md.
 
     --set applies to every scenario of the group (or of all groups) that has the key; a key
-    none of them has is refused before any work.
+    none of them has is refused before any work. A group that fails does not stop the
+    others: each failed group is one error line, the page lists it, and the exit status is 5.
     """
     out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
-    from forcelab import SafeStop, SimulationDiverged, scenarios
+    from forcelab import scenarios
     from forcelab.config import parse_assignments
-    from forcelab.scenarios.catalog import check_group_overrides
+    from forcelab.scenarios.catalog import ReproduceFailed, check_group_overrides
 
     try:
         overrides = parse_assignments(set_)
@@ -288,20 +290,28 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     except BAD_INPUT as exc:
         _fail(exc)
     seen: list[str] = []
+    failed: dict[str, str] = {}
     try:
         with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             path = scenarios.reproduce(
                 group, out, progress=bar, plant=plant, workers=workers, overrides=overrides,
                 announce=lambda g: err.print(f"reproducing {g.name}: {g.summary}", highlight=False))
+    except ReproduceFailed as exc:   # the other groups are written: so is the page, below
+        path, failed = exc.out, exc.failures
     except ValueError as exc:
         _fail(exc)
-    except (SimulationDiverged, SafeStop) as exc:
-        _diverged(exc, out / "diverged-partial", seen)
+    except KeyboardInterrupt:
+        _fail("interrupted; summary.md and the page not written", 130)
     _show_warnings(seen)
     from forcelab.report.html import write_index
 
     console.print(f"wrote {path / 'summary.md'} and {write_index(path)}")
+    for name, why in failed.items():
+        _say(f"error: group {name} failed: {why}")
+    if failed:
+        _fail(f"{len(failed)} reproduce group(s) failed ({', '.join(failed)}); the others "
+              f"are written in {path}", 5)
 
 
 @app.command()

@@ -54,9 +54,14 @@ def cpu_model() -> str:
 def blas() -> list[dict]:
     """Each BLAS/LAPACK library loaded in this process: name, version, kernel, threads.
 
-    numpy is imported first so that its BLAS is loaded (threadpoolctl lists loaded ones only).
+    numpy and scipy.linalg are imported first so that their BLAS libraries are loaded
+    (threadpoolctl lists loaded ones only, and the two wheels may each bring their own).
     """
     import numpy  # noqa: F401
+    try:
+        import scipy.linalg  # noqa: F401
+    except ImportError:
+        pass
     try:
         from threadpoolctl import threadpool_info
     except ImportError:
@@ -97,12 +102,19 @@ def kernels(prov: dict | None = None) -> str:
 
 
 def one_line(prov: dict | None = None) -> str:
-    """A one-line human summary of :func:`provenance` (for Markdown and HTML footers)."""
+    """A one-line human summary of :func:`provenance` (for Markdown and HTML footers).
+
+    A record read back from a file may lack fields (an older forcelab wrote it): each
+    missing one reads ``unknown``. ``OPENBLAS_CORETYPE`` is named where it was set.
+    """
     p = provenance() if prov is None else prov
-    pk = ", ".join(f"{k} {v}" for k, v in p["packages"].items() if v)
+    pk = ", ".join(f"{k} {v}" for k, v in (p.get("packages") or {}).items() if v)
     commit = f" ({p['commit']})" if p.get("commit") else ""
-    return (f"forcelab {p['forcelab']}{commit}; Python {p['python']}; {pk}; CPU {p['cpu']}; "
-            f"BLAS {kernels(p)}")
+    core = (f"; OPENBLAS_CORETYPE={p['openblas_coretype']}" if p.get("openblas_coretype")
+            else "")
+    return (f"forcelab {p.get('forcelab', 'unknown')}{commit}; "
+            f"Python {p.get('python', 'unknown')}; {pk or 'packages unknown'}; "
+            f"CPU {p.get('cpu', 'unknown')}; BLAS {kernels(p)}{core}")
 
 
 if __name__ == "__main__":   # python -m forcelab.provenance

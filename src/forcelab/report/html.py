@@ -7,7 +7,9 @@ with a link to the doc that explains it. Then one section per group: its departu
 paper (``departures.json``, one paragraph each, linked to its doc), its tables (the Markdown
 files it wrote, as HTML tables) and its figures, by relative path (those of its saved runs
 folded in a ``<details>``). Folders that ``compare`` and ``sweep`` wrote into the same place
-get a section too. No JavaScript, no network: a browser opens the folder as it is.
+get a section too. A group that failed (``failures.json``, written by ``reproduce``) is listed
+at the top and in its section with its one-line reason; the footer says where the files were
+made (``provenance.json``). No JavaScript, no network: a browser opens the folder as it is.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import os
 from pathlib import Path
 
 from forcelab.files import atomic_write_all, text_writer
+from forcelab.provenance import one_line
 from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS
 from forcelab.report.claims import HEADER as CLAIMS_HEADER
 from forcelab.report.conditions import CONDITIONS
@@ -46,6 +49,8 @@ table.claims td:first-child { min-width: 18em; }
 code { font-size: 0.95em; background: #f3f3f3; padding: 0 0.15em; }
 .departure h4 { margin-bottom: 0.2em; } .departure p { margin-top: 0; }
 summary { cursor: pointer; font-weight: bold; margin: 0.5em 0; }
+.failed { background: #f7d4d4; padding: 0.3em 0.6em; border-left: 4px solid #c33; }
+footer { margin-top: 3em; font-size: 0.8em; color: #555; border-top: 1px solid #ccc; }
 """
 
 
@@ -215,10 +220,49 @@ def _departures(group_dir: Path, root: Path) -> str:
     return "\n".join(parts)
 
 
-def _section(group_dir: Path, root: Path, about: str = "") -> str:
+def failures(root: Path) -> dict[str, str]:
+    """``{group: one-line reason}`` of the groups that failed, from ``failures.json`` (what
+    ``reproduce`` writes when a group fails); empty without one, a damaged one refused by
+    name."""
+    path = Path(root) / "failures.json"
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return {str(f["group"]): str(f["reason"]) for f in data["failed"]}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a failures file ({type(exc).__name__}: {exc})") from None
+
+
+def _failed_list(failed: dict[str, str]) -> str:
+    if not failed:
+        return ""
+    items = "".join(f'<li><a href="#{html.escape(g)}">{html.escape(g)}</a>: '
+                    f"<code>{html.escape(why)}</code></li>" for g, why in failed.items())
+    return (f'<div class="failed"><b>{len(failed)} group(s) failed</b>; the others are '
+            f"complete:<ul>{items}</ul></div>")
+
+
+def provenance_line(root: Path) -> str:
+    """Where the folder's files were made, from its ``provenance.json`` (what ``reproduce``
+    wrote; not this process, which may be another machine): one line, or ``unknown`` with
+    the reason."""
+    path = Path(root) / "provenance.json"
+    if not path.is_file():
+        return "unknown (no provenance.json in the folder)"
+    try:
+        return one_line(json.loads(path.read_text(encoding="utf-8")))
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        return f"unknown (provenance.json unreadable: {type(exc).__name__})"
+
+
+def _section(group_dir: Path, root: Path, about: str = "", failed: str = "") -> str:
     name = group_dir.name
     parts = [f'<h2 id="{html.escape(name)}">{html.escape(name)}</h2>',
-             f"<p>{html.escape(about)}</p>" if about else "", _departures(group_dir, root)]
+             f"<p>{html.escape(about)}</p>" if about else "",
+             (f'<p class="failed"><b>failed</b>: <code>{html.escape(failed)}</code>; what '
+              "follows is what it wrote before it failed, if anything.</p>") if failed else "",
+             _departures(group_dir, root)]
     tables = sorted(group_dir.rglob("*.md"), key=lambda p: (p.stem == "conditions", str(p)))
     for md in tables:
         if md.name in _SPECIAL and md.parent == group_dir:
@@ -270,18 +314,21 @@ def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
     folders = {p.name: p for p in root.iterdir() if p.is_dir()
                and (any(p.rglob("*.md")) or any(p.rglob("*.png")))}
     rows = verdict_rows(root)
-    order = _group_order(rows, folders)
+    failed = failures(root)
+    order = _group_order(rows, set(folders) | set(failed))
+    shown = [g for g in order if g in folders or g in failed]
     about = descriptions(root)
-    nav = " ".join(f'<a href="#{html.escape(g)}">{html.escape(g)}</a>' for g in order
-                   if g in folders)
+    nav = " ".join(f'<a href="#{html.escape(g)}">{html.escape(g)}'
+                   f'{" (failed)" if g in failed else ""}</a>' for g in shown)
     claims = ([_tally(rows, order), _verdict_table(rows, order, about, root)] if rows
               else ["<p>No claims tables (claims.csv) found.</p>"])
     page = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
-        f"<h1>{html.escape(title)}</h1>", f"<nav>{nav}</nav>",
+        f"<h1>{html.escape(title)}</h1>", f"<nav>{nav}</nav>", _failed_list(failed),
         "<h2>Claims and verdicts (true signals)</h2>", f"<p>{_INTRO}</p>", *claims,
-        *(_section(folders[g], root, about.get(g, "")) for g in order if g in folders),
+        *(_section(root / g, root, about.get(g, ""), failed.get(g, "")) for g in shown),
+        f"<footer><p>Provenance: {html.escape(provenance_line(root))}</p></footer>",
         "</body></html>"]
     path = root / "index.html"
     atomic_write_all([(root / "claims.csv", text_writer(_claims_csv(rows, order))),

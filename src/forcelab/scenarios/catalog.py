@@ -12,12 +12,14 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import importlib
+import json
 import os
 import pkgutil
 from pathlib import Path
 
 from forcelab.config import flatten
-from forcelab.files import atomic_write_text
+from forcelab.files import atomic_write_all, text_writer
+from forcelab.provenance import one_line, provenance
 from forcelab.scenario import Group, Scenario
 from forcelab.sections import PLANTS
 from forcelab.validation import choice
@@ -25,6 +27,8 @@ from forcelab.validation import choice
 _SCENARIOS: dict[str, Scenario] = {}
 _GROUPS: dict[str, Group] = {}
 _GROUP_STUDY: dict[str, str] = {}
+#: The record of a reproduce's failed groups, beside its ``summary.md`` (read by the page).
+FAILURES = "failures.json"
 
 
 def _studies() -> list[str]:
@@ -163,6 +167,20 @@ def _overridden(group: str, per_scenario: dict):
         table.update(saved)
 
 
+class ReproduceFailed(RuntimeError):
+    """Some reproduce groups failed; every other group's report, ``summary.md``,
+    ``provenance.json`` and ``failures.json`` are written all the same.
+
+    ``out`` is the output folder (what :func:`reproduce` returns when nothing fails),
+    ``failures`` ``{group: one-line reason}`` in the groups' order."""
+
+    def __init__(self, out, failures: dict[str, str]):
+        self.out, self.failures = Path(out), dict(failures)
+        super().__init__(f"{len(self.failures)} reproduce group(s) failed, the others are "
+                         f"written in {self.out}: "
+                         + "; ".join(f"{g}: {r}" for g, r in self.failures.items()))
+
+
 def reproduce(group: str | None, out_dir, progress=None, announce=None,
               plant: str = "model", workers: int | None = None,
               overrides: dict | None = None) -> Path:
@@ -174,6 +192,12 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
     order, so the output is the serial run's. ``progress(k, n)`` then counts finished groups.
     ``overrides`` (dotted keys) apply to every scenario of the group(s) that has the key
     (:func:`group_overrides`, which refuses a key none has) and are named in ``summary.md``.
+
+    A group that fails (any exception) does not stop the others: ``summary.md`` gets a
+    section with its one-line reason, ``failures.json`` lists it (for the page), and
+    :class:`ReproduceFailed` is raised once everything is written. ``provenance.json`` (and
+    the end of ``summary.md``) records where the output was made
+    (:func:`forcelab.provenance.provenance`). Ctrl-C stops at once.
     """
     choice(plant, PLANTS, "plant")
     all_groups = groups()
@@ -187,38 +211,96 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
         (out / g.name).mkdir(parents=True, exist_ok=True)
     workers = min(len(selected), os.cpu_count() or 1) if workers is None else int(workers)
     if workers > 1 and len(selected) > 1:
-        texts = _reproduce_parallel(selected, out, progress, announce, plant, workers,
-                                    per_group)
+        outcomes = _reproduce_parallel(selected, out, progress, announce, plant, workers,
+                                       per_group)
     else:
-        texts = []
+        outcomes = []
         for g in selected:
             if announce is not None:
                 announce(g)
-            with _overridden(g.name, per_group[g.name]):
-                texts.append(g.reproduce(out / g.name, progress, plant))
+            outcomes.append(_reproduce_group(g.name, out / g.name, plant, per_group[g.name],
+                                             g, progress))
+    failures = {g.name: why for g, (_, why) in zip(selected, outcomes) if why is not None}
+    _write_summary(out, plant, overrides, selected, outcomes, failures)
+    if failures:
+        raise ReproduceFailed(out, failures)
+    return out
+
+
+def _write_summary(out: Path, plant, overrides, selected, outcomes, failures) -> None:
+    """``summary.md`` (a section per group, a failed one with its reason; provenance at the
+    end), ``provenance.json`` and, where a group failed, ``failures.json``, written together;
+    a ``failures.json`` of an earlier reproduce into the same folder is removed."""
+    prov = provenance()
     parts = [f"# forcelab reproduction summary ({plant} plant)\n"]
     if overrides:
         parts.append("With overrides " + ", ".join(f"`{k} = {v}`" for k, v in overrides.items())
                      + " in every scenario that has the key.\n")
-    for g, text in zip(selected, texts):
-        parts += [f"## {g.name}: {g.summary}\n", text]
-    atomic_write_text(out / "summary.md", "\n".join(parts))
-    return out
+    if failures:
+        parts.append(f"**{len(failures)} of {len(selected)} groups failed** "
+                     f"({', '.join(failures)}); their sections say why.\n")
+    for g, (text, why) in zip(selected, outcomes):
+        parts.append(f"## {g.name}: {g.summary}\n")
+        parts.append(text if why is None else
+                     f"**Failed**: {why}\n\nThis group's report is missing or incomplete; the "
+                     "other groups are not affected.\n")
+    parts += ["## Provenance\n", one_line(prov) + "\n"]
+    files = [(out / "provenance.json", text_writer(json.dumps(prov, indent=2) + "\n"))]
+    if failures:
+        record = {"failed": [{"group": g, "reason": r} for g, r in failures.items()]}
+        files.append((out / FAILURES, text_writer(json.dumps(record, indent=2) + "\n")))
+    atomic_write_all(files + [(out / "summary.md", text_writer("\n".join(parts)))])
+    if not failures:
+        (out / FAILURES).unlink(missing_ok=True)
 
 
-def _reproduce_group(name: str, gdir: Path, plant: str, per_scenario=None) -> str:
-    """One group's report, in a worker process (found again by name: groups hold lambdas)."""
-    with _overridden(name, per_scenario or {}):
-        return groups()[name].reproduce(gdir, None, plant)
+def failure_reason(exc: BaseException) -> str:
+    """``"SynthesisError: first line of the message"``: one line naming what failed."""
+    lines = str(exc).strip().splitlines()
+    return type(exc).__name__ + (f": {lines[0].strip()}" if lines else "")
+
+
+def _failure(exc: Exception, gdir: Path) -> str:
+    """A failed group's reason; the partial result of a run that diverged or stopped safely
+    is kept in the group's folder (``partial/``), as ``forcelab run`` keeps it."""
+    why = failure_reason(exc)
+    result = getattr(exc, "result", None)
+    if hasattr(result, "save"):
+        try:
+            why += f" (partial result saved in {result.save(gdir / 'partial')})"
+        except Exception as save_exc:   # the reason still gets out
+            why += f" (its partial result could not be saved: {failure_reason(save_exc)})"
+    return why
+
+
+def _reproduce_group(name: str, gdir: Path, plant: str, per_scenario=None, group=None,
+                     progress=None) -> tuple[str | None, str | None]:
+    """One group's report: ``(summary text, None)``, or ``(None, reason)`` where it raised.
+
+    In a worker process the group is found again by name (groups hold lambdas). Any
+    ``Exception`` is the group's failure, caught here so that it never has to cross the
+    process boundary (a diverged run's exception carries its result); ``KeyboardInterrupt``
+    is not one, so Ctrl-C still stops everything."""
+    try:
+        with _overridden(name, per_scenario or {}):
+            g = groups()[name] if group is None else group
+            return g.reproduce(gdir, progress, plant), None
+    except Exception as exc:     # whatever it is, it is this group's failure and only its
+        return None, _failure(exc, gdir)
 
 
 def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
-                        per_group=None) -> list[str]:
-    """Every group of ``selected`` in a process pool; their texts in the order given."""
+                        per_group=None) -> list[tuple[str | None, str | None]]:
+    """Every group of ``selected`` in a process pool; their outcomes in the order given.
+
+    A worker that dies (``BrokenProcessPool``) fails the groups it leaves unfinished. On
+    Ctrl-C (or any other ``BaseException``) the queued groups are cancelled and the workers
+    stopped before it propagates, instead of waiting for the running groups to finish."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    texts: dict[str, str] = {}
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    outcomes: dict[str, tuple] = {}
+    pool = ProcessPoolExecutor(max_workers=workers)
+    try:
         futures = {}
         for g in selected:
             if announce is not None:
@@ -226,7 +308,29 @@ def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
             futures[pool.submit(_reproduce_group, g.name, out / g.name, plant,
                                 (per_group or {}).get(g.name, {}))] = g.name
         for k, fut in enumerate(as_completed(futures)):
-            texts[futures[fut]] = fut.result()       # a group's exception propagates here
+            try:
+                outcomes[futures[fut]] = fut.result()
+            except Exception as exc:            # the pool's own failure, not the group's
+                outcomes[futures[fut]] = (None, failure_reason(exc))
             if progress is not None:
                 progress(k + 1, len(selected))
-    return [texts[g.name] for g in selected]
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown()
+    return [outcomes[g.name] for g in selected]
+
+
+def _stop(pool) -> None:
+    """Cancel ``pool``'s queued work and end its workers now (Python >= 3.14 has
+    ``terminate_workers``; before it, the processes are taken before ``shutdown`` forgets
+    them and ended one by one)."""
+    if hasattr(pool, "terminate_workers"):
+        pool.terminate_workers()
+        return
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(5)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from forcelab.files import atomic_write_all, jsonable, load_npz, npz_writer, text_writer
+from forcelab.provenance import provenance
 
 STANDARD = ("t", "q", "v", "tau", "tau_joint", "x", "x_des", "f_contact", "f_des", "f_est",
             "q_des")
@@ -65,7 +66,7 @@ class SimResult:
         Scenario name, configuration, seed, wall-clock time, notes; ``motion_axes`` and
         ``force_axes`` where a scenario declares them (else inferred from the reference:
         :func:`forcelab.metrics.axes`); ``warnings``, the loop's checks' messages
-        (:mod:`forcelab.sim.checks`).
+        (:mod:`forcelab.sim.checks`); ``provenance`` once saved (:meth:`save`).
 
     Notes
     -----
@@ -147,9 +148,14 @@ class SimResult:
         (:func:`forcelab.files.atomic_write_all`), so a crash or error never leaves half a
         file, and an error in a writer leaves an earlier result untouched. ``result.npz`` is
         renamed last: in a new folder its presence means a complete save.
+
+        ``meta["provenance"]`` records where the result was made
+        (:func:`forcelab.provenance.provenance`: versions, CPU, BLAS kernel); a result that
+        already has one (loaded from a file) keeps it, so a copy still names its origin.
         """
         from scipy.io import savemat
 
+        self.meta.setdefault("provenance", provenance())
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         cols = self.columns()

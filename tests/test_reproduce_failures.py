@@ -1,0 +1,138 @@
+"""``reproduce`` finishes what it can: a group that fails does not stop the others, serially
+or in worker processes; summary.md, failures.json and the page name it with its one-line
+reason; the CLI exits 5; Ctrl-C still stops at once."""
+
+import json
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import forcelab
+from forcelab.cli import app
+from forcelab.metrics import summary
+from forcelab.report.html import write_index
+from forcelab.report.tables import write_table
+from forcelab.scenario import Group
+from forcelab.scenarios import catalog
+from forcelab.scenarios.catalog import ReproduceFailed
+from forcelab.sim.simulate import SimulationDiverged
+
+pytestmark = pytest.mark.skipif(not hasattr(os, "fork"),
+                                reason="the pool's workers inherit the groups")
+
+
+def _ok(name: str) -> Group:
+    def reproduce(out_dir, progress, plant):
+        res = forcelab.run("baseline/parallel-force-wall", {"sim.duration": 0.05}, plant=plant)
+        m = summary(res)
+        write_table(Path(out_dir) / "metrics", list(m), [list(m.values())])
+        return f"{name}: {len(res)} ticks\n"
+    return Group(name, f"group {name}", reproduce)
+
+
+def _failing(name: str, kind: str) -> Group:
+    """A group that raises in the process that runs it (its pid in the message), after
+    writing a table: a ``ValueError`` with a two-line message, or a divergence carrying a
+    partial result (an exception that cannot cross a process boundary by pickle)."""
+    def reproduce(out_dir, progress, plant):
+        write_table(Path(out_dir) / "before", ["x"], [[1.0]])
+        if kind == "diverged":
+            res = forcelab.run("baseline/impedance-wall", {"sim.duration": 0.02})
+            raise SimulationDiverged(f"joint speed too high in pid {os.getpid()}", res, 0.02)
+        raise ValueError(f"stored design refused in pid {os.getpid()}\nsecond line")
+    return Group(name, f"group {name}", reproduce)
+
+
+def _groups(monkeypatch, kind="value"):
+    groups = {"a": _ok("a"), "b": _failing("b", kind), "c": _ok("c")}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+    return groups
+
+
+@pytest.mark.parametrize("workers,kind", [(1, "value"), (2, "value"), (2, "diverged")])
+def test_a_failed_group_does_not_stop_the_others(tmp_path, monkeypatch, workers, kind):
+    _groups(monkeypatch, kind)
+    with pytest.raises(ReproduceFailed) as info:
+        catalog.reproduce(None, tmp_path, workers=workers)
+    exc = info.value
+    assert exc.out == tmp_path and list(exc.failures) == ["b"]
+    why = exc.failures["b"]
+    expected = "SimulationDiverged: joint speed" if kind == "diverged" else "ValueError: stored"
+    assert why.startswith(expected) and "second line" not in why and "\n" not in why
+    pid = int(why.split("pid ")[1].split()[0])
+    assert (pid == os.getpid()) == (workers == 1)          # it failed where it ran
+    for g in "ac":
+        assert (tmp_path / g / "metrics.csv").is_file() and (tmp_path / g / "metrics.md").is_file()
+    assert (tmp_path / "b" / "before.csv").is_file()       # what it wrote before it failed
+    if kind == "diverged":
+        assert "partial result saved in" in why
+        assert forcelab.SimResult.load(tmp_path / "b" / "partial").meta["scenario"]
+    text = (tmp_path / "summary.md").read_text()
+    assert text.index("## a:") < text.index("## b:") < text.index("## c:")
+    assert "a: " in text and "c: " in text and f"**Failed**: {why}" in text
+    assert "1 of 3 groups failed" in text
+    record = json.loads((tmp_path / "failures.json").read_text())
+    assert record == {"failed": [{"group": "b", "reason": why}]}
+    assert not list(tmp_path.rglob("*.tmp"))
+    page = write_index(tmp_path).read_text()
+    assert page.count(why.replace("'", "&#x27;")) >= 2    # listed at the top and in b's section
+    assert "b (failed)" in page and 'id="b"' in page and 'id="a"' in page
+
+
+def test_a_rerun_that_succeeds_removes_the_old_failures(tmp_path, monkeypatch):
+    groups = _groups(monkeypatch)
+    with pytest.raises(ReproduceFailed):
+        catalog.reproduce(None, tmp_path, workers=1)
+    groups["b"] = _ok("b")
+    assert catalog.reproduce(None, tmp_path, workers=1) == tmp_path
+    assert not (tmp_path / "failures.json").exists()
+    page = write_index(tmp_path).read_text()
+    assert "(failed)" not in page and '<div class="failed">' not in page
+
+
+def test_a_damaged_failures_file_is_refused_by_name(tmp_path):
+    (tmp_path / "failures.json").write_text('{"failed": [{"group": "b"}]}')
+    with pytest.raises(ValueError, match=r"failures\.json: not a failures file"):
+        write_index(tmp_path)
+
+
+def test_the_cli_writes_the_page_prints_each_failure_and_exits_5(tmp_path, monkeypatch):
+    _groups(monkeypatch)
+    res = CliRunner().invoke(app, ["reproduce", "--out", str(tmp_path), "--workers", "2"])
+    assert res.exit_code == 5, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("forcelab: error:")]
+    assert len(lines) == 2 and lines[0].startswith("forcelab: error: group b failed: "
+                                                   "ValueError: stored design refused")
+    assert "1 reproduce group(s) failed (b)" in lines[1]
+    assert (tmp_path / "index.html").is_file() and (tmp_path / "c" / "metrics.csv").is_file()
+    assert "b (failed)" in (tmp_path / "index.html").read_text()
+
+
+@pytest.mark.skipif(threading.current_thread() is not threading.main_thread(),
+                    reason="SIGINT interrupts the main thread only")
+def test_ctrl_c_stops_the_parallel_groups_at_once(tmp_path, monkeypatch):
+    """The first group sends the parent SIGINT once it runs, then every group would sleep a
+    minute: the parent stops its workers instead of waiting for them (and for the group
+    queued behind them)."""
+    parent = os.getpid()
+
+    def slow(name, interrupt):
+        def reproduce(out_dir, progress, plant):
+            if interrupt:
+                os.kill(parent, signal.SIGINT)
+            time.sleep(60)
+            return name
+        return Group(name, name, reproduce)
+
+    groups = {"a": slow("a", True), "b": slow("b", False), "c": slow("c", False)}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        catalog.reproduce(None, tmp_path, workers=2)
+    assert time.monotonic() - start < 30
+    assert not (tmp_path / "summary.md").exists()
