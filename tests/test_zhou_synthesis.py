@@ -16,9 +16,9 @@ VERIFY_TOL = 1e-6      # relative tolerance on γ and on the disk radius
 
 @pytest.fixture(scope="module")
 def syn():
-    from forcelab.studies.zhou.scenarios import synthesise   # the cached §5 synthesis
+    from forcelab.studies.zhou.designs import certified   # the stored §5 design, re-verified
 
-    return synthesise(1.0, REGION.centre, REGION.radius)
+    return certified(1.0, REGION.centre, REGION.radius)
 
 
 def test_synthesis_is_verified(syn):
@@ -103,7 +103,7 @@ def test_infeasible_gamma_raises_with_status():
 
 
 def test_unstabilisable_plant_raises():
-    with pytest.raises(SynthesisError, match="status|infeasible|NumericalError"):
+    with pytest.raises(SynthesisError, match="status|infeasible|no solver route succeeded|failed verification"):
         nonfragile_hinf_dof(zhou_paper_plant(), PERT, None, REGION, iterations=1,
                             n_samples=10)
 

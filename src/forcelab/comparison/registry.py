@@ -437,9 +437,10 @@ def _build(task: Task, adapter: ControllerAdapter, name: str, cfg, plant_kind: s
     meta = {"motion_axes": list(task.motion_axes), "force_axes": list(task.force_axes),
             "task": task.name, "controller": adapter.name, **s.meta}
     if isinstance(ctl, NonFragileHinfDecentralized):
-        syn = zhou.synthesise(cfg.synthesis.leak, cfg.synthesis.disk_centre,
-                              cfg.synthesis.disk_radius)
-        meta |= {"synthesis_status": syn.status, "synthesis_gamma": syn.gamma}
+        syn = zhou.certified(cfg.synthesis.leak, cfg.synthesis.disk_centre,
+                             cfg.synthesis.disk_radius)
+        meta |= {"synthesis_status": syn.status, "synthesis_gamma": syn.gamma,
+                 "synthesis_verification": syn.verification.summary()}
     return Setup(plant, ctl, ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  s.sensors, q0=s.q0, meta=meta)
 

@@ -34,7 +34,8 @@ def hinf_norm(A, B, C, D, rtol: float = 1e-7) -> float:
     """``‖G‖∞`` by bisection on :func:`hinf_norm_below`; ``inf`` if ``A`` is not Hurwitz."""
     A, B, C, D = (np.atleast_2d(np.asarray(x, float)) for x in (A, B, C, D))
     ev = np.linalg.eigvals(A)
-    if np.max(ev.real) >= 0:
+    # a pole on the axis to rounding (an uncontrollable integrator) is not Hurwitz either
+    if np.max(ev.real) >= -1e-12 * max(1.0, np.max(np.abs(ev))):
         return float("inf")
     # Lower bound: σ_max at DC, at ∞ (D) and at the modal frequencies.
     lo = np.linalg.norm(D, 2)
@@ -44,6 +45,8 @@ def hinf_norm(A, B, C, D, rtol: float = 1e-7) -> float:
     hi = max(2.0 * lo, 1e-12)
     while not hinf_norm_below(A, B, C, D, hi):
         hi *= 2.0
+        if hi > 1e150:              # a loop at the edge of stability: the peak is unbounded
+            return float("inf")
     lo = max(lo, 0.0)
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from forcelab.synthesis import solvers
 from forcelab.synthesis.hinf_norm import hinf_norm, hinf_norm_below
 
 
@@ -233,7 +234,25 @@ class DOFSynthesis:
     eps_disk: tuple
     region: DiskRegion
     gamma_history: tuple
+    P: np.ndarray | None = field(repr=False, default=None)
+    routes: tuple = ()
+    settings: dict = field(default_factory=dict)
     verification: "Verification" = field(repr=False, default=None)
+
+    @property
+    def certificate(self) -> tuple | None:
+        """``(P, ε, δ)`` of the robust LMIs (Lemma 1 + Schur) at ``γ``, or None."""
+        return None if self.P is None else (self.P, self.eps_hinf, self.eps_disk)
+
+    @classmethod
+    def from_certificate(cls, gains: DOFGains, P, gamma, eps_hinf, eps_disk, region, **kw):
+        """The synthesis result from its gains and certificate (``X, M`` from ``P⁻¹``)."""
+        P = np.array(P, dtype=float)
+        n = P.shape[0] - gains.Ac.shape[0]
+        Q = np.linalg.inv(P)
+        return cls(gains, Q[:n, :n], P[:n, :n], Q[:n, n:], P[:n, n:], float(gamma),
+                   kw.pop("status", ""), tuple(eps_hinf), tuple(eps_disk), region,
+                   tuple(kw.pop("gamma_history", ())), P=P, **kw)
 
 
 # ------------------------------------------------------------------ closed loop
@@ -263,6 +282,8 @@ def uncertainty_blocks(plant: PlantMatrices, pert: GainPerturbation, nc: int):
 
 # ------------------------------------------------------------------ LMIs
 _MARGIN = 1e-7
+#: ``X − Y⁻¹ ⪰ s I`` in the nominal step (normalised coordinates, where ``X, Y`` are O(1)).
+_SEPARATION = 0.1
 
 
 def _sym(S):
@@ -299,31 +320,27 @@ def _robust_lmis(PA, P, Bcl_P, Ccl, D, gamma, blocks, PH, eps, dels, region):
             _sym(disk) << -_MARGIN * np.eye(disk.shape[0])]
 
 
-# Clarabel stalls at its default 1e-8 gap on these degenerate LMIs (the optimum sits on the
-# boundary); the looser settings are retried in turn. Every result is re-checked by the robust
-# analysis LMI and then by :func:`verify_dof`, so a loose solve cannot pass unverified.
-_CLARABEL_SETTINGS = ({}, {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-7},
-                      {"tol_gap_abs": 1e-5, "tol_gap_rel": 1e-5, "tol_feas": 1e-6})
+def _solve(prob, what: str, log: list) -> str:
+    """One LMI solve by :func:`forcelab.synthesis.solvers.solve`; the route is appended to
+    ``log``. Every result is re-checked by the robust analysis LMI and then by
+    :func:`verify_dof`, so a loose solve cannot pass unverified."""
+    try:
+        status, route = solvers.solve(prob, what)
+    except solvers.SolverFailure as exc:
+        raise SynthesisError(str(exc)) from None
+    log.append(route.label)
+    return status
 
 
-def _solve(prob, what: str) -> str:
-    import cvxpy as cp
+def _nominal_synthesis(plant, region, gain_bound, log, separation=_SEPARATION, gamma_fix=None,
+                       reg=0.0):
+    """Step 1: Gahinet–Chilali change of variables; returns gains recovered by (53)–(56).
 
-    err = None
-    for opts in _CLARABEL_SETTINGS:
-        try:
-            prob.solve(solver=cp.CLARABEL, **opts)
-        except cp.error.SolverError as exc:
-            err = exc
-            continue
-        if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return prob.status
-        raise SynthesisError(f"{what}: LMI {prob.status} (solver status {prob.status!r})")
-    raise SynthesisError(f"{what}: solver failure, Clarabel status NumericalError ({err})")
-
-
-def _nominal_synthesis(plant, region, gain_bound, kappa=0.0, gamma_fix=None, reg=0.0):
-    """Step 1: Gahinet–Chilali change of variables; returns gains recovered by (53)–(56)."""
+    ``[[X − sI, I], [I, Y]] ⪰ 0`` (``X − Y⁻¹ ⪰ sI``, ``s = separation``) keeps ``N = I − XY``
+    away from singular: at the γ-optimum the plain problem drives ``X → Y⁻¹``, the gains
+    recovered through ``N⁻¹`` then blow up and depend on the solver's last bits (the cause of
+    the kernel-dependent designs and failures, ``docs/zhou.md``).
+    """
     import cvxpy as cp
 
     n, m, p = plant.sizes
@@ -344,7 +361,8 @@ def _nominal_synthesis(plant, region, gain_bound, kappa=0.0, gamma_fix=None, reg
     c, r = region.centre, region.radius
     Ac_ = Acal - c * Pcal
     disk = cp.bmat([[-r * Pcal, Ac_.T], [Ac_, -r * Pcal]])
-    cons = [_sym(Pcal) >> max(kappa, _MARGIN) * np.eye(2 * n),
+    Psep = cp.bmat([[X - separation * I, I], [I, Y]])
+    cons = [_sym(Psep) >> 0,
             _sym(brl) << -_MARGIN * np.eye(brl.shape[0]),
             _sym(disk) << -_MARGIN * np.eye(2 * n * 2)]
     cons += [cp.abs(V) <= gain_bound for V in (Ah, Bh, Ch, Dh)]
@@ -353,7 +371,7 @@ def _nominal_synthesis(plant, region, gain_bound, kappa=0.0, gamma_fix=None, reg
     else:
         cons.append(g <= gamma_fix)
         obj = cp.Minimize(cp.trace(X) + cp.trace(Y))
-    _solve(cp.Problem(obj, cons), "nominal DOF synthesis (change of variables)")
+    _solve(cp.Problem(obj, cons), "nominal DOF synthesis (change of variables)", log)
     Xv, Yv = X.value, Y.value
     M = np.eye(n)
     N = (np.eye(n) - Xv @ Yv).T          # M Nᵀ = I − XY with M = I
@@ -382,7 +400,7 @@ def change_of_variables(plant, g: DOFGains, X, Y, M, N):
     return Ah, Bh, Ch, Dh
 
 
-def _robust_analysis(plant, pert, g: DOFGains, region):
+def _robust_analysis(plant, pert, g: DOFGains, region, log):
     """Step 2: fixed gains; ``P, ε, δ, γ`` free. Returns ``(γ, P, ε, δ, status)``."""
     import cvxpy as cp
 
@@ -396,11 +414,11 @@ def _robust_analysis(plant, pert, g: DOFGains, region):
     cons = [P >> _MARGIN * np.eye(n2)]
     cons += _robust_lmis(P @ Acl, P, P @ Bcl, Ccl, D, gam, blocks, [P @ H for H, _ in blocks],
                          [eps[i] for i in range(4)], [dels[i] for i in range(4)], region)
-    status = _solve(cp.Problem(cp.Minimize(gam), cons), "robust analysis (Lemma 1 + Schur)")
+    status = _solve(cp.Problem(cp.Minimize(gam), cons), "robust analysis (Lemma 1 + Schur)", log)
     return float(gam.value), _sym(P.value), eps.value.copy(), dels.value.copy(), status
 
 
-def _robust_synthesis(plant, pert, P, region, nc, gain_bound):
+def _robust_synthesis(plant, pert, P, region, nc, gain_bound, log):
     """Step 3: fixed ``P``; gains, ``ε, δ, γ`` free (affine in the gains)."""
     import cvxpy as cp
 
@@ -418,7 +436,7 @@ def _robust_synthesis(plant, pert, P, region, nc, gain_bound):
     cons = _robust_lmis(P @ Acl, P, P @ Bcl, Ccl, D, gam, blocks, [P @ H for H, _ in blocks],
                         [eps[i] for i in range(4)], [dels[i] for i in range(4)], region)
     cons += [cp.abs(V) <= gain_bound for V in (Ac, Bc, Cc, Dc)]
-    _solve(cp.Problem(cp.Minimize(gam), cons), "robust synthesis (fixed P)")
+    _solve(cp.Problem(cp.Minimize(gam), cons), "robust synthesis (fixed P)", log)
     return DOFGains(Ac.value, Bc.value, Cc.value, Dc.value)
 
 
@@ -483,8 +501,9 @@ def _nonfragile_hinf_dof(plant_matrices, perturbation, gamma, region, iterations
                                                       if a != (nominal_shrink, regularisation)]
     errors = []
     for shrink, reg in attempts:
+        log: list[str] = []
         try:
-            best = _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound)
+            best = _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound, log)
         except SynthesisError as exc:
             errors.append(f"(shrink={shrink}, reg={reg}): {exc}")
             continue
@@ -498,33 +517,33 @@ def _nonfragile_hinf_dof(plant_matrices, perturbation, gamma, region, iterations
                              + (f" for gamma = {gamma}" if gamma is not None else "")
                              + "; attempts: " + "; ".join(errors))
 
-    gains = _denormalise(g, omega, W)
-    P = S @ P @ S / omega              # the certificate in the original coordinates and time
-    Q = np.linalg.inv(P)
-    res = DOFSynthesis(gains, Q[:n, :n], P[:n, :n], Q[:n, n:], P[:n, n:], gam, status,
-                       tuple(eps), tuple(dels), region, tuple(history))
-    ver = verify_dof(plant_matrices, gains, perturbation, gam if gamma is None else gamma,
-                     region, n_samples=n_samples, seed=seed)
+    settings = {"nominal_shrink": shrink, "regularisation": reg, "separation": _SEPARATION,
+                "iterations": iterations, "gain_bound": gain_bound, "margin": _MARGIN}
+    res = DOFSynthesis.from_certificate(
+        _denormalise(g, omega, W), S @ P @ S / omega, gam, eps, dels, region, status=status,
+        gamma_history=history, routes=tuple(dict.fromkeys(log)), settings=settings)
+    ver = verify_dof(plant_matrices, res.gains, perturbation, gam if gamma is None else gamma,
+                     region, n_samples=n_samples, seed=seed, certificate=res.certificate)
     if not ver.passed:
         raise SynthesisError(f"synthesised gains failed verification: {ver.summary()}")
     object.__setattr__(res, "verification", ver)
     return res
 
 
-
 # Nominal-start settings tried in turn when Clarabel stalls on the degenerate nominal LMI.
 _FALLBACKS = ((1.0, 1e-2), (0.9, 1e-2), (1.0, 1e-3), (0.9, 1e-3), (1.0, 1e-1), (0.8, 1e-1))
 
 
-def _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound):
-    """Nominal start, then robust analysis / robust synthesis alternation; the best certificate."""
+def _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound, log):
+    """Nominal start, then robust analysis / robust synthesis alternation; the best certificate
+    (``P`` in the normalised coordinates). The solver routes used are appended to ``log``."""
     n = plant_s.n
     g = _nominal_synthesis(plant_s, DiskRegion(region_s.centre, shrink * region_s.radius),
-                           gain_bound, reg=reg)
+                           gain_bound, log, reg=reg)
     best, history = None, []
     for it in range(iterations + 1):
         try:
-            gam, P, eps, dels, status = _robust_analysis(plant_s, pert_s, g, region_s)
+            gam, P, eps, dels, status = _robust_analysis(plant_s, pert_s, g, region_s, log)
         except SynthesisError:
             if best is None:
                 raise
@@ -535,7 +554,7 @@ def _alternate(plant_s, pert_s, region_s, shrink, reg, iterations, gain_bound):
         if it == iterations or (len(history) > 1 and history[-2] - gam < 1e-3 * gam):
             break
         try:
-            g = _robust_synthesis(plant_s, pert_s, P, region_s, n, gain_bound)
+            g = _robust_synthesis(plant_s, pert_s, P, region_s, n, gain_bound, log)
         except SynthesisError:
             break
     return best + (tuple(history),)
@@ -591,6 +610,7 @@ class Verification:
     n_failed_norm: int
     tol: float
     max_spectral_abscissa: float
+    certificate_margin: float | None = None
 
     def summary(self) -> str:
         return (f"passed={self.passed}: γ={self.gamma:.5g}, nominal ‖T‖∞={self.nominal_norm:.5g} "
@@ -598,7 +618,10 @@ class Verification:
                 f"{self.worst_norm:.5g}, worst |λ−q|/r={self.worst_radius:.4f}, "
                 f"max Re λ={self.max_spectral_abscissa:.4g}, eig failures "
                 f"{self.n_failed_eig}/{self.n_checked}, norm failures "
-                f"{self.n_failed_norm}/{self.n_checked}")
+                f"{self.n_failed_norm}/{self.n_checked}"
+                + ("" if self.certificate_margin is None else
+                   f", certificate LMIs' largest scaled eigenvalue {self.certificate_margin:.3g}"
+                   " (must be < 0)"))
 
 
 def _random_contraction(rng, shape):
@@ -607,16 +630,57 @@ def _random_contraction(rng, shape):
     return F / np.linalg.norm(F, 2) * rng.uniform(0.0, 1.0)
 
 
+def certificate_margin(plant: PlantMatrices, gains: DOFGains, perturbation: GainPerturbation,
+                       gamma: float, region: DiskRegion, certificate) -> float:
+    """The largest eigenvalue of the robust LMIs evaluated at a stored certificate ``(P, ε, δ)``.
+
+    Lemma 1 + Schur (Eq. 44): if the robust bounded-real and robust disk matrices are negative
+    definite at ``(P, ε, δ, γ)``, every perturbation ``‖F_k‖ ≤ 1`` keeps the poles in the
+    disk and ``‖T_zw‖∞ < γ``: a proof, where the sampling of :func:`verify_dof` is evidence.
+    No solver: each matrix is assembled in floating point and scaled by its diagonal
+    (``D M D`` with ``D = |diag M|^{-1/2}``, a congruence, so definiteness is unchanged and the
+    eigenvalue is relative to O(1) entries, not to the raw spread of ``P``). Negative: holds.
+    """
+    P, eps, dels = (np.asarray(c, dtype=float) for c in certificate)
+    Acl, Bcl, Ccl, D = closed_loop(plant, gains)
+    blocks = uncertainty_blocks(plant, perturbation, gains.Ac.shape[0])
+    n2, (nz, nw) = P.shape[0], D.shape
+    PA, PH = P @ Acl, np.hstack([P @ H for H, _ in blocks])
+    k = PH.shape[1]
+    EtE = sum(e * (E.T @ E) for e, (_, E) in zip(eps, blocks))
+    DtE = sum(d * (E.T @ E) for d, (_, E) in zip(dels, blocks))
+    epsI = np.diag(np.concatenate([e * np.ones(H.shape[1]) for e, (H, _) in zip(eps, blocks)]))
+    delI = np.diag(np.concatenate([d * np.ones(H.shape[1]) for d, (H, _) in zip(dels, blocks)]))
+    Z = np.zeros
+    brl = np.block([[PA + PA.T + EtE, P @ Bcl, Ccl.T, PH],
+                    [(P @ Bcl).T, -gamma * np.eye(nw), D.T, Z((nw, k))],
+                    [Ccl, D, -gamma * np.eye(nz), Z((nz, k))],
+                    [PH.T, Z((k, nw)), Z((k, nz)), -epsI]])
+    PAc = PA - region.centre * P
+    disk = np.block([[-region.radius * P + DtE, PAc.T, Z((n2, k))],
+                     [PAc, -region.radius * P, PH],
+                     [Z((k, n2)), PH.T, -delI]])
+    return max(_scaled_max_eig(brl), _scaled_max_eig(disk), _scaled_max_eig(-P))
+
+
+def _scaled_max_eig(M) -> float:
+    M = (M + M.T) / 2
+    d = np.abs(np.diag(M))
+    d = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
+    return float(np.linalg.eigvalsh(d[:, None] * M * d[None, :])[-1])
+
+
 def verify_dof(plant: PlantMatrices, gains: DOFGains, perturbation: GainPerturbation,
                gamma: float, region: DiskRegion, n_samples: int = 1000, seed: int = 0,
-               tol: float = 1e-6) -> Verification:
+               tol: float = 1e-6, certificate=None) -> Verification:
     """Check gains independently of the LMI derivation.
 
     For the nominal gains, the 16 vertices ``F_k = ±I`` and ``n_samples`` random ``F_k`` with
     ``‖F_k‖ ≤ 1``: every closed-loop eigenvalue lies in ``region`` and the closed-loop H∞
     norm from ``w`` to ``z`` is ``≤ γ(1 + tol)`` (Hamiltonian test; the nominal and vertex
     norms are computed by Hamiltonian bisection, the nominal one cross-checked against a
-    dense ``scipy.signal`` frequency sweep).
+    dense ``scipy.signal`` frequency sweep). With ``certificate = (P, ε, δ)`` the robust LMIs
+    must also hold at it (:func:`certificate_margin` < 0).
     """
     rng = np.random.default_rng(seed)
     shapes = perturbation.f_shapes()
@@ -642,6 +706,11 @@ def verify_dof(plant: PlantMatrices, gains: DOFGains, perturbation: GainPerturba
             worst_norm = np.inf
             norms.append(np.inf)
             continue
+        if not np.all(np.isfinite(Acl)):
+            fail_norm += 1
+            worst_norm = np.inf
+            norms.append(np.inf)
+            continue
         if j <= n_vert:
             nrm = hinf_norm(Acl, Bcl, Ccl, D)
             norms.append(nrm)
@@ -653,9 +722,12 @@ def verify_dof(plant: PlantMatrices, gains: DOFGains, perturbation: GainPerturba
             worst_norm = max(worst_norm, hinf_norm(Acl, Bcl, Ccl, D))
     Acl, Bcl, Ccl, D = closed_loop(plant, gains)
     scipy_norm = _scipy_sweep_norm(Acl, Bcl, Ccl, D) if np.isfinite(norms[0]) else np.inf
-    passed = fail_eig == 0 and fail_norm == 0
+    margin = None if certificate is None else certificate_margin(
+        plant, gains, perturbation, gamma, region, certificate)
+    passed = fail_eig == 0 and fail_norm == 0 and (margin is None or margin < 0)
     return Verification(passed, float(gamma), region, norms[0], scipy_norm, tuple(norms[1:]),
-                        float(worst_norm), worst_r, len(cases), fail_eig, fail_norm, tol, max_re)
+                        float(worst_norm), worst_r, len(cases), fail_eig, fail_norm, tol, max_re,
+                        margin)
 
 
 def _scipy_sweep_norm(A, B, C, D, n_freq: int = 4000) -> float:

@@ -20,7 +20,8 @@ from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
 from forcelab.studies.zhou import departures
-from forcelab.studies.zhou.scenarios import SCENARIOS, ZhouAConfig, make_drive, synthesise
+from forcelab.studies.zhou.designs import certified
+from forcelab.studies.zhou.scenarios import SCENARIOS, ZhouAConfig, make_drive
 from forcelab.synthesis import (
     ZHOU_PRINTED_GAINS,
     GainPerturbation,
@@ -235,9 +236,10 @@ def plot_config(res, setup, label, fig_nums, out_dir):
 
 # ------------------------------------------------------------------ LMI tables
 def lmi_rows():
-    """Our certificate and the printed gains through :func:`verify_dof`."""
+    """Our stored certificate (re-verified here) and the printed gains through
+    :func:`verify_dof`."""
     s = ZhouAConfig().synthesis
-    res = synthesise(s.leak, s.disk_centre, s.disk_radius)
+    res = certified(s.leak, s.disk_centre, s.disk_radius)
     pert = GainPerturbation.zhou_section5()
     rows = []
     v = res.verification

@@ -39,13 +39,8 @@ from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimCon
                                make_plant, make_sensors, nominal_robot)
 from forcelab.sensors import Sensors
 from forcelab.sim.simulate import SimulationDiverged, simulate
-from forcelab.synthesis import (
-    ZHOU_PRINTED_GAINS,
-    DiskRegion,
-    GainPerturbation,
-    nonfragile_hinf_dof,
-    zhou_augmented_plant,
-)
+from forcelab.studies.zhou.designs import certified
+from forcelab.synthesis import ZHOU_PRINTED_GAINS, GainPerturbation
 from forcelab.transmissions import HarmonicDrive
 
 
@@ -258,13 +253,6 @@ class ConfigAElbow(Signal):
 
 
 # ------------------------------------------------------------------ builders
-@lru_cache(maxsize=8)
-def synthesise(leak: float, centre: float, radius: float):
-    """The verified §5 synthesis for one parameter set (cached within the process)."""
-    return nonfragile_hinf_dof(zhou_augmented_plant(leak), GainPerturbation.zhou_section5(),
-                               None, DiskRegion(centre, radius))
-
-
 def make_drive(cfg: DriveConfig, compliance_scale: float = 1.0) -> HarmonicDrive:
     """The drive of ``cfg``; ``compliance_scale`` multiplies its flexspline and wave-generator
     compliances ``1/L_fo``, ``1/L_go`` (a nominal drive that is off by that factor)."""
@@ -275,10 +263,11 @@ def make_drive(cfg: DriveConfig, compliance_scale: float = 1.0) -> HarmonicDrive
 
 @lru_cache(maxsize=8)
 def design(synthesis: SynthesisConfig, printed_gains: bool = False) -> DOFDesign:
-    """The controller's :class:`DOFDesign` from the cached synthesis (``printed_gains``: the
-    §5 printed ``A_c..D_c`` with our ``Y, N``), with §5's perturbation run at ``F·I``."""
+    """The controller's :class:`DOFDesign` from the stored, re-verified design of its
+    parameters (:func:`~forcelab.studies.zhou.designs.certified`; ``printed_gains``: the §5
+    printed ``A_c..D_c`` with our ``Y, N``), with §5's perturbation run at ``F·I``."""
     s = synthesis
-    res = synthesise(s.leak, s.disk_centre, s.disk_radius)
+    res = certified(s.leak, s.disk_centre, s.disk_radius)
     return DOFDesign.from_synthesis(res, s.leak, GainPerturbation.zhou_section5(),
                                     s.perturbation_F, ZHOU_PRINTED_GAINS if printed_gains else None)
 
@@ -340,12 +329,13 @@ def _setup(cfg, plant_kind, task, printed=False, free_space_torque=None) -> Setu
     robot, env, ref, q0 = task(cfg)
     plant = make_plant(plant_kind, robot, env, cfg.plant, transmission=make_drive(cfg.drive))
     ctrl = make_controller(cfg, task, printed, free_space_torque)
-    syn = synthesise(cfg.synthesis.leak, cfg.synthesis.disk_centre, cfg.synthesis.disk_radius)
+    syn = certified(cfg.synthesis.leak, cfg.synthesis.disk_centre, cfg.synthesis.disk_radius)
     return Setup(plant, ctrl, ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_zhou_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": [], "force_axes": [0], "joint_tracking": True,
-                       # the LMI solver's status and warnings, recorded rather than printed
-                       "synthesis_status": syn.status, "synthesis_gamma": syn.gamma})
+                       # the design's solver status and its check on this machine
+                       "synthesis_status": syn.status, "synthesis_gamma": syn.gamma,
+                       "synthesis_verification": syn.verification.summary()})
 
 
 def free_space_torque(cfg, task, plant_kind: str = "model"):
