@@ -81,6 +81,9 @@ def from_record(rec: dict, where: str = "design record") -> DOFSynthesis:
         plant, pert, region = _problem_objects(rec["problem"])
         gains = DOFGains(*(rec["gains"][k] for k in _GAINS))
         c, s = rec["certificate"], rec["synthesis"]
+        n2 = plant.n + gains.Ac.shape[0]
+        if np.shape(c["P"]) != (n2, n2) or len(c["eps_hinf"]) != 4 or len(c["eps_disk"]) != 4:
+            raise ValueError(f"the certificate needs P {n2}x{n2} and four ε and δ")
         syn = DOFSynthesis.from_certificate(
             gains, c["P"], rec["gamma"], c["eps_hinf"], c["eps_disk"], region,
             status=s["status"], gamma_history=s["gamma_history"], routes=tuple(s["routes"]),
