@@ -167,3 +167,25 @@ def test_synthesis_from_scratch_on_every_kernel(kernel):
         pytest.fail(f"from-scratch synthesis failed under {kernel}: {got['error']}")
     assert got["passed"] and got["margin"] < 0
     assert 0.06 < got["gamma"] < 0.09
+
+
+def _cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "forcelab", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_cli_synthesize_writes_verified_records(tmp_path):
+    out = tmp_path / "fresh.json"
+    done = _cli("synthesize", "zhou", "--out", str(out))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "fresh γ" in done.stdout and "stored γ = 0.0741274" in done.stdout
+    rec = json.loads(out.read_text())["designs"][0]
+    syn = store.from_record(rec, "fresh.json")        # the written record passes its check
+    assert syn.verification.passed and rec["parameters"]["leak"] == 1.0
+
+
+def test_cli_synthesize_unknown_study_is_one_line_exit_2():
+    done = _cli("synthesize", "no-such-paper")
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0 and "unknown study" in done.stderr

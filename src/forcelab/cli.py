@@ -3,8 +3,9 @@
 Exit status: 0 done; 1 an unexpected error (a bug); 2 bad input (a usage error or a value the
 library refuses); 3 a simulation diverged (its partial result is saved); 4 a controller stopped
 safely (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is
-saved); 5 some reproduce groups failed (every other group, ``summary.md`` and the page are
-written; one line per failed group names it and why); 130 interrupted.
+saved); 5 some of the work failed (reproduce: some groups, while every other group,
+``summary.md`` and the page are written, one line per failed group naming it and why;
+synthesize: an LMI synthesis, its one line naming each solver route tried); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
 ``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback. A run's warnings
 (:mod:`forcelab.sim.checks`: a mis-signed or unreachable wall; any warning forcelab issues)
@@ -675,6 +676,56 @@ def _compare_estimators(tasks, estimators, plant, duration, out) -> None:
                   soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
     _refresh_page(out)
+
+
+#: Studies whose controllers are synthesised: name -> (designs module, scenarios module).
+SYNTHESIZED = {"zhou": ("forcelab.studies.zhou.designs", "forcelab.studies.zhou.scenarios")}
+
+
+@app.command()
+def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI designs)"),
+               write: bool = typer.Option(
+                   False, "--write", help="rewrite the study's stored design file (for a "
+                   "commit that says why)"),
+               out: Path | None = typer.Option(
+                   None, help="write the fresh records to this JSON file instead")) -> None:
+    """Synthesise a study's designs from scratch on this machine (Paper B: the non-fragile H∞
+    DOF LMIs of §4, every parameter set a scenario builds), verify each independently and
+    print it beside the stored design that the scenarios load.
+    """
+    import importlib
+    import json
+
+    from forcelab.synthesis import SynthesisError
+    from forcelab.validation import choice
+
+    try:
+        choice(study, SYNTHESIZED, "study")
+    except ValueError as exc:
+        _fail(exc)
+    designs, scen = (importlib.import_module(m) for m in SYNTHESIZED[study])
+    params = scen.design_parameters()
+    records = []
+    try:
+        for leak, centre, radius in params:
+            err.print(f"synthesising leak={leak:g}, disk D({centre:g}, {radius:g}) ...",
+                      highlight=False)
+            syn = designs.synthesise(leak, centre, radius)
+            records.append(designs.record(leak, centre, radius, syn))
+            stored = designs.certified(leak, centre, radius)
+            console.print(f"leak={leak:g}, D({centre:g}, {radius:g}): fresh γ = {syn.gamma:.6g} "
+                          f"by {', '.join(syn.routes)}; stored γ = {stored.gamma:.6g}\n  "
+                          f"{syn.verification.summary()}", highlight=False, soft_wrap=True)
+    except SynthesisError as exc:
+        _fail(exc, 5)
+    if write or out is not None:
+        from forcelab.files import atomic_write_text
+
+        target = designs.DESIGN_FILE if write else out
+        doc = {"about": f"{study} designs, regenerate with `forcelab synthesize {study} "
+                        "--write`", "designs": records}
+        atomic_write_text(target, json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
+        console.print(f"wrote {target}", highlight=False)
 
 
 @app.command()

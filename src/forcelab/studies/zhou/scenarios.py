@@ -402,3 +402,9 @@ SCENARIOS = index(
     Scenario("zhou/config-b-hybrid", "the same hybrid controller and parameters on the "
              "cylinder", ZhouBHybridConfig(), lambda c, p: _setup(c, p, task_b)),
 )
+
+
+def design_parameters() -> list[tuple]:
+    """Every ``(leak, disk_centre, disk_radius)`` a scenario builds: the stored designs."""
+    return sorted({(s.config.synthesis.leak, s.config.synthesis.disk_centre,
+                    s.config.synthesis.disk_radius) for s in SCENARIOS.values()})
