@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from forcelab.synthesis import solvers
+from forcelab.synthesis.solvers import SolverFailure, solve
 from forcelab.synthesis.hinf_norm import hinf_norm, hinf_norm_below
 
 
@@ -325,8 +325,8 @@ def _solve(prob, what: str, log: list) -> str:
     ``log``. Every result is re-checked by the robust analysis LMI and then by
     :func:`verify_dof`, so a loose solve cannot pass unverified."""
     try:
-        status, route = solvers.solve(prob, what)
-    except solvers.SolverFailure as exc:
+        status, route = solve(prob, what)
+    except SolverFailure as exc:
         raise SynthesisError(str(exc)) from None
     log.append(route.label)
     return status
