@@ -189,3 +189,32 @@ def test_cli_synthesize_unknown_study_is_one_line_exit_2():
     done = _cli("synthesize", "no-such-paper")
     assert done.returncode == 2
     assert done.stderr.strip().count("\n") == 0 and "unknown study" in done.stderr
+
+
+_RUN_ALL = """
+import json
+import forcelab, forcelab.scenarios
+out = {}
+for name in forcelab.scenarios.names():
+    if name.startswith("zhou/"):
+        try:
+            r = forcelab.run(name, {"sim.duration": 0.05})
+            out[name] = [len(r), r.meta["synthesis_gamma"]]
+        except forcelab.SimulationDiverged as exc:
+            out[name] = ["diverged", exc.t]
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_every_zhou_scenario_builds_and_runs_on_every_kernel(kernel):
+    out = _in_kernel(_RUN_ALL, kernel)
+    assert out.returncode == 0, out.stderr[-2000:]
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    gamma = designs.certified(*PARAMS).gamma
+    assert len(got) >= 9
+    for name, (ticks, g) in got.items():
+        if ticks == "diverged":           # the printed gains diverge at once (golden: 0.02 s)
+            assert name.startswith("zhou/config-a-printed-gains"), name
+        else:
+            assert ticks > 20 and g == gamma, name
