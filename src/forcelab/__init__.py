@@ -6,7 +6,8 @@ cheap and ``forcelab.robots``, ``forcelab.controllers``, ... import on first use
 
 Entry points: :func:`run` (a scenario by name), :func:`simulate` (any plant, controller and
 reference), :func:`sweep`, :func:`reproduce`, :class:`SimResult`,
-:class:`SimulationDiverged`, :class:`SafeStop` and :class:`Faults` (fault injection).
+:class:`SimulationDiverged`, :class:`SafeStop`, :class:`ReproduceFailed` (some reproduce
+groups failed, the others written) and :class:`Faults` (fault injection).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ ENTRY_POINTS = {
     "SimResult": ("forcelab.sim.result", "SimResult"),
     "SimulationDiverged": ("forcelab.sim.simulate", "SimulationDiverged"),
     "SafeStop": ("forcelab.faults", "SafeStop"),
+    "ReproduceFailed": ("forcelab.scenarios.catalog", "ReproduceFailed"),
     "Faults": ("forcelab.faults", "Faults"),
 }
 
