@@ -281,8 +281,14 @@ def write_tolerances(tol: dict) -> None:
     TOLERANCES.write_text("{\n" + ",\n".join(lines) + "\n}\n")
 
 
+def _stable(prov: dict) -> dict:
+    """A provenance record with its BLAS libraries in a fixed order (threadpoolctl's varies)."""
+    return {**prov, "blas": sorted(prov.get("blas", []), key=lambda b: str(b.get("file")))}
+
+
 def provenance_record(provs: dict, names: list[str], seconds: float, jobs: int) -> dict:
     """Where and how the tolerances were measured."""
+    provs = {label: _stable(p) for label, p in provs.items()}
     return {
         "measured": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "method": {"duration_s": DURATION, "seed": SEED, "multiple": MULTIPLE,
@@ -296,6 +302,18 @@ def provenance_record(provs: dict, names: list[str], seconds: float, jobs: int) 
                              "blas": p.get("blas"), "q0_perturbation": p["q0_perturbation"]}
                      for label, p in provs.items() if label != "golden"},
         "scenarios": len(names), "jobs": jobs, "seconds": round(seconds, 1)}
+
+
+def partial(record: dict, names: list[str]) -> dict:
+    """The stored provenance with a measurement of only ``names`` appended to its ``partial``
+    list (the full measurement's record stays)."""
+    out = _load(PROVENANCE) or record
+    out.setdefault("partial", []).append(
+        {"measured": record["measured"], "scenarios": names, "seconds": record["seconds"],
+         "commit": record["golden"]["commit"],
+         "kernels": {label: kernel(p) for label, p in [("golden", record["golden"]),
+                                                       *record["variants"].items()]}})
+    return out
 
 
 def _load(path: Path) -> dict:
@@ -383,7 +401,8 @@ def regenerate(names: list[str], argv: list[str], keep_metrics: bool) -> int:
         _dump(GOLDEN, golden)
     tol.update(new_tol)
     write_tolerances(tol)
-    _dump(PROVENANCE, provenance_record(provs, names, seconds, jobs))
+    record = provenance_record(provs, names, seconds, jobs)
+    _dump(PROVENANCE, record if len(names) == len(tol) else partial(record, names))
     print(f"measured {len(names)} scenarios x {len(runs)} runs in {seconds:.0f} s "
           f"({jobs} jobs); wrote {'' if keep_metrics else 'metrics, '}tolerances, provenance")
     return 0
