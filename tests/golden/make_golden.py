@@ -7,12 +7,12 @@
     python tests/golden/make_golden.py --report           # the measured sensitivity, summarised
 
 Options: ``--select baseline/,huang/subject-1`` (name prefixes; the others' entries are kept),
-``--variants q0,Haswell`` (a subset of the perturbations), ``--jobs 2`` (concurrent processes).
+``--variants q0+,q0-`` (a subset of the perturbations: q0+, q0-, Haswell, ...), ``--jobs 2`` (concurrent processes).
 
 The golden pins ``metrics.summary`` of each scenario's true signals, plus the final joint
 state and contact force (a cheap, sharper fingerprint), in ``metrics.json``. Each number is
 compared within its own tolerance, in ``tolerances.json``: the scenario is rerun under small
-perturbations that should not matter (the initial joint angles moved by 1e-12, and each other
+perturbations that should not matter (the initial joint angles moved by ±1e-12, and each other
 OpenBLAS kernel forced with ``OPENBLAS_CORETYPE``), and the tolerance is :data:`MULTIPLE`
 times the largest move, never below the floors (:data:`RTOL_FLOOR` relative,
 :data:`ATOL_FLOOR` absolute). The tick count and where a run diverged stay exact.
