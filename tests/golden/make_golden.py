@@ -7,7 +7,8 @@
     python tests/golden/make_golden.py --report           # the measured sensitivity, summarised
 
 Options: ``--select baseline/,huang/subject-1`` (name prefixes; the others' entries are kept),
-``--variants q0+,q0-`` (a subset of the perturbations: q0+, q0-, Haswell, ...), ``--jobs 2`` (concurrent processes).
+``--variants q0+,q0-`` (a subset of the perturbations: q0+, q0-, Haswell, ...), ``--jobs 2``
+(concurrent processes).
 
 The golden pins ``metrics.summary`` of each scenario's true signals, plus the final joint
 state and contact force (a cheap, sharper fingerprint), in ``metrics.json``. Each number is
