@@ -94,10 +94,18 @@ def test_faithful_section5_gains_configuration_b_tracks():
 
 
 def test_faithful_section5_gains_configuration_a_diverges():
-    """§5's η_h = 500 on our certificate's s: configuration a blows up (measured 5.13 s)."""
+    """§5's η_h = 500 on our certificate's s: configuration a leaves its track and blows up.
+
+    When it trips the divergence bound is chaotic (measured 5.13 s SkylakeX, 5.22 s Haswell,
+    6.18 s Sandybridge, the same design); the growth before it is not: max |q − q_d| is
+    0.36 rad over the first 3 s and 1.04 rad over 3–4 s on every kernel."""
     with pytest.raises(SimulationDiverged) as info:
-        run("zhou/config-a", {"sim.duration": DUR})
-    assert 4.0 < info.value.t < DUR
+        run("zhou/config-a", {"sim.duration": 8.0})
+    assert 4.0 < info.value.t < 8.0
+    r = info.value.result
+    err = np.abs(r.q - r.q_des).max(axis=1)
+    assert err[r.t < 3.0].max() < 0.5
+    assert err[(r.t >= 3.0) & (r.t < 4.0)].max() > 0.8
 
 
 def test_printed_gains_diverge_immediately():
