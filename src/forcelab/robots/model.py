@@ -20,6 +20,9 @@ import pinocchio as pin
 
 from forcelab.validation import as_array, as_vector, check_finite
 
+#: ``J M⁻¹ Jᵀ`` is singular when its eigenvalues span more than 1e12 (a kinematic singularity).
+_SINGULAR_RATIO = 1e-12
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -271,7 +274,12 @@ class RobotModel:
             raise ValueError(f"J must have shape (k, {self.nq}), got {np.shape(J)}")
         inv = J @ np.linalg.solve(self.mass_matrix(q), J.T)
         inv = 0.5 * (inv + inv.T)
+        # Judged by the eigenvalue ratio, not by whether Cholesky happens to succeed: at an
+        # exact singularity the zero eigenvalue is ±1e-17 by the BLAS kernel's last bits.
+        w = np.linalg.eigvalsh(inv)
         try:
+            if not w[0] > _SINGULAR_RATIO * w[-1]:
+                raise np.linalg.LinAlgError
             c = np.linalg.cholesky(inv)
         except np.linalg.LinAlgError:
             raise ValueError(f"task_space_inertia: J M⁻¹ Jᵀ is singular at q = "
