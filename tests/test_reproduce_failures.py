@@ -131,8 +131,14 @@ def test_ctrl_c_stops_the_parallel_groups_at_once(tmp_path, monkeypatch):
 
     groups = {"a": slow("a", True), "b": slow("b", False), "c": slow("c", False)}
     monkeypatch.setattr(catalog, "groups", lambda: groups)
+    # Python's own Ctrl-C handler: an earlier test in this worker process may have left
+    # another (a dask cluster's, say); with SIGINT ignored the groups would run their minute.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     start = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        catalog.reproduce(None, tmp_path, workers=2)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            catalog.reproduce(None, tmp_path, workers=2)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - start < 30
     assert not (tmp_path / "summary.md").exists()
