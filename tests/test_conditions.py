@@ -34,11 +34,12 @@ def test_sensorless_force_error_sits_at_the_drive_calibration_floor(plant):
 
 
 def test_paper_c_bounds_hold_under_an_unnamed_mismatch_and_on_mujoco():
-    res = forcelab.run("robust-hybrid/sat", {**UNNAMED, "nominal.stiffness_scale": 0.9})
+    # k̂_e = 0.72 × true: §V's own 0.8 less 10 %
+    res = forcelab.run("robust-hybrid/sat", {**UNNAMED, "nominal.stiffness_scale": 0.72})
     m = run_metrics(res)                       # measured 4.5e-3 m, 0.089 N
     assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F
     m = run_metrics(forcelab.run("robust-hybrid/sat-realistic", plant="mujoco"))
-    assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F   # 6.0e-3, 0.38
+    assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F   # 6.0e-3, 0.45
 
 
 def test_paper_a_improved_estimate_degrades_with_the_model_error():

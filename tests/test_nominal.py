@@ -65,3 +65,15 @@ def test_every_scenario_has_a_realistic_twin_with_the_stated_values(name):
             assert p_twin.value == over[p_base.key]
         else:
             assert p_twin.value == p_base.value, p_base.key
+
+
+@pytest.mark.parametrize("name", [n for n in scenarios.names()
+                                  if n.startswith("robust-hybrid/")])
+def test_paper_c_is_told_its_stiffness_as_a_ratio_of_the_true_one(name):
+    """``nominal.stiffness_scale`` is k̂_e / true K_e, read back from the built objects: §V's
+    0.8 (800 against 1000 N/m) exactly, 1.25 in the realistic twin (true −20 %)."""
+    setup = scenarios.build(name)
+    theta0 = np.asarray(setup.controller.theta0)
+    k_hat = theta0[0::2] / theta0[1::2]
+    told = 1.25 if name.endswith("-realistic") else 0.8
+    np.testing.assert_allclose(k_hat, told * setup.plant.environment.stiffness, rtol=1e-12)

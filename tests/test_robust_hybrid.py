@@ -305,7 +305,8 @@ def test_sat_robust_within_K(masses, ke, ex_max, ef_max):
     assert np.all(np.abs(np.array(cfg.controller.theta0) - theta) <= cfg.controller.K)
     assert not np.allclose(theta, THETA_PAPER)
     r = forcelab.run("robust-hybrid/sat", SHORT | {"robot.masses": masses,
-                                                    "environment.stiffness": ke})
+                                                    "environment.stiffness": ke,
+                                                    "nominal.stiffness_scale": 800.0 / ke})
     m = run_metrics(r)
     assert m["max_ex"] <= PAPER_BOUND_X and m["max_ef"] <= PAPER_BOUND_F
     assert m["max_ex"] < ex_max and m["max_ef"] <= ef_max
@@ -321,7 +322,8 @@ def test_sat_force_bound_fails_near_the_edge_of_K():
     theta = np.array([2.0, 2.0 / 700, 0.6, 0.6 / 700])
     assert np.all(np.abs(np.array(cfg.controller.theta0) - theta) <= cfg.controller.K)
     r = forcelab.run("robust-hybrid/sat", SHORT | {"robot.masses": (2.0, 0.6),
-                                                    "environment.stiffness": 700.0})
+                                                    "environment.stiffness": 700.0,
+                                                    "nominal.stiffness_scale": 800.0 / 700.0})
     m = run_metrics(r)
     assert m["max_ex"] < 0.007                              # measured 3.6 mm
     assert PAPER_BOUND_F < m["max_ef"] < 1.0                # measured 0.641 N
@@ -418,10 +420,13 @@ def test_variant_is_a_controller_key(name, variant):
     setup = forcelab.scenarios.build(name)
     assert setup.controller.variant == variant and setup.meta["variant"] == variant
     assert setup.controller.gains == forcelab.scenarios.get(name).config.controller
-    # the nominal section scales θ₀ = [m1, m1/k̂_e, m2, m2/k̂_e] (masses, then k̂_e)
+    # the nominal section gives θ₀ = [m̂1, m̂1/k̂_e, m̂2, m̂2/k̂_e]: masses × mass_scale,
+    # k̂_e = stiffness_scale × the true K_e (default 0.8: §V's 800 N/m against 1000)
+    np.testing.assert_allclose(setup.controller.theta0, [3.0, 3.0 / 800, 1.0, 1.0 / 800],
+                               rtol=1e-15)
     off = forcelab.scenarios.build(name, {"nominal.mass_scale": 1.1,
-                                          "nominal.stiffness_scale": 1.25}).controller
-    np.testing.assert_allclose(off.theta0, np.array(setup.controller.theta0)
-                               * [1.1, 1.1 / 1.25, 1.1, 1.1 / 1.25], rtol=1e-15)
+                                          "nominal.stiffness_scale": 1.25,
+                                          "environment.stiffness": 2000.0}).controller
+    np.testing.assert_allclose(off.theta0, [3.3, 3.3 / 2500, 1.1, 1.1 / 2500], rtol=1e-15)
     other = "sat" if variant == "sign" else "sign"
     assert forcelab.scenarios.build(name, {"controller.variant": other}).controller.variant == other

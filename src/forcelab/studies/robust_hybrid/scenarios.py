@@ -85,13 +85,15 @@ class RHTaskConfig:
 
 @dataclass(frozen=True)
 class RHNominal(NominalConfig):
-    """Paper C's controller is told θ₀ (the paper's nominal masses and k̂_e = 800 N/m); these
-    factors scale it further: masses by ``mass_scale``, ``k̂_e`` by ``stiffness_scale``."""
+    """Paper C's controller is told θ₀ = [m̂1, m̂1/k̂_e, m̂2, m̂2/k̂_e]: the masses of the
+    ``controller.theta0`` section × ``mass_scale``, and ``k̂_e = stiffness_scale ×
+    environment.stiffness`` (k̂_e / true K_e, as in every other study). The default 0.8 is
+    §V's own model error: θ₀'s 800 N/m against the true 1000 N/m."""
 
     mass_scale: float = param(1.0, "", "θ₀'s masses m1, m2 × this (1: the paper's θ₀)",
                               check=POSITIVE)
-    stiffness_scale: float = param(1.0, "", "θ₀'s k̂_e × this (1: the paper's 800 N/m)",
-                                   check=POSITIVE)
+    stiffness_scale: float = param(0.8, "", "k̂_e the controller is told / true K_e (0.8: "
+                                   "§V's 800 N/m against 1000)", check=POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -120,12 +122,14 @@ def make_task(cfg, frame=None) -> HybridTask:
 
 def make_controller(cfg, task) -> RobustHybridMotionForce:
     """The controller of ``cfg.controller`` (variant included) for ``task``'s frame and ``S``;
-    its nominal model is the regressor with the known link lengths and ``θ₀`` scaled by the
-    ``nominal`` section (``θ₀ = [m1, m1/k̂_e, m2, m2/k̂_e]``)."""
+    its nominal model is the regressor with the known link lengths and ``θ₀ = [m̂1, m̂1/k̂_e,
+    m̂2, m̂2/k̂_e]`` of the ``nominal`` section (:class:`RHNominal`; the ``m/k̂_e`` entries of
+    ``controller.theta0`` are replaced by it)."""
     n = cfg.nominal
-    scale = np.tile([n.mass_scale, n.mass_scale / n.stiffness_scale], 2)
-    gains = dataclasses.replace(cfg.controller,
-                                theta0=tuple(np.asarray(cfg.controller.theta0) * scale))
+    masses = np.asarray(cfg.controller.theta0)[0::2] * n.mass_scale
+    k_hat = n.stiffness_scale * cfg.environment.stiffness
+    theta0 = np.column_stack([masses, masses / k_hat]).ravel()
+    gains = dataclasses.replace(cfg.controller, theta0=tuple(theta0))
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
                                    task.frame, task.S)
 
