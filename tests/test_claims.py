@@ -19,6 +19,7 @@ from forcelab.report.claims import (
 )
 from forcelab.report.conditions import RunCache
 from forcelab.sim.simulate import SimulationDiverged
+from claim_pins import assert_pinned
 
 
 class _Run:
@@ -108,3 +109,52 @@ def test_claim_has_its_documented_verdict(study, claim):
     runs = _CACHES.setdefault(study.__name__, RunCache(study.SCENARIOS))
     out = judge(claim, runs)
     assert out.verdict == claim.expected, out.measured
+    assert_pinned(claim, out)     # and its measured values, within ×2 (tests/claim_pins.py)
+
+
+def test_pins_catch_a_change_of_any_measured_value():
+    from claim_pins import problems
+
+    rec = {"faithful: a": 0.5, "faithful: ok": 1.0, "improved": -2.0}
+    assert not problems(rec, {"faithful: a": 0.9, "faithful: ok": 1.0, "improved": -1.1})
+    for moved in ({"faithful: a": 1.05}, {"faithful: a": 0.24}, {"faithful: ok": 0.0},
+                  {"improved": 2.0}, {"faithful: a": float("nan")}):
+        assert problems(rec, rec | moved), moved
+    assert problems(rec, {"faithful: a": 0.5, "faithful: ok": 1.0})          # a key lost
+    assert problems(rec, rec | {"faithful: diverged at [s]": 5.1})            # a key gained
+
+
+def test_every_claim_is_pinned():
+    import json
+
+    from claim_pins import PINS, studies
+
+    pinned = json.loads(PINS.read_text())
+    ids = [c.id for s in studies() for c in s.CLAIMS]
+    assert sorted(pinned) == sorted(ids)
+    for cid, rec in pinned.items():
+        assert rec["values"] and any(k.startswith("faithful") for k in rec["values"]), cid
+
+
+@pytest.mark.slow
+def test_zeroing_the_robust_gain_turns_a_pinned_claim_red():
+    """Mutation check: Paper C with its robust gain K ≈ 0 (no robust term) must move at least
+    one of its sat claims beyond its pins, whatever their verdicts."""
+    import json
+
+    import forcelab
+    from claim_pins import PINS, problems
+    from forcelab.report.conditions import spec
+    from forcelab.studies.robust_hybrid import report as robust
+
+    pinned = json.loads(PINS.read_text())
+    broken = {"controller.K": (0.0, 0.0, 0.0, 0.0)}
+    run = lambda name: forcelab.run(spec(name)[0], broken | spec(name)[1])  # noqa: E731
+    red = []
+    for claim in robust.CLAIMS:
+        if claim.id.startswith("C-sat"):
+            out = judge(claim, run)
+            rec = pinned[claim.id]
+            if out.verdict != rec["verdict"] or problems(rec["values"], out.values):
+                red.append(claim.id)
+    assert red

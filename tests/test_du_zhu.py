@@ -20,6 +20,7 @@ from forcelab.studies.du_zhu.scenarios import SCENARIOS
 from forcelab import scenarios as registry
 from forcelab.studies.du_zhu.scenarios import scenario_name
 from forcelab.signals import Measurement, Reference
+from claim_pins import assert_pinned
 
 ARMS = ("2dof", "3dof")
 
@@ -182,6 +183,7 @@ def test_paper_claim_has_its_documented_verdict(claim, claim_runs):
     (docs/du-zhu.md, "The claims")."""
     out = judge(claim, claim_runs)
     assert out.verdict == claim.expected, out.measured
+    assert_pinned(claim, out)     # and its measured values, within ×2 (tests/claim_pins.py)
 
 
 @pytest.fixture(scope="module")

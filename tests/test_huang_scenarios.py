@@ -13,6 +13,7 @@ from forcelab.report.claims import judge
 from forcelab.report.conditions import RunCache
 from forcelab.studies.huang.report import CLAIMS, metrics
 from forcelab.studies.huang.scenarios import SCENARIOS
+from claim_pins import assert_pinned
 
 pytestmark = pytest.mark.slow
 
@@ -38,6 +39,7 @@ def test_paper_claim_has_its_documented_verdict(claim, runs):
     cache = RunCache(SCENARIOS, known={(n, "model"): r for n, (r, _) in runs.items()})
     out = judge(claim, cache)
     assert out.verdict == claim.expected, out.measured
+    assert_pinned(claim, out)     # and its measured values, within ×2 (tests/claim_pins.py)
 
 
 def test_runs_are_25hz_with_1khz_plant(runs):

@@ -15,7 +15,7 @@ never disagree. Nothing here knows a paper.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -63,11 +63,14 @@ class Claim:
 @dataclass(frozen=True)
 class Outcome:
     """A claim judged under one condition: the measured values (as text) of the faithful
-    and (where judged) improved runs, and the verdict."""
+    and (where judged) improved runs, and the verdict. ``values`` holds the same numbers as
+    floats, keyed ``"faithful"`` / ``"faithful: <label>"`` (``"improved…"`` likewise; a bool
+    is 1 or 0; a diverged run gives ``"faithful: diverged at [s]"``), for pinning them."""
 
     faithful: str
     improved: str
     verdict: str
+    values: dict = field(default_factory=dict)
 
     @property
     def measured(self) -> str:
@@ -83,28 +86,30 @@ def show(value) -> str:
     return f"{float(value):.4g}"
 
 
-def _measure(claim: Claim, names, run) -> tuple[str, bool]:
+def _measure(claim: Claim, names, run, role: str) -> tuple[str, bool, dict]:
     results = []
     for name in names:
         try:
             results.append(run(name))
         except SimulationDiverged as exc:
-            return f"{spec(name)[0]} diverged at {exc.t:.2f} s", False
+            return (f"{spec(name)[0]} diverged at {exc.t:.2f} s", False,
+                    {f"{role}: diverged at [s]": float(exc.t)})
     value = claim.measure(results)
     ok = not any(math.isnan(v) for v in _values(value)) and bool(claim.holds(value))
-    return show(value), ok
+    items = value.items() if isinstance(value, dict) else [(None, value)]
+    return show(value), ok, {role if k is None else f"{role}: {k}": float(v) for k, v in items}
 
 
 def judge(claim: Claim, run: Callable[[str], Any]) -> Outcome:
     """Judge ``claim`` on the results ``run(name)`` gives (it may raise
     :class:`SimulationDiverged`: a diverged run does not hold)."""
-    faithful, ok = _measure(claim, claim.runs, run)
+    faithful, ok, values = _measure(claim, claim.runs, run, "faithful")
     if ok:
-        return Outcome(faithful, "", HOLDS)
+        return Outcome(faithful, "", HOLDS, values)
     if not claim.improved:
-        return Outcome(faithful, "", FAILS)
-    improved, ok = _measure(claim, claim.improved, run)
-    return Outcome(faithful, improved, IMPROVED if ok else FAILS)
+        return Outcome(faithful, "", FAILS, values)
+    improved, ok, more = _measure(claim, claim.improved, run, "improved")
+    return Outcome(faithful, improved, IMPROVED if ok else FAILS, values | more)
 
 
 def claims_table(claims, runs: RunCache, plant: str = "model") -> list[list]:
