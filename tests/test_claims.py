@@ -158,3 +158,30 @@ def test_zeroing_the_robust_gain_turns_a_pinned_claim_red():
             if out.verdict != rec["verdict"] or problems(rec["values"], out.values):
                 red.append(claim.id)
     assert red
+
+
+@pytest.mark.slow
+def test_breaking_the_soft_sensor_update_turns_a_pinned_claim_red():
+    """Mutation check: Paper A's RBF soft sensors with their learning rates at 1e-12 (Eq. 6
+    frozen). The verdict of A-force-tracking stays "holds for the improved variant", so only
+    the pins catch it: the faithful Method 1's RMS force error goes from 28 to ≈3,500 N
+    (measured; the improved variant moves by < 1 %, its force comes from the momentum-residual
+    teacher, not from what Eq. 6 learns)."""
+    import json
+
+    import forcelab
+    from claim_pins import PINS, problems
+    from forcelab.report.conditions import spec
+    from forcelab.studies.du_zhu import report as du_zhu
+
+    frozen = {f"controller.soft_sensor.{k}": 1e-12 for k in ("eta_w", "eta_c", "eta_b")}
+
+    def run(name):
+        name, over = spec(name)
+        keys = {p.key for p in forcelab.scenarios.describe(name)}
+        return forcelab.run(name, over | {k: v for k, v in frozen.items() if k in keys})
+
+    claim = next(c for c in du_zhu.CLAIMS if c.id == "A-force-tracking")
+    out = judge(claim, run)
+    moved = problems(json.loads(PINS.read_text())[claim.id]["values"], out.values)
+    assert any(m.startswith("faithful: M1") for m in moved), moved
