@@ -18,10 +18,10 @@ __version__ = "0.1.0"
 
 #: Public subpackages and modules, importable as attributes of ``forcelab``.
 SUBMODULES = ("adaptive_laws", "approximators", "config", "controllers", "environments",
-              "estimators", "faults", "filters", "metrics", "plants", "provenance", "references", "report",
-              "robots", "robust_terms", "scenario", "scenarios", "sections", "sensors",
-              "signals", "sim", "studies", "synthesis", "tasks", "transmissions",
-              "validation")
+              "estimators", "faults", "filters", "metrics", "plants", "provenance",
+              "references", "report", "robots", "robust_terms", "scenario", "scenarios",
+              "sections", "sensors", "signals", "sim", "studies", "synthesis", "tasks",
+              "transmissions", "validation")
 
 #: Entry points: name -> (module, attribute).
 ENTRY_POINTS = {

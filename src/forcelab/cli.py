@@ -694,7 +694,6 @@ def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI
     print it beside the stored design that the scenarios load.
     """
     import importlib
-    import json
 
     from forcelab.synthesis import SynthesisError
     from forcelab.validation import choice
@@ -719,12 +718,7 @@ def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI
     except SynthesisError as exc:
         _fail(exc, 5)
     if write or out is not None:
-        from forcelab.files import atomic_write_text
-
-        target = designs.DESIGN_FILE if write else out
-        doc = {"about": f"{study} designs, regenerate with `forcelab synthesize {study} "
-                        "--write`", "designs": records}
-        atomic_write_text(target, json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
+        target = designs.write_designs(records, designs.DESIGN_FILE if write else out)
         console.print(f"wrote {target}", highlight=False)
 
 

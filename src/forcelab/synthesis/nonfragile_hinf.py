@@ -22,13 +22,13 @@ printed LMI (49) is garbled, the derivation we implement is in ``docs/zhou.md``.
 from __future__ import annotations
 
 import warnings
-
 from dataclasses import dataclass, field
+from typing import Callable, NamedTuple
 
 import numpy as np
 
-from forcelab.synthesis.solvers import SolverFailure, solve
 from forcelab.synthesis.hinf_norm import hinf_norm, hinf_norm_below
+from forcelab.synthesis.solvers import SolverFailure, solve
 
 
 def _mat(v, name) -> np.ndarray:
@@ -292,30 +292,53 @@ def _sym(S):
     return (S + S.T) / 2 if isinstance(S, cp.Expression) else (S + S.T) / 2
 
 
-def _robust_lmis(PA, P, Bcl_P, Ccl, D, gamma, blocks, PH, eps, dels, region):
-    """Robust bounded-real and disk LMIs (Lemma 1 + Schur), all terms given as expressions."""
+class _Ops(NamedTuple):
+    """How to assemble a block matrix: with numpy (numbers) or cvxpy (expressions)."""
+
+    bmat: Callable
+    hstack: Callable
+    diag: Callable         # a diagonal matrix from a list of vectors
+
+
+_NUMPY = _Ops(np.block, np.hstack, lambda parts: np.diag(np.concatenate(parts)))
+
+
+def _cvxpy_ops() -> _Ops:
     import cvxpy as cp
 
+    return _Ops(cp.bmat, cp.hstack, lambda parts: cp.diag(cp.hstack(parts)))
+
+
+def _robust_matrices(PA, P, Bcl_P, Ccl, D, gamma, blocks, PH, eps, dels, region, ops: _Ops):
+    """The robust bounded-real and disk matrices (Lemma 1 + Schur), each ``≺ 0`` for the
+    certificate to hold; numbers or cvxpy expressions alike (``ops``)."""
     n2 = P.shape[0]
     nw, nz = D.shape[1], D.shape[0]
     EtE = sum(e * (E.T @ E) for e, (_, E) in zip(eps, blocks))
     DtE = sum(d * (E.T @ E) for d, (_, E) in zip(dels, blocks))
-    PHs = cp.hstack(PH)
+    PHs = ops.hstack(PH)
     k = PHs.shape[1]
-    epsI = cp.diag(cp.hstack([e * np.ones(H.shape[1]) for e, (H, _) in zip(eps, blocks)]))
-    delI = cp.diag(cp.hstack([d * np.ones(H.shape[1]) for d, (H, _) in zip(dels, blocks)]))
+    epsI = ops.diag([e * np.ones(H.shape[1]) for e, (H, _) in zip(eps, blocks)])
+    delI = ops.diag([d * np.ones(H.shape[1]) for d, (H, _) in zip(dels, blocks)])
     Z = np.zeros
-    brl = cp.bmat([
+    brl = ops.bmat([
         [PA + PA.T + EtE, Bcl_P, Ccl.T, PHs],
         [Bcl_P.T, -gamma * np.eye(nw), D.T, Z((nw, k))],
         [Ccl, D, -gamma * np.eye(nz), Z((nz, k))],
         [PHs.T, Z((k, nw)), Z((k, nz)), -epsI]])
     c, r = region.centre, region.radius
     PAc = PA - c * P
-    disk = cp.bmat([
+    disk = ops.bmat([
         [-r * P + DtE, PAc.T, Z((n2, k))],
         [PAc, -r * P, PHs],
         [Z((k, n2)), PHs.T, -delI]])
+    return brl, disk
+
+
+def _robust_lmis(PA, P, Bcl_P, Ccl, D, gamma, blocks, PH, eps, dels, region):
+    """Robust bounded-real and disk LMIs (Lemma 1 + Schur), all terms given as expressions."""
+    brl, disk = _robust_matrices(PA, P, Bcl_P, Ccl, D, gamma, blocks, PH, eps, dels, region,
+                                 _cvxpy_ops())
     return [_sym(brl) << -_MARGIN * np.eye(brl.shape[0]),
             _sym(disk) << -_MARGIN * np.eye(disk.shape[0])]
 
@@ -644,22 +667,8 @@ def certificate_margin(plant: PlantMatrices, gains: DOFGains, perturbation: Gain
     P, eps, dels = (np.asarray(c, dtype=float) for c in certificate)
     Acl, Bcl, Ccl, D = closed_loop(plant, gains)
     blocks = uncertainty_blocks(plant, perturbation, gains.Ac.shape[0])
-    n2, (nz, nw) = P.shape[0], D.shape
-    PA, PH = P @ Acl, np.hstack([P @ H for H, _ in blocks])
-    k = PH.shape[1]
-    EtE = sum(e * (E.T @ E) for e, (_, E) in zip(eps, blocks))
-    DtE = sum(d * (E.T @ E) for d, (_, E) in zip(dels, blocks))
-    epsI = np.diag(np.concatenate([e * np.ones(H.shape[1]) for e, (H, _) in zip(eps, blocks)]))
-    delI = np.diag(np.concatenate([d * np.ones(H.shape[1]) for d, (H, _) in zip(dels, blocks)]))
-    Z = np.zeros
-    brl = np.block([[PA + PA.T + EtE, P @ Bcl, Ccl.T, PH],
-                    [(P @ Bcl).T, -gamma * np.eye(nw), D.T, Z((nw, k))],
-                    [Ccl, D, -gamma * np.eye(nz), Z((nz, k))],
-                    [PH.T, Z((k, nw)), Z((k, nz)), -epsI]])
-    PAc = PA - region.centre * P
-    disk = np.block([[-region.radius * P + DtE, PAc.T, Z((n2, k))],
-                     [PAc, -region.radius * P, PH],
-                     [Z((k, n2)), PH.T, -delI]])
+    brl, disk = _robust_matrices(P @ Acl, P, P @ Bcl, Ccl, D, gamma, blocks,
+                                 [P @ H for H, _ in blocks], eps, dels, region, _NUMPY)
     return max(_scaled_max_eig(brl), _scaled_max_eig(disk), _scaled_max_eig(-P))
 
 
@@ -702,11 +711,6 @@ def verify_dof(plant: PlantMatrices, gains: DOFGains, perturbation: GainPerturba
         if rad >= 1.0 + tol:
             fail_eig += 1
         if np.max(eig.real) >= 0:
-            fail_norm += 1
-            worst_norm = np.inf
-            norms.append(np.inf)
-            continue
-        if not np.all(np.isfinite(Acl)):
             fail_norm += 1
             worst_norm = np.inf
             norms.append(np.inf)

@@ -5,7 +5,7 @@ A record holds the problem (plant, perturbation set, pole region, required γ), 
 LMI certificate ``(P, ε, δ)`` at the certified γ, the route and settings that produced it and
 their provenance. Floats are written by ``repr`` (JSON), so a loaded design is bit-for-bit the
 stored one: the science does not depend on the machine that loads it. What may depend on the
-machine, the check, is redone at every load by :func:`load` (:func:`verify_dof` with the
+machine, the check, is redone at every load by :func:`from_record` (:func:`verify_dof` with the
 certificate); a record that fails it is refused with one line naming the check and margin.
 """
 
@@ -18,9 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-from forcelab.synthesis.nonfragile_hinf import (DiskRegion, DOFGains, DOFSynthesis,
-                                                GainPerturbation, PlantMatrices, SynthesisError,
-                                                nonfragile_hinf_dof, verify_dof)
+from forcelab.synthesis.nonfragile_hinf import (
+    DiskRegion,
+    DOFGains,
+    DOFSynthesis,
+    GainPerturbation,
+    PlantMatrices,
+    SynthesisError,
+    nonfragile_hinf_dof,
+    verify_dof,
+)
 
 FORMAT = "forcelab non-fragile H-infinity DOF design, v1"
 #: The independent check a loaded design must pass (that of the synthesis itself).

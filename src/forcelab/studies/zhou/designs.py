@@ -8,8 +8,8 @@ verification (≈0.5 s), not a synthesis (≈4 s), and gives the same gains on e
 LMI solve's last bits follow the BLAS kernel, and on some kernels it used to fail outright.
 
 A parameter set with no stored design (a sweep over the leak, say) is synthesised through the
-disk cache. :func:`write_designs` (``forcelab synthesize zhou --write``) regenerates the file
-from scratch; the commit that does so says why.
+disk cache. ``forcelab synthesize zhou --write`` regenerates the file from scratch
+(:func:`synthesise`, :func:`record`, :func:`write_designs`); the commit that does so says why.
 """
 
 from __future__ import annotations
@@ -18,9 +18,15 @@ import json
 from functools import lru_cache
 from pathlib import Path
 
-from forcelab.synthesis import (DiskRegion, DOFSynthesis, GainPerturbation, SynthesisError,
-                                nonfragile_hinf_dof, zhou_augmented_plant)
-from forcelab.synthesis import store
+from forcelab.synthesis import (
+    DiskRegion,
+    DOFSynthesis,
+    GainPerturbation,
+    SynthesisError,
+    nonfragile_hinf_dof,
+    store,
+    zhou_augmented_plant,
+)
 
 DESIGN_FILE = Path(__file__).with_name("designs.json")
 
@@ -72,8 +78,8 @@ def certified(leak: float, centre: float, radius: float,
 
 def synthesise(leak: float, centre: float, radius: float) -> DOFSynthesis:
     """The §5 synthesis from scratch (no file, no cache), verified."""
-    return nonfragile_hinf_dof(*section5_problem(leak, centre, radius)[:2], None,
-                               DiskRegion(centre, radius))
+    plant, perturbation, region = section5_problem(leak, centre, radius)
+    return nonfragile_hinf_dof(plant, perturbation, None, region)
 
 
 def record(leak: float, centre: float, radius: float, syn: DOFSynthesis) -> dict:
@@ -82,19 +88,13 @@ def record(leak: float, centre: float, radius: float, syn: DOFSynthesis) -> dict
     return {"parameters": _parameters(leak, centre, radius), **store.to_record(syn, prob)}
 
 
-def write_designs(parameter_sets, path: Path = DESIGN_FILE, progress=None) -> Path:
-    """Synthesise every ``(leak, centre, radius)`` from scratch and write them to ``path``
-    (atomically; nothing is written unless every synthesis succeeds)."""
+def write_designs(records: list[dict], path: Path = DESIGN_FILE) -> Path:
+    """Write ``records`` (of :func:`record`) as the design file ``path``, atomically."""
     from forcelab.files import atomic_write_text
 
-    recs = []
-    for k, (leak, centre, radius) in enumerate(parameter_sets):
-        recs.append(record(leak, centre, radius, synthesise(leak, centre, radius)))
-        if progress is not None:
-            progress(k + 1, len(parameter_sets))
     doc = {"about": "Paper B §5 non-fragile H∞ DOF designs (forcelab.studies.zhou.designs); "
                     "regenerate with `forcelab synthesize zhou --write`",
-           "designs": recs}
+           "designs": list(records)}
     atomic_write_text(path, json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
     certified.cache_clear()
     return path
