@@ -114,20 +114,38 @@ class Group:
     reproduce: Callable
 
 
-#: The realistic condition: what the controller is told differs from the true plant as a
-#: real cell's would (true masses +10 %, true environment stiffness −20 % and true drive
-#: compliance +5 % against the controller's values), and the sensors are noisy: encoders
-#: 1e-5 rad, wrist force/torque sensor 0.05 N (a larger noise a scenario already has stays).
-REALISTIC = {"nominal.mass_scale": 1.0 / 1.1, "nominal.stiffness_scale": 1.0 / 0.8,
-             "nominal.drive_scale": 1.0 / 1.05}
-REALISTIC_NOISE = {"sensors.encoder_noise_std": 1e-5, "sensors.force_noise_std": 0.05}
+#: The mild condition (the first round's realistic one): the controller's masses are all
+#: 10 % low, it is told the environment 25 % stiffer and the drive 5 % stiffer than true;
+#: encoders 1e-5 rad and the wrist sensor 0.05 N of noise.
+MILD = {"nominal.mass_scale": 1.0 / 1.1, "nominal.stiffness_scale": 1.0 / 0.8,
+        "nominal.drive_scale": 1.0 / 1.05}
+MILD_NOISE = {"sensors.encoder_noise_std": 1e-5, "sensors.force_noise_std": 0.05}
+
+#: The realistic condition: what a real cell gets wrong. The controller's model: the mild
+#: condition's errors, plus each link's mass off by 5 % (one standard deviation, seeded) and
+#: its centre of mass by 5 mm per axis; the surface or constraint 2 mm deeper than it is
+#: (along the push direction). The sensors: an F/T bias of 0.1 N on every axis (a sensor
+#: zeroed some minutes ago), velocity from encoder differences. The plant: joint friction
+#: that no controller models (0.02 N m s/rad viscous, 0.05 N m Coulomb). Noise (never
+#: lowered): encoders (link and motor side) 1e-5 rad, wrist sensor 0.05 N, joint-torque
+#: sensors 0.02 N m. Where a key is not in a scenario's configuration it does not apply.
+REALISTIC = {**MILD, "nominal.mass_spread": 0.05, "nominal.com_offset": 0.005,
+             "nominal.surface_offset": 0.002, "sensors.force_bias": 0.1,
+             "sensors.velocity_from_encoders": True, "plant.viscous_friction": 0.02,
+             "plant.coulomb_friction": 0.05}
+REALISTIC_NOISE = {**MILD_NOISE, "sensors.motor_encoder_noise_std": 1e-5,
+                   "sensors.torque_noise_std": 0.02}
+#: The named levels of :func:`realistic_overrides`.
+LEVELS = {"mild": (MILD, MILD_NOISE), "realistic": (REALISTIC, REALISTIC_NOISE)}
 
 
-def realistic_overrides(config) -> dict:
-    """The :data:`REALISTIC` overrides that ``config`` has keys for (noise: never lowered)."""
+def realistic_overrides(config, level: str = "realistic") -> dict:
+    """The overrides of ``level`` (:data:`LEVELS`: ``"realistic"``, ``"mild"``) that
+    ``config`` has keys for (noise: never lowered)."""
+    fixed, noise = LEVELS[choice(level, tuple(LEVELS), "condition level")]
     values = {p.key: p.value for p in flatten(config)}
-    out = {k: v for k, v in REALISTIC.items() if k in values}
-    out |= {k: max(v, values[k]) for k, v in REALISTIC_NOISE.items() if k in values}
+    out = {k: v for k, v in fixed.items() if k in values}
+    out |= {k: max(v, values[k]) for k, v in noise.items() if k in values}
     return out
 
 

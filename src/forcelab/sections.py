@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from forcelab.config import NONNEG, POSITIVE, UNIT_OPEN, param
+import numpy as np
+
+from forcelab.config import NATURAL, NONNEG, POSITIVE, UNIT_OPEN, param
 from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
 from forcelab.sensors import Channel, Sensors
 from forcelab.validation import choice
@@ -28,6 +30,9 @@ class SensorsConfig:
     force_noise_std: float = param(0.0, "N", "wrist force/torque sensor noise", check=NONNEG)
     force_bias: float = param(0.0, "N", "wrist force/torque sensor bias")
     dropout: float = param(0.0, "", "probability that a sample is dropped (held)", check=UNIT_OPEN)
+    velocity_from_encoders: bool = param(False, "", "velocity estimate = backward difference "
+                                         "of the encoder samples (True) or the true velocity "
+                                         "plus velocity_noise_std (False)")
 
 
 @dataclass(frozen=True)
@@ -65,7 +70,8 @@ def make_sensors(cfg: SensorsConfig, motor_encoder_noise_std: float | None = Non
     return Sensors(encoder=Channel(cfg.encoder_noise_std, 0.0, d),
                    velocity=Channel(cfg.velocity_noise_std, 0.0, d),
                    joint_torque=Channel(cfg.torque_noise_std, 0.0, d),
-                   force=Channel(cfg.force_noise_std, cfg.force_bias, d), aux=aux)
+                   force=Channel(cfg.force_noise_std, cfg.force_bias, d), aux=aux,
+                   differentiate=cfg.velocity_from_encoders)
 
 
 def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=None):
@@ -88,17 +94,72 @@ def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=Non
 
 @dataclass(frozen=True)
 class NominalConfig:
-    """What the controller is told, relative to the true plant (1: exact, the papers' setting).
+    """What the controller is told about the arm, relative to the true plant (the defaults:
+    exact, the papers' setting). Every study's ``nominal`` section extends this one; the keys
+    and which studies have them are tabled in ``docs/conditions.md``.
 
     The ``robot.*``, ``environment.*`` and ``drive.*`` sections describe the true plant; the
-    controller's models are built from those values times these factors.
+    controller's models are built from those values and these keys (:func:`nominal_robot`).
     """
 
     mass_scale: float = param(1.0, "", "masses and inertias of the controller's model / true",
                               check=POSITIVE)
+    mass_spread: float = param(0.0, "", "per-link relative mass error, standard deviation "
+                               "(seeded by nominal.seed; on top of mass_scale)", check=NONNEG)
+    com_offset: float = param(0.0, "m", "per-link centre-of-mass error, standard deviation "
+                              "per axis (seeded by nominal.seed)", check=NONNEG)
+    seed: int = param(0, "", "seed of the per-link errors (the same seed, the same model)",
+                      check=NATURAL)
+
+
+@dataclass(frozen=True)
+class SurfaceNominal(NominalConfig):
+    """A task with a surface or constraint: also where the controller believes it is."""
+
+    surface_offset: float = param(0.0, "m", "where the controller believes the surface or "
+                                  "constraint is, minus where it is, along its normal")
+
+
+@dataclass(frozen=True)
+class ContactNominal(SurfaceNominal):
+    """A compliant contact: also the stiffness the controller is told."""
+
+    stiffness_scale: float = param(1.0, "", "environment stiffness the controller is told / "
+                                   "true (Paper C's k_e hat)", check=POSITIVE)
+
+
+#: Per-link mass factors are kept inside [1 − CLIP, 1 + CLIP] (a draw never flips a mass).
+MASS_SPREAD_CLIP = 0.5
+
+
+def link_errors(nominal: NominalConfig, n_links: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(mass_factors, com_offsets)`` of ``n_links`` links: the controller's mass of link
+    ``i`` is ``mass_factors[i]`` × the true one and its centre of mass is ``com_offsets[i]``
+    [m] (link frame) off. Drawn from ``nominal.seed`` (both draws always made, so that one
+    key never changes the other's values); exact when ``mass_spread = com_offset = 0``."""
+    rng = np.random.default_rng(nominal.seed)
+    z_mass, z_com = rng.standard_normal(n_links), rng.standard_normal((n_links, 3))
+    spread = np.clip(nominal.mass_spread * z_mass, -MASS_SPREAD_CLIP, MASS_SPREAD_CLIP)
+    return nominal.mass_scale * (1.0 + spread), nominal.com_offset * z_com
 
 
 def nominal_robot(robot, nominal: NominalConfig):
-    """The controller's own :class:`~forcelab.robots.RobotModel`: a copy of the true arm with
-    its masses and inertias scaled by ``nominal.mass_scale`` (never the plant's object)."""
-    return robot.scaled(nominal.mass_scale)
+    """The controller's own :class:`~forcelab.robots.RobotModel` (never the plant's object):
+    a copy of the true arm with its masses and inertias scaled by ``nominal.mass_scale``
+    and, where the section says so, each link's mass and centre of mass off by
+    :func:`link_errors`."""
+    if not (nominal.mass_spread or nominal.com_offset):
+        return robot.scaled(nominal.mass_scale)
+    factors, offsets = link_errors(nominal, len(robot.model.inertias) - 1)
+    return robot.perturbed(factors, offsets)
+
+
+def believed_offset(offset: float, nominal) -> float:
+    """Where the controller believes a surface at ``offset`` along its normal is (the
+    section's ``surface_offset``; a section without one: exactly there)."""
+    return offset + getattr(nominal, "surface_offset", 0.0)
+
+
+def told_stiffness(stiffness: float, nominal) -> float:
+    """The environment stiffness the controller is told (``stiffness_scale`` × true)."""
+    return nominal.stiffness_scale * stiffness

@@ -67,6 +67,12 @@ class Sensors:
     encoder, velocity, joint_torque, force, aux : Channel
         Link encoders [rad], velocity estimate [rad/s], joint-torque sensors [N m], wrist
         force/torque sensor (task frame) [N], transmission-side encoders [rad].
+    differentiate : bool
+        ``True``: the velocity estimate is the backward difference of the encoder samples,
+        ``(q̃_k − q̃_{k−1}) / (t_k − t_{k−1})`` (zero at the first sample), as a drive without
+        a tachometer gives it, so the encoder noise reaches it divided by the period; the
+        velocity channel's own noise and dropout then act on that. ``False``: the true
+        velocity through the velocity channel.
     """
 
     encoder: Channel = None
@@ -74,11 +80,13 @@ class Sensors:
     joint_torque: Channel = None
     force: Channel = None
     aux: Channel = None
+    differentiate: bool = False
 
     def __post_init__(self):
         for name in ("encoder", "velocity", "joint_torque", "force", "aux"):
             if getattr(self, name) is None:
                 setattr(self, name, Channel())
+        self._previous = None       # (t, encoder sample) for the differenced velocity
 
     @classmethod
     def ideal(cls) -> "Sensors":
@@ -87,6 +95,15 @@ class Sensors:
     def reset(self):
         for ch in (self.encoder, self.velocity, self.joint_torque, self.force, self.aux):
             ch.reset()
+        self._previous = None
+
+    def _velocity(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        if not self.differentiate:
+            return v
+        prev, self._previous = self._previous, (t, q)
+        if prev is None or t <= prev[0]:
+            return np.zeros_like(q)
+        return (q - prev[1]) / (t - prev[0])
 
     def measure(self, truth: Truth, rng: np.random.Generator) -> Measurement:
         return Measurement(truth.t, *self.samples(truth, rng))
@@ -94,7 +111,8 @@ class Sensors:
     def samples(self, truth: Truth, rng: np.random.Generator) -> list:
         """The raw samples of every channel, in :data:`CHANNELS` order: what :meth:`measure`
         delivers, with the same random draws (so injected faults leave the noise unchanged)."""
-        return [self.encoder(truth.q, rng), self.velocity(truth.v, rng),
+        q = self.encoder(truth.q, rng)
+        return [q, self.velocity(self._velocity(truth.t, q, truth.v), rng),
                 self.joint_torque(truth.tau_joint, rng), self.force(truth.f_contact, rng),
                 self.aux(truth.aux, rng)]
 

@@ -43,7 +43,9 @@ from forcelab.controllers.robust_hybrid import (ComplianceFrame, HybridTask,
                                                 RobustHybridMotionForce)
 from forcelab.controllers.task_space import ModalForceGains, ModalGains
 from forcelab.scenario import Scenario, Setup
-from forcelab.sections import PLANTS, NominalConfig, make_plant, make_sensors, nominal_robot
+from forcelab.sections import (PLANTS, ContactNominal, NominalConfig, believed_offset,
+                               make_plant, make_sensors, nominal_robot)
+from forcelab.studies.robust_hybrid.scenarios import told_theta0
 from forcelab.studies.zhou import scenarios as zhou
 from forcelab.tasks import contact, press, surface, wall
 from forcelab.validation import unknown
@@ -71,20 +73,11 @@ CAPABILITIES = {
 
 # ------------------------------------------------------------------ config sections
 @dataclass(frozen=True)
-class CompareNominal(NominalConfig):
-    """What the controller is told, relative to the true plant (1: exact): masses, and the
-    environment stiffness for the methods that assume one (Paper C's ``k̂_e``)."""
-
-    stiffness_scale: float = param(1.0, "", "environment stiffness the controller is told / "
-                                   "true (Paper C's k_e hat)", check=POSITIVE)
-
-
-@dataclass(frozen=True)
 class _CompareSections:
     """What a common task adds to its task's configuration: the comparison's nominal section
     and a controller section (the adapter fills it)."""
 
-    nominal: CompareNominal = section(CompareNominal)
+    nominal: ContactNominal = section(ContactNominal)
     controller: Any = None
 
 
@@ -297,12 +290,10 @@ def _robust_gains(task):
 
 def _robust(task, s, cfg):
     """Paper C on the planar wall: its point-mass regressor with the known link lengths;
-    ``θ₀`` from the section, scaled by the ``nominal`` section as in
-    :func:`forcelab.studies.robust_hybrid.scenarios.make_controller`."""
-    n = cfg.nominal
-    scale = np.tile([n.mass_scale, n.mass_scale / n.stiffness_scale], 2)
-    gains = dataclasses.replace(cfg.controller,
-                                theta0=tuple(np.asarray(cfg.controller.theta0) * scale))
+    ``θ₀`` from the section, told through the ``nominal`` section as in Paper C's own
+    scenarios (:func:`~forcelab.studies.robust_hybrid.scenarios.told_theta0`)."""
+    gains = dataclasses.replace(cfg.controller, theta0=told_theta0(
+        cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness))
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
                                    ComplianceFrame(0.0), [0.0, 1.0])
 
@@ -311,7 +302,8 @@ def _robust_reference(task, s, cfg):
     """The task's reference as Paper C's :class:`HybridTask` (it needs ``ḟ_d``, ``f̈_d``)."""
     ref = s.reference
     return HybridTask(ComplianceFrame(0.0), position=ref.position, force=ref.force,
-                      selection=[0.0, 1.0], surface=[s.environment.offset, 0.0],
+                      selection=[0.0, 1.0],
+                      surface=[believed_offset(s.environment.offset, cfg.nominal), 0.0],
                       stiffness=cfg.environment.stiffness)
 
 

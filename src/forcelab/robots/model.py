@@ -358,6 +358,27 @@ class RobotModel:
         name = self.name if mass_scale == 1.0 else f"{self.name} (masses x{mass_scale:g})"
         return RobotModel(model, self.ee_frame, self.R_TW, self.p_WT, name)
 
+    def perturbed(self, mass_factors, com_offsets) -> "RobotModel":
+        """A copy whose link ``i`` (joint ``i + 1``'s body) has ``mass_factors[i]`` × its mass
+        and rotational inertia and its centre of mass moved by ``com_offsets[i]`` [m] (in the
+        link's frame): a nominal model with per-link errors. The geometry and limits stay."""
+        n = len(self.model.inertias) - 1
+        factors = np.asarray(mass_factors, dtype=float).reshape(-1)
+        offsets = np.asarray(com_offsets, dtype=float).reshape(-1, 3)
+        if factors.shape != (n,) or offsets.shape != (n, 3):
+            raise ValueError(f"{self.name}: per-link errors need {n} mass factors and {n}×3 "
+                             f"centre-of-mass offsets, got {factors.shape} and {offsets.shape}")
+        if not (np.all(np.isfinite(factors)) and np.all(factors > 0)
+                and np.all(np.isfinite(offsets))):
+            raise ValueError(f"{self.name}: mass factors must be finite and > 0 and offsets "
+                             f"finite, got {factors} and {offsets.tolist()}")
+        model = copy.deepcopy(self.model)
+        for i, (f, dc) in enumerate(zip(factors, offsets), start=1):
+            I = model.inertias[i]
+            model.inertias[i] = pin.Inertia(I.mass * f, I.lever + dc, I.inertia * f)
+        return RobotModel(model, self.ee_frame, self.R_TW, self.p_WT,
+                          f"{self.name} (per-link errors)")
+
     def with_payload(self, mass: float) -> "RobotModel":
         """A copy carrying a point mass [kg] at the end effector (for the *true* plant only).
 

@@ -26,7 +26,7 @@ from forcelab.metrics import rms
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.robots.example_robots import READY
 from forcelab.rotations import angle_between, quaternion_angles
-from forcelab.sections import NominalConfig, PlantConfig, SensorsConfig, SimConfig
+from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, SurfaceNominal
 
 MOTION_AXES, FORCE_AXES = [0, 1], [2]
 #: The arms this task runs on.
@@ -63,7 +63,7 @@ class PressScenarioConfig:
     sensors: SensorsConfig = section(SensorsConfig)
     plant: PlantConfig = section(PlantConfig)
     task: PressTaskConfig = section(PressTaskConfig)
-    nominal: NominalConfig = section(NominalConfig)
+    nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
 
 
@@ -78,7 +78,7 @@ def press_task(arm: str, cfg: PressScenarioConfig):
                                          e.stiffness, e.damping)
     ref = TrajectoryReference(
         position=[Sine(x0[0], 0.5 * t.stroke, 2.0 * math.pi / t.period), Constant(x0[1]),
-                  Constant(surface)],
+                  Constant(surface - cfg.nominal.surface_offset)],   # pushing along −z
         force=[0.0, 0.0, -t.force], orientation=R0)
     return robot, table, ref, q0
 

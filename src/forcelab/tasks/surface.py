@@ -19,7 +19,8 @@ from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
 from forcelab.faults import Faults
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
-from forcelab.sections import NominalConfig, PlantConfig, SensorsConfig, SimConfig
+from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
+                               believed_offset)
 
 MOTION_AXES, FORCE_AXES = [0, 1], [2]
 #: IK seed: facing task +y (yaw −π/2), shoulder up, elbow bent, forearm down.
@@ -60,7 +61,7 @@ class SurfaceScenarioConfig:
     sensors: SensorsConfig = section(SensorsConfig)
     plant: PlantConfig = section(PlantConfig)
     task: SurfaceCircleTaskConfig = section(SurfaceCircleTaskConfig)
-    nominal: NominalConfig = section(NominalConfig)
+    nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
 
 
@@ -78,9 +79,10 @@ def surface_task(cfg, force=None, start_gap: float = 0.0):
     surface = SpringWall((0.0, 0.0, 1.0), e.offset, e.stiffness, e.damping)
     ref = TrajectoryReference(
         position=[Sine(0.0, t.radius, t.omega), Cosine(0.0, t.radius, t.omega),
-                  Constant(e.offset)],
+                  Constant(believed_offset(e.offset, cfg.nominal))],
         force=[0.0, 0.0, t.force if force is None else force])
     seed = np.array(Q_SEED)
     check_reachable(robot, ref, cfg.sim.duration, q0=seed)
-    x0 = ref(0.0).x - np.array([0.0, 0.0, start_gap])
+    x0 = np.array(ref(0.0).x, dtype=float)
+    x0[2] = e.offset - start_gap   # the true surface: the reference holds the believed one
     return robot, surface, ref, robot.inverse_kinematics(x0, seed)

@@ -17,8 +17,8 @@ from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
 from forcelab.faults import Faults
 from forcelab.references import Constant, Sine, TrajectoryReference, check_reachable
-from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
-                               WallConfig)
+from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
+                               WallConfig, believed_offset)
 
 MOTION_AXES, FORCE_AXES = [1], [0]
 #: IK seed: elbow bent, the arm reaching toward +x.
@@ -50,12 +50,14 @@ class WallScenarioConfig:
     sensors: SensorsConfig = section(SensorsConfig)
     plant: PlantConfig = section(PlantConfig)
     task: WallTaskConfig = section(WallTaskConfig)
-    nominal: NominalConfig = section(NominalConfig)
+    nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
 
 
 def wall_task(cfg: WallScenarioConfig, start_gap: float = 0.0):
     """``(robot, wall, reference, q0)``; the arm starts ``start_gap`` [m] in front of the wall.
+    The reference holds the wall where the controller believes it is
+    (``nominal.surface_offset``); the wall and the start are where they are.
 
     Raises ``ValueError`` if the reference leaves the workspace within ``sim.duration``.
     """
@@ -64,8 +66,9 @@ def wall_task(cfg: WallScenarioConfig, start_gap: float = 0.0):
     wall = SpringWall((1.0, 0.0), e.offset, e.stiffness, e.damping)
     t = cfg.task
     ref = TrajectoryReference(
-        position=[Constant(e.offset), Sine(0.0, t.y_amplitude, t.y_omega)],
+        position=[Constant(believed_offset(e.offset, cfg.nominal)),
+                  Sine(0.0, t.y_amplitude, t.y_omega)],
         force=[Sine(t.force_offset, t.force_amplitude, t.force_omega), 0.0])
     check_reachable(robot, ref, cfg.sim.duration, q0=np.array(Q_SEED))
-    x0 = ref(0.0).x - np.array([start_gap, 0.0])
+    x0 = np.array([e.offset - start_gap, ref(0.0).x[1]])
     return robot, wall, ref, robot.inverse_kinematics(x0, np.array(Q_SEED))

@@ -31,7 +31,7 @@ from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, Hy
 from forcelab.faults import Faults
 from forcelab.references import Sine
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
                                make_plant, make_sensors, nominal_robot)
 from forcelab.tasks.surface import FORCE_AXES as SURFACE_FORCE_AXES
 from forcelab.tasks.surface import MOTION_AXES as SURFACE_MOTION_AXES
@@ -75,7 +75,7 @@ class Arm3Config:
     plant: PlantConfig = section(PlantConfig)
     task: CircleTaskConfig = section(CircleTaskConfig)
     start: StartConfig = section(StartConfig)
-    nominal: NominalConfig = section(NominalConfig)
+    nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
 
 

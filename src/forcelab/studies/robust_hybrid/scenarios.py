@@ -33,13 +33,16 @@ from forcelab.faults import Faults
 from forcelab.references import Cosine
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (
-    NominalConfig,
+    ContactNominal,
     PlantConfig,
     SensorsConfig,
     SimConfig,
     WallConfig,
+    believed_offset,
+    link_errors,
     make_plant,
     make_sensors,
+    told_stiffness,
 )
 
 
@@ -84,7 +87,7 @@ class RHTaskConfig:
 
 
 @dataclass(frozen=True)
-class RHNominal(NominalConfig):
+class RHNominal(ContactNominal):
     """Paper C's controller is told θ₀ = [m̂1, m̂1/k̂_e, m̂2, m̂2/k̂_e]: the masses of the
     ``controller.theta0`` section × ``mass_scale``, and ``k̂_e = stiffness_scale ×
     environment.stiffness`` (k̂_e / true K_e, as in every other study). The default 0.8 is
@@ -116,8 +119,19 @@ def make_task(cfg, frame=None) -> HybridTask:
     return HybridTask(frame,
                       position=[0.0, Cosine(tk.y_offset, tk.y_amplitude, tk.y_omega)],
                       force=[Cosine(tk.force_offset, tk.force_amplitude, tk.force_omega), 0.0],
-                      selection=[0.0, 1.0], surface=[env.offset, 0.0],
+                      selection=[0.0, 1.0],
+                      surface=[believed_offset(env.offset, cfg.nominal), 0.0],
                       stiffness=env.stiffness)
+
+
+def told_theta0(theta0, nominal, stiffness: float) -> tuple:
+    """``θ₀ = [m̂1, m̂1/k̂_e, m̂2, m̂2/k̂_e]`` (§III's parameter vector) that the controller is
+    told: the masses of ``theta0`` with the ``nominal`` section's per-link factors
+    (:func:`~forcelab.sections.link_errors`, ``mass_scale`` included) and ``k̂_e`` =
+    :func:`~forcelab.sections.told_stiffness` of the true ``stiffness``."""
+    masses = np.asarray(theta0, dtype=float)[0::2] * link_errors(nominal, 2)[0]
+    k_hat = told_stiffness(stiffness, nominal)
+    return tuple(np.column_stack([masses, masses / k_hat]).ravel())
 
 
 def make_controller(cfg, task) -> RobustHybridMotionForce:
@@ -125,11 +139,8 @@ def make_controller(cfg, task) -> RobustHybridMotionForce:
     its nominal model is the regressor with the known link lengths and ``θ₀ = [m̂1, m̂1/k̂_e,
     m̂2, m̂2/k̂_e]`` of the ``nominal`` section (:class:`RHNominal`; the ``m/k̂_e`` entries of
     ``controller.theta0`` are replaced by it)."""
-    n = cfg.nominal
-    masses = np.asarray(cfg.controller.theta0)[0::2] * n.mass_scale
-    k_hat = n.stiffness_scale * cfg.environment.stiffness
-    theta0 = np.column_stack([masses, masses / k_hat]).ravel()
-    gains = dataclasses.replace(cfg.controller, theta0=tuple(theta0))
+    theta0 = told_theta0(cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness)
+    gains = dataclasses.replace(cfg.controller, theta0=theta0)
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
                                    task.frame, task.S)
 

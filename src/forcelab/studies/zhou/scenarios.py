@@ -35,7 +35,7 @@ from forcelab.faults import Faults
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
 from forcelab.scenario import Scenario, Setup, index
-from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, SimConfig,
+from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
                                make_plant, make_sensors, nominal_robot)
 from forcelab.sensors import Sensors
 from forcelab.sim.simulate import SimulationDiverged, simulate
@@ -159,9 +159,11 @@ class TaskB:
 
 
 @dataclass(frozen=True)
-class ZhouNominal(NominalConfig):
-    """Paper B's controller and estimator are told the arm and the drive: ``mass_scale`` and
-    the drive's compliances ``1/L_fo``, ``1/L_go`` × ``drive_scale`` (1: exact)."""
+class ZhouNominal(SurfaceNominal):
+    """Paper B's controller and estimator are told the arm (:class:`NominalConfig`'s keys),
+    the constraint (``surface_offset``: where it believes the plane or cylinder is, see
+    :func:`believed`) and the drive: its compliances ``1/L_fo``, ``1/L_go`` ×
+    ``drive_scale`` (1: exact)."""
 
     drive_scale: float = param(1.0, "", "flexspline and wave-generator compliance of the "
                                "controller's drive model / true", check=POSITIVE)
@@ -279,7 +281,7 @@ def make_controller(cfg, task, printed_gains: bool = False,
     ``synthesis`` section, and its own nominal robot, drive and constraint, built by ``task``
     and :func:`make_drive` from the config values and the ``nominal`` section (fresh objects,
     never the plant's; the constraint geometry is known, Assumption 2)."""
-    robot, constraint, _, _ = task(cfg)
+    robot, constraint, _, _ = task(believed(cfg))
     robot = nominal_robot(robot, cfg.nominal)
     drive = make_drive(cfg.drive, cfg.nominal.drive_scale)
     dof = design(cfg.synthesis, printed_gains)
@@ -325,8 +327,22 @@ def task_b(cfg):
     return robot, env, ref, np.array([1.0, q2d])                # q2(0) = 1 projected to π/3
 
 
+def believed(cfg):
+    """``cfg`` with the constraint where the controller believes it is: the plane's
+    ``task.offset`` (configuration a) or the cylinder's ``task.radius`` (b) plus
+    ``nominal.surface_offset``. The controller's constraint and the joint reference it is
+    given (Eq. 71, planned on the plane it knows) come from this; the plant from ``cfg``."""
+    shift = cfg.nominal.surface_offset
+    if not shift:
+        return cfg
+    key = "offset" if hasattr(cfg.task, "offset") else "radius"
+    task = dataclasses.replace(cfg.task, **{key: getattr(cfg.task, key) + shift})
+    return dataclasses.replace(cfg, task=task)
+
+
 def _setup(cfg, plant_kind, task, printed=False, free_space_torque=None) -> Setup:
-    robot, env, ref, q0 = task(cfg)
+    robot, env, _, q0 = task(cfg)
+    ref = task(believed(cfg))[2]
     plant = make_plant(plant_kind, robot, env, cfg.plant, transmission=make_drive(cfg.drive))
     ctrl = make_controller(cfg, task, printed, free_space_torque)
     syn = certified(cfg.synthesis.leak, cfg.synthesis.disk_centre, cfg.synthesis.disk_radius)
@@ -342,7 +358,8 @@ def free_space_torque(cfg, task, plant_kind: str = "model"):
     """Eq. (15) read literally: run the same controller and motion without the constraint
     (and without force feed-forward or force loop) on the same kind of true plant, and record
     its Eq. (14) joint-torque estimates (a calibration run of the real arm in free space)."""
-    robot, _env, ref, q0 = task(cfg)
+    robot, _env, _, q0 = task(cfg)
+    ref = task(believed(cfg))[2]
     plant = make_plant(plant_kind, robot, FreeSpace(), cfg.plant, transmission=make_drive(cfg.drive))
     free = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, force_gain=0.0))
     ctrl = make_controller(free, task)
