@@ -11,8 +11,9 @@ from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
 from forcelab.sensors import Channel, Sensors
 from forcelab.validation import choice
 
-#: The true plants a scenario can run on.
-PLANTS = ("model", "mujoco")
+#: The true plants a scenario can run on: the rigid-body model, MuJoCo with the calibrated
+#: wall, MuJoCo with its own contact law (docs/mujoco.md).
+PLANTS = ("model", "mujoco", "mujoco-native")
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,14 @@ class PlantConfig:
                               "log the violations only)")
     saturate_effort: bool = param(True, "", "clip the command at the arm's declared effort "
                                   "limits (False: log them only)")
+    native_timeconst: float = param(0.0, "s", "time constant of MuJoCo's own contact law, "
+                                    "solref standard form (mujoco-native plant only; 0: "
+                                    "MuJoCo's default 0.02 s, or the arm's stated value, "
+                                    "docs/mujoco.md)", check=NONNEG)
+    native_dampratio: float = param(1.0, "", "damping ratio of MuJoCo's own contact law "
+                                    "(mujoco-native plant only; MuJoCo's default)", check=POSITIVE)
+    native_friction: float = param(0.5, "", "Coulomb friction of MuJoCo's own contact, elliptic "
+                                   "cone, condim 3 (mujoco-native plant only)", check=NONNEG)
 
 
 @dataclass(frozen=True)
@@ -75,17 +84,23 @@ def make_sensors(cfg: SensorsConfig, motor_encoder_noise_std: float | None = Non
 
 
 def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=None):
-    """The true plant: ``"model"`` (:class:`ModelPlant`, RK4 on the rigid-body model) or
-    ``"mujoco"`` (:class:`MujocoPlant`, the same description on MuJoCo)."""
+    """The true plant: ``"model"`` (:class:`ModelPlant`, RK4 on the rigid-body model),
+    ``"mujoco"`` (:class:`MujocoPlant`, the same description on MuJoCo, the wall calibrated
+    to ``K_e``) or ``"mujoco-native"`` (MuJoCo's own contact law at the ``native_*`` keys,
+    :class:`~forcelab.plants.mujoco_plant.NativeContact`)."""
     choice(kind, PLANTS, "plant")
     friction = JointFriction(cfg.viscous_friction, cfg.coulomb_friction)
     dist = SinusoidalDisturbance(cfg.disturbance_amplitude, cfg.disturbance_omega)
-    if kind == "mujoco":
-        from forcelab.plants.mujoco_plant import MujocoPlant   # mujoco loads on first use
+    if kind in ("mujoco", "mujoco-native"):
+        from forcelab.plants.mujoco_plant import (MujocoPlant, NativeContact,  # loads mujoco
+                                                  native_timeconst)
 
+        native = None if kind == "mujoco" else NativeContact(
+            native_timeconst(robot.name, cfg.native_timeconst), cfg.native_dampratio,
+            friction=cfg.native_friction)
         return MujocoPlant(robot, environment, transmission=transmission, friction=friction,
                            disturbance=dist, payload_mass=cfg.payload_mass,
-                           contact_friction=cfg.contact_friction,
+                           contact_friction=cfg.contact_friction, native=native,
                            enforce_limits=cfg.joint_stops, saturate_effort=cfg.saturate_effort)
     return ModelPlant(robot, environment, transmission=transmission, friction=friction,
                       disturbance=dist, payload_mass=cfg.payload_mass,
@@ -160,6 +175,26 @@ def believed_offset(offset: float, nominal) -> float:
     return offset + getattr(nominal, "surface_offset", 0.0)
 
 
-def told_stiffness(stiffness: float, nominal) -> float:
-    """The environment stiffness the controller is told (``stiffness_scale`` × true)."""
-    return nominal.stiffness_scale * stiffness
+def told_stiffness(stiffness: float, nominal, measured: float | None = None) -> float:
+    """The environment stiffness the controller is told: ``stiffness_scale`` × true, or,
+    where a press measured it (``measured`` [N/m], :func:`measured_stiffness`: MuJoCo's
+    own contact, whose stiffness no setting states), the measured value itself: the
+    identification replaces the guess (docs/mujoco.md)."""
+    return nominal.stiffness_scale * stiffness if measured is None else float(measured)
+
+
+def measured_stiffness(plant, q, force) -> float | None:
+    """What a user measures by pressing the tool into the surface at ``q`` and ``force``
+    [N] (a float, or a callable giving it, called only where a press is made), by
+    ``plant.identified_stiffness`` (a number, from a copy of the plant's model), where the
+    plant's contact is not a stated spring; else ``None``."""
+    if not getattr(plant, "identifies_contact", False):
+        return None
+    return plant.identified_stiffness(q, force() if callable(force) else force)
+
+
+def peak_force(reference, duration: float, samples: int = 201) -> float:
+    """The largest desired contact force ``‖f_d(t)‖`` [N] of ``reference`` over the run
+    (the level of the identification press)."""
+    return max(float(np.linalg.norm(reference(t).f))
+               for t in np.linspace(0.0, duration, samples))

@@ -44,7 +44,8 @@ from forcelab.controllers.robust_hybrid import (ComplianceFrame, HybridTask,
 from forcelab.controllers.task_space import ModalForceGains, ModalGains
 from forcelab.scenario import Scenario, Setup
 from forcelab.sections import (PLANTS, ContactNominal, NominalConfig, believed_offset,
-                               make_plant, make_sensors, nominal_robot)
+                               make_plant, make_sensors, measured_stiffness, nominal_robot,
+                               peak_force)
 from forcelab.studies.robust_hybrid.scenarios import told_theta0
 from forcelab.studies.zhou import scenarios as zhou
 from forcelab.tasks import contact, press, surface, wall
@@ -127,6 +128,9 @@ class TaskSetup:
     sensors: Any
     transmission: Any = None
     meta: dict = field(default_factory=dict)
+    #: The contact stiffness [N/m] an identification press measured on the plant (a number;
+    #: ``None`` where the plant's contact is the stated spring), filled by the builder.
+    measured_stiffness: float | None = None
 
 
 @dataclass(frozen=True)
@@ -291,9 +295,10 @@ def _robust_gains(task):
 def _robust(task, s, cfg):
     """Paper C on the planar wall: its point-mass regressor with the known link lengths;
     ``θ₀`` from the section, told through the ``nominal`` section as in Paper C's own
-    scenarios (:func:`~forcelab.studies.robust_hybrid.scenarios.told_theta0`)."""
+    scenarios (:func:`~forcelab.studies.robust_hybrid.scenarios.told_theta0`), the measured
+    stiffness where a press measured it)."""
     gains = dataclasses.replace(cfg.controller, theta0=told_theta0(
-        cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness))
+        cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness, s.measured_stiffness))
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
                                    ComplianceFrame(0.0), [0.0, 1.0])
 
@@ -422,10 +427,12 @@ def supported(task: str, controller: str, plant: str | None = None) -> str | Non
 
 def _build(task: Task, adapter: ControllerAdapter, name: str, cfg, plant_kind: str) -> Setup:
     s = task.setup(cfg)
-    ctl = adapter.make(task, s, cfg)
-    ref = adapter.reference(task, s, cfg) if adapter.reference is not None else s.reference
     plant = make_plant(plant_kind, s.robot, s.environment, cfg.plant,
                        transmission=s.transmission)
+    s = dataclasses.replace(s, measured_stiffness=measured_stiffness(
+        plant, s.q0, lambda: peak_force(s.reference, cfg.sim.duration)))
+    ctl = adapter.make(task, s, cfg)
+    ref = adapter.reference(task, s, cfg) if adapter.reference is not None else s.reference
     meta = {"motion_axes": list(task.motion_axes), "force_axes": list(task.force_axes),
             "task": task.name, "controller": adapter.name, **s.meta}
     if isinstance(ctl, NonFragileHinfDecentralized):

@@ -10,6 +10,9 @@ signals as :class:`~forcelab.plants.ModelPlant`:
   ``(−stiffness, −damping)`` format, which is an *acceleration* per metre, calibrated so that
   the static contact force is ``K_e δ`` and the damping ``D δ̇`` in newtons (see
   :func:`contact_solref`); friction ``μ`` is a parameter (0: frictionless, ``condim 1``);
+  With a :class:`NativeContact` (``plant="mujoco-native"``) the wall is instead MuJoCo's
+  own soft contact at a stated ``solref``/``solimp`` (not solved for ``K_e``), with
+  friction on elliptic cones and the tool's stated radius (see ``docs/mujoco.md``);
 - **rigid constraints** (:class:`~forcelab.environments.HolonomicConstraint` with a
   ``geometry``) are MuJoCo equality constraints, bilateral like ``φ(q) = 0``: a plane
   (:class:`PlaneSurface`) connects the end-effector site to a light carriage that slides in
@@ -34,7 +37,9 @@ signals as :class:`~forcelab.plants.ModelPlant`:
 
 from __future__ import annotations
 
+import copy
 import math
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -62,6 +67,60 @@ WALL_IMPEDANCE = 0.01
 RIGID_IMPEDANCE = 0.99
 #: Mass of the carriage that carries a plane constraint [kg]: light against the arm.
 CARRIAGE_MASS = 1e-3
+
+
+#: MuJoCo's default ``solref`` in its standard form ``(timeconst [s], dampratio [-])`` and
+#: default ``solimp`` ``(d0, d_width, width [m], midpoint, power)``: the native contact's law.
+NATIVE_TIMECONST, NATIVE_DAMPRATIO = 0.02, 1.0
+NATIVE_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+#: Coulomb friction of the native contact (``condim 3``, elliptic cone): a dry tool on a
+#: machined surface (stated, not measured).
+NATIVE_FRICTION = 0.5
+#: Radius [m] of the native contact's tool sphere, per arm: the Panda's finger collision
+#: capsules (``panda_collision.urdf``, 0.015 m); the UR5's ``ee_link`` collision box of 1 cm
+#: (half its side); every other arm a point tool of :data:`EE_RADIUS`.
+TOOL_RADIUS = {"panda": 0.015, "ur5": 0.005}
+#: Per-arm time constants [s] where MuJoCo's default gives a contact more than 10× stiffer
+#: than the arm's task's surface: the smallest of the 1-2-5 series (0.02, 0.05, 0.1, …) that
+#: brings it within 10× (the planar 2-dof wall, 5 kN/m: 15.7× at 0.02 s, 2.5× at 0.05 s;
+#: Paper C's 1 kN/m wall: 135× at 0.02 s, 22× at 0.05 s, 5.4× at 0.1 s; docs/mujoco.md).
+ARM_TIMECONST = {"planar-2dof": 0.05, "vertical-2link-point-mass": 0.1}
+
+
+def native_timeconst(arm: str, timeconst: float = 0.0) -> float:
+    """The native contact's time constant [s] on ``arm``: ``timeconst`` where stated (> 0),
+    else the arm's :data:`ARM_TIMECONST`, else MuJoCo's default :data:`NATIVE_TIMECONST`."""
+    if timeconst > 0:
+        return float(timeconst)
+    return ARM_TIMECONST.get(arm, NATIVE_TIMECONST)
+
+
+@dataclass(frozen=True)
+class NativeContact:
+    """MuJoCo's own soft contact for walls (``plant="mujoco-native"``), every number stated.
+
+    ``timeconst`` [s] and ``dampratio`` [-]: the standard ``solref``; ``solimp``: MuJoCo's
+    impedance ``d(r)`` (rising from 0.9 to 0.95 over the first 1 mm of penetration);
+    ``friction``: ``μ`` on an elliptic cone, ``condim 3``; ``radius`` [m]: the tool sphere
+    (``None``: :data:`TOOL_RADIUS` of the arm, else :data:`EE_RADIUS`). Rigid constraints
+    get MuJoCo's default equality softness (``solref`` 0.02 s, 1; ``solimp`` 0.9, 0.95,
+    0.001) instead of the stiffest setting (MuJoCo documentation, "Solver parameters").
+    """
+
+    timeconst: float = NATIVE_TIMECONST
+    dampratio: float = NATIVE_DAMPRATIO
+    solimp: tuple = field(default=NATIVE_SOLIMP)
+    friction: float = NATIVE_FRICTION
+    radius: float | None = None
+
+    def __post_init__(self):
+        positive(self.timeconst, "native contact timeconst [s]")
+        positive(self.dampratio, "native contact dampratio")
+        positive(self.friction, "native contact friction coefficient", allow_zero=True)
+        if self.radius is not None:
+            positive(self.radius, "native tool radius [m]")
+        if len(self.solimp) != 5:
+            raise ValueError(f"native solimp needs 5 numbers, not {self.solimp!r}")
 
 
 def _fmt(values) -> str:
@@ -95,6 +154,66 @@ def contact_solref(stiffness: float, damping: float, invweight: float,
     return -stiffness * s, -damping * s
 
 
+def _wall_force(m, d, ball: int) -> np.ndarray:
+    """World force [N] of the contacts of geom ``ball`` on the geoms it touches (on the
+    wall: minus the force on the ball)."""
+    f_w, f6 = np.zeros(3), np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if ball not in (c.geom1, c.geom2):
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        on_geom2 = c.frame.reshape(3, 3).T @ f6[:3]       # normal: geom1 → geom2
+        f_w += on_geom2 if c.geom1 == ball else -on_geom2
+    return f_w
+
+
+#: Force levels of the identification press, as fractions of the task's force level.
+PRESS_LEVELS = (0.25, 0.5, 0.75, 1.0)
+#: Settling time of each press level [s] and the joint damping that makes it quasi-static
+#: [1/s, × the joint's diagonal inertia].
+PRESS_SETTLE, PRESS_DAMPING = 0.5, 50.0
+
+
+def press_curve(model, q, normal_w, force: float, levels=PRESS_LEVELS):
+    """``(penetration [m], force [N])`` per level of a quasi-static press of the tool into
+    the wall, on a copy of ``model`` (gravity, joint friction off; the joints damped): the
+    wall is placed touching the tool at ``q``, the tool pushed by ``level × force`` [N]
+    along ``normal_w`` (world, into the wall) until it settles; penetration is the tool's
+    displacement along ``normal_w``, force the contact's normal force on the wall."""
+    m = copy.deepcopy(model)
+    m.opt.gravity[:] = 0.0
+    d = mujoco.MjData(m)
+    nq = len(q)
+    d.qpos[:nq] = q
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    m.dof_damping[:nq] = PRESS_DAMPING * np.diag(M)[:nq]
+    m.dof_frictionloss[:] = 0.0
+    site, ball, wall = m.site("ee").id, m.geom("ee_ball").id, m.geom("wall").id
+    n = np.asarray(normal_w, float) / np.linalg.norm(normal_w)
+    x0 = d.site_xpos[site].copy()
+    m.geom_pos[wall] = x0 + n * m.geom_size[ball, 0]
+    jac = np.zeros((3, m.nv))
+    depth, push = [], []
+    for level in levels:
+        for _ in range(max(1, round(PRESS_SETTLE / m.opt.timestep))):
+            mujoco.mj_jacSite(m, d, jac, None, site)
+            d.qfrc_applied[:] = jac.T @ (n * level * force)
+            mujoco.mj_step(m, d)
+        mujoco.mj_forward(m, d)
+        depth.append(float(n @ (d.site_xpos[site] - x0)))
+        push.append(float(n @ _wall_force(m, d, ball)))
+    return np.array(depth), np.array(push)
+
+
+def fitted_stiffness(depth, force) -> float:
+    """Least-squares slope [N/m] of ``force`` against ``depth`` (with an intercept: the
+    contact's onset is not known to the one who presses)."""
+    return float(np.polyfit(depth, force, 1)[0])
+
+
 class MujocoPlant:
     """The true plant integrated by MuJoCo (same interface as :class:`ModelPlant`).
 
@@ -124,13 +243,17 @@ class MujocoPlant:
         The declared effort limits as the actuators' ``ctrlrange`` (default ``True``, as on
         the model plant): the command is clipped to ``±effort`` (with a harmonic drive the rotor's
         motor to ``±effort/δ``, the same bound on the output-side command).
+    native : NativeContact, optional
+        MuJoCo's own contact law instead of the calibrated wall (its ``friction`` replaces
+        ``contact_friction``), and MuJoCo's default softness for rigid constraints; the
+        human arm's applied force is the same either way (MuJoCo has no model of it).
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, contact_friction: float = 0.0,
                  physics_dt: float | None = None, enforce_limits: bool = True,
-                 saturate_effort: bool = True):
+                 saturate_effort: bool = True, native: NativeContact | None = None):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")
@@ -147,6 +270,10 @@ class MujocoPlant:
         self.disturbance = disturbance if disturbance is not None and getattr(
             disturbance, "active", True) else None
         self.mu = positive(contact_friction, "contact_friction coefficient", allow_zero=True)
+        self.native = native
+        if native is not None:
+            self.mu = native.friction
+        self._radius = self._tool_radius()
         default_dt = 1e-4 if self.drive is not None else None
         self.physics_dt = (default_dt if physics_dt is None
                            else positive(physics_dt, "MuJoCo physics_dt [s]"))
@@ -156,6 +283,8 @@ class MujocoPlant:
         self._spatial = self.robot.spatial
         self._kind = self._environment_kind()
         self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
+        if native is not None:
+            self.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
         self._set_contact_stiffness()
         #: A wall whose stiffness follows a schedule is recalibrated as it steps.
         self._scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
@@ -168,7 +297,6 @@ class MujocoPlant:
         self._site = self.model.site("ee").id
         self._ee_body = self.model.site_bodyid[self._site]
         self._jac = np.zeros((3, self.model.nv))
-        self._f6 = np.zeros(6)
         self._force_dim = self.environment.force_dim(self.robot)
         self._dry = bool(np.any(m.dof_frictionloss > 0))   # else no dry-friction rows exist
         self._ball = m.geom("ee_ball").id if self._kind == "wall" else -1
@@ -178,6 +306,21 @@ class MujocoPlant:
         self.t = 0.0
 
     # ------------------------------------------------------------------ model
+    def _tool_radius(self) -> float:
+        """The end-effector sphere's radius [m]: :data:`EE_RADIUS` on the calibrated wall; on
+        the native contact the stated radius, else the arm's :data:`TOOL_RADIUS`."""
+        if self.native is None:
+            return EE_RADIUS
+        if self.native.radius is not None:
+            return self.native.radius
+        return TOOL_RADIUS.get(self.robot.name, EE_RADIUS)
+
+    @property
+    def identifies_contact(self) -> bool:
+        """Whether the controller is told this plant's :meth:`identified_stiffness` (the
+        native contact of a wall)."""
+        return self.native is not None and self._kind == "wall"
+
     def _environment_kind(self) -> str:
         env = self.environment
         if env.kind == "constraint":
@@ -202,7 +345,7 @@ class MujocoPlant:
         r = self.robot
         n_w = r.R_TW.T @ np.asarray(normal_task, float)
         n_w = n_w / np.linalg.norm(n_w)
-        point = r.p_WT + n_w * (offset + EE_RADIUS)
+        point = r.p_WT + n_w * (offset + self._radius)
         return (f'    <geom name="wall" type="plane" size="0 0 1" '
                 f'pos="{_fmt(point)}" quat="{_quat_z_to(-n_w)}" '
                 f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
@@ -229,9 +372,12 @@ class MujocoPlant:
         world, extra, ee_geom = [], [], ""
         rigid = f'solref="{2 * (self.physics_dt or 1e-3):.6g} 1" ' \
                 f'solimp="{RIGID_IMPEDANCE} {RIGID_IMPEDANCE} 0.001"'
+        if self.native is not None:
+            rigid = ""                  # MuJoCo's default constraint softness
         if kind == "wall":
-            ee_geom = (f'<geom name="ee_ball" type="sphere" size="{EE_RADIUS}" pos="{{pos}}" '
-                       f'condim="{3 if self.mu > 0 else 1}"/>')
+            ee_geom = (f'<geom name="ee_ball" type="sphere" size="{self._radius:.12g}" '
+                       'pos="{pos}" '
+                       f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
             world.append(self._plane_xml(env.normal, env.offset))
         if kind == "plane":
             world.append(self._carriage_xml(env.geometry))
@@ -270,7 +416,8 @@ class MujocoPlant:
 
     def _set_contact_stiffness(self, stiffness: float | None = None):
         """Calibrate the wall's direct solref with the end-effector body's inverse weight, at
-        ``stiffness`` [N/m] (default: the wall's own, at build time)."""
+        ``stiffness`` [N/m] (default: the wall's own, at build time); on the native contact,
+        set its stated law instead (:meth:`_set_native`)."""
         if self._kind != "wall":
             return
         m = self.model
@@ -280,11 +427,40 @@ class MujocoPlant:
         env = self.environment
         k = env.stiffness if stiffness is None else stiffness
         self._stiffness_now = k
+        if self.native is not None:
+            self._set_native(k / env.stiffness)
+            return
         vals = contact_solref(k, env.damping, invweight)
         m.geom_solref[g] = vals
         m.geom_solref[m.geom("ee_ball").id] = vals
         m.geom_solimp[g, :3] = m.geom_solimp[m.geom("ee_ball").id, :3] = (
             WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001)
+
+    def _set_native(self, factor: float = 1.0) -> None:
+        """The native contact's stated ``solref`` (standard form) and ``solimp`` on the wall
+        and the tool. A wall whose stiffness schedule steps by ``factor`` gets the time
+        constant ``timeconst/√factor`` (MuJoCo's stiffness is ``∝ 1/timeconst²`` at a given
+        impedance): the same stated law on a surface ``factor`` times as stiff."""
+        m, c = self.model, self.native
+        tc = c.timeconst / math.sqrt(factor)
+        for g in (m.geom("wall").id, m.geom("ee_ball").id):
+            m.geom_solref[g] = (tc, c.dampratio)
+            m.geom_solimp[g] = c.solimp
+
+    def identified_stiffness(self, q, force: float) -> float:
+        """The wall's stiffness [N/m] as a user measures it: :func:`press_curve` at the
+        configuration ``q`` and the task's force level ``force`` [N] (on a copy of the
+        model), its :func:`fitted_stiffness`; cached per ``(q, force)``. Only where
+        :attr:`identifies_contact`."""
+        if not self.identifies_contact:
+            raise ValueError("only the native contact of a wall is identified by a press")
+        q = as_vector(q, self.nq, "press configuration q")
+        key = (tuple(q.tolist()), float(positive(force, "press force level [N]")))
+        cache = self.__dict__.setdefault("_identified", {})
+        if key not in cache:
+            n_w = self.robot.R_TW.T @ np.asarray(self.environment.normal, float)
+            cache[key] = fitted_stiffness(*press_curve(self.model, q, n_w, key[1]))
+        return cache[key]
 
     def _follow_stiffness(self) -> None:
         """Recalibrate the contact where the wall's stiffness schedule has stepped (a wall
@@ -453,17 +629,7 @@ class MujocoPlant:
             x, xd, _ = self._ee_state()
             return np.array(self.environment.force(self.t, x, xd), float)
         if kind == "wall":
-            d, m = self.data, self.model
-            ball = self._ball
-            f_w = np.zeros(3)
-            for i in range(d.ncon):
-                c = d.contact[i]
-                if ball not in (c.geom1, c.geom2):
-                    continue
-                mujoco.mj_contactForce(m, d, i, self._f6)
-                on_geom2 = c.frame.reshape(3, 3).T @ self._f6[:3]   # normal: geom1 → geom2
-                f_w += on_geom2 if c.geom1 == ball else -on_geom2   # on the wall = −on the ball
-            return r.R_TW @ f_w
+            return r.R_TW @ _wall_force(self.model, self.data, self._ball)
         # rigid constraint: −J_φᵀ λ is what the environment applies to the joints
         J = np.atleast_2d(self.environment.jacobian(self.q))
         return -np.linalg.solve(J @ J.T, J @ self._constraint_force())

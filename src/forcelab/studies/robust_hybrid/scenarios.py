@@ -42,6 +42,7 @@ from forcelab.sections import (
     link_errors,
     make_plant,
     make_sensors,
+    measured_stiffness,
     told_stiffness,
 )
 
@@ -124,22 +125,24 @@ def make_task(cfg, frame=None) -> HybridTask:
                       stiffness=env.stiffness)
 
 
-def told_theta0(theta0, nominal, stiffness: float) -> tuple:
+def told_theta0(theta0, nominal, stiffness: float, measured: float | None = None) -> tuple:
     """``θ₀ = [m̂1, m̂1/k̂_e, m̂2, m̂2/k̂_e]`` (§III's parameter vector) that the controller is
     told: the masses of ``theta0`` with the ``nominal`` section's per-link factors
     (:func:`~forcelab.sections.link_errors`, ``mass_scale`` included) and ``k̂_e`` =
-    :func:`~forcelab.sections.told_stiffness` of the true ``stiffness``."""
+    :func:`~forcelab.sections.told_stiffness` of the true ``stiffness`` (the ``measured``
+    one where a press measured it)."""
     masses = np.asarray(theta0, dtype=float)[0::2] * link_errors(nominal, 2)[0]
-    k_hat = told_stiffness(stiffness, nominal)
+    k_hat = told_stiffness(stiffness, nominal, measured)
     return tuple(np.column_stack([masses, masses / k_hat]).ravel())
 
 
-def make_controller(cfg, task) -> RobustHybridMotionForce:
+def make_controller(cfg, task, measured: float | None = None) -> RobustHybridMotionForce:
     """The controller of ``cfg.controller`` (variant included) for ``task``'s frame and ``S``;
     its nominal model is the regressor with the known link lengths and ``θ₀ = [m̂1, m̂1/k̂_e,
     m̂2, m̂2/k̂_e]`` of the ``nominal`` section (:class:`RHNominal`; the ``m/k̂_e`` entries of
-    ``controller.theta0`` are replaced by it)."""
-    theta0 = told_theta0(cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness)
+    ``controller.theta0`` are replaced by it; ``measured``: the stiffness a press measured)."""
+    theta0 = told_theta0(cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness,
+                         measured)
     gains = dataclasses.replace(cfg.controller, theta0=theta0)
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
                                    task.frame, task.S)
@@ -163,7 +166,9 @@ def _setup(cfg, plant_kind) -> Setup:
     env = SpringWall((math.cos(a), math.sin(a)), cfg.environment.offset,
                      cfg.environment.stiffness, cfg.environment.damping)
     q0 = initial_configuration(robot, task, cfg)
-    return Setup(make_plant(plant_kind, robot, env, cfg.plant), make_controller(cfg, task),
+    plant = make_plant(plant_kind, robot, env, cfg.plant)
+    peak = cfg.task.force_offset + abs(cfg.task.force_amplitude)
+    return Setup(plant, make_controller(cfg, task, measured_stiffness(plant, q0, peak)),
                  task, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": [1], "force_axes": [0], "variant": cfg.controller.variant,
