@@ -222,7 +222,9 @@ def describe(name: str) -> None:
 @app.command()
 def run(name: str,
         set_: list[str] | None = typer.Option(None, "--set", help="override key=value"),
-        plant: str = typer.Option("model", help="true plant: model (RK4 on the rigid-body model) or mujoco"),
+        plant: str = typer.Option("model", help="true plant: model (RK4 on the rigid-body "
+                                  "model), mujoco (calibrated wall) or mujoco-native (MuJoCo's "
+                                  "own contact)"),
         out: Path = typer.Option(Path("forcelab-out/runs"), help="output folder"),
         seed: int = typer.Option(0, min=0, help="noise seed"),
         plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
@@ -265,9 +267,11 @@ def run(name: str,
 
 @app.command()
 def reproduce(group: str | None = typer.Argument(None, help="group (default: all)"),
-              plant: str = typer.Option("model", help="true plant: model or mujoco"),
+              plant: str = typer.Option(
+                  "model", help="true plant: model (every condition), mujoco or mujoco-native "
+                                "(that condition's column only)"),
               out: Path | None = typer.Option(
-                  None, help="output folder (default: forcelab-out, or forcelab-out/mujoco)"),
+                  None, help="output folder (default: forcelab-out, or forcelab-out/<plant>)"),
               workers: int | None = typer.Option(
                   None, min=1, help="groups run in parallel processes (default: one per core)"),
               set_: list[str] | None = typer.Option(
@@ -280,7 +284,7 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     none of them has is refused before any work. A group that fails does not stop the
     others: each failed group is one error line, the page lists it, and the exit status is 5.
     """
-    out = out or (Path("forcelab-out") / "mujoco" if plant == "mujoco" else Path("forcelab-out"))
+    out = out or (Path("forcelab-out") / plant if plant != "model" else Path("forcelab-out"))
     from forcelab import scenarios
     from forcelab.config import parse_assignments
     from forcelab.scenarios.catalog import ReproduceFailed, check_group_overrides
@@ -577,7 +581,7 @@ def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resu
 def faults(names: list[str] | None = typer.Argument(
                None, help="scenarios (default: one per controller of forcelab)"),
            duration: float = typer.Option(2.0, help="each run's sim.duration [s]"),
-           plant: str = typer.Option("model", help="true plant: model or mujoco"),
+           plant: str = typer.Option("model", help="true plant: model, mujoco or mujoco-native"),
            seed: int = typer.Option(0, min=0, help="noise and fault seed"),
            out: Path = typer.Option(Path("forcelab-out/faults"), help="output folder")) -> None:
     """Run each scenario fault-free and under every fault; write the fault matrix.
@@ -615,7 +619,8 @@ def compare(tasks: str | None = typer.Option(
                 None, help="comma-separated tasks (default: every task)"),
             controllers: str | None = typer.Option(
                 None, help="comma-separated controllers (default: every controller)"),
-            plant: str = typer.Option("model", help="true plant: model, mujoco or both"),
+            plant: str = typer.Option("model", help="true plant: model, mujoco, mujoco-native, "
+                                                    "both (model and mujoco) or all three"),
             duration: float | None = typer.Option(
                 None, help="each run's sim.duration [s] (default: the task's)"),
             estimators: bool = typer.Option(
@@ -642,9 +647,10 @@ def compare(tasks: str | None = typer.Option(
     from forcelab.validation import choice, unknown
 
     try:
-        plants = {"model": ("model",), "mujoco": ("mujoco",),
-                  "both": ("model", "mujoco")}[choice(plant, ("model", "mujoco", "both"),
-                                                      "plant")]
+        from forcelab.sections import PLANTS
+
+        plants = {**{p: (p,) for p in PLANTS}, "both": ("model", "mujoco"),
+                  "all": PLANTS}[choice(plant, (*PLANTS, "both", "all"), "plant")]
         for given, valid, what in ((names(tasks), task_names(), "task"),
                                    (names(controllers), controller_names(), "controller")):
             for n in given or ():

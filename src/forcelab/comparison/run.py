@@ -162,7 +162,8 @@ def compare(tasks=None, controllers=None, plants=("model",), duration: float | N
             progress: Callable | None = None, *, overrides: dict | None = None,
             seed: int = 0) -> list[ComparisonRow]:
     """One :class:`ComparisonRow` for every (task, controller, plant) asked (``None``: all
-    tasks, all controllers; ``plants``: ``"model"``, ``"mujoco"`` or both), in that order.
+    tasks, all controllers; ``plants``: any of ``"model"``, ``"mujoco"``, ``"mujoco-native"``), in
+    that order.
 
     ``duration`` [s] replaces every task's own; ``overrides`` maps a controller name (or
     ``"task/controller"``) to dotted-key overrides of its scenario. ``progress(k, n,
@@ -217,7 +218,7 @@ def overlay_figure(path, task: str, rows) -> Path:
     from forcelab.sim.plot import method_colour, new_figure, save_figure
 
     fig, ax = new_figure(2, 1, figsize=(10, 6), sharex=True)
-    styles = {"model": "-", "mujoco": "--"}
+    styles = {"model": "-", "mujoco": "--", "mujoco-native": ":"}
     drawn_ref, forces = False, []
     for r in rows:
         tr = r.trace

@@ -5,7 +5,7 @@ A :class:`Claim` names the runs it needs (scenario names), a ``measure`` of thei
 signals and a ``holds`` test of that measure; optionally the runs of the named improved
 variant, judged by the same measure. :func:`judge` gives ``"holds"``, ``"holds for the
 improved variant"`` or ``"does not hold"``; :func:`claims_table` judges every claim under
-the three conditions of :mod:`forcelab.report.conditions` (a condition whose runs have no
+the four conditions of :mod:`forcelab.report.conditions` (a condition whose runs have no
 ``-realistic`` twin is left empty, not guessed). ``forcelab reproduce`` writes the table to
 ``claims.csv``, the page (:mod:`forcelab.report.html`) reads it back, and each paper's
 tests assert ``judge(claim, ...).verdict == claim.expected``, so the page and the tests can

@@ -1,11 +1,16 @@
-"""Key results under three conditions: the exact model, the realistic mismatch, MuJoCo.
+"""Key results under four conditions: the exact model, the realistic mismatch, MuJoCo with
+the calibrated wall, MuJoCo's own contact.
 
 A study names its headline runs as :class:`Key`s (a scenario and metrics of its true
 signals); :func:`conditions_table` runs each under
 
 1. the exact model (the paper's setting: nominal = true, model plant);
 2. the realistic condition (the scenario's ``-realistic`` twin, model plant);
-3. the realistic condition on the MuJoCo plant (an independent engine and contact model),
+3. the realistic condition on the MuJoCo plant (``"mujoco"``: an independent integrator
+   and constraint solver, its wall calibrated so that the static force is ``K_e δ``);
+4. the realistic condition on MuJoCo's own contact (``"mujoco-native"``: its soft-contact
+   law at a stated ``solref``/``solimp``, friction on; the controller told the stiffness an
+   identification press measures; ``docs/mujoco.md``),
 
 and returns one row per metric, so a result that holds only with the exact model shows it.
 """
@@ -19,7 +24,8 @@ from forcelab.sim.simulate import SimulationDiverged
 
 #: (column, scenario-name suffix, plant)
 CONDITIONS = (("exact model", "", "model"), ("realistic", "-realistic", "model"),
-              ("realistic, MuJoCo", "-realistic", "mujoco"))
+              ("realistic, MuJoCo", "-realistic", "mujoco"),
+              ("realistic, MuJoCo contact", "-realistic", "mujoco-native"))
 HEADER = ["scenario", "metric", "unit", "paper", *(c[0] for c in CONDITIONS)]
 
 
@@ -84,12 +90,14 @@ class RunCache:
 
 
 def conditions_table(keys, runs: RunCache, plant: str = "model") -> list:
-    """Rows ``[scenario, metric, unit, paper, exact, realistic, realistic MuJoCo]``.
+    """Rows ``[scenario, metric, unit, paper, exact, realistic, realistic MuJoCo, realistic
+    MuJoCo contact]`` (:data:`CONDITIONS`).
 
     ``runs`` is a :class:`RunCache` over the study's ``SCENARIOS`` (shared with its claims
     table, and seeded with the runs the report already has); ``plant`` is the plant the
     report runs on: ``"model"`` fills every condition, another plant only its own
-    (``reproduce --plant mujoco`` writes the MuJoCo column).
+    (``reproduce --plant mujoco`` writes the MuJoCo column, ``--plant mujoco-native`` the
+    MuJoCo-contact column).
     """
     scenarios = runs.scenarios
     rows = []

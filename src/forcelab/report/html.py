@@ -181,7 +181,7 @@ def _verdict_table(rows, order, about, root: Path) -> str:
 
 def _tally(rows, order) -> str:
     """Verdicts counted per group, under the first condition that was judged (the exact
-    model, unless ``reproduce --plant mujoco`` wrote only the MuJoCo column)."""
+    model, unless ``reproduce --plant mujoco`` or ``mujoco-native`` wrote only its column)."""
     label = next((c for c, _, _ in CONDITIONS if any(r[f"{c}: verdict"] for r in rows)),
                  CONDITIONS[0][0])
     body = []
