@@ -80,13 +80,18 @@ def test_a_claim_refuses_an_unknown_or_impossible_expected_verdict():
 
 def test_claims_table_judges_each_condition_on_its_twin_and_leaves_missing_ones_empty():
     known = {("x/a", "model"): _Run(0.5), ("x/a-realistic", "model"): _Run(2.0),
-             ("x/a-realistic", "mujoco"): _diverged(1.0)}
+             ("x/a-realistic", "mujoco"): _diverged(1.0),
+             ("x/a-realistic", "mujoco-native"): _Run(0.7)}
     runs = RunCache({"x/a": None, "x/a-realistic": None}, known=known)
     row = claims_table([_claim()], runs)[0]
-    assert row[5:] == ["0.5", HOLDS, "2", FAILS, "x/a-realistic diverged at 1.00 s", FAILS]
+    assert row[5:] == ["0.5", HOLDS, "2", FAILS, "x/a-realistic diverged at 1.00 s", FAILS,
+                       "0.7", HOLDS]
     no_twin = RunCache({"x/a": None}, known={("x/a", "model"): _Run(0.5)})
-    assert claims_table([_claim()], no_twin)[0][5:] == ["0.5", HOLDS, "", "", "", ""]
-    assert claims_table([_claim()], runs, plant="mujoco")[0][5:9] == ["", "", "", ""]
+    assert claims_table([_claim()], no_twin)[0][5:] == ["0.5", HOLDS, *[""] * 6]
+    assert claims_table([_claim()], runs, plant="mujoco")[0][5:] == [
+        "", "", "", "", "x/a-realistic diverged at 1.00 s", FAILS, "", ""]
+    assert claims_table([_claim()], runs, plant="mujoco-native")[0][5:] == [
+        *[""] * 6, "0.7", HOLDS]
 
 
 # ------------------------------------------------- the studies' claims, exact model

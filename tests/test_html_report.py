@@ -59,7 +59,8 @@ def page(tmp_path_factory):
     group = out / "claims"         # a group with a claim of each verdict, written as reproduce does
     known = {("x/a", "model"): _Value(0.5), ("x/a-realistic", "model"): _Value(2.0),
              ("x/b", "model"): _Value(3.0), ("x/b-improved", "model"): _Value(0.1),
-             ("x/a-realistic", "mujoco"): SimulationDiverged("boom", None, 1.0)}
+             ("x/a-realistic", "mujoco"): SimulationDiverged("boom", None, 1.0),
+             ("x/a-realistic", "mujoco-native"): _Value(0.25)}
     runs = RunCache(dict.fromkeys(["x/a", "x/a-realistic", "x/b", "x/b-improved"]), known=known)
     claims = [Claim("x-holds", "a holds", "< 1", "N", ("x/a",), _measure, below(1.0),
                     doc="docs/architecture.md"),
@@ -101,6 +102,8 @@ def test_every_claim_has_its_verdict_on_the_page(page):
     for verdict in VERDICTS:
         assert verdict in text
     assert "x/a-realistic diverged at 1.00 s" in text
+    assert "realistic, MuJoCo contact" in path.read_text(encoding="utf-8") and [
+        r["realistic, MuJoCo contact: verdict"] for r in rows] == [HOLDS, "", ""]
     assert re.search(r"\b3 improved: +0\.1\b", text)      # faithful, then the improved variant
     with (out / "claims.csv").open(newline="", encoding="utf-8") as fh:   # for other tools
         table = list(csv.DictReader(fh))

@@ -82,8 +82,8 @@ NATIVE_FRICTION = 0.5
 TOOL_RADIUS = {"panda": 0.015, "ur5": 0.005}
 #: Per-arm time constants [s] where MuJoCo's default gives a contact more than 10× stiffer
 #: than the arm's task's surface: the smallest of the 1-2-5 series (0.02, 0.05, 0.1, …) that
-#: brings it within 10× (the planar 2-dof wall, 5 kN/m: 15.7× at 0.02 s, 2.5× at 0.05 s;
-#: Paper C's 1 kN/m wall: 135× at 0.02 s, 22× at 0.05 s, 5.4× at 0.1 s; docs/mujoco.md).
+#: brings it within 10× (the planar 2-dof wall, 5 kN/m: 15.7× at 0.02 s, 2.6× at 0.05 s;
+#: Paper C's 1 kN/m wall: 135× at 0.02 s, 22× at 0.05 s, 6.0× at 0.1 s; docs/mujoco.md).
 ARM_TIMECONST = {"planar-2dof": 0.05, "vertical-2link-point-mass": 0.1}
 
 
@@ -172,7 +172,7 @@ def _wall_force(m, d, ball: int) -> np.ndarray:
 PRESS_LEVELS = (0.25, 0.5, 0.75, 1.0)
 #: Settling time of each press level [s] and the joint damping that makes it quasi-static
 #: [1/s, × the joint's diagonal inertia].
-PRESS_SETTLE, PRESS_DAMPING = 0.5, 50.0
+PRESS_SETTLE, PRESS_DAMPING = 1.5, 50.0
 
 
 def press_curve(model, q, normal_w, force: float, levels=PRESS_LEVELS):
