@@ -127,6 +127,25 @@ def test_sensor_channel_noise_bias_and_dropout(rng):
         Channel(noise_std=-1)
 
 
+def test_velocity_from_encoder_differences(rng):
+    """``Sensors.differentiate``: the velocity estimate is the backward difference of the
+    encoder samples (zero at the first), so the encoder noise reaches it ×√2/dt."""
+    from forcelab.signals import Truth
+    dt, sigma = 1e-3, 1e-5
+    sensors = Sensors(encoder=Channel(sigma), differentiate=True)
+    z = np.zeros(2)
+    meas = [sensors.measure(Truth(k * dt, np.array([0.5 * k * dt, 1.0]), np.array([0.5, 0.0]),
+                                  z, z, z, z, z), rng) for k in range(4001)]
+    q, v = np.array([m.q for m in meas]), np.array([m.v for m in meas])
+    np.testing.assert_array_equal(v[0], 0.0)
+    np.testing.assert_allclose(v[1:], np.diff(q, axis=0) / dt, rtol=1e-9, atol=1e-12)
+    assert np.mean(v[1:, 0]) == pytest.approx(0.5, abs=1e-3)
+    assert np.std(v[1:, 1]) == pytest.approx(np.sqrt(2) * sigma / dt, rel=0.1)   # 0.0141
+    sensors.reset()
+    after = sensors.measure(Truth(0.0, z + 3.0, z, z, z, z, z, z), rng)
+    assert not after.v.any()                            # a reset forgets the last sample
+
+
 def test_joint_pd_regulates_in_free_space():
     r = robots.get("planar-2dof")
     res = simulate(ModelPlant(r), JointPDGravity(r, JointPDGains(200.0, 30.0)),
