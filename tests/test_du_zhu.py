@@ -241,11 +241,17 @@ def test_force_errors_shrink_with_a_force_informed_estimate(errs, arm):
 @pytest.mark.parametrize("arm", ARMS)
 def test_faithful_soft_sensors_do_not_track_the_true_force(errs, arm):
     """Honest measured behaviour: Eq. (6)/(13-e) learn from s/σ, not force. The faithful
-    estimates are off by tens of newtons and the true force is not regulated."""
+    estimates are off by tens of newtons and the true force is not regulated. Bounds ±20 %
+    around the measured RMS after 1 s (the same to 6 digits on SkylakeX, Haswell and
+    Sandybridge)."""
+    measured = {  # (estimate error, force error) [N]
+        ("2dof", "method1"): (27.03, 28.41), ("2dof", "method2"): (55.21, 55.62),
+        ("3dof", "method1"): (20.08, 20.09), ("3dof", "method2"): (76.69, 77.14)}
     for m in ("method1", "method2"):
         e = errs[(arm, m)]
-        assert e["rms_estimate_after_1s"] > 10.0, m    # measured 20-77 N
-        assert e["rms_force_after_1s"] > 10.0, m
+        est, force = measured[(arm, m)]
+        assert 0.8 * est < e["rms_estimate_after_1s"] < 1.2 * est, (m, e)
+        assert 0.8 * force < e["rms_force_after_1s"] < 1.2 * force, (m, e)
 
 
 @pytest.mark.slow

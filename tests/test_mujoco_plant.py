@@ -133,13 +133,48 @@ def test_a_constraint_without_geometry_is_refused():
         MujocoPlant(robots.get("planar-2dof"), c)
 
 
+#: One scenario per family (exact model), run for ``AGREE_T`` on both plants under the same
+#: controller: ``(max |q_model − q_mujoco| over the run [rad], max |f_model − f_mujoco| after
+#: ``SETTLE`` [N], min |f| over the last 0.1 s on the model plant [N])``, measured (the same
+#: to 3 digits on SkylakeX, Haswell and Sandybridge). The test allows twice each difference
+#: and asks MuJoCo's contact force to stay above half the model's.
+AGREE_T, SETTLE = 0.5, 0.1
+AGREEMENT = {
+    "baseline/parallel-force-wall": (1.85e-05, 0.0531, 1.402),     # planar wall
+    "baseline/impedance-wall": (4.57e-06, 0.0260, 1.428),
+    "du-zhu/method1-2dof-improved": (3.36e-05, 0.156, 1.446),      # Paper A, 2-DOF
+    "du-zhu/observer-3dof": (6.77e-05, 0.280, 1.144),              # 3-DOF surface
+    "panda-press/osc": (2.34e-05, 0.152, 9.981),                   # spatial presses
+    "ur5-press/parallel": (2.79e-05, 0.153, 9.986),
+    "zhou/config-b-improved": (5.21e-06, 2.63e-4, 4.536),          # Paper B, joint lock
+    "zhou/config-a-improved": (2.32e-04, 0.0100, 12.57),           # Paper B, plane
+    "robust-hybrid/sat": (1.65e-05, 0.0187, 1.170),                # Paper C
+    "huang/subject-1": (2.04e-04, 0.0340, 12.73),                  # Paper D, human arm
+}
+
+
+@pytest.mark.parametrize("name", sorted(AGREEMENT))
+def test_mujoco_agrees_with_the_model_plant_in_closed_loop(name):
+    """The same scenario, controller and reference on both plants: the true joint trajectory
+    and contact force agree within twice the measured difference, and the arm is in contact
+    (a non-zero force) at the end on both."""
+    dq, df, f_min = AGREEMENT[name]
+    a = forcelab.run(name, {"sim.duration": AGREE_T}, plant="model")
+    b = forcelab.run(name, {"sim.duration": AGREE_T}, plant="mujoco")
+    assert a.meta["plant"] == "model" and b.meta["plant"] == "mujoco"
+    np.testing.assert_array_equal(a.t, b.t)
+    assert a.t[-1] > AGREE_T - 0.05                     # Paper D's loop runs at 25 Hz
+    settled, late = a.t >= SETTLE, a.t >= AGREE_T - 0.1
+    assert np.abs(a.q - b.q).max() < 2 * dq
+    assert np.abs(a.f_contact[settled] - b.f_contact[settled]).max() < 2 * df
+    for r in (a, b):
+        assert np.linalg.norm(r.f_contact[late], axis=1).min() > 0.5 * f_min, r.meta["plant"]
+
+
 @pytest.mark.parametrize("name", [n for n in forcelab.scenarios.names()
-                                  if not n.endswith("-realistic")])
-def test_every_scenario_runs_on_mujoco(name):
-    try:
-        res = forcelab.run(name, {"sim.duration": 0.2}, plant="mujoco")
-    except forcelab.SimulationDiverged as exc:      # the printed gains diverge on both plants
-        assert name == "zhou/config-a-printed-gains", exc
-        return
-    assert res.meta["plant"] == "mujoco" and np.all(np.isfinite(res.q))
-    assert res.t[-1] == pytest.approx(0.2)
+                                  if not n.endswith("-realistic") and n not in AGREEMENT])
+def test_every_other_scenario_builds_on_mujoco(name):
+    """The rest build their MuJoCo plant (≈0.1 s each); their runs are their families'."""
+    from forcelab.plants.mujoco_plant import MujocoPlant
+
+    assert isinstance(forcelab.scenarios.build(name, plant="mujoco").plant, MujocoPlant)

@@ -326,7 +326,7 @@ def test_sat_force_bound_fails_near_the_edge_of_K():
                                                     "nominal.stiffness_scale": 800.0 / 700.0})
     m = run_metrics(r)
     assert m["max_ex"] < 0.007                              # measured 3.6 mm
-    assert PAPER_BOUND_F < m["max_ef"] < 1.0                # measured 0.641 N
+    assert PAPER_BOUND_F < m["max_ef"] < 0.77               # measured 0.6408 N
     assert roughness(r.t[r.t >= 2], r.tau[r.t >= 2]) < 1.1
 
 

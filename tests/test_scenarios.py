@@ -100,17 +100,24 @@ def baselines():
     return {n: forcelab.run(n) for n in ("baseline/impedance-wall", "baseline/parallel-force-wall")}
 
 
+#: Measured (the same to 1e-15 on SkylakeX, Haswell and Sandybridge): RMS position error
+#: after 1 s [m] and max force error over the last 5 s [N] on the true signals.
+BASELINE_ERRORS = {"baseline/impedance-wall": (1.854e-4, 0.5143),
+                   "baseline/parallel-force-wall": (0.01587, 0.01251)}
+
+
 def test_baselines_track_force_and_position_on_true_signals(baselines):
     for name, res in baselines.items():
         e_x, e_f = metrics.task_errors(res)
-        assert metrics.rms(e_x, res.t, 1.0) < 0.03, name
-        assert metrics.final_window_max(res.t, e_f, 5.0) < 0.6, name
+        ex, ef = BASELINE_ERRORS[name]
+        assert 0.8 * ex < metrics.rms(e_x, res.t, 1.0) < 1.25 * ex, name
+        assert 0.8 * ef < metrics.final_window_max(res.t, e_f, 5.0) < 1.25 * ef, name
         assert np.all(res.f_contact[:, 0] >= 0)
     # the force integral of the parallel scheme removes the impedance's steady force error
     imp, par = baselines["baseline/impedance-wall"], baselines["baseline/parallel-force-wall"]
     rms_imp = metrics.rms(metrics.task_errors(imp)[1], imp.t, 1.0)
     rms_par = metrics.rms(metrics.task_errors(par)[1], par.t, 1.0)
-    assert rms_par < 0.2 * rms_imp
+    assert rms_par < 0.09 * rms_imp         # measured 0.0062 / 0.1416 N = 0.044
 
 
 def test_impedance_force_matches_series_stiffness_prediction(baselines):

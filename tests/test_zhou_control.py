@@ -43,11 +43,14 @@ def test_one_controller_tracks_both_configurations(shared_runs):
     assert_same_controller_for_both(out, NonFragileHinfDecentralized)
     res, setup = out["a"]
     e = res.q - joint_reference(setup.reference, res.t)
-    # Measured: ~0.03 / 0.05 rad on a 1.41 rad, 0.5 Hz trajectory (Figs. 6 "overlap" is not met).
-    assert np.all(_late(res, e) < [0.06, 0.08])
+    # Measured: 0.0329 / 0.0520 rad on a 1.41 rad, 0.5 Hz trajectory (Figs. 6 "overlap" is not
+    # met), the same to 1e-12 on SkylakeX, Haswell and Sandybridge.
+    assert np.all((0.9 * np.array([0.0329, 0.0520]) < _late(res, e))
+                  & (_late(res, e) < 1.1 * np.array([0.0329, 0.0520]))), _late(res, e)
     res, setup = out["b"]
     e = res.q - joint_reference(setup.reference, res.t)
-    assert _late(res, e)[0] < 0.01 and _late(res, e)[1] < 1e-6   # q2 held by the cylinder
+    assert 0.0052 < _late(res, e)[0] < 0.0064         # measured 0.00581 rad
+    assert _late(res, e)[1] < 1e-6                    # q2 held by the cylinder (measured 0.0)
 
 
 def test_force_error_measured_bounds(shared_runs):
@@ -64,7 +67,7 @@ def test_force_error_measured_bounds(shared_runs):
     fe = res.f_contact - res.f_des
     # Configuration a: measured 55.9 N (6 s run; 58 N over 10 s), the normal component of the
     # joint loop's tracking torque and model residual, which nothing in the design regulates.
-    assert 40.0 < _late(res, fe)[0] < 80.0
+    assert 50.3 < _late(res, fe)[0] < 61.5            # measured 55.890 N on all three kernels
     assert np.all(np.isfinite(fe))
 
 
@@ -79,18 +82,19 @@ def test_equivalent_torque_error_bounded_not_zero(shared_runs):
 
 def test_torque_estimate_rms_bounded():
     """RMS of Eq. (14)'s ``τ̂_f`` against the true link torque, 2 s, per joint. The error is the
-    torsional damping ``d_f Δθ̇`` that Eq. (14) does not model. Measured: b 0.156 / 0.052 N m,
-    a 1.97 / 0.92 N m."""
-    for name, lo, hi in (("zhou/config-b-improved", [0.08, 0.026], [0.25, 0.08]),
-                         ("zhou/config-a-improved", [1.0, 0.45], [3.0, 1.4])):
+    torsional damping ``d_f Δθ̇`` that Eq. (14) does not model. Measured (the same to 1e-12 on
+    SkylakeX, Haswell and Sandybridge): b 0.1565 / 0.0515 N m, a 1.967 / 0.919 N m; ±10 %."""
+    for name, measured in (("zhou/config-b-improved", [0.1565, 0.0515]),
+                           ("zhou/config-a-improved", [1.967, 0.919])):
         rms = torque_estimation_error(run(name, {"sim.duration": 2.0}))
-        assert np.all((lo < rms) & (rms < hi)), (name, rms)
+        assert np.all((0.9 * np.array(measured) < rms) & (rms < 1.1 * np.array(measured))), \
+            (name, rms)
 
 
 def test_faithful_section5_gains_configuration_b_tracks():
     res = run("zhou/config-b", {"sim.duration": 4.0})
     e = res.q - joint_reference(build("zhou/config-b").reference, res.t)
-    assert _late(res, e)[0] < 0.01      # measured 0.0073 rad
+    assert 0.0066 < _late(res, e)[0] < 0.0081      # measured 0.00735 rad
 
 
 def test_faithful_section5_gains_configuration_a_diverges():
@@ -104,14 +108,14 @@ def test_faithful_section5_gains_configuration_a_diverges():
     assert 4.0 < info.value.t < 8.0
     r = info.value.result
     err = np.abs(r.q - r.q_des).max(axis=1)
-    assert err[r.t < 3.0].max() < 0.5
-    assert err[(r.t >= 3.0) & (r.t < 4.0)].max() > 0.8
+    assert 0.32 < err[r.t < 3.0].max() < 0.40                      # measured 0.3604 rad
+    assert 0.94 < err[(r.t >= 3.0) & (r.t < 4.0)].max() < 1.15     # measured 1.0416 rad
 
 
 def test_printed_gains_diverge_immediately():
     with pytest.raises(SimulationDiverged) as info:
         run("zhou/config-a-printed-gains", {"sim.duration": 1.0})
-    assert info.value.t < 0.05          # measured 0.024 s
+    assert 0.020 <= info.value.t <= 0.030          # measured 0.024 s on all three kernels
 
 
 def test_controller_bad_inputs():
@@ -181,8 +185,8 @@ def test_force_improved_variant_reduces_the_force_error(shared_runs):
     """Ours, not the paper's: a force loop on the Eq. (15) estimate with τ_fo recorded in free
     space. Measured (6 s, last 2 s): b 0.051 N, a 6.1 N — still above 0.01 N — against the
     ``-improved`` loop's 2.83 N and 55.9 N without it."""
-    for label, name, lo, hi in (("b", "zhou/config-b-force-improved", 0.03, 0.08),
-                                ("a", "zhou/config-a-force-improved", 4.0, 7.5)):
+    for label, name, lo, hi in (("b", "zhou/config-b-force-improved", 0.046, 0.056),  # 0.0511
+                                ("a", "zhou/config-a-force-improved", 5.5, 6.7)):     # 6.116
         res = run(name, {"sim.duration": DUR})
         err = _late(res, res.f_contact - res.f_des)[0]
         base, _ = shared_runs[label]

@@ -52,7 +52,7 @@ def test_stored_record_is_readable_and_complete():
     rec = _record()
     assert rec["format"] == store.FORMAT
     assert rec["parameters"] == {"leak": 1.0, "disk_centre": -12.0, "disk_radius": 10.0}
-    assert 0.05 < rec["gamma"] < 0.1
+    assert 0.0667 < rec["gamma"] < 0.0815       # stored: γ = 0.07413
     assert np.array(rec["certificate"]["P"]).shape == (8, 8)
     assert len(rec["certificate"]["eps_hinf"]) == 4
     prov = rec["provenance"]

@@ -30,7 +30,7 @@ def test_synthesis_is_verified(syn):
     assert v.worst_radius < 1.0
     # Golden (ours): certified level and the measured nominal norm, with the channel
     # w (matched disturbance) -> z = [e, ė].
-    assert 0.05 < syn.gamma < 0.1
+    assert 0.0667 < syn.gamma < 0.0815           # the stored design: γ = 0.07413
     assert v.nominal_norm == pytest.approx(v.nominal_norm_scipy, rel=1e-3)
     assert v.nominal_norm < syn.gamma
 
@@ -75,10 +75,12 @@ def test_hinf_norm_known_systems():
 
 
 def test_printed_gains_fail_verification():
-    for plant in (zhou_augmented_plant(1.0), zhou_paper_plant()):
+    # unstable closed loop: measured max Re λ = +0.02940 (augmented), +0.03455 (paper's)
+    # on SkylakeX, Haswell and Sandybridge; ±20 %
+    for plant, abscissa in ((zhou_augmented_plant(1.0), 0.02940), (zhou_paper_plant(), 0.03455)):
         v = verify_dof(plant, ZHOU_PRINTED_GAINS, PERT, 1.0, REGION, n_samples=50)
         assert not v.passed
-        assert v.max_spectral_abscissa > 0          # unstable closed loop (golden: ≈ +0.03)
+        assert 0.8 * abscissa < v.max_spectral_abscissa < 1.2 * abscissa
         assert np.isinf(v.nominal_norm)
 
 
