@@ -12,7 +12,7 @@ from forcelab.scenarios import build, config
 from forcelab.report.claims import judge
 from forcelab.report.conditions import RunCache
 from forcelab.studies.huang.report import CLAIMS, metrics
-from forcelab.studies.huang.scenarios import SCENARIOS
+from forcelab.studies.huang.scenarios import SCENARIOS, UNCONSTRAINED
 from claim_pins import assert_pinned
 
 pytestmark = pytest.mark.slow
@@ -21,6 +21,7 @@ PUBLISHED = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
 IMPROVED = tuple(n + "-improved" for n in PUBLISHED)
 ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob",
              "huang/ablation-published-tracking")
+CONSTRAINT = ("huang/constraint", "huang/constraint-improved")
 
 
 @pytest.fixture(scope="module")
@@ -32,11 +33,21 @@ def runs():
     return out
 
 
+@pytest.fixture(scope="module")
+def constraint_runs():
+    """The constraint task as built (``k_c = 2``) and with :data:`UNCONSTRAINED` overrides."""
+    return {(name, off): forcelab.run(name, UNCONSTRAINED if off else {})
+            for name in CONSTRAINT for off in (False, True)}
+
+
 @pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: c.id)
-def test_paper_claim_has_its_documented_verdict(claim, runs):
+def test_paper_claim_has_its_documented_verdict(claim, runs, constraint_runs):
     """The page's verdict (forcelab.report.claims.judge, exact model) on the module's runs
-    (the report's default runs) is the documented one (docs/huang.md)."""
-    cache = RunCache(SCENARIOS, known={(n, "model"): r for n, (r, _) in runs.items()})
+    (the report's default runs) is the documented one (docs/huang.md); D-constraints is
+    judged on the constraint task (measured: holds, margin 0.096 rad)."""
+    known = {(n, "model"): r for n, (r, _) in runs.items()}
+    known |= {(n, "model"): r for (n, off), r in constraint_runs.items() if not off}
+    cache = RunCache(SCENARIOS, known=known)
     out = judge(claim, cache)
     assert out.verdict == claim.expected, out.measured
     assert_pinned(claim, out)     # and its measured values, within ×2 (tests/claim_pins.py)
@@ -163,6 +174,44 @@ def test_constraints_never_violated(runs):
         assert np.all(np.abs(res.q) < k_c), name            # true joint angles
         assert m["violations"] == 0 and res["diag/violations"][-1] == 0
         assert m["min_margin"] > 0.2, name                  # measured 0.38-0.45 rad
+
+
+@pytest.mark.parametrize("name", CONSTRAINT)
+def test_constraint_task_drives_the_shoulder_past_k_c(name):
+    """The task, not the law, is what differs: x_d and the intention cross k_c; the gains,
+    k_c and k_d are the subjects'."""
+    cfg, sub = config(name), config("huang/subject-1")
+    k_c = cfg.controller.k_c[0]
+    assert cfg.task.center[0] - cfg.task.amplitude[0] < -k_c - 0.05          # x_d: -2.1 rad
+    assert cfg.task.center[0] - cfg.environment.amplitude[0] < -k_c - 0.2    # intent: -2.23
+    assert cfg.controller.k_c == sub.controller.k_c and cfg.controller.k_d == sub.controller.k_d
+    assert cfg.controller.K1 == sub.controller.K1 and cfg.controller.K2 == sub.controller.K2
+
+
+#: Measured (seed 0): smallest margin to k_c with the constraint [rad], time the shaped
+#: reference is held at k_d [s]; without it (UNCONSTRAINED) how far and how long |q1| is
+#: past k_c [rad, s].
+CONSTRAINT_MEASURED = {"huang/constraint": (0.0956, 10.7, 0.171, 8.1),
+                       "huang/constraint-improved": (0.0764, 9.9, 0.152, 8.4)}
+
+
+@pytest.mark.parametrize("name", CONSTRAINT)
+def test_constraint_acts_and_holds_on_true_angles(constraint_runs, name):
+    """With the constraint the true shoulder comes within 0.1 rad of k_c and stays inside,
+    the reference held at k_d for about 10 s; with k_c, k_d lifted above the motion the
+    same run crosses k_c by 0.15-0.17 rad for about 8 s. Bounds within 2x of the measured."""
+    margin, held, past, t_past = CONSTRAINT_MEASURED[name]
+    res, free = constraint_runs[name, False], constraint_runs[name, True]
+    k_c, k_d = np.asarray(config(name).controller.k_c), np.asarray(config(name).controller.k_d)
+    m = np.min(k_c - np.abs(res.q))                                  # true joint angles
+    assert margin / 2 < m < 2 * margin
+    assert res["diag/violations"][-1] == 0
+    at_bound = np.abs(res["diag/x_r1"]) >= k_d[0] - 1e-9
+    assert held / 2 < np.sum(at_bound) * res.meta["dt_control"] < 2 * held
+    over = np.abs(free.q[:, 0]) - k_c[0]                             # against the same k_c
+    assert past / 2 < np.max(over) < 2 * past
+    assert t_past / 2 < np.sum(over > 0) * free.meta["dt_control"] < 2 * t_past
+    np.testing.assert_allclose(res.meta["sampled_loop"], [0.144, 0.334], atol=2e-3)
 
 
 @pytest.mark.parametrize("override, match", [

@@ -20,6 +20,8 @@ from forcelab.studies.huang.scenarios import SCENARIOS, human_config, subject_of
 SUBJECT_SCENARIOS = ("huang/subject-1", "huang/subject-2", "huang/subject-3")
 ABLATIONS = ("huang/ablation-plain-tracking", "huang/ablation-no-dob",
              "huang/ablation-published-tracking", "huang/ablation-no-nominal-init")
+#: The task whose intended motion crosses k_c (scenarios.constraint_task), as published.
+CONSTRAINT_SCENARIOS = ("huang/constraint",)
 
 
 def true_stiffness(cfg, t) -> np.ndarray:
@@ -147,6 +149,14 @@ def _per_subject(fn):
                             for k, r in enumerate(results, 1)}
 
 
+def _min_margin(results) -> float:
+    """``min_t min_i (k_c,i − |q_true,i|)`` of the one run (the constraint task)."""
+    (r,) = results
+    return metrics(r, SCENARIOS[r.meta["scenario"]].config)["min_margin"]
+
+
+CONSTRAINT_DOC = "docs/huang.md#the-constraint-task"
+
 #: Paper D's claims (SPEC.md, docs/huang.md "Results"), judged on true signals for the three
 #: subjects; the improved variant is ours (docs/huang.md "Departures").
 CLAIMS = (
@@ -166,9 +176,10 @@ CLAIMS = (
           _per_subject(lambda m: m["rms_force_last5"] / m["rms_force_first5"]), below(1.0),
           improved=IMPROVED_SUBJECTS, doc=DOC),
     Claim("D-constraints", "The position constraints hold (smallest margin of the true joint "
-          "angles to k_c over the run)", "> 0", "rad", SUBJECT_SCENARIOS,
-          _per_subject(lambda m: m["min_margin"]), above(0.0), improved=IMPROVED_SUBJECTS,
-          doc=DOC),
+          "angles to k_c over the run, on huang/constraint: x_d reaches 0.1 rad and the "
+          "subject's intention 0.23 rad past k_c = 2 rad)", "> 0", "rad", CONSTRAINT_SCENARIOS,
+          _min_margin, above(0.0), improved=tuple(n + "-improved" for n in CONSTRAINT_SCENARIOS),
+          doc=CONSTRAINT_DOC),
 )
 
 
@@ -176,7 +187,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     """Run the subjects (published and improved) and the ablations; write figures, tables."""
     out_dir = Path(out_dir)
     write_departures(out_dir, departures.DOC, departures.DEPARTURES)
-    names = [n for s in SUBJECT_SCENARIOS for n in (s, s + "-improved")]
+    names = [n for s in SUBJECT_SCENARIOS + CONSTRAINT_SCENARIOS for n in (s, s + "-improved")]
     rows, abl, known = [], [], {}
     for name in names:
         sc = SCENARIOS[name]
@@ -198,7 +209,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     runs = RunCache(SCENARIOS, progress, known)
     cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
-    return ("### Subjects (published method and improved variant)\n\n"
+    return ("### Subjects and the constraint task (published method and improved variant)\n\n"
             + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl)
             + "\n### Three conditions (true signals)\n\n"
             + cond_md

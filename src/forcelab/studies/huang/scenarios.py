@@ -28,6 +28,9 @@ Scenarios
 - ``huang/ablation-no-dob``: improved variant, disturbance observer off (``f̂ = 0``).
 - ``huang/ablation-published-tracking``: improved observer, laws (27)–(30) as published.
 - ``huang/ablation-no-nominal-init``: improved, but ``Ŵ_d(0) = 0`` (the start-up sag).
+- ``huang/constraint`` and ``huang/constraint-improved``: Subject 1 with a task whose
+  intended motion crosses ``k_c`` (:func:`constraint_task`), so that the position
+  constraint acts; :data:`UNCONSTRAINED` is the same run without it.
 
 Chosen, not given by the paper: all inertial data (``robot.*``: exoskeleton plus arm,
 shoulder ``M11 ≈ 0.92``, elbow ``M22 ≈ 0.25`` kg m²), the subjects (``environment.*``), the
@@ -220,6 +223,41 @@ OBSERVER_FIX = {"probe_amplitude": 0.015, "probe_frequencies": (2.3, 2.9), "high
 TRACKING_FIX = {"dob_parameters_in_tau": True, "dob_nominal_init": True}
 IMPROVED = {**OBSERVER_FIX, **TRACKING_FIX}
 
+#: Constraint task: centre of the motion and amplitude of ``x_d`` (rad).
+CONSTRAINT_CENTER = (-1.5, 0.9)
+CONSTRAINT_AMPLITUDE = (0.6, 0.38)
+
+
+def constraint_task(cfg: HuangConfig) -> HuangConfig:
+    """``cfg`` with a task that drives the shoulder past ``k_c``, and nothing else changed.
+
+    Why: on the subjects' task ``|q1|`` stays about 0.4 rad inside ``k_c = 2.0`` rad, so the
+    position constraint (`huang-li-yang-admittance-exoskeleton.txt`, §II: ``|x_1,i| <
+    k_c,i``; Assumption 1: ``|x_r,i| ≤ k_d,i < k_c,i``) never acts. Here ``x_d`` swings the
+    shoulder about ``q1 = −1.5`` rad (near hanging) with amplitude 0.6 rad, to −2.1 rad,
+    0.1 rad past ``k_c``; the subject intends 1.21× that amplitude (Subject 1's ratio,
+    0.40/0.33), to −2.23 rad. The elbow, the gains, ``k_c``, ``k_d`` and the subject's
+    impedance are the subjects' (the sampled-loop checks give the same ratios: ``M``
+    depends on ``q2`` only). What keeps ``q1`` inside is the method's own mechanism: the
+    shaped reference (13) held inside ``k_d`` (Assumption 1) and a bounded tracking error
+    (Theorem 2); :data:`UNCONSTRAINED` lifts ``k_c, k_d`` above the motion to show the
+    crossing it prevents. Measured (seed 0, ``docs/huang.md``, "The constraint task"):
+    smallest margin 0.096 rad as published, 0.076 rad improved, the reference held at
+    ``k_d`` for 10.7 / 9.9 s; unconstrained, ``|q1|`` passes 2.0 rad by 0.171 / 0.152 rad.
+    """
+    env = cfg.environment
+    ratio = env.amplitude[0] / cfg.task.amplitude[0]
+    human = dataclasses.replace(env, amplitude=(ratio * CONSTRAINT_AMPLITUDE[0],
+                                                env.amplitude[1]))
+    task = ExoTaskConfig(center=CONSTRAINT_CENTER, amplitude=CONSTRAINT_AMPLITUDE)
+    return dataclasses.replace(cfg, task=task, environment=human)
+
+
+#: Overrides that take the constraint out of play: ``k_c, k_d`` above any motion of the
+#: constraint task (the reference is never held), for the comparison run.
+UNCONSTRAINED = {"controller.k_c": (3.0, 3.0), "controller.k_d": (2.9, 2.9)}
+
+
 def _registry():
     subject_cfgs = [human_config(s) for s in subjects()]
     out = []
@@ -246,6 +284,13 @@ def _registry():
         Scenario("huang/ablation-no-nominal-init",
                  "Paper D ablation: improved, but W_d(0) = 0 (Subject 1)",
                  _with(base, dob_nominal_init=False), build),
+    ]
+    task = constraint_task(HuangConfig(environment=subject_cfgs[0]))
+    out += [
+        Scenario("huang/constraint", "Paper D as published, Subject 1, task driving the "
+                 "shoulder 0.1 rad past k_c (x_d to -2.1 rad): the constraint acts", task, build),
+        Scenario("huang/constraint-improved", "Paper D improved, Subject 1, task driving the "
+                 "shoulder 0.1 rad past k_c", _with(task, **IMPROVED), build),
     ]
     return index(*out)
 
