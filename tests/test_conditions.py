@@ -33,34 +33,44 @@ def test_sensorless_force_error_sits_at_the_drive_calibration_floor(plant):
     assert late_mean_force_error(res) == pytest.approx(0.02 * 6.0, rel=0.25)
 
 
-def test_paper_c_bounds_hold_under_an_unnamed_mismatch_and_on_mujoco():
+def test_paper_c_bounds_hold_under_an_unnamed_mismatch_and_not_under_the_realistic_one():
+    """The sat law keeps §V's bounds under a model error alone; the realistic condition (an
+    F/T bias, unmodelled friction and per-link errors on top) breaks the force bound on both
+    plants (measured 0.758 N model, 0.853 N MuJoCo, against 0.56 N) while the motion stays
+    inside its own (0.0242 m against 0.028 m)."""
     # k̂_e = 0.72 × true: §V's own 0.8 less 10 %
     res = forcelab.run("robust-hybrid/sat", {**UNNAMED, "nominal.stiffness_scale": 0.72})
     m = run_metrics(res)                       # measured 4.5e-3 m, 0.089 N
-    assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F
-    m = run_metrics(forcelab.run("robust-hybrid/sat-realistic", plant="mujoco"))
-    assert m["final_ex"] < PAPER_BOUND_X and m["final_ef"] < PAPER_BOUND_F   # 6.0e-3, 0.45
+    assert 3e-3 < m["final_ex"] < 6e-3 and 0.06 < m["final_ef"] < 0.12
+    for plant in ("model", "mujoco"):
+        m = run_metrics(forcelab.run("robust-hybrid/sat-realistic", plant=plant))
+        assert 0.02 < m["final_ex"] < PAPER_BOUND_X, plant
+        assert PAPER_BOUND_F < m["final_ef"] < 1.2, plant
 
 
 def test_paper_a_improved_estimate_degrades_with_the_model_error():
     """The momentum-residual teacher uses the nominal M, C, G: a 6 % mass error leaves a
-    0.19 N RMS force error (exact model: 0.0085 N); under the realistic condition MuJoCo and
-    the model plant agree (1.30 vs 1.29 N)."""
+    0.19 N RMS force error (exact model: 0.0085 N); under the realistic condition 1.02 N,
+    and MuJoCo's calibrated wall agrees with the model plant (1.04 N)."""
     e = errors(forcelab.run("du-zhu/method1-2dof-improved", UNNAMED))
-    assert 0.02 < e["rms_force_after_1s"] < 0.4
+    assert 0.15 < e["rms_force_after_1s"] < 0.24                # measured 0.192 N
     model = errors(forcelab.run("du-zhu/method1-2dof-improved-realistic"))
     mj = errors(forcelab.run("du-zhu/method1-2dof-improved-realistic", plant="mujoco"))
+    assert 0.8 < model["rms_force_after_1s"] < 1.25
     assert mj["rms_force_after_1s"] == pytest.approx(model["rms_force_after_1s"], rel=0.05)
 
 
 def test_paper_d_improved_on_mujoco_under_the_realistic_condition():
     sc = forcelab.scenarios.get("huang/subject-1-improved-realistic")
     m = huang_metrics(sc.run(None, "mujoco"), sc.config)
-    assert m["final_error"] < 0.018                 # measured 0.0089 rad
-    assert m["rms_force_last5"] < m["rms_force_first5"]
-    assert m["stiffness_rel_err_last5"] < 0.1       # measured 0.047
+    assert 0.007 < m["final_error"] < 0.012         # measured 0.0093 rad
+    assert m["rms_force_last5"] < 0.85 * m["rms_force_first5"]      # measured 0.774
+    assert 0.02 < m["stiffness_rel_err_last5"] < 0.05               # measured 0.036
 
 
 def test_parallel_force_control_on_mujoco_under_the_realistic_condition():
+    """The 0.1 N F/T bias is tracked as force: the true force settles 0.1 N low, and where
+    f_d = 1 + sin t nears zero the loop asks for a negative force and leaves the wall
+    (measured 0.270 N RMS on MuJoCo, 0.265 N on the model plant; 0.0062 N exact)."""
     res = forcelab.run("baseline/parallel-force-wall-realistic", plant="mujoco")
-    assert rms(task_errors(res)[1], res.t, 1.0) < 0.02     # measured 0.0101 N
+    assert 0.18 < rms(task_errors(res)[1], res.t, 1.0) < 0.36

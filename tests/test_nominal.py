@@ -64,7 +64,7 @@ def test_every_scenario_has_a_realistic_twin_with_the_stated_values(name):
     assert over["nominal.mass_scale"] == REALISTIC["nominal.mass_scale"]
     assert over["sensors.encoder_noise_std"] >= 1e-5
     assert over["nominal.mass_spread"] == 0.05 and over["sensors.force_bias"] == 0.1
-    assert over["sensors.velocity_from_encoders"] and over["plant.coulomb_friction"] == 0.05
+    assert over["sensors.velocity_noise_std"] >= 0.014 and over["plant.coulomb_friction"] == 0.05
     assert realistic_overrides(base.config, "mild")["nominal.mass_scale"] == \
         MILD["nominal.mass_scale"]
     for p_base, p_twin in zip(scenarios.describe(name), scenarios.describe(twin.name)):

@@ -125,16 +125,18 @@ MILD_NOISE = {"sensors.encoder_noise_std": 1e-5, "sensors.force_noise_std": 0.05
 #: condition's errors, plus each link's mass off by 5 % (one standard deviation, seeded) and
 #: its centre of mass by 5 mm per axis; the surface or constraint 2 mm deeper than it is
 #: (along the push direction). The sensors: an F/T bias of 0.1 N on every axis (a sensor
-#: zeroed some minutes ago), velocity from encoder differences. The plant: joint friction
-#: that no controller models (0.02 N m s/rad viscous, 0.05 N m Coulomb). Noise (never
-#: lowered): encoders (link and motor side) 1e-5 rad, wrist sensor 0.05 N, joint-torque
-#: sensors 0.02 N m. Where a key is not in a scenario's configuration it does not apply.
+#: zeroed some minutes ago). The plant: joint friction that no controller models
+#: (0.02 N m s/rad viscous, 0.05 N m Coulomb). Noise (never lowered): encoders (link and
+#: motor side) 1e-5 rad; the velocity 0.014 rad/s, that of a drive differencing those
+#: encoders at 1 kHz (√2 · 1e-5 / 1e-3; differencing at the control period itself is
+#: ``sensors.velocity_from_encoders``, which at Paper D's 25 Hz adds a 20 ms lag); wrist
+#: sensor 0.05 N; joint-torque sensors 0.02 N m. Where a key is not in a scenario's
+#: configuration it does not apply.
 REALISTIC = {**MILD, "nominal.mass_spread": 0.05, "nominal.com_offset": 0.005,
              "nominal.surface_offset": 0.002, "sensors.force_bias": 0.1,
-             "sensors.velocity_from_encoders": True, "plant.viscous_friction": 0.02,
-             "plant.coulomb_friction": 0.05}
+             "plant.viscous_friction": 0.02, "plant.coulomb_friction": 0.05}
 REALISTIC_NOISE = {**MILD_NOISE, "sensors.motor_encoder_noise_std": 1e-5,
-                   "sensors.torque_noise_std": 0.02}
+                   "sensors.velocity_noise_std": 0.014, "sensors.torque_noise_std": 0.02}
 #: The named levels of :func:`realistic_overrides`.
 LEVELS = {"mild": (MILD, MILD_NOISE), "realistic": (REALISTIC, REALISTIC_NOISE)}
 

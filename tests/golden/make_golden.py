@@ -409,9 +409,35 @@ def regenerate(names: list[str], argv: list[str], keep_metrics: bool) -> int:
     return 0
 
 
+#: The options :func:`main` takes (``--select``, ``--variants``, ``--jobs`` take a value).
+OPTIONS = ("--check", "--add", "--tolerances-only", "--report", "--select", "--variants",
+           "--jobs")
+
+
+def _refuse_unknown(argv) -> str | None:
+    """The first argument that is neither an option nor an option's value, if any."""
+    takes_value = {"--select", "--variants", "--jobs"}
+    for i, a in enumerate(argv):
+        if a.startswith("--") and a not in OPTIONS:
+            return a
+        if a in takes_value and (i + 1 == len(argv) or argv[i + 1].startswith("--")):
+            return f"{a} (needs a value)"
+        if not a.startswith("--") and (i == 0 or argv[i - 1] not in takes_value):
+            return a
+    return None
+
+
 def main(argv) -> int:
     if argv[:1] == ["--worker"]:
         return worker_main(argv[1], float(argv[2]), argv[3:])
+    if "--help" in argv or "-h" in argv:
+        print(__doc__)
+        return 0
+    bad = _refuse_unknown(argv)
+    if bad is not None:
+        print(f"make_golden.py: unknown argument {bad!r}; options: {', '.join(OPTIONS)} "
+              "(--help)", file=sys.stderr)
+        return 2
     if "--report" in argv:
         print(report())
         return 0
