@@ -22,7 +22,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from forcelab.config import POSITIVE, param, section
+from forcelab.config import section
 from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, AdmittanceGains
 from forcelab.controllers.decentralized_hybrid import (DecentralizedHybridRBF,
                                                        DecentralizedHybridRBFImproved,

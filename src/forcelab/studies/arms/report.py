@@ -106,7 +106,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     runs = RunCache(SCENARIOS, progress)
     cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
-    return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
+    return (markdown_table(HEADER, rows) + "\n### Four conditions (true signals)\n\n"
             + cond_md
             + "\n### Targets (true signals)\n\n" + claims_md)
 

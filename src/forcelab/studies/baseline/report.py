@@ -28,7 +28,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     names = [n for n in SCENARIOS if not n.endswith("-realistic")]
     rows = [run_and_report(SCENARIOS[n], out_dir, progress, plant=plant) for n in names]
     write_table(out_dir / "baseline_metrics", HEADER, rows)
-    return (markdown_table(HEADER, rows) + "\n### Three conditions (true signals)\n\n"
+    return (markdown_table(HEADER, rows) + "\n### Four conditions (true signals)\n\n"
             + write_conditions(out_dir, KEYS, RunCache(SCENARIOS, progress), plant))
 
 

@@ -312,7 +312,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
-    md.append("### three conditions (true signals)\n\n"
+    md.append("### Four conditions (true signals)\n\n"
               + write_conditions(out, KEYS, runs, plant))
     md.append("### the paper's claims (true signals)\n\n" + write_claims(out, CLAIMS, runs, plant))
     return "\n".join(md)

@@ -211,7 +211,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
     return ("### Subjects and the constraint task (published method and improved variant)\n\n"
             + markdown_table(HEADER, rows) + "\n### Ablations\n\n" + markdown_table(HEADER, abl)
-            + "\n### Three conditions (true signals)\n\n"
+            + "\n### Four conditions (true signals)\n\n"
             + cond_md
             + "\n### The paper's claims (true signals)\n\n" + claims_md)
 

@@ -180,7 +180,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     runs = RunCache(SCENARIOS, progress, known)
     cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
-    return (markdown_table(header, rows) + "\n### Three conditions (true signals)\n\n"
+    return (markdown_table(header, rows) + "\n### Four conditions (true signals)\n\n"
             + cond_md
             + "\n### The paper's claims (true signals)\n\n" + claims_md
             + f"\nPaper's ultimate bounds (sat): |e_xc2| <= {PAPER_BOUND_X} m, "

@@ -299,7 +299,7 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             f"LMI: certified γ = {res_lmi.gamma:.4g} for d = matched disturbance → z = [e, ė] "
             f"(disk D({res_lmi.region.centre}, {res_lmi.region.radius})); paper: γ = 1.0.\n\n"
             + markdown_table(LMI_HEADER, rows) + "\n\n" + markdown_table(header, mrows)
-            + "\n### Three conditions (true signals)\n\n"
+            + "\n### Four conditions (true signals)\n\n"
             + cond_md
             + "\n### The paper's claims (true signals)\n\n" + claims_md + "\n")
 
