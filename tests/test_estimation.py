@@ -88,9 +88,10 @@ def test_the_wrist_sensor_is_exact_in_the_exact_condition(wall_rows):
     r = _row(wall_rows, "exact", "wrist-ft")
     assert r.supported and r.route == "passive"
     assert r.rms_error_N == 0.0 and r.bias_N == 0.0 and r.delay_ms == 0.0
-    # realistic: its 0.05 N noise, no lag
+    # realistic: its 0.1 N bias and 0.05 N noise (RMS √(0.1² + 0.05²) = 0.112 N), no lag
     r = _row(wall_rows, "realistic", "wrist-ft")
-    assert r.rms_error_N == pytest.approx(0.05, rel=0.1) and r.delay_ms == 0.0
+    assert r.rms_error_N == pytest.approx(np.hypot(0.1, 0.05), rel=0.1) and r.delay_ms == 0.0
+    assert abs(r.bias_N) == pytest.approx(0.1, rel=0.1)
 
 
 def test_the_momentum_observer_converges_on_the_exact_model(wall_rows):
