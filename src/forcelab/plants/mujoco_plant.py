@@ -154,10 +154,12 @@ def contact_solref(stiffness: float, damping: float, invweight: float,
     return -stiffness * s, -damping * s
 
 
-def _wall_force(m, d, ball: int) -> np.ndarray:
+def _wall_force(m, d, ball: int, f6: np.ndarray | None = None) -> np.ndarray:
     """World force [N] of the contacts of geom ``ball`` on the geoms it touches (on the
-    wall: minus the force on the ball)."""
-    f_w, f6 = np.zeros(3), np.zeros(6)
+    wall: minus the force on the ball); ``f6``: a (6,) scratch buffer (the plant's, so that
+    the per-tick read allocates none)."""
+    f_w = np.zeros(3)
+    f6 = np.zeros(6) if f6 is None else f6
     for i in range(d.ncon):
         c = d.contact[i]
         if ball not in (c.geom1, c.geom2):
@@ -297,6 +299,8 @@ class MujocoPlant:
         self._site = self.model.site("ee").id
         self._ee_body = self.model.site_bodyid[self._site]
         self._jac = np.zeros((3, self.model.nv))
+        self._f6 = np.zeros(6)
+        self._identified: dict = {}     # identified_stiffness, per (q, force)
         self._force_dim = self.environment.force_dim(self.robot)
         self._dry = bool(np.any(m.dof_frictionloss > 0))   # else no dry-friction rows exist
         self._ball = m.geom("ee_ball").id if self._kind == "wall" else -1
@@ -456,11 +460,10 @@ class MujocoPlant:
             raise ValueError("only the native contact of a wall is identified by a press")
         q = as_vector(q, self.nq, "press configuration q")
         key = (tuple(q.tolist()), float(positive(force, "press force level [N]")))
-        cache = self.__dict__.setdefault("_identified", {})
-        if key not in cache:
+        if key not in self._identified:
             n_w = self.robot.R_TW.T @ np.asarray(self.environment.normal, float)
-            cache[key] = fitted_stiffness(*press_curve(self.model, q, n_w, key[1]))
-        return cache[key]
+            self._identified[key] = fitted_stiffness(*press_curve(self.model, q, n_w, key[1]))
+        return self._identified[key]
 
     def _follow_stiffness(self) -> None:
         """Recalibrate the contact where the wall's stiffness schedule has stepped (a wall
@@ -629,7 +632,7 @@ class MujocoPlant:
             x, xd, _ = self._ee_state()
             return np.array(self.environment.force(self.t, x, xd), float)
         if kind == "wall":
-            return r.R_TW @ _wall_force(self.model, self.data, self._ball)
+            return r.R_TW @ _wall_force(self.model, self.data, self._ball, self._f6)
         # rigid constraint: −J_φᵀ λ is what the environment applies to the joints
         J = np.atleast_2d(self.environment.jacobian(self.q))
         return -np.linalg.solve(J @ J.T, J @ self._constraint_force())
