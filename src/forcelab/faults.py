@@ -57,13 +57,17 @@ class SafeStop(RuntimeError):
 
     Like :class:`~forcelab.SimulationDiverged`, ``.result`` holds the partial log (the ticks
     that ran) and ``.t`` the time of the stop [s]; a controller raising it from ``step``
-    leaves both to the loop.
+    leaves both to the loop. ``.cause`` says which safety limit stopped it (the safety
+    layer, :mod:`forcelab.safety`, sets ``"force_cap"``, ``"joint_velocity"`` or
+    ``"workspace"``); ``None`` for a controller's or the stale-sample policy's stop.
     """
 
-    def __init__(self, message: str, result=None, t: float | None = None):
+    def __init__(self, message: str, result=None, t: float | None = None,
+                 cause: str | None = None):
         super().__init__(message)
         self.result = result
         self.t = t
+        self.cause = cause
 
 
 @dataclass(frozen=True)

@@ -40,12 +40,37 @@ class FirstOrderLag:
 
 
 class Integrator:
-    """``y = ∫ u dt`` (rectangular rule at the control rate), with optional clamp."""
+    """``y = ∫ u dt`` (rectangular rule at the control rate), with an optional anti-windup
+    bound.
 
-    def __init__(self, size: int, limit: float | None = None):
+    **Anti-windup scheme: clamping** (integrator-state saturation, the clipped form of
+    conditional integration): each step ``y ← clip(y + dt·u, −L, L)`` per channel, so a
+    state held at its bound by an error that keeps its sign accumulates nothing beyond it,
+    and unwinds at the first tick the error changes sign (no excess stored to unwind, as a
+    plain integrator would have). ``limit`` ``L`` is a scalar or one value per channel,
+    ``> 0``; ``inf`` leaves a channel unbounded. ``None`` (the default) or every channel
+    ``inf``: no clamp at all, bitwise the plain integrator; a bound the state never reaches
+    leaves it bitwise unchanged too (``clip`` returns its input's values). The controllers
+    that keep a force integral set it through :meth:`set_limit` (the safety layer,
+    :mod:`forcelab.safety`, does, from ``safety.force_integral``).
+    """
+
+    def __init__(self, size: int, limit=None):
         self.size = size
-        self.limit = None if limit is None else positive(limit, "integrator limit")
+        self.set_limit(limit)
         self.reset()
+
+    def set_limit(self, limit) -> None:
+        """Bound each channel's state to ``±limit`` (scalar or per channel, ``> 0``, ``inf``:
+        unbounded; ``None``: no bound). The state is not touched until the next step."""
+        if limit is None:
+            self.limit = None
+            return
+        arr = np.asarray(limit, float) * np.ones(self.size)
+        if arr.shape != (self.size,) or np.any(np.isnan(arr)) or np.any(arr <= 0):
+            raise ValueError(f"integrator limit must be > 0 per channel (inf: unbounded), "
+                             f"{self.size} channel(s), got {limit!r}")
+        self.limit = None if np.all(np.isinf(arr)) else arr
 
     def reset(self) -> None:
         self.y = np.zeros(self.size)
@@ -55,6 +80,13 @@ class Integrator:
         if self.limit is not None:
             self.y = np.clip(self.y, -self.limit, self.limit)
         return self.y
+
+    @property
+    def clamped(self) -> np.ndarray:
+        """Per channel, whether the state sits at its bound (all ``False`` without one)."""
+        if self.limit is None:
+            return np.zeros(self.size, bool)
+        return np.abs(self.y) >= self.limit
 
 
 class SecondOrderHighPass:

@@ -15,6 +15,7 @@ import numpy as np
 
 from forcelab.config import apply_overrides, flatten, to_dict, validate
 from forcelab.faults import Faults
+from forcelab.safety import Safety
 from forcelab.sections import PLANTS
 from forcelab.sim.simulate import simulate
 from forcelab.validation import choice
@@ -24,8 +25,10 @@ from forcelab.validation import choice
 class Setup:
     """Everything :func:`forcelab.simulate` needs, built from a scenario's configuration.
 
-    ``faults`` (a :class:`~forcelab.faults.Faults`, ``None``: none) is attached by
-    :meth:`Scenario.setup` from the configuration's ``faults`` section.
+    ``faults`` (a :class:`~forcelab.faults.Faults`, ``None``: none) and ``safety`` (a
+    :class:`~forcelab.safety.Safety`, ``None``: the defaults of the plant's arm) are
+    attached by :meth:`Scenario.setup` from the configuration's ``faults`` and ``safety``
+    sections.
     """
 
     plant: Any
@@ -39,14 +42,16 @@ class Setup:
     v0: Any = None
     meta: dict = field(default_factory=dict)
     faults: Any = None
+    safety: Any = None
 
     def simulate(self, seed: int = 0, progress=None, meta: dict | None = None):
         """Run this closed loop once with :func:`forcelab.simulate` (same arguments), under
-        its ``faults``."""
+        its ``faults`` and ``safety``."""
         return simulate(self.plant, self.controller, self.reference, self.duration,
                         self.dt_control, self.substeps, seed=seed, sensors=self.sensors,
                         q0=self.q0, v0=self.v0, progress=progress,
-                        meta={**self.meta, **(meta or {})}, faults=self.faults)
+                        meta={**self.meta, **(meta or {})}, faults=self.faults,
+                        safety=self.safety)
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,8 @@ class Scenario:
     def setup(self, cfg=None, plant: str = "model") -> Setup:
         """The closed loop built from ``cfg`` (default: the scenario's own configuration),
         after every field is checked against its declared range (:func:`validate`), with the
-        configuration's ``faults`` attached (``ValueError`` where one does not apply)."""
+        configuration's ``faults`` and ``safety`` attached (``ValueError`` where a fault
+        does not apply)."""
         choice(plant, self.plants, "plant")
         cfg = validate(self.config if cfg is None else cfg)
         try:
@@ -83,6 +89,9 @@ class Scenario:
                 setup.faults.check(setup.plant)
             except ValueError as exc:
                 raise ValueError(f"{self.name}: {exc}") from None
+        safety = getattr(cfg, "safety", None)
+        if safety is not None:
+            setup.safety = safety if isinstance(safety, Safety) else Safety.from_config(safety)
         return setup
 
     def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,

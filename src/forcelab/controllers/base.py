@@ -86,3 +86,10 @@ class Controller:
     def step(self, t: float, meas: Measurement, ref: Reference) -> np.ndarray:
         """The joint command ``τ`` [N m] to hold until the next tick."""
         raise NotImplementedError
+
+    def bound_force_integrals(self, bound: float | None) -> None:
+        """Anti-windup: clamp every integral of a force error this law keeps so that its
+        term in the command stays within ``±bound`` [N] per axis (``None``: unbounded).
+        The safety layer calls it before each run (``safety.force_integral``, see
+        :mod:`forcelab.safety`); the clamp is :class:`~forcelab.filters.Integrator`'s. A
+        law without a force integral ignores it (this default)."""

@@ -115,6 +115,14 @@ class HybridSubsystem:
         self._zh = np.zeros(2)
         self.reset()
 
+    def bound_force_integral(self, bound: float | None) -> None:
+        """Anti-windup of a force direction: ``γ∫e_f`` enters ``F_j`` through ``−m s``, so
+        ``|∫e_f| ≤ bound / (m γ)`` keeps its term within ``±bound`` [N] (the clamp of
+        :class:`~forcelab.filters.Integrator`). A motion direction's ``∫e_p`` is not a
+        force integral: left unbounded."""
+        if self.force:
+            self._int.set_limit(None if bound is None else bound / (self.g.m * self.g.gamma))
+
     def reset(self) -> None:
         self._int.reset()
         self.h.reset()
@@ -163,6 +171,12 @@ class DecentralizedHybrid(DecentralizedTaskController):
     def _external_estimates(self, t, meas, J, dt):
         """Per-direction force estimates supplied from outside (``None``: own soft sensors)."""
         return None
+
+    def bound_force_integrals(self, bound):
+        """Every force direction's ``γ∫e_f`` term within ``±bound`` [N]
+        (:meth:`HybridSubsystem.bound_force_integral`)."""
+        for sub in self.subsystems:
+            sub.bound_force_integral(bound)
 
     def step(self, t, meas, ref):
         sig = self._signals(t, meas, ref)

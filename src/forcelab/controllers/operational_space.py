@@ -7,7 +7,7 @@ import numpy as np
 
 from forcelab.controllers.base import Controller
 from forcelab.controllers.impedance import POSE_DIAG, pose_diagnostics
-from forcelab.controllers.parallel_force import pi_force
+from forcelab.controllers.parallel_force import integral_bound, pi_force
 from forcelab.controllers.task_space import ModalForceGains, ModalGains, PoseTask
 from forcelab.filters import Integrator
 from forcelab.validation import positive, positive_definite, positive_vector
@@ -88,6 +88,11 @@ class OperationalSpaceControl(Controller):
         self.task.reset()
         if self.force_loop:
             self._integral.reset()
+
+    def bound_force_integrals(self, bound):
+        """Clamp the force loop's ``∫e_f`` so that ``|K_I ∫e_f| ≤ bound`` [N] per axis."""
+        if self.force_loop:
+            self._integral.set_limit(integral_bound(bound, self.Ki))
 
     def step(self, t, meas, ref):
         q, v, task = meas.q, meas.v, self.task

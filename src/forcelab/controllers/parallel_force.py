@@ -85,6 +85,10 @@ class ParallelForcePosition(CartesianImpedance):
 
     _pose_diag_first = 1            # after force_integral_norm
 
+    def bound_force_integrals(self, bound):
+        """Clamp ``∫e_f`` so that ``|K_I ∫e_f| ≤ bound`` [N] per axis (:func:`integral_bound`)."""
+        self._integral.set_limit(integral_bound(bound, self.Ki))
+
     def _task_force(self, meas, ref):
         return pi_force(self, meas, ref)
 
@@ -102,6 +106,17 @@ class ParallelForcePosition(CartesianImpedance):
         self.diag[0] = np.linalg.norm(integral)
         self.f_est = meas.f
         return J.T @ F + r.gravity(meas.q)
+
+
+def integral_bound(bound: float | None, Ki: np.ndarray):
+    """The clamp of ``∫e_f`` [N s] per axis that keeps the term ``K_I ∫e_f`` within
+    ``±bound`` [N] (``inf`` on an axis with ``K_I = 0``: nothing to bound); ``None`` for
+    ``None``."""
+    if bound is None:
+        return None
+    ki = np.abs(np.diag(Ki))
+    with np.errstate(divide="ignore"):
+        return np.where(ki > 0, bound / np.where(ki > 0, ki, 1.0), np.inf)
 
 
 def pi_force(ctrl, meas, ref):

@@ -10,6 +10,7 @@ import warnings
 import numpy as np
 
 from forcelab.faults import Faults, SafeStop
+from forcelab.safety import Safety, environment_reach
 from forcelab.sensors import CHANNELS, Sensors
 from forcelab.sim.checks import force_direction, no_contact, record, warn
 from forcelab.sim.result import SimResult
@@ -57,7 +58,7 @@ def check_reference(ref, sizes: dict) -> None:
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
              substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
              max_speed: float = 200.0, progress=None, meta: dict | None = None,
-             faults=None) -> SimResult:
+             faults=None, safety=None) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` seconds, sample-and-hold.
 
     At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
@@ -90,6 +91,13 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         run is bitwise what it is without them. On, the log adds ``tau_applied`` (what the
         plant received), ``stale/<channel>`` (1 where the driver held the sample) and, under
         ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
+    safety : forcelab.safety.Safety (or a scenario's ``safety`` section), None or False
+        The safety layer (:mod:`forcelab.safety`, ``docs/safety.md``). ``None``: the default
+        limits derived from the plant's arm (``Safety()``: on an arm that declares velocity
+        limits, a stop at them and a force cap; the reach check everywhere); ``False``: off.
+        It reads the plant's true signals (the robot's own protective layer) and stops with
+        :class:`SafeStop` naming its ``cause``; a guard that never trips changes nothing.
+        Where it acts, ``meta["safety"]`` lists the limits used.
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
     :class:`~forcelab.plants.limits.LimitMonitor`, as ``ModelPlant`` and
@@ -108,9 +116,11 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         non-finite command is neither applied nor logged (the partial result ends before it).
     SafeStop
         The controller, or the loop's stale-sample policy (``Controller.max_stale`` for the
-        channels in ``Controller.channels``), stopped the run; partial result attached.
+        channels in ``Controller.channels``), or the safety layer (``.cause`` set) stopped
+        the run; partial result attached.
     ValueError
-        A fault that does not apply to this plant (``contact_loss`` on a rigid constraint).
+        A fault that does not apply to this plant (``contact_loss`` on a rigid constraint);
+        a reference out of the arm's reach.
     """
     duration = positive(duration, "sim.duration [s]")
     dt = positive(dt_control, "sim.dt_control [s]")
@@ -144,6 +154,17 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     check_reference(ref0, {"x": k_dim, "f": f_dim, "q": nq})
     environment = getattr(plant, "environment", None)     # a bare plant may have none
     early = warn(force_direction(environment, ref0))       # f_d that the wall cannot take
+    guard = None
+    if safety is not False:
+        if safety is not None and not isinstance(safety, Safety):
+            safety = Safety.from_config(safety)            # a scenario's safety section
+        guard = (safety or Safety()).start(plant, controller, reference, duration, dt)
+        far = warn(environment_reach(getattr(plant, "robot", None), environment))
+    else:
+        far = None
+        bound = getattr(controller, "bound_force_integrals", None)
+        if bound is not None:
+            bound(None)
     diag_names = tuple(controller.diag_names)
     logs = {
         "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),
@@ -174,7 +195,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
     if inj is not None:
         meta["faults"] = dataclasses.asdict(faults)
-    record(meta, [early])
+    if guard is not None:
+        meta["safety"] = guard.meta
+    record(meta, [early, far])
     limits = monitor.report if watch else None
 
     # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
@@ -201,6 +224,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             except SafeStop as exc:
                 exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall, limits), t
                 raise
+            if guard is not None and guard.rate_step is not None:
+                u = guard.limit(u)
 
             log_t[k] = t
             log_q[k], log_v[k], log_tau[k] = truth.q, truth.v, u
@@ -228,6 +253,13 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 applied = inj.command(u, k)          # what reaches the plant
                 logs["tau_applied"][k] = applied
 
+            if guard is not None:
+                try:
+                    guard.check(t, truth)
+                except SafeStop as exc:     # the offending tick's row is kept
+                    exc.result = _result(logs, diag, diag_names, meta, k + 1, t_wall, limits)
+                    exc.t = t
+                    raise
             v = truth.v
             if not _finite(u) or float(v @ v) > speed2:
                 problem = _divergence(u, plant, max_speed)
@@ -249,6 +281,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             inj.close()
     if progress is not None:
         progress(n, n)
+    if guard is not None and guard.rate_step is not None:
+        meta["safety"]["rate_limited_ticks"] = guard.rate_limited
     result = _result(logs, diag, diag_names, meta, n, t_wall, limits)
     violations = result.meta.get("limit_violations")
     if violations:

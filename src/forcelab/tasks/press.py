@@ -26,6 +26,7 @@ from forcelab.metrics import rms
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.robots.example_robots import READY
 from forcelab.rotations import angle_between, quaternion_angles
+from forcelab.safety import Safety
 from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, SurfaceNominal
 
 MOTION_AXES, FORCE_AXES = [0, 1], [2]
@@ -65,6 +66,7 @@ class PressScenarioConfig:
     task: PressTaskConfig = section(PressTaskConfig)
     nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 def press_task(arm: str, cfg: PressScenarioConfig):

@@ -19,6 +19,7 @@ from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
 from forcelab.faults import Faults
 from forcelab.references import Constant, Cosine, Sine, TrajectoryReference, check_reachable
+from forcelab.safety import Safety
 from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
                                believed_offset)
 
@@ -63,6 +64,7 @@ class SurfaceScenarioConfig:
     task: SurfaceCircleTaskConfig = section(SurfaceCircleTaskConfig)
     nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 def surface_task(cfg, force=None, start_gap: float = 0.0):

@@ -17,6 +17,7 @@ from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.environments import SpringWall
 from forcelab.faults import Faults
 from forcelab.references import Constant, Sine, TrajectoryReference, check_reachable
+from forcelab.safety import Safety
 from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
                                WallConfig, believed_offset)
 
@@ -52,6 +53,7 @@ class WallScenarioConfig:
     task: WallTaskConfig = section(WallTaskConfig)
     nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 def wall_task(cfg: WallScenarioConfig, start_gap: float = 0.0):

@@ -30,6 +30,7 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
 from forcelab.faults import Faults
 from forcelab.references import Sine
+from forcelab.safety import Safety
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
                                make_plant, make_sensors, nominal_robot)
@@ -77,6 +78,7 @@ class Arm3Config:
     start: StartConfig = section(StartConfig)
     nominal: SurfaceNominal = section(SurfaceNominal)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 # The arm's sections, then the method's gains as its `controller` section.

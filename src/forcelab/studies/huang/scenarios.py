@@ -65,6 +65,7 @@ from forcelab.controllers.adaptive_admittance import AdaptiveAdmittance, Admitta
 from forcelab.environments.human import Subject, subjects
 from forcelab.faults import Faults
 from forcelab.references import Sine, TrajectoryReference
+from forcelab.safety import Safety
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (NominalConfig, PlantConfig, SensorsConfig, make_plant,
                                make_sensors, nominal_robot)
@@ -129,6 +130,7 @@ class HuangConfig:
     controller: AdmittanceGains = section(AdmittanceGains)
     nominal: NominalConfig = section(NominalConfig)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 def human_config(s: Subject) -> HumanConfig:

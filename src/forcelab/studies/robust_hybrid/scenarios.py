@@ -31,6 +31,7 @@ from forcelab.controllers.robust_hybrid import (
 from forcelab.environments import SpringWall
 from forcelab.faults import Faults
 from forcelab.references import Cosine
+from forcelab.safety import Safety
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (
     ContactNominal,
@@ -111,6 +112,7 @@ class RobustHybridConfig:
     controller: RobustHybridGains = section(RobustHybridGains)
     nominal: RHNominal = section(RHNominal)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 def make_task(cfg, frame=None) -> HybridTask:

@@ -34,6 +34,7 @@ from forcelab.estimators import FreeSpaceTorqueTable
 from forcelab.faults import Faults
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.references.signals import Signal
+from forcelab.safety import Safety
 from forcelab.scenario import Scenario, Setup, index
 from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNominal,
                                make_plant, make_sensors, nominal_robot)
@@ -181,6 +182,7 @@ class _ZhouBase:
     controller: NonFragileHinfGains = section(NonFragileHinfGains)
     nominal: ZhouNominal = section(ZhouNominal)
     faults: Faults = section(Faults)
+    safety: Safety = section(Safety)
 
 
 @dataclass(frozen=True)
