@@ -66,7 +66,9 @@ class Integrator:
         if limit is None:
             self.limit = None
             return
-        arr = np.asarray(limit, float) * np.ones(self.size)
+        arr = np.asarray(limit, float)
+        if arr.ndim == 0:
+            arr = np.full(self.size, float(arr))
         if arr.shape != (self.size,) or np.any(np.isnan(arr)) or np.any(arr <= 0):
             raise ValueError(f"integrator limit must be > 0 per channel (inf: unbounded), "
                              f"{self.size} channel(s), got {limit!r}")

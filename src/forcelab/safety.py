@@ -40,9 +40,10 @@ which watches its own joint sensors and force limits independently of the contro
 (``SafeStop.result``, ``.t``), the offending tick's row included, and names its cause in
 one line and in ``SafeStop.cause``.
 
-**Cost.** A guard that never trips changes nothing (bitwise); per tick it costs a dot
-product for the force cap, one for a speed pre-check (the exact per-joint check runs only
-when ``‖v‖`` exceeds the smallest limit) and, when set, the box and the rate clip.
+**Cost.** A guard that never trips changes nothing (bitwise); per tick it costs the
+sum of squares of the contact force and one comparison per joint with a declared speed
+limit (on Python floats: no numpy call on the path), and, when set, the box's and the
+rate limiter's comparisons (a clip only on a tick it cuts); measured in ``docs/safety.md``.
 """
 
 from __future__ import annotations
@@ -150,16 +151,17 @@ def _box(workspace: tuple, k: int) -> tuple[np.ndarray, np.ndarray]:
 class Guard:
     """One run's safety limits: :func:`forcelab.simulate` calls :meth:`limit` on each
     command (torque rate) and :meth:`check` on each tick's true state, after the tick's row
-    is logged."""
+    is logged. Both work on Python floats (``tolist``): at these sizes that is cheaper than
+    any numpy call, and nothing is allocated while every limit holds."""
 
     def __init__(self, force_cap: float, velocity: list, rate_step: float | None, box):
         self.force_cap = force_cap
         self._f2 = force_cap * force_cap
         self.velocity = velocity                  # [(joint, limit, name)]
-        vmin = min((v for _, v, _ in velocity), default=math.inf)
-        self._v2 = vmin * vmin
         self.rate_step = rate_step
         self.box = box
+        self._box = None if box is None else list(zip(range(len(box[0])), box[0].tolist(),
+                                                      box[1].tolist()))
         self.rate_limited = 0                     # ticks whose command the rate limit cut
         self._u_prev = None
         self.meta: dict = {}
@@ -175,38 +177,43 @@ class Guard:
         holding torque, not on zero)."""
         if self.rate_step is None:
             return u
-        prev = self._u_prev
+        ul, prev = u.tolist(), self._u_prev
         if prev is not None:
             d = self.rate_step
-            if np.any(np.abs(u - prev) > d):
-                u = np.clip(u, prev - d, prev + d)
-                self.rate_limited += 1
-        self._u_prev = u
+            for a, b in zip(ul, prev):
+                if a - b > d or b - a > d:
+                    p = np.array(prev)
+                    u = np.clip(u, p - d, p + d)
+                    ul = u.tolist()
+                    self.rate_limited += 1
+                    break
+        self._u_prev = ul
         return u
 
     def check(self, t: float, truth) -> None:
         """:class:`~forcelab.faults.SafeStop` (with its ``cause``) when the true state at
         ``t`` breaks a limit."""
-        f = truth.f_contact
-        if float(f @ f) > self._f2:
-            raise SafeStop(f"safety: contact force {math.sqrt(float(f @ f)):.5g} N > cap "
+        f2 = 0.0
+        for a in truth.f_contact.tolist():
+            f2 += a * a
+        if f2 > self._f2:
+            raise SafeStop(f"safety: contact force {math.sqrt(f2):.5g} N > cap "
                            f"{self.force_cap:.4g} N at t = {t:.3f} s", cause="force_cap")
-        v = truth.v
-        if float(v @ v) > self._v2:
-            vl = v.tolist()
+        if self.velocity:
+            vl = truth.v.tolist()
             for i, vmax, name in self.velocity:
-                if abs(vl[i]) > vmax:
-                    raise SafeStop(f"safety: joint {i} ({name}) at {abs(vl[i]):.4g} rad/s > "
+                s = vl[i]
+                if s > vmax or s < -vmax:
+                    raise SafeStop(f"safety: joint {i} ({name}) at {abs(s):.4g} rad/s > "
                                    f"limit {vmax:.4g} rad/s at t = {t:.3f} s",
                                    cause="joint_velocity")
-        if self.box is not None:
-            lo, hi = self.box
-            x = truth.x
-            if np.any(x < lo) or np.any(x > hi):
-                j = int(np.argmax(np.maximum(lo - x, x - hi)))
-                raise SafeStop(f"safety: tool point x[{j}] = {x[j]:.4g} m leaves the "
-                               f"workspace [{lo[j]:.4g}, {hi[j]:.4g}] m at t = {t:.3f} s",
-                               cause="workspace")
+        if self._box is not None:
+            xl = truth.x.tolist()
+            for j, lo, hi in self._box:
+                if xl[j] < lo or xl[j] > hi:
+                    raise SafeStop(f"safety: tool point x[{j}] = {xl[j]:.4g} m leaves the "
+                                   f"workspace [{lo:.4g}, {hi:.4g}] m at t = {t:.3f} s",
+                                   cause="workspace")
 
 
 # ------------------------------------------------------------------ reach
@@ -218,7 +225,7 @@ def reach_ball(robot) -> tuple[np.ndarray, float] | None:
     the joints' ranges). ``None`` where a prismatic joint has no finite travel."""
     m = robot.model
     frame = m.frames[robot.ee_id]
-    j = int(getattr(frame, "parentJoint", getattr(frame, "parent", 0)))
+    j = int(frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent)
     radius = float(np.linalg.norm(frame.placement.translation))
     lo, hi = robot.limits.lower, robot.limits.upper
     first = j
