@@ -49,11 +49,14 @@ class Const(Controller):
 
 def run(plant, push, q0, v0=None, duration=1.0, robot=PANDA, const=False):
     """``simulate`` the push (``const``: the command ``push`` itself); the result and the
-    LimitWarnings it issued."""
+    LimitWarnings it issued. The safety layer is off: these tests drive joints past their
+    limits on purpose to test the plant's own stops and record (its velocity stop is
+    tested in ``test_safety.py``)."""
     ctl = Const(push) if const else Push(robot, push)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = simulate(plant, ctl, lambda t: Reference(), duration, q0=q0, v0=v0)
+        res = simulate(plant, ctl, lambda t: Reference(), duration, q0=q0, v0=v0,
+                       safety=False)
     return res, [w for w in caught if issubclass(w.category, LimitWarning)]
 
 

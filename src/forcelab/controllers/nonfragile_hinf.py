@@ -22,6 +22,7 @@ from forcelab.approximators import RBFNetwork
 from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import HarmonicDriveTorqueEstimator
+from forcelab.filters import Integrator
 from forcelab.robots.model import RobotModel
 from forcelab.synthesis.nonfragile_hinf import DOFGains, DOFSynthesis, GainPerturbation
 from forcelab.transmissions.harmonic_drive import HarmonicDrive, torque_from_torsion
@@ -241,6 +242,7 @@ class NonFragileHinfDecentralized(Controller):
         self.eta = (float(gains.eta_f), float(gains.eta_g), float(gains.eta_h), float(gains.lam))
         self.g0, self.g_min, self.leak = g0, float(gains.g_min), design.leak
         self.force_gain = float(gains.force_gain)
+        self._zeta_bound = None       # anti-windup of ζ [N] (bound_force_integrals)
         self.estimator = HarmonicDriveTorqueEstimator(drive)
         self._scale_f = np.array([gains.q_range, gains.v_range], float)
         self._scale_h = np.array([gains.e_range, gains.ed_range], float)
@@ -279,6 +281,21 @@ class NonFragileHinfDecentralized(Controller):
         self.f_est = None
         self.tau_fe = np.zeros(n)
         self.zeta = None
+
+    def bound_force_integrals(self, bound):
+        """Anti-windup of the force loop's ``ζ = k_F ∫(λ_d − λ̂) dt`` [N] (the force term of
+        ``u += J_φᵀ ζ``): ``|ζ| ≤ bound`` per constraint, :class:`~forcelab.filters.Integrator`'s
+        clamp (``None``: unbounded)."""
+        self._zeta_bound = bound
+        if getattr(self, "_zeta", None) is not None:
+            self._zeta.set_limit(bound)
+
+    def _start_zeta(self, size: int) -> np.ndarray:
+        """The force integral ``ζ`` at 0. It integrates ``λ_d − λ̂`` with the step
+        ``dt·k_F`` (``ζ + (dt k_F)(λ_d − λ̂)``, the same floating-point operations as the
+        unclamped update)."""
+        self._zeta = Integrator(size, self._zeta_bound)
+        return self._zeta.y
 
     def _estimate_velocity(self, q):
         if self.q_prev is None:
@@ -345,9 +362,9 @@ class NonFragileHinfDecentralized(Controller):
         self.f_est = np.linalg.solve(JJt, J @ tau_eq)
         if self.force_gain:
             if self.zeta is None:
-                self.zeta = np.zeros(J.shape[0])
+                self.zeta = self._start_zeta(J.shape[0])
             u = u + J.T @ self.zeta
-            self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
+            self.zeta = self._zeta.step(lam_d - self.f_est, self.dt * self.force_gain)
         self.u_prev = u
         self._publish_diag()
         return u
@@ -482,11 +499,11 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         Lam = np.linalg.inv(J @ MiJt)
         A = J.T @ Lam @ MiJt.T                     # J_φᵀ Λ J_φ M_e⁻¹ (M_e symmetric)
         if self.zeta is None:
-            self.zeta = np.zeros(J.shape[0])
+            self.zeta = self._start_zeta(J.shape[0])
         u = (u_pos - A @ u_pos + A @ h - J.T @ (Lam @ self.constraint.jdot_v(q, v))
              + J.T @ (lam_d + self.zeta))
         if self._n_hist > 2:           # the differences need two past samples
-            self.zeta = self.zeta + self.dt * self.force_gain * (lam_d - self.f_est)
+            self.zeta = self._zeta.step(lam_d - self.f_est, self.dt * self.force_gain)
         self.u_prev = u
         s_all, g_all, tau_fe, _, _ = self._diag_joint      # log this variant's τ̂_eq, τ_d
         self._diag_joint = (s_all, g_all, tau_fe, J.T @ self.f_est, J.T @ lam_d)
