@@ -146,13 +146,16 @@ def test_unstable_gains_warn_and_are_unstable(rng):
                              force_kp=(0, 0, 0.5), force_ki=(0, 0, 30.0),
                              rotational_damping=60.0)
 
-    def run(saturate):
+    def run(saturate, safety=None):
         plant = make_plant("model", robot, table, PlantConfig(saturate_effort=saturate))
         return forcelab.simulate(plant, ParallelForcePosition(robot.scaled(1.0), bad), ref,
-                                 2.0, q0=q0)
+                                 2.0, q0=q0, safety=safety)
 
     with pytest.warns(GainWarning, match="unstable on 'ur5'"):
         with pytest.raises(forcelab.SimulationDiverged):
+            run(False, safety=False)
+    with pytest.warns(GainWarning):           # the safety layer stops it first (at 35 ms)
+        with pytest.raises(forcelab.SafeStop, match=r"joint 5 \(wrist_3_joint\)"):
             run(False)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

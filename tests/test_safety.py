@@ -156,6 +156,33 @@ def test_the_torque_rate_limit_bounds_every_command_step():
     assert force(res).max() < 2 * 10.0                                    # still presses
 
 
+def test_every_force_integral_of_the_papers_laws_is_bounded_when_asked():
+    # Paper A Method 2: the outer loop's x_r within bound / k_d of its start
+    over = {"sim.duration": 1.0}
+    free = forcelab.run("du-zhu/method2-2dof", over)
+    s = setup("du-zhu/method2-2dof", **over, **{"safety.force_integral": 2.0})
+    res = s.simulate()
+    k_d = s.controller.outer[0].k_d
+    assert res.meta["safety"]["force_integral"] == 2.0
+    swing = np.abs(res["diag/x_r_0"] - res["diag/x_r_0"][0]).max()
+    assert swing <= 2.0 / k_d * (1 + 1e-12)                  # 2.5 mm
+    assert np.abs(free["diag/x_r_0"] - free["diag/x_r_0"][0]).max() > 5 * 2.0 / k_d  # 22 mm
+    # Paper A Method 1: gamma * integral through -m s
+    s = setup("du-zhu/method1-2dof", **over, **{"safety.force_integral": 2.0})
+    s.simulate()
+    sub = next(x for x in s.controller.subsystems if x.force)
+    assert sub._int.limit[0] == pytest.approx(2.0 / (sub.g.m * sub.g.gamma))
+    assert abs(sub._int.y[0]) <= sub._int.limit[0]
+    # Paper B's force loop: |zeta| <= bound [N]
+    s = setup("zhou/config-a-hybrid", **{"sim.duration": 0.3, "safety.force_integral": 0.005})
+    s.simulate()
+    assert np.all(np.abs(s.controller.zeta) <= 0.005)
+    assert np.any(np.abs(s.controller.zeta) == 0.005)       # it binds (free: 0.023 N)
+    s.safety = Safety(enabled=False)                         # off: the bound goes
+    s.simulate()
+    assert s.controller._zeta.limit is None and np.abs(s.controller.zeta).max() > 0.02
+
+
 # ------------------------------------------------------------------ inactive: bitwise
 def test_the_default_guard_leaves_a_shipped_scenario_bitwise_unchanged():
     on = forcelab.run("ur5-press/parallel", {"sim.duration": 1.0})

@@ -118,8 +118,9 @@ class Safety:
         if cap == 0.0:
             cap = max(FORCE_CAP_FACTOR * peak, FORCE_CAP_FLOOR) if declared else math.inf
         integral = cap if self.force_integral == 0.0 else self.force_integral
+        bounded = bound is not None and math.isfinite(integral)
         if bound is not None:
-            bound(None if math.isinf(integral) else integral)
+            bound(integral if bounded else None)
         velocity = []
         if self.velocity_scale and monitor is not None:
             velocity = [(i, self.velocity_scale * vmax, monitor.names[i])
@@ -134,7 +135,7 @@ class Safety:
                       "velocity_limits": {n: v for _, v, n in velocity},
                       "torque_rate": self.torque_rate or None,
                       "workspace": list(self.workspace) or None}
-        return guard if guard.active else None
+        return guard if guard.active or bounded else None
 
 
 def _box(workspace: tuple, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -168,6 +169,7 @@ class Guard:
 
     @property
     def active(self) -> bool:
+        """Whether any per-tick check or limit acts (:meth:`check`, :meth:`limit`)."""
         return (math.isfinite(self.force_cap) or bool(self.velocity)
                 or self.rate_step is not None or self.box is not None)
 

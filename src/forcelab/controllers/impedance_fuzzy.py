@@ -138,9 +138,19 @@ class FuzzyPredictionOuterLoop:
         self.x_r = 0.0
         self.xd_r = 0.0
         self.f_p = 0.0
+        self._swing = None            # anti-windup bound of |x_r − x_r0| [m]
+        self._x_r0 = 0.0
+
+    def bound_force_integral(self, bound: float | None) -> None:
+        """Anti-windup of the outer loop's force integral: ``x_r`` moves the contact force
+        by ``k_d Δx_r`` (the prediction model), so ``|x_r − x_r0| ≤ bound / k_d`` keeps its
+        term within ``±bound`` [N] (``None``: unbounded). The same clamping as
+        :class:`~forcelab.filters.Integrator`'s, on this scalar state around its start."""
+        self._swing = None if bound is None else bound / self.k_d
 
     def reset(self, x_r0: float) -> None:
         self.x_r, self.xd_r, self.f_p = float(x_r0), 0.0, 0.0
+        self._x_r0 = self.x_r
 
     def step(self, dt: float, x: float, xdot: float, f_hat: float, f_d: float) -> float:
         g = self.g
@@ -153,6 +163,8 @@ class FuzzyPredictionOuterLoop:
         rho = float(self.rho(self._z)[0])
         self.xd_r = rho * g.rate * (f_d - self.f_p) / self.k_d
         self.x_r += dt * self.xd_r
+        if self._swing is not None:
+            self.x_r = min(max(self.x_r, self._x_r0 - self._swing), self._x_r0 + self._swing)
         return self.x_r
 
 
@@ -272,6 +284,13 @@ class ImpedanceFuzzyForce(DecentralizedTaskController):
         self.outer = {j: FuzzyPredictionOuterLoop(gains.outer, gains.k_d, gains.b_d)
                       for j in axes}
         super().__init__(robot, subsystems, axes)
+
+    def bound_force_integrals(self, bound):
+        """Every force direction's outer-loop ``x_r`` within ``±bound / k_d`` of its start
+        (:meth:`FuzzyPredictionOuterLoop.bound_force_integral`)."""
+        for loop in self.outer.values():
+            loop.bound_force_integral(bound)
+
     def step(self, t, meas, ref):
         first = not self._ticked
         sig = self._signals(t, meas, ref)

@@ -197,6 +197,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         meta["faults"] = dataclasses.asdict(faults)
     if guard is not None:
         meta["safety"] = guard.meta
+    checking = guard is not None and guard.active      # else it only bounded the integrals
+    rate_limit = guard is not None and guard.rate_step is not None
     record(meta, [early, far])
     limits = monitor.report if watch else None
 
@@ -224,7 +226,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             except SafeStop as exc:
                 exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall, limits), t
                 raise
-            if guard is not None and guard.rate_step is not None:
+            if rate_limit:
                 u = guard.limit(u)
 
             log_t[k] = t
@@ -253,7 +255,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 applied = inj.command(u, k)          # what reaches the plant
                 logs["tau_applied"][k] = applied
 
-            if guard is not None:
+            if checking:
                 try:
                     guard.check(t, truth)
                 except SafeStop as exc:     # the offending tick's row is kept
@@ -281,7 +283,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             inj.close()
     if progress is not None:
         progress(n, n)
-    if guard is not None and guard.rate_step is not None:
+    if rate_limit:
         meta["safety"]["rate_limited_ticks"] = guard.rate_limited
     result = _result(logs, diag, diag_names, meta, n, t_wall, limits)
     violations = result.meta.get("limit_violations")
