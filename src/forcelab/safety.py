@@ -109,14 +109,14 @@ class Safety:
                 bound(None)
             return None
         robot = getattr(plant, "robot", None)
-        peak = _peak_force(reference, duration)
         if robot is not None:
             reference_reach(robot, reference, duration)
         monitor = getattr(plant, "monitor", None)
         declared = monitor is not None and bool(monitor.velocity)
         cap = self.force_cap
         if cap == 0.0:
-            cap = max(FORCE_CAP_FACTOR * peak, FORCE_CAP_FLOOR) if declared else math.inf
+            cap = (max(FORCE_CAP_FACTOR * _peak_force(reference, duration), FORCE_CAP_FLOOR)
+                   if declared else math.inf)
         integral = cap if self.force_integral == 0.0 else self.force_integral
         bounded = bound is not None and math.isfinite(integral)
         if bound is not None:
