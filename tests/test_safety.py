@@ -35,11 +35,11 @@ def force(res):
 # ------------------------------------------------------------------ windup
 def test_wound_up_force_loop_stops_at_the_force_cap_on_the_true_force():
     # On main this run presses 31 N at 0.5 s, 90 N at 2 s, 206 N at 5 s, without a stop.
-    with pytest.raises(SafeStop, match=r"safety: contact force .* N > cap 40 N") as stop:
+    with pytest.raises(SafeStop, match=r"safety: contact force .* N > cap 80 N") as stop:
         forcelab.run("ur5-press/osc", WINDUP)
     exc = stop.value
     assert exc.cause == "force_cap"
-    assert 0.3 < exc.t < 1.5                   # measured 0.725 s
+    assert 1.0 < exc.t < 3.0                   # measured 1.750 s (MuJoCo 1.751 s)
     f = force(exc.result)
     cap = FORCE_CAP_FACTOR * 10.0
     assert exc.result.t[-1] == pytest.approx(exc.t)

@@ -27,9 +27,9 @@ reach                  at build time, a reference whose position leaves the arm'
 **Defaults.** ``simulate(..., safety=None)`` uses ``Safety()``: on an arm that declares
 velocity limits (the plant's :class:`~forcelab.plants.limits.LimitMonitor`: the Panda, the
 UR5) the velocity stop at the declared limits, the force cap
-``max(FORCE_CAP_FACTOR · peak ‖f_d‖, FORCE_CAP_FLOOR)`` (4 × the reference's peak desired
-force, at least 20 N; the shipped press tasks peak at 16 N on the model plant, 20 N under
-the realistic condition, for ``f_d`` = 10 N) and the anti-windup bound equal to the force
+``max(FORCE_CAP_FACTOR · peak ‖f_d‖, FORCE_CAP_FLOOR)`` (8 × the reference's peak desired
+force, at least 20 N; for ``f_d`` = 10 N the shipped press tasks peak at 16 N on the model
+plant, 20 N under the realistic condition and 42.3 N on MuJoCo's own contact, at t = 0) and the anti-windup bound equal to the force
 cap; no torque-rate limit and no workspace box. On an arm that declares no limits (the
 papers' arms) only what is set explicitly acts, and the reach check. ``safety=False``: off.
 
@@ -59,7 +59,7 @@ from forcelab.environments.wall import SpringWall
 from forcelab.faults import SafeStop
 
 #: The default force cap is this multiple of the reference's peak desired force ...
-FORCE_CAP_FACTOR = 4.0
+FORCE_CAP_FACTOR = 8.0
 #: ... and never below this [N] (a task that asks for no force still has a cap).
 FORCE_CAP_FLOOR = 20.0
 #: The reference is sampled at this many instants over the run (peak force, reach).
@@ -78,7 +78,7 @@ class Safety:
     enabled: bool = param(True, "", "run the safety layer (on an arm that declares velocity "
                           "limits with the defaults below; elsewhere the limits set here)")
     force_cap: float = param(0.0, "N", "stop when the true contact force |f| exceeds this (0: "
-                             "max(4 x peak |f_d|, 20 N) on an arm that declares limits, none "
+                             "max(8 x peak |f_d|, 20 N) on an arm that declares limits, none "
                              "elsewhere; inf: none)", check=_CAP)
     force_integral: float = param(0.0, "N", "anti-windup: each force integral's term in the "
                                   "command is clamped to +- this per axis (0: the force cap; "
@@ -127,7 +127,14 @@ class Safety:
                         for i, vmax in monitor.velocity]
         box = None
         if self.workspace:
-            k = plant.observe(np.zeros(plant.nq)).x.shape[0] if robot is None else robot.task_dim
+            if robot is not None:
+                k = robot.task_dim
+            else:                        # a bare plant: the size of the reference's x
+                x0 = reference(0.0).x
+                if x0 is None:
+                    raise ValueError("safety.workspace needs the task's size: a plant with a "
+                                     "robot, or a reference with a position x")
+                k = len(x0)
             box = _box(self.workspace, k)
         guard = Guard(cap, velocity, self.torque_rate * dt if self.torque_rate else None, box)
         guard.meta = {"force_cap": None if math.isinf(cap) else cap,
