@@ -91,7 +91,7 @@ def test_a_hand_built_unreachable_reference_is_refused_with_the_numbers():
                  q0=np.array(robots.example_robots.READY["ur5"]))
     # a papers' arm, which declares no limits, is checked too
     planar = robots.get("planar-2dof")
-    centre, radius = reach_ball(planar)
+    _, radius = reach_ball(planar)
     far = TrajectoryReference(position=[Constant(3 * radius), Constant(0.0)])
     w = setup("baseline/impedance-wall", **{"sim.duration": 0.1})
     with pytest.raises(ValueError, match="beyond its reach"):

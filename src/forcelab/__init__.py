@@ -7,7 +7,8 @@ cheap and ``forcelab.robots``, ``forcelab.controllers``, ... import on first use
 Entry points: :func:`run` (a scenario by name), :func:`simulate` (any plant, controller and
 reference), :func:`sweep`, :func:`reproduce`, :class:`SimResult`,
 :class:`SimulationDiverged`, :class:`SafeStop`, :class:`ReproduceFailed` (some reproduce
-groups failed, the others written) and :class:`Faults` (fault injection).
+groups failed, the others written), :class:`Faults` (fault injection) and :class:`Safety`
+(the safety layer's limits, ``docs/safety.md``).
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ __version__ = "0.1.0"
 #: Public subpackages and modules, importable as attributes of ``forcelab``.
 SUBMODULES = ("adaptive_laws", "approximators", "config", "controllers", "environments",
               "estimators", "faults", "filters", "metrics", "plants", "provenance",
-              "references", "report", "robots", "robust_terms", "scenario", "scenarios",
-              "sections", "sensors", "signals", "sim", "studies", "synthesis", "tasks",
-              "transmissions", "validation")
+              "references", "report", "robots", "robust_terms", "safety", "scenario",
+              "scenarios", "sections", "sensors", "signals", "sim", "studies", "synthesis",
+              "tasks", "transmissions", "validation")
 
 #: Entry points: name -> (module, attribute).
 ENTRY_POINTS = {
@@ -34,6 +35,7 @@ ENTRY_POINTS = {
     "SafeStop": ("forcelab.faults", "SafeStop"),
     "ReproduceFailed": ("forcelab.scenarios.catalog", "ReproduceFailed"),
     "Faults": ("forcelab.faults", "Faults"),
+    "Safety": ("forcelab.safety", "Safety"),
 }
 
 __all__ = [*ENTRY_POINTS, *SUBMODULES]
