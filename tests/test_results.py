@@ -137,9 +137,13 @@ def test_a_wall_out_of_reach_warns_no_contact_with_the_closest_approach():
     assert "n = (1, 0)" in message
     gap = float(message.split("closest approach ")[1].split(" m")[0])
     assert gap == pytest.approx(2.5 - result.x[:, 0].max(), rel=1e-3) and 0 < gap < 2.5
-    # where simulate runs the checks, it says the same, once, and records it
-    assert [str(w.message) for w in issued] in ([], [message])
-    assert result.meta.get("warnings", [message]) == [message]
+    # where simulate runs the checks, it says the same, once, and records it, after the
+    # safety layer's reach check has said before the run that the wall is out of reach
+    said = [str(w.message) for w in issued]
+    reach = [m for m in said if m.startswith("safety: the wall at offset 2.5 m")]
+    assert len(reach) == 1 and "0.5 m beyond the reach 2 m" in reach[0]
+    assert [m for m in said if m not in reach] in ([], [message])
+    assert result.meta["warnings"] == [reach[0], message]
 
 
 def test_no_warning_on_the_correct_runs(run, baseline):
