@@ -9,7 +9,7 @@ import numpy as np
 from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.controllers.task_space import (ModalGains, PoseTask, rotation_gains,
-                                             scaled_posture, warn_if_unstable)
+                                             scaled_posture, tracks, warn_if_unstable)
 from forcelab.validation import positive, positive_definite, positive_vector
 
 
@@ -17,7 +17,9 @@ from forcelab.validation import positive, positive_definite, positive_vector
 class ImpedanceGains:
     """Diagonal task-space impedance, one entry per task axis (defaults: the planar wall task,
     normal x then tangent y), and the orientation and posture gains an arm of six or more
-    joints uses (ignored by a planar or non-redundant arm)."""
+    joints uses (ignored by a planar or non-redundant arm). ``damping_form`` says what the
+    damping acts on, on every arm (:data:`~forcelab.controllers.task_space.DAMPING_FORMS`):
+    ``"tracking"`` (default) ``D (ẋ_d − ẋ)``, ``"velocity"`` ``−D ẋ``."""
 
     stiffness: tuple = param((100.0, 2000.0), "N/m", "impedance stiffness K per task axis",
                              check=POSITIVE)
@@ -30,6 +32,9 @@ class ImpedanceGains:
                                      "(redundant arms)", check=POSITIVE)
     posture_damping: float = param(2.0, "N m s/rad", "null-space posture damping per joint",
                                    check=POSITIVE)
+    damping_form: str = param("tracking", "", "position-loop damping: 'tracking' D (ẋ_d − ẋ) "
+                              "or 'velocity' −D ẋ (Chiaverini & Sciavicco's regulation form, "
+                              "for a constant x_d)")
 
     @classmethod
     def from_modal(cls, robot, q, modal: ModalGains = ModalGains()) -> "ImpedanceGains":
@@ -37,8 +42,9 @@ class ImpedanceGains:
         ``robot`` at the pose ``q``: ``K_i = Λ_ii ω_i²``, ``D_i = 2 ζ_i ω_i Λ_ii`` from the
         diagonal of the task-space inertia ``Λ(q)`` (its off-diagonal terms are not
         represented by diagonal gains); the orientation from the rotational block of the
-        pose inertia, the posture per joint from ``M(q)``'s diagonal. The way to carry one
-        gain setting from one arm to another for a fixed-gain law."""
+        pose inertia, the posture per joint from ``M(q)``'s diagonal, and ``modal``'s
+        ``damping_form``. The way to carry one gain setting from one arm to another for a
+        fixed-gain law."""
         task = PoseTask(robot)
         q = np.asarray(q, float)
         k = robot.task_dim
@@ -56,13 +62,18 @@ class ImpedanceGains:
         kp, dp = scaled_posture(M, modal.posture_frequency, modal.posture_damping_ratio)
         return replace(base, stiffness=tuple(lam * w * w), damping=tuple(2.0 * z * w * lam),
                        rotational_stiffness=kr, rotational_damping=dr,
-                       posture_stiffness=tuple(kp), posture_damping=tuple(dp))
+                       posture_stiffness=tuple(kp), posture_damping=tuple(dp),
+                       damping_form=modal.damping_form)
 
 
 class CartesianImpedance(Controller):
     """Stiffness/damping impedance with gravity compensation and force feed-forward.
 
     ``τ = Jᵀ [K (x_d − x) + D (ẋ_d − ẋ) + f_d] + G(q)``
+
+    (``damping_form="velocity"``: ``−D ẋ`` in place of ``D (ẋ_d − ẋ)``, the regulation form
+    for a constant ``x_d``; the default ``"tracking"`` follows a moving reference without
+    the lag ``≈ D v / K`` of the other. The same form on every arm, planar or spatial.)
 
     With the desired position on the wall surface, the contact force settles at
     ``f = f_d K_e / (K_e + K_n)`` along the wall normal (``K_n`` the impedance stiffness
@@ -85,7 +96,8 @@ class CartesianImpedance(Controller):
         Nominal model (``J``, ``G``, ``M`` for the null space).
     gains : ImpedanceGains
         ``K`` [N/m] and ``D`` [N s/m], diagonal, positive (:meth:`ImpedanceGains.from_modal`
-        derives them from natural frequency and damping ratio on a given arm).
+        derives them from natural frequency and damping ratio on a given arm), and the
+        damping form (``"tracking"`` or ``"velocity"``).
     posture : (nq,) array_like, optional
         Null-space posture ``q_n``; default: the joint angles at the first tick.
 
@@ -98,7 +110,8 @@ class CartesianImpedance(Controller):
     """
 
     def __init__(self, robot, gains: ImpedanceGains = ImpedanceGains(), posture=None):
-        self.task = PoseTask(robot, posture)      # before the base: diag_names need it
+        self.tracking = tracks(gains.damping_form)
+        self.task = PoseTask(robot, posture, self.tracking)   # before the base: diag_names
         super().__init__()
         k = robot.task_dim
         self.robot = robot
@@ -127,10 +140,11 @@ class CartesianImpedance(Controller):
         if not self._checked:
             self._check_gains(meas.q, J)
         e = ref.x - x
-        ed = (0.0 if ref.xd is None else ref.xd) - J @ meas.v
+        ed = (0.0 if ref.xd is None or not self.tracking else ref.xd) - J @ meas.v
         F = self.K @ e + self.D @ ed
-        if ref.f is not None:
-            F = F + ref.f
+        f = self._task_force(meas, ref)
+        if f is not None:
+            F = F + f
         return J.T @ F + r.gravity(meas.q)
 
     def _pose_step(self, meas, ref):
@@ -152,7 +166,8 @@ class CartesianImpedance(Controller):
     _pose_diag_first = 0
 
     def _task_force(self, meas, ref):
-        """The force added to the translational rows: Hogan's feed-forward ``f_d``."""
+        """The force added to the translational rows (planar and full-pose law alike):
+        Hogan's feed-forward ``f_d``."""
         return ref.f
 
     def _check_gains(self, q, J):

@@ -8,7 +8,7 @@ import numpy as np
 from forcelab.controllers.base import Controller
 from forcelab.controllers.impedance import POSE_DIAG, pose_diagnostics
 from forcelab.controllers.parallel_force import pi_force
-from forcelab.controllers.task_space import ModalForceGains, ModalGains, PoseTask
+from forcelab.controllers.task_space import ModalForceGains, ModalGains, PoseTask, tracks
 from forcelab.filters import Integrator
 from forcelab.validation import positive, positive_definite, positive_vector
 
@@ -32,13 +32,18 @@ class OperationalSpaceControl(Controller):
     Coriolis term of the task-space dynamics is omitted (``μ`` of Eq. (26)), as robosuite
     does: it is second order in the slow motions of an interaction task.
 
+    ``gains.damping_form`` is ``"tracking"`` by default (``ė = ẋ_d − ẋ`` and ``ẍ_d`` fed
+    forward, as above); ``"velocity"`` regulates (``ė = −ẋ``, no ``ẍ_d``: Chiaverini &
+    Sciavicco's form for a constant ``x_d``), the same on every arm.
+
     Parameters
     ----------
     robot : RobotModel
         Nominal model (``J``, ``M``, ``G``).
     gains : ModalGains or ModalForceGains
-        Natural frequency [rad/s] and damping ratio per axis, orientation and posture; with
-        :class:`ModalForceGains`, the force loop (reads the wrist force sensor).
+        Natural frequency [rad/s] and damping ratio per axis, orientation and posture, the
+        damping form; with :class:`ModalForceGains`, the force loop (reads the wrist force
+        sensor).
     posture : (nq,) array_like, optional
         Null-space posture ``q_n``; default: the joint angles at the first tick.
 
@@ -49,7 +54,8 @@ class OperationalSpaceControl(Controller):
     """
 
     def __init__(self, robot, gains: ModalGains = ModalForceGains(), posture=None):
-        self.task = PoseTask(robot, posture)      # before the base: diag_names need them
+        self.tracking = tracks(gains.damping_form)
+        self.task = PoseTask(robot, posture, self.tracking)   # before the base: diag_names
         kf = ki = None
         if isinstance(gains, ModalForceGains):
             k = robot.task_dim
@@ -95,7 +101,7 @@ class OperationalSpaceControl(Controller):
         inertia = task.inertia(q, J)
         Lam, M = inertia[0], inertia[1]
         a = self.Kw @ e + self.Dw @ ed
-        if ref.xdd is not None:
+        if ref.xdd is not None and self.tracking:
             a[:ref.xdd.shape[0]] += ref.xdd
         F = Lam @ a
         if ref.f is not None:

@@ -18,7 +18,8 @@ class ParallelForceGains(ImpedanceGains):
     """:class:`~forcelab.controllers.impedance.ImpedanceGains` (the position loop:
     ``stiffness`` is ``K_p``, ``damping`` ``K_d``) plus the PI force loop, one entry per task
     axis (defaults: the planar wall task, normal x then tangent y; the force loop acts along
-    the normal only)."""
+    the normal only). ``damping_form`` (inherited) is ``"tracking"`` by default, the same as
+    the impedance law's; ``"velocity"`` gives Chiaverini & Sciavicco's own ``−K_d ẋ``."""
 
     force_kp: tuple = param((0.5, 0.0), "", "proportional force gain K_F per task axis",
                             check=NONNEG)
@@ -36,17 +37,23 @@ class ParallelForceGains(ImpedanceGains):
 class ParallelForcePosition(CartesianImpedance):
     """PD on position in parallel with PI on the measured wrist force.
 
-    ``F = K_p (x_d − x) − K_d ẋ + f_d + K_F (f_d − f_m) + K_I ∫(f_d − f_m) dt``,
+    ``F = K_p (x_d − x) + K_d (ẋ_d − ẋ) + f_d + K_F (f_d − f_m) + K_I ∫(f_d − f_m) dt``,
     ``τ = Jᵀ F + G(q)``.
 
     The force integral dominates the position loop along the constrained direction, so the
     measured force converges to ``f_d`` on a stiff wall while the position is tracked along
     the free directions (the "parallel" property).
 
-    On a spatial arm of six or more joints, or a redundant one, the position loop is
-    :class:`~forcelab.controllers.impedance.CartesianImpedance`'s full-pose law (orientation
-    on SO(3), posture in the null space, damping on ``ẋ_d − ẋ``) and the force loop adds to
-    its translational rows.
+    The position loop is :class:`~forcelab.controllers.impedance.CartesianImpedance`'s on
+    every arm, and the force loop adds to its translational rows: on a planar or
+    non-redundant arm the position rows; on a spatial arm of six or more joints, or a
+    redundant one, the full-pose law (orientation on SO(3), posture in the null space).
+    Its damping acts on ``ẋ_d − ẋ`` by default (``damping_form="tracking"``), the law that
+    follows a moving reference. Chiaverini & Sciavicco's paper (IEEE Trans. Robot. Autom.
+    9(4), 1993, the parallel control law with a constant ``x_d``) damps ``−K_d ẋ``:
+    ``damping_form="velocity"`` gives that form, on every arm; on a moving reference it
+    lags by about ``2ζ v / ω_n`` (measured on the comparison's ``surface-circle-3dof``, 2 s:
+    0.159 m position RMS against 0.0101 m for the tracking form, the impedance law's).
 
     Parameters
     ----------
@@ -54,7 +61,7 @@ class ParallelForcePosition(CartesianImpedance):
         Nominal model (``J``, ``G``).
     gains : ParallelForceGains
         Position stiffness [N/m] and damping [N s/m] (positive), proportional [-] and
-        integral [1/s] force gains (non-negative), diagonal.
+        integral [1/s] force gains (non-negative), diagonal; the damping form.
     posture : (nq,) array_like, optional
         Null-space posture (redundant arms); default: the joint angles at the first tick.
 
@@ -86,22 +93,8 @@ class ParallelForcePosition(CartesianImpedance):
     _pose_diag_first = 1            # after force_integral_norm
 
     def _task_force(self, meas, ref):
+        """The force loop, :func:`pi_force`, on the translational rows."""
         return pi_force(self, meas, ref)
-
-    def step(self, t, meas, ref):
-        if self._pose_law:
-            return self._pose_step(meas, ref)
-        r = self.robot
-        x, J = r.kinematics(meas.q)
-        if not self._checked:
-            self._check_gains(meas.q, J)
-        ef = ref.f - meas.f
-        integral = self._integral.step(ef, self._elapsed())
-        F = (self.Kp @ (ref.x - x) - self.Kd @ (J @ meas.v) + ref.f + self.Kf @ ef
-             + self.Ki @ integral)
-        self.diag[0] = np.linalg.norm(integral)
-        self.f_est = meas.f
-        return J.T @ F + r.gravity(meas.q)
 
 
 def pi_force(ctrl, meas, ref):

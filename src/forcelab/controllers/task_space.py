@@ -8,6 +8,10 @@ Which rows are controlled (:class:`PoseTask`):
   position only (the arm has no spare freedom for its orientation);
 - a spatial task on an arm of six or more joints: the full pose, position and orientation,
   with the orientation error taken on SO(3) (:func:`forcelab.rotations.orientation_error`);
+- the position loop's damping acts on ``ẋ_d − ẋ`` (``"tracking"``, the default of every
+  task-space law here: it follows a moving reference without a lag) or on ``−ẋ`` alone
+  (``"velocity"``: Chiaverini & Sciavicco's regulation form for a constant ``x_d``, which
+  lags a moving one by about ``2ζ v/ω_n``), the same on every arm (:data:`DAMPING_FORMS`);
 - whatever freedom is left (``nq`` above the controlled rows: the Panda's elbow) is held at a
   posture through the dynamically consistent null-space projector
   ``Nᵀ = I − Jᵀ J̄ᵀ``, ``J̄ = M⁻¹ Jᵀ Λ`` (Khatib, IEEE J. Robot. Autom. 3(1), 1987, Eq. (54)):
@@ -28,12 +32,28 @@ from scipy.linalg import expm
 
 from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.rotations import orientation_error
-from forcelab.validation import as_vector, finite, positive
+from forcelab.validation import as_vector, choice, finite, positive
 
 #: Damping ``μ`` of the task-space inertia's inverse near singularities [(m/s²)/N]: far
 #: below the smallest ``(J M⁻¹ Jᵀ)`` eigenvalue of an arm away from its singularities
 #: (about 0.1–1 for the Panda and the UR5), so it changes nothing there.
 SINGULAR_DAMPING = 1e-3
+
+
+#: The position loop's two damping forms (``damping_form`` of :class:`ModalGains` and of
+#: :class:`~forcelab.controllers.impedance.ImpedanceGains`): ``"tracking"`` damps the
+#: velocity error ``ẋ_d − ẋ`` (and an operational-space law feeds ``ẍ_d`` forward): the
+#: law that follows a moving reference; ``"velocity"`` damps the velocity ``−ẋ`` alone (no
+#: reference derivative is used): Chiaverini & Sciavicco's regulation form (IEEE Trans.
+#: Robot. Autom. 9(4), 1993, the PD of the parallel law, for a constant ``x_d``), which on a
+#: moving reference lags it by about ``2ζ v / ω_n``.
+DAMPING_FORMS = ("tracking", "velocity")
+
+
+def tracks(form: str) -> bool:
+    """True for the ``"tracking"`` damping form, False for ``"velocity"``; any other value is
+    refused with a ``ValueError`` naming ``damping_form`` and the valid choices."""
+    return choice(form, DAMPING_FORMS, "damping_form") == "tracking"
 
 
 class GainWarning(UserWarning):
@@ -45,7 +65,8 @@ class ModalGains:
     """Task-space motion gains as natural frequency and damping ratio, the form that carries
     from one arm to another: the stiffness and damping in newtons follow from the arm's
     task-space inertia ``Λ(q)`` (``K = Λ ω_n²``, ``D = 2 ζ ω_n Λ``), as in robosuite's OSC.
-    Defaults: a 10 Hz-class, critically damped pose and a soft, damped posture."""
+    Defaults: a 10 Hz-class, critically damped pose and a soft, damped posture, the damping
+    on the velocity error (:data:`DAMPING_FORMS`)."""
 
     natural_frequency: tuple = param((12.0, 12.0, 12.0), "rad/s",
                                      "translational natural frequency per task axis",
@@ -60,6 +81,9 @@ class ModalGains:
                                      "(redundant arms)", check=POSITIVE)
     posture_damping_ratio: float = param(1.0, "", "null-space posture damping ratio",
                                          check=POSITIVE)
+    damping_form: str = param("tracking", "", "position-loop damping: 'tracking' on ẋ_d − ẋ "
+                              "(ẍ_d fed forward) or 'velocity' on −ẋ alone (Chiaverini & "
+                              "Sciavicco's regulation form, for a constant x_d)")
 
 
 @dataclass(frozen=True)
@@ -82,12 +106,16 @@ class PoseTask:
         The controller's nominal model.
     posture : (nq,) array_like, optional
         The null-space posture; default: the joint angles at the first tick of a run.
+    tracking : bool
+        The rate error's translational rows: ``ẋ_d − ẋ`` (True, the ``"tracking"`` form) or
+        ``−ẋ`` (False, ``"velocity"``; :data:`DAMPING_FORMS`).
 
     Call :meth:`reset` at every run; :meth:`errors` at every tick.
     """
 
-    def __init__(self, robot, posture=None):
+    def __init__(self, robot, posture=None, tracking: bool = True):
         self.robot = robot
+        self.tracking = bool(tracking)
         self.full_pose = robot.spatial and robot.nq >= 6
         self.rows = 6 if self.full_pose else robot.task_dim
         self.redundant = robot.nq > self.rows
@@ -103,14 +131,15 @@ class PoseTask:
     def errors(self, q, v, ref):
         """``(J, e, ė)``: the controlled rows' Jacobian (rows × nq) and the pose error
         ``e = [x_d − x; −e_o]`` and its rate ``ė = [ẋ_d − ẋ; −ω]`` (the desired angular
-        velocity is zero: the orientation is regulated). The desired orientation is
-        ``ref.R``, else the one held at the first tick."""
+        velocity is zero: the orientation is regulated; ``ẋ_d`` is taken as zero in the
+        ``"velocity"`` form), the same rows on a planar and on a spatial arm. The desired
+        orientation is ``ref.R``, else the one held at the first tick."""
         r = self.robot
         if self.posture is None:
             self.posture = np.array(q, float)
+        xd = 0.0 if ref.xd is None or not self.tracking else ref.xd
         if not self.full_pose:
             x, J = r.kinematics(q)
-            xd = 0.0 if ref.xd is None else ref.xd
             return J, ref.x - x, xd - J @ v
         x, R, J = r.pose(q)
         if ref.R is not None:
@@ -120,7 +149,6 @@ class PoseTask:
                 self.R_hold = R.copy()
             R_d = self.R_hold
         twist = J @ v
-        xd = 0.0 if ref.xd is None else ref.xd
         e = np.concatenate([ref.x - x, -orientation_error(R, R_d)])
         return J, e, np.concatenate([xd - twist[:3], -twist[3:]])
 
