@@ -213,3 +213,31 @@ def test_osc_stays_bounded_at_the_ur5_wrist_singularity(q5):
     assert np.linalg.svd(arm.pose(singular)[2], compute_uv=False).min() < 1e-3
     assert np.isfinite(torque(singular))
     assert torque(singular) == pytest.approx(torque(regular), rel=0.05)
+
+
+@pytest.mark.parametrize("q", [[np.pi, 0.0], [0.0, 0.0]], ids=["roundoff", "exact-zero"])
+def test_task_space_inertia_refuses_a_one_row_task_at_its_singularity(q):
+    """``x`` alone on the 2-link arm at ``q = (π, 0)``: ``J = [−2.4e-16, −1.2e-16]`` by
+    roundoff. A 1×1 ``J M⁻¹ Jᵀ`` has an eigenvalue ratio of 1 whatever it is, so the ratio
+    test used to pass and ``Λ`` came out as 1.9e31 kg; the arm's own scale (its
+    translational world Jacobian) refuses it now. Away from it, ``Λ`` is the reciprocal of
+    ``J M⁻¹ Jᵀ``."""
+    arm = robots.get("planar-2dof")
+    x_only = robots.RobotModel(arm.model, arm.ee_frame, [[1.0, 0.0, 0.0]], name="x-only")
+    with pytest.raises(ValueError, match=r"singular at q = .*kinematic singularity"):
+        x_only.task_space_inertia(np.array(q))
+    q = np.array([0.3, 0.9])
+    J = x_only.jacobian(q)
+    inv = (J @ np.linalg.solve(x_only.mass_matrix(q), J.T))[0, 0]
+    assert x_only.task_space_inertia(q)[0, 0] == pytest.approx(1.0 / inv, rel=1e-12)
+
+
+def test_task_space_inertia_refuses_more_task_rows_than_joints():
+    """The 2-joint config-b arm has a spatial (3-row) task: ``J M⁻¹ Jᵀ`` is 3×3 of rank 2
+    at every ``q``, and so is the 6-row pose's."""
+    arm = robots.get("config-b")
+    q = np.array([0.3, 0.5])
+    for J in (None, arm.pose(q)[2]):
+        with pytest.raises(ValueError, match=r"of \d task rows is singular on 'config-b', "
+                                             r"which has 2 joints"):
+            arm.task_space_inertia(q, J)

@@ -125,3 +125,55 @@ def test_assembly_and_names():
 def test_bad_input_is_rejected_clearly(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def _urdf(tmp_path, mass2):
+    """A 2-joint planar URDF whose second link has mass ``mass2`` [kg] (0: massless) and no
+    rotational inertia; the first link is a 1 kg rod."""
+    text = f"""<?xml version="1.0"?>
+<robot name="tiny">
+  <link name="base"/>
+  <link name="link1">
+    <inertial><origin xyz="0.5 0 0"/><mass value="1.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <link name="link2">
+    <inertial><origin xyz="0.5 0 0"/><mass value="{mass2}"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
+  </link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="link1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="2" effort="10"/></joint>
+  <joint name="j2" type="revolute"><parent link="link1"/><child link="link2"/>
+    <origin xyz="1 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" velocity="2" effort="10"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="link2"/><child link="tip"/>
+    <origin xyz="1 0 0"/></joint>
+</robot>
+"""
+    path = tmp_path / "tiny.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_a_urdf_with_a_massless_end_link_is_refused_naming_the_link(tmp_path):
+    """Joint ``j2`` moves only the massless ``link2``: ``M(q)`` has a zero row at every ``q``
+    (it used to load, give NaN forward dynamics and a ``LinAlgError`` from any ``M⁻¹``)."""
+    with pytest.raises(ValueError) as err:
+        robots.RobotModel.from_urdf(_urdf(tmp_path, 0.0), "tip")
+    msg = str(err.value)
+    assert "\n" not in msg and "'link2'" in msg and "'j2'" in msg and "no mass" in msg
+    arm = robots.RobotModel.from_urdf(_urdf(tmp_path, 0.5), "tip")   # 0.5 kg: a regular arm
+    assert np.linalg.eigvalsh(arm.mass_matrix(np.array([0.3, 0.5]))).min() > 0
+
+
+def test_a_massless_link_with_mass_beyond_it_is_a_regular_arm():
+    """A massless middle link is physical (the joint still moves the mass past it): only a
+    joint with nothing of mass beyond it is refused, also when assembled from modules."""
+    arm = assemble([JointModule("z"), LinkModule(1.0, 0.0, inertia=np.zeros((3, 3))),
+                    JointModule("z"), LinkModule(1.0, 1.0)], gravity=(0, 0, 0))
+    assert np.linalg.eigvalsh(arm.mass_matrix(np.array([0.2, 0.7]))).min() > 0
+    with pytest.raises(ValueError, match="joint 'joint2'.* has no mass or inertia"):
+        assemble([JointModule("z"), LinkModule(1.0, 1.0),
+                  JointModule("z"), LinkModule(1.0, 0.0, inertia=np.zeros((3, 3)))],
+                 gravity=(0, 0, 0))

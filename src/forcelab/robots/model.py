@@ -20,8 +20,10 @@ import pinocchio as pin
 
 from forcelab.validation import as_array, as_vector, check_finite
 
-#: ``J M⁻¹ Jᵀ`` is singular when its eigenvalues span more than 1e12 (a kinematic singularity).
-_SINGULAR_RATIO = 1e-12
+#: A task Jacobian is singular when the condition number of its mass-weighted form
+#: ``J L⁻ᵀ`` (``M = L Lᵀ``) exceeds 1e6 against the arm's own scale (``J M⁻¹ Jᵀ``'s eigenvalues
+#: spanning more than 1e12): a kinematic singularity, where ``Λ`` would be ``1/ε``.
+_SINGULAR_CONDITION = 1e6
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -51,6 +53,21 @@ class JointLimits:
                 raise ValueError(f"joint limits {name} must be >= 0, got {arrays[name].tolist()}")
         for name, arr in arrays.items():
             object.__setattr__(self, name, arr)
+
+
+def _massless_body(model: pin.Model):
+    """The name of the first link that a joint moves with nothing of mass beyond it (no mass
+    and no rotational inertia on the joint's body nor on any body further out), else
+    ``None``. Such a joint has a zero row and column in ``M(q)`` at every ``q``: ``M`` is
+    singular, the forward dynamics NaN and every ``M⁻¹`` a ``LinAlgError``."""
+    for j in range(1, model.njoints):
+        bodies = [model.inertias[i] for i in model.subtrees[j]]
+        if all(I.mass <= 0.0 and not np.any(I.inertia) for I in bodies):
+            links = [f.name for f in model.frames
+                     if f.type == pin.FrameType.BODY and f.parentJoint == j]
+            return (f"link {links[0]!r} (moved by joint {model.names[j]!r})" if links
+                    else f"the body of joint {model.names[j]!r}")
+    return None
 
 
 def _axis_selection(rows: np.ndarray):
@@ -87,6 +104,10 @@ class RobotModel:
     -----
     ``coriolis_matrix`` uses Pinocchio's ``computeCoriolisMatrix``, which is the Christoffel
     form, so that ``Ṁ − 2C`` is skew-symmetric.
+
+    A model with a joint that moves nothing of mass (a URDF link without ``<inertial>``, or
+    with mass 0, at the end of the chain) is refused with a ``ValueError`` naming the link:
+    its ``M(q)`` would be singular at every ``q``.
     """
 
     def __init__(self, model: pin.Model, ee_frame: str, task_rows=None, task_origin=None,
@@ -94,6 +115,11 @@ class RobotModel:
         if not model.existFrame(ee_frame):
             frames = [f.name for f in model.frames]
             raise ValueError(f"end-effector frame {ee_frame!r} not in model; frames: {frames}")
+        massless = _massless_body(model)
+        if massless is not None:
+            raise ValueError(f"{name or model.name!r}: {massless} has no mass or inertia, nor "
+                             "has anything beyond it, so the joint-space inertia M(q) is "
+                             "singular; give it an <inertial> with a mass > 0")
         self.model = model
         self.data = model.createData()
         self.ee_frame = ee_frame
@@ -267,25 +293,49 @@ class RobotModel:
         """Operational-space inertia ``Λ(q) = (J M⁻¹ Jᵀ)⁻¹`` [kg (or kg m² for rotation
         rows)] of the task Jacobian ``J`` (default: the translational one, :meth:`jacobian`;
         pass ``pose(q)[2]`` for the full pose). Symmetric positive definite away from
-        singularities (Khatib, IEEE J. Robot. Autom. 3(1), 1987, Eq. (26)); computed by two
-        solves, no explicit inverse of ``M``. ``ValueError`` at a singularity."""
-        J = self.jacobian(q) if J is None else np.asarray(J, float)
-        if J.ndim != 2 or J.shape[1] != self.nq:
-            raise ValueError(f"J must have shape (k, {self.nq}), got {np.shape(J)}")
-        inv = J @ np.linalg.solve(self.mass_matrix(q), J.T)
-        inv = 0.5 * (inv + inv.T)
-        # Judged by the eigenvalue ratio, not by whether Cholesky happens to succeed: at an
-        # exact singularity the zero eigenvalue is ±1e-17 by the BLAS kernel's last bits.
-        w = np.linalg.eigvalsh(inv)
+        singularities (Khatib, IEEE J. Robot. Autom. 3(1), 1987, Eq. (26)); computed from the
+        SVD ``U Σ Vᵀ`` of the mass-weighted Jacobian ``L⁻¹ Jᵀ`` (``M = L Lᵀ``) as
+        ``V Σ⁻² Vᵀ``, no explicit inverse of ``M`` or of ``J M⁻¹ Jᵀ``.
+
+        ``ValueError`` at a singularity: when ``σ_min ≤ σ_ref / 1e6``
+        (:data:`_SINGULAR_CONDITION`; ``J M⁻¹ Jᵀ``'s eigenvalues spanning more than 1e12),
+        ``σ_ref`` the larger of ``σ_max`` and that of the arm's mass-weighted translational
+        world Jacobian. The arm's scale is needed because a ratio within ``J`` alone misses a
+        task of one row (its ratio is always 1: ``x`` alone on a 2-link arm at ``q = (π, 0)``
+        gave ``Λ ≈ 2e31`` kg) and any ``J`` whose rows all vanish together.
+
+        (The controllers' :class:`~forcelab.controllers.task_space.PoseTask` has its own,
+        damped, inverse: it must stay bounded at a singularity, not refuse it.)"""
+        if J is None:
+            J = self.jacobian(q)
+        else:
+            J = np.asarray(J, float)
+            if J.ndim != 2 or J.shape[1] != self.nq:
+                raise ValueError(f"J must have shape (k, {self.nq}), got {np.shape(J)}")
         try:
-            if not w[0] > _SINGULAR_RATIO * w[-1]:
-                raise np.linalg.LinAlgError
-            c = np.linalg.cholesky(inv)
+            L = np.linalg.cholesky(self.mass_matrix(q))
+            A = np.linalg.solve(L, np.vstack([J, self._world_jacobian(q)]).T)
         except np.linalg.LinAlgError:
+            raise ValueError(f"task_space_inertia: M(q) of {self.name!r} is not positive "
+                             f"definite at q = {np.round(q, 4).tolist()}") from None
+        k = J.shape[0]
+        if k > self.nq:             # more task rows than joints: rank k is out of reach
+            raise ValueError(f"task_space_inertia: J M⁻¹ Jᵀ of {k} task rows is singular on "
+                             f"{self.name!r}, which has {self.nq} joints")
+        _, sigma, Vt = np.linalg.svd(A[:, :k], full_matrices=False)
+        scale = max(sigma[0], np.linalg.norm(A[:, k:], 2))
+        if not sigma[-1] > scale / _SINGULAR_CONDITION:
             raise ValueError(f"task_space_inertia: J M⁻¹ Jᵀ is singular at q = "
-                             f"{np.round(q, 4).tolist()} (a kinematic singularity)") from None
-        ci = np.linalg.solve(c, np.eye(len(inv)))
-        return ci.T @ ci
+                             f"{np.round(q, 4).tolist()} (a kinematic singularity: mass-"
+                             f"weighted J's singular values {sigma[-1]:.3g} .. {scale:.3g}, "
+                             f"ratio beyond {_SINGULAR_CONDITION:g})")
+        Vs = Vt.T / sigma
+        return Vs @ Vs.T
+
+    def _world_jacobian(self, q) -> np.ndarray:
+        """The end effector's translational Jacobian in the world frame, (3, nq)."""
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        return J.reshape(6, -1)[:3]
 
     def jacobian_dot_v(self, q, v) -> np.ndarray:
         """``J̇(q, v) v`` [m/s^2]: the end-effector classical acceleration at zero joint accel."""
