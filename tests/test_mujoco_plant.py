@@ -140,7 +140,9 @@ def test_a_constraint_without_geometry_is_refused():
 #: and asks MuJoCo's contact force to stay above half the model's.
 AGREE_T, SETTLE = 0.5, 0.1
 AGREEMENT = {
-    "baseline/parallel-force-wall": (1.85e-05, 0.0531, 1.402),     # planar wall
+    # planar wall; the tracking damping's D ẋ_d(0) = 45 N start kick (issue 23) moved it
+    # from (1.85e-05, 0.0531, 1.402)
+    "baseline/parallel-force-wall": (4.32e-05, 0.145, 1.400),
     "baseline/impedance-wall": (4.57e-06, 0.0260, 1.428),
     "du-zhu/method1-2dof-improved": (3.36e-05, 0.156, 1.446),      # Paper A, 2-DOF
     "du-zhu/observer-3dof": (6.77e-05, 0.280, 1.144),              # 3-DOF surface

@@ -101,9 +101,11 @@ def baselines():
 
 
 #: Measured (the same to 1e-15 on SkylakeX, Haswell and Sandybridge): RMS position error
-#: after 1 s [m] and max force error over the last 5 s [N] on the true signals.
+#: after 1 s [m] and max force error over the last 5 s [N] on the true signals. The parallel
+#: law's position loop is the impedance law's since issue 23 (damping on ẋ_d − ẋ; it damped
+#: −ẋ and lagged y_d = 0.5 sin t by 0.01587 m RMS).
 BASELINE_ERRORS = {"baseline/impedance-wall": (1.854e-4, 0.5143),
-                   "baseline/parallel-force-wall": (0.01587, 0.01251)}
+                   "baseline/parallel-force-wall": (1.854e-4, 0.01251)}
 
 
 def test_baselines_track_force_and_position_on_true_signals(baselines):
