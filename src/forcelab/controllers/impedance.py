@@ -117,7 +117,6 @@ class CartesianImpedance(Controller):
         self.robot = robot
         self.K = positive_definite(gains.stiffness, k, "impedance stiffness K")
         self.D = positive_definite(gains.damping, k, "impedance damping D")
-        self._pose_law = self.task.full_pose or self.task.redundant
         self.K6, self.D6 = _pose_matrices(self.task, self.K, self.D, gains)
         self.K0 = positive_vector(gains.posture_stiffness, robot.nq, "posture_stiffness")
         self.D0 = positive_vector(gains.posture_damping, robot.nq, "posture_damping")
@@ -133,21 +132,8 @@ class CartesianImpedance(Controller):
         self._checked = False
 
     def step(self, t, meas, ref):
-        if self._pose_law:
-            return self._pose_step(meas, ref)
-        r = self.robot
-        x, J = r.kinematics(meas.q)
-        if not self._checked:
-            self._check_gains(meas.q, J)
-        e = ref.x - x
-        ed = (0.0 if ref.xd is None or not self.tracking else ref.xd) - J @ meas.v
-        F = self.K @ e + self.D @ ed
-        f = self._task_force(meas, ref)
-        if f is not None:
-            F = F + f
-        return J.T @ F + r.gravity(meas.q)
-
-    def _pose_step(self, meas, ref):
+        # One code path on every arm: PoseTask gives the position rows alone on a planar or
+        # non-redundant arm (then K6, D6 are K, D and there is no null space).
         q, v = meas.q, meas.v
         J, e, ed = self.task.errors(q, v, ref)
         if not self._checked:
