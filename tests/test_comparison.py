@@ -60,11 +60,12 @@ def test_the_table_has_a_row_for_every_triple_asked_supported_or_not(tmp_path):
     assert [(r.task, r.controller, r.plant) for r in rows] == [
         (t, c, p) for t in tasks for c in ctls for p in plants]
     status = {(r.task, r.controller, r.plant): r.status for r in rows}
-    assert status[("wall-slide-2dof", "osc", "model")] == "ok"
-    assert status[("wall-slide-2dof", "osc", "mujoco")] == "ok"
+    # finished and judged (over 0.15 s the start-up transient may make them degraded)
+    ran = {k for k, r in zip(status, rows) if r.ran}
+    assert {("wall-slide-2dof", "osc", "model"), ("wall-slide-2dof", "osc", "mujoco"),
+            ("stiffness-step-2dof", "osc", "mujoco")} <= ran
     assert status[("wall-slide-2dof", "hinf", "model")].startswith("not supported: needs")
-    assert status[("stiffness-step-2dof", "osc", "mujoco")] == "ok"
-    ok = [r for r in rows if r.ok]
+    ok = [r for r in rows if r.ran]
     assert all(np.isfinite(r.rms_force) and np.isfinite(r.iae_position) for r in ok)
     paths = write_comparison(tmp_path, rows)
     names = {p.name for p in paths}
@@ -194,3 +195,40 @@ def test_cli_compare_estimators_and_bad_input(tmp_path):
                 ["--estimators", "--controllers", "osc"]):
         res = runner.invoke(app, ["compare", *bad, "--out", str(tmp_path / "x")])
         assert res.exit_code == 2, (bad, res.output)
+
+
+# ------------------------------------------------------------------ verdicts (issue 23)
+
+def test_a_finished_row_carries_its_verdict_and_parallel_force_lag_is_seen(tmp_path):
+    """ParallelForcePosition lags the 1 m circle by 0.164 m RMS (measured; impedance 7.5
+    mm): its row is degraded naming the lag, never ok; the impedance row has no lag."""
+    rows = compare(["surface-circle-3dof"], ["parallel-force", "impedance"])
+    pf, imp = rows
+    assert pf.verdict == "degraded" and not pf.ok and pf.ran
+    assert "lag, motion RMS" in pf.status and 1.3 < pf.lag < 6.0
+    assert "lag" not in imp.status and imp.lag < 0.3 and imp.ran
+    write_comparison(tmp_path, rows)
+    with open(tmp_path / "comparison.csv") as fh:
+        table = list(csv.DictReader(fh))
+    assert [r["verdict"] for r in table] == [pf.verdict, imp.verdict]
+    assert table[0]["status"] == pf.status and "force overshoot [%]" in table[0]
+
+
+def test_compare_prints_a_ranked_summary_per_task_naming_the_criteria(tmp_path):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+
+    res = CliRunner().invoke(app, ["compare", "--tasks", "stiffness-step-2dof", "--controllers",
+                                   "impedance,osc,hinf", "--out", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("stiffness-step-2dof on model"))
+    assert "1 ok" in lines[head] and "1 not supported" in lines[head]
+    first, second = lines[head + 1], lines[head + 2]
+    assert first.lstrip().startswith("1. impedance") and " ok " in first + " "
+    assert second.lstrip().startswith("2. osc") and "contact losses" in second
+    assert "hinf" not in lines[head + 3]                       # cannot run: counted only
+    crit = next(ln for ln in lines if ln.startswith("ranked by verdict"))
+    for word in ("overshoot", "windup", "contact losses", "tolerance", "joint-limit"):
+        assert word in crit, word

@@ -2,6 +2,8 @@
 sensor driver holds and flags what it cannot deliver, the controllers stop safely past their
 max_stale, runs stay reproducible, and faults off change nothing."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -14,6 +16,7 @@ from forcelab.plants import ModelPlant
 from forcelab.references import TrajectoryReference
 from forcelab.report.faults import OUTCOMES, fault_matrix, matrix_markdown, write_fault_matrix
 from forcelab.sensors import SensorDriver
+from forcelab.verdicts import STATUSES
 
 WALL = "baseline/parallel-force-wall"      # reads encoders, velocity and the wrist F/T
 
@@ -262,8 +265,10 @@ def test_fault_matrix_every_outcome_is_safe_and_no_command_is_non_finite(name, t
             assert np.isfinite(r.t) and r.detail
     loss = next(r for r in rows if r.fault.startswith("contact loss"))
     assert (loss.outcome == "not applicable") == name.startswith(("zhou", "huang"))
-    if name.startswith("baseline"):
-        assert all(r.outcome == "survived" for r in rows)
+    if name.startswith("baseline"):                 # every run finishes, and is judged
+        assert all(r.outcome in STATUSES and r.verdict and r.free_verdict for r in rows)
+        assert all(math.isfinite(r.force_ratio) for r in rows)
+    assert "survived" not in matrix_markdown(rows)
     csv, md = write_fault_matrix(rows, tmp_path / "faults")
     assert csv.read_text().count("\n") == 9 and name in matrix_markdown(rows)
     assert md.read_text().startswith("## Fault matrix")

@@ -14,6 +14,7 @@ from forcelab.cli import main
 from forcelab.scenarios import catalog
 from forcelab.scenarios import montecarlo as mc
 from forcelab.scenarios.sweeps import open_client, overshoot, steady_state_error
+from forcelab.verdicts import STATUSES
 
 NAMES = ["baseline/impedance-wall", "baseline/parallel-force-wall"]
 SHORT = {"sim.duration": 0.3}
@@ -73,7 +74,8 @@ def test_samples_depend_on_seed_and_index_only():
 def test_a_cluster_gives_the_serial_numbers_and_files(serial, tmp_path):
     out, result = serial
     assert [p.index for p in result.points] == list(range(2 * N))
-    assert all(p.outcome == "ok" and p.metrics["rms_force"] > 0 for p in result.points)
+    assert all(p.outcome in STATUSES and p.verdict and p.metrics["rms_force"] > 0
+               for p in result.points)
     with open_client(workers=2) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         remote = mc.montecarlo(NAMES, N, seed=3, fixed=SHORT, client=client,
@@ -122,8 +124,8 @@ def test_a_divergence_is_counted_not_raised(tmp_path, capsys):
                              "--out", tmp_path / "div", "--no-plot")
     assert code == 0, err
     rows = (tmp_path / "div" / "summary.md").read_text()
-    assert "| baseline/parallel-force-wall | 2 | 2 | 0 | 100 |" in rows
-    assert "| baseline/impedance-wall | 2 | 0 | 0 | 0 |" in rows
+    assert "| baseline/parallel-force-wall | 2 | 2 | 0 | 0 | 0 | 100 | 0 |" in rows
+    assert "| baseline/impedance-wall | 2 | 0 | 0 | " in rows         # none diverged
     rec = json.loads((tmp_path / "div" / "points" / "00001.json").read_text())
     assert rec["outcome"] == "diverged" and rec["metrics"] is None and "diverged" in rec["error"]
     assert "controller.force_ki" not in json.loads(
@@ -138,8 +140,14 @@ def test_summary_statistics_on_a_hand_computed_case():
             mc.Point(13, 1, "b", 0, {}, "ok", {"rms_force": 4.0})]
     result = mc.MonteCarlo(["a", "b"], 0, 12, {"a": {}, "b": {}}, {"a": [], "b": []}, pts)
     rates, st = mc.summarize(result)
-    assert rates[0] == ("a", 12, 1, 1, pytest.approx(100 * 2 / 12))
-    assert rates[1] == ("b", 2, 0, 0, 0.0)
+    assert rates[0] == ("a", 12, 1, 1, 0, 0, pytest.approx(100 * 2 / 12), 0.0)
+    assert rates[1] == ("b", 2, 0, 0, 0, 0, 0.0, 0.0)
+    # an unsafe run is a failure, a degraded one is counted apart; both keep their metrics
+    judged = pts[:2] + [mc.Point(2, 2, "a", 0, {}, "unsafe", {"rms_force": 3.0}, None, "u"),
+                        mc.Point(3, 3, "a", 0, {}, "degraded", {"rms_force": 4.0}, None, "d")]
+    j_rates, j_st = mc.summarize(mc.MonteCarlo(["a"], 0, 4, {"a": {}}, {"a": []}, judged))
+    assert j_rates[0] == ("a", 4, 0, 0, 1, 1, 25.0, 25.0)
+    assert next(s for s in j_st if s.metric == "rms_force").n == 4
     by = {(s.name, s.metric): s for s in st}
     a = by["a", "rms_force"]                # 1..10: median 5.5, p90 1 + 0.9·9 = 9.1, worst 10
     assert (a.n, a.median, a.p90, a.worst, a.unit) == (10, 5.5, pytest.approx(9.1), 10.0, "N")
@@ -234,3 +242,28 @@ def test_bad_input_is_one_line_and_exit_2(args, says, tmp_path, capsys):
 def test_an_unknown_scenario_is_refused(capsys):
     code, _, err = _cli(capsys, "sweep", "baseline/nope,baseline/impedance-wall", "--samples", 2)
     assert code == 2 and "baseline/nope" in _one_error_line(err)
+
+
+def test_an_overshooting_rollout_is_counted_unsafe_with_its_verdict(tmp_path):
+    """The planar OSC hits the wall of free-to-contact-2dof at 45 N on a 5 N task (809 %
+    overshoot, measured): every rollout is unsafe, the failure rate says so, the point file
+    and the tables carry the verdict, and the figure's labels count it."""
+    items = mc.comparison_scenarios("free-to-contact-2dof", ["osc", "impedance"])
+    out = tmp_path / "mc"
+    result = mc.montecarlo(items, 2, seed=1, fixed={"sim.duration": 0.6}, out=out)
+    osc = [p for p in result.points if p.name.endswith("/osc")]
+    assert [p.outcome for p in osc] == ["unsafe", "unsafe"]
+    assert all(p.verdict.startswith("unsafe: ") and "overshoot" in p.verdict and p.metrics
+               for p in osc), [p.verdict for p in osc]
+    rates = {r[0]: r for r in mc.summarize(result)[0]}
+    name = osc[0].name
+    assert rates[name][4] == 2 and rates[name][6] == 100.0
+    rec = json.loads(mc.point_file(out, osc[0].index).read_text())
+    assert rec["outcome"] == "unsafe" and rec["verdict"] == osc[0].verdict
+    paths = mc.write_report(result, out, plot_it=False)
+    assert "| unsafe | degraded | failure rate [%] | degraded rate [%] |" in \
+        paths["summary.md"].read_text()
+    header = paths["summary.csv"].read_text().split("\n")[0]
+    assert header.startswith("scenario,runs,diverged,stopped,unsafe,degraded,failure_rate [%]")
+    again = mc.montecarlo(items, 2, seed=1, fixed={"sim.duration": 0.6}, out=out, resume=True)
+    assert [p.verdict for p in again.points] == [p.verdict for p in result.points]

@@ -586,9 +586,10 @@ def faults(names: list[str] | None = typer.Argument(
            out: Path = typer.Option(Path("forcelab-out/faults"), help="output folder")) -> None:
     """Run each scenario fault-free and under every fault; write the fault matrix.
 
-    faults.csv and faults.md say, for each scenario × fault, whether it survived (with its
-    true-signal errors beside the fault-free run's), stopped safely, diverged, or the fault
-    does not apply.
+    faults.csv and faults.md say, for each scenario × fault, whether the run finished ok,
+    degraded or unsafe (overshoot, windup, contact losses, lag, limit violations, and its
+    force and motion errors against the fault-free run's; docs/verdicts.md), stopped safely,
+    diverged, or the fault does not apply.
     """
     from forcelab import scenarios
     from forcelab.report.faults import (
@@ -633,7 +634,10 @@ def compare(tasks: str | None = typer.Option(
     against the true contact force); write one table (CSV, Markdown) and one plot per task.
 
     A pair that cannot run is a row saying why ("needs a wrist F/T sensor"); a diverged run
-    is a row saying when. Every error figure is from the plant's true signals.
+    is a row saying when. A run that finishes is judged ok, degraded or unsafe (overshoot,
+    windup, contact losses, lag, limit violations; docs/verdicts.md), and the console shows
+    each task's controllers ranked by verdict, then force error, with the criteria. Every
+    error figure is from the plant's true signals.
     """
     names = (lambda text: None if text is None else _split(text))
     if estimators:
@@ -644,6 +648,7 @@ def compare(tasks: str | None = typer.Option(
         _fail("--estimator-names needs --estimators")
     from forcelab.comparison import compare as run_compare
     from forcelab.comparison import controller_names, task_names, write_comparison
+    from forcelab.comparison.run import ranked_summary
     from forcelab.validation import choice, unknown
 
     try:
@@ -663,6 +668,7 @@ def compare(tasks: str | None = typer.Option(
     rows = _batch("compare", lambda progress: run_compare(
         names(tasks), names(controllers), plants, duration=duration, progress=progress))
     paths = write_comparison(out, rows)
+    console.print(ranked_summary(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
     _refresh_page(out)
 

@@ -2,10 +2,13 @@
 
 :func:`compare` runs each (task, controller, plant) asked for and returns one
 :class:`ComparisonRow` per triple, supported or not: the metrics from the plant's TRUE
-signals (:mod:`forcelab.metrics`), or ``"not supported: <reason>"``, ``"diverged at t = …
-s"``, ``"stopped: …"`` (a safe stop) or ``"failed: …"`` (the pair could not be built with
-these values). A divergence is a row, never an exception. :func:`write_comparison` writes
-``comparison.csv``/``.md`` (units in the headers) and ``overlay-<task>.png``.
+signals (:mod:`forcelab.metrics`) and the run's verdict (:func:`forcelab.verdicts.judge`:
+status ``"ok"``, ``"degraded: …"`` or ``"unsafe: …"`` naming what a person would see:
+overshoot, windup, contact losses, lag, limit violations), or ``"not supported: <reason>"``,
+``"diverged at t = … s"``, ``"stopped: …"`` (a safe stop) or ``"failed: …"`` (the pair could
+not be built with these values). A divergence is a row, never an exception.
+:func:`write_comparison` writes ``comparison.csv``/``.md`` (units in the headers) and
+``overlay-<task>.png``; :func:`ranked_summary` the console's ranking per task.
 """
 
 from __future__ import annotations
@@ -26,12 +29,15 @@ from forcelab.report.tables import write_table
 from forcelab.sections import PLANTS
 from forcelab.sim.simulate import SimulationDiverged
 from forcelab.validation import unknown
+from forcelab.verdicts import DEFAULT, STATUSES, Criteria, criteria_text, judge
 
 #: Column headers of the table, units in brackets, in :class:`ComparisonRow`'s field order.
-HEADER = ("task", "controller", "plant", "status", "position on", "position IAE [unit s]",
+HEADER = ("task", "controller", "plant", "status", "verdict", "position on",
+          "position IAE [unit s]",
           "position RMS [unit]", "force IAE [N s]", "force RMS [N]",
           "final force error [N]", "peak impact force [N]", "contact losses",
-          "control effort [N^2 m^2 s]", "chattering [N m/s]", "wall-clock [s]", "warnings")
+          "control effort [N^2 m^2 s]", "chattering [N m/s]", "wall-clock [s]", "warnings",
+          "force overshoot [%]", "peak force [N]", "motion RMS / tolerance")
 #: The share of the run at its end over which the final force error is averaged.
 FINAL_SHARE = 0.2
 
@@ -48,10 +54,17 @@ class Trace:
 
 @dataclass
 class ComparisonRow:
+    """One (task, controller, plant). ``status`` is the verdict's one-line text for a run
+    that finished (``"ok"``, ``"degraded: 41 contact losses"``, ``"unsafe: …"``), else why it
+    did not; ``verdict`` the status word alone (``ok``/``degraded``/``unsafe``, or
+    ``not supported``/``diverged``/``stopped``/``failed``); ``overshoot`` [%], ``peak_force``
+    [N] and ``lag`` (motion RMS over the task's tolerance) the verdict's numbers."""
+
     task: str
     controller: str
     plant: str
     status: str
+    verdict: str = ""
     position_on: str = ""
     iae_position: float = math.nan
     rms_position: float = math.nan
@@ -64,17 +77,27 @@ class ComparisonRow:
     chattering: float = math.nan
     wall_clock: float = math.nan
     warnings: str = ""
+    overshoot: float = math.nan
+    peak_force: float = math.nan
+    lag: float = math.nan
     trace: Trace | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
+        """The run finished and its verdict is ok."""
         return self.status == "ok"
 
+    @property
+    def ran(self) -> bool:
+        """The run finished (ok, degraded or unsafe): it has metrics."""
+        return self.verdict in STATUSES
+
     def cells(self) -> tuple:
-        return (self.task, self.controller, self.plant, self.status, self.position_on,
-                self.iae_position, self.rms_position, self.iae_force, self.rms_force,
-                self.final_force_error, self.peak_impact_force, self.contact_losses,
-                self.control_effort, self.chattering, self.wall_clock, self.warnings)
+        return (self.task, self.controller, self.plant, self.status, self.verdict,
+                self.position_on, self.iae_position, self.rms_position, self.iae_force,
+                self.rms_force, self.final_force_error, self.peak_impact_force,
+                self.contact_losses, self.control_effort, self.chattering, self.wall_clock,
+                self.warnings, self.overshoot, self.peak_force, self.lag)
 
 
 def _names(asked, known, what) -> list[str]:
@@ -121,12 +144,15 @@ def row_metrics(result, task) -> tuple[dict, Trace]:
 
 
 def run_one(task: str, controller: str, plant: str, duration: float | None = None,
-            overrides: dict | None = None, seed: int = 0) -> ComparisonRow:
+            overrides: dict | None = None, seed: int = 0,
+            criteria: Criteria = DEFAULT) -> ComparisonRow:
     """One row: run ``controller`` on ``task`` on ``plant`` (``duration`` [s]: the task's
-    own if ``None``; ``overrides``: dotted keys of the pair's scenario)."""
+    own if ``None``; ``overrides``: dotted keys of the pair's scenario), judged with
+    ``criteria``."""
     reason = supported(task, controller, plant)
     if reason is not None:
-        return ComparisonRow(task, controller, plant, f"not supported: {reason}")
+        return ComparisonRow(task, controller, plant, f"not supported: {reason}",
+                             "not supported")
     t = get_task(task)
     over = dict(overrides or {})
     if duration is not None:
@@ -139,13 +165,14 @@ def run_one(task: str, controller: str, plant: str, duration: float | None = Non
         try:
             result = sc.run(over, plant, seed)
         except SimulationDiverged as exc:
-            row.status = f"diverged at t = {exc.t:.3f} s"
+            row.status, row.verdict = f"diverged at t = {exc.t:.3f} s", "diverged"
             result = None
         except SafeStop as exc:
-            row.status = f"stopped: {exc}"
-            result = None
+            cause = getattr(exc, "cause", None)
+            row.status = f"stopped{f' ({cause})' if cause else ''}: {exc}"
+            row.verdict, result = "stopped", None
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
-            row.status = f"failed: {exc}"
+            row.status, row.verdict = f"failed: {exc}", "failed"
             result = None
     row.wall_clock = time.perf_counter() - start
     kinds = sorted({w.category.__name__ for w in caught
@@ -155,12 +182,16 @@ def run_one(task: str, controller: str, plant: str, duration: float | None = Non
         values, row.trace = row_metrics(result, t)
         for k, v in values.items():
             setattr(row, k, v)
+        v = judge(result, criteria)
+        row.status, row.verdict = v.text(), v.status
+        row.overshoot = 100.0 * v.numbers["overshoot"]
+        row.peak_force, row.lag = v.numbers["peak_force"], v.numbers["lag"]
     return row
 
 
 def compare(tasks=None, controllers=None, plants=("model",), duration: float | None = None,
             progress: Callable | None = None, *, overrides: dict | None = None,
-            seed: int = 0) -> list[ComparisonRow]:
+            seed: int = 0, criteria: Criteria = DEFAULT) -> list[ComparisonRow]:
     """One :class:`ComparisonRow` for every (task, controller, plant) asked (``None``: all
     tasks, all controllers; ``plants``: any of ``"model"``, ``"mujoco"``, ``"mujoco-native"``), in
     that order.
@@ -168,7 +199,8 @@ def compare(tasks=None, controllers=None, plants=("model",), duration: float | N
     ``duration`` [s] replaces every task's own; ``overrides`` maps a controller name (or
     ``"task/controller"``) to dotted-key overrides of its scenario. ``progress(k, n,
     label)`` is called after each row. Names are checked before anything runs
-    (``ValueError`` naming the unknown one).
+    (``ValueError`` naming the unknown one). Each finished run is judged with ``criteria``
+    (:mod:`forcelab.verdicts`).
     """
     from forcelab.comparison.registry import CONTROLLERS, TASKS
 
@@ -186,10 +218,45 @@ def compare(tasks=None, controllers=None, plants=("model",), duration: float | N
     rows = []
     for k, (t, c, p) in enumerate(combos, start=1):
         over = {**overrides.get(c, {}), **overrides.get(f"{t}/{c}", {})}
-        rows.append(run_one(t, c, p, duration, over, seed))
+        rows.append(run_one(t, c, p, duration, over, seed, criteria))
         if progress is not None:
             progress(k, len(combos), f"{t}/{c} on {p}: {rows[-1].status}")
     return rows
+
+
+#: The order of the ranking: a finished run by its verdict, then the runs that did not finish.
+RANK = (*STATUSES, "stopped", "failed", "diverged")
+
+
+def _rank_key(r: ComparisonRow):
+    err = r.rms_force if math.isfinite(r.rms_force) else r.rms_position
+    return (RANK.index(r.verdict) if r.verdict in RANK else len(RANK),
+            err if math.isfinite(err) else math.inf)
+
+
+def ranked_summary(rows, criteria: Criteria = DEFAULT) -> str:
+    """The console's summary: per task (and plant), its controllers best first, by verdict
+    (ok, degraded, unsafe, then stopped, failed, diverged) then by the true force RMS error
+    (the position RMS where the task has no force), each with its verdict's text; the pairs
+    that cannot run are counted, not listed. Ends with the criteria used."""
+    lines = []
+    for task in dict.fromkeys(r.task for r in rows):
+        for plant in dict.fromkeys(r.plant for r in rows if r.task == task):
+            here = [r for r in rows if r.task == task and r.plant == plant]
+            mine = sorted((r for r in here if r.verdict != "not supported"), key=_rank_key)
+            counts = {s: sum(r.verdict == s for r in mine) for s in RANK}
+            counts["not supported"] = len(here) - len(mine)
+            head = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+            lines.append(f"{task} on {plant} ({head}):")
+            for k, r in enumerate(mine, start=1):
+                err = (f"force RMS {r.rms_force:.3g} N" if math.isfinite(r.rms_force) else
+                       f"position RMS {r.rms_position:.3g} {r.position_on}"
+                       if math.isfinite(r.rms_position) else "")
+                lines.append(f"  {k}. {r.controller:<26} {r.status}"
+                             + (f"  [{err}]" if err else ""))
+    lines.append(f"ranked by verdict, then true force RMS error (position RMS where the task "
+                 f"has no force). Criteria: {criteria_text(criteria)}.")
+    return "\n".join(lines) + "\n"
 
 
 def write_comparison(out_dir, rows, preamble: str = "") -> list[Path]:
@@ -251,4 +318,4 @@ def overlay_figure(path, task: str, rows) -> Path:
 
 
 __all__ = ["HEADER", "ComparisonRow", "Trace", "compare", "run_one", "row_metrics",
-           "write_comparison", "overlay_figure"]
+           "ranked_summary", "write_comparison", "overlay_figure"]

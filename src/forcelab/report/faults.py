@@ -1,7 +1,11 @@
 """The fault matrix: scenarios run under each fault of :mod:`forcelab.faults`, and what
-happened to each: it survived (with its true-signal metrics beside the fault-free run's),
-stopped safely (:class:`~forcelab.SafeStop`, with the reason), diverged
-(:class:`~forcelab.SimulationDiverged`, with the time), or the fault does not apply (why).
+happened to each: it ran to the end and is judged ok, degraded or unsafe
+(:func:`forcelab.verdicts.judge`: overshoot, windup, contact losses, lag, limit violations,
+and its force and motion RMS errors against the fault-free run's), stopped safely
+(:class:`~forcelab.SafeStop`, with the reason and its ``cause`` where the stop names one),
+diverged (:class:`~forcelab.SimulationDiverged`, with the time), or the fault does not apply
+(why). The fault-free run has its own verdict (``FaultRow.free_verdict``, the matrix's
+first column), so a cell's findings can be told from the scenario's own.
 
     rows = fault_matrix(["baseline/impedance-wall", "zhou/config-a-improved"], duration=1.0)
     write_fault_matrix(rows, "out/faults")     # faults.csv, faults.md
@@ -22,6 +26,7 @@ from forcelab.report.tables import markdown_table, write_records
 from forcelab.scenarios import get
 from forcelab.sensors import CHANNELS
 from forcelab.sim.simulate import SimulationDiverged
+from forcelab.verdicts import DEFAULT, STATUSES, Criteria, errors, judge, num
 
 
 @dataclass(frozen=True)
@@ -70,14 +75,20 @@ EVERY_CONTROLLER = (
 _FAULT_CHANNELS = {"dropout_burst": CHANNELS, "nan_rate": CHANNELS,
                    "stuck_sensor": ("joint_torque", "force"), "force_saturation": ("force",)}
 
-OUTCOMES = ("survived", "stopped", "diverged", "not applicable")
+#: A run that finished is judged ``ok`` / ``degraded`` / ``unsafe`` (:data:`STATUSES`).
+OUTCOMES = (*STATUSES, "stopped", "diverged", "not applicable")
 
 
 @dataclass
 class FaultRow:
     """What one scenario did under one fault. Metrics are of true signals (``metrics.summary``:
     force RMS error [N], motion RMS error [m] or, for joint-space tasks, [rad]), NaN where the
-    run did not survive or the task has none; ``*_free`` are the fault-free run's."""
+    run did not finish or the task has none; ``*_free`` are the fault-free run's.
+    ``verdict`` is the one-line :meth:`~forcelab.verdicts.Verdict.text` of a finished run
+    (``"unsafe: windup, peak 206 N = 25.8× f_d"``), ``free_verdict`` the fault-free run's;
+    ``force_ratio`` / ``motion_ratio`` the RMS errors over the fault-free run's; ``peak_force``
+    [N], ``overshoot`` [1 of f_d], ``contact_losses`` and ``limit_violations`` the verdict's
+    numbers; ``cause`` a safe stop's ``SafeStop.cause`` (``""`` when it names none)."""
 
     scenario: str
     controller: str
@@ -91,6 +102,15 @@ class FaultRow:
     rms_motion_free: float
     command_finite: bool
     detail: str
+    verdict: str = ""
+    free_verdict: str = ""
+    force_ratio: float = math.nan
+    motion_ratio: float = math.nan
+    peak_force: float = math.nan
+    overshoot: float = math.nan
+    contact_losses: float = math.nan
+    limit_violations: float = math.nan
+    cause: str = ""
 
 
 def _motion(m: dict) -> float:
@@ -102,26 +122,34 @@ def _command_finite(res) -> bool:
                if k in res.signals)
 
 
+_RAN = "ran"
+
+
 def _run(scenario, overrides: dict, plant: str, seed: int):
-    """``(outcome, t, result, detail, controller)`` of one run (``controller``: ``None``
-    where the set-up was refused)."""
+    """``(outcome, t, result, detail, controller)`` of one run (``outcome`` ``"ran"`` for a
+    run that finished, to be judged; ``controller``: ``None`` where the set-up was refused);
+    a safe stop's ``detail`` starts with its ``cause`` in brackets where it names one."""
     try:
         setup = scenario.setup(scenario.configure(overrides), plant)
     except ValueError as exc:
         return "not applicable", math.nan, None, str(exc), None
     try:
-        return "survived", math.nan, setup.simulate(seed), "", setup.controller
+        return _RAN, math.nan, setup.simulate(seed), "", setup.controller
     except SafeStop as exc:
-        return "stopped", exc.t, exc.result, str(exc), setup.controller
+        cause = getattr(exc, "cause", None)
+        return ("stopped", exc.t, exc.result, f"[{cause}] {exc}" if cause else str(exc),
+                setup.controller)
     except SimulationDiverged as exc:
         return "diverged", exc.t, exc.result, str(exc), setup.controller
 
 
 def fault_matrix(scenarios: Sequence, faults: Mapping[str, dict] = DEFAULT_FAULTS,
                  duration: float | None = None, plant: str = "model",
-                 progress: Callable | None = None, seed: int = 0) -> list[FaultRow]:
+                 progress: Callable | None = None, seed: int = 0,
+                 criteria: Criteria = DEFAULT) -> list[FaultRow]:
     """Run each scenario fault-free and then under each fault; one :class:`FaultRow` per
-    scenario × fault, in that order.
+    scenario × fault, in that order. Each run that finishes is judged
+    (:func:`forcelab.verdicts.judge` with ``criteria``, against the fault-free run).
 
     Parameters
     ----------
@@ -152,16 +180,28 @@ def fault_matrix(scenarios: Sequence, faults: Mapping[str, dict] = DEFAULT_FAULT
             progress(done, total, f"{sc.name} · fault-free")
         if ctrl is None:               # the scenario itself cannot be built: not a fault's doing
             raise ValueError(f"{sc.name}: {detail}")
-        m_free = summary(free) if outcome == "survived" else {}
+        m_free = summary(free) if outcome == _RAN else {}
+        judged = (judge(free, criteria).text() if outcome == _RAN
+                  else f"{outcome} at {_t(free)}")
+        ref = errors(free) if outcome == _RAN else None
         for label, setting in faults.items():
-            rows.append(_fault_row(sc, label, setting, base, free, m_free, ctrl, plant, seed))
+            row = _fault_row(sc, label, setting, base, free, m_free, ctrl, plant, seed,
+                             criteria, ref)
+            row.free_verdict = judged
+            rows.append(row)
             done += 1
             if progress is not None:
                 progress(done, total, f"{sc.name} · {label}")
     return rows
 
 
-def _fault_row(sc, label, setting, base, free, m_free, ctrl, plant, seed) -> FaultRow:
+def _t(res) -> str:
+    t = res.t if res is not None and len(res) else ()
+    return f"{t[-1]:.3g} s" if len(t) else "?"
+
+
+def _fault_row(sc, label, setting, base, free, m_free, ctrl, plant, seed, criteria,
+               ref) -> FaultRow:
     nan = math.nan
     name, channels = type(ctrl).__name__, tuple(getattr(ctrl, "channels", CHANNELS))
     values, notes = {}, []
@@ -180,41 +220,59 @@ def _fault_row(sc, label, setting, base, free, m_free, ctrl, plant, seed) -> Fau
                      for k, v in values.items())
     over = base | {f"faults.{k}": v for k, v in values.items()}
     outcome, t, res, detail, _ = _run(sc, over, plant, seed)
-    m = summary(res) if outcome == "survived" else {}
-    return FaultRow(sc.name, name, label, text, outcome, t, m.get("rms_force", nan),
-                    m_free.get("rms_force", nan), _motion(m), _motion(m_free),
-                    res is None or _command_finite(res), "; ".join([*notes, detail][-2:]
-                                                                   if detail else notes))
+    m = summary(res) if outcome == _RAN else {}
+    cause = detail[1:detail.index("]")] if outcome == "stopped" and detail.startswith("[") \
+        else ""
+    row = FaultRow(sc.name, name, label, text, outcome, t, m.get("rms_force", nan),
+                   m_free.get("rms_force", nan), _motion(m), _motion(m_free),
+                   res is None or _command_finite(res), "; ".join([*notes, detail][-2:]
+                                                                  if detail else notes),
+                   cause=cause)
+    if outcome == _RAN:
+        v = judge(res, criteria, free=ref)
+        n = v.numbers
+        row.outcome, row.verdict = v.status, v.text()
+        row.force_ratio, row.motion_ratio = n.get("force_ratio", nan), n.get("motion_ratio", nan)
+        row.peak_force, row.overshoot = n["peak_force"], n["overshoot"]
+        row.contact_losses, row.limit_violations = n["contact_losses"], n["limit_violations"]
+    return row
 
 
-def _worsening(row: FaultRow) -> float:
-    """The true force RMS error (the motion error where the task has no force) under the
-    fault, as a multiple of the fault-free run's."""
-    for err, free in ((row.rms_force, row.rms_force_free), (row.rms_motion, row.rms_motion_free)):
-        if math.isfinite(err) and math.isfinite(free) and free > 0:
-            return err / free
-    return math.nan
+def _ratios(row: FaultRow) -> str:
+    """The force and motion ratios the verdict's text does not name already."""
+    text = row.verdict or ""
+    parts = [f"{k} ×{num(v)}" for k, v, named in (("F", row.force_ratio, "force ×"),
+                                                  ("x", row.motion_ratio, "motion ×"))
+             if math.isfinite(v) and named not in text]
+    return f" ({', '.join(parts)})" if parts else ""
 
 
-def _cell(row: FaultRow) -> str:
-    if row.outcome == "survived":
-        ratio = _worsening(row)
-        return "survived" if not math.isfinite(ratio) else f"survived ×{ratio:.3g}"
+def cell(row: FaultRow) -> str:
+    """A matrix cell: the verdict of a finished run (``"ok"``, ``"degraded: motion ×72"``,
+    ``"unsafe: windup, …"``) with its force and motion RMS errors as multiples of the
+    fault-free run's (``F ×…, x ×…``, each unless the verdict names it); ``"stopped at t"``
+    (with the safety layer's cause where it names one), ``"diverged at t"`` or ``"n/a"``."""
+    if row.outcome in STATUSES:
+        return (row.verdict or row.outcome) + _ratios(row)
     if row.outcome == "not applicable":
         return "n/a"
-    return f"{row.outcome} at {row.t:.3g} s"
+    cause = f" ({row.cause})" if row.cause else ""
+    return f"{row.outcome}{cause} at {row.t:.3g} s"
 
 
 def matrix_markdown(rows: Sequence[FaultRow]) -> str:
-    """The compact grid: one line per scenario, one column per fault; a survivor's cell gives
-    its true force error (motion error without a force task) as a multiple of the fault-free
-    run's RMS."""
+    """The compact grid: one line per scenario, its fault-free run's verdict, then one column
+    per fault (:func:`cell`: the verdict with the force and motion errors as multiples of the
+    fault-free run's)."""
     faults = list(dict.fromkeys(r.fault for r in rows))
     grid: dict[str, dict[str, str]] = {}
+    free: dict[str, str] = {}
     for r in rows:
-        grid.setdefault(r.scenario, {})[r.fault] = _cell(r)
-    return markdown_table(["scenario", *faults],
-                          [[s, *(cells.get(f, "") for f in faults)] for s, cells in grid.items()])
+        grid.setdefault(r.scenario, {})[r.fault] = cell(r)
+        free.setdefault(r.scenario, r.free_verdict)
+    return markdown_table(["scenario", "fault-free", *faults],
+                          [[s, free[s], *(cells.get(f, "") for f in faults)]
+                           for s, cells in grid.items()])
 
 
 def write_fault_matrix(rows: Sequence[FaultRow], stem) -> tuple[Path, Path]:

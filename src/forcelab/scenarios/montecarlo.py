@@ -11,11 +11,14 @@ the luck of the draw). The draw also gives the run's noise seed.
 A point is one (sample, scenario): index ``k * len(scenarios) + j``, so a longer sweep with
 the same scenarios keeps the points of a shorter one. Each finished point is written at once
 to ``out/points/<index>.json`` (:func:`point_file`: conditions, seeds, true-signal metrics,
-outcome; no wall time, so a rerun writes the same bytes); ``resume=True`` runs only the
-points whose files are missing. :func:`summarize` gives per scenario the median, 90th
-percentile and worst of each metric and the divergence rate (a run that diverged or stopped
-safely is an outcome, counted, never an exception); :func:`write_report` writes the tables
-and :func:`plot` the distributions.
+outcome and verdict; no wall time, so a rerun writes the same bytes); ``resume=True`` runs
+only the points whose files are missing. A run that finishes is judged
+(:func:`forcelab.verdicts.judge`: overshoot, windup, contact losses, lag, limit violations),
+so its outcome is ``ok``, ``degraded`` or ``unsafe``; one that diverged or stopped safely is
+an outcome too, counted, never an exception. :func:`summarize` gives per scenario the
+median, 90th percentile and worst of each metric over the runs that finished, the failure
+rate (diverged, stopped or unsafe) and the degraded rate; :func:`write_report` writes the
+tables and :func:`plot` the distributions.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from forcelab.scenarios import catalog
 from forcelab.scenarios.sweeps import METRIC_UNITS, run_points, sweep_metrics, with_unit
 from forcelab.sim.simulate import SimulationDiverged
 from forcelab.validation import choice
+from forcelab.verdicts import STATUSES, judge
 
 
 @dataclass(frozen=True)
@@ -78,7 +82,11 @@ DISTRIBUTIONS = (
     Distribution("faults.delay_ticks", "integer", 0, 2, "",
                  "control periods between the command and the plant"),
 )
-OUTCOMES = ("ok", "diverged", "stopped")
+#: A point's outcomes: a finished run's verdict (:data:`~forcelab.verdicts.STATUSES`), or why
+#: it did not finish.
+OUTCOMES = (*STATUSES, "diverged", "stopped")
+#: The outcomes that count as a failure of the run in the failure rate.
+FAILED = ("unsafe", "diverged", "stopped")
 
 
 def draw(seed: int, k: int) -> tuple[dict, int]:
@@ -223,15 +231,18 @@ def plan(ents: list[Entry], samples: int, seed: int) -> list[Plan]:
     return out
 
 
-def _run(ref, fixed: dict, overrides: dict, run_seed: int) -> tuple[str, dict | None, str | None]:
-    """A point, wherever it runs: ``(outcome, metrics, error)``."""
+def _run(ref, fixed: dict, overrides: dict, run_seed: int) -> tuple:
+    """A point, wherever it runs: ``(outcome, metrics, error, verdict)``: a finished run's
+    outcome is its verdict's status and ``verdict`` its one-line text."""
     try:
         result = _find(ref).run({**fixed, **overrides}, seed=run_seed)
-        return "ok", sweep_metrics(result), None
     except SafeStop as exc:
-        return "stopped", None, str(exc)
+        cause = getattr(exc, "cause", None)
+        return "stopped", None, f"[{cause}] {exc}" if cause else str(exc), None
     except SimulationDiverged as exc:
-        return "diverged", None, str(exc)
+        return "diverged", None, str(exc), None
+    v = judge(result)
+    return v.status, sweep_metrics(result), None, v.text()
 
 
 def point_file(out, index: int) -> Path:
@@ -239,11 +250,12 @@ def point_file(out, index: int) -> Path:
     return Path(out) / "points" / f"{index:05d}.json"
 
 
-def _record(p: Plan, seed: int, fixed: dict, outcome=None, metrics=None, error=None) -> dict:
+def _record(p: Plan, seed: int, fixed: dict, outcome=None, metrics=None, error=None,
+            verdict=None) -> dict:
     rec = {"index": p.index, "scenario": p.name, "sample": p.sample, "seed": int(seed),
            "run_seed": p.run_seed, "fixed": fixed, "overrides": p.overrides}
     if outcome is not None:
-        rec |= {"outcome": outcome, "error": error, "metrics": metrics}
+        rec |= {"outcome": outcome, "error": error, "metrics": metrics, "verdict": verdict}
     return json.loads(json.dumps(rec, default=jsonable))   # as a file would hold it
 
 
@@ -253,8 +265,10 @@ def _text(rec: dict) -> str:
 
 @dataclass(frozen=True)
 class Point:
-    """A finished point: its plan, what happened and its true-signal metrics
-    (:func:`~forcelab.scenarios.sweeps.sweep_metrics`; ``None`` unless ``outcome == 'ok'``)."""
+    """A finished point: its plan, what happened (:data:`OUTCOMES`), its true-signal metrics
+    (:func:`~forcelab.scenarios.sweeps.sweep_metrics`; ``None`` for a run that diverged or
+    stopped) and, for a run that finished, its verdict's one-line text
+    (``"degraded: overshoot 59 % (15.9 N on f_d 10 N)"``)."""
 
     index: int
     sample: int
@@ -264,6 +278,7 @@ class Point:
     outcome: str
     metrics: dict | None
     error: str | None = None
+    verdict: str | None = None
 
 
 @dataclass(frozen=True)
@@ -382,7 +397,8 @@ def montecarlo(scenarios, samples: int, seed: int = 0, fixed: dict | None = None
     run_points(_run, args, client, done)
     points = [Point(p.index, p.sample, p.name, p.run_seed, records[p.index]["overrides"],
                     records[p.index]["outcome"], records[p.index]["metrics"],
-                    records[p.index]["error"]) for p in todo]
+                    records[p.index]["error"], records[p.index].get("verdict"))
+              for p in todo]
     sampled = {e.name: sampled_keys(e.scenario.configure(e.fixed), e.fixed) for e in ents}
     return MonteCarlo([e.name for e in ents], int(seed), int(samples),
                       {e.name: e.fixed for e in ents}, sampled, points)
@@ -420,23 +436,27 @@ def metric_names(points) -> list[str]:
 
 
 def summarize(mc: MonteCarlo) -> tuple[list[tuple], list[Stat]]:
-    """``(rates, stats)``: per scenario ``(name, runs, diverged, stopped, rate)`` where the
-    rate [%] counts both (a diverged run and a safe stop are failures of the run), and one
-    :class:`Stat` per scenario and metric over its finished runs."""
+    """``(rates, stats)``: per scenario ``(name, runs, diverged, stopped, unsafe, degraded,
+    failure rate, degraded rate)`` where the failure rate [%] counts the diverged, stopped
+    and unsafe runs (:data:`FAILED`) and the degraded rate [%] the degraded ones, and one
+    :class:`Stat` per scenario and metric over its finished runs (ok, degraded or unsafe)."""
     rates, out = [], []
     keys = metric_names(mc.points)
     for name in mc.names:
         mine = [p for p in mc.points if p.name == name]
-        div = sum(p.outcome == "diverged" for p in mine)
-        stop = sum(p.outcome == "stopped" for p in mine)
-        rates.append((name, len(mine), div, stop, 100.0 * (div + stop) / len(mine)))
+        n = {o: sum(p.outcome == o for p in mine) for o in OUTCOMES}
+        failed = sum(n[o] for o in FAILED)
+        rates.append((name, len(mine), n["diverged"], n["stopped"], n["unsafe"],
+                      n["degraded"], 100.0 * failed / len(mine),
+                      100.0 * n["degraded"] / len(mine)))
         for key in keys:
             vals = [p.metrics[key] for p in mine if p.metrics and key in p.metrics]
             out.append(Stat(name, key, METRIC_UNITS.get(key, ""), len(vals), *stats(vals)))
     return rates, out
 
 
-RATE_HEADER = ["scenario", "runs", "diverged", "stopped safely", "failure rate [%]"]
+RATE_HEADER = ["scenario", "runs", "diverged", "stopped safely", "unsafe", "degraded",
+               "failure rate [%]", "degraded rate [%]"]
 STAT_HEADER = ["scenario", "metric", "unit", "n", "median", "p90", "worst"]
 
 
@@ -447,8 +467,11 @@ def preamble(mc: MonteCarlo) -> str:
              (f"Sample k draws its conditions and noise seed from "
               f"`numpy.random.default_rng([{mc.seed}, k])` (every scenario meets the same "
               "conditions). Metrics are from true signals; median and p90 are numpy's "
-              "(linear interpolation); worst is the largest. A run that diverged or stopped "
-              "safely counts as a failure and has no metrics.\n"),
+              "(linear interpolation); worst is the largest. A run that finished is judged "
+              "ok, degraded or unsafe (forcelab.verdicts: overshoot, windup, contact "
+              "losses, lag, limit violations; docs/verdicts.md). A run that diverged, "
+              "stopped safely or is unsafe counts as a failure; one that diverged or "
+              "stopped has no metrics.\n"),
              "| key | distribution | unit | what |", "|---|---|---|---|"]
     lines += [f"| {d.key} | {d.text()} | {d.unit} | {d.why} |" for d in DISTRIBUTIONS]
     lines.append("")
@@ -473,20 +496,20 @@ def write_report(mc: MonteCarlo, out, plot_it: bool = True) -> dict[str, Path]:
     sampled = [d for d in DISTRIBUTIONS if any(d.key in v for v in mc.sampled.values())]
     s_head = (["index", "scenario", "sample", "run_seed"]
               + [with_unit(d.key, d.unit) for d in sampled] + ["outcome"]
-              + [with_unit(k, METRIC_UNITS.get(k, "")) for k in keys] + ["error"])
+              + [with_unit(k, METRIC_UNITS.get(k, "")) for k in keys] + ["error", "verdict"])
     s_rows = [[p.index, p.name, p.sample, p.run_seed]
               + [p.overrides.get(d.key, "") for d in sampled] + [p.outcome]
-              + [(p.metrics or {}).get(k, "") for k in keys] + [p.error or ""]
+              + [(p.metrics or {}).get(k, "") for k in keys] + [p.error or "", p.verdict or ""]
               for p in mc.points]
     summary_md = (preamble(mc) + "## Failures\n\n" + markdown_table(RATE_HEADER, rates)
-                  + "\n## Metrics over the runs that finished\n\n"
+                  + "\n## Metrics over the runs that finished (ok, degraded or unsafe)\n\n"
                   + markdown_table(STAT_HEADER, stat_rows))
     rate_of = {r[0]: list(r) for r in rates}
     csv_rows = [rate_of[s.name] + row[1:] for s, row in zip(st, stat_rows)]
     csv_rows += [rate_of[n] + [""] * 6 for n in mc.names if not any(s.name == n for s in st)]
-    files = {"summary.csv": _csv(["scenario", "runs", "diverged", "stopped",
-                                  "failure_rate [%]", "metric", "unit", "n", "median", "p90",
-                                  "worst"], csv_rows),
+    files = {"summary.csv": _csv(["scenario", "runs", "diverged", "stopped", "unsafe",
+                                  "degraded", "failure_rate [%]", "degraded_rate [%]",
+                                  "metric", "unit", "n", "median", "p90", "worst"], csv_rows),
              "summary.md": summary_md,
              "samples.csv": _csv(s_head, s_rows),
              "samples.md": preamble(mc) + markdown_table(s_head, s_rows)}
@@ -510,16 +533,17 @@ def _csv(header, rows) -> str:
 
 def plot(mc: MonteCarlo, path, title: str | None = None) -> Path:
     """Box plots: one panel per metric, one box per scenario (its finished runs; whiskers
-    1.5 IQR, the other runs as points) in its method's colour, the failure rate in each
-    label."""
+    1.5 IQR, the other runs as points) in its method's colour, the failure rate (diverged,
+    stopped or unsafe) and the degraded rate in each label."""
     from forcelab.sim.plot import method_colour, new_figure, save_figure
 
     keys = metric_names(mc.points)
-    rates = {r[0]: r[4] for r in summarize(mc)[0]}
+    rates = {r[0]: (r[6], r[7]) for r in summarize(mc)[0]}
     ncols = min(3, max(1, len(keys)))
     nrows = max(1, -(-len(keys) // ncols))
     fig, axs = new_figure(nrows, ncols, figsize=(4.4 * ncols, 3.2 * nrows), squeeze=False)
-    labels = [f"{n.rsplit('/', 1)[-1]}\n({rates[n]:.0f} % failed)" for n in mc.names]
+    labels = [f"{n.rsplit('/', 1)[-1]}\n({rates[n][0]:.0f} % failed, "
+              f"{rates[n][1]:.0f} % degraded)" for n in mc.names]
     for a, key in zip(axs.flat, keys):
         data = [[p.metrics[key] for p in mc.points
                  if p.name == n and p.metrics and key in p.metrics] for n in mc.names]
