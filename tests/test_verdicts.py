@@ -73,7 +73,7 @@ def test_windup_is_unsafe_and_a_transient_that_settles_is_not():
     assert v.status == "unsafe" and "windup" in names(v)
     assert v.numbers["windup"] == pytest.approx((10 + 100 * 1.9) / 10, rel=0.03)
     assert v.text().startswith("unsafe: windup, ")
-    assert "× f_d (peak 210 N)" in v.text()
+    assert "overshoot, peak 210 N = 21× f_d" in v.text()
     step = 10.0 + 30.0 * np.exp(-np.maximum(T - 1.2, 0) / 0.05) * (T >= 1.2)
     v = judge(run(step))                                         # 40 N after a step, settles
     assert "windup" not in names(v) and "overshoot" in names(v)

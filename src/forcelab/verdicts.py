@@ -12,7 +12,7 @@ matrix (``report/faults.py``), ``compare`` (``comparison/run.py``) and the Monte
 chosen from the shipped runs and which shipped runs they rate degraded or unsafe.
 
     v = judge(result)                     # Verdict(status='degraded', findings=(...), ...)
-    v.text()                              # 'degraded: 41 contact losses'
+    v.text()                              # 'degraded: 139 contact losses'
     judge(faulty, free=fault_free)        # adds force/motion ratios against the free run
 
 Nothing here knows a paper, a scenario or the catalog.
@@ -136,7 +136,7 @@ DEFAULT = Criteria()
 class Finding:
     """One criterion that fired: its name (``overshoot``, ``windup``, ``contact losses``,
     ``lag``, ``limits``, ``force ratio``, ``motion ratio``), the status it gives, and a
-    one-line text with the number (``"windup, peak 206 N = 25.8× f_d"``)."""
+    one-line text with the number (``"windup, 197 N at the end = 19.7× f_d"``)."""
 
     criterion: str
     status: str
@@ -162,7 +162,8 @@ class Verdict:
 
     def text(self) -> str:
         """``"ok"``, or the status and the findings of that status first, then the milder
-        ones: ``"unsafe: windup, peak 206 N = 25.8× f_d; degraded: overshoot 59 %"``."""
+        ones: ``"unsafe: overshoot 628 % (14.6 N on f_d 2 N); degraded: 139 contact
+        losses"``."""
         if not self.findings:
             return self.status
         parts = []
@@ -288,12 +289,14 @@ def judge(result, criteria: Criteria = DEFAULT, *, free=None,
     if math.isfinite(nums["windup"]) and nums["windup"] > c.windup_multiple:
         found.append(Finding("windup", "unsafe",
                              f"windup, {num(nums['windup'] * f_ref)} N at the end = "
-                             f"{num(nums['windup'])}× f_d (peak {num(nums['peak_force'])} N)"))
+                             f"{num(nums['windup'])}× f_d"))
     ov = nums["overshoot"]
     if math.isfinite(ov) and ov > c.overshoot_degraded:
+        peak = nums["peak_force"]
+        what = (f"overshoot {num(100 * ov)} % ({num(peak)} N on f_d {num(f_ref)} N)" if ov < 9
+                else f"overshoot, peak {num(peak)} N = {num(peak / f_ref)}× f_d")
         found.append(Finding("overshoot", "unsafe" if ov > c.overshoot_unsafe else "degraded",
-                             f"overshoot {num(100 * ov)} % ({num(nums['peak_force'])} N on "
-                             f"f_d {num(f_ref)} N)"))
+                             what))
     n = nums["contact_losses"]
     if math.isfinite(n) and n >= c.losses_degraded:
         found.append(Finding("contact losses", "degraded", f"{int(n)} contact losses"))

@@ -85,8 +85,8 @@ class FaultRow:
     force RMS error [N], motion RMS error [m] or, for joint-space tasks, [rad]), NaN where the
     run did not finish or the task has none; ``*_free`` are the fault-free run's.
     ``verdict`` is the one-line :meth:`~forcelab.verdicts.Verdict.text` of a finished run
-    (``"unsafe: windup, peak 206 N = 25.8× f_d"``), ``free_verdict`` the fault-free run's;
-    ``force_ratio`` / ``motion_ratio`` the RMS errors over the fault-free run's; ``peak_force``
+    (``"unsafe: windup, 197 N at the end = 19.7× f_d, …"``), ``free_verdict`` the fault-free
+    run's; ``force_ratio`` / ``motion_ratio`` the RMS errors over the fault-free run's; ``peak_force``
     [N], ``overshoot`` [1 of f_d], ``contact_losses`` and ``limit_violations`` the verdict's
     numbers; ``cause`` a safe stop's ``SafeStop.cause`` (``""`` when it names none)."""
 
