@@ -238,3 +238,33 @@ def test_the_torque_limit_cell_reports_the_motion_ratio_and_is_not_ok():
     assert "motion ×" in text and "survived" not in text and not text.startswith("ok")
     assert row.free_verdict.startswith("degraded: overshoot")   # 59 % at the first press
     assert "| fault-free |" in matrix_markdown(rows)
+
+
+def test_a_safe_stop_keeps_its_cause_in_the_cell():
+    """The safety layer's stops name a cause (``SafeStop.cause``, e.g. ``force_cap``); the
+    fault matrix keeps "stopped" and shows it (read with getattr: older stops have none)."""
+    from forcelab import SafeStop
+    from forcelab.report import faults as fm
+
+    class Stopping:
+        controller = object()
+
+        def simulate(self, seed):
+            exc = SafeStop("force 31 N above the 20 N cap", None, 0.5)
+            exc.cause = "force_cap"
+            raise exc
+
+    class Scenario:
+        def configure(self, over):
+            return over
+
+        def setup(self, cfg, plant):
+            return Stopping()
+
+    outcome, t, _, detail, _ = fm._run(Scenario(), {}, "model", 0)
+    assert (outcome, t) == ("stopped", 0.5) and detail.startswith("[force_cap] force 31 N")
+    row = fm.FaultRow("s", "C", "F/T saturation 80 %", "", "stopped", 0.5, *[math.nan] * 4,
+                      True, detail, cause="force_cap")
+    assert fm.cell(row) == "stopped (force_cap) at 0.5 s"
+    row.cause = ""
+    assert fm.cell(row) == "stopped at 0.5 s"
