@@ -244,7 +244,7 @@ def test_an_unknown_scenario_is_refused(capsys):
     assert code == 2 and "baseline/nope" in _one_error_line(err)
 
 
-def test_an_overshooting_rollout_is_counted_unsafe_with_its_verdict(tmp_path):
+def test_an_overshooting_rollout_is_counted_unsafe_with_its_verdict(tmp_path, monkeypatch):
     """The planar OSC hits the wall of free-to-contact-2dof at 45 N on a 5 N task (809 %
     overshoot, measured): every rollout is unsafe, the failure rate says so, the point file
     and the tables carry the verdict, and the figure's labels count it."""
@@ -267,3 +267,10 @@ def test_an_overshooting_rollout_is_counted_unsafe_with_its_verdict(tmp_path):
     assert header.startswith("scenario,runs,diverged,stopped,unsafe,degraded,failure_rate [%]")
     again = mc.montecarlo(items, 2, seed=1, fixed={"sim.duration": 0.6}, out=out, resume=True)
     assert [p.verdict for p in again.points] == [p.verdict for p in result.points]
+    import forcelab.sim.plot as splot
+
+    seen = []
+    monkeypatch.setattr(splot, "save_figure", lambda fig, path, title=None: seen.append(fig))
+    mc.plot(result, tmp_path / "x.png")
+    labels = [t.get_text() for t in seen[0].axes[0].get_xticklabels()]
+    assert labels[0] == "osc\n(100 % failed, 0 % degraded)", labels

@@ -412,7 +412,8 @@ def sweep(name: str = typer.Argument(
 
     Grid: a CSV/Markdown table of true-signal metrics (units in the header) and a figure;
     each point is also saved in OUT/NAME-points/ as it finishes. Monte Carlo: per controller
-    the median, 90th percentile and worst of each metric and the failure rate; each point in
+    the median, 90th percentile and worst of each metric, the failure rate (diverged, stopped
+    or judged unsafe) and the degraded rate (docs/verdicts.md); each point in
     OUT/points/<index>.json as it finishes, so --resume continues an interrupted sweep. A
     folder holding an earlier sweep is never overwritten: a numbered one beside it is used
     (and named), except with --resume. See docs/sweeps.md.
