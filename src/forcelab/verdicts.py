@@ -339,5 +339,5 @@ def criteria_text(c: Criteria = DEFAULT) -> str:
             "degraded; any joint-limit violation degraded")
 
 
-__all__ = ["STATUSES", "Criteria", "DEFAULT", "Finding", "Verdict", "judge", "errors",
-           "worst", "num", "criteria_text"]
+__all__ = ["DEFAULT", "STATUSES", "Criteria", "Finding", "Verdict", "criteria_text", "errors",
+           "judge", "num", "worst"]
