@@ -233,3 +233,39 @@ def test_ctrl_c_exits_130_and_keeps_the_finished_sweep_points(tmp_path):
     assert f"kept {len(kept)} of 40 sweep points in" in line and 1 <= len(kept) < 40
     for p in kept:  # whole files, each one a finished point
         assert json.loads(p.read_text())["metrics"]["rms_force"] > 0
+
+
+@pytest.mark.skipif(os.name != "posix", reason="a process group and SIGINT need POSIX")
+def test_ctrl_c_on_a_dask_sweep_is_one_line_and_leaves_no_worker(tmp_path):
+    """A terminal's Ctrl-C signals the whole foreground process group: the CLI and every
+    worker of its embedded ``LocalCluster``. The workers ignore it (they used to print two
+    ~30-line ``KeyboardInterrupt`` tracebacks, then a heartbeat ERROR): stderr is the one
+    ``interrupted`` line, the exit 130, and the cluster's processes are gone after it."""
+    points = tmp_path / "points"
+    # 40 Monte Carlo points of 1 s simulated on 2 workers: some tens of seconds of work
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "forcelab", "sweep", S, "--samples", "40", "--workers", "2",
+         "--set", "sim.duration=1", "--no-plot", "--out", str(tmp_path)],
+        env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=lambda: (os.setsid(),  # noqa: PLW1509 (its own group, as a terminal's job)
+                            signal.signal(signal.SIGINT, signal.SIG_DFL)))
+    deadline = time.monotonic() + 45
+    while not list(points.glob("*.json")):          # the cluster is up and working
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no sweep point was written within 45 s"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)               # what Ctrl-C in a terminal sends
+    done = subprocess.CompletedProcess(proc.args, proc.wait(30), *proc.communicate(timeout=30))
+    assert done.returncode == 130, done.stderr
+    line = _one_error_line(done)
+    assert line.startswith("forcelab: error: interrupted; kept ") and "--resume" in line
+    end = time.monotonic() + 10
+    while time.monotonic() < end:                    # the workers close with the cluster
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail("the cluster's worker processes outlived the CLI by 10 s")

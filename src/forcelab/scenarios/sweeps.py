@@ -108,7 +108,9 @@ def open_client(scheduler: str | None = None, workers: int | None = None, timeou
     malformed or where no scheduler answers within ``timeout`` seconds is a ``ValueError``.
     Otherwise ``workers == 1`` runs serially and any other count (``None``: one per core)
     starts an embedded ``LocalCluster`` on this machine (processes, one thread each),
-    closed on exit.
+    closed on exit. Its workers ignore SIGINT (a terminal's Ctrl-C reaches every process of
+    its group: this one stops the work and closes them) and close without a log line; a
+    Ctrl-C during the cluster's start (a few seconds) is ignored with them.
     """
     if scheduler is not None:
         host, port = check_address(scheduler)
@@ -136,9 +138,72 @@ def open_client(scheduler: str | None = None, workers: int | None = None, timeou
         return
     from dask.distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        yield client
+    with _sigint_ignored():   # the workers start ignoring Ctrl-C: it is this process's alone
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+    levels: dict = {}
+    try:
+        with cluster, Client(cluster) as client:
+            try:
+                yield client
+            finally:
+                levels = _quiet_shutdown(client)
+    finally:
+        _set_levels(levels)     # this process's loggers as they were, once it is closed
+
+
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+def _set_levels(levels: dict) -> dict:
+    """Set the loggers ``{name: level}`` in this process; returns their previous levels."""
+    import logging
+
+    before = {name: logging.getLogger(name).level for name in levels}
+    for name, level in levels.items():
+        logging.getLogger(name).setLevel(level)
+    return before
+
+
+def _quiet_logs() -> dict:
+    """dask's loggers (and those of tornado and asyncio under it) silenced in this process;
+    returns their previous levels."""
+    import logging
+
+    return _set_levels(dict.fromkeys(_DASK_LOGGERS, logging.CRITICAL + 1))
+
+
+def _quiet_shutdown(client) -> dict:
+    """Before an embedded cluster closes: its workers' loggers and this process's (where its
+    scheduler and nannies run) silenced, so that closing after a Ctrl-C, with tasks still
+    running, logs nothing (a worker's heartbeat to a scheduler already gone is an ERROR
+    with a 25-line traceback); what the work itself raised reached the caller already.
+    Returns this process's previous levels."""
+    with contextlib.suppress(Exception):
+        client.run(_quiet_logs, on_error="ignore")
+    return _quiet_logs()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while inside (in the main thread; elsewhere nothing changes), so that
+    the processes started inside inherit it ignored: a terminal's Ctrl-C goes to the whole
+    foreground process group, and each dask worker process would otherwise die of its own
+    ``KeyboardInterrupt`` with some 30 lines of traceback while this process, which gets it
+    too, cancels the tasks and closes the cluster. A nanny that restarts a worker later
+    starts it with this process's handler again (a worker that died is rare, a Ctrl-C
+    during that restart rarer)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def run_points(fn: Callable, args: list[tuple], client=None,
