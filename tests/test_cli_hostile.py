@@ -1,8 +1,9 @@
 """Hostile invocations of the real entry point, ``python -m forcelab``, each in a subprocess.
 
 Bad input exits 2 with exactly one line on stderr and never a traceback; an unexpected error
-exits 1 naming its type; a divergence exits 3 with its partial result saved; Ctrl-C exits 130
-and keeps the points a sweep finished. The invocations run in parallel, once per module.
+exits 1 naming its type; a divergence exits 3 with its partial result saved; a failed LMI
+synthesis exits 5; Ctrl-C exits 130 and keeps the points a sweep finished, in one line even
+on a dask cluster. The invocations run in parallel, once per module.
 """
 
 import json
@@ -67,6 +68,8 @@ BAD = {
     "sweep-zero-seeds": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "0"],
     "sweep-seeds-not-integer": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "x"],
     "sweep-missing-grid": ["sweep", S],
+    "sweep-grid-key-twice": ["sweep", S, "--grid", "sim.duration=0.05",
+                             "--grid", "sim.duration=0.1"],
     "sweep-negative-samples": ["sweep", S, "--samples", "-1"],
     "sweep-unknown-controller": ["sweep", "wall-slide-2dof", "--controllers", "nope",
                                  "--samples", "2"],
@@ -269,3 +272,15 @@ def test_ctrl_c_on_a_dask_sweep_is_one_line_and_leaves_no_worker(tmp_path):
     else:
         os.killpg(proc.pid, signal.SIGKILL)
         pytest.fail("the cluster's worker processes outlived the CLI by 10 s")
+
+
+def test_a_failed_synthesis_is_a_failed_computation_exit_5_not_bad_input(tmp_path):
+    """Paper B's pole disk moved far left and shrunk: every value is in range, but the LMI
+    has no solution (measured: infeasible on all six shrink/regularisation tries, 3 s). A
+    ``SynthesisError`` is a ``ValueError``, which ``run`` reported as bad input (exit 2)."""
+    proc = _forcelab(["run", "zhou/config-a", "--set", "synthesis.disk_centre=-1000",
+                      "--set", "synthesis.disk_radius=0.5", *SHORT, "--out", "r"], tmp_path)
+    assert proc.returncode == 5, proc.stderr
+    line = _one_error_line(proc)
+    assert line.startswith("forcelab: error: computation failed: SynthesisError: ")
+    assert "infeasible" in line and not (tmp_path / "r").exists()

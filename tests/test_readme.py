@@ -32,3 +32,18 @@ def test_cli_example_runs(command, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     res = CliRunner().invoke(app, shlex.split(command)[1:])
     assert res.exit_code == 0, res.output
+
+
+def test_the_readme_and_the_help_list_every_exit_status():
+    """The README's exit-status table and ``forcelab --help`` name exactly the statuses the
+    CLI uses (:data:`forcelab.cli.EXIT_CODES`)."""
+    from forcelab.cli import EXIT_CODES
+
+    table = re.search(r"\*\*Exit status\.\*\*.*?\n\n(\|.*?)\n\n", README, flags=re.S)
+    assert table, "no exit-status table in the README"
+    codes = [int(m) for m in re.findall(r"^\| (\d+) \|", table.group(1), flags=re.M)]
+    assert codes == list(EXIT_CODES)
+    res = CliRunner().invoke(app, ["--help"])
+    assert res.exit_code == 0
+    text = " ".join(res.output.replace("│", " ").split())
+    assert all(f"{k} {v.split()[0]}" in text for k, v in EXIT_CODES.items()), text

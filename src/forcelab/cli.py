@@ -1,11 +1,14 @@
 """Command-line interface (thin: it parses arguments and calls the library).
 
-Exit status: 0 done; 1 an unexpected error (a bug); 2 bad input (a usage error or a value the
-library refuses); 3 a simulation diverged (its partial result is saved); 4 a controller stopped
-safely (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is
-saved); 5 some of the work failed (reproduce: some groups, while every other group,
-``summary.md`` and the page are written, one line per failed group naming it and why;
-synthesize: an LMI synthesis, its one line naming each solver route tried); 130 interrupted.
+Exit status (:data:`EXIT_CODES`, also in ``forcelab --help`` and the README): 0 done; 1 an
+unexpected error (a bug); 2 bad input (a usage error or a value the library refuses); 3 a
+simulation diverged (its partial result is saved); 4 a controller stopped safely
+(``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is saved); 5 a
+computation failed: an LMI synthesis or its solver found no verified design
+(:data:`FAILED_COMPUTATIONS`: ``SynthesisError``, ``SolverFailure``, both ``ValueError``\ s
+that are not bad input, from any command), or ``reproduce`` could not compute some groups
+(whatever their reason: each is one line naming it and why, while every other group,
+``summary.md`` and the page are written); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
 ``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback. A run's warnings
 (:mod:`forcelab.sim.checks`: a mis-signed or unreachable wall; any warning forcelab issues)
@@ -34,11 +37,25 @@ except ImportError:  # older typer runs on click itself
     from click import ClickException as UsageLikeError
 
 PROG = "forcelab"
-#: What reading a user's values may raise: each means bad input (exit 2), not a bug.
+#: What reading a user's values may raise: each means bad input (exit 2), not a bug; except
+#: a failed computation (:func:`_failed_computations`), which is a ``ValueError`` too.
 BAD_INPUT = (ValueError, TypeError, ArithmeticError)
+#: The exit statuses, for ``forcelab --help`` and the README (tests/test_readme.py checks).
+EXIT_CODES = {0: "done", 1: "unexpected error (a bug; FORCELAB_TRACEBACK=1 shows where)",
+              2: "bad input", 3: "a simulation diverged (partial result saved)",
+              4: "stopped safely (partial result saved)",
+              5: "a computation failed (LMI synthesis or solver; reproduce: some groups)",
+              130: "interrupted"}
+FAILED = 5
+#: The exceptions that mean a failed computation (exit 5), by module and class name: an
+#: LMI synthesis that found no verified design, its SDP solver routes all failing.
+FAILED_COMPUTATIONS = (("forcelab.synthesis.nonfragile_hinf", "SynthesisError"),
+                       ("forcelab.synthesis.solvers", "SolverFailure"))
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="forcelab: force/position control of robot manipulators.")
+                  help="forcelab: force/position control of robot manipulators.",
+                  epilog="Exit status: " + "; ".join(f"{k} {v}" for k, v in EXIT_CODES.items())
+                  + ". Every error is one line on stderr.")
 console = Console()
 err = Console(stderr=True)  # progress bars only: errors bypass rich, which wraps long lines
 
@@ -101,9 +118,27 @@ def _text(exc: BaseException) -> str:
     return str(exc) or type(exc).__name__
 
 
-def _fail(what, code: int = 2) -> NoReturn:
-    """Report ``what`` (an exception or a message) as one error line and exit with ``code``."""
-    _say("error: " + (_text(what) if isinstance(what, BaseException) else what))
+def _failed_computation(exc: BaseException) -> bool:
+    """Whether ``exc`` is a failed computation (:data:`FAILED_COMPUTATIONS`), looked up among
+    the modules already imported (one that is not cannot have raised it)."""
+    for module, name in FAILED_COMPUTATIONS:
+        cls = getattr(sys.modules.get(module), name, None)
+        if cls is not None and isinstance(exc, cls):
+            return True
+    return False
+
+
+def _fail(what, code: int = 2, note: str = "") -> NoReturn:
+    """Report ``what`` (an exception or a message) and ``note`` after it as one error line
+    and exit with ``code``;
+    a failed computation (an LMI synthesis, its solver) exits 5 whatever the caller's code,
+    its line saying so (``computation failed: ...``), since it is a ``ValueError`` that
+    every command's bad-input handler would otherwise report as bad input."""
+    note = f" {note}" if note else ""
+    if isinstance(what, BaseException) and _failed_computation(what):
+        _say(f"error: computation failed: {type(what).__name__}: {_text(what)}{note}")
+        raise typer.Exit(FAILED)
+    _say("error: " + (_text(what) if isinstance(what, BaseException) else what) + note)
     raise typer.Exit(code)
 
 
@@ -316,7 +351,7 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
         _say(f"error: group {name} failed: {why}")
     if failed:
         _fail(f"{len(failed)} reproduce group(s) failed ({', '.join(failed)}); the others "
-              f"are written in {path}", 5)
+              f"are written in {path}", FAILED)
 
 
 @app.command()
@@ -340,6 +375,9 @@ def _parse_grid(items) -> dict:
         if "=" not in item:
             raise ValueError(f"expected key=v1,v2,..., got {item!r}")
         key, vals = item.split("=", 1)
+        if key.strip() in spec:   # else the later --grid would silently replace the earlier
+            raise ValueError(f"--grid {key.strip()}: given twice (give its values once, "
+                             "key=v1,v2,...)")
         spec[key.strip()] = [_literal(v.strip()) for v in vals.split(",")]
     return spec
 
@@ -490,7 +528,7 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:  # a value the library checks only when it builds a point
-        _fail(f"{_text(exc)} ({kept()})")
+        _fail(exc, note=f"({kept()})")
     _show_warnings(seen)
     csv_path = _sweep_table(stem, spec, points, units)
     if plot:
@@ -565,7 +603,7 @@ def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resu
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:
-        _fail(f"{_text(exc)} ({kept()})")
+        _fail(exc, note=f"({kept()})")
     wall = time.perf_counter() - t0
     _show_warnings(seen)
     paths = mc.write_report(result, folder, plot_it=plot)
@@ -722,7 +760,7 @@ def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI
                           f"by {', '.join(syn.routes)}; stored γ = {stored.gamma:.6g}\n  "
                           f"{syn.verification.summary()}", highlight=False, soft_wrap=True)
     except SynthesisError as exc:
-        _fail(exc, 5)
+        _fail(exc, FAILED)
     if write or out is not None:
         target = designs.write_designs(records, designs.DESIGN_FILE if write else out)
         console.print(f"wrote {target}", highlight=False)
@@ -784,6 +822,9 @@ def main(argv: list[str] | None = None) -> None:
     except Exception as exc:  # a bug, not bad input: named, but without the traceback
         if os.environ.get("FORCELAB_TRACEBACK"):
             raise
+        if _failed_computation(exc):   # where no handler named it: no bug either
+            _say(f"error: computation failed: {type(exc).__name__}: {_text(exc)}")
+            sys.exit(FAILED)
         _say(f"error: {type(exc).__name__}: {_text(exc)} (FORCELAB_TRACEBACK=1 shows where)")
         code = 1
     sys.exit(code if isinstance(code, int) else 0)
