@@ -190,3 +190,27 @@ def test_breaking_the_soft_sensor_update_turns_a_pinned_claim_red():
     out = judge(claim, run)
     moved = problems(json.loads(PINS.read_text())[claim.id]["values"], out.values)
     assert any(m.startswith("faithful: M1") for m in moved), moved
+
+
+def test_the_tally_counts_every_state_and_refuses_an_unknown_one():
+    from forcelab.report.claims import NOT_MEASURED, tally, tally_line
+
+    counts = tally([HOLDS, FAILS, NOT_MEASURED, NOT_MEASURED, ""])
+    assert tally_line(counts) == ("4 claims: 1 hold, 0 hold for the improved variant, "
+                                  "1 do not hold, 2 not measured")
+    assert tally_line(tally([HOLDS])).startswith("1 claim: 1 hold")
+    with pytest.raises(ValueError, match="not a claim verdict: 'maybe'"):
+        tally([HOLDS, "maybe"])
+
+
+def test_unmeasured_rows_fill_the_columns_a_judgement_would():
+    from forcelab.report.claims import NOT_MEASURED, unmeasured_table
+
+    c = _claim()
+    every = unmeasured_table([c], lambda r: True)[0]
+    assert every[:5] == [c.id, c.statement, c.paper, c.unit, c.doc]
+    assert every[5:] == ["", NOT_MEASURED] * 4
+    assert unmeasured_table([c], lambda r: "-realistic" not in r)[0][5:] == [
+        "", NOT_MEASURED, *[""] * 6]
+    assert unmeasured_table([c], lambda r: True, plant="mujoco")[0][5:] == [
+        "", "", "", "", "", NOT_MEASURED, "", ""]

@@ -1,7 +1,9 @@
 """``reproduce`` finishes what it can: a group that fails does not stop the others, serially
 or in worker processes; summary.md, failures.json and the page name it with its one-line
-reason; the CLI exits 5; Ctrl-C still stops at once."""
+reason, list its claims as not measured and count them in the tally; the CLI exits 5; Ctrl-C
+still stops at once."""
 
+import csv
 import json
 import os
 import signal
@@ -15,6 +17,8 @@ from typer.testing import CliRunner
 import forcelab
 from forcelab.cli import app
 from forcelab.metrics import summary
+from forcelab.report.claims import HEADER, HOLDS, NOT_MEASURED, Claim, below
+from forcelab.report.conditions import CONDITIONS
 from forcelab.report.html import write_index
 from forcelab.report.tables import write_table
 from forcelab.scenario import Group
@@ -77,7 +81,7 @@ def test_a_failed_group_does_not_stop_the_others(tmp_path, monkeypatch, workers,
     assert "a: " in text and "c: " in text and f"**Failed**: {why}" in text
     assert "1 of 3 groups failed" in text
     record = json.loads((tmp_path / "failures.json").read_text())
-    assert record == {"failed": [{"group": "b", "reason": why}]}
+    assert record == {"failed": [{"group": "b", "reason": why, "not_measured": []}]}
     assert not list(tmp_path.rglob("*.tmp"))
     page = write_index(tmp_path).read_text()
     assert page.count(why.replace("'", "&#x27;")) >= 2    # listed at the top and in b's section
@@ -142,3 +146,96 @@ def test_ctrl_c_stops_the_parallel_groups_at_once(tmp_path, monkeypatch):
         signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - start < 30
     assert not (tmp_path / "summary.md").exists()
+
+
+def _claim(cid: str, run: str = "baseline/parallel-force-wall") -> Claim:
+    return Claim(cid, f"claim {cid}", "< 1 N", "N", (run,), lambda rs: 0.5, below(1.0))
+
+
+def _judged_group(name: str, fail: bool = False) -> Group:
+    """A group whose report writes its claims table (one claim, judged ``holds`` under the
+    exact model, without running anything), then returns or, with ``fail``, raises."""
+    claims = (_claim(f"{name.upper()}-1"),)
+
+    def reproduce(out_dir, progress, plant):
+        row = [claims[0].id, claims[0].statement, "< 1 N", "N", "", "0.5", HOLDS,
+               *[""] * (len(HEADER) - 7)]
+        write_table(Path(out_dir) / "claims", HEADER, [row])
+        if fail:
+            raise RuntimeError("figure backend missing")
+        return f"{name}\n"
+    return Group(name, f"group {name}", reproduce, claims)
+
+
+def _with_claims(group: Group, claims) -> Group:
+    return Group(group.name, group.summary, group.reproduce, tuple(claims))
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failed_groups_claims_are_not_measured_and_counted(tmp_path, monkeypatch, workers):
+    """b fails before judging its two claims, over a claims.csv an earlier run left in its
+    folder (all holding): the earlier verdicts are replaced by "not measured" (under every
+    condition the model plant judges), failures.json lists them, and the
+    tally counts them in summary.md, on the page, in claims.csv and on the console."""
+    b_claims = (_claim("B-1"), _claim("B-2", "baseline/impedance-wall"))
+    groups = {"a": _judged_group("a"), "b": _with_claims(_failing("b", "value"), b_claims),
+              "c": _ok("c")}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+    stale = [[c.id, c.statement, "", "", "", "0.1", HOLDS, *[""] * (len(HEADER) - 7)]
+             for c in b_claims]
+    write_table(tmp_path / "b" / "claims", HEADER, stale)
+    for f in (tmp_path / "b").iterdir():                   # an hour ago
+        os.utime(f, (time.time() - 3600, time.time() - 3600))
+    res = CliRunner().invoke(app, ["reproduce", "--out", str(tmp_path), "--workers",
+                                   str(workers)])
+    assert res.exit_code == 5, res.output
+    line = ("3 claims: 1 hold, 0 hold for the improved variant, 0 do not hold, 2 not measured "
+            "(exact model)")
+    assert line in res.output                              # the console
+    with (tmp_path / "b" / "claims.csv").open(newline="") as fh:
+        got = list(csv.DictReader(fh))
+    assert [r["id"] for r in got] == ["B-1", "B-2"]
+    assert [r["exact model: verdict"] for r in got] == [NOT_MEASURED] * 2
+    for label, _, _ in CONDITIONS:                         # the model plant judges all four
+        assert [r[f"{label}: verdict"] for r in got] == [NOT_MEASURED] * 2
+    assert all(r["exact model: measured"] == "" for r in got)
+    record = json.loads((tmp_path / "failures.json").read_text())
+    assert record["failed"][0]["not_measured"] == ["B-1", "B-2"]
+    summary_md = (tmp_path / "summary.md").read_text()
+    assert f"Claims: {line}." in summary_md
+    assert "Its 2 claims are not measured (B-1, B-2)." in summary_md
+    page = (tmp_path / "index.html").read_text()
+    cells = 2 * len(CONDITIONS)
+    assert f"<b>{line}.</b>" in page and page.count("<b>not measured</b>") == cells
+    assert '<h2 id="b">b (did not run)</h2>' in page and "did not run</b>: <code>" in page
+    assert page.count('class="unmeasured"') >= cells
+    assert "0.1" not in page.split("<h2")[1]               # the earlier verdicts are gone
+    with (tmp_path / "claims.csv").open(newline="") as fh:
+        every = list(csv.DictReader(fh))
+    assert [(r["group"], r["exact model: verdict"]) for r in every] == [
+        ("a", HOLDS), ("b", NOT_MEASURED), ("b", NOT_MEASURED)]
+
+
+def test_claims_judged_before_the_failure_are_kept(tmp_path, monkeypatch):
+    """A group that wrote its claims table in this reproduce, then failed (a figure, say),
+    keeps its verdicts; the page still says it did not complete."""
+    groups = {"a": _judged_group("a", fail=True), "c": _ok("c")}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+    with pytest.raises(ReproduceFailed):
+        catalog.reproduce(None, tmp_path, workers=1)
+    assert json.loads((tmp_path / "failures.json").read_text())["failed"][0][
+        "not_measured"] == []
+    page = write_index(tmp_path).read_text()
+    assert ("1 claim: 1 hold, 0 hold for the improved variant, 0 do not hold, 0 not measured "
+            "(exact model)") in page
+    assert "a (did not run)" in page and "RuntimeError: figure backend missing" in page
+
+
+def test_a_failed_group_without_claims_has_its_row_in_the_tally(tmp_path, monkeypatch):
+    groups = {"a": _judged_group("a"), "b": _failing("b", "value")}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+    with pytest.raises(ReproduceFailed):
+        catalog.reproduce(None, tmp_path, workers=1)
+    page = write_index(tmp_path).read_text()
+    tally_table = page.split('<p class="tally">')[1].split("</table>")[0]
+    assert 'href="#b">b</a> <b class="failed">did not run</b></td><td>0</td>' in tally_table

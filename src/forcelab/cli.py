@@ -5,10 +5,10 @@ unexpected error (a bug); 2 bad input (a usage error or a value the library refu
 simulation diverged (its partial result is saved); 4 a controller stopped safely
 (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is saved); 5 a
 computation failed: an LMI synthesis or its solver found no verified design
-(:data:`FAILED_COMPUTATIONS`: ``SynthesisError``, ``SolverFailure``, both ``ValueError``\ s
-that are not bad input, from any command), or ``reproduce`` could not compute some groups
-(whatever their reason: each is one line naming it and why, while every other group,
-``summary.md`` and the page are written); 130 interrupted.
+(:data:`FAILED_COMPUTATIONS`: ``SynthesisError``, ``SolverFailure``, ``ValueError``
+subclasses that are not bad input, from any command), or ``reproduce`` could not compute
+some groups (whatever their reason: each is one line naming it and why, while every other
+group, ``summary.md`` and the page are written); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
 ``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback. A run's warnings
 (:mod:`forcelab.sim.checks`: a mis-signed or unreachable wall; any warning forcelab issues)
@@ -344,9 +344,12 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     except KeyboardInterrupt:
         _fail("interrupted; summary.md and the page not written", 130)
     _show_warnings(seen)
-    from forcelab.report.html import write_index
+    from forcelab.report.html import tally, write_index
 
     console.print(f"wrote {path / 'summary.md'} and {write_index(path)}")
+    counted = tally(path, None if group is None else [group])
+    if counted:   # the groups of this reproduce, as the page counts them
+        console.print(counted, highlight=False, soft_wrap=True)
     for name, why in failed.items():
         _say(f"error: group {name} failed: {why}")
     if failed:
@@ -359,12 +362,15 @@ def report(directory: Path = typer.Argument(..., help="a folder reproduce wrote"
     """Rebuild DIRECTORY/index.html (and DIRECTORY/claims.csv) from what is already there,
     rerunning nothing: every paper's claims with their verdicts, then each group's
     departures from its paper, tables and figures. See docs/report.md."""
-    from forcelab.report.html import write_index
+    from forcelab.report.html import tally, write_index
 
     try:
         console.print(f"wrote {write_index(directory)}")
+        counted = tally(directory)
     except ValueError as exc:
         _fail(exc)
+    if counted:
+        console.print(counted, highlight=False, soft_wrap=True)
 
 
 def _parse_grid(items) -> dict:

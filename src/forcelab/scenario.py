@@ -107,11 +107,15 @@ def changed_values(default, cfg) -> list[tuple[str, Any]]:
 
 @dataclass(frozen=True)
 class Group:
-    """A reproduce group: ``reproduce(out_dir, progress, plant) -> markdown summary``."""
+    """A reproduce group: ``reproduce(out_dir, progress, plant) -> markdown summary``.
+
+    ``claims``: the :class:`~forcelab.report.claims.Claim` objects its report judges, so that a
+    group that fails before judging them still lists them, as not measured."""
 
     name: str
     summary: str
     reproduce: Callable
+    claims: tuple = ()
 
 
 #: The mild condition (the first round's realistic one): the controller's masses are all

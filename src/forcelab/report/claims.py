@@ -6,7 +6,9 @@ signals and a ``holds`` test of that measure; optionally the runs of the named i
 variant, judged by the same measure. :func:`judge` gives ``"holds"``, ``"holds for the
 improved variant"`` or ``"does not hold"``; :func:`claims_table` judges every claim under
 the four conditions of :mod:`forcelab.report.conditions` (a condition whose runs have no
-``-realistic`` twin is left empty, not guessed). ``forcelab reproduce`` writes the table to
+``-realistic`` twin is left empty, not guessed); a group that failed before judging lists its
+claims as :data:`NOT_MEASURED` (:func:`unmeasured_table`), and :func:`tally` counts all four
+states. ``forcelab reproduce`` writes the table to
 ``claims.csv``, the page (:mod:`forcelab.report.html`) reads it back, and each paper's
 tests assert ``judge(claim, ...).verdict == claim.expected``, so the page and the tests can
 never disagree. Nothing here knows a paper.
@@ -24,6 +26,11 @@ from forcelab.sim.simulate import SimulationDiverged
 
 HOLDS, IMPROVED, FAILS = "holds", "holds for the improved variant", "does not hold"
 VERDICTS = (HOLDS, IMPROVED, FAILS)
+#: A claim whose runs were never made (its group failed): no verdict, and never one of
+#: :data:`VERDICTS` (which :func:`judge` gives); the tables and the tally show it as such.
+NOT_MEASURED = "not measured"
+#: Every state a claims table's verdict column may hold, in the tally's order.
+STATES = (*VERDICTS, NOT_MEASURED)
 HEADER = ["id", "claim", "paper", "unit", "doc",
           *(f"{label}: {part}" for label, _, _ in CONDITIONS for part in ("measured", "verdict"))]
 
@@ -119,17 +126,58 @@ def claims_table(claims, runs: RunCache, plant: str = "model") -> list[list]:
     rows = []
     for claim in claims:
         row = [claim.id, claim.statement, claim.paper, claim.unit, claim.doc]
-        for _, suffix, kind in CONDITIONS:
-            variant = replace(claim, runs=tuple(with_suffix(r, suffix) for r in claim.runs),
-                              improved=tuple(with_suffix(r, suffix) for r in claim.improved))
-            if ((plant != "model" and kind != plant)
-                    or not all(runs.has(r) for r in (*variant.runs, *variant.improved))):
+        for variant, kind in _judged(claim, runs.has, plant):
+            if variant is None:
                 row += ["", ""]
                 continue
             out = judge(variant, lambda r, kind=kind: runs(r, kind))
             row += [out.measured, out.verdict]
         rows.append(row)
     return rows
+
+
+def _judged(claim: Claim, has: Callable[[Any], bool], plant: str):
+    """Per condition: ``(claim on that condition's runs, plant)``, or ``(None, plant)`` where
+    it is not judged (another plant's column; a run without the condition's twin)."""
+    for _, suffix, kind in CONDITIONS:
+        variant = replace(claim, runs=tuple(with_suffix(r, suffix) for r in claim.runs),
+                          improved=tuple(with_suffix(r, suffix) for r in claim.improved))
+        ok = ((plant == "model" or kind == plant)
+              and all(has(r) for r in (*variant.runs, *variant.improved)))
+        yield (variant if ok else None), kind
+
+
+def unmeasured_table(claims, has: Callable[[Any], bool], plant: str = "model") -> list[list]:
+    """The rows :func:`claims_table` would give, with nothing run: :data:`NOT_MEASURED` in
+    each condition it would judge (``has(run)``: the scenario exists), for a group that
+    failed before it judged its claims, so that the page and the tally still list them."""
+    rows = []
+    for claim in claims:
+        row = [claim.id, claim.statement, claim.paper, claim.unit, claim.doc]
+        for variant, _ in _judged(claim, has, plant):
+            row += ["", ""] if variant is None else ["", NOT_MEASURED]
+        rows.append(row)
+    return rows
+
+
+def tally(verdicts) -> dict[str, int]:
+    """``{state: count}`` over :data:`STATES` of the verdicts given (empty ones skipped)."""
+    got = [v for v in verdicts if v]
+    unknown = sorted({v for v in got if v not in STATES})
+    if unknown:
+        raise ValueError(f"not a claim verdict: {unknown[0]!r} (expected one of {STATES})")
+    return {s: got.count(s) for s in STATES}
+
+
+def tally_line(counts: dict[str, int]) -> str:
+    """``"42 claims: 30 hold, 5 hold for the improved variant, 4 do not hold, 3 not
+    measured"``, from :func:`tally`: every state, zeros included, so that a script reads
+    the line the same way every time."""
+    words = {HOLDS: "hold", IMPROVED: "hold for the improved variant", FAILS: "do not hold",
+             NOT_MEASURED: "not measured"}
+    parts = [f"{counts.get(s, 0)} {words[s]}" for s in STATES]
+    n = sum(counts.values())
+    return f"{n} claim{'s' if n != 1 else ''}: " + ", ".join(parts)
 
 
 # ------------------------------------------------------------------ common judgements
@@ -166,3 +214,11 @@ def write_claims(out_dir, claims, runs: RunCache, plant: str = "model") -> str:
     rows = claims_table(claims, runs, plant)
     write_table(Path(out_dir) / "claims", HEADER, rows)
     return markdown_table(HEADER, rows)
+
+
+def write_unmeasured(out_dir, claims, has: Callable[[Any], bool], plant: str = "model") -> None:
+    """:func:`unmeasured_table` written where :func:`write_claims` writes (``claims.csv``
+    and ``.md``), replacing an earlier run's verdicts that the failed run did not renew."""
+    from forcelab.report.tables import write_table
+
+    write_table(Path(out_dir) / "claims", HEADER, unmeasured_table(claims, has, plant))

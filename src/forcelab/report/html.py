@@ -23,13 +23,14 @@ from pathlib import Path
 
 from forcelab.files import atomic_write_all, text_writer
 from forcelab.provenance import one_line
-from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS
+from forcelab.report.claims import FAILS, HOLDS, IMPROVED, NOT_MEASURED, STATES, tally_line
 from forcelab.report.claims import HEADER as CLAIMS_HEADER
+from forcelab.report.claims import tally as count_states
 from forcelab.report.conditions import CONDITIONS
 
 #: Files a section shows in its own way, not as a plain table.
 _SPECIAL = {"claims.md", "departures.md"}
-_CLASS = {HOLDS: "holds", IMPROVED: "improved", FAILS: "fails"}
+_CLASS = {HOLDS: "holds", IMPROVED: "improved", FAILS: "fails", NOT_MEASURED: "unmeasured"}
 
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1300px; color: #222;
@@ -38,7 +39,7 @@ table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.85em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }
 th { background: #eee; }
 td.holds { background: #d9f2d9; } td.improved { background: #fff1c2; }
-td.fails { background: #f7d4d4; }
+td.fails { background: #f7d4d4; } td.unmeasured { background: #e4e4e4; color: #555; }
 .figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(560px, 1fr));
            gap: 0.5em; }
 figure { margin: 0; } img { width: 100%; border: 1px solid #ddd; }
@@ -130,6 +131,8 @@ def verdict_rows(out_dir) -> list[dict]:
 def _verdict_cell(measured: str, verdict: str) -> str:
     if not verdict:
         return _cell(measured or "not judged", "")
+    if verdict == NOT_MEASURED:
+        return f'<td class="{_CLASS[verdict]}"><b>{html.escape(verdict)}</b></td>'
     faithful, _, improved = measured.partition("; improved: ")
     text = html.escape(faithful) + (f"<br><i>improved:</i> {html.escape(improved)}"
                                     if improved else "")
@@ -159,9 +162,10 @@ def _group_order(rows, groups) -> list[str]:
     return sorted(first, key=first.get) + sorted(g for g in groups if g not in first)
 
 
-def _verdict_table(rows, order, about, root: Path) -> str:
+def _verdict_table(rows, order, about, root: Path, failed=None) -> str:
     head = ["claim", "paper's value", "unit", *(label for label, _, _ in CONDITIONS), "doc"]
     body = []
+    failed = failed or {}
     for g in order:
         mine = [r for r in rows if r["group"] == g]
         if not mine:
@@ -169,6 +173,9 @@ def _verdict_table(rows, order, about, root: Path) -> str:
         title = f'<a href="#{html.escape(g)}">{html.escape(g)}</a>'
         if about.get(g):
             title += f" — {html.escape(about[g])}"
+        if g in failed:
+            title += (f'<div class="failed"><b>did not run</b>: <code>{html.escape(failed[g])}'
+                      "</code></div>")
         body.append([f'<th colspan="{len(head)}" class="group">{title}</th>'])
         for r in mine:
             cells = [_cell(r["claim"]), _cell(r["paper"]), _cell(r["unit"])]
@@ -179,21 +186,50 @@ def _verdict_table(rows, order, about, root: Path) -> str:
     return _table(head, body, "claims")
 
 
-def _tally(rows, order) -> str:
-    """Verdicts counted per group, under the first condition that was judged (the exact
-    model, unless ``reproduce --plant mujoco`` or ``mujoco-native`` wrote only its column)."""
-    label = next((c for c, _, _ in CONDITIONS if any(r[f"{c}: verdict"] for r in rows)),
-                 CONDITIONS[0][0])
+def _tally_label(rows) -> str:
+    """The condition the tally counts: the first one judged (the exact model, unless
+    ``reproduce --plant mujoco`` or ``mujoco-native`` wrote only its column)."""
+    return next((c for c, _, _ in CONDITIONS if any(r[f"{c}: verdict"] for r in rows)),
+                CONDITIONS[0][0])
+
+
+def _counts(rows, label: str) -> dict[str, int]:
+    """``{state: count}`` of ``rows``' verdicts under ``label``; a row that condition does
+    not judge counts as not measured (every claim is counted once)."""
+    return count_states(r[f"{label}: verdict"] or NOT_MEASURED for r in rows)
+
+
+def tally(root, groups=None) -> str:
+    """The claims of ``root``'s groups (only ``groups``, where given) counted as the page
+    counts them, as one line: ``"42 claims: 30 hold, ..., 3 not measured (exact model)"``;
+    empty where no group has a ``claims.csv``."""
+    rows = [r for r in verdict_rows(root) if groups is None or r["group"] in groups]
+    if not rows:
+        return ""
+    label = _tally_label(rows)
+    return f"{tally_line(_counts(rows, label))} ({label})"
+
+
+def _tally(rows, order, failed=None) -> str:
+    """Verdicts counted per group under :func:`_tally_label`'s condition, not measured ones
+    included; a failed group with no claims has its row too ("did not run"), and the total
+    line above says it all at once."""
+    label = _tally_label(rows)
+    failed = failed or {}
     body = []
     for g in order:
-        got = [r[f"{label}: verdict"] for r in rows if r["group"] == g]
-        if not got:
+        mine = [r for r in rows if r["group"] == g]
+        if not mine and g not in failed:
             continue
-        body.append([f'<td><a href="#{html.escape(g)}">{html.escape(g)}</a></td>',
-                     _cell(str(len(got)))]
-                    + [_cell(str(got.count(v)), _CLASS[v] if got.count(v) else "")
-                       for v in VERDICTS])
-    return _table(["group", "claims", *(f"{v} ({label})" for v in VERDICTS)], body)
+        got = _counts(mine, label)
+        name = f'<a href="#{html.escape(g)}">{html.escape(g)}</a>'
+        if g in failed:
+            name += ' <b class="failed">did not run</b>'
+        body.append([f"<td>{name}</td>", _cell(str(len(mine)))]
+                    + [_cell(str(got[v]), _CLASS[v] if got[v] else "") for v in STATES])
+    total = f"{tally_line(_counts(rows, label))} ({label})."
+    return (f'<p class="tally"><b>{html.escape(total)}</b></p>'
+            + _table(["group", "claims", *(f"{v} ({label})" for v in STATES)], body))
 
 
 def _prose(text: str) -> str:
@@ -257,12 +293,26 @@ def provenance_line(root: Path) -> str:
 
 
 def _section(group_dir: Path, root: Path, about: str = "", failed: str = "") -> str:
+    """A group's section; that of a group that failed says so first, with its reason, and
+    folds away what its folder holds (what it wrote before it failed, or an earlier run)."""
     name = group_dir.name
-    parts = [f'<h2 id="{html.escape(name)}">{html.escape(name)}</h2>',
-             f"<p>{html.escape(about)}</p>" if about else "",
-             (f'<p class="failed"><b>failed</b>: <code>{html.escape(failed)}</code>; what '
-              "follows is what it wrote before it failed, if anything.</p>") if failed else "",
-             _departures(group_dir, root)]
+    title = html.escape(name) + (" (did not run)" if failed else "")
+    head = [f'<h2 id="{html.escape(name)}">{title}</h2>',
+            f"<p>{html.escape(about)}</p>" if about else ""]
+    body = _section_body(group_dir, root)
+    if not failed:
+        return "\n".join(p for p in [*head, body] if p)
+    note = (f'<p class="failed"><b>did not run</b>: <code>{html.escape(failed)}</code>. Its '
+            "claims are listed above as not measured, unless it judged them before it "
+            "failed.</p>")
+    fold = (f"<details><summary>What its folder holds (written before it failed, or by an "
+            f"earlier run)</summary>{body}</details>") if body else ""
+    return "\n".join(p for p in [*head, note, fold] if p)
+
+
+def _section_body(group_dir: Path, root: Path) -> str:
+    """A group's departures, tables and figures."""
+    parts = [_departures(group_dir, root)]
     tables = sorted(group_dir.rglob("*.md"), key=lambda p: (p.stem == "conditions", str(p)))
     for md in tables:
         if md.name in _SPECIAL and md.parent == group_dir:
@@ -320,8 +370,8 @@ def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
     about = descriptions(root)
     nav = " ".join(f'<a href="#{html.escape(g)}">{html.escape(g)}'
                    f'{" (failed)" if g in failed else ""}</a>' for g in shown)
-    claims = ([_tally(rows, order), _verdict_table(rows, order, about, root)] if rows
-              else ["<p>No claims tables (claims.csv) found.</p>"])
+    claims = ([_tally(rows, order, failed), _verdict_table(rows, order, about, root, failed)]
+              if rows else ["<p>No claims tables (claims.csv) found.</p>"])
     page = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",

@@ -15,6 +15,7 @@ import importlib
 import json
 import os
 import pkgutil
+import time
 from pathlib import Path
 
 from forcelab.config import flatten
@@ -199,6 +200,7 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
     the end of ``summary.md``) records where the output was made
     (:func:`forcelab.provenance.provenance`). Ctrl-C stops at once.
     """
+    started = time.time()
     choice(plant, PLANTS, "plant")
     all_groups = groups()
     if group is not None:
@@ -221,16 +223,39 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
             outcomes.append(_reproduce_group(g.name, out / g.name, plant, per_group[g.name],
                                              g, progress))
     failures = {g.name: why for g, (_, why) in zip(selected, outcomes) if why is not None}
-    _write_summary(out, plant, overrides, selected, outcomes, failures)
+    unmeasured = {g.name: _mark_unmeasured(g, out / g.name, plant, started)
+                  for g in selected if g.name in failures}
+    _write_summary(out, plant, overrides, selected, outcomes, failures, unmeasured)
     if failures:
         raise ReproduceFailed(out, failures)
     return out
 
 
-def _write_summary(out: Path, plant, overrides, selected, outcomes, failures) -> None:
-    """``summary.md`` (a section per group, a failed one with its reason; provenance at the
-    end), ``provenance.json`` and, where a group failed, ``failures.json``, written together;
-    a ``failures.json`` of an earlier reproduce into the same folder is removed."""
+def _mark_unmeasured(group: Group, gdir: Path, plant: str, started: float) -> list[str]:
+    """A failed group's claims that this reproduce did not judge, written to its
+    ``claims.csv`` as not measured (:func:`~forcelab.report.claims.write_unmeasured`, which
+    replaces an earlier run's verdicts); their ids. A ``claims.csv`` the group wrote in this
+    reproduce (modified since ``started``) holds verdicts it did judge, and is kept."""
+    from forcelab.report.claims import write_unmeasured
+    from forcelab.report.conditions import spec
+
+    claims = tuple(getattr(group, "claims", ()) or ())
+    path = gdir / "claims.csv"
+    if not claims or (path.is_file() and path.stat().st_mtime >= started):
+        return []
+    known = _load_scenarios()
+    write_unmeasured(gdir, claims, lambda run: spec(run)[0] in known, plant)
+    return [c.id for c in claims]
+
+
+def _write_summary(out: Path, plant, overrides, selected, outcomes, failures,
+                   unmeasured=None) -> None:
+    """``summary.md`` (a section per group, a failed one with its reason and the claims it
+    left not measured; the claims' tally; provenance at the end), ``provenance.json`` and,
+    where a group failed, ``failures.json`` (each failed group, its reason and the ids of
+    its claims not measured), written together; a ``failures.json`` of an earlier reproduce
+    into the same folder is removed."""
+    unmeasured = unmeasured or {}
     prov = provenance()
     parts = [f"# forcelab reproduction summary ({plant} plant)\n"]
     if overrides:
@@ -239,19 +264,37 @@ def _write_summary(out: Path, plant, overrides, selected, outcomes, failures) ->
     if failures:
         parts.append(f"**{len(failures)} of {len(selected)} groups failed** "
                      f"({', '.join(failures)}); their sections say why.\n")
+    counted = _claims_tally(out, [g.name for g in selected])
+    if counted:
+        parts.append(f"Claims: {counted}.\n")
     for g, (text, why) in zip(selected, outcomes):
         parts.append(f"## {g.name}: {g.summary}\n")
+        missed = unmeasured.get(g.name) or []
         parts.append(text if why is None else
                      f"**Failed**: {why}\n\nThis group's report is missing or incomplete; the "
-                     "other groups are not affected.\n")
+                     "other groups are not affected."
+                     + (f" Its {len(missed)} claims are not measured ({', '.join(missed)})."
+                        if missed else "") + "\n")
     parts += ["## Provenance\n", one_line(prov) + "\n"]
     files = [(out / "provenance.json", text_writer(json.dumps(prov, indent=2) + "\n"))]
     if failures:
-        record = {"failed": [{"group": g, "reason": r} for g, r in failures.items()]}
+        record = {"failed": [{"group": g, "reason": r, "not_measured": unmeasured.get(g, [])}
+                             for g, r in failures.items()]}
         files.append((out / FAILURES, text_writer(json.dumps(record, indent=2) + "\n")))
     atomic_write_all(files + [(out / "summary.md", text_writer("\n".join(parts)))])
     if not failures:
         (out / FAILURES).unlink(missing_ok=True)
+
+
+def _claims_tally(out: Path, names) -> str:
+    """The tally line of the claims in the ``claims.csv`` of the groups ``names`` (as the
+    page counts them: :func:`forcelab.report.html.tally`); empty where none has one."""
+    from forcelab.report.html import tally
+
+    try:
+        return tally(out, names)
+    except ValueError as exc:    # a damaged claims.csv: the summary still gets written
+        return f"not counted ({exc})"
 
 
 def failure_reason(exc: BaseException) -> str:

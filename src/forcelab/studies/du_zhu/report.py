@@ -318,4 +318,5 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     return "\n".join(md)
 
 
-GROUP = Group("du-zhu", "Paper A: soft-sensor hybrid and impedance control, Tables 1-2", reproduce)
+GROUP = Group("du-zhu", "Paper A: soft-sensor hybrid and impedance control, Tables 1-2", reproduce,
+              CLAIMS)
