@@ -239,3 +239,20 @@ def test_a_failed_group_without_claims_has_its_row_in_the_tally(tmp_path, monkey
     page = write_index(tmp_path).read_text()
     tally_table = page.split('<p class="tally">')[1].split("</table>")[0]
     assert 'href="#b">b</a> <b class="failed">did not run</b></td><td>0</td>' in tally_table
+
+
+def test_a_page_that_cannot_be_written_is_one_line_and_exit_5_not_a_bug(tmp_path, monkeypatch):
+    """A group wrote a departures.json the page cannot read: summary.md is written, the page
+    is not, and the CLI says so in one line, exit 5 (it was exit 1, "a bug", with no word
+    of the summary)."""
+    def damaged(out_dir, progress, plant):
+        (Path(out_dir) / "departures.json").write_text("{}")
+        write_table(Path(out_dir) / "metrics", ["x"], [[1.0]])
+        return "a\n"
+    monkeypatch.setattr(catalog, "groups", lambda: {"a": Group("a", "group a", damaged)})
+    res = CliRunner().invoke(app, ["reproduce", "--out", str(tmp_path), "--workers", "1"])
+    assert res.exit_code == 5, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("forcelab: error:")]
+    assert len(lines) == 1 and "the page could not be written: " in lines[0]
+    assert "departures.json: not a departures file" in lines[0]
+    assert (tmp_path / "summary.md").is_file() and not (tmp_path / "index.html").exists()

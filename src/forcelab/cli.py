@@ -346,12 +346,18 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     _show_warnings(seen)
     from forcelab.report.html import tally, write_index
 
-    console.print(f"wrote {path / 'summary.md'} and {write_index(path)}")
-    counted = tally(path, None if group is None else [group])
+    try:
+        page, counted = write_index(path), tally(path, None if group is None else [group])
+    except ValueError as exc:    # a file in the folder the page cannot read: named, and
+        page, counted = exc, ""  # no bad input (that was refused before any work)
+    console.print(f"wrote {path / 'summary.md'}"
+                  + ("" if isinstance(page, ValueError) else f" and {page}"))
     if counted:   # the groups of this reproduce, as the page counts them
         console.print(counted, highlight=False, soft_wrap=True)
     for name, why in failed.items():
         _say(f"error: group {name} failed: {why}")
+    if isinstance(page, ValueError):
+        _fail(f"the page could not be written: {_text(page)}", FAILED)
     if failed:
         _fail(f"{len(failed)} reproduce group(s) failed ({', '.join(failed)}); the others "
               f"are written in {path}", FAILED)
