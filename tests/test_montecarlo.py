@@ -74,10 +74,20 @@ def test_a_cluster_gives_the_serial_numbers_and_files(serial, tmp_path):
     out, result = serial
     assert [p.index for p in result.points] == list(range(2 * N))
     assert all(p.outcome == "ok" and p.metrics["rms_force"] > 0 for p in result.points)
+    import logging
+    import signal
+
+    import distributed  # noqa: F401 (its import configures its loggers: read them after)
+
+    level = logging.getLogger("distributed").level
+    handler = signal.getsignal(signal.SIGINT)
     with open_client(workers=2) as client:
         assert len(client.scheduler_info()["workers"]) == 2
+        assert signal.getsignal(signal.SIGINT) is handler   # ignored only while it started
         remote = mc.montecarlo(NAMES, N, seed=3, fixed=SHORT, client=client,
                                out=tmp_path / "cluster")
+    # silenced for its close only: this process's dask logging is as it was
+    assert logging.getLogger("distributed").level == level
     mc.write_report(remote, tmp_path / "cluster")
     assert [p.metrics for p in remote.points] == [p.metrics for p in result.points]
     assert _files(tmp_path / "cluster") == _files(out)
