@@ -284,3 +284,15 @@ def test_a_failed_synthesis_is_a_failed_computation_exit_5_not_bad_input(tmp_pat
     line = _one_error_line(proc)
     assert line.startswith("forcelab: error: computation failed: SynthesisError: ")
     assert "infeasible" in line and not (tmp_path / "r").exists()
+
+
+def test_a_point_refused_on_a_dask_worker_is_one_line_exit_2(tmp_path):
+    """A value that passes the configuration but that the library refuses when it builds the
+    point (a wall 1e300 m away: the reference leaves the workspace) raises on a worker of the
+    embedded cluster: the CLI's one line, without the worker's ~20-line "Compute Failed"
+    ERROR and traceback before it."""
+    proc = _forcelab(["sweep", S, "--grid", "environment.offset=1.2,1e300", *SHORT, "--dask",
+                      "--workers", "2", "--no-plot", "--out", "sw"], tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    line = _one_error_line(proc)
+    assert "leaves the workspace" in line and "sweep points in" in line

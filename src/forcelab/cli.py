@@ -493,8 +493,13 @@ def _refresh_page(folder: Path) -> None:
 
 
 def _cluster_env(local: bool) -> None:
-    if local:  # else the workers log several lines each when Ctrl-C cancels their tasks
-        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+    """An embedded cluster's processes log only what is critical (the environment can say
+    otherwise: ``DASK_LOGGING__DISTRIBUTED=info``): else each worker logs several lines when
+    Ctrl-C cancels its tasks, and a point the library refuses at build time is logged as a
+    ~20-line "Compute Failed" ERROR with its traceback before the CLI's one line for it
+    (the exception itself reaches the CLI through the client)."""
+    if local:
+        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
 
 
 def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) -> None:
