@@ -78,6 +78,7 @@ BAD = {
     "sweep-unknown-set-key": ["sweep", S, "--samples", "2", "--set", "nope=1"],
     "reproduce-unknown-key": ["reproduce", "baseline", "--set", "nope=1"],
     "faults-unknown-scenario": ["faults", "nope"],
+    "synthesize-out-in-no-folder": ["synthesize", "zhou", "--out", "no/such/folder/x.json"],
     "faults-negative-duration": ["faults", S, "--duration", "-1"],
     "faults-unknown-plant": ["faults", S, "--plant", "nope"],
 }

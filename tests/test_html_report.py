@@ -219,3 +219,15 @@ def test_report_refuses_a_damaged_file_by_name_and_keeps_the_old_page(tmp_path, 
     res = CliRunner().invoke(app, ["report", str(tmp_path)])
     assert res.exit_code == 2 and match in res.output and name in res.output, res.output
     assert (tmp_path / "index.html").read_text(encoding="utf-8") == old
+
+
+def test_a_folder_named_like_a_table_is_not_read_as_one(tmp_path):
+    """``report`` over a folder holding a directory ``x.md`` (or ``y.png``) skips it: it was
+    an ``IsADirectoryError``, exit 1 ("a bug")."""
+    from forcelab.report.tables import write_table
+
+    write_table(tmp_path / "g" / "metrics", ["x"], [[1.0]])
+    (tmp_path / "g" / "notes.md").mkdir()
+    (tmp_path / "g" / "fig.png").mkdir()
+    page = write_index(tmp_path).read_text()
+    assert "<h3>metrics</h3>" in page and "notes" not in page and "fig.png" not in page

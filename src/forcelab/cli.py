@@ -761,6 +761,9 @@ def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI
 
     try:
         choice(study, SYNTHESIZED, "study")
+        if out is not None and (out.is_dir() or not out.parent.is_dir()):
+            raise ValueError(f"--out {out}: expected a file in an existing folder (refused "
+                             "before the synthesis, not after it)")
     except ValueError as exc:
         _fail(exc)
     designs, scen = (importlib.import_module(m) for m in SYNTHESIZED[study])

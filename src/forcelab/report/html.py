@@ -313,7 +313,8 @@ def _section(group_dir: Path, root: Path, about: str = "", failed: str = "") -> 
 def _section_body(group_dir: Path, root: Path) -> str:
     """A group's departures, tables and figures."""
     parts = [_departures(group_dir, root)]
-    tables = sorted(group_dir.rglob("*.md"), key=lambda p: (p.stem == "conditions", str(p)))
+    tables = sorted((p for p in group_dir.rglob("*.md") if p.is_file()),  # not a folder x.md
+                    key=lambda p: (p.stem == "conditions", str(p)))
     for md in tables:
         if md.name in _SPECIAL and md.parent == group_dir:
             continue
@@ -322,7 +323,7 @@ def _section_body(group_dir: Path, root: Path) -> str:
         parts.append(_md_table(md.read_text(encoding="utf-8")))
     # the group's own figures shown; the figures of saved runs (a folder with a meta.json)
     # folded away
-    pngs = sorted(group_dir.rglob("*.png"))
+    pngs = sorted(p for p in group_dir.rglob("*.png") if p.is_file())
     runs = [p for p in pngs if (p.parent / "meta.json").is_file()]
     own = [p for p in pngs if p not in runs]
     if own:
