@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS, Claim, below, write_claims
+from forcelab.report.claims import HEADER as CLAIMS_HEADER
 from forcelab.report.conditions import RunCache
 from forcelab.report.departures import write_departures
 from forcelab.report.html import verdict_rows, write_index
@@ -201,8 +202,19 @@ def test_compare_into_the_same_folder_adds_its_table_and_plot_to_the_page(page):
     assert '<h2 id="compare">' in text and 'src="compare/overlay-wall-slide-2dof.png"' in text
 
 
+def _csv_text(rows) -> str:
+    import io
+
+    buf = io.StringIO()
+    csv.writer(buf).writerows(rows)
+    return buf.getvalue()
+
+
 @pytest.mark.parametrize("name, text, match", [
     ("claims.csv", "id,claim\nx,y\n", "not a claims table"),
+    ("claims.csv", _csv_text([CLAIMS_HEADER, ["X-1", "c", "p", "u", "d", "1", "maybe",
+                                              *[""] * 6]]),
+     "claim X-1: not a verdict: 'maybe'"),
     ("departures.json", "{not json", "not a departures file"),
     ("departures.json", '{"doc": "docs/x.md", "departures": [{"title": "t"}]}',
      "not a departures file")])

@@ -8,7 +8,9 @@ paper (``departures.json``, one paragraph each, linked to its doc), its tables (
 files it wrote, as HTML tables) and its figures, by relative path (those of its saved runs
 folded in a ``<details>``). Folders that ``compare`` and ``sweep`` wrote into the same place
 get a section too. A group that failed (``failures.json``, written by ``reproduce``) is listed
-at the top and in its section with its one-line reason; the footer says where the files were
+at the top, in the verdict table (its claims "not measured", which ``reproduce`` wrote to its
+``claims.csv``) and in the tally, whose line counts every claim (:func:`tally`), and its
+section says it did not run, with its one-line reason; the footer says where the files were
 made (``provenance.json``). No JavaScript, no network: a browser opens the folder as it is.
 """
 
@@ -115,8 +117,8 @@ def _doc_link(doc: str, root: Path) -> str:
 
 def verdict_rows(out_dir) -> list[dict]:
     """Every ``<group>/claims.csv`` row under ``out_dir`` as a dict, with its ``group``; a
-    file that is not a claims table (:data:`~forcelab.report.claims.HEADER`) is refused by
-    name."""
+    file that is not a claims table (:data:`~forcelab.report.claims.HEADER`, verdicts among
+    :data:`~forcelab.report.claims.STATES`) is refused by name."""
     rows = []
     for path in sorted(Path(out_dir).glob("*/claims.csv")):
         with path.open(newline="", encoding="utf-8") as fh:
@@ -124,7 +126,14 @@ def verdict_rows(out_dir) -> list[dict]:
             missing = [c for c in CLAIMS_HEADER if c not in (reader.fieldnames or ())]
             if missing:
                 raise ValueError(f"{path}: not a claims table (no column {missing[0]!r})")
-            rows += [{"group": path.parent.name, **r} for r in reader]
+            got = [{"group": path.parent.name, **r} for r in reader]
+        for r in got:
+            bad = [r[f"{c}: verdict"] for c, _, _ in CONDITIONS
+                   if r[f"{c}: verdict"] not in ("", *STATES)]
+            if bad:
+                raise ValueError(f"{path}: claim {r['id']}: not a verdict: {bad[0]!r} "
+                                 f"(expected one of {', '.join(STATES)})")
+        rows += got
     return rows
 
 
