@@ -195,7 +195,9 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
     (:func:`group_overrides`, which refuses a key none has) and are named in ``summary.md``.
 
     A group that fails (any exception) does not stop the others: ``summary.md`` gets a
-    section with its one-line reason, ``failures.json`` lists it (for the page), and
+    section with its one-line reason, ``failures.json`` lists it (for the page), the claims
+    its ``Group`` lists that it did not judge in this run go into its ``claims.csv`` as not
+    measured (:func:`_mark_unmeasured`; ``summary.md`` and the page count them), and
     :class:`ReproduceFailed` is raised once everything is written. ``provenance.json`` (and
     the end of ``summary.md``) records where the output was made
     (:func:`forcelab.provenance.provenance`). Ctrl-C stops at once.
