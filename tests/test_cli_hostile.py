@@ -1,8 +1,9 @@
 """Hostile invocations of the real entry point, ``python -m forcelab``, each in a subprocess.
 
 Bad input exits 2 with exactly one line on stderr and never a traceback; an unexpected error
-exits 1 naming its type; a divergence exits 3 with its partial result saved; Ctrl-C exits 130
-and keeps the points a sweep finished. The invocations run in parallel, once per module.
+exits 1 naming its type; a divergence exits 3 with its partial result saved; a failed LMI
+synthesis exits 5; Ctrl-C exits 130 and keeps the points a sweep finished, in one line even
+on a dask cluster. The invocations run in parallel, once per module.
 """
 
 import json
@@ -67,6 +68,8 @@ BAD = {
     "sweep-zero-seeds": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "0"],
     "sweep-seeds-not-integer": ["sweep", S, "--grid", "sim.duration=0.05", "--seeds", "x"],
     "sweep-missing-grid": ["sweep", S],
+    "sweep-grid-key-twice": ["sweep", S, "--grid", "sim.duration=0.05",
+                             "--grid", "sim.duration=0.1"],
     "sweep-negative-samples": ["sweep", S, "--samples", "-1"],
     "sweep-unknown-controller": ["sweep", "wall-slide-2dof", "--controllers", "nope",
                                  "--samples", "2"],
@@ -75,6 +78,7 @@ BAD = {
     "sweep-unknown-set-key": ["sweep", S, "--samples", "2", "--set", "nope=1"],
     "reproduce-unknown-key": ["reproduce", "baseline", "--set", "nope=1"],
     "faults-unknown-scenario": ["faults", "nope"],
+    "synthesize-out-in-no-folder": ["synthesize", "zhou", "--out", "no/such/folder/x.json"],
     "faults-negative-duration": ["faults", S, "--duration", "-1"],
     "faults-unknown-plant": ["faults", S, "--plant", "nope"],
 }
@@ -233,3 +237,63 @@ def test_ctrl_c_exits_130_and_keeps_the_finished_sweep_points(tmp_path):
     assert f"kept {len(kept)} of 40 sweep points in" in line and 1 <= len(kept) < 40
     for p in kept:  # whole files, each one a finished point
         assert json.loads(p.read_text())["metrics"]["rms_force"] > 0
+
+
+@pytest.mark.skipif(os.name != "posix", reason="a process group and SIGINT need POSIX")
+def test_ctrl_c_on_a_dask_sweep_is_one_line_and_leaves_no_worker(tmp_path):
+    """A terminal's Ctrl-C signals the whole foreground process group: the CLI and every
+    worker of its embedded ``LocalCluster``. The workers ignore it (they used to print two
+    ~30-line ``KeyboardInterrupt`` tracebacks, then a heartbeat ERROR): stderr is the one
+    ``interrupted`` line, the exit 130, and the cluster's processes are gone after it."""
+    points = tmp_path / "points"
+    # 40 Monte Carlo points of 1 s simulated on 2 workers: some tens of seconds of work
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "forcelab", "sweep", S, "--samples", "40", "--workers", "2",
+         "--set", "sim.duration=1", "--no-plot", "--out", str(tmp_path)],
+        env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=lambda: (os.setsid(),  # noqa: PLW1509 (its own group, as a terminal's job)
+                            signal.signal(signal.SIGINT, signal.SIG_DFL)))
+    deadline = time.monotonic() + 45
+    while not list(points.glob("*.json")):          # the cluster is up and working
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no sweep point was written within 45 s"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)               # what Ctrl-C in a terminal sends
+    done = subprocess.CompletedProcess(proc.args, proc.wait(30), *proc.communicate(timeout=30))
+    assert done.returncode == 130, done.stderr
+    line = _one_error_line(done)
+    assert line.startswith("forcelab: error: interrupted; kept ") and "--resume" in line
+    end = time.monotonic() + 10
+    while time.monotonic() < end:                    # the workers close with the cluster
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail("the cluster's worker processes outlived the CLI by 10 s")
+
+
+def test_a_failed_synthesis_is_a_failed_computation_exit_5_not_bad_input(tmp_path):
+    """Paper B's pole disk moved far left and shrunk: every value is in range, but the LMI
+    has no solution (measured: infeasible on all six shrink/regularisation tries, 3 s). A
+    ``SynthesisError`` is a ``ValueError``, which ``run`` reported as bad input (exit 2)."""
+    proc = _forcelab(["run", "zhou/config-a", "--set", "synthesis.disk_centre=-1000",
+                      "--set", "synthesis.disk_radius=0.5", *SHORT, "--out", "r"], tmp_path)
+    assert proc.returncode == 5, proc.stderr
+    line = _one_error_line(proc)
+    assert line.startswith("forcelab: error: computation failed: SynthesisError: ")
+    assert "infeasible" in line and not (tmp_path / "r").exists()
+
+
+def test_a_point_refused_on_a_dask_worker_is_one_line_exit_2(tmp_path):
+    """A value that passes the configuration but that the library refuses when it builds the
+    point (a wall 1e300 m away: the reference leaves the workspace) raises on a worker of the
+    embedded cluster: the CLI's one line, without the worker's ~20-line "Compute Failed"
+    ERROR and traceback before it."""
+    proc = _forcelab(["sweep", S, "--grid", "environment.offset=1.2,1e300", *SHORT, "--dask",
+                      "--workers", "2", "--no-plot", "--out", "sw"], tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    line = _one_error_line(proc)
+    assert "leaves the workspace" in line and "sweep points in" in line
