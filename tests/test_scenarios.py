@@ -38,7 +38,7 @@ def test_overrides_are_typed_and_validated():
     assert cfg.sim.substeps == 2
     with pytest.raises(ValueError, match="unknown parameter 'environment.stifness'"):
         scenarios.config("baseline/impedance-wall", {"environment.stifness": 1})
-    with pytest.raises(ValueError, match="sim.substeps = 1.5: expected an integer >= 1"):
+    with pytest.raises(ValueError, match="sim.substeps = 1.5: expected an integer >= 0"):
         scenarios.config("baseline/impedance-wall", {"sim.substeps": "1.5"})
     with pytest.raises(ValueError, match="cannot read"):
         scenarios.config("baseline/impedance-wall", {"environment.stiffness": "stiff"})

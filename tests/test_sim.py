@@ -156,7 +156,7 @@ def test_joint_pd_regulates_in_free_space():
 
 @pytest.mark.parametrize("kw, match", [
     ({"duration": -1.0}, "sim.duration"), ({"dt_control": 0.0}, "sim.dt_control"),
-    ({"substeps": 0}, "substeps"), ({"substeps": 1.5}, "substeps"),
+    ({"substeps": -1}, "substeps"), ({"substeps": 1.5}, "substeps"),
 ])
 def test_simulate_rejects_bad_timing(kw, match):
     r = robots.get("planar-2dof")

@@ -20,7 +20,8 @@ PLANTS = ("model", "mujoco", "mujoco-native")
 class SimConfig:
     duration: float = param(10.0, "s", "simulated time", check=POSITIVE)
     dt_control: float = param(1e-3, "s", "control period (command held in between)", check=POSITIVE)
-    substeps: int = param(1, "", "RK4 plant steps per control period")
+    substeps: int = param(1, "", "RK4 plant steps per control period (0: as many as the "
+                          "wall's contact needs, docs/results.md)", check=NATURAL)
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,16 @@ import numpy as np
 from forcelab.environments.base import CompliantEnvironment
 from forcelab.validation import as_array, as_vector, finite, positive
 
+#: Default slip velocity ``v_s`` [m/s] of the regularised Coulomb friction: below it the
+#: friction is viscous (``μ N v_t / v_s``), above it Coulomb's ``μ N`` (1 mm/s: small against
+#: the centimetres per second the tasks slide at; its slope ``μ N / v_s`` must be resolved by
+#: the plant's step, :mod:`forcelab.plants.step_check`).
+SLIP_VELOCITY = 1e-3
+
 
 class SpringWall(CompliantEnvironment):
-    """Kelvin–Voigt wall: ``f = max(0, K_e δ + D δ̇) n`` while ``δ = nᵀx − offset > 0``.
+    """Kelvin–Voigt wall: ``f = max(0, K_e δ + D δ̇) n`` while ``δ = nᵀx − offset > 0``,
+    with an optional regularised Coulomb friction along the surface.
 
     Parameters
     ----------
@@ -38,7 +45,8 @@ class SpringWall(CompliantEnvironment):
     """
 
     def __init__(self, normal, offset: float, stiffness: float, damping: float = 0.0,
-                 stiffness_steps=()):
+                 stiffness_steps=(), friction: float = 0.0,
+                 slip_velocity: float = SLIP_VELOCITY):
         n = as_vector(normal, None, "wall normal")
         norm = np.linalg.norm(n)
         if norm == 0:
@@ -57,6 +65,8 @@ class SpringWall(CompliantEnvironment):
         if any(b[0] < a[0] for a, b in zip(steps, steps[1:])):
             raise ValueError(f"stiffness steps must be in time order, got {steps}")
         self.stiffness_steps = tuple(steps)
+        self.friction = positive(friction, "wall friction coefficient μ", allow_zero=True)
+        self.slip_velocity = positive(slip_velocity, "wall friction slip velocity v_s [m/s]")
 
     def stiffness_at(self, t: float) -> float:
         """``K_e`` [N/m] at plant time ``t`` [s] under :attr:`stiffness_steps`."""
@@ -67,8 +77,9 @@ class SpringWall(CompliantEnvironment):
         return k
 
     @classmethod
-    def from_point_normal(cls, point, outward_normal, stiffness: float,
-                          damping: float = 0.0) -> SpringWall:
+    def from_point_normal(cls, point, outward_normal, stiffness: float, damping: float = 0.0,
+                          friction: float = 0.0,
+                          slip_velocity: float = SLIP_VELOCITY) -> SpringWall:
         """The wall through ``point`` whose surface faces the robot along ``outward_normal``.
 
         The natural description of a table or a wall: a point on its surface and the normal
@@ -92,7 +103,8 @@ class SpringWall(CompliantEnvironment):
         n /= np.linalg.norm(n)
         with np.errstate(over="ignore", invalid="ignore"):
             offset = float(n @ p)
-        return cls(n, finite(offset, "wall offset nᵀ point [m]"), stiffness, damping)
+        return cls(n, finite(offset, "wall offset nᵀ point [m]"), stiffness, damping,
+                   friction=friction, slip_velocity=slip_velocity)
 
     @property
     def outward_normal(self) -> np.ndarray:
@@ -120,4 +132,17 @@ class SpringWall(CompliantEnvironment):
             return self._zero
         k = self.stiffness_at(t) if self.stiffness_steps else self.stiffness
         mag = k * depth + self.damping * (self.normal @ xd)
-        return self.normal * mag if mag > 0.0 else self._zero
+        if not mag > 0.0:              # (a NaN too, as before friction existed)
+            return self._zero
+        if not self.friction:
+            return self.normal * mag
+        return self.normal * mag + self.friction_force(mag, xd)
+
+    def friction_force(self, normal_force: float, xd) -> np.ndarray:
+        """``f_t = μ N v_t / max(‖v_t‖, v_s)`` [N], the tangential force the robot exerts
+        on the surface at normal force ``N`` [N] and end-effector velocity ``xd`` [m/s]
+        (task frame), see :attr:`friction`."""
+        xd = np.asarray(xd, float)
+        v_t = xd - self.normal * float(self.normal @ xd)
+        speed = float(np.sqrt(v_t @ v_t))
+        return (self.friction * normal_force / max(speed, self.slip_velocity)) * v_t

@@ -7,8 +7,10 @@ import numpy as np
 import pinocchio as pin
 
 from forcelab.environments.base import Environment, FreeSpace
+from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.limits import _EMPTY, LimitMonitor, _flag
+from forcelab.plants.step_check import describe, resolve, wall_modes
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
@@ -61,6 +63,11 @@ class ModelPlant:
 
     Every violation of a position, velocity or effort limit is recorded whether enforced or
     not (:class:`LimitMonitor`; :meth:`limit_violations`); velocity limits are only logged.
+
+    **Contact and step**: a wall's force (with its Coulomb friction where
+    ``SpringWall.friction > 0``: the tangential part of ``f``) enters as ``−Jᵀ f``;
+    :meth:`check_step` refuses a step that does not resolve the wall's contact mode (or
+    picks the substeps, ``substeps = 0``), :mod:`forcelab.plants.step_check`.
 
     Parameters
     ----------
@@ -174,6 +181,24 @@ class ModelPlant:
         """``None`` when the last command was inside the effort limits, else ``u − clip(u)``
         (nq,) [N m]."""
         return self.monitor.command_excess
+
+    def check_step(self, dt: float, substeps: int, normal_force=None, q=None) -> int:
+        """The RK4 substeps per control period ``dt`` [s] that resolve the wall's contact:
+        ``substeps`` when it passes, the fewest that pass when ``substeps == 0``, else
+        :class:`~forcelab.plants.step_check.StiffContactError` with the numbers
+        (:mod:`forcelab.plants.step_check`: ``|λ|max h ≤ 0.5`` on the contact's modes, from
+        this plant's true model at ``q``, default the current state). ``normal_force`` [N]
+        (or a callable) sizes a frictional wall's tangential mode. Environments other than a
+        :class:`SpringWall` are not checked (``substeps``, or 1 for 0)."""
+        env = self.environment
+        if not isinstance(env, SpringWall):
+            return substeps or 1
+        modes = wall_modes(self.robot, env, self.q if q is None else q, normal_force)
+        softer = "a softer wall (environment.stiffness, environment.damping)"
+        if modes.friction_rate:
+            softer += " or a larger slip velocity (plant.contact_slip_velocity)"
+        return resolve(lambda s: (modes.rate, dt / s, describe(modes, dt / s)), dt, substeps,
+                       "the wall's contact on the model plant", stiffest=softer)
 
     def stop_gains(self, h: float) -> np.ndarray:
         """``(nq, 2)`` stiffness [N m/rad] and damping [N m s/rad] of the joint stops for the

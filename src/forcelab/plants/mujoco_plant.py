@@ -49,6 +49,7 @@ from forcelab.environments.constraint import JointLock, PlaneSurface
 from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.limits import LimitMonitor, _flag
+from forcelab.plants.step_check import OMEGA_H, describe, resolve, wall_modes
 from forcelab.robots.mjcf import to_mjcf
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
@@ -482,6 +483,49 @@ class MujocoPlant:
         n_w = self.robot.R_TW.T @ self.environment.normal
         self.model.geom_pos[g] = home + (distance / np.linalg.norm(n_w)) * n_w if distance \
             else home
+
+    def _mujoco_step(self, dt: float, substeps: int) -> float:
+        """MuJoCo's timestep [s] for a control period ``dt`` in ``substeps`` (as :meth:`step`)."""
+        h = dt / substeps
+        return dt / (substeps if self.physics_dt is None else substeps * max(
+            1, math.ceil(h / self.physics_dt - 1e-9)))
+
+    def check_step(self, dt: float, substeps: int, normal_force=None, q=None) -> int:
+        """The substeps per control period ``dt`` [s] whose MuJoCo timestep ``h`` resolves the
+        wall's contact: ``substeps`` when it passes, the fewest that pass when ``substeps ==
+        0``, else :class:`~forcelab.plants.step_check.StiffContactError` with the numbers.
+
+        The calibrated contact is a spring of ``K_e`` [N/m] on the arm's effective mass
+        along the normal (this plant's true model at ``q``, default the current state), so
+        its modes are checked as on the model plant (``|λ|max h ≤ 0.5``); MuJoCo's own
+        guideline, a ``solref`` time constant of at least ``2 h``, is the same bound, and
+        the direct ``solref`` of the calibration escapes MuJoCo's clamp of it (``refsafe``).
+        The native contact is checked on its stated time constant (the stiffest step of a
+        schedule: ``timeconst/√factor``), and the calibrated contact's friction rows on
+        :data:`FRICTION_TIMECONST_STEPS`. Only walls are checked (other environments:
+        ``substeps``, or 1 for 0); ``normal_force`` is not needed (MuJoCo's friction is its
+        own constraint, not a slope)."""
+        env = self.environment
+        if self._kind != "wall":
+            return substeps or 1
+        if self.native is not None:
+            top = max([env.stiffness, *(k for _, k in env.stiffness_steps)])
+            tc = self.native.timeconst / math.sqrt(top / env.stiffness)
+
+            def rate_of(s):
+                h = self._mujoco_step(dt, s)
+                return 1.0 / tc, h, (f"the native contact's time constant {tc:.4g} s "
+                                     f"(plant.native_timeconst) is {tc / h:.3g} MuJoCo "
+                                     "timesteps; MuJoCo asks at least 2")
+            return resolve(rate_of, dt, substeps, "the wall's native MuJoCo contact",
+                           stiffest="a longer plant.native_timeconst")
+        modes = wall_modes(self.robot, env, self.q if q is None else q)
+
+        def rate_of(s):
+            h = self._mujoco_step(dt, s)
+            return modes.rate, h, describe(modes, h) + " (MuJoCo's timestep)"
+        return resolve(rate_of, dt, substeps, "the wall's calibrated contact on MuJoCo",
+                       stiffest="a softer wall (environment.stiffness, environment.damping)")
 
     # ------------------------------------------------------------------ state
     @property

@@ -1,4 +1,5 @@
-"""Checks that catch a mis-described environment: warnings, not errors.
+"""Checks that catch a mis-described environment: warnings, not errors (and, one error, the
+plant's step against its contact, :func:`contact_substeps`).
 
 A wall given with the wrong sign of its normal, or placed where the arm never reaches, still
 simulates; it just never makes the contact the task is about. :func:`force_direction` looks
@@ -117,3 +118,39 @@ def record(result, messages) -> list[str]:
     out += [m for k, m in enumerate(new) if m not in out and m not in new[:k]]
     meta["warnings"] = out
     return out
+
+
+#: The normal force a frictional wall's check assumes, as a multiple of the run's largest
+#: desired force along its normal (an impact or an overshoot presses harder than asked).
+FORCE_MARGIN = 2.0
+
+
+def normal_force_bound(reference, environment, duration: float, samples: int = 201):
+    """``FORCE_MARGIN`` × the largest desired force along the wall's normal ``f_d·n`` [N]
+    over ``samples`` times of the run, or ``None`` (no desired force: a frictional wall's
+    tangential mode is then not checked)."""
+    n = getattr(environment, "normal", None)
+    if n is None:
+        return None
+    peak = 0.0
+    for t in np.linspace(0.0, duration, samples):
+        f = getattr(reference(float(t)), "f", None)
+        if f is not None and np.shape(f) == np.shape(n):
+            peak = max(peak, float(np.asarray(f, float) @ n))
+    return FORCE_MARGIN * peak if peak > 0.0 else None
+
+
+def contact_substeps(plant, dt: float, substeps: int, reference, duration: float) -> int:
+    """The substeps the run uses: ``plant.check_step`` (a plant that has one: ``ModelPlant``,
+    ``MujocoPlant``) on its contact at the current state, ``substeps`` as given when it
+    passes, chosen when it is 0; a ``StiffContactError`` (a ``ValueError``) when the step
+    cannot resolve the contact (:mod:`forcelab.plants.step_check`). A plant without the
+    method gets ``substeps`` (0 is refused: nothing can choose it)."""
+    check = getattr(plant, "check_step", None)
+    if check is None:
+        if not substeps:
+            raise ValueError("sim.substeps = 0 (as many as the contact needs) needs a plant "
+                             f"with check_step; {type(plant).__name__} has none")
+        return substeps
+    env = getattr(plant, "environment", None)
+    return check(dt, substeps, lambda: normal_force_bound(reference, env, duration))

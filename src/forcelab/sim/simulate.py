@@ -11,7 +11,8 @@ import numpy as np
 
 from forcelab.faults import Faults, SafeStop
 from forcelab.sensors import CHANNELS, Sensors
-from forcelab.sim.checks import force_direction, no_contact, record, warn
+from forcelab.sim.checks import (contact_substeps, force_direction, no_contact, record,
+                                 warn)
 from forcelab.sim.result import SimResult
 from forcelab.validation import positive
 
@@ -72,7 +73,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     duration, dt_control : float
         [s]. ``duration`` is rounded to a whole number of control periods.
     substeps : int
-        RK4 steps per control period.
+        RK4 steps per control period; 0: as many as the plant's contact needs. Either way
+        the plant's ``check_step`` refuses a step that does not resolve its wall's contact
+        (``StiffContactError``, :mod:`forcelab.plants.step_check`).
     seed : int
         Seeds the sensor noise; the same seed gives bitwise-identical results.
     sensors : Sensors, optional
@@ -114,8 +117,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     """
     duration = positive(duration, "sim.duration [s]")
     dt = positive(dt_control, "sim.dt_control [s]")
-    if int(substeps) != substeps or substeps < 1:
-        raise ValueError(f"sim.substeps must be a positive integer, got {substeps}")
+    if int(substeps) != substeps or substeps < 0:
+        raise ValueError(f"sim.substeps must be a whole number ≥ 0 (0: as many as the "
+                         f"contact needs), got {substeps}")
     substeps = int(substeps)
     sensors = sensors or Sensors()
     rng = np.random.default_rng(seed)
@@ -123,6 +127,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         plant.reset(q0, v0)
     else:
         plant.restart_clock()
+    substeps = contact_substeps(plant, dt, substeps, reference, duration)   # at the start pose
     sensors.reset()
     controller.reset(dt)
     if duration / dt > MAX_TICKS:
