@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab.config import NATURAL, NONNEG, POSITIVE, UNIT_OPEN, param
+from forcelab.environments.wall import SLIP_VELOCITY, SpringWall
 from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
 from forcelab.sensors import Channel, Sensors
 from forcelab.validation import choice
@@ -48,8 +49,14 @@ class PlantConfig:
     disturbance_amplitude: float = param(0.0, "N m", "sinusoidal joint disturbance amplitude")
     disturbance_omega: float = param(1.0, "rad/s", "sinusoidal joint disturbance frequency",
                                      check=NONNEG)
-    contact_friction: float = param(0.0, "", "Coulomb friction of wall contacts (MuJoCo plant "
-                                    "only; the model plant's walls are frictionless)", check=NONNEG)
+    contact_friction: float = param(0.0, "", "Coulomb friction μ of wall contacts, the same "
+                                    "regularised law on the model and mujoco plants (0: "
+                                    "frictionless, the default on both; mujoco-native: "
+                                    "native_friction instead)", check=NONNEG)
+    contact_slip_velocity: float = param(SLIP_VELOCITY, "m/s", "slip velocity v_s of the "
+                                         "wall friction: viscous below, μ N above (its slope "
+                                         "μ N / v_s is checked against the step)",
+                                         check=POSITIVE)
     joint_stops: bool = param(True, "", "stop the joints at their position limits (False: "
                               "log the violations only)")
     saturate_effort: bool = param(True, "", "clip the command at the arm's declared effort "
@@ -88,8 +95,21 @@ def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=Non
     """The true plant: ``"model"`` (:class:`ModelPlant`, RK4 on the rigid-body model),
     ``"mujoco"`` (:class:`MujocoPlant`, the same description on MuJoCo, the wall calibrated
     to ``K_e``) or ``"mujoco-native"`` (MuJoCo's own contact law at the ``native_*`` keys,
-    :class:`~forcelab.plants.mujoco_plant.NativeContact`)."""
+    :class:`~forcelab.plants.mujoco_plant.NativeContact`).
+
+    ``cfg.contact_friction`` μ > 0 gives the wall (a :class:`SpringWall`, refused otherwise)
+    the regularised Coulomb friction of :meth:`SpringWall.with_friction` on the model and
+    mujoco plants alike (the plant gets the frictional copy); 0 (the default) leaves the
+    wall as built, frictionless on both. The native contact keeps ``native_friction``."""
     choice(kind, PLANTS, "plant")
+    if cfg.contact_friction:
+        if not isinstance(environment, SpringWall):
+            raise ValueError(f"plant.contact_friction = {cfg.contact_friction}: only a wall "
+                             f"(SpringWall) has contact friction, this scenario's environment "
+                             f"is a {type(environment).__name__}")
+        if kind != "mujoco-native":
+            environment = environment.with_friction(cfg.contact_friction,
+                                                    cfg.contact_slip_velocity)
     friction = JointFriction(cfg.viscous_friction, cfg.coulomb_friction)
     dist = SinusoidalDisturbance(cfg.disturbance_amplitude, cfg.disturbance_omega)
     if kind in ("mujoco", "mujoco-native"):
@@ -101,7 +121,7 @@ def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=Non
             friction=cfg.native_friction)
         return MujocoPlant(robot, environment, transmission=transmission, friction=friction,
                            disturbance=dist, payload_mass=cfg.payload_mass,
-                           contact_friction=cfg.contact_friction, native=native,
+                           native=native,
                            enforce_limits=cfg.joint_stops, saturate_effort=cfg.saturate_effort)
     return ModelPlant(robot, environment, transmission=transmission, friction=friction,
                       disturbance=dist, payload_mass=cfg.payload_mass,

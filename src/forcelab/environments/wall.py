@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from forcelab.environments.base import CompliantEnvironment
@@ -138,11 +140,29 @@ class SpringWall(CompliantEnvironment):
             return self.normal * mag
         return self.normal * mag + self.friction_force(mag, xd)
 
-    def friction_force(self, normal_force: float, xd) -> np.ndarray:
-        """``f_t = μ N v_t / max(‖v_t‖, v_s)`` [N], the tangential force the robot exerts
-        on the surface at normal force ``N`` [N] and end-effector velocity ``xd`` [m/s]
-        (task frame), see :attr:`friction`."""
-        xd = np.asarray(xd, float)
-        v_t = xd - self.normal * float(self.normal @ xd)
-        speed = float(np.sqrt(v_t @ v_t))
-        return (self.friction * normal_force / max(speed, self.slip_velocity)) * v_t
+    def friction_force(self, normal_force: float, xd, friction: float | None = None):
+        """The tangential force [N] the robot exerts on the surface at normal force ``N``
+        [N] and end-effector velocity ``xd`` [m/s] (task frame): :func:`coulomb` with this
+        wall's ``μ`` (or ``friction``) and ``v_s``."""
+        mu = self.friction if friction is None else friction
+        return coulomb(mu, normal_force, self.normal, xd, self.slip_velocity)
+
+    def with_friction(self, friction: float, slip_velocity: float | None = None) -> SpringWall:
+        """A copy of this wall with Coulomb coefficient ``friction`` (and ``slip_velocity``
+        [m/s], default this wall's): what ``plant.contact_friction`` builds."""
+        new = copy.copy(self)
+        new.friction = positive(friction, "wall friction coefficient μ", allow_zero=True)
+        if slip_velocity is not None:
+            new.slip_velocity = positive(slip_velocity, "wall friction slip velocity v_s [m/s]")
+        return new
+
+
+def coulomb(mu: float, normal_force: float, normal, xd, slip_velocity: float) -> np.ndarray:
+    """Regularised Coulomb friction ``f_t = μ N v_t / max(‖v_t‖, v_s)`` [N], ``v_t = (I − n
+    nᵀ) ẋ`` the sliding velocity along the surface of unit normal ``n``: ``μ N`` along the
+    sliding direction above the slip velocity ``v_s`` [m/s], a viscous ``μ N v_t / v_s``
+    below (the force the robot exerts on the surface; the surface holds it back by ``−f_t``)."""
+    xd = np.asarray(xd, float)
+    v_t = xd - normal * float(normal @ xd)
+    speed = float(np.sqrt(v_t @ v_t))
+    return (mu * normal_force / max(speed, slip_velocity)) * v_t

@@ -9,7 +9,11 @@ signals as :class:`~forcelab.plants.ModelPlant`:
   a small sphere at the end effector and a plane. Their ``solref`` is MuJoCo's direct
   ``(−stiffness, −damping)`` format, which is an *acceleration* per metre, calibrated so that
   the static contact force is ``K_e δ`` and the damping ``D δ̇`` in newtons (see
-  :func:`contact_solref`); friction ``μ`` is a parameter (0: frictionless, ``condim 1``);
+  :func:`contact_solref`); the contact itself is frictionless (``condim 1``), and a friction
+  ``μ > 0`` is the model plant's regularised Coulomb law (:func:`~forcelab.environments.wall.
+  coulomb`) on MuJoCo's own normal force, applied at the tool every physics step (MuJoCo's
+  friction rows under the calibrated ``solref`` do not give Coulomb friction:
+  ``docs/mujoco.md``, "Friction");
   With a :class:`NativeContact` (``plant="mujoco-native"``) the wall is instead MuJoCo's
   own soft contact at a stated ``solref``/``solimp`` (not solved for ``K_e``), with
   friction on elliptic cones and the tool's stated radius (see ``docs/mujoco.md``);
@@ -46,10 +50,10 @@ import numpy as np
 
 from forcelab.environments.base import CompliantEnvironment, Environment, FreeSpace
 from forcelab.environments.constraint import JointLock, PlaneSurface
-from forcelab.environments.wall import SpringWall
+from forcelab.environments.wall import SLIP_VELOCITY, SpringWall, coulomb
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.limits import LimitMonitor, _flag
-from forcelab.plants.step_check import OMEGA_H, describe, resolve, wall_modes
+from forcelab.plants.step_check import describe, resolve, wall_modes
 from forcelab.robots.mjcf import to_mjcf
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
@@ -236,7 +240,12 @@ class MujocoPlant:
     payload_mass : float
         Point mass at the end effector [kg].
     contact_friction : float
-        Coulomb friction ``μ`` of wall contacts (0: frictionless, like the model plant).
+        Coulomb friction ``μ`` of a calibrated wall (0: the wall's own
+        ``SpringWall.friction``, itself 0 by default: frictionless). Applied as the
+        regularised Coulomb law of the model plant's wall, ``μ N v_t / max(‖v_t‖, v_s)``
+        with ``N`` MuJoCo's normal force of its last solve and ``v_s`` the wall's
+        ``slip_velocity``: sliding at ``v_t > v_s`` is resisted by ``μ N`` (measured within
+        0.1 % at 2 and 10 cm/s, ``tests/test_step_check.py``).
     physics_dt : float, optional
         Upper bound of MuJoCo's step [s]; default: the plant step ``dt/substeps`` (with a
         harmonic drive, 1e-4 s: the explicit coupling needs it).
@@ -273,6 +282,9 @@ class MujocoPlant:
         self.disturbance = disturbance if disturbance is not None and getattr(
             disturbance, "active", True) else None
         self.mu = positive(contact_friction, "contact_friction coefficient", allow_zero=True)
+        if not self.mu and isinstance(self.environment, SpringWall):
+            self.mu = self.environment.friction
+        self._slip = getattr(self.environment, "slip_velocity", SLIP_VELOCITY)
         self.native = native
         if native is not None:
             self.mu = native.friction
@@ -285,6 +297,9 @@ class MujocoPlant:
         self._effort = bool(self.monitor.effort)
         self._spatial = self.robot.spatial
         self._kind = self._environment_kind()
+        #: The calibrated wall's friction is applied by the plant (MuJoCo's contact: none).
+        self._coulomb = self._kind == "wall" and native is None and self.mu > 0
+        self._mj_mu = self.mu if native is not None else 0.0     # MuJoCo's own friction
         self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
         if native is not None:
             self.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -353,7 +368,7 @@ class MujocoPlant:
         point = r.p_WT + n_w * (offset + self._radius)
         return (f'    <geom name="wall" type="plane" size="0 0 1" '
                 f'pos="{_fmt(point)}" quat="{_quat_z_to(-n_w)}" '
-                f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
+                f'condim="{3 if self._mj_mu > 0 else 1}" friction="{self._mj_mu:.12g} 0 0"/>')
 
     def _carriage_xml(self, plane: PlaneSurface) -> str:
         """A light body sliding freely in the plane ``nᵀx = offset`` (task frame): the end
@@ -382,7 +397,7 @@ class MujocoPlant:
         if kind == "wall":
             ee_geom = (f'<geom name="ee_ball" type="sphere" size="{self._radius:.12g}" '
                        'pos="{pos}" '
-                       f'condim="{3 if self.mu > 0 else 1}" friction="{self.mu:.12g} 0 0"/>')
+                       f'condim="{3 if self._mj_mu > 0 else 1}" friction="{self._mj_mu:.12g} 0 0"/>')
             world.append(self._plane_xml(env.normal, env.offset))
         if kind == "plane":
             world.append(self._carriage_xml(env.geometry))
@@ -501,10 +516,9 @@ class MujocoPlant:
         guideline, a ``solref`` time constant of at least ``2 h``, is the same bound, and
         the direct ``solref`` of the calibration escapes MuJoCo's clamp of it (``refsafe``).
         The native contact is checked on its stated time constant (the stiffest step of a
-        schedule: ``timeconst/√factor``), and the calibrated contact's friction rows on
-        :data:`FRICTION_TIMECONST_STEPS`. Only walls are checked (other environments:
-        ``substeps``, or 1 for 0); ``normal_force`` is not needed (MuJoCo's friction is its
-        own constraint, not a slope)."""
+        schedule: ``timeconst/√factor``). The calibrated wall's friction (the plant's
+        regularised law) is checked as on the model plant, its slope ``μ N / v_s`` at
+        ``normal_force`` [N] (or a callable). Only walls are checked (other environments: ``substeps``, or 1 for 0)."""
         env = self.environment
         if self._kind != "wall":
             return substeps or 1
@@ -519,7 +533,9 @@ class MujocoPlant:
                                      "timesteps; MuJoCo asks at least 2")
             return resolve(rate_of, dt, substeps, "the wall's native MuJoCo contact",
                            stiffest="a longer plant.native_timeconst")
-        modes = wall_modes(self.robot, env, self.q if q is None else q)
+        if self._coulomb:
+            env = env.with_friction(self.mu, self._slip)
+        modes = wall_modes(self.robot, env, self.q if q is None else q, normal_force)
 
         def rate_of(s):
             h = self._mujoco_step(dt, s)
@@ -638,6 +654,11 @@ class MujocoPlant:
             d.qfrc_applied[self._rotor_v] -= tau / self.drive.ratio
         if self.disturbance is not None:
             d.qfrc_applied[:n] -= self.disturbance(self.t, n)
+        if self._coulomb:                # the wall's friction, at the current velocity
+            mujoco.mj_kinematics(self.model, d)
+            mujoco.mj_comPos(self.model, d)
+            _, xd, Jw = self._ee_state()
+            d.qfrc_applied[:n] -= Jw.T @ (self.robot.R_TW.T @ self._friction(xd))
         if self._kind == "applied":      # positions after the last step: refresh first
             mujoco.mj_kinematics(self.model, d)
             mujoco.mj_comPos(self.model, d)
@@ -667,6 +688,18 @@ class MujocoPlant:
         dry = self._rows_force(lambda t: t == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
         return -(self.data.qfrc_passive[: self.nq] + dry)
 
+    def _friction(self, xd, f_wall=None) -> np.ndarray:
+        """The calibrated wall's Coulomb friction [N] (task frame, the robot's force on the
+        wall) at the tool velocity ``xd``: :func:`~forcelab.environments.wall.coulomb` on the
+        normal force of MuJoCo's last solve (``f_wall``, task frame, else read now)."""
+        if f_wall is None:
+            f_wall = self.robot.R_TW @ _wall_force(self.model, self.data, self._ball, self._f6)
+        n = self.environment.normal
+        N = float(n @ f_wall)
+        if N <= 0.0:
+            return np.zeros_like(n)
+        return coulomb(self.mu, N, n, xd, self._slip)
+
     def _contact_force(self) -> np.ndarray:
         """``f_contact``: the force the robot exerts on its environment (model-plant sign)."""
         kind, r = self._kind, self.robot
@@ -676,7 +709,10 @@ class MujocoPlant:
             x, xd, _ = self._ee_state()
             return np.array(self.environment.force(self.t, x, xd), float)
         if kind == "wall":
-            return r.R_TW @ _wall_force(self.model, self.data, self._ball, self._f6)
+            f = r.R_TW @ _wall_force(self.model, self.data, self._ball, self._f6)
+            if self._coulomb:
+                f = f + self._friction(self._ee_state()[1], f)
+            return f
         # rigid constraint: −J_φᵀ λ is what the environment applies to the joints
         J = np.atleast_2d(self.environment.jacobian(self.q))
         return -np.linalg.solve(J @ J.T, J @ self._constraint_force())
