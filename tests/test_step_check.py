@@ -174,3 +174,20 @@ def test_contact_friction_on_a_constraint_is_refused():
     with pytest.raises(ValueError, match="plant.contact_friction = 0.3: only a wall"):
         catalog.get("zhou/config-a").run({"plant.contact_friction": 0.3,
                                                   "sim.duration": 0.01})
+
+
+def test_auto_substeps_are_refused_where_no_wall_is_checked():
+    from forcelab import simulate
+    from forcelab.controllers import JointPDGains, JointPDGravity
+    from forcelab.references import TrajectoryReference
+    from forcelab.transmissions import HarmonicDrive
+
+    r = robots.get("planar-2dof")
+    ctrl, ref = JointPDGravity(r, JointPDGains(1, 1)), TrajectoryReference(joint=[0, 0])
+    with pytest.raises(ValueError, match="sim.substeps = 0 picks .* is a FreeSpace, not a wall"):
+        simulate(ModelPlant(r), ctrl, ref, 0.01, substeps=0, q0=[0.0, 0.0])
+    drive = ModelPlant(r, SpringWall((1.0, 0.0), 1.2, 5000.0), transmission=HarmonicDrive())
+    drive.reset(r.inverse_kinematics(np.array([1.19, 0.0]), np.array([-0.5, 1.5])))
+    with pytest.raises(ValueError, match="compliant drive"):
+        drive.check_step(1e-3, 0)
+    assert drive.check_step(1e-3, 2) == 2                 # a given count is still checked

@@ -10,7 +10,7 @@ from forcelab.environments.base import Environment, FreeSpace
 from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.limits import _EMPTY, LimitMonitor, _flag
-from forcelab.plants.step_check import describe, resolve, wall_modes
+from forcelab.plants.step_check import describe, only_walls, resolve, wall_modes
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
@@ -189,10 +189,12 @@ class ModelPlant:
         (:mod:`forcelab.plants.step_check`: ``|λ|max h ≤ 0.5`` on the contact's modes, from
         this plant's true model at ``q``, default the current state). ``normal_force`` [N]
         (or a callable) sizes a frictional wall's tangential mode. Environments other than a
-        :class:`SpringWall` are not checked (``substeps``, or 1 for 0)."""
+        :class:`SpringWall` are not checked (``substeps`` as given; 0 is refused there, and
+        with a compliant drive, whose modes are not checked)."""
         env = self.environment
-        if not isinstance(env, SpringWall):
-            return substeps or 1
+        rigid = isinstance(self.transmission, RigidTransmission)
+        if not isinstance(env, SpringWall) or not (rigid or substeps):
+            return only_walls(substeps, env, rigid)
         modes = wall_modes(self.robot, env, self.q if q is None else q, normal_force)
         softer = "a softer wall (environment.stiffness, environment.damping)"
         if modes.friction_rate:

@@ -53,7 +53,7 @@ from forcelab.environments.constraint import JointLock, PlaneSurface
 from forcelab.environments.wall import SLIP_VELOCITY, SpringWall, coulomb
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.limits import LimitMonitor, _flag
-from forcelab.plants.step_check import describe, resolve, wall_modes
+from forcelab.plants.step_check import describe, only_walls, resolve, wall_modes
 from forcelab.robots.mjcf import to_mjcf
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
@@ -520,8 +520,8 @@ class MujocoPlant:
         regularised law) is checked as on the model plant, its slope ``μ N / v_s`` at
         ``normal_force`` [N] (or a callable). Only walls are checked (other environments: ``substeps``, or 1 for 0)."""
         env = self.environment
-        if self._kind != "wall":
-            return substeps or 1
+        if self._kind != "wall" or not (self.drive is None or substeps):
+            return only_walls(substeps, env, self.drive is None)
         if self.native is not None:
             top = max([env.stiffness, *(k for _, k in env.stiffness_steps)])
             tc = self.native.timeconst / math.sqrt(top / env.stiffness)

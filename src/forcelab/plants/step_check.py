@@ -15,7 +15,9 @@ physics, not the integrator's, decides the run.
 
 ``m_eff = 1 / (nᵀ J M⁻¹ Jᵀ n)`` is taken from the **plant's true model** at the start pose
 (this checks the plant's physics, not a controller): ``J`` the task Jacobian, ``M`` the
-joint-space inertia, ``n`` the wall's normal. A stiffness schedule is checked at its
+joint-space inertia, ``n`` the wall's normal. At a pose singular along ``n`` the arm has
+no normal mode (``m_eff = ∞``). The check is made at the start pose only: an arm that
+starts near a singularity and leaves it is checked where its contact mode is slowest. A stiffness schedule is checked at its
 largest stiffness. A wall with Coulomb friction (``SpringWall.friction`` ``μ > 0``, the
 model plant's regularised law) adds the friction's viscous slope below its slip velocity
 ``v_s``, ``μ N / v_s``, acting on the smallest tangential mass ``m_t = 1 / λmax(P J M⁻¹ Jᵀ P)``
@@ -101,11 +103,13 @@ def wall_modes(robot, wall, q, normal_force: float | None = None) -> ContactMode
     M = robot.mass_matrix(np.asarray(q, float))
     inv = J @ np.linalg.solve(M, J.T)            # J M⁻¹ Jᵀ: the task-space inverse inertia
     n = np.asarray(wall.normal, float)
-    m_eff = 1.0 / float(n @ inv @ n)
+    along = float(n @ inv @ n)
+    m_eff = 1.0 / along if along > 0.0 else math.inf      # a singular pose: no normal mode
     k = max([wall.stiffness, *(s for _, s in getattr(wall, "stiffness_steps", ()))])
     c = float(wall.damping)
     modes = dict(m_eff=m_eff, stiffness=k, damping=c, omega=math.sqrt(k / m_eff),
-                 damping_rate=c / m_eff, normal_rate=oscillator_rate(m_eff, k, c))
+                 damping_rate=c / m_eff,
+                 normal_rate=oscillator_rate(m_eff, k, c) if along > 0.0 else 0.0)
     mu = float(getattr(wall, "friction", 0.0))
     if mu > 0.0 and callable(normal_force):
         normal_force = normal_force()
@@ -116,6 +120,18 @@ def wall_modes(robot, wall, q, normal_force: float | None = None) -> ContactMode
         modes.update(m_tangent=m_t,
                      friction_rate=mu * float(normal_force) / (wall.slip_velocity * m_t))
     return ContactModes(**modes)
+
+
+def only_walls(substeps: int, environment, rigid: bool) -> int:
+    """``substeps`` for a plant whose contact this module does not check (not a wall); 0 is
+    refused there, and on a compliant drive (whose own modes are not checked here), rather
+    than silently taken as 1."""
+    if substeps:
+        return substeps
+    what = (f"the environment is a {type(environment).__name__}, not a wall" if rigid
+            else "the arm has a compliant drive, whose modes this check does not cover")
+    raise ValueError(f"sim.substeps = 0 picks the substeps a wall's contact needs, but {what}: "
+                     "give sim.substeps (≥ 1)")
 
 
 def substeps_for(rate: float, period: float, bound: float = OMEGA_H) -> int:
