@@ -87,7 +87,7 @@ def test_the_contact_modes_are_the_oscillators():
     q = r.inverse_kinematics(np.array([1.2, 0.0]), np.array([-0.5, 1.5]))
     wall = SpringWall((1.0, 0.0), 1.2, 5000.0, damping=30.0)
     m = wall_modes(r, wall, q)
-    x, J = r.kinematics(q)
+    J = r.kinematics(q)[1]
     lam = np.linalg.inv(J @ np.linalg.solve(r.mass_matrix(q), J.T))
     assert m.m_eff == pytest.approx(1.0 / np.linalg.inv(lam)[0, 0])
     assert m.omega == pytest.approx(np.sqrt(5000.0 / m.m_eff))
@@ -99,7 +99,7 @@ def _slide(plant, r, speed, N=15.0, dt=1e-3, substeps=1, T=0.6):
     ``N`` [N]; the true normal and tangential forces, mean over the last third."""
     plant.reset(r.inverse_kinematics(np.array([1.2, 0.0]), np.array([-0.5, 1.5])))
     u, rows = np.zeros(2), []
-    for k in range(int(round(T / dt))):
+    for k in range(round(T / dt)):
         tr = plant.observe(u)
         x, J = r.kinematics(tr.q)
         xd = J @ tr.v

@@ -107,9 +107,9 @@ def wall_modes(robot, wall, q, normal_force: float | None = None) -> ContactMode
     m_eff = 1.0 / along if along > 0.0 else math.inf      # a singular pose: no normal mode
     k = max([wall.stiffness, *(s for _, s in getattr(wall, "stiffness_steps", ()))])
     c = float(wall.damping)
-    modes = dict(m_eff=m_eff, stiffness=k, damping=c, omega=math.sqrt(k / m_eff),
-                 damping_rate=c / m_eff,
-                 normal_rate=oscillator_rate(m_eff, k, c) if along > 0.0 else 0.0)
+    modes = {"m_eff": m_eff, "stiffness": k, "damping": c, "omega": math.sqrt(k / m_eff),
+             "damping_rate": c / m_eff,
+             "normal_rate": oscillator_rate(m_eff, k, c) if along > 0.0 else 0.0}
     mu = float(getattr(wall, "friction", 0.0))
     if mu > 0.0 and callable(normal_force):
         normal_force = normal_force()

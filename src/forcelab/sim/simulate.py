@@ -11,8 +11,7 @@ import numpy as np
 
 from forcelab.faults import Faults, SafeStop
 from forcelab.sensors import CHANNELS, Sensors
-from forcelab.sim.checks import (contact_substeps, force_direction, no_contact, record,
-                                 warn)
+from forcelab.sim.checks import contact_substeps, force_direction, no_contact, record, warn
 from forcelab.sim.result import SimResult
 from forcelab.validation import positive
 
