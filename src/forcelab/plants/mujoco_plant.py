@@ -13,7 +13,7 @@ signals as :class:`~forcelab.plants.ModelPlant`:
   ``μ > 0`` is the model plant's regularised Coulomb law (:func:`~forcelab.environments.wall.
   coulomb`) on MuJoCo's own normal force, applied at the tool every physics step (MuJoCo's
   friction rows under the calibrated ``solref`` do not give Coulomb friction:
-  ``docs/mujoco.md``, "Friction");
+  ``docs/mujoco.md``, "Friction on the calibrated wall");
   With a :class:`NativeContact` (``plant="mujoco-native"``) the wall is instead MuJoCo's
   own soft contact at a stated ``solref``/``solimp`` (not solved for ``K_e``), with
   friction on elliptic cones and the tool's stated radius (see ``docs/mujoco.md``);
@@ -245,7 +245,7 @@ class MujocoPlant:
         regularised Coulomb law of the model plant's wall, ``μ N v_t / max(‖v_t‖, v_s)``
         with ``N`` MuJoCo's normal force of its last solve and ``v_s`` the wall's
         ``slip_velocity``: sliding at ``v_t > v_s`` is resisted by ``μ N`` (measured within
-        0.1 % at 2 and 10 cm/s, ``tests/test_step_check.py``).
+        1e-4 at 2 and 10 cm/s, ``tests/test_step_check.py``).
     physics_dt : float, optional
         Upper bound of MuJoCo's step [s]; default: the plant step ``dt/substeps`` (with a
         harmonic drive, 1e-4 s: the explicit coupling needs it).
@@ -397,7 +397,8 @@ class MujocoPlant:
         if kind == "wall":
             ee_geom = (f'<geom name="ee_ball" type="sphere" size="{self._radius:.12g}" '
                        'pos="{pos}" '
-                       f'condim="{3 if self._mj_mu > 0 else 1}" friction="{self._mj_mu:.12g} 0 0"/>')
+                       f'condim="{3 if self._mj_mu > 0 else 1}" '
+                       f'friction="{self._mj_mu:.12g} 0 0"/>')
             world.append(self._plane_xml(env.normal, env.offset))
         if kind == "plane":
             world.append(self._carriage_xml(env.geometry))
@@ -518,7 +519,8 @@ class MujocoPlant:
         The native contact is checked on its stated time constant (the stiffest step of a
         schedule: ``timeconst/√factor``). The calibrated wall's friction (the plant's
         regularised law) is checked as on the model plant, its slope ``μ N / v_s`` at
-        ``normal_force`` [N] (or a callable). Only walls are checked (other environments: ``substeps``, or 1 for 0)."""
+        ``normal_force`` [N] (or a callable). Only walls are checked (other environments:
+        ``substeps`` as given; 0 is refused there, and with a harmonic drive)."""
         env = self.environment
         if self._kind != "wall" or not (self.drive is None or substeps):
             return only_walls(substeps, env, self.drive is None)
