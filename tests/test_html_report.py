@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS, Claim, below, write_claims
+from forcelab.report.claims import HEADER as CLAIMS_HEADER
 from forcelab.report.conditions import RunCache
 from forcelab.report.departures import write_departures
 from forcelab.report.html import verdict_rows, write_index
@@ -201,8 +202,19 @@ def test_compare_into_the_same_folder_adds_its_table_and_plot_to_the_page(page):
     assert '<h2 id="compare">' in text and 'src="compare/overlay-wall-slide-2dof.png"' in text
 
 
+def _csv_text(rows) -> str:
+    import io
+
+    buf = io.StringIO()
+    csv.writer(buf).writerows(rows)
+    return buf.getvalue()
+
+
 @pytest.mark.parametrize("name, text, match", [
     ("claims.csv", "id,claim\nx,y\n", "not a claims table"),
+    ("claims.csv", _csv_text([CLAIMS_HEADER, ["X-1", "c", "p", "u", "d", "1", "maybe",
+                                              *[""] * 6]]),
+     "claim X-1: not a verdict: 'maybe'"),
     ("departures.json", "{not json", "not a departures file"),
     ("departures.json", '{"doc": "docs/x.md", "departures": [{"title": "t"}]}',
      "not a departures file")])
@@ -219,3 +231,15 @@ def test_report_refuses_a_damaged_file_by_name_and_keeps_the_old_page(tmp_path, 
     res = CliRunner().invoke(app, ["report", str(tmp_path)])
     assert res.exit_code == 2 and match in res.output and name in res.output, res.output
     assert (tmp_path / "index.html").read_text(encoding="utf-8") == old
+
+
+def test_a_folder_named_like_a_table_is_not_read_as_one(tmp_path):
+    """``report`` over a folder holding a directory ``x.md`` (or ``y.png``) skips it: it was
+    an ``IsADirectoryError``, exit 1 ("a bug")."""
+    from forcelab.report.tables import write_table
+
+    write_table(tmp_path / "g" / "metrics", ["x"], [[1.0]])
+    (tmp_path / "g" / "notes.md").mkdir()
+    (tmp_path / "g" / "fig.png").mkdir()
+    page = write_index(tmp_path).read_text()
+    assert "<h3>metrics</h3>" in page and "notes" not in page and "fig.png" not in page

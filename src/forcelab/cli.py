@@ -1,11 +1,14 @@
 """Command-line interface (thin: it parses arguments and calls the library).
 
-Exit status: 0 done; 1 an unexpected error (a bug); 2 bad input (a usage error or a value the
-library refuses); 3 a simulation diverged (its partial result is saved); 4 a controller stopped
-safely (``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is
-saved); 5 some of the work failed (reproduce: some groups, while every other group,
-``summary.md`` and the page are written, one line per failed group naming it and why;
-synthesize: an LMI synthesis, its one line naming each solver route tried); 130 interrupted.
+Exit status (:data:`EXIT_CODES`, also in ``forcelab --help`` and the README): 0 done; 1 an
+unexpected error (a bug); 2 bad input (a usage error or a value the library refuses); 3 a
+simulation diverged (its partial result is saved); 4 a controller stopped safely
+(``SafeStop``, e.g. a sensor silent too long under a fault; its partial result is saved); 5 a
+computation failed: an LMI synthesis or its solver found no verified design
+(:data:`FAILED_COMPUTATIONS`: ``SynthesisError``, ``SolverFailure``, ``ValueError``
+subclasses that are not bad input, from any command), or ``reproduce`` could not compute
+some groups (whatever their reason: each is one line naming it and why, while every other
+group, ``summary.md`` and the page are written); 130 interrupted.
 Every error is one line on stderr, ``forcelab: error: ...``, so scripts can read it;
 ``FORCELAB_TRACEBACK=1`` re-raises an unexpected error with its traceback. A run's warnings
 (:mod:`forcelab.sim.checks`: a mis-signed or unreachable wall; any warning forcelab issues)
@@ -34,11 +37,25 @@ except ImportError:  # older typer runs on click itself
     from click import ClickException as UsageLikeError
 
 PROG = "forcelab"
-#: What reading a user's values may raise: each means bad input (exit 2), not a bug.
+#: What reading a user's values may raise: each means bad input (exit 2), not a bug; except
+#: a failed computation (:func:`_failed_computations`), which is a ``ValueError`` too.
 BAD_INPUT = (ValueError, TypeError, ArithmeticError)
+#: The exit statuses, for ``forcelab --help`` and the README (tests/test_readme.py checks).
+EXIT_CODES = {0: "done", 1: "unexpected error (a bug; FORCELAB_TRACEBACK=1 shows where)",
+              2: "bad input", 3: "a simulation diverged (partial result saved)",
+              4: "stopped safely (partial result saved)",
+              5: "a computation failed (LMI synthesis or solver; reproduce: some groups)",
+              130: "interrupted"}
+FAILED = 5
+#: The exceptions that mean a failed computation (exit 5), by module and class name: an
+#: LMI synthesis that found no verified design, its SDP solver routes all failing.
+FAILED_COMPUTATIONS = (("forcelab.synthesis.nonfragile_hinf", "SynthesisError"),
+                       ("forcelab.synthesis.solvers", "SolverFailure"))
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="forcelab: force/position control of robot manipulators.")
+                  help="forcelab: force/position control of robot manipulators.",
+                  epilog="Exit status: " + "; ".join(f"{k} {v}" for k, v in EXIT_CODES.items())
+                  + ". Every error is one line on stderr.")
 console = Console()
 err = Console(stderr=True)  # progress bars only: errors bypass rich, which wraps long lines
 
@@ -101,9 +118,27 @@ def _text(exc: BaseException) -> str:
     return str(exc) or type(exc).__name__
 
 
-def _fail(what, code: int = 2) -> NoReturn:
-    """Report ``what`` (an exception or a message) as one error line and exit with ``code``."""
-    _say("error: " + (_text(what) if isinstance(what, BaseException) else what))
+def _failed_computation(exc: BaseException) -> bool:
+    """Whether ``exc`` is a failed computation (:data:`FAILED_COMPUTATIONS`), looked up among
+    the modules already imported (one that is not cannot have raised it)."""
+    for module, name in FAILED_COMPUTATIONS:
+        cls = getattr(sys.modules.get(module), name, None)
+        if cls is not None and isinstance(exc, cls):
+            return True
+    return False
+
+
+def _fail(what, code: int = 2, note: str = "") -> NoReturn:
+    """Report ``what`` (an exception or a message) and ``note`` after it as one error line
+    and exit with ``code``;
+    a failed computation (an LMI synthesis, its solver) exits 5 whatever the caller's code,
+    its line saying so (``computation failed: ...``), since it is a ``ValueError`` that
+    every command's bad-input handler would otherwise report as bad input."""
+    note = f" {note}" if note else ""
+    if isinstance(what, BaseException) and _failed_computation(what):
+        _say(f"error: computation failed: {type(what).__name__}: {_text(what)}{note}")
+        raise typer.Exit(FAILED)
+    _say("error: " + (_text(what) if isinstance(what, BaseException) else what) + note)
     raise typer.Exit(code)
 
 
@@ -309,14 +344,23 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     except KeyboardInterrupt:
         _fail("interrupted; summary.md and the page not written", 130)
     _show_warnings(seen)
-    from forcelab.report.html import write_index
+    from forcelab.report.html import tally, write_index
 
-    console.print(f"wrote {path / 'summary.md'} and {write_index(path)}")
+    try:
+        page, counted = write_index(path), tally(path, None if group is None else [group])
+    except ValueError as exc:    # a file in the folder the page cannot read: named, and
+        page, counted = exc, ""  # no bad input (that was refused before any work)
+    console.print(f"wrote {path / 'summary.md'}"
+                  + ("" if isinstance(page, ValueError) else f" and {page}"))
+    if counted:   # the groups of this reproduce, as the page counts them
+        console.print(counted, highlight=False, soft_wrap=True)
     for name, why in failed.items():
         _say(f"error: group {name} failed: {why}")
+    if isinstance(page, ValueError):
+        _fail(f"the page could not be written: {_text(page)}", FAILED)
     if failed:
         _fail(f"{len(failed)} reproduce group(s) failed ({', '.join(failed)}); the others "
-              f"are written in {path}", 5)
+              f"are written in {path}", FAILED)
 
 
 @app.command()
@@ -324,12 +368,15 @@ def report(directory: Path = typer.Argument(..., help="a folder reproduce wrote"
     """Rebuild DIRECTORY/index.html (and DIRECTORY/claims.csv) from what is already there,
     rerunning nothing: every paper's claims with their verdicts, then each group's
     departures from its paper, tables and figures. See docs/report.md."""
-    from forcelab.report.html import write_index
+    from forcelab.report.html import tally, write_index
 
     try:
         console.print(f"wrote {write_index(directory)}")
+        counted = tally(directory)
     except ValueError as exc:
         _fail(exc)
+    if counted:
+        console.print(counted, highlight=False, soft_wrap=True)
 
 
 def _parse_grid(items) -> dict:
@@ -340,6 +387,9 @@ def _parse_grid(items) -> dict:
         if "=" not in item:
             raise ValueError(f"expected key=v1,v2,..., got {item!r}")
         key, vals = item.split("=", 1)
+        if key.strip() in spec:   # else the later --grid would silently replace the earlier
+            raise ValueError(f"--grid {key.strip()}: given twice (give its values once, "
+                             "key=v1,v2,...)")
         spec[key.strip()] = [_literal(v.strip()) for v in vals.split(",")]
     return spec
 
@@ -412,7 +462,8 @@ def sweep(name: str = typer.Argument(
 
     Grid: a CSV/Markdown table of true-signal metrics (units in the header) and a figure;
     each point is also saved in OUT/NAME-points/ as it finishes. Monte Carlo: per controller
-    the median, 90th percentile and worst of each metric and the failure rate; each point in
+    the median, 90th percentile and worst of each metric, the failure rate (diverged, stopped
+    or judged unsafe) and the degraded rate (docs/verdicts.md); each point in
     OUT/points/<index>.json as it finishes, so --resume continues an interrupted sweep. A
     folder holding an earlier sweep is never overwritten: a numbered one beside it is used
     (and named), except with --resume. See docs/sweeps.md.
@@ -443,8 +494,13 @@ def _refresh_page(folder: Path) -> None:
 
 
 def _cluster_env(local: bool) -> None:
-    if local:  # else the workers log several lines each when Ctrl-C cancels their tasks
-        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+    """An embedded cluster's processes log only what is critical (the environment can say
+    otherwise: ``DASK_LOGGING__DISTRIBUTED=info``): else each worker logs several lines when
+    Ctrl-C cancels its tasks, and a point the library refuses at build time is logged as a
+    ~20-line "Compute Failed" ERROR with its traceback before the CLI's one line for it
+    (the exception itself reaches the CLI through the client)."""
+    if local:
+        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
 
 
 def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) -> None:
@@ -490,7 +546,7 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:  # a value the library checks only when it builds a point
-        _fail(f"{_text(exc)} ({kept()})")
+        _fail(exc, note=f"({kept()})")
     _show_warnings(seen)
     csv_path = _sweep_table(stem, spec, points, units)
     if plot:
@@ -565,7 +621,7 @@ def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resu
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:
-        _fail(f"{_text(exc)} ({kept()})")
+        _fail(exc, note=f"({kept()})")
     wall = time.perf_counter() - t0
     _show_warnings(seen)
     paths = mc.write_report(result, folder, plot_it=plot)
@@ -586,9 +642,10 @@ def faults(names: list[str] | None = typer.Argument(
            out: Path = typer.Option(Path("forcelab-out/faults"), help="output folder")) -> None:
     """Run each scenario fault-free and under every fault; write the fault matrix.
 
-    faults.csv and faults.md say, for each scenario × fault, whether it survived (with its
-    true-signal errors beside the fault-free run's), stopped safely, diverged, or the fault
-    does not apply.
+    faults.csv and faults.md say, for each scenario × fault, whether the run finished ok,
+    degraded or unsafe (overshoot, windup, contact losses, lag, limit violations, and its
+    force and motion errors against the fault-free run's; docs/verdicts.md), stopped safely,
+    diverged, or the fault does not apply.
     """
     from forcelab import scenarios
     from forcelab.report.faults import (
@@ -633,7 +690,10 @@ def compare(tasks: str | None = typer.Option(
     against the true contact force); write one table (CSV, Markdown) and one plot per task.
 
     A pair that cannot run is a row saying why ("needs a wrist F/T sensor"); a diverged run
-    is a row saying when. Every error figure is from the plant's true signals.
+    is a row saying when. A run that finishes is judged ok, degraded or unsafe (overshoot,
+    windup, contact losses, lag, limit violations; docs/verdicts.md), and the console shows
+    each task's controllers ranked by verdict, then force error, with the criteria. Every
+    error figure is from the plant's true signals.
     """
     names = (lambda text: None if text is None else _split(text))
     if estimators:
@@ -644,6 +704,7 @@ def compare(tasks: str | None = typer.Option(
         _fail("--estimator-names needs --estimators")
     from forcelab.comparison import compare as run_compare
     from forcelab.comparison import controller_names, task_names, write_comparison
+    from forcelab.comparison.run import ranked_summary
     from forcelab.validation import choice, unknown
 
     try:
@@ -663,6 +724,7 @@ def compare(tasks: str | None = typer.Option(
     rows = _batch("compare", lambda progress: run_compare(
         names(tasks), names(controllers), plants, duration=duration, progress=progress))
     paths = write_comparison(out, rows)
+    console.print(ranked_summary(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
     _refresh_page(out)
 
@@ -706,6 +768,9 @@ def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI
 
     try:
         choice(study, SYNTHESIZED, "study")
+        if out is not None and (out.is_dir() or not out.parent.is_dir()):
+            raise ValueError(f"--out {out}: expected a file in an existing folder (refused "
+                             "before the synthesis, not after it)")
     except ValueError as exc:
         _fail(exc)
     designs, scen = (importlib.import_module(m) for m in SYNTHESIZED[study])
@@ -722,7 +787,7 @@ def synthesize(study: str = typer.Argument(..., help="study: zhou (Paper B's LMI
                           f"by {', '.join(syn.routes)}; stored γ = {stored.gamma:.6g}\n  "
                           f"{syn.verification.summary()}", highlight=False, soft_wrap=True)
     except SynthesisError as exc:
-        _fail(exc, 5)
+        _fail(exc, FAILED)
     if write or out is not None:
         target = designs.write_designs(records, designs.DESIGN_FILE if write else out)
         console.print(f"wrote {target}", highlight=False)
@@ -784,6 +849,9 @@ def main(argv: list[str] | None = None) -> None:
     except Exception as exc:  # a bug, not bad input: named, but without the traceback
         if os.environ.get("FORCELAB_TRACEBACK"):
             raise
+        if _failed_computation(exc):   # where no handler named it: no bug either
+            _say(f"error: computation failed: {type(exc).__name__}: {_text(exc)}")
+            sys.exit(FAILED)
         _say(f"error: {type(exc).__name__}: {_text(exc)} (FORCELAB_TRACEBACK=1 shows where)")
         code = 1
     sys.exit(code if isinstance(code, int) else 0)

@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from forcelab.environments.base import CompliantEnvironment
 from forcelab.validation import as_array, as_vector, finite, positive
 
+#: Default slip velocity ``v_s`` [m/s] of the regularised Coulomb friction: below it the
+#: friction is viscous (``μ N v_t / v_s``), above it Coulomb's ``μ N`` (1 mm/s: small against
+#: the centimetres per second the tasks slide at; its slope ``μ N / v_s`` must be resolved by
+#: the plant's step, :mod:`forcelab.plants.step_check`).
+SLIP_VELOCITY = 1e-3
+
 
 class SpringWall(CompliantEnvironment):
-    """Kelvin–Voigt wall: ``f = max(0, K_e δ + D δ̇) n`` while ``δ = nᵀx − offset > 0``.
+    """Kelvin–Voigt wall: ``f = max(0, K_e δ + D δ̇) n`` while ``δ = nᵀx − offset > 0``,
+    with an optional regularised Coulomb friction along the surface.
 
     Parameters
     ----------
@@ -38,7 +47,8 @@ class SpringWall(CompliantEnvironment):
     """
 
     def __init__(self, normal, offset: float, stiffness: float, damping: float = 0.0,
-                 stiffness_steps=()):
+                 stiffness_steps=(), friction: float = 0.0,
+                 slip_velocity: float = SLIP_VELOCITY):
         n = as_vector(normal, None, "wall normal")
         norm = np.linalg.norm(n)
         if norm == 0:
@@ -57,6 +67,8 @@ class SpringWall(CompliantEnvironment):
         if any(b[0] < a[0] for a, b in zip(steps, steps[1:])):
             raise ValueError(f"stiffness steps must be in time order, got {steps}")
         self.stiffness_steps = tuple(steps)
+        self.friction = positive(friction, "wall friction coefficient μ", allow_zero=True)
+        self.slip_velocity = positive(slip_velocity, "wall friction slip velocity v_s [m/s]")
 
     def stiffness_at(self, t: float) -> float:
         """``K_e`` [N/m] at plant time ``t`` [s] under :attr:`stiffness_steps`."""
@@ -67,8 +79,9 @@ class SpringWall(CompliantEnvironment):
         return k
 
     @classmethod
-    def from_point_normal(cls, point, outward_normal, stiffness: float,
-                          damping: float = 0.0) -> SpringWall:
+    def from_point_normal(cls, point, outward_normal, stiffness: float, damping: float = 0.0,
+                          friction: float = 0.0,
+                          slip_velocity: float = SLIP_VELOCITY) -> SpringWall:
         """The wall through ``point`` whose surface faces the robot along ``outward_normal``.
 
         The natural description of a table or a wall: a point on its surface and the normal
@@ -92,7 +105,8 @@ class SpringWall(CompliantEnvironment):
         n /= np.linalg.norm(n)
         with np.errstate(over="ignore", invalid="ignore"):
             offset = float(n @ p)
-        return cls(n, finite(offset, "wall offset nᵀ point [m]"), stiffness, damping)
+        return cls(n, finite(offset, "wall offset nᵀ point [m]"), stiffness, damping,
+                   friction=friction, slip_velocity=slip_velocity)
 
     @property
     def outward_normal(self) -> np.ndarray:
@@ -120,4 +134,35 @@ class SpringWall(CompliantEnvironment):
             return self._zero
         k = self.stiffness_at(t) if self.stiffness_steps else self.stiffness
         mag = k * depth + self.damping * (self.normal @ xd)
-        return self.normal * mag if mag > 0.0 else self._zero
+        if not mag > 0.0:              # (a NaN too, as before friction existed)
+            return self._zero
+        if not self.friction:
+            return self.normal * mag
+        return self.normal * mag + self.friction_force(mag, xd)
+
+    def friction_force(self, normal_force: float, xd, friction: float | None = None):
+        """The tangential force [N] the robot exerts on the surface at normal force ``N``
+        [N] and end-effector velocity ``xd`` [m/s] (task frame): :func:`coulomb` with this
+        wall's ``μ`` (or ``friction``) and ``v_s``."""
+        mu = self.friction if friction is None else friction
+        return coulomb(mu, normal_force, self.normal, xd, self.slip_velocity)
+
+    def with_friction(self, friction: float, slip_velocity: float | None = None) -> SpringWall:
+        """A copy of this wall with Coulomb coefficient ``friction`` (and ``slip_velocity``
+        [m/s], default this wall's): what ``plant.contact_friction`` builds."""
+        new = copy.copy(self)
+        new.friction = positive(friction, "wall friction coefficient μ", allow_zero=True)
+        if slip_velocity is not None:
+            new.slip_velocity = positive(slip_velocity, "wall friction slip velocity v_s [m/s]")
+        return new
+
+
+def coulomb(mu: float, normal_force: float, normal, xd, slip_velocity: float) -> np.ndarray:
+    """Regularised Coulomb friction ``f_t = μ N v_t / max(‖v_t‖, v_s)`` [N], ``v_t = (I − n
+    nᵀ) ẋ`` the sliding velocity along the surface of unit normal ``n``: ``μ N`` along the
+    sliding direction above the slip velocity ``v_s`` [m/s], a viscous ``μ N v_t / v_s``
+    below (the force the robot exerts on the surface; the surface holds it back by ``−f_t``)."""
+    xd = np.asarray(xd, float)
+    v_t = xd - normal * float(normal @ xd)
+    speed = float(np.sqrt(v_t @ v_t))
+    return (mu * normal_force / max(speed, slip_velocity)) * v_t

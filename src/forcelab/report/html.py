@@ -8,7 +8,9 @@ paper (``departures.json``, one paragraph each, linked to its doc), its tables (
 files it wrote, as HTML tables) and its figures, by relative path (those of its saved runs
 folded in a ``<details>``). Folders that ``compare`` and ``sweep`` wrote into the same place
 get a section too. A group that failed (``failures.json``, written by ``reproduce``) is listed
-at the top and in its section with its one-line reason; the footer says where the files were
+at the top, in the verdict table (its claims "not measured", which ``reproduce`` wrote to its
+``claims.csv``) and in the tally, whose line counts every claim (:func:`tally`), and its
+section says it did not run, with its one-line reason; the footer says where the files were
 made (``provenance.json``). No JavaScript, no network: a browser opens the folder as it is.
 """
 
@@ -23,13 +25,14 @@ from pathlib import Path
 
 from forcelab.files import atomic_write_all, text_writer
 from forcelab.provenance import one_line
-from forcelab.report.claims import FAILS, HOLDS, IMPROVED, VERDICTS
+from forcelab.report.claims import FAILS, HOLDS, IMPROVED, NOT_MEASURED, STATES, tally_line
 from forcelab.report.claims import HEADER as CLAIMS_HEADER
+from forcelab.report.claims import tally as count_states
 from forcelab.report.conditions import CONDITIONS
 
 #: Files a section shows in its own way, not as a plain table.
 _SPECIAL = {"claims.md", "departures.md"}
-_CLASS = {HOLDS: "holds", IMPROVED: "improved", FAILS: "fails"}
+_CLASS = {HOLDS: "holds", IMPROVED: "improved", FAILS: "fails", NOT_MEASURED: "unmeasured"}
 
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1300px; color: #222;
@@ -38,7 +41,7 @@ table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.85em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }
 th { background: #eee; }
 td.holds { background: #d9f2d9; } td.improved { background: #fff1c2; }
-td.fails { background: #f7d4d4; }
+td.fails { background: #f7d4d4; } td.unmeasured { background: #e4e4e4; color: #555; }
 .figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(560px, 1fr));
            gap: 0.5em; }
 figure { margin: 0; } img { width: 100%; border: 1px solid #ddd; }
@@ -114,8 +117,8 @@ def _doc_link(doc: str, root: Path) -> str:
 
 def verdict_rows(out_dir) -> list[dict]:
     """Every ``<group>/claims.csv`` row under ``out_dir`` as a dict, with its ``group``; a
-    file that is not a claims table (:data:`~forcelab.report.claims.HEADER`) is refused by
-    name."""
+    file that is not a claims table (:data:`~forcelab.report.claims.HEADER`, verdicts among
+    :data:`~forcelab.report.claims.STATES`) is refused by name."""
     rows = []
     for path in sorted(Path(out_dir).glob("*/claims.csv")):
         with path.open(newline="", encoding="utf-8") as fh:
@@ -123,13 +126,22 @@ def verdict_rows(out_dir) -> list[dict]:
             missing = [c for c in CLAIMS_HEADER if c not in (reader.fieldnames or ())]
             if missing:
                 raise ValueError(f"{path}: not a claims table (no column {missing[0]!r})")
-            rows += [{"group": path.parent.name, **r} for r in reader]
+            got = [{"group": path.parent.name, **r} for r in reader]
+        for r in got:
+            bad = [r[f"{c}: verdict"] for c, _, _ in CONDITIONS
+                   if r[f"{c}: verdict"] not in ("", *STATES)]
+            if bad:
+                raise ValueError(f"{path}: claim {r['id']}: not a verdict: {bad[0]!r} "
+                                 f"(expected one of {', '.join(STATES)})")
+        rows += got
     return rows
 
 
 def _verdict_cell(measured: str, verdict: str) -> str:
     if not verdict:
         return _cell(measured or "not judged", "")
+    if verdict == NOT_MEASURED:
+        return f'<td class="{_CLASS[verdict]}"><b>{html.escape(verdict)}</b></td>'
     faithful, _, improved = measured.partition("; improved: ")
     text = html.escape(faithful) + (f"<br><i>improved:</i> {html.escape(improved)}"
                                     if improved else "")
@@ -159,9 +171,10 @@ def _group_order(rows, groups) -> list[str]:
     return sorted(first, key=first.get) + sorted(g for g in groups if g not in first)
 
 
-def _verdict_table(rows, order, about, root: Path) -> str:
+def _verdict_table(rows, order, about, root: Path, failed=None) -> str:
     head = ["claim", "paper's value", "unit", *(label for label, _, _ in CONDITIONS), "doc"]
     body = []
+    failed = failed or {}
     for g in order:
         mine = [r for r in rows if r["group"] == g]
         if not mine:
@@ -169,6 +182,9 @@ def _verdict_table(rows, order, about, root: Path) -> str:
         title = f'<a href="#{html.escape(g)}">{html.escape(g)}</a>'
         if about.get(g):
             title += f" — {html.escape(about[g])}"
+        if g in failed:
+            title += (f'<div class="failed"><b>did not run</b>: <code>{html.escape(failed[g])}'
+                      "</code></div>")
         body.append([f'<th colspan="{len(head)}" class="group">{title}</th>'])
         for r in mine:
             cells = [_cell(r["claim"]), _cell(r["paper"]), _cell(r["unit"])]
@@ -179,21 +195,50 @@ def _verdict_table(rows, order, about, root: Path) -> str:
     return _table(head, body, "claims")
 
 
-def _tally(rows, order) -> str:
-    """Verdicts counted per group, under the first condition that was judged (the exact
-    model, unless ``reproduce --plant mujoco`` or ``mujoco-native`` wrote only its column)."""
-    label = next((c for c, _, _ in CONDITIONS if any(r[f"{c}: verdict"] for r in rows)),
-                 CONDITIONS[0][0])
+def _tally_label(rows) -> str:
+    """The condition the tally counts: the first one judged (the exact model, unless
+    ``reproduce --plant mujoco`` or ``mujoco-native`` wrote only its column)."""
+    return next((c for c, _, _ in CONDITIONS if any(r[f"{c}: verdict"] for r in rows)),
+                CONDITIONS[0][0])
+
+
+def _counts(rows, label: str) -> dict[str, int]:
+    """``{state: count}`` of ``rows``' verdicts under ``label``; a row that condition does
+    not judge counts as not measured (every claim is counted once)."""
+    return count_states(r[f"{label}: verdict"] or NOT_MEASURED for r in rows)
+
+
+def tally(root, groups=None) -> str:
+    """The claims of ``root``'s groups (only ``groups``, where given) counted as the page
+    counts them, as one line: ``"42 claims: 30 hold, ..., 3 not measured (exact model)"``;
+    empty where no group has a ``claims.csv``."""
+    rows = [r for r in verdict_rows(root) if groups is None or r["group"] in groups]
+    if not rows:
+        return ""
+    label = _tally_label(rows)
+    return f"{tally_line(_counts(rows, label))} ({label})"
+
+
+def _tally(rows, order, failed=None) -> str:
+    """Verdicts counted per group under :func:`_tally_label`'s condition, not measured ones
+    included; a failed group with no claims has its row too ("did not run"), and the total
+    line above says it all at once."""
+    label = _tally_label(rows)
+    failed = failed or {}
     body = []
     for g in order:
-        got = [r[f"{label}: verdict"] for r in rows if r["group"] == g]
-        if not got:
+        mine = [r for r in rows if r["group"] == g]
+        if not mine and g not in failed:
             continue
-        body.append([f'<td><a href="#{html.escape(g)}">{html.escape(g)}</a></td>',
-                     _cell(str(len(got)))]
-                    + [_cell(str(got.count(v)), _CLASS[v] if got.count(v) else "")
-                       for v in VERDICTS])
-    return _table(["group", "claims", *(f"{v} ({label})" for v in VERDICTS)], body)
+        got = _counts(mine, label)
+        name = f'<a href="#{html.escape(g)}">{html.escape(g)}</a>'
+        if g in failed:
+            name += ' <b class="failed">did not run</b>'
+        body.append([f"<td>{name}</td>", _cell(str(len(mine)))]
+                    + [_cell(str(got[v]), _CLASS[v] if got[v] else "") for v in STATES])
+    total = f"{tally_line(_counts(rows, label))} ({label})."
+    return (f'<p class="tally"><b>{html.escape(total)}</b></p>'
+            + _table(["group", "claims", *(f"{v} ({label})" for v in STATES)], body))
 
 
 def _prose(text: str) -> str:
@@ -257,13 +302,28 @@ def provenance_line(root: Path) -> str:
 
 
 def _section(group_dir: Path, root: Path, about: str = "", failed: str = "") -> str:
+    """A group's section; that of a group that failed says so first, with its reason, and
+    folds away what its folder holds (what it wrote before it failed, or an earlier run)."""
     name = group_dir.name
-    parts = [f'<h2 id="{html.escape(name)}">{html.escape(name)}</h2>',
-             f"<p>{html.escape(about)}</p>" if about else "",
-             (f'<p class="failed"><b>failed</b>: <code>{html.escape(failed)}</code>; what '
-              "follows is what it wrote before it failed, if anything.</p>") if failed else "",
-             _departures(group_dir, root)]
-    tables = sorted(group_dir.rglob("*.md"), key=lambda p: (p.stem == "conditions", str(p)))
+    title = html.escape(name) + (" (did not run)" if failed else "")
+    head = [f'<h2 id="{html.escape(name)}">{title}</h2>',
+            f"<p>{html.escape(about)}</p>" if about else ""]
+    body = _section_body(group_dir, root)
+    if not failed:
+        return "\n".join(p for p in [*head, body] if p)
+    note = (f'<p class="failed"><b>did not run</b>: <code>{html.escape(failed)}</code>. Its '
+            "claims are listed above as not measured, unless it judged them before it "
+            "failed.</p>")
+    fold = (f"<details><summary>What its folder holds (written before it failed, or by an "
+            f"earlier run)</summary>{body}</details>") if body else ""
+    return "\n".join(p for p in [*head, note, fold] if p)
+
+
+def _section_body(group_dir: Path, root: Path) -> str:
+    """A group's departures, tables and figures."""
+    parts = [_departures(group_dir, root)]
+    tables = sorted((p for p in group_dir.rglob("*.md") if p.is_file()),  # not a folder x.md
+                    key=lambda p: (p.stem == "conditions", str(p)))
     for md in tables:
         if md.name in _SPECIAL and md.parent == group_dir:
             continue
@@ -272,7 +332,7 @@ def _section(group_dir: Path, root: Path, about: str = "", failed: str = "") -> 
         parts.append(_md_table(md.read_text(encoding="utf-8")))
     # the group's own figures shown; the figures of saved runs (a folder with a meta.json)
     # folded away
-    pngs = sorted(group_dir.rglob("*.png"))
+    pngs = sorted(p for p in group_dir.rglob("*.png") if p.is_file())
     runs = [p for p in pngs if (p.parent / "meta.json").is_file()]
     own = [p for p in pngs if p not in runs]
     if own:
@@ -320,8 +380,8 @@ def write_index(out_dir, title: str = "forcelab reproduction") -> Path:
     about = descriptions(root)
     nav = " ".join(f'<a href="#{html.escape(g)}">{html.escape(g)}'
                    f'{" (failed)" if g in failed else ""}</a>' for g in shown)
-    claims = ([_tally(rows, order), _verdict_table(rows, order, about, root)] if rows
-              else ["<p>No claims tables (claims.csv) found.</p>"])
+    claims = ([_tally(rows, order, failed), _verdict_table(rows, order, about, root, failed)]
+              if rows else ["<p>No claims tables (claims.csv) found.</p>"])
     page = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
