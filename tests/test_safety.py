@@ -105,8 +105,12 @@ def test_a_wall_beyond_reach_warns_before_the_run():
     w = setup("baseline/impedance-wall", **{"sim.duration": 0.05})
     x0 = planar.fk(w.q0)
     ref = TrajectoryReference(position=[Constant(x0[0]), Constant(x0[1])], force=[1.0, 0.0])
-    with pytest.warns(ContactWarning, match=r"safety: the wall .* beyond the reach"):
-        simulate(ModelPlant(planar, wall), w.controller, ref, 0.05, q0=w.q0)
+    with pytest.warns(ContactWarning) as caught:
+        res = simulate(ModelPlant(planar, wall), w.controller, ref, 0.05, q0=w.q0)
+    said = [str(c.message) for c in caught]
+    assert said[0].startswith("safety: the wall at offset") and "beyond the reach 2 m" in said[0]
+    assert said[1].startswith("no contact in the whole run")      # and after the run
+    assert res.meta["warnings"] == said
 
 
 # ------------------------------------------------------------------ every limit, one tick
