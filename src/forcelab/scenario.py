@@ -25,10 +25,10 @@ from forcelab.validation import choice
 class Setup:
     """Everything :func:`forcelab.simulate` needs, built from a scenario's configuration.
 
-    ``faults`` (a :class:`~forcelab.faults.Faults`, ``None``: none) and ``safety`` (a
-    :class:`~forcelab.safety.Safety`, ``None``: the defaults of the plant's arm) are
-    attached by :meth:`Scenario.setup` from the configuration's ``faults`` and ``safety``
-    sections.
+    ``faults`` (a :class:`~forcelab.faults.Faults`, ``None``: none), ``safety`` (a
+    :class:`~forcelab.safety.Safety`, ``None``: the defaults of the plant's arm) and
+    ``max_speed`` (the divergence bound [rad/s]) are attached by :meth:`Scenario.setup`
+    from the configuration's ``faults``, ``safety`` and ``sim`` sections.
     """
 
     plant: Any
@@ -43,6 +43,7 @@ class Setup:
     meta: dict = field(default_factory=dict)
     faults: Any = None
     safety: Any = None
+    max_speed: float = 200.0
 
     def simulate(self, seed: int = 0, progress=None, meta: dict | None = None):
         """Run this closed loop once with :func:`forcelab.simulate` (same arguments), under
@@ -51,7 +52,7 @@ class Setup:
                         self.dt_control, self.substeps, seed=seed, sensors=self.sensors,
                         q0=self.q0, v0=self.v0, progress=progress,
                         meta={**self.meta, **(meta or {})}, faults=self.faults,
-                        safety=self.safety)
+                        safety=self.safety, max_speed=self.max_speed)
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,8 @@ class Scenario:
         safety = getattr(cfg, "safety", None)
         if safety is not None:
             setup.safety = safety if isinstance(safety, Safety) else Safety.from_config(safety)
+        sim = getattr(cfg, "sim", None)
+        setup.max_speed = getattr(sim, "max_speed", setup.max_speed)
         return setup
 
     def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,

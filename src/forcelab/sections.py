@@ -23,6 +23,8 @@ class SimConfig:
     dt_control: float = param(1e-3, "s", "control period (command held in between)", check=POSITIVE)
     substeps: int = param(1, "", "RK4 plant steps per control period (0: as many as the "
                           "wall's contact needs, docs/results.md)", check=NATURAL)
+    max_speed: float = param(200.0, "rad/s", "a joint speed above this ends the run as "
+                             "diverged (SimulationDiverged)", check=POSITIVE)
 
 
 @dataclass(frozen=True)

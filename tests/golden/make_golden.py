@@ -163,8 +163,21 @@ def variants(default_kernel: str) -> dict:
     perturbation (the initial state both ways; every kernel but the one this machine picks)."""
     out = {"golden": ({}, 0.0), "q0+": ({}, Q0_PERTURBATION), "q0-": ({}, -Q0_PERTURBATION)}
     out |= {k: ({"OPENBLAS_CORETYPE": k}, 0.0) for k in KERNELS
-            if k.lower() != default_kernel.lower()}
+            if k.lower() != default_kernel.lower() and runnable(k)}
     return out
+
+
+def runnable(coretype: str) -> bool:
+    """Whether this CPU can run OpenBLAS's ``coretype`` kernel: SkylakeX needs AVX-512, and
+    forcing it on a CPU without it kills the process (SIGILL), so such a kernel is left out
+    (with a line on stderr) rather than failing the whole measurement."""
+    probe = "import numpy as np; a = np.ones((64, 64)); print(float((a @ a).sum()))"
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          env={**os.environ, "OPENBLAS_CORETYPE": coretype}, check=False)
+    if proc.returncode != 0:
+        print(f"kernel {coretype} left out: this CPU cannot run it (exit {proc.returncode})",
+              file=sys.stderr)
+    return proc.returncode == 0
 
 
 def kernel(prov: dict | None = None) -> str:
