@@ -200,9 +200,12 @@ def test_cli_compare_estimators_and_bad_input(tmp_path):
 # ------------------------------------------------------------------ verdicts (issue 23)
 
 def test_a_finished_row_carries_its_verdict_and_parallel_force_lag_is_seen(tmp_path):
-    """ParallelForcePosition lags the 1 m circle by 0.164 m RMS (measured; impedance 7.5
-    mm): its row is degraded naming the lag, never ok; the impedance row has no lag."""
-    rows = compare(["surface-circle-3dof"], ["parallel-force", "impedance"])
+    """Under Chiaverini & Sciavicco's regulation form (``damping_form = "velocity"``, the
+    law the planar arms ran before issue 23) ParallelForcePosition lags the 1 m circle by
+    0.164 m RMS (measured; impedance 7.5 mm): its row is degraded naming the lag, never ok;
+    the impedance row has no lag."""
+    rows = compare(["surface-circle-3dof"], ["parallel-force", "impedance"],
+                   overrides={"parallel-force": {"controller.damping_form": "velocity"}})
     pf, imp = rows
     assert pf.verdict == "degraded" and not pf.ok and pf.ran
     assert "lag, motion RMS" in pf.status and 1.3 < pf.lag < 6.0

@@ -222,9 +222,12 @@ def test_the_ur5_press_winding_up_on_a_saturated_sensor_is_never_ok():
 
 
 def test_the_torque_limit_cell_reports_the_motion_ratio_and_is_not_ok():
-    """Issue 23: under the torque limit (80 % of the fault-free peak) the UR5 press's motion
-    error grows ×390 (0.68 mm -> 266 mm over 2 s, measured): the cell names the motion ratio
-    and the fault-free column has the scenario's own verdict."""
+    """Issue 23: under the torque limit (80 % of the fault-free peak) the UR5 press runs
+    away. With the safety layer (on by default on the UR5) the cell is the stop and its
+    cause (measured: joint velocity at 0.888 s); with it off, the run finishes and its
+    motion error grows ×390 (0.68 mm -> 266 mm over 2 s, measured): the verdict names the
+    motion ratio. The fault-free column has the scenario's own verdict."""
+    import forcelab
     from forcelab.report.faults import Relative, cell, fault_matrix, matrix_markdown
 
     with warnings.catch_warnings():
@@ -232,12 +235,20 @@ def test_the_torque_limit_cell_reports_the_motion_ratio_and_is_not_ok():
         rows = fault_matrix(["ur5-press/osc"],
                             {"torque limit 80 %": {"torque_limit": Relative("tau", 0.8)}},
                             duration=2.0)
-    (row,) = rows
-    assert row.outcome in ("degraded", "unsafe") and 100 < row.motion_ratio < 1000
-    text = cell(row)
-    assert "motion ×" in text and "survived" not in text and not text.startswith("ok")
-    assert row.free_verdict.startswith("degraded: overshoot")   # 59 % at the first press
-    assert "| fault-free |" in matrix_markdown(rows)
+        (row,) = rows
+        assert row.outcome == "stopped" and row.cause == "joint_velocity"
+        text = cell(row)
+        assert text.startswith("stopped (joint_velocity) at ") and "survived" not in text
+        assert row.free_verdict.startswith("degraded: overshoot")   # 59 % at the first press
+        assert "| fault-free |" in matrix_markdown(rows)
+
+        base = {"sim.duration": 2.0, "safety.enabled": False}
+        free = forcelab.run("ur5-press/osc", base)
+        limit = 0.8 * float(np.abs(free.tau).max())
+        faulty = forcelab.run("ur5-press/osc", base | {"faults.torque_limit": limit})
+    v = judge(faulty, free=free)
+    assert v.status in ("degraded", "unsafe") and 100 < v.numbers["motion_ratio"] < 1000
+    assert "motion ×" in v.text()
 
 
 def test_a_safe_stop_keeps_its_cause_in_the_cell():
