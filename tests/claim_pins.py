@@ -1,7 +1,8 @@
 """Every claim's measured values pinned in a band, so that a claim that "does not hold" (or that
 holds only for the improved variant) still catches a regression of what it measures.
 
-    python tests/claim_pins.py            # rewrite tests/golden/claims.json (exact model)
+    python tests/claim_pins.py                # rewrite tests/golden/claims.json (exact model)
+    python tests/claim_pins.py --select B-    # only the claims whose id starts so
 
 ``tests/golden/claims.json`` records, per claim, the verdict and each value
 :func:`forcelab.report.claims.judge` measured under the exact model (the faithful runs always,
@@ -59,15 +60,17 @@ def studies():
     return (du_zhu, zhou, robust, huang, arms)
 
 
-def measure() -> dict:
-    """Judge every study's claims under the exact model (the report's default runs)."""
+def measure(prefixes: tuple = ()) -> dict:
+    """Judge every study's claims under the exact model (the report's default runs); with
+    ``prefixes``, only the claims whose id starts with one of them."""
     from forcelab.report.claims import judge
     from forcelab.report.conditions import RunCache
 
     out = {}
     for study in studies():
+        claims = [c for c in study.CLAIMS if not prefixes or c.id.startswith(prefixes)]
         runs = RunCache(study.SCENARIOS)
-        for claim in study.CLAIMS:
+        for claim in claims:
             o = judge(claim, runs)
             out[claim.id] = {"verdict": o.verdict, "values": o.values}
             print(f"{claim.id}: {o.verdict}; {o.measured}", file=sys.stderr)
@@ -75,5 +78,12 @@ def measure() -> dict:
 
 
 if __name__ == "__main__":
-    PINS.write_text(json.dumps(measure(), indent=1, sort_keys=True, ensure_ascii=False) + "\n")
+    # python tests/claim_pins.py [--select B-,C-sat]: only those claims re-measured, the others kept
+    args = sys.argv[1:]
+    if args and (args[0] != "--select" or len(args) != 2):
+        sys.exit("usage: python tests/claim_pins.py [--select ID_PREFIX,...]")
+    prefixes = tuple(args[1].split(",")) if args else ()
+    pins = json.loads(PINS.read_text()) if prefixes else {}
+    pins.update(measure(prefixes))
+    PINS.write_text(json.dumps(pins, indent=1, sort_keys=True, ensure_ascii=False) + "\n")
     print(f"wrote {PINS}")

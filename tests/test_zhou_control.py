@@ -100,12 +100,14 @@ def test_faithful_section5_gains_configuration_b_tracks():
 def test_faithful_section5_gains_configuration_a_diverges():
     """§5's η_h = 500 on our certificate's s: configuration a leaves its track and blows up.
 
-    When it trips the divergence bound is chaotic (measured 5.13 s SkylakeX, 5.22 s Haswell,
-    6.18 s Sandybridge, the same design); the growth before it is not: max |q − q_d| is
-    0.36 rad over the first 3 s and 1.04 rad over 3–4 s on every kernel."""
+    Whether it trips the generic 200 rad/s bound is chaotic (5.13 s SkylakeX, 5.22 s Haswell,
+    6.18 s Sandybridge on an Intel machine; never within 10 s on an AMD EPYC); the growth
+    before it is not: max |q − q_d| is 0.36 rad over the first 3 s and 1.04 rad over 3–4 s
+    on every kernel, and Paper B's 20 rad/s bound (``sim.max_speed``) trips at 3.95 s
+    (measured under Haswell and Sandybridge alike)."""
     with pytest.raises(SimulationDiverged) as info:
         run("zhou/config-a", {"sim.duration": 8.0})
-    assert 4.0 < info.value.t < 8.0
+    assert 3.8 < info.value.t < 4.1                                # measured 3.953 s
     r = info.value.result
     err = np.abs(r.q - r.q_des).max(axis=1)
     assert 0.32 < err[r.t < 3.0].max() < 0.40                      # measured 0.3604 rad
@@ -115,7 +117,7 @@ def test_faithful_section5_gains_configuration_a_diverges():
 def test_printed_gains_diverge_immediately():
     with pytest.raises(SimulationDiverged) as info:
         run("zhou/config-a-printed-gains", {"sim.duration": 1.0})
-    assert 0.020 <= info.value.t <= 0.030          # measured 0.024 s on all three kernels
+    assert 0.003 <= info.value.t <= 0.008          # measured 0.005 s (20 rad/s bound)
 
 
 def test_controller_bad_inputs():

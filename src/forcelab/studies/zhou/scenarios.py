@@ -48,10 +48,21 @@ from forcelab.transmissions import HarmonicDrive
 # ------------------------------------------------------------------ configuration
 @dataclass(frozen=True)
 class ZhouSimConfig(SimConfig):
+    """Paper B's runs. The divergence bound is 20 rad/s, not the generic 200: about three
+    times the fastest joint of a run that tracks (6.33 rad/s, configuration a's start, whose
+    initial velocity error is π rad/s; configuration b 1.99 rad/s). The faithful §V gains on
+    configuration a leave their task (|q − q_d| 0.36 rad over the first 3 s, 1.04 rad over
+    3–4 s, on every kernel) and then whirl, and whether the whirl crosses 200 rad/s within
+    10 s hangs on the CPU (5.13 s SkylakeX, 5.22 s Haswell, 6.18 s Sandybridge on an Intel
+    machine; never, peaking at 91–134 rad/s, under Haswell or Sandybridge on an AMD EPYC). It
+    crosses 20 rad/s at 3.95 s on both kernels of the latter (issue 23, portable results)."""
+
     duration: float = param(10.0, "s", "simulated time (chosen; the paper's plots are not legible)",
                             check=POSITIVE)
     dt_control: float = param(1e-3, "s", "control period", check=POSITIVE)
     substeps: int = param(2, "", "RK4 plant steps per control period (stiff drive)")
+    max_speed: float = param(20.0, "rad/s", "a joint speed above this ends the run as "
+                             "diverged (see the class docstring)", check=POSITIVE)
 
 
 @dataclass(frozen=True)
