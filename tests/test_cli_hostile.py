@@ -90,10 +90,13 @@ OTHER = {
     "run-help": (["run", "--help"], 0),
     "bare": ([], 0),
     # a control period far too long for the wall makes the run diverge within 0.1 s
-    "diverge-run": (["run", S, "--set", "sim.dt_control=0.02", "--set", "sim.duration=0.2",
-                     "--out", "div"], 3),
+    # 50 Hz: the sampled impedance loop is unstable; sim.substeps = 0 resolves the wall's
+    # contact at that period (without it the step check refuses the run, exit 2)
+    "diverge-run": (["run", S, "--set", "sim.dt_control=0.02", "--set", "sim.substeps=0",
+                     "--set", "sim.duration=0.2", "--out", "div"], 3),
     "diverge-sweep": (["sweep", S, "--grid", "sim.dt_control=0.001,0.02",
-                       "--grid", "sim.duration=0.2", "--out", "divsweep"], 3),
+                       "--grid", "sim.substeps=0", "--grid", "sim.duration=0.2",
+                       "--out", "divsweep"], 3),
     # a 100 ms sensor dropout: every controller stops safely past its 50 ms, exit 4
     "safe-stop": (["run", S, "--set", "faults.dropout_burst=0.1", "--set", "sim.duration=0.4",
                    "--out", "stop"], 4),
