@@ -175,7 +175,9 @@ def test_cli_compare_writes_one_row_per_pair_and_says_why(tmp_path):
     assert res.exit_code == 0, res.output
     rows = (tmp_path / "comparison.csv").read_text().splitlines()
     assert len(rows) == 1 + 2
-    assert "ok" in rows[1] and "not supported: needs a joint-space reference" in rows[2]
+    # 0.2 s: the arm has not reached the wall yet, and the verdict says so
+    assert "degraded: no contact" in rows[1]
+    assert "not supported: needs a joint-space reference" in rows[2]
     assert (tmp_path / "overlay-wall-slide-2dof.png").stat().st_size > 0
 
 

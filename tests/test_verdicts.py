@@ -49,6 +49,15 @@ def test_a_clean_run_is_ok_with_its_numbers():
     assert n["tolerance"] == pytest.approx(0.1 * 0.1 / math.sqrt(2), rel=1e-3)  # 10 % of RMS
 
 
+def test_a_run_that_never_touches_is_degraded():
+    """Issue 23 review: free-to-contact-2dof/robust-hybrid at 2 s never reached the wall and
+    read "ok" (its force error is the whole target; no other criterion fires)."""
+    v = judge(run(np.zeros_like(T)))
+    assert v.status == "degraded" and names(v) == ["no contact"]
+    assert v.text() == "degraded: no contact: the true force stayed 0 on f_d 10 N"
+    assert "no contact" not in judge(run(np.full_like(T, 10.0))).text()
+
+
 def test_overshoot_degraded_then_unsafe():
     bump = np.exp(-(((T - 0.2) / 0.01) ** 2))                # one impact at 0.2 s
     v = judge(run(10.0 + 5.0 * bump))                          # 15 N on 10 N: 50 %

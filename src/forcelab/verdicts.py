@@ -290,6 +290,9 @@ def judge(result, criteria: Criteria = DEFAULT, *, free=None,
         found.append(Finding("windup", "unsafe",
                              f"windup, {num(nums['windup'] * f_ref)} N at the end = "
                              f"{num(nums['windup'])}× f_d"))
+    if f_ref > 0 and not nums["peak_force"] > 0:      # asked for a force, never touched
+        found.append(Finding("no contact", "degraded",
+                             f"no contact: the true force stayed 0 on f_d {num(f_ref)} N"))
     ov = nums["overshoot"]
     if math.isfinite(ov) and ov > c.overshoot_degraded:
         peak = nums["peak_force"]
@@ -336,7 +339,8 @@ def criteria_text(c: Criteria = DEFAULT) -> str:
             f">= {c.losses_degraded} contact losses of >= {1e3 * c.min_gap:g} ms after first "
             f"contact degraded; motion RMS > "
             f"tolerance (max({c.lag_fraction:g} × reference motion RMS, {c.lag_floor:g})) "
-            "degraded; any joint-limit violation degraded")
+            "degraded; any joint-limit violation degraded; no contact while f_d > 0 "
+            "degraded")
 
 
 __all__ = ["DEFAULT", "STATUSES", "Criteria", "Finding", "Verdict", "criteria_text", "errors",
