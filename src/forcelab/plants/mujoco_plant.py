@@ -37,24 +37,38 @@ signals as :class:`~forcelab.plants.ModelPlant`:
   part of the exported inertia; the joint disturbance is an applied torque;
 - ``Truth.quat`` of a spatial arm is read from MuJoCo's own frame of the ``ee`` site (which
   ``to_mjcf`` orients as the end-effector frame).
+
+This module steps and observes; the jobs that are not stepping are parts the plant is given
+(built from its arguments): the MJCF of the arm in its scene
+(:mod:`forcelab.plants.mujoco_scene`), the wall's contact law, force and press
+(:mod:`forcelab.plants.mujoco_contact`), the harmonic drive's rotors
+(:mod:`forcelab.plants.mujoco_drive`, :attr:`MujocoPlant.rotors`) and the force of an
+environment MuJoCo has no model of (:mod:`forcelab.plants.mujoco_applied`,
+:attr:`MujocoPlant.applied`). Their public names are re-exported here.
 """
 
 from __future__ import annotations
 
-import copy
 import math
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from forcelab.environments.base import CompliantEnvironment, Environment, FreeSpace
-from forcelab.environments.constraint import JointLock, PlaneSurface
+from forcelab.environments.base import Environment, FreeSpace
 from forcelab.environments.wall import SLIP_VELOCITY, SpringWall, coulomb
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.limits import LimitMonitor, _flag
+from forcelab.plants.mujoco_applied import AppliedForce
+from forcelab.plants.mujoco_contact import (ARM_TIMECONST, EE_RADIUS, NATIVE_DAMPRATIO,
+                                            NATIVE_FRICTION, NATIVE_SOLIMP, NATIVE_TIMECONST,
+                                            TOOL_RADIUS, WALL_IMPEDANCE, NativeContact,
+                                            calibrate_wall, contact_solref, fitted_stiffness,
+                                            native_timeconst, press_curve, set_native,
+                                            tool_radius, wall_force)
+from forcelab.plants.mujoco_drive import RotorCoupling
+from forcelab.plants.mujoco_scene import (CARRIAGE_MASS, RIGID_IMPEDANCE, environment_kind,
+                                          scene_mjcf)
 from forcelab.plants.step_check import describe, only_walls, resolve, wall_modes
-from forcelab.robots.mjcf import to_mjcf
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
@@ -62,163 +76,12 @@ from forcelab.transmissions.harmonic_drive import HarmonicDrive
 from forcelab.transmissions.rigid import RigidTransmission, Transmission
 from forcelab.validation import as_vector, positive
 
-#: Radius of the end-effector contact sphere [m]; the plane is set back by it, so contact
-#: starts when the end-effector *point* reaches the wall, as on the model plant.
-EE_RADIUS = 0.005
-#: Constant impedance ``d`` of the calibrated compliant contacts (small: the contact behaves
-#: as the spring–damper; its added inertia is ``d/(1 − d)`` of the body's inverse weight).
-WALL_IMPEDANCE = 0.01
-#: Impedance of the rigid constraints (MuJoCo's stiffest).
-RIGID_IMPEDANCE = 0.99
-#: Mass of the carriage that carries a plane constraint [kg]: light against the arm.
-CARRIAGE_MASS = 1e-3
-
-
-#: MuJoCo's default ``solref`` in its standard form ``(timeconst [s], dampratio [-])`` and
-#: default ``solimp`` ``(d0, d_width, width [m], midpoint, power)``: the native contact's law.
-NATIVE_TIMECONST, NATIVE_DAMPRATIO = 0.02, 1.0
-NATIVE_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
-#: Coulomb friction of the native contact (``condim 3``, elliptic cone): a dry tool on a
-#: machined surface (stated, not measured).
-NATIVE_FRICTION = 0.5
-#: Radius [m] of the native contact's tool sphere, per arm: the Panda's finger collision
-#: capsules (``panda_collision.urdf``, 0.015 m); the UR5's ``ee_link`` collision box of 1 cm
-#: (half its side); every other arm a point tool of :data:`EE_RADIUS`.
-TOOL_RADIUS = {"panda": 0.015, "ur5": 0.005}
-#: Per-arm time constants [s] where MuJoCo's default gives a contact more than 10× stiffer
-#: than the arm's task's surface: the smallest of the 1-2-5 series (0.02, 0.05, 0.1, …) that
-#: brings it within 10× (the planar 2-dof wall, 5 kN/m: 15.7× at 0.02 s, 2.6× at 0.05 s;
-#: Paper C's 1 kN/m wall: 135× at 0.02 s, 22× at 0.05 s, 6.0× at 0.1 s; docs/mujoco.md).
-ARM_TIMECONST = {"planar-2dof": 0.05, "vertical-2link-point-mass": 0.1}
-
-
-def native_timeconst(arm: str, timeconst: float = 0.0) -> float:
-    """The native contact's time constant [s] on ``arm``: ``timeconst`` where stated (> 0),
-    else the arm's :data:`ARM_TIMECONST`, else MuJoCo's default :data:`NATIVE_TIMECONST`."""
-    if timeconst > 0:
-        return float(timeconst)
-    return ARM_TIMECONST.get(arm, NATIVE_TIMECONST)
-
-
-@dataclass(frozen=True)
-class NativeContact:
-    """MuJoCo's own soft contact for walls (``plant="mujoco-native"``), every number stated.
-
-    ``timeconst`` [s] and ``dampratio`` [-]: the standard ``solref``; ``solimp``: MuJoCo's
-    impedance ``d(r)`` (rising from 0.9 to 0.95 over the first 1 mm of penetration);
-    ``friction``: ``μ`` on an elliptic cone, ``condim 3``; ``radius`` [m]: the tool sphere
-    (``None``: :data:`TOOL_RADIUS` of the arm, else :data:`EE_RADIUS`). Rigid constraints
-    get MuJoCo's default equality softness (``solref`` 0.02 s, 1; ``solimp`` 0.9, 0.95,
-    0.001) instead of the stiffest setting (MuJoCo documentation, "Solver parameters").
-    """
-
-    timeconst: float = NATIVE_TIMECONST
-    dampratio: float = NATIVE_DAMPRATIO
-    solimp: tuple = field(default=NATIVE_SOLIMP)
-    friction: float = NATIVE_FRICTION
-    radius: float | None = None
-
-    def __post_init__(self):
-        positive(self.timeconst, "native contact timeconst [s]")
-        positive(self.dampratio, "native contact dampratio")
-        positive(self.friction, "native contact friction coefficient", allow_zero=True)
-        if self.radius is not None:
-            positive(self.radius, "native tool radius [m]")
-        if len(self.solimp) != 5:
-            raise ValueError(f"native solimp needs 5 numbers, not {self.solimp!r}")
-
-
-def _fmt(values) -> str:
-    return " ".join(f"{float(v):.12g}" for v in np.ravel(values))
-
-
-def _quat_z_to(n) -> str:
-    """Quaternion rotating +z onto the unit vector ``n`` (MJCF ``w x y z``)."""
-    n = np.asarray(n, float) / np.linalg.norm(n)
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(z @ n)
-    if c < -1 + 1e-12:
-        return "0 1 0 0"
-    axis = np.cross(z, n)
-    w = 1.0 + c
-    return _fmt(np.array([w, *axis]) / math.sqrt(w * w + axis @ axis))
-
-
-def contact_solref(stiffness: float, damping: float, invweight: float,
-                   impedance: float = WALL_IMPEDANCE) -> tuple[float, float]:
-    """Direct ``solref`` for a contact of ``stiffness`` [N/m] and ``damping`` [N s/m].
-
-    MuJoCo's soft contact in the direct format gives, at constant impedance ``d`` and with
-    ``Â`` the contact row's approximate inverse inertia (``efc_diagApprox``: the body's
-    translational ``invweight0``), ``f = −(k' r + b' ṙ)/((1 − d) Â) − d/((1 − d) Â) r̈``
-    (``R f = a_ref − a₁``, ``R = (1−d)Â/d``, ``k = k'/d``, ``b = b'/d``). Setting
-    ``k' = K_e (1 − d) Â`` and ``b' = D (1 − d) Â`` gives ``f = K_e δ + D δ̇`` plus a small
-    added inertia ``d/((1−d)Â)``; in statics the force is exactly ``K_e δ``.
-    """
-    s = (1.0 - impedance) * invweight
-    return -stiffness * s, -damping * s
-
-
-def _wall_force(m, d, ball: int, f6: np.ndarray | None = None) -> np.ndarray:
-    """World force [N] of the contacts of geom ``ball`` on the geoms it touches (on the
-    wall: minus the force on the ball); ``f6``: a (6,) scratch buffer (the plant's, so that
-    the per-tick read allocates none)."""
-    f_w = np.zeros(3)
-    f6 = np.zeros(6) if f6 is None else f6
-    for i in range(d.ncon):
-        c = d.contact[i]
-        if ball not in (c.geom1, c.geom2):
-            continue
-        mujoco.mj_contactForce(m, d, i, f6)
-        on_geom2 = c.frame.reshape(3, 3).T @ f6[:3]       # normal: geom1 → geom2
-        f_w += on_geom2 if c.geom1 == ball else -on_geom2
-    return f_w
-
-
-#: Force levels of the identification press, as fractions of the task's force level.
-PRESS_LEVELS = (0.25, 0.5, 0.75, 1.0)
-#: Settling time of each press level [s] and the joint damping that makes it quasi-static
-#: [1/s, × the joint's diagonal inertia].
-PRESS_SETTLE, PRESS_DAMPING = 1.5, 50.0
-
-
-def press_curve(model, q, normal_w, force: float, levels=PRESS_LEVELS):
-    """``(penetration [m], force [N])`` per level of a quasi-static press of the tool into
-    the wall, on a copy of ``model`` (gravity, joint friction off; the joints damped): the
-    wall is placed touching the tool at ``q``, the tool pushed by ``level × force`` [N]
-    along ``normal_w`` (world, into the wall) until it settles; penetration is the tool's
-    displacement along ``normal_w``, force the contact's normal force on the wall."""
-    m = copy.deepcopy(model)
-    m.opt.gravity[:] = 0.0
-    d = mujoco.MjData(m)
-    nq = len(q)
-    d.qpos[:nq] = q
-    mujoco.mj_forward(m, d)
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, M)
-    m.dof_damping[:nq] = PRESS_DAMPING * np.diag(M)[:nq]
-    m.dof_frictionloss[:] = 0.0
-    site, ball, wall = m.site("ee").id, m.geom("ee_ball").id, m.geom("wall").id
-    n = np.asarray(normal_w, float) / np.linalg.norm(normal_w)
-    x0 = d.site_xpos[site].copy()
-    m.geom_pos[wall] = x0 + n * m.geom_size[ball, 0]
-    jac = np.zeros((3, m.nv))
-    depth, push = [], []
-    for level in levels:
-        for _ in range(max(1, round(PRESS_SETTLE / m.opt.timestep))):
-            mujoco.mj_jacSite(m, d, jac, None, site)
-            d.qfrc_applied[:] = jac.T @ (n * level * force)
-            mujoco.mj_step(m, d)
-        mujoco.mj_forward(m, d)
-        depth.append(float(n @ (d.site_xpos[site] - x0)))
-        push.append(float(n @ _wall_force(m, d, ball)))
-    return np.array(depth), np.array(push)
-
-
-def fitted_stiffness(depth, force) -> float:
-    """Least-squares slope [N/m] of ``force`` against ``depth`` (with an intercept: the
-    contact's onset is not known to the one who presses)."""
-    return float(np.polyfit(depth, force, 1)[0])
+#: The plant, and the names of its parts it re-exports (they were defined here before the
+#: split by job; ``sections.make_plant`` and the tests import them from this module).
+__all__ = ["ARM_TIMECONST", "CARRIAGE_MASS", "EE_RADIUS", "NATIVE_DAMPRATIO", "NATIVE_FRICTION",
+           "NATIVE_SOLIMP", "NATIVE_TIMECONST", "RIGID_IMPEDANCE", "TOOL_RADIUS",
+           "WALL_IMPEDANCE", "MujocoPlant", "NativeContact", "contact_solref",
+           "fitted_stiffness", "native_timeconst", "press_curve"]
 
 
 class MujocoPlant:
@@ -288,7 +151,7 @@ class MujocoPlant:
         self.native = native
         if native is not None:
             self.mu = native.friction
-        self._radius = self._tool_radius()
+        self._radius = tool_radius(native, self.robot.name)
         default_dt = 1e-4 if self.drive is not None else None
         self.physics_dt = (default_dt if physics_dt is None
                            else positive(physics_dt, "MuJoCo physics_dt [s]"))
@@ -296,11 +159,18 @@ class MujocoPlant:
         self.monitor = LimitMonitor(self.robot)
         self._effort = bool(self.monitor.effort)
         self._spatial = self.robot.spatial
-        self._kind = self._environment_kind()
+        self._kind = environment_kind(self.environment)
         #: The calibrated wall's friction is applied by the plant (MuJoCo's contact: none).
         self._coulomb = self._kind == "wall" and native is None and self.mu > 0
         self._mj_mu = self.mu if native is not None else 0.0     # MuJoCo's own friction
-        self.model = mujoco.MjModel.from_xml_string(self._mjcf(1e-3))
+        #: The harmonic drive's rotor joints (``None``: rigid joints).
+        self.rotors = RotorCoupling(self.drive, self.nq) if self.drive is not None else None
+        bound = self.monitor.effort_bound if self.saturate_effort else np.full(self.nq, np.inf)
+        self.model = mujoco.MjModel.from_xml_string(scene_mjcf(
+            self.robot, self.environment, self._kind, radius=self._radius, mu=self._mj_mu,
+            rigid_dt=None if native is not None else (self.physics_dt or 1e-3),
+            effort_bound=bound, rotors=self.rotors, friction=self.friction,
+            enforce_limits=self.enforce_limits, timestep=1e-3))
         if native is not None:
             self.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
         self._set_contact_stiffness()
@@ -308,10 +178,8 @@ class MujocoPlant:
         self._scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self._rotor_q = np.array([m.jnt_qposadr[m.joint(f"rotor{i}").id]
-                                  for i in range(self.nq)] if self.drive else [], int)
-        self._rotor_v = np.array([m.jnt_dofadr[m.joint(f"rotor{i}").id]
-                                  for i in range(self.nq)] if self.drive else [], int)
+        if self.rotors is not None:
+            self.rotors.bind(m)
         self._site = self.model.site("ee").id
         self._ee_body = self.model.site_bodyid[self._site]
         self._jac = np.zeros((3, self.model.nv))
@@ -324,149 +192,31 @@ class MujocoPlant:
                                   if m.jnt_limited[m.joint(n).id]], int)
         self._limit_h = None
         self.t = 0.0
+        #: The force of a compliant environment MuJoCo has no model of (``None``: other kinds).
+        self.applied = (AppliedForce(self.environment, self.robot, self._ee_state)
+                        if self._kind == "applied" else None)
 
     # ------------------------------------------------------------------ model
-    def _tool_radius(self) -> float:
-        """The end-effector sphere's radius [m]: :data:`EE_RADIUS` on the calibrated wall; on
-        the native contact the stated radius, else the arm's :data:`TOOL_RADIUS`."""
-        if self.native is None:
-            return EE_RADIUS
-        if self.native.radius is not None:
-            return self.native.radius
-        return TOOL_RADIUS.get(self.robot.name, EE_RADIUS)
-
     @property
     def identifies_contact(self) -> bool:
         """Whether the controller is told this plant's :meth:`identified_stiffness` (the
         native contact of a wall)."""
         return self.native is not None and self._kind == "wall"
 
-    def _environment_kind(self) -> str:
-        env = self.environment
-        if env.kind == "constraint":
-            geom = getattr(env, "geometry", None)
-            if isinstance(geom, PlaneSurface):
-                return "plane"
-            if isinstance(geom, JointLock):
-                return "lock"
-            raise ValueError(f"the MuJoCo plant needs the geometry of constraint {env.name!r} "
-                             "(HolonomicConstraint(..., geometry=PlaneSurface/JointLock))")
-        if isinstance(env, SpringWall):
-            return "wall"
-        if isinstance(env, FreeSpace):
-            return "free"
-        if isinstance(env, CompliantEnvironment):
-            return "applied"
-        raise ValueError(f"the MuJoCo plant cannot model the environment {type(env).__name__}")
-
-    def _plane_xml(self, normal_task, offset: float) -> str:
-        """A world plane whose solid side is ``nᵀx > offset`` (task frame), set back by the
-        end-effector sphere's radius."""
-        r = self.robot
-        n_w = r.R_TW.T @ np.asarray(normal_task, float)
-        n_w = n_w / np.linalg.norm(n_w)
-        point = r.p_WT + n_w * (offset + self._radius)
-        return (f'    <geom name="wall" type="plane" size="0 0 1" '
-                f'pos="{_fmt(point)}" quat="{_quat_z_to(-n_w)}" '
-                f'condim="{3 if self._mj_mu > 0 else 1}" friction="{self._mj_mu:.12g} 0 0"/>')
-
-    def _carriage_xml(self, plane: PlaneSurface) -> str:
-        """A light body sliding freely in the plane ``nᵀx = offset`` (task frame): the end
-        effector, connected to it, is held on the plane in both directions."""
-        r = self.robot
-        n_w = r.R_TW.T @ np.asarray(plane.normal, float)
-        n_w = n_w / np.linalg.norm(n_w)
-        t1 = np.cross(n_w, [0.0, 0.0, 1.0] if abs(n_w[2]) < 0.9 else [1.0, 0.0, 0.0])
-        t1 /= np.linalg.norm(t1)
-        t2 = np.cross(n_w, t1)
-        p = r.p_WT + n_w * plane.offset
-        return (f'    <body name="carriage" pos="{_fmt(p)}">'
-                f'<joint name="carriage_t1" type="slide" axis="{_fmt(t1)}"/>'
-                f'<joint name="carriage_t2" type="slide" axis="{_fmt(t2)}"/>'
-                f'<inertial pos="0 0 0" mass="{CARRIAGE_MASS}" diaginertia="1e-6 1e-6 1e-6"/>'
-                '<site name="carriage"/></body>')
-
-    def _mjcf(self, timestep: float) -> str:
-        nq, kind, env = self.nq, self._kind, self.environment
-        names = [self.robot.model.names[i] for i in range(1, self.robot.model.njoints)]
-        world, extra, ee_geom = [], [], ""
-        rigid = f'solref="{2 * (self.physics_dt or 1e-3):.6g} 1" ' \
-                f'solimp="{RIGID_IMPEDANCE} {RIGID_IMPEDANCE} 0.001"'
-        if self.native is not None:
-            rigid = ""                  # MuJoCo's default constraint softness
-        if kind == "wall":
-            ee_geom = (f'<geom name="ee_ball" type="sphere" size="{self._radius:.12g}" '
-                       'pos="{pos}" '
-                       f'condim="{3 if self._mj_mu > 0 else 1}" '
-                       f'friction="{self._mj_mu:.12g} 0 0"/>')
-            world.append(self._plane_xml(env.normal, env.offset))
-        if kind == "plane":
-            world.append(self._carriage_xml(env.geometry))
-            extra.append(f'  <equality><connect site1="ee" site2="carriage" {rigid}/>'
-                         '</equality>')
-        if kind == "lock":
-            lock = env.geometry
-            extra.append(f'  <equality><joint joint1="{names[lock.joint]}" '
-                         f'polycoef="{lock.value:.15g} 0 0 0 0" {rigid}/></equality>')
-        bound = self.monitor.effort_bound if self.saturate_effort else np.full(nq, np.inf)
-
-        def ctrl(i, scale=1.0):           # MuJoCo's own clamp of the command
-            if not np.isfinite(bound[i]):
-                return ""
-            e = bound[i] * scale
-            return f' ctrllimited="true" ctrlrange="{-e:.17g} {e:.17g}"'
-
-        motors = [f'    <motor joint="{n}" gear="1"{ctrl(i)}/>' for i, n in enumerate(names)]
-        if self.drive is not None:
-            d = self.drive
-            for i in range(nq):   # rotors on the world: the drive law couples them to the links
-                world.append(f'    <body name="rotor{i}" pos="0 0 {-10.0 - i:.1f}">'
-                             f'<joint name="rotor{i}" type="hinge" axis="0 0 1" '
-                             f'damping="{d.bm:.12g}"/><inertial pos="0 0 0" mass="1e-3" '
-                             f'diaginertia="{d.Jm:.12g} {d.Jm:.12g} {d.Jm:.12g}"/></body>')
-            motors = [f'    <motor joint="rotor{i}" gear="1"{ctrl(i, 1.0 / d.ratio)}/>'
-                      for i in range(nq)]
-        extra.append("  <actuator>\n" + "\n".join(motors) + "\n  </actuator>")
-        fr = self.friction
-        integrator = "Euler" if self.drive is not None else "RK4"
-        return to_mjcf(self.robot, timestep, integrator, limits=self.enforce_limits,
-                       damping=None if fr is None else fr.viscous,
-                       frictionloss=None if fr is None else fr.coulomb,
-                       ee_geom=ee_geom, world="\n".join(world), extra="\n".join(extra),
-                       motors=False)
-
     def _set_contact_stiffness(self, stiffness: float | None = None):
         """Calibrate the wall's direct solref with the end-effector body's inverse weight, at
-        ``stiffness`` [N/m] (default: the wall's own, at build time); on the native contact,
-        set its stated law instead (:meth:`_set_native`)."""
+        ``stiffness`` [N/m] (default: the wall's own, at build time;
+        :func:`~forcelab.plants.mujoco_contact.calibrate_wall`); on the native contact, set
+        its stated law instead (:func:`~forcelab.plants.mujoco_contact.set_native`)."""
         if self._kind != "wall":
             return
-        m = self.model
-        g = m.geom("wall").id
-        body = m.geom_bodyid[m.geom("ee_ball").id]
-        invweight = float(m.body_invweight0[body, 0])
         env = self.environment
         k = env.stiffness if stiffness is None else stiffness
         self._stiffness_now = k
         if self.native is not None:
-            self._set_native(k / env.stiffness)
+            set_native(self.model, self.native, k / env.stiffness)
             return
-        vals = contact_solref(k, env.damping, invweight)
-        m.geom_solref[g] = vals
-        m.geom_solref[m.geom("ee_ball").id] = vals
-        m.geom_solimp[g, :3] = m.geom_solimp[m.geom("ee_ball").id, :3] = (
-            WALL_IMPEDANCE, WALL_IMPEDANCE, 0.001)
-
-    def _set_native(self, factor: float = 1.0) -> None:
-        """The native contact's stated ``solref`` (standard form) and ``solimp`` on the wall
-        and the tool. A wall whose stiffness schedule steps by ``factor`` gets the time
-        constant ``timeconst/√factor`` (MuJoCo's stiffness is ``∝ 1/timeconst²`` at a given
-        impedance): the same stated law on a surface ``factor`` times as stiff."""
-        m, c = self.model, self.native
-        tc = c.timeconst / math.sqrt(factor)
-        for g in (m.geom("wall").id, m.geom("ee_ball").id):
-            m.geom_solref[g] = (tc, c.dampratio)
-            m.geom_solimp[g] = c.solimp
+        calibrate_wall(self.model, k, env.damping)
 
     def identified_stiffness(self, q, force: float) -> float:
         """The wall's stiffness [N/m] as a user measures it: :func:`press_curve` at the
@@ -561,7 +311,7 @@ class MujocoPlant:
 
     def _z(self) -> np.ndarray:
         """Harmonic-drive states ``[θ_m, ω_m]`` (motor side), as the transmission defines."""
-        return np.concatenate([self.data.qpos[self._rotor_q], self.data.qvel[self._rotor_v]])
+        return self.rotors.state(self.data)
 
     def reset(self, q0, v0=None, t0: float = 0.0, tau0=None) -> None:
         """Set the initial state. ``tau0`` pre-loads a harmonic drive statically."""
@@ -576,8 +326,7 @@ class MujocoPlant:
         self.data.qpos[:n], self.data.qvel[:n] = q0, v0
         if self.drive is not None:
             tau0 = self.robot.gravity(q0) if tau0 is None else as_vector(tau0, n, "tau0")
-            z = self.drive.initial_state(q0, v0, tau0)
-            self.data.qpos[self._rotor_q], self.data.qvel[self._rotor_v] = z[:n], z[n:]
+            self.rotors.set_state(self.data, q0, v0, tau0)
         if self._kind == "plane":
             self._place_carriage()
         self.t = float(t0)
@@ -641,7 +390,7 @@ class MujocoPlant:
     def _link_torque(self, u) -> np.ndarray:
         if self.drive is None:
             return u
-        return self.drive.link_torque(self.q, self.v, self._z(), u)
+        return self.rotors.link_torque(self.data, u)
 
     def _apply(self, u) -> None:
         """Actuation and applied forces for the current instant (held over one step)."""
@@ -650,10 +399,7 @@ class MujocoPlant:
         if self.drive is None:
             d.ctrl[:] = u
         else:
-            tau = self._link_torque(u)
-            d.ctrl[:] = u / self.drive.ratio
-            d.qfrc_applied[:n] += tau
-            d.qfrc_applied[self._rotor_v] -= tau / self.drive.ratio
+            self.rotors.apply(d, u)
         if self.disturbance is not None:
             d.qfrc_applied[:n] -= self.disturbance(self.t, n)
         if self._coulomb:                # the wall's friction, at the current velocity
@@ -661,12 +407,8 @@ class MujocoPlant:
             mujoco.mj_comPos(self.model, d)
             _, xd, Jw = self._ee_state()
             d.qfrc_applied[:n] -= Jw.T @ (self.robot.R_TW.T @ self._friction(xd))
-        if self._kind == "applied":      # positions after the last step: refresh first
-            mujoco.mj_kinematics(self.model, d)
-            mujoco.mj_comPos(self.model, d)
-            x, xd, Jw = self._ee_state()
-            f = self.environment.force(self.t, x, xd)      # the robot's force on the human
-            d.qfrc_applied[:n] -= Jw.T @ (self.robot.R_TW.T @ f)
+        if self.applied is not None:     # positions after the last step: refreshed first
+            self.applied.apply(self.model, d, self.t)
 
     def _rows_force(self, keep) -> np.ndarray:
         """Generalized force on the arm's joints of the constraint rows ``keep(efc_type)``."""
@@ -695,7 +437,7 @@ class MujocoPlant:
         wall) at the tool velocity ``xd``: :func:`~forcelab.environments.wall.coulomb` on the
         normal force of MuJoCo's last solve (``f_wall``, task frame, else read now)."""
         if f_wall is None:
-            f_wall = self.robot.R_TW @ _wall_force(self.model, self.data, self._ball, self._f6)
+            f_wall = self.robot.R_TW @ wall_force(self.model, self.data, self._ball, self._f6)
         n = self.environment.normal
         N = float(n @ f_wall)
         if N <= 0.0:
@@ -708,10 +450,9 @@ class MujocoPlant:
         if kind == "free":
             return np.zeros(self._force_dim)
         if kind == "applied":
-            x, xd, _ = self._ee_state()
-            return np.array(self.environment.force(self.t, x, xd), float)
+            return self.applied.force(self.t)
         if kind == "wall":
-            f = r.R_TW @ _wall_force(self.model, self.data, self._ball, self._f6)
+            f = r.R_TW @ wall_force(self.model, self.data, self._ball, self._f6)
             if self._coulomb:
                 f = f + self._friction(self._ee_state()[1], f)
             return f
