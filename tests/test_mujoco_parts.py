@@ -1,0 +1,97 @@
+"""The parts :class:`MujocoPlant` is given (``plants/mujoco_scene.py``, ``mujoco_contact.py``,
+``mujoco_drive.py``, ``mujoco_applied.py``), each against an independent route: the
+drive's own law, the Pinocchio Jacobian, the closed-form calibration, and bad inputs."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from forcelab import robots
+from forcelab.environments import SpringWall
+from forcelab.environments.base import FreeSpace
+from forcelab.plants.mujoco_contact import (WALL_IMPEDANCE, NativeContact, contact_solref,
+                                            tool_radius)
+from forcelab.plants.mujoco_plant import MujocoPlant
+from forcelab.plants.mujoco_scene import environment_kind, scene_mjcf
+from forcelab.scenarios import catalog
+from forcelab.transmissions import HarmonicDrive
+
+
+def test_the_scene_is_the_compiled_model_of_the_plant():
+    """The plant's model is :func:`scene_mjcf` compiled: same bodies, joints, geoms and
+    actuators (the calibrated wall adds its plane and tool sphere to the arm of to_mjcf)."""
+    r = robots.get("planar-2dof")
+    wall = SpringWall((1.0, 0.0), 1.2, 5000.0)
+    plant = MujocoPlant(r, wall)
+    m = mujoco.MjModel.from_xml_string(scene_mjcf(
+        r, wall, "wall", radius=tool_radius(None, r.name), mu=0.0, rigid_dt=1e-3,
+        effort_bound=plant.monitor.effort_bound))
+    assert (m.nbody, m.njnt, m.ngeom, m.nu) == (plant.model.nbody, plant.model.njnt,
+                                                plant.model.ngeom, plant.model.nu)
+    assert m.geom("wall").id >= 0 and m.geom("ee_ball").id >= 0
+    free = mujoco.MjModel.from_xml_string(scene_mjcf(
+        r, FreeSpace(), "free", radius=0.005, mu=0.0, rigid_dt=1e-3,
+        effort_bound=np.full(r.nq, np.inf)))
+    assert free.ngeom < m.ngeom and not free.actuator_ctrllimited.any()
+
+
+def test_the_calibration_is_contact_solref_on_the_tool_bodys_inverse_weight():
+    r = robots.get("planar-2dof")
+    plant = MujocoPlant(r, SpringWall((1.0, 0.0), 1.2, 5000.0, damping=20.0))
+    m = plant.model
+    ball = m.geom("ee_ball").id
+    expected = contact_solref(5000.0, 20.0, float(m.body_invweight0[m.geom_bodyid[ball], 0]))
+    for g in (ball, m.geom("wall").id):
+        np.testing.assert_array_equal(m.geom_solref[g], expected)
+        np.testing.assert_array_equal(m.geom_solimp[g, :2], (WALL_IMPEDANCE, WALL_IMPEDANCE))
+    assert expected[0] < 0 and expected[1] < 0          # MuJoCo's direct format
+
+
+def test_tool_radius_and_bad_inputs():
+    assert tool_radius(None, "panda") == 0.005              # the calibrated wall: a point tool
+    assert tool_radius(NativeContact(), "panda") == 0.015
+    assert tool_radius(NativeContact(radius=0.02), "panda") == 0.02
+    with pytest.raises(ValueError, match="native tool radius"):
+        NativeContact(radius=-1.0)
+
+    class Odd:
+        kind, name = "odd", "odd"
+    with pytest.raises(ValueError, match="cannot model the environment Odd"):
+        environment_kind(Odd())
+
+
+def test_rotor_coupling_applies_the_drives_law_as_a_torque_pair():
+    """Each rotor gets ``−τ/δ`` of the torque ``τ`` its link gets, ``τ`` the drive's own
+    :meth:`HarmonicDrive.link_torque` on MuJoCo's state; the command is ``u/δ``."""
+    r = robots.get("planar-2dof")
+    drive = HarmonicDrive()
+    plant = MujocoPlant(r, transmission=drive)
+    q0 = r.neutral()
+    plant.reset(q0)
+    plant.step(r.gravity(q0) + 0.5, 1e-3)         # off the static preload: τ ≠ gravity
+    d, rot, n = plant.data, plant.rotors, r.nq
+    u = np.array([0.3, -0.2])
+    d.qfrc_applied[:] = 0.0
+    rot.apply(d, u)
+    tau = drive.link_torque(d.qpos[:n], d.qvel[:n], rot.state(d), u)
+    np.testing.assert_array_equal(d.qfrc_applied[:n], tau)
+    np.testing.assert_allclose(d.qfrc_applied[rot.rotor_v], -tau / drive.ratio, rtol=1e-15)
+    np.testing.assert_array_equal(d.ctrl, u / drive.ratio)
+    assert np.abs(tau).max() > 1e-3
+
+
+def test_applied_force_is_minus_jacobian_transpose_of_the_environments_force():
+    """The human arm's force on MuJoCo is ``−Jᵀ f`` with ``J`` Pinocchio's task Jacobian
+    (an independent route to MuJoCo's site Jacobian). Measured: f = (−13.9, 170.6) N,
+    −Jᵀ f = (−74.05, −23.93) N m, equal to the last bit (0.0); the bound is a rounding margin."""
+    plant = catalog.get("huang/subject-1").setup(None, "mujoco").plant
+    r = plant.robot
+    q = r.neutral() + 0.1
+    plant.reset(q)
+    plant.data.qvel[: r.nq] = 0.05
+    f = plant.applied.force(plant.t)
+    plant.data.qfrc_applied[:] = 0.0
+    plant.applied.apply(plant.model, plant.data, plant.t)
+    expected = -r.jacobian(q).T @ f
+    assert np.abs(f).max() > 10.0 and np.abs(expected).max() > 10.0   # a real force
+    np.testing.assert_allclose(plant.data.qfrc_applied[: r.nq], expected, rtol=1e-9, atol=1e-9)
