@@ -10,6 +10,7 @@ import pytest
 from forcelab import robots
 from forcelab.controllers.base import Controller
 from forcelab.plants import ModelPlant, MujocoPlant
+from forcelab.plants.joint_stops import STOP_BAND
 from forcelab.plants.limits import LimitMonitor
 from forcelab.plants.model_plant import STOP_OMEGA_H
 from forcelab.robots.model import RobotModel
@@ -297,3 +298,23 @@ def test_violations_are_json_friendly_and_cleared_by_every_run():
     assert issubclass(LimitWarning, UserWarning)
     res, _ = run(plant, np.zeros(7), start(), duration=0.05)     # a new run, inside
     assert res.meta["limit_violations"] == []
+
+
+# ------------------------------------------------------------------ the stops as a part
+def test_joint_stops_push_back_only_beyond_a_limit():
+    """:class:`JointStops` on the Panda: no torque inside the range, ``−(k p + d ṗ)`` beyond
+    the upper limit of joint 4 (only while it pushes back), and the scan's three states."""
+    plant = ModelPlant(PANDA)
+    plant.reset(start())
+    stops, h = plant.stops, 1e-3
+    k, d = plant.stop_gains(h)[J4]
+    q, v = start(), np.zeros(7)
+    assert stops.torque(q, v) is None and stops.scan(np.concatenate([q, v]), h) == 0
+    q[J4] = PANDA.limits.upper[J4] + 1e-3
+    tau = stops.torque(q, v)
+    assert tau[J4] == pytest.approx(-k * 1e-3, rel=1e-12) and np.count_nonzero(tau) == 1
+    v[J4] = -2.0 * k * 1e-3 / d                         # leaving faster than the spring
+    assert stops.torque(q, v) is None                   # pushes, never pulls
+    assert stops.scan(np.concatenate([q, v]), h) == 2
+    q[J4] = PANDA.limits.upper[J4] - 0.5 * STOP_BAND    # inside, within the band
+    assert stops.scan(np.concatenate([q, np.zeros(7)]), h) == 1

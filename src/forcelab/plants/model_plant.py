@@ -9,6 +9,7 @@ import pinocchio as pin
 from forcelab.environments.base import Environment, FreeSpace
 from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
+from forcelab.plants.joint_stops import STOP_BAND, STOP_DAMPING, STOP_OMEGA_H, JointStops
 from forcelab.plants.limits import _EMPTY, LimitMonitor, _flag
 from forcelab.plants.step_check import describe, only_walls, resolve, wall_modes
 from forcelab.robots.model import RobotModel
@@ -17,16 +18,10 @@ from forcelab.signals import Truth
 from forcelab.transmissions.rigid import RigidTransmission, Transmission
 from forcelab.validation import as_vector, positive
 
-#: ``ω h`` of the model plant's joint stops: their undamped frequency ``ω`` times the plant
-#: step ``h``. RK4 is stable to ``|λ h| ≈ 2.8``; 0.5 keeps a stop stable with margin (several
-#: stops at once, an inertia a few times below its start value) and still stiff: a joint
-#: driven into its stop at its effort limit settles ``τ h² / (0.25 m)`` beyond it.
-STOP_OMEGA_H = 0.5
-#: Damping ratio of the joint stops (critical: no bounce off the stop).
-STOP_DAMPING = 1.0
-#: A joint closer to its limit than ``2 |v| dt`` plus this [rad or m] at the start of a
-#: step is integrated with its stop evaluated at every RK4 stage (else the cheap path).
-STOP_BAND = 1e-2
+#: The plant, and the stops' constants it re-exports (defined here before the stops were
+#: their own module, ``tests/test_limits.py`` imports them from here).
+__all__ = ["STOP_BAND", "STOP_DAMPING", "STOP_OMEGA_H", "ModelPlant"]
+
 
 class ModelPlant:
     """The *true* plant, integrated in fixed RK4 substeps with the command held.
@@ -51,7 +46,7 @@ class ModelPlant:
     stability region, and the stop is as stiff as the step allows (a joint pressed by its
     full effort ``τ`` settles ``τ/k`` beyond it: 1e-4 to 1e-2 rad for the catalog's arms at
     ``h = 1 ms``, 0.027 on the exoskeleton's light distal joint). Far from every limit the
-    step takes its usual path (one scan of the state per step, :meth:`_scan`).
+    step takes its usual path (one scan of the state per step, :meth:`JointStops.scan`).
 
     **Effort** (``saturate_effort``): the command is clipped to ``±robot.limits.effort``
     where that is finite and > 0 (MuJoCo's ``ctrlrange``). With a harmonic drive the command
@@ -112,18 +107,9 @@ class ModelPlant:
         self._fast_stops = self._wall_derivative_stops if plain else self._derivative_stops
         self.monitor = LimitMonitor(self.robot)
         self._stops = self.monitor.position if self.enforce_limits else []
-        self._stop_gains: list = []        # (joint, lower, upper, k, d) for the step _stop_h
-        self._stop_h = None
-        self._stop_m = None                # effective inertias at the start
-        # (q index, v index, lower, upper, velocity bound), ±inf where a joint has no limit
-        bounds = {i: [-np.inf, np.inf, np.inf] for i in range(self.nq)}
-        for i, lo, hi in self.monitor.position:
-            bounds[i][:2] = lo, hi
-        for i, vmax in self.monitor.velocity:
-            bounds[i][2] = vmax
-        watched = {i for i, *_ in self.monitor.position} | {i for i, _ in self.monitor.velocity}
-        self._scanned = [(i, self.nq + i, *bounds[i]) for i in sorted(watched)]
-        self._watch = bool(self._scanned)
+        #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
+        self.stops = JointStops(self.robot, self.monitor, self._stops)
+        self._watch = self.stops.watch
         self._quiet_y = None               # the state known to be inside every limit
         self._effort = bool(self.monitor.effort)
         self._spatial = self.robot.spatial
@@ -150,9 +136,7 @@ class ModelPlant:
         z0 = self.transmission.initial_state(q0, v0, tau0)
         self.y = np.concatenate([q0, v0, z0])
         self.t = float(t0)
-        self._stop_m, self._stop_h = None, None          # stops sized at this start
-        if self._stops:
-            self._size_stops(None)
+        self.stops.restart(q0)                           # stops sized at this start
         self.monitor.clear()
 
     def restart_clock(self, t0: float = 0.0) -> None:
@@ -204,63 +188,8 @@ class ModelPlant:
 
     def stop_gains(self, h: float) -> np.ndarray:
         """``(nq, 2)`` stiffness [N m/rad] and damping [N m s/rad] of the joint stops for the
-        RK4 step ``h`` [s] (0 where a joint has no stop)."""
-        h = positive(h, "plant step h [s]")
-        self._size_stops(h)
-        out = np.zeros((self.nq, 2))
-        for i, _, _, k, d in self._stop_gains:
-            out[i] = k, d
-        return out
-
-    def _size_stops(self, h: float | None) -> None:
-        """Stop gains for the step ``h`` (``None``: only take the inertias ``m_i`` now)."""
-        if self._stop_m is None:
-            q = np.clip(self.q, self.robot.limits.lower, self.robot.limits.upper)
-            self._stop_m = 1.0 / np.diag(np.linalg.inv(self.robot.mass_matrix(q)))
-        if h is None or h == self._stop_h:
-            return
-        w = STOP_OMEGA_H / h
-        m = self._stop_m
-        self._stop_gains = [(i, lo, hi, float(m[i] * w * w), float(2 * STOP_DAMPING * m[i] * w))
-                            for i, lo, hi in self._stops]
-        self._stop_h = h
-
-    def _scan(self, y: np.ndarray, dt: float) -> int:
-        """0 (*quiet*): every joint farther than ``2|v| dt + STOP_BAND`` from its position
-        limits and inside its velocity limit; 2: a joint beyond a position limit; 1:
-        otherwise. Python on floats: cheaper than numpy calls at these sizes."""
-        yl = y.tolist()
-        status, w = 0, 2.0 * dt
-        for i, j, lo, hi, vmax in self._scanned:
-            x, s = yl[i], yl[j]
-            if x > hi or x < lo:
-                return 2
-            if status == 0:
-                if s > vmax or s < -vmax:
-                    status = 1
-                    continue
-                m = (s if s > 0.0 else -s) * w + STOP_BAND
-                if x - lo < m or hi - x < m:
-                    status = 1
-        return status
-
-    def _stop_torque(self, q: np.ndarray, v: np.ndarray):
-        """``τ_stop`` (nq,) at ``(q, v)``, or ``None`` when no joint is beyond its limit."""
-        tau = None
-        ql = q.tolist()
-        for i, lo, hi, k, d in self._stop_gains:
-            x = ql[i]
-            if x > hi:
-                f = k * (x - hi) + d * float(v[i])
-                if f > 0.0:
-                    tau = np.zeros(self.nq) if tau is None else tau
-                    tau[i] = -f
-            elif x < lo:
-                f = k * (lo - x) - d * float(v[i])
-                if f > 0.0:
-                    tau = np.zeros(self.nq) if tau is None else tau
-                    tau[i] = f
-        return tau
+        RK4 step ``h`` [s] (0 where a joint has no stop; :meth:`JointStops.gains`)."""
+        return self.stops.gains(h, self.q)
 
     # ------------------------------------------------------------- dynamics
     def _accel(self, t, q, v, tau_link, stops: bool = False):
@@ -271,7 +200,7 @@ class ModelPlant:
         if self.disturbance is not None:
             rhs = rhs - self.disturbance(t, self.nq)
         if stops:
-            s = self._stop_torque(q, v)
+            s = self.stops.torque(q, v)
             if s is not None:
                 rhs = rhs + s
         env = self.environment
@@ -299,7 +228,7 @@ class ModelPlant:
         x, J = r.kinematics(q)
         f = self.environment.force(t, x, J @ v)
         rhs = u - J.T @ f
-        s = self._stop_torque(q, v)
+        s = self.stops.torque(q, v)
         if s is not None:
             rhs = rhs + s
         return np.concatenate([v, pin.aba(r.model, r.data, q, v, rhs)])
@@ -334,25 +263,25 @@ class ModelPlant:
         """Advance by ``dt`` [s] in ``substeps`` RK4 steps, the command ``u`` held (clipped to
         the effort limits where ``saturate_effort``; a command beyond them is recorded).
 
-        The state is scanned once per step (:meth:`_scan`); a step starting near or beyond
+        The state is scanned once per step (:meth:`JointStops.scan`); a step starting near or beyond
         a limit evaluates the stops at every stage, and a step that ends beyond a limit it
         started far from is redone with them."""
         if self._effort:
             u = self.monitor.command(self.t, u, self.saturate_effort)
         h = dt / substeps
         y0 = self.y
-        near = 0 if y0 is self._quiet_y or not self._watch else self._scan(y0, dt)
+        near = 0 if y0 is self._quiet_y or not self._watch else self.stops.scan(y0, dt)
         if near and self._stops:
-            self._size_stops(h)
+            self.stops.size(h, self.q)
             y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
         else:
             y, t = self._rk4(self._fast or self.derivative, y0, self.t, u, h, substeps)
         if self._watch:
-            after = self._scan(y, dt)
+            after = self.stops.scan(y, dt)
             if after == 2 and not near and self._stops:   # crossed a limit within the step
-                self._size_stops(h)
+                self.stops.size(h, self.q)
                 y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
-                after = self._scan(y, dt)
+                after = self.stops.scan(y, dt)
             self._quiet_y = y if after == 0 else None
         self.y, self.t = y, t
 
