@@ -3,33 +3,18 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
-import warnings
 
 import numpy as np
 
 from forcelab.faults import Faults, SafeStop
-from forcelab.safety import Safety, environment_reach
 from forcelab.sensors import CHANNELS, Sensors
-from forcelab.sim.checks import contact_substeps, force_direction, no_contact, record, warn
+from forcelab.sim.checks import contact_substeps, record
 from forcelab.sim.result import SimResult
+from forcelab.sim.stages import HOOKS, Run, SafetyGuard, default_stages, hooks
+from forcelab.sim.stages import (LimitWarning, SimulationDiverged,  # noqa: F401 (re-exported)
+                                 summarize_violations)
 from forcelab.validation import positive
-
-
-class LimitWarning(UserWarning):
-    """The run violated a joint's declared position, velocity or effort limit
-    (``result.meta["limit_violations"]`` lists each)."""
-
-
-class SimulationDiverged(RuntimeError):
-    """The plant state became non-finite or too fast. ``.result`` holds the partial log."""
-
-    def __init__(self, message: str, result: SimResult, t: float):
-        super().__init__(message)
-        self.result = result
-        self.t = t
-
 
 #: The longest run :func:`simulate` accepts (its log holds about 30 floats a tick).
 MAX_TICKS = 1e8
@@ -58,7 +43,7 @@ def check_reference(ref, sizes: dict) -> None:
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
              substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
              max_speed: float = 200.0, progress=None, meta: dict | None = None,
-             faults=None, safety=None) -> SimResult:
+             faults=None, safety=None, stages=None) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` seconds, sample-and-hold.
 
     At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
@@ -156,20 +141,6 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     ref0 = reference(0.0)
     k_dim, f_dim = truth.x.shape[0], truth.f_contact.shape[0]
     check_reference(ref0, {"x": k_dim, "f": f_dim, "q": nq})
-    environment = getattr(plant, "environment", None)     # a bare plant may have none
-    early = warn(force_direction(environment, ref0))       # f_d that the wall cannot take
-    guard = None
-    if safety is not False:
-        if safety is not None and not isinstance(safety, Safety):
-            safety = Safety.from_config(safety)            # a scenario's safety section
-        guard = (safety or Safety()).start(plant, controller, reference, duration, dt)
-        far = warn(environment_reach(getattr(plant, "robot", None), environment))
-    else:
-        far = None
-        bound = getattr(controller, "bound_force_integrals", None)
-        if bound is not None:
-            bound(None)
-    diag_names = tuple(controller.diag_names)
     logs = {
         "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),
         "tau": np.empty((n, nq)), "x": np.empty((n, k_dim)), "x_des": np.empty((n, k_dim)),
@@ -183,35 +154,38 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     log_quat = None
     if quat0 is not None and quat0.size:
         log_quat = logs["quat"] = np.empty((n, quat0.size))
-    monitor = getattr(plant, "monitor", None)      # a plant's LimitMonitor, if it keeps one
-    watch = monitor is not None
     if inj is not None:
         logs["tau_applied"] = np.empty((n, nq))
         stale_logs = {c: np.zeros(n) for c, size in zip(CHANNELS, _sizes(truth)) if size}
         logs |= {f"stale/{c}": v for c, v in stale_logs.items()}
         if faults.jitter:
             logs["t_control"] = np.empty(n)
-    diag = np.empty((n, len(diag_names)))
-    nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
-    every = max(1, n // 100)
-    t_wall = time.perf_counter()
     meta = dict(meta or {})
     meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
     if inj is not None:
         meta["faults"] = dataclasses.asdict(faults)
-    if guard is not None:
-        meta["safety"] = guard.meta
-    checking = guard is not None and guard.active      # else it only bounded the integrals
-    rate_limit = guard is not None and guard.rate_step is not None
-    record(meta, [early, far])
-    limits = monitor.report if watch else None
+    run = Run(plant, controller, reference, sensors, duration, dt, n, seed, truth, ref0, logs,
+              meta)
+    stages = default_stages(max_speed, safety) if stages is None else list(stages)
+    if not any(isinstance(s, SafetyGuard) for s in stages):
+        bound = getattr(controller, "bound_force_integrals", None)
+        if bound is not None:        # no safety layer: the force integrals unbounded
+            bound(None)
+    for stage in stages:
+        stage.start(run)
+    record(meta, run.warnings)
+    diag_names = run.diag_names = tuple(controller.diag_names)
+    diag = run.diag = np.empty((n, len(diag_names)))
+    on_observed, on_command, on_logged, on_stepped = (hooks(stages, h) for h in HOOKS)
+    nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
+    every = max(1, n // 100)
+    run.t_wall = time.perf_counter()
 
     # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
     log_t, log_q, log_v, log_tau = logs["t"], logs["q"], logs["v"], logs["tau"]
     log_tj, log_x, log_f = logs["tau_joint"], logs["x"], logs["f_contact"]
     log_xd, log_fd, log_qd, log_fe = logs["x_des"], logs["f_des"], logs["q_des"], logs["f_est"]
     log_aux = logs.get("aux")
-    speed2 = max_speed * max_speed
     try:
         for k in range(n):
             t = k * dt
@@ -219,19 +193,17 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 if inj is not None:
                     inj.tick(k)
                 truth = plant.observe(u)
-            if not _finite(plant.y):   # caught before any sensor sees it
-                result = _result(logs, diag, diag_names, meta, k, t_wall, limits)
-                raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: the plant "
-                                         "state is not finite", result, t)
+            for hook in on_observed:        # a non-finite state is caught here (Divergence)
+                hook(k, t, truth)
             ref = ref0 if k == 0 else reference(t)
             try:
                 meas = sensors.measure(truth, rng) if inj is None else inj.measure(truth, rng, k)
                 u = np.asarray(controller.step(t, meas, ref), dtype=float)
             except SafeStop as exc:
-                exc.result, exc.t = _result(logs, diag, diag_names, meta, k, t_wall, limits), t
+                exc.result, exc.t = run.partial(k), t
                 raise
-            if rate_limit:
-                u = guard.limit(u)
+            for hook in on_command:
+                u = hook(k, t, u)
 
             log_t[k] = t
             log_q[k], log_v[k], log_tau[k] = truth.q, truth.v, u
@@ -246,10 +218,6 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 log_aux[k] = truth.aux
             if log_quat is not None:
                 log_quat[k] = truth.quat
-            if watch and monitor.excess is not None:
-                pos, vel = monitor.excess
-                _excess(logs, "limit/position", k, n, pos)
-                _excess(logs, "limit/velocity", k, n, vel)
             diag[k] = controller.diag
             if inj is not None:             # the whole row is logged before any stop below
                 if faults.jitter:           # the log's t is the true time
@@ -259,27 +227,14 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 applied = inj.command(u, k)          # what reaches the plant
                 logs["tau_applied"][k] = applied
 
-            if checking:
-                try:
-                    guard.check(t, truth)
-                except SafeStop as exc:     # the offending tick's row is kept
-                    exc.result = _result(logs, diag, diag_names, meta, k + 1, t_wall, limits)
-                    exc.t = t
-                    raise
-            v = truth.v
-            if not _finite(u) or float(v @ v) > speed2:
-                problem = _divergence(u, plant, max_speed)
-                if problem:          # a non-finite command never enters the log or the plant
-                    rows = k + 1 if np.all(np.isfinite(u)) else k
-                    result = _result(logs, diag, diag_names, meta, rows, t_wall, limits)
-                    raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: "
-                                             f"{problem}", result, t)
+            for hook in on_logged:          # safety, divergence: may stop the run here
+                hook(k, t, truth, u)
             if inj is not None:
                 u = applied
             if k < n - 1:
                 plant.step(u, dt if inj is None else inj.period(k), substeps)
-                if watch and monitor.command_excess is not None:
-                    _excess(logs, "limit/effort", k, n, monitor.command_excess)
+                for hook in on_stepped:
+                    hook(k, t)
             if progress is not None and k % every == 0:
                 progress(k, n)
     finally:
@@ -287,66 +242,13 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             inj.close()
     if progress is not None:
         progress(n, n)
-    if rate_limit:
-        meta["safety"]["rate_limited_ticks"] = guard.rate_limited
-    result = _result(logs, diag, diag_names, meta, n, t_wall, limits)
-    violations = result.meta.get("limit_violations")
-    if violations:
-        warnings.warn(f"{len(violations)} joint limit violation(s): "
-                      f"{summarize_violations(violations)}",
-                      LimitWarning, stacklevel=2)
-    record(result, [warn(no_contact(result, environment))])      # a wall never reached
+    result = run.partial(n)
+    for stage in stages:
+        if stage.finish is not None:
+            stage.finish(result)
     return result
-
-
-def summarize_violations(violations: list[dict], most: int = 4) -> str:
-    """One line naming the violations of ``meta["limit_violations"]`` (at most ``most``)."""
-    parts = []
-    for r in violations[:most]:
-        unit = r["unit"]
-        parts.append(f"{r['kind']} of joint {r['joint']} ({r['name']}) past its limit "
-                     f"{r['limit']:.4g} {unit} by up to {r['worst']:.3g} {unit} for "
-                     f"{r['ticks']} ticks (t = {r['first_t']:.3f}..{r['last_t']:.3f} s)"
-                     + (", command clipped" if r.get("saturated") else ""))
-    more = len(violations) - most
-    return "; ".join(parts) + (f"; and {more} more" if more > 0 else "")
-
-
-def _excess(logs, name, k, n, row) -> None:
-    """Write a limit-excess ``row`` at tick ``k`` of ``logs[name]``, made (zeros) on first use."""
-    col = logs.get(name)
-    if col is None:
-        if not row.any():
-            return
-        col = logs[name] = np.zeros((n, row.shape[0]))
-    col[k] = row
 
 
 def _sizes(truth) -> tuple:
     return (truth.q.size, truth.v.size, truth.tau_joint.size, truth.f_contact.size,
             truth.aux.size)
-
-
-def _finite(a: np.ndarray) -> bool:
-    """Every entry of ``a`` finite: one dot product (a NaN or inf makes it non-finite), the
-    exact test only when it is not (a finite ``a`` beyond 1e154 overflows the dot)."""
-    return math.isfinite(a @ a) or bool(np.all(np.isfinite(a)))
-
-
-def _divergence(u, plant, max_speed) -> str:
-    if not np.all(np.isfinite(u)):
-        return f"the controller's command is not finite (tau = {u.tolist()})"
-    speed = np.max(np.abs(plant.v))
-    if speed > max_speed:
-        return f"joint speed {speed:.1f} rad/s exceeds the bound {max_speed} rad/s"
-    return ""
-
-
-def _result(logs, diag, diag_names, meta, n, t_wall, limits=None) -> SimResult:
-    signals = {k: v[:n].copy() for k, v in logs.items()}
-    for j, name in enumerate(diag_names):
-        signals[f"diag/{name}"] = diag[:n, j].copy()
-    meta = dict(meta, wall_time_s=time.perf_counter() - t_wall, diag_names=list(diag_names))
-    if limits is not None:
-        meta["limit_violations"] = limits()
-    return SimResult(signals, meta)

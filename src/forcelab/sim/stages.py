@@ -1,0 +1,318 @@
+"""The stages of :func:`forcelab.simulate`'s loop: what watches a run besides the log.
+
+:func:`~forcelab.simulate` keeps the zero-order-hold schedule (observe, measure, command,
+log, step) and the log; everything else that acts on a run is a :class:`Stage`, an object
+with a few hook methods the loop calls at fixed points of each tick:
+
+=====================  ==================================================================
+``start(run)``         once, before the first tick (the :class:`Run` gives the plant, the
+                       controller, the log, the meta); may raise ``ValueError``
+``observed(k, t, y)``  tick ``k`` at ``t``: the plant's true signals ``y`` (a ``Truth``)
+                       were read, before the sensors see them
+``command(k, t, u)``   the controller's command; returns the command to log and apply
+``logged(k, t, y, u)`` the tick's row is in the log; raise here to stop the run (build
+                       the partial result with ``run.partial(rows)``)
+``stepped(k, t)``      the plant was stepped over ``[t, t + dt]`` (not after the last row)
+``finish(result)``     once, on the finished :class:`~forcelab.sim.result.SimResult`
+=====================  ==================================================================
+
+A hook a stage does not override costs nothing: the loop calls only the overridden ones
+(and a stage may set one to ``None`` in ``start`` when it finds nothing to do, as
+:class:`SafetyGuard` does without limits). :func:`default_stages` builds the stages of
+today's :func:`~forcelab.simulate` arguments, in their order: :class:`LimitLog`,
+:class:`ContactChecks`, :class:`SafetyGuard`, :class:`Divergence`. Fault injection
+(:mod:`forcelab.faults`) stays in the loop: it replaces the measurement, the command and
+the period, the schedule itself.
+
+A user stage, e.g. one that logs a signal and stops a run once the arm touches::
+
+    class StopOnTouch(Stage):
+        def start(self, run):
+            self.gap = run.column("gap", 1)           # a (T, 1) log column, zeros
+            self.run = run
+        def logged(self, k, t, truth, u):
+            self.gap[k] = 0.3 - truth.x[0]
+            if truth.f_contact[0] > 1.0:
+                raise SafeStop(f"touched at t = {t:.3f} s", self.run.partial(k + 1), t)
+
+    simulate(plant, ctl, ref, 1.0, stages=[*default_stages(), StopOnTouch()])
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+
+import numpy as np
+
+from forcelab.faults import SafeStop
+from forcelab.safety import Safety, environment_reach
+from forcelab.sim.checks import force_direction, no_contact, record, warn
+from forcelab.sim.result import SimResult
+
+#: The per-tick hooks, in the order the loop calls them within a tick.
+HOOKS = ("observed", "command", "logged", "stepped")
+
+
+class LimitWarning(UserWarning):
+    """The run violated a joint's declared position, velocity or effort limit
+    (``result.meta["limit_violations"]`` lists each)."""
+
+
+class SimulationDiverged(RuntimeError):
+    """The plant state became non-finite or too fast. ``.result`` holds the partial log."""
+
+    def __init__(self, message: str, result: SimResult, t: float):
+        super().__init__(message)
+        self.result = result
+        self.t = t
+
+
+class Run:
+    """One run as its stages see it: ``plant``, ``controller``, ``reference``, ``sensors``,
+    ``duration`` and ``dt`` [s], ``n`` (rows of the log), ``seed``, ``environment`` (the
+    plant's, or ``None``), ``truth`` and ``ref0`` (the true signals and the reference at
+    t = 0), ``logs`` (name → (n, …)
+    array), ``meta`` (the result's meta, being built), ``warnings`` (messages a stage's
+    ``start`` found; the loop records them in ``meta["warnings"]``) and ``annotate`` (callables
+    ``meta -> None`` applied to every result, partial ones included)."""
+
+    def __init__(self, plant, controller, reference, sensors, duration, dt, n, seed, truth,
+                 ref0, logs, meta):
+        self.plant, self.controller, self.reference = plant, controller, reference
+        self.sensors, self.duration, self.dt, self.n, self.seed = sensors, duration, dt, n, seed
+        self.environment = getattr(plant, "environment", None)  # a bare plant may have none
+        self.truth, self.ref0, self.logs, self.meta = truth, ref0, logs, meta
+        self.warnings: list = []
+        self.annotate: list = []
+        self.diag = np.empty((n, 0))
+        self.diag_names: tuple = ()
+        self.t_wall = time.perf_counter()
+
+    def column(self, name: str, width: int) -> np.ndarray:
+        """A new log column ``name`` of zeros, (n, ``width``) (``ValueError`` if taken)."""
+        if name in self.logs:
+            raise ValueError(f"log column {name!r} already exists")
+        col = self.logs[name] = np.zeros((self.n, int(width)))
+        return col
+
+    def partial(self, rows: int) -> SimResult:
+        """The result of the first ``rows`` rows of the log (a stop's partial result)."""
+        signals = {k: v[:rows].copy() for k, v in self.logs.items()}
+        for j, name in enumerate(self.diag_names):
+            signals[f"diag/{name}"] = self.diag[:rows, j].copy()
+        meta = dict(self.meta, wall_time_s=time.perf_counter() - self.t_wall,
+                    diag_names=list(self.diag_names))
+        for note in self.annotate:
+            note(meta)
+        return SimResult(signals, meta)
+
+
+class Stage:
+    """A part of the loop a run can have or leave out; every hook is a no-op here (see the
+    module's table for when each is called)."""
+
+    def start(self, run: Run) -> None:
+        pass
+
+    def observed(self, k: int, t: float, truth) -> None:
+        pass
+
+    def command(self, k: int, t: float, u: np.ndarray) -> np.ndarray:
+        return u
+
+    def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
+        pass
+
+    def stepped(self, k: int, t: float) -> None:
+        pass
+
+    def finish(self, result: SimResult) -> None:
+        pass
+
+
+def hooks(stages, name: str) -> list:
+    """The bound ``name`` hooks of the ``stages`` that override it (and did not set it to
+    ``None``), in order: what the loop calls."""
+    base = getattr(Stage, name)
+    out = []
+    for s in stages:
+        fn = getattr(s, name, None)
+        if fn is not None and getattr(fn, "__func__", None) is not base:
+            out.append(fn)
+    return out
+
+
+# ------------------------------------------------------------------ divergence
+def finite(a: np.ndarray) -> bool:
+    """Every entry of ``a`` finite: one dot product (a NaN or inf makes it non-finite), the
+    exact test only when it is not (a finite ``a`` beyond 1e154 overflows the dot)."""
+    return math.isfinite(a @ a) or bool(np.all(np.isfinite(a)))
+
+
+class Divergence(Stage):
+    """Stops a run whose plant state is not finite (at the sample, before any sensor sees
+    it; the partial result ends before that tick), whose command is not finite (never
+    logged nor applied) or whose joint speed exceeds ``max_speed`` [rad/s] (the tick's row
+    kept): :class:`SimulationDiverged`."""
+
+    def __init__(self, max_speed: float = 200.0):
+        self.max_speed = float(max_speed)
+        self._speed2 = self.max_speed * self.max_speed
+
+    def start(self, run: Run) -> None:
+        self.run, self.plant = run, run.plant
+
+    def observed(self, k: int, t: float, truth) -> None:
+        if not finite(self.plant.y):
+            raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: the plant "
+                                     "state is not finite", self.run.partial(k), t)
+
+    def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
+        v = truth.v
+        if not finite(u) or float(v @ v) > self._speed2:
+            problem = self.problem(u)
+            if problem:          # a non-finite command never enters the log or the plant
+                rows = k + 1 if np.all(np.isfinite(u)) else k
+                raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: {problem}",
+                                         self.run.partial(rows), t)
+
+    def problem(self, u: np.ndarray) -> str:
+        """What diverged (the command, else the plant's fastest joint), or ``""``."""
+        if not np.all(np.isfinite(u)):
+            return f"the controller's command is not finite (tau = {u.tolist()})"
+        speed = np.max(np.abs(self.plant.v))
+        if speed > self.max_speed:
+            return f"joint speed {speed:.1f} rad/s exceeds the bound {self.max_speed} rad/s"
+        return ""
+
+
+# ------------------------------------------------------------------ limits
+def summarize_violations(violations: list[dict], most: int = 4) -> str:
+    """One line naming the violations of ``meta["limit_violations"]`` (at most ``most``)."""
+    parts = []
+    for r in violations[:most]:
+        unit = r["unit"]
+        parts.append(f"{r['kind']} of joint {r['joint']} ({r['name']}) past its limit "
+                     f"{r['limit']:.4g} {unit} by up to {r['worst']:.3g} {unit} for "
+                     f"{r['ticks']} ticks (t = {r['first_t']:.3f}..{r['last_t']:.3f} s)"
+                     + (", command clipped" if r.get("saturated") else ""))
+    more = len(violations) - most
+    return "; ".join(parts) + (f"; and {more} more" if more > 0 else "")
+
+
+class LimitLog(Stage):
+    """Logs what the plant's :class:`~forcelab.plants.limits.LimitMonitor` (its
+    ``monitor``) found: from the first tick with a violation ``limit/position``,
+    ``limit/velocity`` (each tick's state) or ``limit/effort`` (the tick's command), the
+    signed excess (n, nq); every result's ``meta["limit_violations"]``; at the end one
+    :class:`LimitWarning`. A plant without a monitor: nothing (every hook dropped)."""
+
+    def start(self, run: Run) -> None:
+        self.monitor = monitor = getattr(run.plant, "monitor", None)
+        if monitor is None:
+            self.logged = self.stepped = self.finish = None
+            return
+        self.logs, self.n = run.logs, run.n
+        run.annotate.append(self._report)
+
+    def _report(self, meta: dict) -> None:
+        meta["limit_violations"] = self.monitor.report()
+
+    def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
+        if self.monitor.excess is not None:
+            pos, vel = self.monitor.excess
+            self._excess("limit/position", k, pos)
+            self._excess("limit/velocity", k, vel)
+
+    def stepped(self, k: int, t: float) -> None:
+        if self.monitor.command_excess is not None:
+            self._excess("limit/effort", k, self.monitor.command_excess)
+
+    def _excess(self, name, k, row) -> None:
+        """Write ``row`` at tick ``k`` of ``logs[name]``, made (zeros) on first use."""
+        col = self.logs.get(name)
+        if col is None:
+            if not row.any():
+                return
+            col = self.logs[name] = np.zeros((self.n, row.shape[0]))
+        col[k] = row
+
+    def finish(self, result: SimResult) -> None:
+        violations = result.meta.get("limit_violations")
+        if violations:
+            warnings.warn(f"{len(violations)} joint limit violation(s): "
+                          f"{summarize_violations(violations)}", LimitWarning, stacklevel=3)
+
+
+# ------------------------------------------------------------------ contact checks
+class ContactChecks(Stage):
+    """The mis-described-environment warnings of :mod:`forcelab.sim.checks`: before the run
+    a desired force the wall cannot take (:func:`~forcelab.sim.checks.force_direction`),
+    after it a wall never reached (:func:`~forcelab.sim.checks.no_contact`), each a
+    ``ContactWarning`` kept in ``meta["warnings"]``. Nothing per tick."""
+
+    def start(self, run: Run) -> None:
+        self.environment = run.environment
+        run.warnings.append(warn(force_direction(run.environment, run.ref0),
+                                 stacklevel=4))
+
+    def finish(self, result: SimResult) -> None:
+        record(result, [warn(no_contact(result, self.environment), stacklevel=4)])
+
+
+# ------------------------------------------------------------------ safety
+class SafetyGuard(Stage):
+    """The safety layer (:mod:`forcelab.safety`, ``docs/safety.md``) as a stage: at the
+    start it bounds the controller's force integrals, checks the reference's and the
+    environment's reach (``ContactWarning``) and sets ``meta["safety"]``; per tick it cuts
+    the command's rate (``command``) and checks the true state after the row is logged
+    (``logged``: :class:`~forcelab.faults.SafeStop` with its ``cause``, the offending row
+    kept). ``safety``: a :class:`~forcelab.safety.Safety` or a scenario's section, ``None``
+    for the defaults, ``False`` for off (the integrals unbounded, nothing checked)."""
+
+    def __init__(self, safety=None):
+        if safety not in (None, False) and not isinstance(safety, Safety):
+            safety = Safety.from_config(safety)            # a scenario's safety section
+        self.safety = safety
+        self.guard = None
+
+    def start(self, run: Run) -> None:
+        self.run = run
+        if self.safety is False:
+            self.guard = None
+            bound = getattr(run.controller, "bound_force_integrals", None)
+            if bound is not None:
+                bound(None)
+        else:
+            self.guard = (self.safety or Safety()).start(run.plant, run.controller,
+                                                         run.reference, run.duration, run.dt)
+            run.warnings.append(warn(environment_reach(getattr(run.plant, "robot", None),
+                                                       run.environment), stacklevel=4))
+        guard = self.guard
+        if guard is not None:
+            run.meta["safety"] = guard.meta
+        if guard is None or not guard.active:        # it only bounded the integrals
+            self.logged = None
+        if guard is None or guard.rate_step is None:
+            self.command = self.finish = None
+
+    def command(self, k: int, t: float, u: np.ndarray) -> np.ndarray:
+        return self.guard.limit(u)
+
+    def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
+        try:
+            self.guard.check(t, truth)
+        except SafeStop as exc:     # the offending tick's row is kept
+            exc.result, exc.t = self.run.partial(k + 1), t
+            raise
+
+    def finish(self, result: SimResult) -> None:
+        result.meta["safety"]["rate_limited_ticks"] = self.guard.rate_limited
+
+
+def default_stages(max_speed: float = 200.0, safety=None) -> list[Stage]:
+    """The stages :func:`forcelab.simulate` runs when given none, from its ``max_speed``
+    and ``safety`` arguments (same meaning): limits, contact checks, safety, divergence."""
+    return [LimitLog(), ContactChecks(), SafetyGuard(safety), Divergence(max_speed)]
