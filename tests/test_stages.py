@@ -15,10 +15,10 @@ from forcelab.environments import SpringWall
 from forcelab.plants import ModelPlant
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.safety import Safety
+from forcelab.signals import Reference
 from forcelab.sim import checks
 from forcelab.sim.stages import (ContactChecks, Divergence, LimitLog, LimitWarning, SafetyGuard,
                                  Stage, default_stages, hooks)
-from forcelab.signals import Reference
 
 PLANAR = robots.get("planar-2dof")
 PANDA = robots.get("panda")

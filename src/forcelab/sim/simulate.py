@@ -48,7 +48,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
 
     At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
     logged, the sensors measure them, the controller computes the command, and the plant
-    integrates ``substeps`` RK4 steps with that command held for ``dt_control``.
+    integrates ``substeps`` RK4 steps with that command held for ``dt_control``. The checks
+    around that schedule (limits, contact, safety, divergence) are its ``stages``.
 
     Parameters
     ----------
@@ -85,6 +86,25 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         It reads the plant's true signals (the robot's own protective layer) and stops with
         :class:`SafeStop` naming its ``cause``; a guard that never trips changes nothing.
         Where it acts, ``meta["safety"]`` lists the limits used.
+    stages : list of forcelab.sim.stages.Stage, optional
+        What acts on the run besides the schedule and the log (:mod:`forcelab.sim.stages`,
+        ``docs/architecture.md``): objects whose hooks ``start(run)``, ``observed(k, t,
+        truth)``, ``command(k, t, u) -> u``, ``logged(k, t, truth, u)``, ``stepped(k, t)``
+        and ``finish(result)`` the loop calls (only those a stage overrides). ``None``:
+        ``default_stages(max_speed, safety)`` (limit log, contact checks, safety guard,
+        divergence: what ``max_speed`` and ``safety`` say, as before the stages). A list
+        replaces them, so ``max_speed`` and ``safety`` are then unused; to add a stage::
+
+            class LogGap(Stage):                    # logs the gap to a wall at x = 1.2 m
+                def start(self, run):
+                    self.gap = run.column("gap", 1)
+                def logged(self, k, t, truth, u):
+                    self.gap[k] = 1.2 - truth.x[0]
+
+            simulate(plant, ctl, ref, 1.0, stages=[*default_stages(), LogGap()])
+
+        A stage stops the run by raising (``SafeStop`` or ``SimulationDiverged`` with
+        ``run.partial(rows)`` as its result). Fault injection stays in the schedule.
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
     :class:`~forcelab.plants.limits.LimitMonitor`, as ``ModelPlant`` and
