@@ -225,3 +225,12 @@ def test_a_scenario_run_is_unchanged_by_passing_its_default_stages():
                  sensors=s.sensors, q0=s.q0, v0=s.v0, faults=s.faults,
                  stages=default_stages(s.max_speed, s.safety))
     same(a, b)
+
+
+def test_stages_given_with_what_only_the_defaults_use_or_not_stages_are_refused():
+    with pytest.raises(ValueError, match=r"max_speed= and safety= would be ignored"):
+        wall_task(duration=0.01, stages=[], max_speed=5.0)
+    with pytest.raises(ValueError, match=r"max_speed= and safety= would be ignored"):
+        wall_task(duration=0.01, stages=[Divergence()], safety=False)
+    with pytest.raises(TypeError, match=r"stages\[1\] = .*Divergence.* is not a Stage"):
+        wall_task(duration=0.01, stages=[LimitLog(), Divergence])

@@ -11,7 +11,7 @@ from forcelab.faults import Faults, SafeStop
 from forcelab.sensors import CHANNELS, Sensors
 from forcelab.sim.checks import contact_substeps, record
 from forcelab.sim.result import SimResult
-from forcelab.sim.stages import HOOKS, Run, SafetyGuard, default_stages, hooks
+from forcelab.sim.stages import HOOKS, Run, SafetyGuard, Stage, default_stages, hooks
 from forcelab.sim.stages import (LimitWarning, SimulationDiverged,  # noqa: F401 (re-exported)
                                  summarize_violations)
 from forcelab.validation import positive
@@ -38,6 +38,20 @@ def check_reference(ref, sizes: dict) -> None:
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"the reference's {name} is not finite at t = 0: "
                                  f"{arr.tolist()}")
+
+
+def check_stages(stages, max_speed, safety) -> None:
+    """``TypeError`` unless ``stages`` holds :class:`~forcelab.sim.stages.Stage` instances;
+    ``ValueError`` when ``max_speed`` or ``safety`` is given with them (only the default
+    stages use those: they would be ignored)."""
+    if max_speed != 200.0 or safety is not None:
+        raise ValueError("simulate: stages= replaces the default stages, so max_speed= and "
+                         "safety= would be ignored; pass them to "
+                         "default_stages(max_speed, safety) instead")
+    for i, s in enumerate(stages):
+        if not isinstance(s, Stage):
+            raise TypeError(f"simulate: stages[{i}] = {s!r} is not a Stage instance "
+                             "(forcelab.sim.stages.Stage)")
 
 
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
@@ -129,6 +143,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         A fault that does not apply to this plant (``contact_loss`` on a rigid constraint);
         a reference out of the arm's reach.
     """
+    if stages is not None:
+        check_stages(stages, max_speed, safety)
     duration = positive(duration, "sim.duration [s]")
     dt = positive(dt_control, "sim.dt_control [s]")
     if int(substeps) != substeps or substeps < 0:
