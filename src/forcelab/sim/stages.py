@@ -113,6 +113,9 @@ class Stage:
     """A part of the loop a run can have or leave out; every hook is a no-op here (see the
     module's table for when each is called)."""
 
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
     def start(self, run: Run) -> None:
         pass
 
@@ -160,6 +163,9 @@ class Divergence(Stage):
     def __init__(self, max_speed: float = 200.0):
         self.max_speed = float(max_speed)
         self._speed2 = self.max_speed * self.max_speed
+
+    def __repr__(self) -> str:
+        return f"Divergence(max_speed={self.max_speed})"
 
     def start(self, run: Run) -> None:
         self.run, self.plant = run, run.plant
@@ -277,6 +283,9 @@ class SafetyGuard(Stage):
             safety = Safety.from_config(safety)            # a scenario's safety section
         self.safety = safety
         self.guard = None
+
+    def __repr__(self) -> str:
+        return f"SafetyGuard({self.safety!r})"
 
     def start(self, run: Run) -> None:
         self.run = run
