@@ -1,6 +1,6 @@
 """Per-tick cost of every controller's closed loop, against MuJoCo's mj_step on the same arm.
 
-The same measurement as ``forcelab bench`` (``forcelab.report.bench``): medians over
+The same measurement as ``forcelab bench`` (``forcelab.app.bench``): medians over
 repeated blocks (the machines are noisy) and ratios against ``mj_step`` measured in the same
 run. Run on demand, never in CI:
 
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import argparse
 
-from forcelab.report.bench import BenchRow, bench
-from forcelab.report.faults import EVERY_CONTROLLER
+from forcelab.app.bench import BenchRow, bench
+from forcelab.app.faults import EVERY_CONTROLLER
 from forcelab.report.tables import markdown_table, records
 
 

@@ -1,5 +1,6 @@
-"""The package's shape: a lazy public API, one-way imports (no cycles, functions included),
-reusable parts that know nothing of the papers, and no global matplotlib state."""
+"""The package's shape: a lazy public API, one-way imports (no cycles, functions included;
+between packages only downward, in the order ``docs/architecture.md`` draws), reusable parts
+that know nothing of the papers, and no global matplotlib state."""
 
 import ast
 import subprocess
@@ -17,6 +18,26 @@ REUSABLE = ("adaptive_laws", "approximators", "controllers", "environments", "es
             "sensors", "signals", "sim", "synthesis", "transmissions", "validation", "config")
 APPLICATION = ("forcelab.studies", "forcelab.scenarios", "forcelab.report", "forcelab.cli",
                "forcelab.tasks")
+
+
+#: The package order of docs/architecture.md, top to bottom. A unit is a top-level package or
+#: module of forcelab, each study (``studies.<x>``) its own. An import may only go to a unit
+#: of a later layer; within a layer only the last one (the reusable parts, whose module-level
+#: cycles the cycle test catches) may import across units: two studies never import each other.
+LAYERS = (
+    ("__main__",),
+    ("cli",),
+    ("app",),                        # runs catalog entries by name: faults, bench, estimation
+    ("scenarios",),                  # the catalog, sweeps, Monte Carlo
+    ("comparison",),                 # common tasks × controllers
+    ("studies", "studies.arms", "studies.baseline", "studies.du_zhu", "studies.huang",
+     "studies.robust_hybrid", "studies.zhou"),
+    ("report",),                     # generic figures, tables, claims, conditions
+    ("tasks",),                      # tasks several studies share
+    ("scenario",),
+    ("sections", "verdicts"),
+    REUSABLE + ("files", "provenance", "rotations", "safety"),
+)
 
 
 def module_name(path: Path) -> str:
@@ -72,6 +93,33 @@ def graph() -> dict[str, set[str]]:
     return g
 
 
+def unit(module: str) -> str | None:
+    """The unit of LAYERS ``module`` belongs to (``None`` for ``forcelab`` itself, whose
+    ``__init__`` loads everything lazily by name)."""
+    parts = module.split(".")[1:]
+    if not parts:
+        return None
+    return ".".join(parts[:2]) if parts[0] == "studies" and len(parts) > 1 else parts[0]
+
+
+def upward_imports(g, layers=LAYERS) -> list[str]:
+    """Every import edge between units that does not go down ``layers`` (as
+    ``"a -> b (module -> module)"``); also a unit no layer declares."""
+    rank = {u: i for i, layer in enumerate(layers) for u in layer}
+    bad = []
+    for m in sorted(g):
+        a = unit(m)
+        for d in sorted(g[m]):
+            b = unit(d)
+            if a is None or b is None or a == b:
+                continue
+            if a not in rank or b not in rank:
+                bad.append(f"{a if a not in rank else b}: in no layer ({m} -> {d})")
+            elif rank[a] > rank[b] or (rank[a] == rank[b] and rank[a] != len(layers) - 1):
+                bad.append(f"{a} -> {b} ({m} -> {d})")
+    return bad
+
+
 def find_cycle(g):
     state, stack = {}, []
 
@@ -114,6 +162,45 @@ def test_the_cycle_finder_finds_a_planted_cycle():
     g = graph()
     g["forcelab.controllers.base"] |= {"forcelab.studies.zhou.report"}
     assert find_cycle(g) is not None
+
+
+def test_every_import_between_packages_goes_down_the_declared_order():
+    g = graph()
+    units = {unit(m) for m in g} - {None}
+    declared = {u for layer in LAYERS for u in layer}
+    assert units <= declared, f"units in no layer: {sorted(units - declared)}"
+    bad = upward_imports(g)
+    assert not bad, "\n".join(bad)
+    # the order is real: the catalog imports the studies, the studies the report
+    assert any(d.startswith("forcelab.studies.zhou") for d in g["forcelab.scenarios.catalog"])
+    assert "forcelab.report.tables" in g["forcelab.studies.zhou.report"]
+
+
+def test_the_package_order_check_fails_on_a_planted_upward_or_sideways_import():
+    g = graph()
+    g["forcelab.sim.simulate"] = g["forcelab.sim.simulate"] | {"forcelab.scenarios.catalog"}
+    g["forcelab.studies.zhou.report"] = g["forcelab.studies.zhou.report"] | {
+        "forcelab.studies.huang.report"}
+    g["forcelab.report.tables"] = g["forcelab.report.tables"] | {"forcelab.app.faults"}
+    bad = upward_imports(g)
+    assert any(b.startswith("sim -> scenarios (forcelab.sim.simulate") for b in bad), bad
+    assert any(b.startswith("studies.zhou -> studies.huang") for b in bad), bad
+    assert any(b.startswith("report -> app") for b in bad), bad
+    # and on a made-up package no layer declares
+    assert upward_imports({"forcelab.newpkg.x": {"forcelab.sim"}}) == [
+        "newpkg: in no layer (forcelab.newpkg.x -> forcelab.sim)"]
+
+
+def test_synthesis_defines_nothing_of_a_paper():
+    """Paper B's plant, perturbation set and printed gains live in ``studies/zhou/problem.py``;
+    the LMI layer's names say what they compute, not whose paper they come from."""
+    for m, path in MODULES.items():
+        if m.startswith("forcelab.synthesis"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                name = getattr(node, "name", None) or (
+                    node.id if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store)
+                    else None)
+                assert not (name and "zhou" in name.lower()), f"{m} defines {name}"
 
 
 def test_reusable_parts_import_nothing_paper_specific():

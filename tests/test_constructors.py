@@ -52,7 +52,7 @@ from forcelab.controllers.robust_hybrid import (
 from forcelab.references import Constant
 from forcelab.robots.regressors import planar_2r_regressor
 from forcelab.sensors import Channel
-from forcelab.synthesis.nonfragile_hinf import ZHOU_PRINTED_GAINS
+from forcelab.studies.zhou.problem import ZHOU_PRINTED_GAINS
 
 HOSTILE = ("nan", "inf", "-inf", "nan-entry", "wrong-shape", "string", "None")
 

@@ -1,4 +1,4 @@
-"""The force-estimation benchmark (forcelab.comparison.estimation): its scores on synthetic
+"""The force-estimation benchmark (forcelab.app.estimation): its scores on synthetic
 signals with known answers, the passive harness against the controllers' own estimates, and
 the measured behaviour of the estimators (true f_contact, exact and realistic conditions)."""
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from forcelab.comparison import estimation as est
-from forcelab.comparison.estimation import (ESTIMATORS, TASKS, bias, contact_onset,
+from forcelab.app import estimation as est
+from forcelab.app.estimation import (ESTIMATORS, TASKS, bias, contact_onset,
                                             estimator_benchmark, impact_error, rms_error,
                                             score, unsupported, write_estimator_table,
                                             xcorr_delay)

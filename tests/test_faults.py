@@ -14,7 +14,7 @@ from forcelab.environments import HolonomicConstraint
 from forcelab.faults import RETRACTION, Faults
 from forcelab.plants import ModelPlant
 from forcelab.references import TrajectoryReference
-from forcelab.report.faults import OUTCOMES, fault_matrix, matrix_markdown, write_fault_matrix
+from forcelab.app.faults import OUTCOMES, fault_matrix, matrix_markdown, write_fault_matrix
 from forcelab.sensors import SensorDriver
 from forcelab.verdicts import STATUSES
 

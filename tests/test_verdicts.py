@@ -237,7 +237,7 @@ def test_the_torque_limit_cell_reports_the_motion_ratio_and_is_not_ok():
     motion error grows ×390 (0.68 mm -> 266 mm over 2 s, measured): the verdict names the
     motion ratio. The fault-free column has the scenario's own verdict."""
     import forcelab
-    from forcelab.report.faults import Relative, cell, fault_matrix, matrix_markdown
+    from forcelab.app.faults import Relative, cell, fault_matrix, matrix_markdown
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -264,7 +264,7 @@ def test_a_safe_stop_keeps_its_cause_in_the_cell():
     """The safety layer's stops name a cause (``SafeStop.cause``, e.g. ``force_cap``); the
     fault matrix keeps "stopped" and shows it (read with getattr: older stops have none)."""
     from forcelab import SafeStop
-    from forcelab.report import faults as fm
+    from forcelab.app import faults as fm
 
     class Stopping:
         controller = object()

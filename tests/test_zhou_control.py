@@ -128,7 +128,7 @@ def test_controller_bad_inputs():
     from forcelab import robots
     from forcelab.controllers.nonfragile_hinf import DOFDesign, NonFragileHinfGains
     from forcelab.environments import config_a_plane
-    from forcelab.synthesis import ZHOU_PRINTED_GAINS
+    from forcelab.studies.zhou.problem import ZHOU_PRINTED_GAINS
     from forcelab.transmissions import HarmonicDrive
 
     robot, drive, plane = robots.get("config-a"), HarmonicDrive(), config_a_plane()

@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
-from forcelab.synthesis import (ZHOU_PRINTED_GAINS, DiskRegion, DOFGains, GainPerturbation,
-                                PlantMatrices, SynthesisError, closed_loop, hinf_norm,
-                                nonfragile_hinf_dof, verify_dof, zhou_augmented_plant,
-                                zhou_paper_plant)
+from forcelab.studies.zhou.problem import (ZHOU_PRINTED_GAINS, section5_perturbation,
+                                           zhou_augmented_plant, zhou_paper_plant)
+from forcelab.synthesis import (DiskRegion, DOFGains, GainPerturbation, PlantMatrices,
+                                SynthesisError, closed_loop, hinf_norm, nonfragile_hinf_dof,
+                                verify_dof)
 from forcelab.synthesis.nonfragile_hinf import change_of_variables, recover_gains
 
-PERT = GainPerturbation.zhou_section5()
+PERT = section5_perturbation()
 REGION = DiskRegion(-12.0, 10.0)
 VERIFY_TOL = 1e-6      # relative tolerance on γ and on the disk radius
 
@@ -132,11 +133,12 @@ def test_solver_warnings_are_recorded_in_the_status_not_printed():
     reaches neither the user's terminal nor a warnings filter, only the status."""
     import warnings
 
-    from forcelab.synthesis import GainPerturbation, nonfragile_hinf_dof, zhou_augmented_plant
+    from forcelab.studies.zhou.problem import zhou_augmented_plant
+    from forcelab.synthesis import nonfragile_hinf_dof
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = nonfragile_hinf_dof(zhou_augmented_plant(1.0), GainPerturbation.zhou_section5(),
+        res = nonfragile_hinf_dof(zhou_augmented_plant(1.0), section5_perturbation(),
                                   None, REGION, n_samples=50)
     assert res.status.startswith("optimal")
     assert "solver warnings: Solution may be inaccurate" in res.status

@@ -648,7 +648,7 @@ def faults(names: list[str] | None = typer.Argument(
     diverged, or the fault does not apply.
     """
     from forcelab import scenarios
-    from forcelab.report.faults import (
+    from forcelab.app.faults import (
         EVERY_CONTROLLER,
         fault_matrix,
         matrix_markdown,
@@ -731,7 +731,7 @@ def compare(tasks: str | None = typer.Option(
 
 def _compare_estimators(tasks, estimators, plant, duration, out) -> None:
     """``forcelab compare --estimators``: the force-estimation benchmark (model plant)."""
-    from forcelab.comparison.estimation import (estimator_benchmark, summary_table,
+    from forcelab.app.estimation import (estimator_benchmark, summary_table,
                                                 write_estimator_table)
     from forcelab.report.tables import markdown_table
 
@@ -804,9 +804,9 @@ def bench(names: list[str] | None = typer.Argument(
     """Time each controller's step, each plant's step and each closed-loop tick, as
     multiples of MuJoCo's mj_step on the same arm measured in the same run."""
     from forcelab import scenarios
-    from forcelab.report.bench import bench as run_bench
-    from forcelab.report.bench import bench_reproduce
-    from forcelab.report.faults import EVERY_CONTROLLER
+    from forcelab.app.bench import bench as run_bench
+    from forcelab.app.bench import bench_reproduce
+    from forcelab.app.faults import EVERY_CONTROLLER
     from forcelab.report.tables import write_records, write_table
 
     names = list(names or EVERY_CONTROLLER)

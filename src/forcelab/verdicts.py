@@ -7,7 +7,7 @@ them in the run's TRUE signals (``f_contact``, ``f_des``, ``x``, ``x_des``, ``q`
 ``q_des``, ``meta["limit_violations"]``) and returns a :class:`Verdict`: a status, one
 one-line :class:`Finding` per criterion that fired, and every number it measured. The
 thresholds are one frozen :class:`Criteria` (units and meaning stated per field); the fault
-matrix (``report/faults.py``), ``compare`` (``comparison/run.py``) and the Monte Carlo
+matrix (``app/faults.py``), ``compare`` (``comparison/run.py``) and the Monte Carlo
 (``scenarios/montecarlo.py``) share them. ``docs/verdicts.md`` says how the defaults were
 chosen from the shipped runs and which shipped runs they rate degraded or unsafe.
 

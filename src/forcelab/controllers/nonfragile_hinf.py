@@ -81,8 +81,8 @@ class DOFDesign:
     Y, N : (4, 4), (4, nc) arrays
         Blocks of the certificate ``P = [[Y, N], [Nᵀ, ·]]``, used by the adaptive laws.
     leak : float
-        ``σ2`` leak [1/s] of the synthesis plant (:func:`~forcelab.synthesis.
-        zhou_augmented_plant`); the controller integrates ``σ2`` with the same leak.
+        ``σ2`` leak [1/s] of the synthesis plant (:func:`~forcelab.studies.zhou.
+        problem.zhou_augmented_plant`); the controller integrates ``σ2`` with the same leak.
     perturbation : GainPerturbation, optional
         ``L, M`` of Eq. (40); the loop runs ``A_c + L_a F M_a`` etc. with ``F = F·I``.
     perturbation_F : float
@@ -144,7 +144,7 @@ class NonFragileHinfDecentralized(Controller):
       link encoder (no velocity sensor), the acceleration (for Eq. 15 only) another.
     * Augmented output ``y_i = [σ1, σ2, e, ė]``, ``e = q_i − q_id``, ``σ̇1 = −e``,
       ``σ̇2 = −leak·σ2 − ė`` (Eq. 21 in error coordinates, made stabilisable, see
-      :func:`forcelab.synthesis.zhou_augmented_plant`).
+      :func:`forcelab.studies.zhou.problem.zhou_augmented_plant`).
     * Eq. (39): ``ẋ_c = A_Δ x_c + B_Δ y``, ``v = C_Δ x_c + D_Δ y`` with
       ``A_Δ = A_c + L_a F M_a`` etc. (§5 simulates ``F = I``: ``DOFDesign.perturbation_F = 1``) and
 

@@ -83,41 +83,6 @@ class PlantMatrices:
         return self.n, self.B.shape[1], self.Cy.shape[0]
 
 
-def zhou_augmented_plant(leak: float = 1.0) -> PlantMatrices:
-    """Our stabilisable reading of Eq. (21), in tracking-error coordinates.
-
-    State ``ξ = [σ1, σ2, e, ė]``, ``e = q_i − q_id``: ``σ̇1 = −e`` (the paper's
-    ``ė_t = y_d − y``, first row), ``σ̇2 = −leak·σ2 − ė`` (second row, made *leaky*: with
-    ``leak = 0`` it is the paper's integral of the velocity error, and ``σ2 + e`` is then an
-    uncontrollable integrator, so no controller can stabilise Eq. 21), ``ë = v + w`` after the
-    feedback linearisation of Eq. (39). Measured ``y = ξ`` (``C = I``, as in Eq. 21). The H∞
-    channel: ``w`` a matched disturbance [rad/s²] (approximation and constraint-torque errors,
-    the paper's ``B e_τ`` path) to ``z = [e, ė]`` — the paper's ``ė_t`` without the reference
-    feed-through ``E = [0 I]``, which would force ``γ ≥ 1`` (SPEC).
-    """
-    if leak <= 0:
-        raise ValueError(f"leak must be > 0 (leak = 0 is the unstabilisable Eq. 21), got {leak}")
-    A = np.array([[0, 0, -1, 0], [0, -leak, 0, -1], [0, 0, 0, 1], [0, 0, 0, 0]], float)
-    B = np.array([[0], [0], [0], [1.0]])
-    Cz = np.array([[0, 0, 1, 0], [0, 0, 0, 1.0]])
-    return PlantMatrices(A, B, B.copy(), np.eye(4), Cz, name=f"zhou-augmented(leak={leak})")
-
-
-def zhou_paper_plant() -> PlantMatrices:
-    """Eq. (21) as printed, absolute coordinates ``x̄ = [e_t (2), q, q̇]``, channel of Eq. (63).
-
-    ``d = [e_τ, y_d (2)]`` enters by ``[B_i R_i]``; ``z = ė_t = y_d − C x`` (``E = [0 I]``, so
-    ``‖T_zd‖∞ ≥ 1``). Not stabilisable (see :func:`zhou_augmented_plant`); used to test the
-    printed gains as the paper states them.
-    """
-    A = np.array([[0, 0, -1, 0], [0, 0, 0, -1], [0, 0, 0, 1], [0, 0, 0, 0]], float)
-    B = np.array([[0], [0], [0], [1.0]])
-    Bw = np.array([[0, 1, 0], [0, 0, 1], [0, 0, 0], [1.0, 0, 0]])
-    Cz = np.array([[0, 0, -1, 0], [0, 0, 0, -1.0]])
-    Dzw = np.array([[0, 1, 0], [0, 0, 1.0]])
-    return PlantMatrices(A, B, Bw, np.eye(4), Cz, Dzw, name="zhou-eq21-as-printed")
-
-
 @dataclass(frozen=True)
 class GainPerturbation:
     """Additive controller-gain perturbations, Eq. (40): ``ΔA_c = L_a F_a M_a`` etc., ``FᵀF ≤ I``."""
@@ -149,17 +114,6 @@ class GainPerturbation:
             if L.shape[0] != r or M.shape[1] != c or L.shape[1] != M.shape[0]:
                 raise ValueError(f"perturbation L_{k} {L.shape}, M_{k} {M.shape} do not make a "
                                  f"{r}x{c} gain perturbation with a square F")
-
-    @classmethod
-    def zhou_section5(cls) -> "GainPerturbation":
-        """§5: ``L_a = L_b = [0.3, 0.5, 0.1, −0.2]ᵀ``, ``M_a = M_b = [0.2, 0.4, −0.1, 0.3]``
-        (the print says ``M_a = M_c``; ``M_c`` is given again below, so we read ``M_b``),
-        ``L_c = L_d = 0.1``, ``M_c = M_d = [0.2, 0.6, 0.3, 0.5]``."""
-        L = np.array([[0.3], [0.5], [0.1], [-0.2]])
-        Mab = np.array([[0.2, 0.4, -0.1, 0.3]])
-        Mcd = np.array([[0.2, 0.6, 0.3, 0.5]])
-        return cls(L, Mab, L.copy(), Mab.copy(), np.array([[0.1]]), Mcd, np.array([[0.1]]),
-                   Mcd.copy())
 
     @classmethod
     def none(cls, n: int, m: int, p: int) -> "GainPerturbation":
@@ -207,16 +161,6 @@ class DOFGains:
         """``A_c + L_a F_a M_a`` etc."""
         d = [L @ np.atleast_2d(F) @ M for (L, M), F in zip(pert.pairs(), (Fa, Fb, Fc, Fd))]
         return DOFGains(self.Ac + d[0], self.Bc + d[1], self.Cc + d[2], self.Dc + d[3])
-
-
-ZHOU_PRINTED_GAINS = DOFGains(
-    Ac=[[-10.3049, -18.5541, -1.0296, -9.5123], [-0.4121, -1.3049, 0, 0],
-        [-0.3600, 0, -9.7638, -1.4081], [-0.4759, 0, -1.7485, -9.4442]],
-    Bc=[[-2.4495, 3.4799, 1.7963, 3.8811], [3.8811, -2.4495, -1.7963, 3.8819],
-        [1.0297, -1.0297, -1.5868, -0.5360], [3.1680, 0.1650, -4.9985, -8.7807]],
-    Cc=[[-0.6980, 0.6980, -0.5111, -0.1360]],
-    Dc=[[2.0889, 2.0889, -1.6513, -365.30]])
-"""The gains printed in §5 (both joints), for comparison only."""
 
 
 @dataclass(frozen=True)
@@ -472,7 +416,7 @@ def nonfragile_hinf_dof(plant_matrices: PlantMatrices, perturbation: GainPerturb
     Parameters
     ----------
     plant_matrices : PlantMatrices
-        The augmented subsystem, e.g. :func:`zhou_augmented_plant`.
+        The augmented subsystem, e.g. :func:`forcelab.studies.zhou.problem.zhou_augmented_plant`.
     perturbation : GainPerturbation
         ``L_k, M_k`` of Eq. (40).
     gamma : float or None

@@ -2,7 +2,7 @@
 
 `zhou-dong-li-nonfragile-hinf-torque-sensorless.txt`, §5: the non-fragile H∞ DOF controller
 of each parameter set the scenarios build (the ``synthesis`` section: the ``σ2`` leak and the
-pole disk; the plant of :func:`~forcelab.synthesis.zhou_augmented_plant`, §5's perturbation
+pole disk; the plant of :func:`~forcelab.studies.zhou.problem.zhou_augmented_plant`, §5's perturbation
 set) is a record in ``designs.json`` (:mod:`forcelab.synthesis.store`). Loading it costs a
 verification (≈0.5 s), not a synthesis (≈4 s), and gives the same gains on every machine: the
 LMI solve's last bits follow the BLAS kernel, and on some kernels it used to fail outright.
@@ -18,14 +18,13 @@ import json
 from functools import lru_cache
 from pathlib import Path
 
+from forcelab.studies.zhou.problem import section5_perturbation, zhou_augmented_plant
 from forcelab.synthesis import (
     DiskRegion,
     DOFSynthesis,
-    GainPerturbation,
     SynthesisError,
     nonfragile_hinf_dof,
     store,
-    zhou_augmented_plant,
 )
 
 DESIGN_FILE = Path(__file__).with_name("designs.json")
@@ -33,7 +32,7 @@ DESIGN_FILE = Path(__file__).with_name("designs.json")
 
 def section5_problem(leak: float, centre: float, radius: float):
     """``(plant, perturbation, region)`` of §5 for one parameter set."""
-    return (zhou_augmented_plant(leak), GainPerturbation.zhou_section5(),
+    return (zhou_augmented_plant(leak), section5_perturbation(),
             DiskRegion(centre, radius))
 
 

@@ -21,14 +21,10 @@ from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
 from forcelab.studies.zhou import departures
 from forcelab.studies.zhou.designs import certified
+from forcelab.studies.zhou.problem import (ZHOU_PRINTED_GAINS, section5_perturbation,
+                                           zhou_augmented_plant, zhou_paper_plant)
 from forcelab.studies.zhou.scenarios import SCENARIOS, ZhouAConfig, make_drive
-from forcelab.synthesis import (
-    ZHOU_PRINTED_GAINS,
-    GainPerturbation,
-    verify_dof,
-    zhou_augmented_plant,
-    zhou_paper_plant,
-)
+from forcelab.synthesis import verify_dof
 from forcelab.transmissions.harmonic_drive import torsion
 
 #: The paper's claimed force-error bound [N] (§5).
@@ -240,7 +236,7 @@ def lmi_rows():
     :func:`verify_dof`."""
     s = ZhouAConfig().synthesis
     res = certified(s.leak, s.disk_centre, s.disk_radius)
-    pert = GainPerturbation.zhou_section5()
+    pert = section5_perturbation()
     rows = []
     v = res.verification
     rows.append(["ours on our plant", res.gamma, v.nominal_norm, v.nominal_norm_scipy,

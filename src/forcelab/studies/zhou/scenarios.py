@@ -41,7 +41,7 @@ from forcelab.sections import (PlantConfig, SensorsConfig, SimConfig, SurfaceNom
 from forcelab.sensors import Sensors
 from forcelab.sim.simulate import SimulationDiverged, simulate
 from forcelab.studies.zhou.designs import certified
-from forcelab.synthesis import ZHOU_PRINTED_GAINS, GainPerturbation
+from forcelab.studies.zhou.problem import ZHOU_PRINTED_GAINS, section5_perturbation
 from forcelab.transmissions import HarmonicDrive
 
 
@@ -283,7 +283,7 @@ def design(synthesis: SynthesisConfig, printed_gains: bool = False) -> DOFDesign
     printed ``A_c..D_c`` with our ``Y, N``), with §5's perturbation run at ``F·I``."""
     s = synthesis
     res = certified(s.leak, s.disk_centre, s.disk_radius)
-    return DOFDesign.from_synthesis(res, s.leak, GainPerturbation.zhou_section5(),
+    return DOFDesign.from_synthesis(res, s.leak, section5_perturbation(),
                                     s.perturbation_F, ZHOU_PRINTED_GAINS if printed_gains else None)
 
 
