@@ -284,3 +284,22 @@ def test_an_overshooting_rollout_is_counted_unsafe_with_its_verdict(tmp_path, mo
     mc.plot(result, tmp_path / "x.png")
     labels = [t.get_text() for t in seen[0].axes[0].get_xticklabels()]
     assert labels[0] == "osc\n(100 % failed, 0 % degraded)", labels
+
+
+def test_a_task_without_controllers_sweeps_every_controller_that_supports_it(tmp_path, capsys):
+    """``forcelab sweep TASK --samples N`` (issue 24): every supported controller, named on
+    one line before the work; a point file per controller and sample."""
+    from forcelab import comparison
+
+    want = [c for c in comparison.controller_names()
+            if comparison.supported("wall-slide-2dof", c) is None]
+    code, _, err = _cli(capsys, "sweep", "wall-slide-2dof", "--samples", 2, "--set",
+                        "sim.duration=0.2", "--workers", 1, "--no-plot", "--out", tmp_path / "s")
+    assert code == 0, err
+    line = [ln for ln in err.splitlines() if "every controller that supports it" in ln]
+    assert line == [f"forcelab: wall-slide-2dof: every controller that supports it "
+                    f"({len(want)}): {', '.join(want)}"], err
+    assert len(want) >= 5 and "osc" in want and "hinf" not in want
+    recs = [json.loads(p.read_text()) for p in (tmp_path / "s" / "points").glob("*.json")]
+    assert sorted({r["scenario"] for r in recs}) == sorted(f"wall-slide-2dof/{c}" for c in want)
+    assert len(recs) == 2 * len(want)

@@ -193,3 +193,84 @@ def test_sweep_locally_and_on_dask_agree(tmp_path):
                               "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "baseline_parallel-force-wall.csv").read_text().count("\n") == 3
+
+
+# ------------------------------------------------------------------ one catalog (issue 24)
+def test_every_supported_comparison_pair_has_one_name_in_the_catalog():
+    from forcelab import comparison
+
+    every = scenarios.all_names()
+    assert len(every) == len(set(every))                 # one name, one entry
+    pairs = set(scenarios.pair_names())
+    for task in comparison.task_names():
+        supported = scenarios.task_controllers(task)
+        assert supported, task
+        for c in comparison.controller_names():
+            name = f"{task}/{c}"
+            if c in supported:
+                assert name in pairs or name in scenarios.ALIASES or name in scenarios.names()
+            else:
+                assert name not in every
+    sc = scenarios.get("free-to-contact-2dof/osc")
+    assert sc.name == "free-to-contact-2dof/osc" and sc is scenarios.get(sc.name)  # cached
+    for alias, target in scenarios.ALIASES.items():
+        assert target in scenarios.names() and scenarios.get(alias) is scenarios.get(target)
+
+
+def _same_signals(a, b):
+    assert sorted(a.signals) == sorted(b.signals)
+    for k in a.signals:
+        assert np.array_equal(a[k], b[k], equal_nan=True), k
+
+
+@pytest.mark.parametrize("alias", sorted(scenarios.ALIASES))
+def test_an_alias_is_bitwise_its_target_and_the_comparison_pair_it_names(alias):
+    """The comparison still builds the pair itself (``comparison.scenario``): that run must
+    stay the target's, bit for bit, or the alias would hide a different run."""
+    from forcelab import comparison
+
+    short = {"sim.duration": 0.3}
+    target = scenarios.run(scenarios.ALIASES[alias], short)
+    _same_signals(scenarios.run(alias, short), target)
+    _same_signals(comparison.scenario(*alias.split("/")).run(short), target)
+
+
+def _pairs_named_like_scenarios() -> list[str]:
+    from forcelab import comparison
+
+    return [f"{t}/{c}" for t in comparison.task_names() for c in scenarios.task_controllers(t)
+            if f"{t}/{c}" in scenarios.names()]
+
+
+def test_some_pairs_are_named_like_their_scenario():
+    assert {"panda-press/impedance", "ur5-press/osc"} <= set(_pairs_named_like_scenarios())
+
+
+@pytest.mark.parametrize("name", _pairs_named_like_scenarios())
+def test_a_pair_named_like_a_scenario_is_that_scenario_bitwise(name):
+    from forcelab import comparison
+
+    short = {"sim.duration": 0.2}
+    _same_signals(comparison.scenario(*name.split("/")).run(short), scenarios.run(name, short))
+
+
+def test_an_unknown_name_suggests_scenarios_and_pairs_alike():
+    with pytest.raises(ValueError, match="did you mean .*free-to-contact-2dof/osc"):
+        scenarios.get("free-to-contact-2dof/oss")
+    with pytest.raises(ValueError, match=r"^unknown scenario 'nope' \(\d+ are known\)$"):
+        scenarios.get("nope")
+    res = runner.invoke(app, ["run", "wall-slide-2dof/impedence"])
+    assert res.exit_code == 2 and "unknown scenario" in res.output
+    assert "did you mean" in res.output and "wall-slide-2dof/impedance" in res.output
+
+
+def test_cli_runs_and_describes_a_comparison_pair_by_name(tmp_path):
+    for name in ("wall-slide-2dof/impedance", "free-to-contact-2dof/osc"):
+        res = runner.invoke(app, ["run", name, "--set", "sim.duration=0.2",
+                                  "--out", str(tmp_path)])
+        assert res.exit_code == 0, res.output
+    assert (tmp_path / "free-to-contact-2dof_osc" / "result.npz").stat().st_size > 0
+    res = runner.invoke(app, ["describe", "free-to-contact-2dof/osc"])
+    assert res.exit_code == 0 and "nominal.stiffness_scale" in res.output
+    res = runner.invoke(app, ["list"])
+    assert res.exit_code == 0 and "constrained-plane" in res.output and "aliases:" in res.output

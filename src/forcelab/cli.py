@@ -225,13 +225,21 @@ def _batch(label: str, work):
 
 @app.command("list")
 def list_() -> None:
-    """List the scenarios and reproduce groups."""
+    """List the catalog: the papers' scenarios, the comparison's task × controller pairs
+    (each runs by name too), the aliases and the reproduce groups."""
     from forcelab import scenarios
 
     table = Table("scenario", "summary")
     for name in scenarios.names():
         table.add_row(name, scenarios.get(name).summary)
     console.print(table)
+    from forcelab.comparison import task_names
+
+    table = Table("comparison task", "controllers that support it (run as TASK/CONTROLLER)")
+    for task in task_names():
+        table.add_row(task, ", ".join(scenarios.task_controllers(task)))
+    console.print(table)
+    console.print("aliases: " + ", ".join(f"{a} = {t}" for a, t in scenarios.ALIASES.items()))
     console.print("reproduce groups: " + ", ".join(scenarios.groups()))
 
 
@@ -433,8 +441,8 @@ def _split(text: str | None) -> list[str]:
 
 @app.command()
 def sweep(name: str = typer.Argument(
-              ..., help="scenario (--grid), or with --samples: catalog scenarios a,b,... or "
-                        "a task (with --controllers)"),
+              ..., help="scenario (--grid), or with --samples: catalog names a,b,... or a "
+                        "comparison task (every controller that supports it, or --controllers)"),
           grid: list[str] | None = typer.Option(None, "--grid",
                                                 help="key=v1,v2,... (repeatable)"),
           set_: list[str] | None = typer.Option(None, "--set",
@@ -443,7 +451,7 @@ def sweep(name: str = typer.Argument(
               None, min=1, help="Monte Carlo: random conditions per controller"),
           controllers: str | None = typer.Option(
               None, help="Monte Carlo: controllers a,b,... of the task NAME "
-                         "(forcelab.comparison)"),
+                         "(default: every controller that supports it)"),
           seed: int = typer.Option(0, min=0, help="Monte Carlo: the sweep's seed"),
           seeds: int = typer.Option(1, min=1, help="grid: number of seeds per point (0..n-1)"),
           scheduler: str | None = typer.Option(
@@ -567,13 +575,20 @@ def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resu
                 out) -> None:
     import time
 
+    from forcelab.comparison import task_names
     from forcelab.config import parse_assignments
     from forcelab.scenarios import montecarlo as mc
+    from forcelab.scenarios import task_controllers
     from forcelab.scenarios.sweeps import check_address, open_client
 
     try:
         fixed = parse_assignments(set_)
-        if controllers is not None:
+        if controllers is None and name in task_names():
+            chosen = task_controllers(name)
+            _say(f"{name}: every controller that supports it ({len(chosen)}): "
+                 + ", ".join(chosen))
+            items = mc.comparison_scenarios(name, chosen)
+        elif controllers is not None:
             chosen = _split(controllers)
             if not chosen:
                 raise ValueError("--controllers: expected a,b,... (at least one name)")

@@ -1,13 +1,17 @@
-"""The scenario catalog: every study's scenarios and reproduce groups, by name.
+"""The catalog: every study's scenarios, every supported comparison pair and the reproduce
+groups, by name.
 
-``names()``, ``get(name)``, ``describe(name)``, ``config(name, overrides)``,
+``names()`` (the papers' scenarios), ``pair_names()`` (``"<task>/<controller>"``),
+``all_names()``, ``task_controllers(task)``, ``get(name)`` (any of them, or an alias), ``describe(name)``, ``config(name, overrides)``,
 ``build(name, overrides)``, ``run(name, overrides)``, ``groups()``, ``reproduce(group, dir)``
 and ``sweep(name, grid)``. What a scenario *is* lives in :mod:`forcelab.scenario`.
 """
 
 from forcelab.scenario import Group, Scenario, Setup
-from forcelab.scenarios.catalog import build, config, describe, get, groups, names, reproduce, run
+from forcelab.scenarios.catalog import (ALIASES, all_names, build, config, describe, get, groups,
+                                        names, pair_names, reproduce, run, task_controllers)
 from forcelab.scenarios.sweeps import SweepPoint, sweep
 
-__all__ = ["Scenario", "Setup", "Group", "names", "get", "describe", "config", "build", "run",
-           "reproduce", "groups", "sweep", "SweepPoint"]
+__all__ = ["Scenario", "Setup", "Group", "ALIASES", "names", "pair_names", "all_names",
+           "task_controllers", "get", "describe", "config", "build", "run", "reproduce",
+           "groups", "sweep", "SweepPoint"]

@@ -1,10 +1,18 @@
-"""The catalog: every study's scenarios and reproduce groups, found by name.
+"""The catalog: every runnable pair by one name, and the reproduce groups.
 
-Each package of :mod:`forcelab.studies` has a ``scenarios`` module with ``SCENARIOS``
-(``{name: Scenario}``) and a ``report`` module with ``GROUP`` (its reproduce group). The
-catalog imports them on first use: scenarios when a name is looked up, reports (figures,
-matplotlib) only when a group is asked for. Studies never import the catalog, so the
-dependency runs one way.
+Two kinds of entry, one namespace (:func:`get` resolves any of them):
+
+- a paper's scenario: each package of :mod:`forcelab.studies` has a ``scenarios`` module with
+  ``SCENARIOS`` (``{name: Scenario}``) and a ``report`` module with ``GROUP`` (its reproduce
+  group); :func:`names` lists these (what the regression golden pins);
+- a common task × controller of :mod:`forcelab.comparison` that the comparison supports,
+  ``"<task>/<controller>"`` (:func:`pair_names`), built on first lookup.
+
+A pair that is bitwise the same run as a paper's scenario is that scenario: its name is an
+alias (:data:`ALIASES`). The catalog imports the studies and the comparison registry on
+first use: scenarios when a name is looked up, reports (figures, matplotlib) only when a
+group is asked for, so importing it costs nothing. Studies and the comparison never import
+the catalog, so the dependency runs one way.
 """
 
 from __future__ import annotations
@@ -23,9 +31,18 @@ from forcelab.files import atomic_write_all, text_writer
 from forcelab.provenance import one_line, provenance
 from forcelab.scenario import Group, Scenario
 from forcelab.sections import PLANTS
-from forcelab.validation import choice
+from forcelab.validation import choice, unknown
 
 _SCENARIOS: dict[str, Scenario] = {}
+_PAIRS: dict[str, tuple[str, str]] = {}
+_PAIR_SCENARIOS: dict[str, Scenario] = {}
+#: Comparison pairs that are bitwise the same run as a paper's scenario: the pair's name is
+#: kept (``forcelab compare`` rows and docs/comparison.md use it) and runs the scenario, which
+#: the golden, the claims and the reproduce group already pin (tests/test_scenarios.py checks
+#: the pair's own build against it, bit for bit).
+ALIASES: dict[str, str] = {
+    "wall-slide-2dof/impedance": "baseline/impedance-wall",
+}
 _GROUPS: dict[str, Group] = {}
 _GROUP_STUDY: dict[str, str] = {}
 #: The record of a reproduce's failed groups, beside its ``summary.md`` (read by the page).
@@ -60,15 +77,69 @@ def _load_groups() -> dict[str, Group]:
     return _GROUPS
 
 
+def _load_pairs() -> dict[str, tuple[str, str]]:
+    """``{"<task>/<controller>": (task, controller)}`` of every pair the comparison supports,
+    in the comparison's table order; aliased ones, and those named like a study's scenario,
+    left out (:func:`get` gives the scenario)."""
+    if not _PAIRS:
+        from forcelab import comparison
+
+        scenarios = _load_scenarios()
+        found = {}
+        for task in comparison.task_names():
+            for c in comparison.controller_names():
+                name = f"{task}/{c}"
+                # a pair named like a study's scenario (panda-press/impedance) is that
+                # scenario, the same run (tests/test_scenarios.py checks it bit for bit)
+                if (comparison.supported(task, c) is None and name not in ALIASES
+                        and name not in scenarios):
+                    found[name] = (task, c)
+        _PAIRS.update(found)
+    return _PAIRS
+
+
 def names() -> list[str]:
-    """All scenario names, sorted."""
+    """The papers' scenario names, sorted (each with its reproduce group and golden entry);
+    :func:`pair_names` lists the comparison's pairs, :func:`all_names` both."""
     return list(_load_scenarios())
 
 
+def pair_names() -> list[str]:
+    """Every supported common task × controller, ``"<task>/<controller>"``, in the
+    comparison's table order (aliased pairs left out: :data:`ALIASES`)."""
+    return list(_load_pairs())
+
+
+def all_names() -> list[str]:
+    """Every name :func:`get` accepts: scenarios, pairs, then aliases."""
+    return [*names(), *pair_names(), *ALIASES]
+
+
+def task_controllers(task: str) -> list[str]:
+    """The controllers that support the comparison task ``task``, in table order (aliased
+    pairs included); ``ValueError`` naming close matches for an unknown task."""
+    from forcelab import comparison
+
+    choice(task, comparison.task_names(), "task")
+    return [c for c in comparison.controller_names() if comparison.supported(task, c) is None]
+
+
 def get(name: str) -> Scenario:
-    """The scenario called ``name``; ``ValueError`` with close matches otherwise."""
+    """The entry called ``name`` (a scenario, a comparison pair or an alias); ``ValueError``
+    with close matches otherwise."""
     scenarios = _load_scenarios()
-    return scenarios[choice(name, scenarios, "scenario")]
+    if name in scenarios:
+        return scenarios[name]
+    if name in ALIASES:
+        return scenarios[ALIASES[name]]
+    pairs = _load_pairs()
+    if name not in pairs:
+        raise unknown("scenario", name, [*scenarios, *pairs, *ALIASES])
+    if name not in _PAIR_SCENARIOS:
+        from forcelab import comparison
+
+        _PAIR_SCENARIOS[name] = comparison.scenario(*pairs[name])
+    return _PAIR_SCENARIOS[name]
 
 
 def groups() -> dict[str, Group]:
