@@ -229,10 +229,21 @@ def test_an_alias_is_bitwise_its_target_and_the_comparison_pair_it_names(alias):
     stay the target's, bit for bit, or the alias would hide a different run."""
     from forcelab import comparison
 
+    from forcelab.config import flatten
+
+    pair = comparison.scenario(*alias.split("/"))
+    mine = {p.key: p.value for p in flatten(pair.config)}
+    theirs = {p.key: p.value for p in flatten(scenarios.get(alias).config)}
+    # the same configuration: shared keys equal, and the pair adds only the comparison's
+    # stiffness belief at 1 (exact, what the target's controller is told); a pair with a
+    # stiffness step, say, adds step.* and is not an alias
+    assert {k: repr(v) for k, v in mine.items() if k in theirs} == {
+        k: repr(v) for k, v in theirs.items() if k in mine}
+    assert {k: mine[k] for k in set(mine) - set(theirs)} in ({}, {"nominal.stiffness_scale": 1.0})
     short = {"sim.duration": 0.3}
     target = scenarios.run(scenarios.ALIASES[alias], short)
     _same_signals(scenarios.run(alias, short), target)
-    _same_signals(comparison.scenario(*alias.split("/")).run(short), target)
+    _same_signals(pair.run(short), target)
 
 
 def _pairs_named_like_scenarios() -> list[str]:

@@ -40,8 +40,21 @@ _PAIR_SCENARIOS: dict[str, Scenario] = {}
 #: kept (``forcelab compare`` rows and docs/comparison.md use it) and runs the scenario, which
 #: the golden, the claims and the reproduce group already pin (tests/test_scenarios.py checks
 #: the pair's own build against it, bit for bit).
+#: Measured: each pair's default 10-s run and its target's have every signal bit for bit equal
+#: (constrained-plane/hinf and zhou/config-a both diverge at t = 3.953 s, the same way).
 ALIASES: dict[str, str] = {
     "wall-slide-2dof/impedance": "baseline/impedance-wall",
+    "wall-slide-2dof/parallel-force": "baseline/parallel-force-wall",
+    "wall-slide-2dof/hybrid-rbf": "du-zhu/method1-2dof",
+    "wall-slide-2dof/hybrid-rbf-improved": "du-zhu/method1-2dof-improved",
+    "wall-slide-2dof/hybrid-observer": "du-zhu/observer-2dof",
+    "wall-slide-2dof/impedance-fuzzy": "du-zhu/method2-2dof",
+    "wall-slide-2dof/impedance-fuzzy-improved": "du-zhu/method2-2dof-improved",
+    "constrained-plane/hinf": "zhou/config-a",
+    "constrained-plane/hinf-improved": "zhou/config-a-improved",
+    "constrained-plane/hinf-hybrid": "zhou/config-a-hybrid",
+    "panda-press/parallel-force": "panda-press/parallel",
+    "ur5-press/parallel-force": "ur5-press/parallel",
 }
 _GROUPS: dict[str, Group] = {}
 _GROUP_STUDY: dict[str, str] = {}
