@@ -292,3 +292,14 @@ def test_a_run_that_diverges_under_faults_logs_its_last_row_whole():
         assert np.all(np.isfinite(res[key])), key
     np.testing.assert_array_equal(res["tau_applied"][-1], res["tau"][-3])   # 2 ticks late
     assert res["t_control"][-1] == (len(res) - 1) * 0.04
+
+
+def test_a_comparison_pair_and_an_alias_run_in_the_fault_matrix_by_name():
+    """One catalog (issue 24): the fault matrix takes a ``<task>/<controller>`` name; the
+    planar OSC overshoots the free-to-contact wall (809 %, measured), so it reads unsafe."""
+    rows = fault_matrix(["free-to-contact-2dof/osc", "wall-slide-2dof/impedance"],
+                        {"NaN 1 %": {"nan_rate": 0.01}}, duration=0.2)
+    by = {r.scenario: r for r in rows}
+    assert set(by) == {"free-to-contact-2dof/osc", "baseline/impedance-wall"}
+    assert by["free-to-contact-2dof/osc"].outcome == "unsafe"
+    assert by["baseline/impedance-wall"].outcome in OUTCOMES
