@@ -30,8 +30,7 @@ LAYERS = (
     ("app",),                        # runs catalog entries by name: faults, bench, estimation
     ("scenarios",),                  # the catalog, sweeps, Monte Carlo
     ("comparison",),                 # common tasks × controllers
-    ("studies", "studies.arms", "studies.baseline", "studies.du_zhu", "studies.huang",
-     "studies.robust_hybrid", "studies.zhou"),
+    ("studies", "studies.*"),         # every study (a new one edits nothing shared)
     ("report",),                     # generic figures, tables, claims, conditions
     ("tasks",),                      # tasks several studies share
     ("scenario",),
@@ -105,7 +104,6 @@ def unit(module: str) -> str | None:
 def upward_imports(g, layers=LAYERS) -> list[str]:
     """Every import edge between units that does not go down ``layers`` (as
     ``"a -> b (module -> module)"``); also a unit no layer declares."""
-    rank = {u: i for i, layer in enumerate(layers) for u in layer}
     bad = []
     for m in sorted(g):
         a = unit(m)
@@ -113,11 +111,21 @@ def upward_imports(g, layers=LAYERS) -> list[str]:
             b = unit(d)
             if a is None or b is None or a == b:
                 continue
-            if a not in rank or b not in rank:
-                bad.append(f"{a if a not in rank else b}: in no layer ({m} -> {d})")
-            elif rank[a] > rank[b] or (rank[a] == rank[b] and rank[a] != len(layers) - 1):
+            ra, rb = layer_of(a, layers), layer_of(b, layers)
+            if ra is None or rb is None:
+                bad.append(f"{a if ra is None else b}: in no layer ({m} -> {d})")
+            elif ra > rb or (ra == rb and ra != len(layers) - 1):
                 bad.append(f"{a} -> {b} ({m} -> {d})")
     return bad
+
+
+def layer_of(u: str, layers=LAYERS) -> int | None:
+    """The index of the layer that declares unit ``u`` (``"studies.*"`` stands for every
+    study), or ``None``."""
+    for i, layer in enumerate(layers):
+        if u in layer or (u.startswith("studies.") and "studies.*" in layer):
+            return i
+    return None
 
 
 def find_cycle(g):
@@ -167,8 +175,7 @@ def test_the_cycle_finder_finds_a_planted_cycle():
 def test_every_import_between_packages_goes_down_the_declared_order():
     g = graph()
     units = {unit(m) for m in g} - {None}
-    declared = {u for layer in LAYERS for u in layer}
-    assert units <= declared, f"units in no layer: {sorted(units - declared)}"
+    assert all(layer_of(u) is not None for u in units), [u for u in units if layer_of(u) is None]
     bad = upward_imports(g)
     assert not bad, "\n".join(bad)
     # the order is real: the catalog imports the studies, the studies the report
