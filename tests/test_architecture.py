@@ -254,3 +254,22 @@ def test_entry_points_and_unknown_attributes():
     assert issubclass(forcelab.SimulationDiverged, RuntimeError)
     with pytest.raises(AttributeError, match="no attribute 'robot'"):
         forcelab.robot
+
+
+def test_one_name_per_class_across_the_controllers_and_estimators():
+    """Issue 24: two different classes were both called ``ImpedanceGains`` (the Cartesian
+    impedance law's and Paper A Method 2's target impedance); a name means one thing."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    seen: dict = {}
+    for pkg_name in ("forcelab.controllers", "forcelab.estimators"):
+        pkg = importlib.import_module(pkg_name)
+        for info in pkgutil.iter_modules(pkg.__path__):
+            mod = importlib.import_module(f"{pkg_name}.{info.name}")
+            for name, obj in inspect.getmembers(mod, inspect.isclass):
+                if obj.__module__ == mod.__name__:
+                    seen.setdefault(name, set()).add(mod.__name__)
+    clashes = {name: sorted(mods) for name, mods in seen.items() if len(mods) > 1}
+    assert not clashes, clashes

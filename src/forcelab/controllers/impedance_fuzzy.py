@@ -20,7 +20,7 @@ from forcelab.validation import choice, count, finite, indices, positive, positi
 
 
 @dataclass(frozen=True)
-class ImpedanceGains:
+class TargetImpedanceGains:
     """Gains of one Method-2 subsystem, Eqs. (9)–(13) (chosen; the paper gives none).
 
     The target impedance ``m_d, b_d, k_d`` of Eq. (10) gives the filter constants
@@ -50,7 +50,7 @@ class ImpedanceGains:
     eta_f: float = param(100.0, "", "eta_j6 of Eq. (13)", check=POSITIVE)
     eps: float = param(0.0, "m/s", "boundary layer of sign (0: the paper's sign)", check=NONNEG)
 
-    def validate(self) -> "ImpedanceGains":
+    def validate(self) -> "TargetImpedanceGains":
         positive_fields(self, ("m_d", "b_d", "k_d", "m", "eta_m", "eta_c", "eta_g", "eta_z",
                                "eta_f"), "Method-2 gain")
         positive_fields(self, ("d_m", "d_c", "d_g", "d_f", "d_z", "d_fc", "k_a", "eps"),
@@ -93,7 +93,7 @@ class FuzzySensorGains:
 
 
 @dataclass(frozen=True)
-class ImpedanceFuzzyGains(ImpedanceGains):
+class ImpedanceFuzzyGains(TargetImpedanceGains):
     """Method 2: the subsystem gains, the outer loop's and the soft sensor's."""
 
     outer: OuterLoopGains = section(OuterLoopGains)
@@ -189,7 +189,7 @@ class ImpedanceSubsystem:
     sensor's Eq. (13-e).
     """
 
-    def __init__(self, mode: str, gains: ImpedanceGains, soft_sensor=None):
+    def __init__(self, mode: str, gains: TargetImpedanceGains, soft_sensor=None):
         self.mode = choice(mode, ("force", "motion"), "subsystem mode")
         self.force = self.mode == "force"
         if soft_sensor is not None and not self.force:
