@@ -101,12 +101,10 @@ class Safety:
 
     def start(self, plant, controller, reference, duration: float, dt: float) -> Guard | None:
         """The per-run guard of these limits on ``plant`` (``None`` where none acts; the
-        controller's force integrals are then unbounded). Raises ``ValueError`` for a
-        reference out of the arm's reach or a workspace box of the wrong size."""
-        bound = getattr(controller, "bound_force_integrals", None)
+        controller's force integrals stay unbounded, as :func:`forcelab.simulate` starts
+        every run). Raises ``ValueError`` for a reference out of the arm's reach or a
+        workspace box of the wrong size."""
         if not self.enabled:
-            if bound is not None:
-                bound(None)
             return None
         robot = getattr(plant, "robot", None)
         if robot is not None:
@@ -118,9 +116,10 @@ class Safety:
             cap = (max(FORCE_CAP_FACTOR * _peak_force(reference, duration), FORCE_CAP_FLOOR)
                    if declared else math.inf)
         integral = cap if self.force_integral == 0.0 else self.force_integral
+        bound = getattr(controller, "bound_force_integrals", None)
         bounded = bound is not None and math.isfinite(integral)
-        if bound is not None:
-            bound(integral if bounded else None)
+        if bounded:
+            bound(integral)
         velocity = []
         if self.velocity_scale and monitor is not None:
             velocity = [(i, self.velocity_scale * vmax, monitor.names[i])

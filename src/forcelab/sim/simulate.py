@@ -11,7 +11,7 @@ from forcelab.faults import Faults, SafeStop
 from forcelab.sensors import CHANNELS, Sensors
 from forcelab.sim.checks import contact_substeps, record
 from forcelab.sim.result import SimResult
-from forcelab.sim.stages import HOOKS, Run, SafetyGuard, Stage, default_stages, hooks
+from forcelab.sim.stages import HOOKS, Run, Stage, default_stages, hooks
 from forcelab.sim.stages import (LimitWarning, SimulationDiverged,  # noqa: F401 (re-exported)
                                  summarize_violations)
 from forcelab.validation import positive
@@ -203,10 +203,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     run = Run(plant, controller, reference, sensors, duration, dt, n, seed, truth, ref0, logs,
               meta)
     stages = default_stages(max_speed, safety) if stages is None else list(stages)
-    if not any(isinstance(s, SafetyGuard) for s in stages):
-        bound = getattr(controller, "bound_force_integrals", None)
-        if bound is not None:        # no safety layer: the force integrals unbounded
-            bound(None)
+    bound = getattr(controller, "bound_force_integrals", None)
+    if bound is not None:        # every run starts unbounded; a SafetyGuard may bound them
+        bound(None)
     for stage in stages:
         stage.start(run)
     record(meta, run.warnings)

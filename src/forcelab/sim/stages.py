@@ -289,11 +289,8 @@ class SafetyGuard(Stage):
 
     def start(self, run: Run) -> None:
         self.run = run
-        if self.safety is False:
+        if self.safety is False:     # the integrals stay as simulate starts them: unbounded
             self.guard = None
-            bound = getattr(run.controller, "bound_force_integrals", None)
-            if bound is not None:
-                bound(None)
         else:
             self.guard = (self.safety or Safety()).start(run.plant, run.controller,
                                                          run.reference, run.duration, run.dt)
