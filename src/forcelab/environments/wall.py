@@ -140,12 +140,11 @@ class SpringWall(CompliantEnvironment):
             return self.normal * mag
         return self.normal * mag + self.friction_force(mag, xd)
 
-    def friction_force(self, normal_force: float, xd, friction: float | None = None):
+    def friction_force(self, normal_force: float, xd):
         """The tangential force [N] the robot exerts on the surface at normal force ``N``
         [N] and end-effector velocity ``xd`` [m/s] (task frame): :func:`coulomb` with this
-        wall's ``μ`` (or ``friction``) and ``v_s``."""
-        mu = self.friction if friction is None else friction
-        return coulomb(mu, normal_force, self.normal, xd, self.slip_velocity)
+        wall's ``μ`` and ``v_s``."""
+        return coulomb(self.friction, normal_force, self.normal, xd, self.slip_velocity)
 
     def with_friction(self, friction: float, slip_velocity: float | None = None) -> SpringWall:
         """A copy of this wall with Coulomb coefficient ``friction`` (and ``slip_velocity``
