@@ -95,3 +95,82 @@ def test_applied_force_is_minus_jacobian_transpose_of_the_environments_force():
     expected = -r.jacobian(q).T @ f
     assert np.abs(f).max() > 10.0 and np.abs(expected).max() > 10.0   # a real force
     np.testing.assert_allclose(plant.data.qfrc_applied[: r.nq], expected, rtol=1e-9, atol=1e-9)
+
+
+# ---------------------------------------------------------------- the parts passed in
+class ConstantPush:
+    """A user's applied part: a constant task-frame force ``f`` [N] on the end effector
+    (the interface of :data:`forcelab.plants.parts.APPLIED`)."""
+
+    def __init__(self, f):
+        self.f = np.asarray(f, float)
+
+    def bind(self, plant):
+        self.plant = plant
+
+    def apply(self, model, data, t):
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        _, _, Jw = self.plant.ee_state()
+        data.qfrc_applied[: self.plant.nq] += Jw.T @ (self.plant.robot.R_TW.T @ self.f)
+
+
+def test_a_users_applied_part_moves_the_arm_as_predicted():
+    """A constant push ``F`` on a gravity-compensated arm at rest accelerates it by
+    ``M(q)⁻¹ J(q)ᵀ F`` (the Pinocchio model's, an independent route): the joint velocity
+    after 5 ms matches ``a t`` (measured: within 0.1 %, the change of ``M`` and ``J`` over
+    the 5 ms; bound 0.2 %), and without the part the arm stays put (3e-17 rad/s)."""
+    r = robots.get("planar-2dof")
+    q0, F, t = np.array([0.3, 0.8]), np.array([3.0, -2.0]), 5e-3
+    a = np.linalg.solve(r.mass_matrix(q0), r.jacobian(q0).T @ F)
+    moved = []
+    for part in (ConstantPush(F), None):
+        plant = MujocoPlant(r, applied=part)
+        plant.reset(q0)
+        for _ in range(5):
+            plant.step(r.gravity(q0), 1e-3)
+        moved.append(plant.v.copy())
+    np.testing.assert_allclose(moved[0], a * t, rtol=2e-3)
+    assert np.abs(moved[0]).min() > 1e-3 and np.abs(moved[1]).max() < 1e-3 * np.abs(a * t).min()
+
+
+def test_the_default_parts_given_by_hand_are_todays_run_bitwise():
+    """``mujoco_parts`` is what the plant builds for every part not given: passing them
+    explicitly (the calibrated wall; the drive's rotors) gives the same run, bitwise."""
+    from forcelab.plants.mujoco_plant import mujoco_parts
+    r = robots.get("planar-2dof")
+    wall = SpringWall((1.0, 0.0), 1.2, 5000.0)
+    q0 = np.array([0.4, 1.2])
+    for kw in ({"environment": wall}, {"transmission": HarmonicDrive()}):
+        runs = []
+        for given in (False, True):
+            parts = mujoco_parts(r, **kw) if given else {}
+            kw2 = {} if given and "transmission" in kw else kw   # the rotors carry the drive
+            plant = MujocoPlant(r, **kw2, **parts)
+            plant.reset(q0)
+            for _ in range(20):
+                plant.step(r.gravity(q0) + [2.0, -1.0], 1e-3)
+            runs.append(np.concatenate([plant.y, plant.observe(r.gravity(q0)).f_contact]))
+        np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_part_without_the_interface_is_refused_at_construction():
+    r = robots.get("planar-2dof")
+
+    class NoApply:
+        def bind(self, plant):
+            pass
+    with pytest.raises(TypeError, match=r"applied=NoApply: .* lacks apply"):
+        MujocoPlant(r, applied=NoApply())
+    with pytest.raises(TypeError, match=r"contact=object: .* lacks tool_radius"):
+        MujocoPlant(r, SpringWall((1.0, 0.0), 1.2, 5000.0), contact=object())
+    with pytest.raises(TypeError, match=r"rotors=str: .* lacks bodies_xml"):
+        MujocoPlant(r, rotors="drive")
+    with pytest.raises(ValueError, match="native= or contact="):
+        MujocoPlant(r, native=NativeContact(), contact=NativeContact())
+    from forcelab.plants.mujoco_drive import RotorCoupling
+    with pytest.raises(ValueError, match="rotors= couples its own drive"):
+        MujocoPlant(r, transmission=HarmonicDrive(), rotors=RotorCoupling(HarmonicDrive(), 2))
+    human = catalog.get("huang/subject-1").setup(None, "mujoco").plant    # needs force(t)
+    with pytest.raises(TypeError, match=r"applied=ConstantPush: .* lacks force"):
+        MujocoPlant(human.robot, human.environment, applied=ConstantPush(np.zeros(2)))

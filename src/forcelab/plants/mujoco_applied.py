@@ -15,16 +15,20 @@ import numpy as np
 
 
 class AppliedForce:
-    """``environment``'s force applied at the end effector of ``robot`` (see the module).
+    """``environment``'s force applied at the end effector (see the module): the applied
+    part (:data:`forcelab.plants.parts.APPLIED`) of a plant whose environment MuJoCo has no
+    model of. :meth:`bind` takes the plant's ``ee_state()``: the end effector's task-frame
+    position, velocity and world Jacobian ``(x, ẋ, J_w)`` from MuJoCo's current
+    kinematics."""
 
-    ``ee_state()`` (the plant's) returns the end effector's task-frame position, velocity
-    and world Jacobian ``(x, ẋ, J_w)`` from MuJoCo's current kinematics."""
-
-    def __init__(self, environment, robot, ee_state):
+    def __init__(self, environment):
         self.environment = environment
-        self.R_TW = robot.R_TW
-        self.nq = robot.nq
-        self._ee_state = ee_state
+
+    def bind(self, plant) -> None:
+        """Keep what the force needs of ``plant``: its task frame, ``nq`` and ``ee_state``."""
+        self.R_TW = plant.robot.R_TW
+        self.nq = plant.nq
+        self._ee_state = plant.ee_state
 
     def force(self, t: float) -> np.ndarray:
         """The robot's force on the environment [N] (task frame) at the current state."""

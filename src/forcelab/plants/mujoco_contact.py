@@ -8,6 +8,8 @@ the spring–damper ``K_e δ + D δ̇`` (:func:`contact_solref`, :func:`calibrat
 MuJoCo's own stated law (:class:`NativeContact`, :func:`set_native`); the contact force read
 back from MuJoCo (:func:`wall_force`); and the quasi-static press a user identifies the
 native contact's stiffness with (:func:`press_curve`, :func:`fitted_stiffness`).
+:class:`CalibratedContact` and :class:`NativeContact` are the two contact parts a plant is
+given (``MujocoPlant(contact=...)``, interface :data:`forcelab.plants.parts.CONTACT`).
 ``docs/mujoco.md`` gives the numbers.
 """
 
@@ -82,10 +84,57 @@ class NativeContact:
         if len(self.solimp) != 5:
             raise ValueError(f"native solimp needs 5 numbers, not {self.solimp!r}")
 
+    # The contact part's interface (forcelab.plants.parts.CONTACT), as the plant calls it.
+    def tool_radius(self, arm: str) -> float:
+        """The tool sphere's radius [m] on ``arm`` (:func:`tool_radius`)."""
+        return tool_radius(self, arm)
+
+    def rigid_dt(self, physics_dt: float | None) -> None:
+        """``None``: rigid constraints keep MuJoCo's default equality softness."""
+        return None
+
+    def prepare(self, model) -> None:
+        """Friction on elliptic cones (``condim 3``)."""
+        model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    def set_stiffness(self, model, wall, stiffness: float) -> None:
+        """The stated law on ``wall`` at ``stiffness`` [N/m] (:func:`set_native`, the
+        factor ``stiffness / wall.stiffness`` of a schedule's step)."""
+        set_native(model, self, stiffness / wall.stiffness)
+
+
+@dataclass(frozen=True)
+class CalibratedContact:
+    """The calibrated wall (``plant="mujoco"``, the default contact part): MuJoCo's soft
+    contact made the spring–damper ``K_e δ + D δ̇`` of the wall (:func:`calibrate_wall`),
+    frictionless in MuJoCo (``friction = None``: the plant applies the wall's regularised
+    Coulomb law), a point tool of :data:`EE_RADIUS`, rigid constraints at MuJoCo's stiffest
+    stable setting for the physics step (``timeconst = 2 h``, ``h`` = ``physics_dt``, else
+    1 ms)."""
+
+    friction = None          # not a field: MuJoCo's contact is frictionless
+
+    def tool_radius(self, arm: str) -> float:
+        """:data:`EE_RADIUS` on every arm: contact starts when the end-effector point does."""
+        return EE_RADIUS
+
+    def rigid_dt(self, physics_dt: float | None) -> float:
+        """The step the rigid constraints are stiffened for [s]."""
+        return physics_dt or 1e-3
+
+    def prepare(self, model) -> None:
+        """Nothing: MuJoCo's default pyramidal cone (no friction rows, ``condim 1``)."""
+
+    def set_stiffness(self, model, wall, stiffness: float) -> None:
+        """The direct ``solref`` of ``stiffness`` [N/m] and the wall's damping
+        (:func:`calibrate_wall`)."""
+        calibrate_wall(model, stiffness, wall.damping)
+
 
 def tool_radius(native: NativeContact | None, arm: str) -> float:
-    """The end-effector sphere's radius [m]: :data:`EE_RADIUS` on the calibrated wall; on
-    the native contact the stated radius, else the arm's :data:`TOOL_RADIUS`."""
+    """The end-effector sphere's radius [m]: :data:`EE_RADIUS` on the calibrated wall
+    (``native`` ``None``); on the native contact the stated radius, else the arm's
+    :data:`TOOL_RADIUS`."""
     if native is None:
         return EE_RADIUS
     if native.radius is not None:

@@ -38,13 +38,16 @@ signals as :class:`~forcelab.plants.ModelPlant`:
 - ``Truth.quat`` of a spatial arm is read from MuJoCo's own frame of the ``ee`` site (which
   ``to_mjcf`` orients as the end-effector frame).
 
-This module steps and observes; the jobs that are not stepping are parts the plant is given
-(built from its arguments): the MJCF of the arm in its scene
-(:mod:`forcelab.plants.mujoco_scene`), the wall's contact law, force and press
-(:mod:`forcelab.plants.mujoco_contact`), the harmonic drive's rotors
-(:mod:`forcelab.plants.mujoco_drive`, :attr:`MujocoPlant.rotors`) and the force of an
-environment MuJoCo has no model of (:mod:`forcelab.plants.mujoco_applied`,
-:attr:`MujocoPlant.applied`). Their public names are re-exported here.
+This module steps and observes; the jobs that are not stepping are parts the plant is given:
+the MJCF of the arm in its scene (:mod:`forcelab.plants.mujoco_scene`, built from the
+parts), and, passed in by the caller or else today's built by :func:`mujoco_parts` from the
+plant's other arguments, the wall's contact law (``contact=``,
+:mod:`forcelab.plants.mujoco_contact`), the harmonic drive's rotors (``rotors=``,
+:mod:`forcelab.plants.mujoco_drive`) and a force applied at the end effector (``applied=``,
+:mod:`forcelab.plants.mujoco_applied`: the force of an environment MuJoCo has no model of,
+or a user's own). Each part's interface, what the plant calls on it and when, is in
+:mod:`forcelab.plants.parts`; a part without it is refused at construction. Their public
+names are re-exported here.
 """
 
 from __future__ import annotations
@@ -61,13 +64,13 @@ from forcelab.plants.limits import LimitMonitor, _flag
 from forcelab.plants.mujoco_applied import AppliedForce
 from forcelab.plants.mujoco_contact import (ARM_TIMECONST, EE_RADIUS, NATIVE_DAMPRATIO,
                                             NATIVE_FRICTION, NATIVE_SOLIMP, NATIVE_TIMECONST,
-                                            TOOL_RADIUS, WALL_IMPEDANCE, NativeContact,
-                                            calibrate_wall, contact_solref, fitted_stiffness,
-                                            native_timeconst, press_curve, set_native,
-                                            tool_radius, wall_force)
+                                            TOOL_RADIUS, WALL_IMPEDANCE, CalibratedContact,
+                                            NativeContact, contact_solref, fitted_stiffness,
+                                            native_timeconst, press_curve, wall_force)
 from forcelab.plants.mujoco_drive import RotorCoupling
 from forcelab.plants.mujoco_scene import (CARRIAGE_MASS, RIGID_IMPEDANCE, environment_kind,
                                           scene_mjcf)
+from forcelab.plants.parts import APPLIED, CONTACT, ROTORS, require
 from forcelab.plants.step_check import describe, only_walls, resolve, wall_modes
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
@@ -80,8 +83,25 @@ from forcelab.validation import as_vector, positive
 #: split by job; ``sections.make_plant`` and the tests import them from this module).
 __all__ = ["ARM_TIMECONST", "CARRIAGE_MASS", "EE_RADIUS", "NATIVE_DAMPRATIO", "NATIVE_FRICTION",
            "NATIVE_SOLIMP", "NATIVE_TIMECONST", "RIGID_IMPEDANCE", "TOOL_RADIUS",
-           "WALL_IMPEDANCE", "MujocoPlant", "NativeContact", "contact_solref",
-           "fitted_stiffness", "native_timeconst", "press_curve"]
+           "WALL_IMPEDANCE", "AppliedForce", "CalibratedContact", "MujocoPlant",
+           "NativeContact", "RotorCoupling", "contact_solref", "fitted_stiffness",
+           "mujoco_parts", "native_timeconst", "press_curve"]
+
+
+def mujoco_parts(robot: RobotModel, environment: Environment | None = None,
+                 transmission: Transmission | None = None,
+                 native: NativeContact | None = None) -> dict:
+    """Today's parts of a :class:`MujocoPlant` on ``robot`` in ``environment``, by the
+    plant's keyword: ``contact`` (``native``, else the :class:`CalibratedContact`),
+    ``rotors`` (a :class:`RotorCoupling` of a :class:`HarmonicDrive` ``transmission``, else
+    ``None``) and ``applied`` (an :class:`AppliedForce` of an environment MuJoCo has no
+    model of, else ``None``). What the plant builds for each part it is not given; a user
+    who changes one part takes these, replaces it and passes them all."""
+    env = environment if environment is not None else FreeSpace()
+    drive = transmission if isinstance(transmission, HarmonicDrive) else None
+    return {"contact": native if native is not None else CalibratedContact(),
+            "rotors": RotorCoupling(drive, robot.nq) if drive is not None else None,
+            "applied": AppliedForce(env) if environment_kind(env) == "applied" else None}
 
 
 class MujocoPlant:
@@ -122,25 +142,59 @@ class MujocoPlant:
         MuJoCo's own contact law instead of the calibrated wall (its ``friction`` replaces
         ``contact_friction``), and MuJoCo's default softness for rigid constraints; the
         human arm's applied force is the same either way (MuJoCo has no model of it).
+        The same as ``contact=native``.
+
+    The parts (keyword only; each not given is :func:`mujoco_parts`'s, built from the
+    arguments above; interfaces in :mod:`forcelab.plants.parts`, checked here):
+
+    contact : CalibratedContact or NativeContact or own, optional
+        The wall's contact law (:data:`~forcelab.plants.parts.CONTACT`). A contact other
+        than a :class:`NativeContact` is checked by :meth:`check_step` as the calibrated
+        spring on the arm's effective mass.
+    rotors : RotorCoupling or own, optional
+        A drive's rotors (:data:`~forcelab.plants.parts.ROTORS`); its ``drive`` is the
+        plant's transmission (``transmission`` may be left out, or must be that drive).
+    applied : AppliedForce or own, optional
+        A force applied every physics step (:data:`~forcelab.plants.parts.APPLIED`): where
+        the environment is one MuJoCo has no model of, it replaces the environment's force
+        (and needs ``force(t)``, reported as ``Truth.f_contact``); elsewhere it is a load
+        added to the scene (a push), not a contact force.
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, contact_friction: float = 0.0,
                  physics_dt: float | None = None, enforce_limits: bool = True,
-                 saturate_effort: bool = True, native: NativeContact | None = None):
+                 saturate_effort: bool = True, native: NativeContact | None = None, *,
+                 contact=None, rotors=None, applied=None):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")
         self.robot = robot.with_payload(payload_mass)
         self.environment = environment if environment is not None else FreeSpace()
         self.environment.check(self.robot)
+        if native is not None and contact is not None:
+            raise ValueError("MujocoPlant: give the contact law as native= or contact=, not both")
+        if rotors is not None:
+            require(rotors, "rotors", ROTORS)
+            if transmission is not None and transmission is not rotors.drive:
+                raise ValueError(f"MujocoPlant: rotors= couples its own drive "
+                                 f"{type(rotors.drive).__name__}; transmission= "
+                                 f"{type(transmission).__name__} is another (leave it out)")
+            transmission = rotors.drive
         self.transmission = transmission or RigidTransmission()
         self.transmission.bind(robot.nq)
         self.drive = self.transmission if isinstance(self.transmission, HarmonicDrive) else None
-        if not isinstance(self.transmission, (RigidTransmission, HarmonicDrive)):
+        if rotors is not None:
+            self.drive = rotors.drive
+        elif not isinstance(self.transmission, (RigidTransmission, HarmonicDrive)):
             raise ValueError(f"the MuJoCo plant models rigid joints and harmonic drives, not "
                              f"{type(self.transmission).__name__}")
+        built = mujoco_parts(self.robot, self.environment, self.transmission, native)
+        #: The wall's contact law (:data:`~forcelab.plants.parts.CONTACT`).
+        self.contact = require(contact if contact is not None else built["contact"],
+                               "contact", CONTACT)
+        native = self.contact if isinstance(self.contact, NativeContact) else None
         self.friction = friction if friction is not None and friction.active else None
         self.disturbance = disturbance if disturbance is not None and getattr(
             disturbance, "active", True) else None
@@ -149,9 +203,10 @@ class MujocoPlant:
             self.mu = self.environment.friction
         self._slip = getattr(self.environment, "slip_velocity", SLIP_VELOCITY)
         self.native = native
-        if native is not None:
-            self.mu = native.friction
-        self._radius = tool_radius(native, self.robot.name)
+        own_mu = getattr(self.contact, "friction", None)   # MuJoCo's own: None, frictionless
+        if own_mu is not None:
+            self.mu = own_mu
+        self._radius = self.contact.tool_radius(self.robot.name)
         default_dt = 1e-4 if self.drive is not None else None
         self.physics_dt = (default_dt if physics_dt is None
                            else positive(physics_dt, "MuJoCo physics_dt [s]"))
@@ -161,18 +216,17 @@ class MujocoPlant:
         self._spatial = self.robot.spatial
         self._kind = environment_kind(self.environment)
         #: The calibrated wall's friction is applied by the plant (MuJoCo's contact: none).
-        self._coulomb = self._kind == "wall" and native is None and self.mu > 0
-        self._mj_mu = self.mu if native is not None else 0.0     # MuJoCo's own friction
+        self._coulomb = self._kind == "wall" and own_mu is None and self.mu > 0
+        self._mj_mu = self.mu if own_mu is not None else 0.0     # MuJoCo's own friction
         #: The harmonic drive's rotor joints (``None``: rigid joints).
-        self.rotors = RotorCoupling(self.drive, self.nq) if self.drive is not None else None
+        self.rotors = rotors if rotors is not None else built["rotors"]
         bound = self.monitor.effort_bound if self.saturate_effort else np.full(self.nq, np.inf)
         self.model = mujoco.MjModel.from_xml_string(scene_mjcf(
             self.robot, self.environment, self._kind, radius=self._radius, mu=self._mj_mu,
-            rigid_dt=None if native is not None else (self.physics_dt or 1e-3),
+            rigid_dt=self.contact.rigid_dt(self.physics_dt),
             effort_bound=bound, rotors=self.rotors, friction=self.friction,
             enforce_limits=self.enforce_limits, timestep=1e-3))
-        if native is not None:
-            self.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+        self.contact.prepare(self.model)
         self._set_contact_stiffness()
         #: A wall whose stiffness follows a schedule is recalibrated as it steps.
         self._scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
@@ -192,9 +246,13 @@ class MujocoPlant:
                                   if m.jnt_limited[m.joint(n).id]], int)
         self._limit_h = None
         self.t = 0.0
-        #: The force of a compliant environment MuJoCo has no model of (``None``: other kinds).
-        self.applied = (AppliedForce(self.environment, self.robot, self._ee_state)
-                        if self._kind == "applied" else None)
+        #: The force applied at the end effector every physics step: a compliant environment
+        #: MuJoCo has no model of, or a user's own part (``None``: none).
+        self.applied = applied if applied is not None else built["applied"]
+        if self.applied is not None:
+            require(self.applied, "applied",
+                    APPLIED + (("force",) if self._kind == "applied" else ()))
+            self.applied.bind(self)
 
     # ------------------------------------------------------------------ model
     @property
@@ -204,19 +262,16 @@ class MujocoPlant:
         return self.native is not None and self._kind == "wall"
 
     def _set_contact_stiffness(self, stiffness: float | None = None):
-        """Calibrate the wall's direct solref with the end-effector body's inverse weight, at
-        ``stiffness`` [N/m] (default: the wall's own, at build time;
-        :func:`~forcelab.plants.mujoco_contact.calibrate_wall`); on the native contact, set
-        its stated law instead (:func:`~forcelab.plants.mujoco_contact.set_native`)."""
+        """The contact part's law on the wall at ``stiffness`` [N/m] (default: the wall's own,
+        at build time): the calibrated direct solref
+        (:func:`~forcelab.plants.mujoco_contact.calibrate_wall`) or the native contact's
+        stated law (:func:`~forcelab.plants.mujoco_contact.set_native`)."""
         if self._kind != "wall":
             return
         env = self.environment
         k = env.stiffness if stiffness is None else stiffness
         self._stiffness_now = k
-        if self.native is not None:
-            set_native(self.model, self.native, k / env.stiffness)
-            return
-        calibrate_wall(self.model, k, env.damping)
+        self.contact.set_stiffness(self.model, env, k)
 
     def identified_stiffness(self, q, force: float) -> float:
         """The wall's stiffness [N/m] as a user measures it: :func:`press_curve` at the
@@ -379,8 +434,9 @@ class MujocoPlant:
         self._limit_h = h
 
     # ------------------------------------------------------------------ forces
-    def _ee_state(self):
-        """End-effector position and velocity in the task frame, and the world Jacobian."""
+    def ee_state(self):
+        """End-effector position and velocity in the task frame, and the world Jacobian
+        ``(x, ẋ, J_w)``, from MuJoCo's current kinematics (what an applied part reads)."""
         d, r = self.data, self.robot
         mujoco.mj_jacSite(self.model, d, self._jac, None, self._site)
         Jw = self._jac[:, : self.nq]
@@ -405,7 +461,7 @@ class MujocoPlant:
         if self._coulomb:                # the wall's friction, at the current velocity
             mujoco.mj_kinematics(self.model, d)
             mujoco.mj_comPos(self.model, d)
-            _, xd, Jw = self._ee_state()
+            _, xd, Jw = self.ee_state()
             d.qfrc_applied[:n] -= Jw.T @ (self.robot.R_TW.T @ self._friction(xd))
         if self.applied is not None:     # positions after the last step: refreshed first
             self.applied.apply(self.model, d, self.t)
@@ -454,7 +510,7 @@ class MujocoPlant:
         if kind == "wall":
             f = r.R_TW @ wall_force(self.model, self.data, self._ball, self._f6)
             if self._coulomb:
-                f = f + self._friction(self._ee_state()[1], f)
+                f = f + self._friction(self.ee_state()[1], f)
             return f
         # rigid constraint: −J_φᵀ λ is what the environment applies to the joints
         J = np.atleast_2d(self.environment.jacobian(self.q))
@@ -488,7 +544,7 @@ class MujocoPlant:
             u = self.monitor.clip(u)
         self._apply(u)
         mujoco.mj_forward(self.model, self.data)
-        x, xd, _ = self._ee_state()
+        x, xd, _ = self.ee_state()
         tau = self._link_torque(u) - self._joint_friction()
         aux = self._z()[: self.nq].copy() if self.drive is not None else np.zeros(0)
         quat = np.zeros(0)
