@@ -318,3 +318,28 @@ def test_joint_stops_push_back_only_beyond_a_limit():
     assert stops.scan(np.concatenate([q, v]), h) == 2
     q[J4] = PANDA.limits.upper[J4] - 0.5 * STOP_BAND    # inside, within the band
     assert stops.scan(np.concatenate([q, np.zeros(7)]), h) == 1
+
+
+def test_the_stops_are_a_part_the_model_plant_is_given():
+    """``ModelPlant(stops=JointStops(omega_h, damping))``: stops at half today's ``ω h``
+    are a quarter as stiff and half as damped (``k = m ω²``, ``d = 2 ζ m ω``), and joint 4,
+    pushed past its limit by 30 N m, settles four times as deep (``τ/k``; measured 1.055e-3
+    and 4.220e-3 rad after 0.3 s, ratio 3.9999); a part without the interface
+    is refused at construction, naming what it lacks."""
+    from forcelab.plants.joint_stops import JointStops
+    h = 1e-3
+    today, soft = ModelPlant(PANDA), ModelPlant(PANDA, stops=JointStops(STOP_OMEGA_H / 2))
+    for p in (today, soft):
+        p.reset(start())
+    k0, d0 = today.stop_gains(h)[J4]
+    k1, d1 = soft.stop_gains(h)[J4]
+    assert k1 == pytest.approx(k0 / 4, rel=1e-12) and d1 == pytest.approx(d0 / 2, rel=1e-12)
+    push = np.zeros(7)
+    push[J4] = 30.0
+    depth = [run(ModelPlant(PANDA, stops=s), push, start(), duration=0.3)[0].q[-1, J4]
+             - PANDA.limits.upper[J4] for s in (JointStops(), JointStops(STOP_OMEGA_H / 2))]
+    assert depth[0] > 5e-4 and depth[1] == pytest.approx(4 * depth[0], rel=1e-3)
+    with pytest.raises(TypeError, match=r"stops=object: .* lacks bind, restart"):
+        ModelPlant(PANDA, stops=object())
+    with pytest.raises(ValueError, match="omega_h"):
+        JointStops(-1.0)

@@ -4,9 +4,11 @@
 position limit feels ``τ_stop = −(k (q − q_lim) + d q̇)`` (only while it pushes the joint
 back), with ``k = m ω²``, ``d = 2 ζ m ω``, ``ω = STOP_OMEGA_H / h`` and ``m`` the joint's
 effective inertia ``1/(M⁻¹)_ii`` at the start of the run (``docs/limits.md``).
-:class:`JointStops` is that part: the gains per step, the torque, and the once-per-step
-scan that decides whether a step needs the stops at every RK4 stage (Python on floats:
-cheaper than numpy calls at these sizes).
+:class:`JointStops` is that part (``ModelPlant(stops=...)``, interface :data:`forcelab.plants.parts.STOPS`):
+the gains per step, the torque, and the once-per-step scan that decides whether a step needs
+the stops at every RK4 stage (Python on floats: cheaper than numpy calls at these sizes).
+Its ``omega_h`` and ``damping`` are stated when it is made; the arm it guards is the
+plant's, taken when the plant binds it.
 """
 
 from __future__ import annotations
@@ -28,11 +30,20 @@ STOP_BAND = 1e-2
 
 
 class JointStops:
-    """The stops of ``robot``'s position limits (``stops``: ``(joint, lower, upper)``, empty
-    where the limits are not enforced) and the scan of every declared limit of ``monitor``
-    (a :class:`~forcelab.plants.limits.LimitMonitor`)."""
+    """Joint stops of undamped frequency ``omega_h / h`` and damping ratio ``damping`` (the
+    defaults :data:`STOP_OMEGA_H`, :data:`STOP_DAMPING`) at a plant's position limits, and
+    the scan of every declared limit; :meth:`bind` gives them the plant's arm."""
 
-    def __init__(self, robot, monitor, stops):
+    def __init__(self, omega_h: float = STOP_OMEGA_H, damping: float = STOP_DAMPING):
+        self.omega_h = float(positive(omega_h, "joint stops omega_h"))
+        self.damping = float(positive(damping, "joint stops damping ratio", allow_zero=True))
+
+    def bind(self, plant) -> None:
+        """Guard ``plant``'s arm: stops at the position limits of its ``monitor`` (a
+        :class:`~forcelab.plants.limits.LimitMonitor`) where ``plant.enforce_limits`` (else
+        none: ``stops`` empty), the scan of every declared limit either way."""
+        robot, monitor = plant.robot, plant.monitor
+        stops = monitor.position if plant.enforce_limits else []
         self.robot = robot
         self.nq = robot.nq
         self.stops = stops
@@ -69,9 +80,9 @@ class JointStops:
             self._m = 1.0 / np.diag(np.linalg.inv(self.robot.mass_matrix(q)))
         if h is None or h == self._h:
             return
-        w = STOP_OMEGA_H / h
+        w = self.omega_h / h
         m = self._m
-        self._gains = [(i, lo, hi, float(m[i] * w * w), float(2 * STOP_DAMPING * m[i] * w))
+        self._gains = [(i, lo, hi, float(m[i] * w * w), float(2 * self.damping * m[i] * w))
                        for i, lo, hi in self.stops]
         self._h = h
 

@@ -11,6 +11,7 @@ from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import JointFriction
 from forcelab.plants.joint_stops import STOP_BAND, STOP_DAMPING, STOP_OMEGA_H, JointStops
 from forcelab.plants.limits import _EMPTY, LimitMonitor, _flag
+from forcelab.plants.parts import STOPS, require
 from forcelab.plants.step_check import describe, only_walls, resolve, wall_modes
 from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
@@ -82,12 +83,16 @@ class ModelPlant:
     saturate_effort : bool
         Clip the command to the declared effort limits (default ``True``; an arm that
         declares none, as the papers' arms, is not clipped).
+    stops : JointStops or own, keyword only
+        The joint stops part (:data:`~forcelab.plants.parts.STOPS`, checked here; bound to
+        this plant, which gives it the arm and ``enforce_limits``). Default: today's,
+        ``JointStops()``.
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, enforce_limits: bool = True,
-                 saturate_effort: bool = True):
+                 saturate_effort: bool = True, *, stops=None):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")
@@ -106,9 +111,10 @@ class ModelPlant:
         self._fast = self._wall_derivative if plain else None
         self._fast_stops = self._wall_derivative_stops if plain else self._derivative_stops
         self.monitor = LimitMonitor(self.robot)
-        self._stops = self.monitor.position if self.enforce_limits else []
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
-        self.stops = JointStops(self.robot, self.monitor, self._stops)
+        self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)
+        self.stops.bind(self)
+        self._stops = self.stops.stops      # the enforced ones (empty: the scan only)
         self._watch = self.stops.watch
         self._quiet_y = None               # the state known to be inside every limit
         self._effort = bool(self.monitor.effort)

@@ -32,10 +32,14 @@ ROTORS = ("bodies_xml", "motors_xml", "bind", "set_state", "apply", "link_torque
 #: physics step, adding to ``data.qfrc_applied``; ``force(t)`` at observe where the
 #: environment is one MuJoCo has no model of (the part's force is then ``Truth.f_contact``).
 APPLIED = ("bind", "apply")
-#: ``ModelPlant(stops=...)``: the joint stops (``JointStops``). ``restart(q0)`` at reset;
-#: ``scan(y, dt)`` once per step; ``torque(q, v)`` in every derivative while a joint is
-#: beyond a stop; attribute ``watch`` (the joints it guards: empty, no stops).
-STOPS = ("restart", "scan", "torque")
+#: ``ModelPlant(stops=...)``: the joint stops (``JointStops``). ``bind(plant)`` at
+#: construction (``plant.robot``, ``plant.monitor``, ``plant.enforce_limits``);
+#: ``restart(q0)`` at reset; ``scan(y, dt)`` once per step (0 quiet, 1 near a limit, 2
+#: beyond one); ``size(h, q)`` before a step near a limit; ``torque(q, v)`` (``None``: no
+#: joint beyond its stop) at every RK4 stage of such a step; ``gains(h, q)`` for
+#: ``plant.stop_gains``; attributes ``stops`` (the enforced ``(joint, lower, upper)``) and
+#: ``watch`` (whether any limit is declared: else no step is scanned).
+STOPS = ("bind", "restart", "scan", "size", "torque", "gains")
 
 
 def require(part, argument: str, methods) -> object:
