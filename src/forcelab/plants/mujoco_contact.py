@@ -89,7 +89,7 @@ class NativeContact:
         """The tool sphere's radius [m] on ``arm`` (:func:`tool_radius`)."""
         return tool_radius(self, arm)
 
-    def rigid_dt(self, physics_dt: float | None) -> None:
+    def rigid_dt(self, physics_dt: float | None) -> float | None:
         """``None``: rigid constraints keep MuJoCo's default equality softness."""
         return None
 
