@@ -136,22 +136,30 @@ def test_a_users_applied_part_moves_the_arm_as_predicted():
 
 def test_the_default_parts_given_by_hand_are_todays_run_bitwise():
     """``mujoco_parts`` is what the plant builds for every part not given: passing them
-    explicitly (the calibrated wall; the drive's rotors) gives the same run, bitwise."""
+    explicitly (the calibrated wall; the drive's rotors; the native contact as
+    ``contact=``) gives the same run, bitwise."""
     from forcelab.plants.mujoco_plant import mujoco_parts
     r = robots.get("planar-2dof")
     wall = SpringWall((1.0, 0.0), 1.2, 5000.0)
-    q0 = np.array([0.4, 1.2])
-    for kw in ({"environment": wall}, {"transmission": HarmonicDrive()}):
+    q0 = r.inverse_kinematics([1.199, 0.6], q0=[0.4, 1.2])     # 1 mm from the wall
+    u = r.gravity(q0) + r.jacobian(q0).T @ [20.0, 0.0]            # pressing it
+    touched = []
+    for kw in ({"environment": wall}, {"transmission": HarmonicDrive()},
+               {"environment": wall, "native": NativeContact()}):
         runs = []
         for given in (False, True):
             parts = mujoco_parts(r, **kw) if given else {}
-            kw2 = {} if given and "transmission" in kw else kw   # the rotors carry the drive
-            plant = MujocoPlant(r, **kw2, **parts)
+            # given: the rotors carry the drive, the contact part is the native contact
+            rest = {k: v for k, v in kw.items() if k == "environment"} if given else kw
+            plant = MujocoPlant(r, **rest, **parts)
             plant.reset(q0)
-            for _ in range(20):
-                plant.step(r.gravity(q0) + [2.0, -1.0], 1e-3)
-            runs.append(np.concatenate([plant.y, plant.observe(r.gravity(q0)).f_contact]))
+            for _ in range(50):
+                plant.step(u, 1e-3)
+            runs.append(np.concatenate([plant.y, plant.observe(u).f_contact]))
         np.testing.assert_array_equal(runs[0], runs[1])
+        touched.append(runs[1][-2])
+    # both walls are pressed (measured 2.26 N calibrated, 19.8 N native: the laws differ)
+    assert touched[0] > 1.0 and touched[2] > 2 * touched[0] and touched[1] == 0.0
 
 
 def test_a_part_without_the_interface_is_refused_at_construction():
