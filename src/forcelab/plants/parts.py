@@ -4,8 +4,8 @@ A plant steps and observes; what a job apart from that is (a MuJoCo wall's conta
 harmonic drive's rotors, the force of an environment MuJoCo has no model of, the model
 plant's joint stops) is an object the caller may pass in, each with a small interface: the
 methods the plant calls on it at construction, at reset, every physics step and at observe
-(``docs/plants.md``, "The plant's parts"). A part not passed in is today's, built from the
-plant's other arguments (:func:`forcelab.plants.mujoco_plant.mujoco_parts`), so the short
+(``docs/mujoco.md``, "The parts' interfaces"; ``docs/limits.md`` for the stops). A part not
+passed in is today's, built from the plant's other arguments (:func:`forcelab.plants.mujoco_plant.mujoco_parts`), so the short
 call sites keep working. :func:`require` refuses, at construction, a part that lacks a
 method its plant will call, with a one-line message naming the argument and the methods.
 """
@@ -49,5 +49,5 @@ def require(part, argument: str, methods) -> object:
     if missing:
         raise TypeError(f"{argument}={type(part).__name__}: a {argument} part needs the "
                         f"methods {', '.join(methods)}; it lacks {', '.join(missing)} "
-                        f"(docs/plants.md, \"The plant's parts\")")
+                        f"(docs/mujoco.md, \"The parts' interfaces\")")
     return part
