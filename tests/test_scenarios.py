@@ -214,7 +214,10 @@ def test_every_supported_comparison_pair_has_one_name_in_the_catalog():
     sc = scenarios.get("free-to-contact-2dof/osc")
     assert sc.name == "free-to-contact-2dof/osc" and sc is scenarios.get(sc.name)  # cached
     for alias, target in scenarios.ALIASES.items():
-        assert target in scenarios.names() and scenarios.get(alias) is scenarios.get(target)
+        # the target itself, with the pair's keys added (test_catalog_names.py)
+        mine, theirs = scenarios.get(alias), scenarios.get(target)
+        assert target in scenarios.names() and mine.name == target
+        assert mine.build is theirs.build and mine is scenarios.get(alias)
 
 
 def _same_signals(a, b):

@@ -226,7 +226,8 @@ def _batch(label: str, work):
 @app.command("list")
 def list_() -> None:
     """List the catalog: the papers' scenarios, the comparison's task × controller pairs
-    (each runs by name too), the aliases and the reproduce groups."""
+    (each runs by name too, and as its -realistic twin), the aliases and the reproduce
+    groups."""
     from forcelab import scenarios
 
     table = Table("scenario", "summary")
@@ -240,6 +241,9 @@ def list_() -> None:
         table.add_row(task, ", ".join(scenarios.task_controllers(task)))
     console.print(table)
     console.print("aliases: " + ", ".join(f"{a} = {t}" for a, t in scenarios.ALIASES.items()))
+    console.print("realistic twins: every pair and alias also runs as TASK/CONTROLLER-realistic "
+                  "(the realistic condition, docs/conditions.md; an alias's twin is its "
+                  "target's), as every scenario above has its -realistic twin")
     console.print("reproduce groups: " + ", ".join(scenarios.groups()))
 
 
@@ -687,10 +691,15 @@ def faults(names: list[str] | None = typer.Argument(
 
 
 @app.command()
-def compare(tasks: str | None = typer.Option(
-                None, help="comma-separated tasks (default: every task)"),
+def compare(entries: list[str] | None = typer.Argument(
+                None, metavar="NAME", help="catalog names to compare (a pair TASK/"
+                "CONTROLLER, an alias, a paper's scenario, a -realistic twin); with none, "
+                "the task x controller grid"),
+            tasks: str | None = typer.Option(
+                None, help="comma-separated tasks (default: every task; with NAMEs: none)"),
             controllers: str | None = typer.Option(
-                None, help="comma-separated controllers (default: every controller)"),
+                None, help="comma-separated controllers (default: every controller; with "
+                           "NAMEs: none)"),
             plant: str = typer.Option("model", help="true plant: model, mujoco, mujoco-native, "
                                                     "both (model and mujoco) or all three"),
             duration: float | None = typer.Option(
@@ -709,16 +718,25 @@ def compare(tasks: str | None = typer.Option(
     windup, contact losses, lag, limit violations; docs/verdicts.md), and the console shows
     each task's controllers ranked by verdict, then force error, with the criteria. Every
     error figure is from the plant's true signals.
+
+    NAMEs (any catalog name, `forcelab list`) join the same table: a pair or an alias in its
+    task's group, a -realistic twin there as CONTROLLER-realistic, a paper scenario that is
+    no pair in a group named after its study. With --tasks/--controllers too, the grid's rows
+    come first in each group (docs/comparison.md).
     """
     names = (lambda text: None if text is None else _split(text))
+    entries = list(entries or ())
     if estimators:
+        if entries:
+            _fail("catalog NAMEs do not apply to --estimators (use --tasks, --estimator-names)")
         if controllers is not None:
             _fail("--controllers does not apply to --estimators (use --estimator-names)")
         return _compare_estimators(names(tasks), names(estimator_names), plant, duration, out)
     if estimator_names is not None:
         _fail("--estimator-names needs --estimators")
-    from forcelab.comparison import compare as run_compare
+    from forcelab.app.compare import compare as run_compare
     from forcelab.comparison import controller_names, task_names, write_comparison
+    from forcelab.scenarios import get
     from forcelab.comparison.run import ranked_summary
     from forcelab.validation import choice, unknown
 
@@ -734,10 +752,13 @@ def compare(tasks: str | None = typer.Option(
                     raise unknown(what, n, valid)
         if duration is not None and not duration > 0:
             raise ValueError(f"--duration must be > 0 s, got {duration}")
+        for n in entries:
+            get(n)
     except BAD_INPUT as exc:
         _fail(exc)
     rows = _batch("compare", lambda progress: run_compare(
-        names(tasks), names(controllers), plants, duration=duration, progress=progress))
+        entries, names(tasks), names(controllers), plants, duration=duration,
+        progress=progress))
     paths = write_comparison(out, rows)
     console.print(ranked_summary(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")

@@ -119,7 +119,8 @@ def _position_error(result, task):
 
 
 def row_metrics(result, task) -> tuple[dict, Trace]:
-    """The table's metrics of one run, from its true signals."""
+    """The table's metrics of one run, from its true signals (``task``: a comparison task or
+    an :class:`Axes`, for its joint-space flag and force axes)."""
     t = result.t
     e_x = _position_error(result, task)
     _, e_f = metrics.task_errors(result)
@@ -143,6 +144,31 @@ def row_metrics(result, task) -> tuple[dict, Trace]:
     return out, trace
 
 
+@dataclass(frozen=True)
+class Axes:
+    """What a row's metrics read of its run: joint-space motion or not, and the task axes
+    (a comparison :class:`~forcelab.comparison.registry.Task` has the same attributes)."""
+
+    joint_space: bool
+    motion_axes: tuple
+    force_axes: tuple
+
+
+def run_axes(result) -> Axes:
+    """The :class:`Axes` of a run that no comparison task describes (a paper's own
+    scenario): its reference's (``result.meta``, :func:`forcelab.metrics.axes`), in joint
+    space where its meta says it tracks joints (Paper B's ``joint_tracking``)."""
+    ma, fa = metrics.axes(result)
+    return Axes(bool(result.meta.get("joint_tracking", False)), tuple(ma), tuple(fa))
+
+
+def axes_unit(axes) -> str:
+    """:func:`~forcelab.comparison.registry.position_unit` of an :class:`Axes`."""
+    if axes.joint_space:
+        return "joints [rad]"
+    return "task " + ", ".join("xyz"[j] for j in axes.motion_axes) + " [m]"
+
+
 def run_one(task: str, controller: str, plant: str, duration: float | None = None,
             overrides: dict | None = None, seed: int = 0,
             criteria: Criteria = DEFAULT) -> ComparisonRow:
@@ -153,12 +179,27 @@ def run_one(task: str, controller: str, plant: str, duration: float | None = Non
     if reason is not None:
         return ComparisonRow(task, controller, plant, f"not supported: {reason}",
                              "not supported")
-    t = get_task(task)
+    return run_scenario(scenario(task, controller), task, controller, plant, duration,
+                        overrides, seed, criteria, get_task(task))
+
+
+def run_scenario(sc, task: str, controller: str, plant: str, duration: float | None = None,
+                 overrides: dict | None = None, seed: int = 0, criteria: Criteria = DEFAULT,
+                 axes=None) -> ComparisonRow:
+    """One row of any scenario ``sc`` (a pair's, a catalog entry's), labelled ``task`` and
+    ``controller`` in the table: run on ``plant`` (a plant ``sc`` does not run on is a
+    "not supported" row) with ``overrides`` and ``duration`` [s] (``None``: its own), judged
+    with ``criteria``; its metrics on ``axes`` (a comparison task, an :class:`Axes`;
+    ``None``: the run's own, :func:`run_axes`)."""
+    if plant not in sc.plants:
+        return ComparisonRow(task, controller, plant,
+                             f"not supported: {sc.name} runs on {', '.join(sc.plants)} only",
+                             "not supported")
     over = dict(overrides or {})
     if duration is not None:
         over.setdefault("sim.duration", float(duration))
-    sc = scenario(task, controller)
-    row = ComparisonRow(task, controller, plant, "ok", position_on=position_unit(task))
+    row = ComparisonRow(task, controller, plant, "ok",
+                        position_on=axes_unit(axes) if axes is not None else "")
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -179,7 +220,10 @@ def run_one(task: str, controller: str, plant: str, duration: float | None = Non
                     if w.category.__name__.endswith("Warning")})
     row.warnings = ", ".join(kinds)
     if result is not None:
-        values, row.trace = row_metrics(result, t)
+        if axes is None:
+            axes = run_axes(result)
+            row.position_on = axes_unit(axes)
+        values, row.trace = row_metrics(result, axes)
         for k, v in values.items():
             setattr(row, k, v)
         v = judge(result, criteria)
@@ -275,6 +319,15 @@ def write_comparison(out_dir, rows, preamble: str = "") -> list[Path]:
     return paths
 
 
+def _unit(task: str, rows) -> str:
+    """The position unit of a task's rows (a group of paper scenarios: its first run's)."""
+    from forcelab.comparison.registry import TASKS
+
+    if task in TASKS:
+        return position_unit(task)
+    return next((r.position_on for r in rows if r.position_on), "")
+
+
 def overlay_figure(path, task: str, rows) -> Path:
     """True normal force (with ``f_d``) and position-error norm of every run of ``task``: one
     colour per controller, solid on the model plant and dashed on MuJoCo, the legend beside
@@ -309,7 +362,7 @@ def overlay_figure(path, task: str, rows) -> Path:
         ax[0].plot([], [], "k-", lw=1, label="model plant")
         ax[0].plot([], [], "k--", lw=1, label="MuJoCo plant")
     ax[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    unit = position_unit(task)
+    unit = _unit(task, rows)
     ax[0].set_ylabel("true normal force [N]")
     ax[1].set_ylabel(f"|position error| ({unit})")
     ax[1].set_title("each controller in its colour of the legend above", fontsize=8)
@@ -317,5 +370,6 @@ def overlay_figure(path, task: str, rows) -> Path:
     return save_figure(fig, path, title=f"{task}: every controller (true signals)")
 
 
-__all__ = ["HEADER", "ComparisonRow", "Trace", "compare", "run_one", "row_metrics",
+__all__ = ["HEADER", "Axes", "ComparisonRow", "Trace", "compare", "run_one", "run_scenario",
+           "run_axes", "row_metrics",
            "ranked_summary", "write_comparison", "overlay_figure"]

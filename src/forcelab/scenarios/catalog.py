@@ -13,6 +13,14 @@ alias (:data:`ALIASES`). The catalog imports the studies and the comparison regi
 first use: scenarios when a name is looked up, reports (figures, matplotlib) only when a
 group is asked for, so importing it costs nothing. Studies and the comparison never import
 the catalog, so the dependency runs one way.
+
+Every pair and alias also has its realistic twin by the papers' naming rule,
+``"<task>/<controller>-realistic"`` (:func:`forcelab.scenario.realistic`, the nominal-model
+mismatch, sensor bias and noise and unmodelled joint friction of the realistic condition),
+built on first lookup like the pair and not listed name by name (:func:`twin_names`). An
+alias's twin is its target's twin. An alias carries the pair's keys
+(:func:`_with_pair_keys`): ``--set nominal.stiffness_scale=…`` works on
+``wall-slide-2dof/impedance`` as on any unaliased pair.
 """
 
 from __future__ import annotations
@@ -36,6 +44,10 @@ from forcelab.validation import choice, unknown
 _SCENARIOS: dict[str, Scenario] = {}
 _PAIRS: dict[str, tuple[str, str]] = {}
 _PAIR_SCENARIOS: dict[str, Scenario] = {}
+_ALIAS_SCENARIOS: dict[str, Scenario] = {}
+_TWINS: dict[str, Scenario] = {}
+#: The suffix of a realistic twin's name (the studies' :func:`forcelab.scenario.index` rule).
+TWIN = "-realistic"
 #: Comparison pairs that are bitwise the same run as a paper's scenario: the pair's name is
 #: kept (``forcelab compare`` rows and docs/comparison.md use it) and runs the scenario, which
 #: the golden, the claims and the reproduce group already pin (tests/test_scenarios.py checks
@@ -124,7 +136,8 @@ def pair_names() -> list[str]:
 
 
 def all_names() -> list[str]:
-    """Every name :func:`get` accepts: scenarios, pairs, then aliases."""
+    """Every name :func:`get` accepts but the pairs' realistic twins (:func:`twin_names`):
+    scenarios, pairs, then aliases."""
     return [*names(), *pair_names(), *ALIASES]
 
 
@@ -137,22 +150,98 @@ def task_controllers(task: str) -> list[str]:
     return [c for c in comparison.controller_names() if comparison.supported(task, c) is None]
 
 
-def get(name: str) -> Scenario:
-    """The entry called ``name`` (a scenario, a comparison pair or an alias); ``ValueError``
-    with close matches otherwise."""
-    scenarios = _load_scenarios()
-    if name in scenarios:
-        return scenarios[name]
+def twin_names() -> list[str]:
+    """The realistic twins of the pairs and aliases, ``"<task>/<controller>-realistic"``
+    (:func:`get` builds each on first lookup; the papers' own twins are in :func:`names`)."""
+    return [f"{n}{TWIN}" for n in (*pair_names(), *ALIASES)]
+
+
+def _with_pair_keys(target: Scenario, pair: Scenario) -> Scenario:
+    """``target`` with every section of its configuration that the pair's same section
+    extends (the pair's section class a subclass of the target's: ``ContactNominal`` over
+    ``SurfaceNominal``) replaced by the pair's class, holding the target's values and the
+    added keys at the pair's class defaults; the target's name, builder and other keys.
+
+    Why: an alias runs its target, whose configuration lacks keys the comparison gives every
+    pair (``nominal.stiffness_scale``), so ``--set`` refused on an alias a key the unaliased
+    pairs take. The added keys are at their neutral defaults, and the target's builder never
+    reads a key its own sections do not declare, so the run is the target's bit for bit at
+    any value (tests/test_catalog_names.py); so is the pair's, whose controllers on these
+    tasks ignore them too (docs/comparison.md)."""
+    changes = {}
+    for f in dataclasses.fields(target.config):
+        mine, theirs = getattr(target.config, f.name), getattr(pair.config, f.name, None)
+        if (dataclasses.is_dataclass(mine) and dataclasses.is_dataclass(theirs)
+                and type(theirs) is not type(mine) and isinstance(theirs, type(mine))):
+            changes[f.name] = type(theirs)(**{g.name: getattr(mine, g.name)
+                                              for g in dataclasses.fields(mine) if g.init})
+    if not changes:
+        return target
+    return dataclasses.replace(target, config=dataclasses.replace(target.config, **changes))
+
+
+def _alias(name: str) -> Scenario:
+    """The alias ``name``: its target with the pair's keys (:func:`_with_pair_keys`)."""
+    if name not in _ALIAS_SCENARIOS:
+        from forcelab import comparison
+
+        _ALIAS_SCENARIOS[name] = _with_pair_keys(_load_scenarios()[ALIASES[name]],
+                                                 comparison.scenario(*name.split("/")))
+    return _ALIAS_SCENARIOS[name]
+
+
+def _pair(name: str) -> Scenario | None:
+    """The pair or alias ``name`` (``None``: neither)."""
     if name in ALIASES:
-        return scenarios[ALIASES[name]]
+        return _alias(name)
     pairs = _load_pairs()
     if name not in pairs:
-        raise unknown("scenario", name, [*scenarios, *pairs, *ALIASES])
+        return None
     if name not in _PAIR_SCENARIOS:
         from forcelab import comparison
 
         _PAIR_SCENARIOS[name] = comparison.scenario(*pairs[name])
     return _PAIR_SCENARIOS[name]
+
+
+def get(name: str) -> Scenario:
+    """The entry called ``name`` (a scenario, a comparison pair, an alias, or the realistic
+    twin ``<pair or alias>-realistic``); ``ValueError`` with close matches otherwise."""
+    scenarios = _load_scenarios()
+    if name in scenarios:
+        return scenarios[name]
+    found = _pair(name)
+    if found is not None:
+        return found
+    if name.endswith(TWIN) and name not in _TWINS:
+        base = _pair(name[:-len(TWIN)])
+        if base is not None:
+            from forcelab.scenario import realistic
+
+            # an alias's twin is its target's twin (named so, as its base is: the target's
+            # configuration, plus the pair's keys at the realistic condition's values)
+            _TWINS[name] = realistic(base)
+    if name in _TWINS:
+        return _TWINS[name]
+    raise unknown("scenario", name, [*scenarios, *_load_pairs(), *ALIASES, *twin_names()])
+
+
+def pair_of(name: str) -> tuple[str, str, bool] | None:
+    """``(task, controller, realistic)`` of the comparison pair that the catalog name
+    ``name`` runs (a pair, an alias, a paper scenario that is an alias's target or named like
+    a pair, or the realistic twin of one), ``None`` for a paper scenario that is no pair.
+    ``ValueError`` for an unknown name."""
+    get(name)
+    from forcelab import comparison
+
+    targets = {t: a for a, t in ALIASES.items()}
+    twin = name.endswith(TWIN)          # a paper's twins follow the same rule
+    base = name[:-len(TWIN)] if twin else name
+    task, _, c = targets.get(base, base).partition("/")
+    if (task in comparison.TASKS and c in comparison.CONTROLLERS
+            and comparison.supported(task, c) is None):
+        return task, c, twin
+    return None
 
 
 def groups() -> dict[str, Group]:
