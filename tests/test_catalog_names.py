@@ -52,6 +52,9 @@ def test_cli_compare_refuses_an_unknown_name_in_one_line(tmp_path):
     assert not (tmp_path / "comparison.csv").exists()
     res = runner.invoke(app, ["compare", "zhou/config-a", "--estimators"])
     assert res.exit_code == 2 and "--estimators" in res.output
+    res = runner.invoke(app, ["compare", "zhou/config-a", "--tasks", "wall-slide",
+                              "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "unknown task 'wall-slide'" in res.output
 
 
 def test_a_named_run_is_the_grids_row_and_a_paper_scenario_gets_its_studys_group():
@@ -168,3 +171,18 @@ def test_set_stiffness_scale_works_on_an_alias_as_on_its_pair(tmp_path):
     base = scenarios.run("wall-slide-2dof/robust-hybrid", SHORT)
     told = scenarios.run("wall-slide-2dof/robust-hybrid", over)
     assert not np.array_equal(base.tau, told.tau)
+
+
+def test_compare_set_reaches_every_run_that_has_the_key_and_refuses_one_none_has():
+    from forcelab.app.compare import compare
+
+    names = ["wall-slide-2dof/impedance", "wall-slide-2dof/robust-hybrid"]
+    base = compare(names, duration=0.2)
+    told = compare(names, duration=0.2, common={"nominal.stiffness_scale": 1.2})
+    # the alias's impedance law is told no stiffness: the same row; Paper C's k_e hat moves
+    assert told[0].rms_force == base[0].rms_force and told[0].chattering == base[0].chattering
+    assert told[1].chattering != base[1].chattering
+    res = runner.invoke(app, ["compare", "zhou/config-a", "--set", "nominal.stiffness_scale=1.2",
+                              "--duration", "0.2"])
+    assert res.exit_code == 2
+    assert "no run of this comparison has the parameter 'nominal.stiffness_scale'" in res.output

@@ -704,6 +704,9 @@ def compare(entries: list[str] | None = typer.Argument(
                                                     "both (model and mujoco) or all three"),
             duration: float | None = typer.Option(
                 None, help="each run's sim.duration [s] (default: the task's)"),
+            set_: list[str] | None = typer.Option(
+                None, "--set", help="override key=value for every run that has the key "
+                                    "(repeatable; refused if none has it)"),
             estimators: bool = typer.Option(
                 False, "--estimators", help="score the force estimators instead"),
             estimator_names: str | None = typer.Option(
@@ -729,8 +732,9 @@ def compare(entries: list[str] | None = typer.Argument(
     if estimators:
         if entries:
             _fail("catalog NAMEs do not apply to --estimators (use --tasks, --estimator-names)")
-        if controllers is not None:
-            _fail("--controllers does not apply to --estimators (use --estimator-names)")
+        if controllers is not None or set_:
+            _fail(f"{'--controllers' if controllers is not None else '--set'} does not apply "
+                  "to --estimators (use --estimator-names)")
         return _compare_estimators(names(tasks), names(estimator_names), plant, duration, out)
     if estimator_names is not None:
         _fail("--estimator-names needs --estimators")
@@ -754,11 +758,15 @@ def compare(entries: list[str] | None = typer.Argument(
             raise ValueError(f"--duration must be > 0 s, got {duration}")
         for n in entries:
             get(n)
+        from forcelab.config import parse_assignments
+
+        # a key no run has, or a value one refuses: refused by run_compare before any run
+        common = parse_assignments(set_ or [])
     except BAD_INPUT as exc:
         _fail(exc)
     rows = _batch("compare", lambda progress: run_compare(
         entries, names(tasks), names(controllers), plants, duration=duration,
-        progress=progress))
+        progress=progress, common=common))
     paths = write_comparison(out, rows)
     console.print(ranked_summary(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")

@@ -22,6 +22,7 @@ from __future__ import annotations
 from typing import Callable
 
 from forcelab.comparison import run as cmp
+from forcelab.config import flatten
 from forcelab.comparison.registry import CONTROLLERS, TASKS, get_task, supported
 from forcelab.scenarios import catalog
 from forcelab.sections import PLANTS
@@ -43,7 +44,7 @@ def entry(name: str) -> tuple[str, str, object]:
 
 def compare(names=(), tasks=None, controllers=None, plants=("model",),
             duration: float | None = None, progress: Callable | None = None, *,
-            overrides: dict | None = None, seed: int = 0,
+            overrides: dict | None = None, common: dict | None = None, seed: int = 0,
             criteria: Criteria = DEFAULT) -> list[cmp.ComparisonRow]:
     """The comparison's rows: the grid of ``tasks`` × ``controllers`` (as
     :func:`forcelab.comparison.compare`; with ``names`` and neither given, no grid) and one
@@ -52,8 +53,9 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
     has is not run twice.
 
     ``overrides`` maps a controller, a ``"task/controller"`` or a catalog name of ``names`` to
-    dotted-key overrides. Every name is checked before anything runs (``ValueError`` naming
-    the unknown one, with close matches)."""
+    dotted-key overrides; ``common`` (``forcelab compare --set``) are dotted-key overrides
+    for every run whose configuration has the key (:func:`spread`). Every name is checked
+    before anything runs (``ValueError`` naming the unknown one, with close matches)."""
     names = [names] if isinstance(names, str) else list(names or ())
     tasks = [tasks] if isinstance(tasks, str) else tasks
     controllers = [controllers] if isinstance(controllers, str) else controllers
@@ -64,7 +66,6 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
         if p not in PLANTS:
             raise unknown("plant", p, PLANTS)
     overrides = dict(overrides or {})
-    grid_over = {k: v for k, v in overrides.items() if k not in names}
     grid = names == [] or tasks is not None or controllers is not None
     placed = [(n, *entry(n)) for n in names]
     if grid:
@@ -74,6 +75,14 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
         if key not in names and key.rpartition("/")[2] not in CONTROLLERS:
             raise unknown("comparison controller or named entry (in overrides)", key,
                           [*CONTROLLERS, *names])
+    if common:
+        runs = ([(f"{t}/{c}", cmp.scenario(t, c)) for t in (tasks or TASKS)
+                 for c in (controllers or CONTROLLERS) if supported(t, c) is None]
+                if grid else [])
+        runs += [(n, catalog.get(n)) for n, *_ in placed]
+        for key, over in spread(common, runs).items():
+            overrides[key] = {**over, **overrides.get(key, {})}
+    grid_over = {k: v for k, v in overrides.items() if k.rpartition("/")[2] in CONTROLLERS}
     total = ((len(tasks or TASKS) * len(controllers or CONTROLLERS) if grid else 0)
              + len(placed)) * len(plants)
     done = [0]
@@ -101,4 +110,26 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
     return sorted(rows, key=lambda r: order.index(r.task))
 
 
-__all__ = ["compare", "entry"]
+def spread(common: dict, runs) -> dict[str, dict]:
+    """``{run key: overrides}``: each override of ``common`` for every ``(key, scenario)`` of
+    ``runs`` whose configuration has its key, checked against each one's ranges;
+    ``ValueError`` for a key no run has, or a value a run refuses (naming it)."""
+    out, used = {}, set()
+    for key, sc in runs:
+        have = {p.key for p in flatten(sc.config)}
+        mine = {k: v for k, v in common.items() if k in have}
+        if mine:
+            try:
+                sc.configure(mine)
+            except ValueError as exc:
+                raise ValueError(f"{key}: {exc}") from None
+            out[key] = mine
+            used |= set(mine)
+    for k in common:
+        if k not in used:
+            raise ValueError(f"no run of this comparison has the parameter {k!r} (forcelab "
+                             "describe NAME lists a run's parameters)")
+    return out
+
+
+__all__ = ["compare", "entry", "spread"]
