@@ -740,8 +740,8 @@ def compare(entries: list[str] | None = typer.Argument(
         _fail("--estimator-names needs --estimators")
     from forcelab.app.compare import compare as run_compare
     from forcelab.comparison import controller_names, task_names, write_comparison
-    from forcelab.scenarios import get
     from forcelab.comparison.run import ranked_summary
+    from forcelab.scenarios import get
     from forcelab.validation import choice, unknown
 
     try:

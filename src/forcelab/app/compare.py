@@ -19,11 +19,11 @@ package sits below it (``docs/architecture.md``).
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from forcelab.comparison import run as cmp
-from forcelab.config import flatten
 from forcelab.comparison.registry import CONTROLLERS, TASKS, get_task, supported
+from forcelab.config import flatten
 from forcelab.scenarios import catalog
 from forcelab.sections import PLANTS
 from forcelab.validation import unknown
