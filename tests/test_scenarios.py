@@ -236,7 +236,8 @@ def test_an_alias_is_bitwise_its_target_and_the_comparison_pair_it_names(alias):
 
     pair = comparison.scenario(*alias.split("/"))
     mine = {p.key: p.value for p in flatten(pair.config)}
-    theirs = {p.key: p.value for p in flatten(scenarios.get(alias).config)}
+    # the target's own keys (the alias adds the pair's: tests/test_catalog_names.py)
+    theirs = {p.key: p.value for p in flatten(scenarios.get(scenarios.ALIASES[alias]).config)}
     # the same configuration: shared keys equal, and the pair adds only the comparison's
     # stiffness belief at 1 (exact, what the target's controller is told); a pair with a
     # stiffness step, say, adds step.* and is not an alias
