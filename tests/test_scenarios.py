@@ -214,7 +214,10 @@ def test_every_supported_comparison_pair_has_one_name_in_the_catalog():
     sc = scenarios.get("free-to-contact-2dof/osc")
     assert sc.name == "free-to-contact-2dof/osc" and sc is scenarios.get(sc.name)  # cached
     for alias, target in scenarios.ALIASES.items():
-        assert target in scenarios.names() and scenarios.get(alias) is scenarios.get(target)
+        # the target itself, with the pair's keys added (test_catalog_names.py)
+        mine, theirs = scenarios.get(alias), scenarios.get(target)
+        assert target in scenarios.names() and mine.name == target
+        assert mine.build is theirs.build and mine is scenarios.get(alias)
 
 
 def _same_signals(a, b):
@@ -233,7 +236,8 @@ def test_an_alias_is_bitwise_its_target_and_the_comparison_pair_it_names(alias):
 
     pair = comparison.scenario(*alias.split("/"))
     mine = {p.key: p.value for p in flatten(pair.config)}
-    theirs = {p.key: p.value for p in flatten(scenarios.get(alias).config)}
+    # the target's own keys (the alias adds the pair's: tests/test_catalog_names.py)
+    theirs = {p.key: p.value for p in flatten(scenarios.get(scenarios.ALIASES[alias]).config)}
     # the same configuration: shared keys equal, and the pair adds only the comparison's
     # stiffness belief at 1 (exact, what the target's controller is told); a pair with a
     # stiffness step, say, adds step.* and is not an alias
