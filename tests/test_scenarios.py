@@ -181,7 +181,8 @@ def test_sweep_locally_and_on_dask_agree(tmp_path):
     assert local[0].metrics["rms_force"] != local[1].metrics["rms_force"]
     from dask.distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False) as cluster, \
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=":0") as cluster, \
             Client(cluster) as client:
         remote = forcelab.sweep("baseline/parallel-force-wall", grid, client=client)
     for a, b in zip(local, remote):

@@ -138,9 +138,11 @@ def open_client(scheduler: str | None = None, workers: int | None = None, timeou
         return
     from dask.distributed import Client, LocalCluster
 
+    # dashboard on a free port: dashboard_address=None means dask's default :8787, which warns
+    # (one more stderr line) when another cluster on the machine holds it
     with _sigint_ignored():   # the workers start ignoring Ctrl-C: it is this process's alone
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
     levels: dict = {}
     try:
         with cluster, Client(cluster) as client:
