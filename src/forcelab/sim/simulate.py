@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import numpy as np
 
-from forcelab.faults import Faults, SafeStop
-from forcelab.sensors import CHANNELS, Sensors
+from forcelab.faults import SafeStop
+from forcelab.sensors import Sensors
 from forcelab.sim.checks import contact_substeps, record
 from forcelab.sim.result import SimResult
-from forcelab.sim.stages import HOOKS, Run, Stage, default_stages, hooks
+from forcelab.sim.stages import HOOKS, Run, Stage, default_stages, hooks, with_faults
 from forcelab.sim.stages import (LimitWarning, SimulationDiverged,  # noqa: F401 (re-exported)
                                  summarize_violations)
 from forcelab.validation import positive
@@ -89,10 +88,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     progress : callable ``(k, n) -> None``, optional
         Called every 1 % of the run (the CLI hooks a progress bar here).
     faults : forcelab.faults.Faults (or a scenario's ``faults`` section), optional
-        Faults injected into the loop (see :mod:`forcelab.faults`). ``None`` or all off: the
-        run is bitwise what it is without them. On, the log adds ``tau_applied`` (what the
-        plant received), ``stale/<channel>`` (1 where the driver held the sample) and, under
-        ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
+        Faults injected into the loop (see :mod:`forcelab.faults`): any on adds the stage
+        :class:`~forcelab.sim.stages.FaultInjection` first, to the default stages or to
+        ``stages`` (``ValueError`` if ``stages`` holds one already). ``None`` or all off:
+        the run is bitwise what it is without them. On, the log adds ``tau_applied`` (what
+        the plant received), ``stale/<channel>`` (1 where the driver held the sample) and,
+        under ``jitter``, ``t_control`` (the controller's clock; ``t`` is the true time).
     safety : forcelab.safety.Safety (or a scenario's ``safety`` section), None or False
         The safety layer (:mod:`forcelab.safety`, ``docs/safety.md``). ``None``: the default
         limits derived from the plant's arm (``Safety()``: on an arm that declares velocity
@@ -102,9 +103,11 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         Where it acts, ``meta["safety"]`` lists the limits used.
     stages : list of forcelab.sim.stages.Stage, optional
         What acts on the run besides the schedule and the log (:mod:`forcelab.sim.stages`,
-        ``docs/architecture.md``): objects whose hooks ``start(run)``, ``observed(k, t,
-        truth)``, ``command(k, t, u) -> u``, ``logged(k, t, truth, u)``, ``stepped(k, t)``
-        and ``finish(result)`` the loop calls (only those a stage overrides). ``None``:
+        ``docs/architecture.md``): objects whose hooks ``start(run)``, ``ticking(k, t)``,
+        ``observed(k, t, truth)``, ``measure(k, t, truth, rng) -> Measurement`` (one stage
+        at most), ``command(k, t, u) -> u``, ``logged(k, t, truth, u)``, ``stepping(k, t,
+        u, dt) -> (u, dt)``, ``stepped(k, t)``, ``close()`` (in a ``finally``) and
+        ``finish(result)`` the loop calls (only those a stage overrides). ``None``:
         ``default_stages(max_speed, safety)`` (limit log, contact checks, safety guard,
         divergence: what ``max_speed`` and ``safety`` say, as before the stages). A list
         replaces them, so ``max_speed`` and ``safety`` are then unused; to add a stage::
@@ -118,7 +121,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             simulate(plant, ctl, ref, 1.0, stages=[*default_stages(), LogGap()])
 
         A stage stops the run by raising (``SafeStop`` or ``SimulationDiverged`` with
-        ``run.partial(rows)`` as its result). Fault injection stays in the schedule.
+        ``run.partial(rows)`` as its result).
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
     :class:`~forcelab.plants.limits.LimitMonitor`, as ``ModelPlant`` and
@@ -164,12 +167,6 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         raise ValueError(f"sim.duration / sim.dt_control = {duration / dt:.3g} control ticks; "
                          f"at most {MAX_TICKS:.0e} fit in memory")
     n = int(round(duration / dt)) + 1
-    if faults is not None and not isinstance(faults, Faults):
-        faults = Faults.from_config(faults)        # a scenario's faults section
-    inj = None
-    if faults is not None and faults.active:
-        inj = faults.start(plant, sensors, controller, dt, n, seed)
-        inj.tick(0)
 
     nq = plant.nq
     u = np.zeros(nq)
@@ -190,28 +187,25 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     log_quat = None
     if quat0 is not None and quat0.size:
         log_quat = logs["quat"] = np.empty((n, quat0.size))
-    if inj is not None:
-        logs["tau_applied"] = np.empty((n, nq))
-        stale_logs = {c: np.zeros(n) for c, size in zip(CHANNELS, _sizes(truth)) if size}
-        logs |= {f"stale/{c}": v for c, v in stale_logs.items()}
-        if faults.jitter:
-            logs["t_control"] = np.empty(n)
     meta = dict(meta or {})
     meta.update(seed=seed, dt_control=dt, substeps=substeps, controller=type(controller).__name__)
-    if inj is not None:
-        meta["faults"] = dataclasses.asdict(faults)
     run = Run(plant, controller, reference, sensors, duration, dt, n, seed, truth, ref0, logs,
               meta)
-    stages = default_stages(max_speed, safety) if stages is None else list(stages)
+    stages = with_faults(default_stages(max_speed, safety) if stages is None else list(stages),
+                         faults)
     bound = getattr(controller, "bound_force_integrals", None)
     if bound is not None:        # every run starts unbounded; a SafetyGuard may bound them
         bound(None)
     for stage in stages:
         stage.start(run)
     record(meta, run.warnings)
+    truth = run.truth                # a stage's start may read tick 0 again (FaultInjection)
     diag_names = run.diag_names = tuple(controller.diag_names)
     diag = run.diag = np.empty((n, len(diag_names)))
-    on_observed, on_command, on_logged, on_stepped = (hooks(stages, h) for h in HOOKS)
+    (on_ticking, on_observed, measures, on_command, on_logged, on_stepping,
+     on_stepped) = (hooks(stages, h) for h in HOOKS)
+    on_close = hooks(stages, "close")
+    measure = measures[0] if measures else None
     nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
     every = max(1, n // 100)
     run.t_wall = time.perf_counter()
@@ -222,17 +216,21 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     log_xd, log_fd, log_qd, log_fe = logs["x_des"], logs["f_des"], logs["q_des"], logs["f_est"]
     log_aux = logs.get("aux")
     try:
+        if len(measures) > 1:
+            raise ValueError(f"simulate: at most one stage may measure; {len(measures)} do "
+                             f"({', '.join(type(m.__self__).__name__ for m in measures)})")
         for k in range(n):
             t = k * dt
             if k:
-                if inj is not None:
-                    inj.tick(k)
+                for hook in on_ticking:     # before the plant is observed (contact loss)
+                    hook(k, t)
                 truth = plant.observe(u)
             for hook in on_observed:        # a non-finite state is caught here (Divergence)
                 hook(k, t, truth)
             ref = ref0 if k == 0 else reference(t)
             try:
-                meas = sensors.measure(truth, rng) if inj is None else inj.measure(truth, rng, k)
+                meas = sensors.measure(truth, rng) if measure is None else measure(k, t, truth,
+                                                                                  rng)
                 u = np.asarray(controller.step(t, meas, ref), dtype=float)
             except SafeStop as exc:
                 exc.result, exc.t = run.partial(k), t
@@ -254,27 +252,21 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             if log_quat is not None:
                 log_quat[k] = truth.quat
             diag[k] = controller.diag
-            if inj is not None:             # the whole row is logged before any stop below
-                if faults.jitter:           # the log's t is the true time
-                    log_t[k], logs["t_control"][k] = inj.t_true, t
-                for c in meas.stale:
-                    stale_logs[c][k] = 1.0
-                applied = inj.command(u, k)          # what reaches the plant
-                logs["tau_applied"][k] = applied
 
-            for hook in on_logged:          # safety, divergence: may stop the run here
+            for hook in on_logged:          # faults' row first; safety, divergence may stop
                 hook(k, t, truth, u)
-            if inj is not None:
-                u = applied
             if k < n - 1:
-                plant.step(u, dt if inj is None else inj.period(k), substeps)
+                h = dt
+                for hook in on_stepping:    # the applied command and the true period
+                    u, h = hook(k, t, u, h)
+                plant.step(u, h, substeps)
                 for hook in on_stepped:
                     hook(k, t)
             if progress is not None and k % every == 0:
                 progress(k, n)
     finally:
-        if inj is not None:
-            inj.close()
+        for hook in on_close:
+            hook()
     if progress is not None:
         progress(n, n)
     result = run.partial(n)
@@ -282,8 +274,3 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         if stage.finish is not None:
             stage.finish(result)
     return result
-
-
-def _sizes(truth) -> tuple:
-    return (truth.q.size, truth.v.size, truth.tau_joint.size, truth.f_contact.size,
-            truth.aux.size)

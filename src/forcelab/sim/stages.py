@@ -4,25 +4,36 @@
 log, step) and the log; everything else that acts on a run is a :class:`Stage`, an object
 with a few hook methods the loop calls at fixed points of each tick:
 
-=====================  ==================================================================
-``start(run)``         once, before the first tick (the :class:`Run` gives the plant, the
-                       controller, the log, the meta); may raise ``ValueError``
-``observed(k, t, y)``  tick ``k`` at ``t``: the plant's true signals ``y`` (a ``Truth``)
-                       were read, before the sensors see them
-``command(k, t, u)``   the controller's command; returns the command to log and apply
-``logged(k, t, y, u)`` the tick's row is in the log; raise here to stop the run (build
-                       the partial result with ``run.partial(rows)``)
-``stepped(k, t)``      the plant was stepped over ``[t, t + dt]`` (not after the last row)
-``finish(result)``     once, on the finished :class:`~forcelab.sim.result.SimResult`
-=====================  ==================================================================
+=======================  ================================================================
+``start(run)``           once, before the first tick (the :class:`Run` gives the plant, the
+                         controller, the log, the meta); may raise ``ValueError``
+``ticking(k, t)``        tick ``k ≥ 1`` begins, before the plant is observed (tick 0's state
+                         was read before the stages started)
+``observed(k, t, y)``    tick ``k`` at ``t``: the plant's true signals ``y`` (a ``Truth``)
+                         were read, before the sensors see them
+``measure(k, t, y,       the measurement the controller gets, in place of
+rng)``                   ``run.sensors.measure(y, rng)``; at most one stage measures
+``command(k, t, u)``     the controller's command; returns the command to log and apply
+``logged(k, t, y, u)``   the tick's row is in the log; raise here to stop the run (build
+                         the partial result with ``run.partial(rows)``)
+``stepping(k, t, u,      before the plant steps over the period: returns what it is stepped
+dt)``                    with, ``(u, dt)``; that ``u`` is also what the next tick's
+                         ``observe`` holds (not after the last row)
+``stepped(k, t)``        the plant was stepped over ``[t, t + dt]`` (not after the last row)
+``close()``              once, however the run ended (the loop's ``finally``): put back what
+                         ``start`` changed
+``finish(result)``       once, on the finished :class:`~forcelab.sim.result.SimResult`
+=======================  ================================================================
 
 A hook a stage does not override costs nothing: the loop calls only the overridden ones
 (and a stage may set one to ``None`` in ``start`` when it finds nothing to do, as
 :class:`SafetyGuard` does without limits). :func:`default_stages` builds the stages of
 today's :func:`~forcelab.simulate` arguments, in their order: :class:`LimitLog`,
-:class:`ContactChecks`, :class:`SafetyGuard`, :class:`Divergence`. Fault injection
-(:mod:`forcelab.faults`) stays in the loop: it replaces the measurement, the command and
-the period, the schedule itself.
+:class:`ContactChecks`, :class:`SafetyGuard`, :class:`Divergence`.
+:class:`FaultInjection` (:mod:`forcelab.faults`) is the stage ``simulate(..., faults=)``
+puts first: it moves the wall (``ticking``), measures through the faulty sensors and driver
+(``measure``), logs and applies the delayed, saturated command and the jittered period
+(``logged``, ``stepping``), and puts the wall back (``close``).
 
 A user stage, e.g. one that logs a signal and stops a run once the arm touches::
 
@@ -40,19 +51,21 @@ A user stage, e.g. one that logs a signal and stops a run once the arm touches::
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
 
 import numpy as np
 
-from forcelab.faults import SafeStop
+from forcelab.faults import Faults, SafeStop
 from forcelab.safety import Safety, environment_reach
 from forcelab.sim.checks import force_direction, no_contact, record, warn
+from forcelab.sensors import CHANNELS
 from forcelab.sim.result import SimResult
 
 #: The per-tick hooks, in the order the loop calls them within a tick.
-HOOKS = ("observed", "command", "logged", "stepped")
+HOOKS = ("ticking", "observed", "measure", "command", "logged", "stepping", "stepped")
 
 
 class LimitWarning(UserWarning):
@@ -90,11 +103,12 @@ class Run:
         self.diag_names: tuple = ()
         self.t_wall = time.perf_counter()
 
-    def column(self, name: str, width: int) -> np.ndarray:
-        """A new log column ``name`` of zeros, (n, ``width``) (``ValueError`` if taken)."""
+    def column(self, name: str, width: int | None) -> np.ndarray:
+        """A new log column ``name`` of zeros, (n, ``width``), or (n,) for ``width=None``
+        (``ValueError`` if taken)."""
         if name in self.logs:
             raise ValueError(f"log column {name!r} already exists")
-        col = self.logs[name] = np.zeros((self.n, int(width)))
+        col = self.logs[name] = np.zeros(self.n if width is None else (self.n, int(width)))
         return col
 
     def partial(self, rows: int) -> SimResult:
@@ -119,8 +133,14 @@ class Stage:
     def start(self, run: Run) -> None:
         pass
 
+    def ticking(self, k: int, t: float) -> None:
+        pass
+
     def observed(self, k: int, t: float, truth) -> None:
         pass
+
+    def measure(self, k: int, t: float, truth, rng):
+        return None
 
     def command(self, k: int, t: float, u: np.ndarray) -> np.ndarray:
         return u
@@ -128,7 +148,13 @@ class Stage:
     def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
         pass
 
+    def stepping(self, k: int, t: float, u: np.ndarray, dt: float) -> tuple:
+        return u, dt
+
     def stepped(self, k: int, t: float) -> None:
+        pass
+
+    def close(self) -> None:
         pass
 
     def finish(self, result: SimResult) -> None:
@@ -316,6 +342,84 @@ class SafetyGuard(Stage):
 
     def finish(self, result: SimResult) -> None:
         result.meta["safety"]["rate_limited_ticks"] = self.guard.rate_limited
+
+# ------------------------------------------------------------------ fault injection
+class FaultInjection(Stage):
+    """The faults of a real cell (:class:`~forcelab.faults.Faults`, :mod:`forcelab.faults`,
+    ``docs/architecture.md``) as a stage: the per-run :class:`~forcelab.faults.Injection`
+    retracts and returns the wall (``ticking``; a loss that starts at tick 0 retracts in
+    ``start`` and reads tick 0's true signals again), measures through the faulty samples
+    and the :class:`~forcelab.sensors.SensorDriver` (``measure``; ``SafeStop`` past the
+    controller's ``max_stale``), and applies the delayed, saturated command over the
+    jittered period (``logged``, ``stepping``); ``close`` puts the wall back however the run
+    ended. The log adds ``tau_applied`` (what the plant received), ``stale/<channel>`` (1
+    where the driver held the sample) and, under ``jitter``, ``t_control`` (the controller's
+    clock; ``t`` becomes the true time); ``meta["faults"]`` the fields. Faults all off: no
+    hook, nothing logged (the run is bitwise the fault-free one). ``faults``: a
+    :class:`~forcelab.faults.Faults` or a scenario's ``faults`` section. Put it first (as
+    :func:`forcelab.simulate` does): its ``logged`` hook completes the row before a later
+    stage may stop the run."""
+
+    def __init__(self, faults):
+        self.faults = faults if isinstance(faults, Faults) else Faults.from_config(faults)
+
+    def __repr__(self) -> str:
+        return f"FaultInjection({self.faults!r})"
+
+    def start(self, run: Run) -> None:
+        f = self.faults
+        if not f.active:
+            self.ticking = self.measure = self.logged = self.stepping = self.close = None
+            return
+        plant, n = run.plant, run.n
+        inj = self.inj = f.start(plant, run.sensors, run.controller, run.dt, n, run.seed)
+        if inj.loss and inj.loss.start == 0:       # the wall is away from the first sample
+            inj.tick(0)
+            run.truth = plant.observe(np.zeros(plant.nq))
+        run.meta["faults"] = dataclasses.asdict(f)
+        truth = run.truth
+        self.applied_log = run.column("tau_applied", plant.nq)
+        sizes = (truth.q.size, truth.v.size, truth.tau_joint.size, truth.f_contact.size,
+                 truth.aux.size)
+        self.stale = {c: run.column(f"stale/{c}", None) for c, size in zip(CHANNELS, sizes)
+                      if size}
+        self.log_t = run.logs["t"]
+        self.t_control = run.column("t_control", None) if f.jitter else None
+
+    def ticking(self, k: int, t: float) -> None:
+        self.inj.tick(k)
+
+    def measure(self, k: int, t: float, truth, rng):
+        meas = self.inj.measure(truth, rng, k)
+        for c in meas.stale:
+            self.stale[c][k] = 1.0
+        return meas
+
+    def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
+        if self.t_control is not None:           # the log's t is the true time
+            self.log_t[k], self.t_control[k] = self.inj.t_true, t
+        self.applied = self.applied_log[k] = self.inj.command(u, k)   # what reaches the plant
+
+    def stepping(self, k: int, t: float, u: np.ndarray, dt: float) -> tuple:
+        return self.applied, self.inj.period(k)
+
+    def close(self) -> None:
+        self.inj.close()
+
+
+def with_faults(stages: list, faults) -> list:
+    """``stages`` with :class:`FaultInjection` of ``faults`` first, where any fault is on
+    (``faults``: ``None``, a :class:`~forcelab.faults.Faults` or a scenario's section);
+    ``ValueError`` if ``stages`` already holds one (the faults would be injected twice)."""
+    if faults is None:
+        return stages
+    stage = FaultInjection(faults)
+    if not stage.faults.active:
+        return stages
+    if any(isinstance(s, FaultInjection) for s in stages):
+        raise ValueError("simulate: faults= given and stages= already holds a FaultInjection; "
+                         "give the faults once")
+    return [stage, *stages]
 
 
 def default_stages(max_speed: float = 200.0, safety=None) -> list[Stage]:
