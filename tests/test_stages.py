@@ -12,27 +12,28 @@ from forcelab import SafeStop, SimulationDiverged, robots, simulate
 from forcelab.controllers import ParallelForceGains, ParallelForcePosition
 from forcelab.controllers.base import Controller
 from forcelab.environments import SpringWall
+from forcelab.faults import RETRACTION, Faults
 from forcelab.plants import ModelPlant
 from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.safety import Safety
 from forcelab.signals import Reference
 from forcelab.sim import checks
-from forcelab.sim.stages import (ContactChecks, Divergence, LimitLog, LimitWarning, SafetyGuard,
-                                 Stage, default_stages, hooks)
+from forcelab.sim.stages import (ContactChecks, Divergence, FaultInjection, LimitLog, LimitWarning,
+                                 SafetyGuard, Stage, default_stages, hooks)
 
 PLANAR = robots.get("planar-2dof")
 PANDA = robots.get("panda")
 OFFSET = 1.2                               # the planar wall task's wall, x = 1.2 m, normal +x
 
 
-def wall_task(offset=OFFSET, duration=0.5, **kw):
+def wall_task(offset=OFFSET, duration=0.5, plant=None, **kw):
     """The planar wall task by hand (``tests/test_results.py``'s): a force loop pressing
-    a wall at ``offset`` [m]; ``kw`` goes to ``simulate``."""
+    a wall at ``offset`` [m] (or the given ``plant``'s); ``kw`` goes to ``simulate``."""
     ref = TrajectoryReference(position=[Constant(OFFSET), Sine(0.0, 0.5, 1.0)],
                               force=[Sine(1.0, 1.0, 1.0), 0.0])
     q0 = PLANAR.inverse_kinematics(np.array([OFFSET, 0.0]), np.array([-0.5, 1.5]))
     ctl = ParallelForcePosition(PLANAR.copy(), ParallelForceGains())
-    plant = ModelPlant(PLANAR, SpringWall((1.0, 0.0), offset, 5000.0))
+    plant = plant or ModelPlant(PLANAR, SpringWall((1.0, 0.0), offset, 5000.0))
     with warnings.catch_warnings(record=True) as issued:
         warnings.simplefilter("always")
         res = simulate(plant, ctl, ref, duration, q0=q0, **kw)
@@ -181,6 +182,98 @@ def test_safety_guard_off_and_the_torque_rate_limit():
     assert du.max() <= step * 1e-3 * (1 + 1e-9)
     assert cut.meta["safety"]["rate_limited_ticks"] > 0
     assert np.abs(np.diff(bare.tau, axis=0)).max() > step * 1e-3
+
+
+# ------------------------------------------------------------------ fault injection
+class Retracts(ModelPlant):
+    """The planar wall plant, recording each ``retract`` (tick time, distance)."""
+
+    def __init__(self, offset=OFFSET):
+        super().__init__(PLANAR, SpringWall((1.0, 0.0), offset, 5000.0))
+        self.calls = []
+
+    def retract(self, distance):
+        self.calls.append((round(self.t, 9), distance))
+        super().retract(distance)
+
+
+def test_fault_injection_off_adds_nothing_and_on_it_is_what_faults_gives():
+    bare, _ = wall_task(duration=0.2, stages=[])
+    off, _ = wall_task(duration=0.2, stages=[FaultInjection(Faults(at=0.3))])
+    same(bare, off)
+    assert "faults" not in off.meta
+    f = Faults(delay_ticks=2, torque_limit=3.0)
+    staged, _ = wall_task(duration=0.2, stages=[FaultInjection(f)])
+    given, _ = wall_task(duration=0.2, stages=[], faults=f)
+    same(staged, given)
+    applied = staged["tau_applied"]
+    np.testing.assert_array_equal(applied[2:], np.clip(staged.tau[:-2], -3.0, 3.0))
+    np.testing.assert_array_equal(applied[:2], np.clip([staged.tau[0]] * 2, -3.0, 3.0))
+    assert staged.meta["faults"]["delay_ticks"] == 2
+    assert {k for k in staged.signals if k.startswith("stale/")} == \
+        {"stale/encoder", "stale/velocity", "stale/joint_torque", "stale/force"}
+    assert not np.array_equal(staged.q, bare.q)          # the plant got the applied command
+
+
+def test_fault_injection_retracts_the_wall_in_its_window_and_puts_it_back_on_a_stop():
+    plant = Retracts()
+    res, _ = wall_task(duration=0.5, plant=plant,
+                       stages=[FaultInjection(Faults(contact_loss=0.05, at=0.4))])
+    assert plant.calls == [(0.0, 0.0), (0.2, RETRACTION), (0.25, 0.0)]
+    assert np.all(res.f_contact[200:250, 0] == 0.0) and res.f_contact[199, 0] > 0.5
+
+    class StopAt(Stage):                     # stops the run inside the contact loss
+        def start(self, run):
+            self.run = run
+
+        def logged(self, k, t, truth, u):
+            if k == 220:
+                raise SafeStop("stop", self.run.partial(k + 1), t)
+
+    plant = Retracts()
+    with pytest.raises(SafeStop):
+        wall_task(duration=0.5, plant=plant,
+                  stages=[FaultInjection(Faults(contact_loss=0.05, at=0.4)), StopAt()])
+    assert plant.calls[-1] == (0.22, 0.0) and plant.environment.offset == OFFSET
+
+
+def test_fault_injection_from_tick_0_reads_the_first_sample_with_the_wall_away():
+    pressed = OFFSET - 0.01                  # the arm starts 1 cm into the wall
+    bare, _ = wall_task(pressed, duration=0.1, stages=[])
+    assert bare.f_contact[0, 0] == pytest.approx(50.0)
+    away, _ = wall_task(pressed, duration=0.3,
+                        stages=[FaultInjection(Faults(contact_loss=0.05, at=0.0))])
+    assert np.all(away.f_contact[:50, 0] == 0.0) and away.f_contact[50:, 0].max() > 1.0
+
+
+def test_fault_injection_measures_and_its_jitter_logs_both_clocks():
+    res, _ = wall_task(duration=0.2, stages=[FaultInjection(Faults(jitter=0.2,
+                                                                   dropout_burst=0.01))])
+    np.testing.assert_array_equal(res["t_control"], np.arange(201) * 1e-3)
+    dt_true = np.diff(res.t)
+    assert 0.8e-3 <= dt_true.min() < 0.95e-3 and 1.05e-3 < dt_true.max() <= 1.2e-3
+    held = np.flatnonzero(res["stale/force"])
+    np.testing.assert_array_equal(held, np.arange(100, 110))
+
+
+def test_faults_given_twice_or_two_measuring_stages_are_refused():
+    f = Faults(nan_rate=0.1)
+    with pytest.raises(ValueError, match="already holds a FaultInjection"):
+        wall_task(duration=0.01, stages=[FaultInjection(f)], faults=f)
+
+    class Ideal(Stage):                      # measures as the loop would without a stage
+        def start(self, run):
+            self.sensors = run.sensors
+
+        def measure(self, k, t, truth, rng):
+            return self.sensors.measure(truth, rng)
+
+    alone, _ = wall_task(duration=0.05, stages=[Ideal()])
+    bare, _ = wall_task(duration=0.05, stages=[])
+    same(alone, bare)
+    with pytest.raises(ValueError, match=r"at most one stage may measure; 2 do "
+                                         r"\(FaultInjection, Ideal\)"):
+        wall_task(duration=0.01, stages=[FaultInjection(f), Ideal()])
 
 
 # ------------------------------------------------------------------ a user stage
