@@ -126,7 +126,8 @@ class Faults:
             retract(0.0)          # a no-op where it applies, the ValueError where it does not
 
     def start(self, plant, sensors, controller, dt: float, n: int, seed) -> Injection:
-        """The per-run state of these faults (:func:`forcelab.simulate` calls this)."""
+        """The per-run state of these faults (the stage
+        :class:`~forcelab.sim.stages.FaultInjection` calls this in its ``start``)."""
         self.check(plant)
         return Injection(self, plant, sensors, controller, dt, n, seed)
 
@@ -136,8 +137,9 @@ def _ticks(length: float, dt: float) -> int:
 
 
 class Injection:
-    """One run's faults: the loop calls :meth:`tick`, :meth:`measure`, :meth:`command` and
-    :meth:`period` every tick, and :meth:`close` at the end (whatever ended it)."""
+    """One run's faults: the stage :class:`~forcelab.sim.stages.FaultInjection` calls
+    :meth:`tick`, :meth:`measure`, :meth:`command` and :meth:`period` every tick, and
+    :meth:`close` at the end (whatever ended it)."""
 
     def __init__(self, faults: Faults, plant, sensors, controller, dt: float, n: int, seed):
         f = self.faults = faults
