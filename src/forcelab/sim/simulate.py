@@ -139,9 +139,9 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         plant state is caught at the sample, before the sensors and the controller see it; a
         non-finite command is neither applied nor logged (the partial result ends before it).
     SafeStop
-        The controller, or the loop's stale-sample policy (``Controller.max_stale`` for the
-        channels in ``Controller.channels``), or the safety layer (``.cause`` set) stopped
-        the run; partial result attached.
+        The controller, or the fault injection's stale-sample policy
+        (``Controller.max_stale`` for the channels in ``Controller.channels``), or the
+        safety layer (``.cause`` set) stopped the run; partial result attached.
     ValueError
         A fault that does not apply to this plant (``contact_loss`` on a rigid constraint);
         a reference out of the arm's reach.

@@ -12,7 +12,8 @@ with a few hook methods the loop calls at fixed points of each tick:
 ``observed(k, t, y)``    tick ``k`` at ``t``: the plant's true signals ``y`` (a ``Truth``)
                          were read, before the sensors see them
 ``measure(k, t, y,       the measurement the controller gets, in place of
-rng)``                   ``run.sensors.measure(y, rng)``; at most one stage measures
+rng)``                   ``run.sensors.measure(y, rng)``; at most one stage measures; a
+                         ``SafeStop`` it raises gets the partial result from the loop
 ``command(k, t, u)``     the controller's command; returns the command to log and apply
 ``logged(k, t, y, u)``   the tick's row is in the log; raise here to stop the run (build
                          the partial result with ``run.partial(rows)``)
@@ -60,8 +61,8 @@ import numpy as np
 
 from forcelab.faults import Faults, SafeStop
 from forcelab.safety import Safety, environment_reach
-from forcelab.sim.checks import force_direction, no_contact, record, warn
 from forcelab.sensors import CHANNELS
+from forcelab.sim.checks import force_direction, no_contact, record, warn
 from forcelab.sim.result import SimResult
 
 #: The per-tick hooks, in the order the loop calls them within a tick.
