@@ -51,7 +51,7 @@ def test_wrong_dimension_h_network_is_rejected():
                                    HybridRBFGains(k_f=-0.1)])
 def test_method1_rejects_bad_gains(gains):
     with pytest.raises(ValueError):
-        DecentralizedHybridRBF(robots.get("planar-2dof"), [0], gains)
+        DecentralizedHybridRBF(robots.get("planar-2dof"), gains, force_axes=[0])
 
 
 @pytest.mark.parametrize("gains", [ImpedanceFuzzyGains(eta_g=0.0), ImpedanceFuzzyGains(m_d=-1.0),
@@ -59,7 +59,7 @@ def test_method1_rejects_bad_gains(gains):
                                    ImpedanceFuzzyGains(outer=OuterLoopGains(rate=0.0))])
 def test_method2_rejects_bad_gains(gains):
     with pytest.raises(ValueError):
-        ImpedanceFuzzyForce(robots.get("planar-2dof"), [0], gains)
+        ImpedanceFuzzyForce(robots.get("planar-2dof"), gains, force_axes=[0])
 
 
 def test_observers_need_a_square_jacobian():
@@ -128,8 +128,8 @@ def _meas(q, v, tau):
     return Measurement(0.0, q, v, tau, np.zeros(2), np.zeros(0))
 
 
-@pytest.mark.parametrize("make", [lambda r: DecentralizedHybridRBF(r, [0]),
-                                  lambda r: ImpedanceFuzzyForce(r, [0])])
+@pytest.mark.parametrize("make", [lambda r: DecentralizedHybridRBF(r, force_axes=[0]),
+                                  lambda r: ImpedanceFuzzyForce(r, force_axes=[0])])
 def test_changing_another_directions_signals_leaves_a_subsystem_command_unchanged(make):
     """Two controllers see the same arm state; only the Y reference differs. The X (force)
     subsystem's command must be identical, tick after tick; the Y command must differ."""

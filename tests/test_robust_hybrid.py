@@ -49,7 +49,7 @@ def _controller(frame=None, selection=(0.0, 1.0), **gains):
     """The §V controller (sat, ε = 0.05) with some gains replaced."""
     return RobustHybridMotionForce(PointMass2LinkRegressor(),
                                    dataclasses.replace(RobustHybridGains(), **gains),
-                                   frame or ComplianceFrame(0.0), selection)
+                                   frame=frame or ComplianceFrame(0.0), selection=selection)
 
 
 # ----------------------------------------------------------------------------- regressor
@@ -194,8 +194,8 @@ def test_filters_integrate_over_the_control_period():
 # --------------------------------------------------------------------------- bad input
 def test_gains_must_be_the_dataclass():
     with pytest.raises(ValueError, match="gains must be a RobustHybridGains"):
-        RobustHybridMotionForce(PointMass2LinkRegressor(), {"lam": 30.0}, ComplianceFrame(0.0),
-                                [0.0, 1.0])
+        RobustHybridMotionForce(PointMass2LinkRegressor(), {"lam": 30.0},
+                                frame=ComplianceFrame(0.0), selection=[0.0, 1.0])
     with pytest.raises(ValueError, match="diagonal matrix of 0s and 1s"):
         _controller(selection=[0.5, 1.0])
 

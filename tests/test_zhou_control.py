@@ -138,20 +138,22 @@ def test_controller_bad_inputs():
         DOFDesign(ZHOU_PRINTED_GAINS, np.eye(3), np.eye(4), 1.0)
     with pytest.raises(ValueError, match="leak"):
         DOFDesign(ZHOU_PRINTED_GAINS, np.eye(4), np.eye(4), 0.0)
+    kw = {"drive": drive, "design": design, "constraint": plane}
     with pytest.raises(ValueError, match="g_min"):
-        NonFragileHinfDecentralized(robot, drive, NonFragileHinfGains(g0=(0.0,)), design, plane)
+        NonFragileHinfDecentralized(robot, NonFragileHinfGains(g0=(0.0,)), **kw)
     with pytest.raises(ValueError, match="eta_h"):
-        NonFragileHinfDecentralized(robot, drive, NonFragileHinfGains(eta_h=-1.0), design, plane)
+        NonFragileHinfDecentralized(robot, NonFragileHinfGains(eta_h=-1.0), **kw)
     with pytest.raises(ValueError, match="NonFragileHinfGains"):
-        NonFragileHinfDecentralized(robot, drive, dataclasses.asdict(gains), design, plane)
+        NonFragileHinfDecentralized(robot, dataclasses.asdict(gains), **kw)
     with pytest.raises(ValueError, match="HarmonicDrive"):
-        NonFragileHinfDecentralized(robot, None, gains, design, plane)
+        NonFragileHinfDecentralized(robot, gains, **(kw | {"drive": None}))
     with pytest.raises(ValueError, match="jacobian"):
-        NonFragileHinfDecentralized(robot, drive, gains, design, plane.jacobian)
+        NonFragileHinfDecentralized(robot, gains, **(kw | {"constraint": plane.jacobian}))
     with pytest.raises(ValueError, match="nq=3"):
-        NonFragileHinfDecentralized(robots.get("reconfigurable-3dof"), drive, gains, design,
-                                    plane)
-    c = NonFragileHinfDecentralized(robot, drive, gains, design, plane)
+        NonFragileHinfDecentralized(robots.get("reconfigurable-3dof"), gains, **kw)
+    with pytest.raises(TypeError):  # the old positional order fails loudly
+        NonFragileHinfDecentralized(robot, drive, gains, design, plane)
+    c = NonFragileHinfDecentralized(robot, gains, **kw)
     assert isinstance(vars(NonFragileHinfDecentralized)["diag_names"], property)
     assert len(c.diag_names) == 6 * robot.nq and c.diag_names[:2] == ("s1", "s2")
     with pytest.raises(ValueError, match="dt"):

@@ -85,16 +85,18 @@ def test_hybrid_bad_inputs():
     c = make_controller(cfg, task_a)
     robot, drive, plane = robots.get("config-a"), c.drive, config_a_plane()
     with pytest.raises(ValueError, match="NonFragileHinfHybridGains"):
-        NonFragileHinfHybrid(robot, drive, NonFragileHinfGains(), c.design, plane)
+        NonFragileHinfHybrid(robot, NonFragileHinfGains(), drive=drive, design=c.design,
+                             constraint=plane)
 
     class NoJdot:
         jacobian = staticmethod(plane.jacobian)
 
     with pytest.raises(ValueError, match="jdot_v"):
-        NonFragileHinfHybrid(robot, drive, cfg.controller, c.design, NoJdot())
+        NonFragileHinfHybrid(robot, cfg.controller, drive=drive, design=c.design,
+                             constraint=NoJdot())
     with pytest.raises(ValueError, match="nq"):
-        NonFragileHinfHybrid(robots.get("reconfigurable-3dof"), drive, cfg.controller,
-                             c.design, plane)
+        NonFragileHinfHybrid(robots.get("reconfigurable-3dof"), cfg.controller, drive=drive,
+                             design=c.design, constraint=plane)
 
 
 def test_inverse_dynamics_estimate_variant_is_worse_but_bounded():

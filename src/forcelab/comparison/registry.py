@@ -265,7 +265,8 @@ def _parallel(task, s, cfg):
 
 
 def _paper_a(cls):
-    return lambda task, s, cfg: cls(_nominal(s, cfg), list(task.force_axes), cfg.controller)
+    return lambda task, s, cfg: cls(_nominal(s, cfg), cfg.controller,
+                                    force_axes=list(task.force_axes))
 
 
 def _point_masses(nominal) -> tuple[float, float]:
@@ -300,7 +301,7 @@ def _robust(task, s, cfg):
     gains = dataclasses.replace(cfg.controller, theta0=told_theta0(
         cfg.controller.theta0, cfg.nominal, cfg.environment.stiffness, s.measured_stiffness))
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
-                                   ComplianceFrame(0.0), [0.0, 1.0])
+                                   frame=ComplianceFrame(0.0), selection=[0.0, 1.0])
 
 
 def _robust_reference(task, s, cfg):

@@ -11,14 +11,18 @@ from forcelab.validation import positive
 class Controller:
     """A discrete-time controller run at the control rate. Every method keeps this contract.
 
-    **Construction** ``Method(model, gains, ...)`` takes
+    **Construction** ``Method(model, gains, *, keyword...)`` takes, in this order,
 
-    - the *nominal* model the method needs (a ``RobotModel``, a regressor, a drive, a
-      constraint), built from the controller's own parameters, never the plant's objects;
-    - one frozen gains dataclass, which doubles as the scenario's ``controller`` config
-      section (its fields are the dotted keys ``controller.<field>``);
-    - the structure of the task that is not a gain (force axes, selection matrix, compliance
-      frame, constraint).
+    - ``robot`` (or ``regressor``): the *nominal* model, built from the controller's own
+      parameters, never the plant's objects;
+    - ``gains``: one frozen gains dataclass, which doubles as the scenario's ``controller``
+      config section (its fields are the dotted keys ``controller.<field>``);
+    - keyword-only (after ``*``), what else the method needs: the structure of the task that
+      is not a gain (force axes, selection matrix, compliance frame, constraint, posture)
+      and further nominal parts (a drive). A call in another order fails with ``TypeError``.
+
+    ``docs/architecture.md`` ("Controller constructors") tables every signature;
+    ``tests/test_controllers_api.py`` checks the convention on every subclass.
 
     Everything is validated there (``ValueError`` naming what was expected); there is no
     second set-up step.

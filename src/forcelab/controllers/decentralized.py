@@ -38,32 +38,41 @@ class TaskSignals(NamedTuple):
 class DecentralizedTaskController(Controller):
     """One local subsystem per task direction, composed: ``τ = Jᵀ F``.
 
-    Subclasses build ``subsystems`` (objects with ``force: bool``, ``reset()``, ``f_hat``),
-    declare ``diag_per_axis`` (the names logged for each direction ``j`` as ``<name>_<j>``)
-    and implement ``step`` with :meth:`_signals` and :meth:`_command`.
+    Subclasses build the subsystems from the gains in :meth:`_subsystems` (objects with
+    ``force: bool``, ``reset()``, ``f_hat``), declare ``diag_per_axis`` (the names logged
+    for each direction ``j`` as ``<name>_<j>``) and implement ``step`` with
+    :meth:`_signals` and :meth:`_command`.
+
+    The constructor follows the controllers' convention (``docs/architecture.md``,
+    "Controller constructors"): the nominal model, one gains dataclass, then the task's
+    structure by keyword. The per-direction subsystems are *not* the gains: they are
+    stateful objects (networks, integrators, soft sensors) that :meth:`reset` re-initialises,
+    built here from the one frozen gains dataclass that is also the scenario's
+    ``controller`` section (every direction of Paper A's methods shares its gains, §2).
 
     Parameters
     ----------
     robot : RobotModel
         Nominal model; the task Jacobian must be square (``F_u = J^{-T} τ_joint``).
-    subsystems : sequence
-        One per task direction.
-    force_axes : sequence of int
-        Force-controlled directions; the subsystems' modes must agree.
+    gains : frozen dataclass
+        The method's gains, handed to :meth:`_subsystems` (kept as ``self.gains``).
+    force_axes : sequence of int, keyword-only
+        Force-controlled task directions (the others are motion-controlled); the
+        subsystems' modes must agree.
     """
 
     channels = ("encoder", "velocity", "joint_torque")
     method = "this method"
     diag_per_axis: tuple = ()
 
-    def __init__(self, robot, subsystems, force_axes):
+    def __init__(self, robot, gains, *, force_axes):
         k = robot.task_dim
         if robot.nq != k:
             raise ValueError(f"{self.method} maps F_u = J^-T τ_joint and needs a square "
                              f"Jacobian; {robot.name!r} has task_dim={k}, nq={robot.nq}")
-        self.robot = robot
+        self.robot, self.gains = robot, gains
         self.force_axes = indices(force_axes, k, "force_axes (task directions)")
-        self.subsystems = tuple(subsystems)
+        self.subsystems = tuple(self._subsystems(gains, self.force_axes))
         if len(self.subsystems) != k:
             raise ValueError(f"need one subsystem per task direction ({k}), "
                              f"got {len(self.subsystems)}")
@@ -73,6 +82,11 @@ class DecentralizedTaskController(Controller):
                                  f"{list(self.force_axes)}")
         self.observers = tuple(getattr(self, "observers", ()))
         super().__init__()
+
+    def _subsystems(self, gains, force_axes) -> list:
+        """One subsystem per task direction (``self.robot.task_dim``), in ``"force"`` mode
+        along ``force_axes`` and ``"motion"`` mode elsewhere, built from ``gains``."""
+        raise NotImplementedError
 
     @property
     def diag_names(self) -> tuple:

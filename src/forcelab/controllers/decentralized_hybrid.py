@@ -163,10 +163,32 @@ class HybridSubsystem:
 class DecentralizedHybrid(DecentralizedTaskController):
     """Method 1's composition: one :class:`HybridSubsystem` per task direction, ``τ = Jᵀ F``
     (see :mod:`forcelab.controllers.decentralized`). Subclasses supply the force estimate of
-    the force directions (:meth:`_external_estimates`)."""
+    the force directions: their own soft sensors (:meth:`_soft_sensor`) or an estimate from
+    outside (:meth:`_external_estimates`); this class has neither (``F̂_cj = 0``).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        Nominal model (only ``fk`` and ``J`` are used: Method 1 is model-free).
+    gains : HybridGains
+        The gains every direction's subsystem shares, Eqs. (5)–(6).
+    force_axes : sequence of int, keyword-only
+        Force-controlled task directions; the others are motion-controlled.
+    """
 
     method = "Method 1"
     diag_per_axis = ("s", "f_hat")
+
+    def __init__(self, robot, gains: HybridGains = HybridGains(), *, force_axes):
+        super().__init__(robot, gains, force_axes=force_axes)
+
+    def _soft_sensor(self, gains):
+        """A factory of a force direction's soft sensor (``None``, this default: no own
+        sensor; the force estimate comes from :meth:`_external_estimates`)."""
+
+    def _subsystems(self, gains, force_axes):
+        return make_subsystems(self.robot.task_dim, force_axes, gains,
+                               self._soft_sensor(gains))
 
     def _external_estimates(self, t, meas, J, dt):
         """Per-direction force estimates supplied from outside (``None``: own soft sensors)."""
@@ -211,16 +233,17 @@ class DecentralizedHybridRBF(DecentralizedHybrid):
     ----------
     robot : RobotModel
         Nominal model (only ``fk`` and ``J`` are used: Method 1 is model-free).
-    force_axes : sequence of int
-        Force-controlled task directions; the others are motion-controlled.
     gains : HybridRBFGains
         The subsystems' gains and the soft sensor's (``gains.soft_sensor``).
+    force_axes : sequence of int, keyword-only
+        Force-controlled task directions; the others are motion-controlled.
     """
 
-    def __init__(self, robot, force_axes, gains: HybridRBFGains = HybridRBFGains()):
-        super().__init__(robot, make_subsystems(
-            robot.task_dim, force_axes, gains,
-            lambda: gains.soft_sensor.sensor(self._eta_teacher(gains))), force_axes)
+    def __init__(self, robot, gains: HybridRBFGains = HybridRBFGains(), *, force_axes):
+        super().__init__(robot, gains, force_axes=force_axes)
+
+    def _soft_sensor(self, gains):
+        return lambda: gains.soft_sensor.sensor(self._eta_teacher(gains))
 
 class DecentralizedHybridRBFImproved(MomentumTaught, DecentralizedHybridRBF):
     """Method 1 with a soft sensor that learns the *force* (``du-zhu/method1-*-improved``).
@@ -238,13 +261,17 @@ class DecentralizedHybridRBFImproved(MomentumTaught, DecentralizedHybridRBF):
 
     Parameters
     ----------
-    robot, force_axes : as :class:`DecentralizedHybridRBF`.
+    robot : RobotModel
+        As :class:`DecentralizedHybridRBF`; also the nominal ``M(q)``, ``C``, ``g`` of the
+        momentum residual.
     gains : HybridRBFImprovedGains
         Plus ``gains.teacher``: ``eta_teacher`` (``η_T`` > 0, the tracking bandwidth of the
         supervised term [1/s]) and ``bandwidth`` (``L`` of the momentum residual [1/s]).
+    force_axes : sequence of int, keyword-only
+        As :class:`DecentralizedHybridRBF`.
     """
 
-    def __init__(self, robot, force_axes,
-                 gains: HybridRBFImprovedGains = HybridRBFImprovedGains()):
+    def __init__(self, robot, gains: HybridRBFImprovedGains = HybridRBFImprovedGains(), *,
+                 force_axes):
         self._init_teacher(robot, gains.teacher)
-        super().__init__(robot, force_axes, gains)
+        super().__init__(robot, gains, force_axes=force_axes)

@@ -109,7 +109,7 @@ class CartesianImpedance(Controller):
     1987 (null space, Eq. (54)).
     """
 
-    def __init__(self, robot, gains: ImpedanceGains = ImpedanceGains(), posture=None):
+    def __init__(self, robot, gains: ImpedanceGains = ImpedanceGains(), *, posture=None):
         self.tracking = tracks(gains.damping_form)
         self.task = PoseTask(robot, posture, self.tracking)   # before the base: diag_names
         super().__init__()

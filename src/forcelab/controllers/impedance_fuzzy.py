@@ -16,7 +16,7 @@ from forcelab.controllers.decentralized import (DecentralizedTaskController, Mom
 from forcelab.estimators import FuzzyForceSoftSensor
 from forcelab.filters import FirstOrderLag
 from forcelab.robust_terms import switch
-from forcelab.validation import choice, count, finite, indices, positive, positive_fields
+from forcelab.validation import choice, count, finite, positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -263,27 +263,29 @@ class ImpedanceFuzzyForce(DecentralizedTaskController):
     ----------
     robot : RobotModel
         Nominal model (``fk``, ``J`` only: the method is model-free).
-    force_axes : sequence of int
     gains : ImpedanceFuzzyGains
         The subsystems' gains, the outer loop's (``gains.outer``) and the soft sensor's
         (``gains.soft_sensor``).
+    force_axes : sequence of int, keyword-only
+        Force-controlled task directions (each gets a soft sensor and an outer loop that
+        sets its ``x_r``); the others are motion-controlled.
     """
 
     method = "Method 2"
     diag_per_axis = ("sigma", "f_hat", "x_r")
 
-    def __init__(self, robot, force_axes, gains: ImpedanceFuzzyGains = ImpedanceFuzzyGains()):
-        k = robot.task_dim
-        axes = indices(force_axes, k, "force_axes (task directions)")
+    def __init__(self, robot, gains: ImpedanceFuzzyGains = ImpedanceFuzzyGains(), *,
+                 force_axes):
+        super().__init__(robot, gains, force_axes=force_axes)
+
+    def _subsystems(self, gains, force_axes):
         eta_t = self._eta_teacher(gains)
-        subsystems = [ImpedanceSubsystem("force" if j in axes else "motion", gains,
-                                         FuzzyForceSoftSensor(gains.soft_sensor.eta,
-                                                              eta_teacher=eta_t)
-                                         if j in axes else None)
-                      for j in range(k)]
         self.outer = {j: FuzzyPredictionOuterLoop(gains.outer, gains.k_d, gains.b_d)
-                      for j in axes}
-        super().__init__(robot, subsystems, axes)
+                      for j in force_axes}
+        return [ImpedanceSubsystem("force" if j in force_axes else "motion", gains,
+                                   FuzzyForceSoftSensor(gains.soft_sensor.eta, eta_teacher=eta_t)
+                                   if j in force_axes else None)
+                for j in range(self.robot.task_dim)]
 
     def bound_force_integrals(self, bound):
         """Every force direction's outer-loop ``x_r`` within ``±bound / k_d`` of its start
@@ -321,9 +323,20 @@ class ImpedanceFuzzyForceImproved(MomentumTaught, ImpedanceFuzzyForce):
     ``θ̂̇ −= η_T (F̂_c − F_T) ξ/(ξᵀξ + ε)``, ``F_T`` the generalized-momentum residual
     (:class:`~forcelab.estimators.MomentumObserver`), as
     :class:`~forcelab.controllers.decentralized_hybrid.DecentralizedHybridRBFImproved` does.
+
+    Parameters
+    ----------
+    robot : RobotModel
+        As :class:`ImpedanceFuzzyForce`; also the nominal ``M(q)``, ``C``, ``g`` of the
+        momentum residual.
+    gains : ImpedanceFuzzyImprovedGains
+        Plus ``gains.teacher`` (``eta_teacher`` ``η_T`` and the residual's ``bandwidth``
+        ``L`` [1/s]).
+    force_axes : sequence of int, keyword-only
+        As :class:`ImpedanceFuzzyForce`.
     """
 
-    def __init__(self, robot, force_axes,
-                 gains: ImpedanceFuzzyImprovedGains = ImpedanceFuzzyImprovedGains()):
+    def __init__(self, robot, gains: ImpedanceFuzzyImprovedGains = ImpedanceFuzzyImprovedGains(),
+                 *, force_axes):
         self._init_teacher(robot, gains.teacher)
-        super().__init__(robot, force_axes, gains)
+        super().__init__(robot, gains, force_axes=force_axes)

@@ -178,20 +178,20 @@ class NonFragileHinfDecentralized(Controller):
     robot : RobotModel
         The nominal arm; the decentralised loop uses only its size ``nq`` (one subsystem per
         joint, no model).
-    drive : HarmonicDrive
-        Nominal drive parameters for the torque estimator (Eq. 14).
     gains : NonFragileHinfGains
         Adaptation gains ``η_f, η_g, η_h, λ`` (Eqs. 35–38), ``g0`` (scalar or one per joint,
         ``≥ g_min > 0``), the RBF grids, the differentiation filter and ``force_gain``
         ``k_F`` [1/s] of the *improved* force loop (0: the paper's controller, no force
         feedback): ``u += J_φᵀ ζ``, ``ζ̇ = k_F (λ_d − f_est)``. Not in the paper: its design
         treats ``e_τ`` as a disturbance only, which leaves a force error (``docs/zhou.md``).
-    design : DOFDesign
+    drive : HarmonicDrive, keyword-only
+        Nominal drive parameters for the torque estimator (Eq. 14).
+    design : DOFDesign, keyword-only
         The synthesised ``A_c..D_c``, ``Y, N``, the ``σ2`` leak and the Eq. (40)
         perturbation run in the loop.
-    constraint : HolonomicConstraint
+    constraint : HolonomicConstraint, keyword-only
         The controller's own copy of the task constraint (``jacobian(q) -> (m, nq)``).
-    free_space_torque : callable ``t -> (nq,)``, optional
+    free_space_torque : callable ``t -> (nq,)``, optional, keyword-only
         ``τ_fo`` of Eq. (15), e.g. a :class:`~forcelab.estimators.FreeSpaceTorqueTable`
         recorded in free space (the paper's literal reading). Default: the approximated
         subsystem model.
@@ -199,7 +199,7 @@ class NonFragileHinfDecentralized(Controller):
 
     channels = ("encoder", "aux")
 
-    def __init__(self, robot: RobotModel, drive: HarmonicDrive, gains: NonFragileHinfGains,
+    def __init__(self, robot: RobotModel, gains: NonFragileHinfGains, *, drive: HarmonicDrive,
                  design: DOFDesign, constraint, free_space_torque=None):
         if not isinstance(robot, RobotModel):
             raise ValueError(f"robot must be the nominal RobotModel, got {type(robot).__name__}")
@@ -417,22 +417,23 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
     (``zhou/config-*-hybrid``): the force loop must reject what the 1 kHz held command leaves.
 
     Arguments as in :class:`NonFragileHinfDecentralized` (``robot``: the nominal link model
-    ``M(q)``, ``b(q, q̇)``; ``constraint`` also gives ``jdot_v(q, v) = J̇_φ v``), with
-    ``gains`` a :class:`NonFragileHinfHybridGains`: ``force_gain`` is ``k_F`` [1/s] (> 0; the
+    ``M(q)``, ``b(q, q̇)``; keyword-only ``drive``, ``design``, ``constraint``, which also
+    gives ``jdot_v(q, v) = J̇_φ v``; no ``free_space_torque``), with ``gains`` a
+    :class:`NonFragileHinfHybridGains`: ``force_gain`` is ``k_F`` [1/s] (> 0; the
     loop destabilises the ≈ 75 Hz drive mode at ≈ 250 /s with the default estimate);
     ``estimate`` is ``"constrained"`` or ``"inverse-dynamics"`` (above). The same gains and
     synthesis build it for both configurations.
     """
 
-    def __init__(self, robot: RobotModel, drive: HarmonicDrive,
-                 gains: NonFragileHinfHybridGains, design: DOFDesign, constraint):
+    def __init__(self, robot: RobotModel, gains: NonFragileHinfHybridGains, *,
+                 drive: HarmonicDrive, design: DOFDesign, constraint):
         if not isinstance(gains, NonFragileHinfHybridGains):
             raise ValueError("gains must be a NonFragileHinfHybridGains, got "
                              f"{type(gains).__name__}")
         if not callable(getattr(constraint, "jdot_v", None)):
             raise ValueError("constraint must have a jdot_v(q, v) -> J̇_phi v, got "
                              f"{type(constraint).__name__}")
-        super().__init__(robot, drive, gains, design, constraint)
+        super().__init__(robot, gains, drive=drive, design=design, constraint=constraint)
         self.estimate_mode = choice(gains.estimate, ("constrained", "inverse-dynamics"),
                                     "force estimate")
         if not self.force_gain > 0:

@@ -6,8 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from forcelab.config import POSITIVE, param
-from forcelab.controllers.decentralized_hybrid import (DecentralizedHybrid, HybridGains,
-                                                       make_subsystems)
+from forcelab.controllers.decentralized_hybrid import DecentralizedHybrid, HybridGains
 from forcelab.estimators import JointTorqueObserver
 
 
@@ -29,15 +28,20 @@ class DecentralizedHybridObserver(DecentralizedHybrid):
 
     Parameters
     ----------
-    robot, force_axes : as :class:`DecentralizedHybridRBF`.
+    robot : RobotModel
+        Nominal model: ``fk`` and ``J`` for Method 1's structure, ``M(q)``, ``C``, ``g`` for
+        the observer.
     gains : HybridObserverGains
         Method 1's subsystem gains and the observer gain ``l_i`` [1/s] (``bandwidth``).
+    force_axes : sequence of int, keyword-only
+        Force-controlled task directions; the others are motion-controlled.
     """
 
-    def __init__(self, robot, force_axes, gains: HybridObserverGains = HybridObserverGains()):
+    def __init__(self, robot, gains: HybridObserverGains = HybridObserverGains(), *,
+                 force_axes):
         self.observer = JointTorqueObserver(robot, gains.bandwidth)
         self.observers = (self.observer,)
-        super().__init__(robot, make_subsystems(robot.task_dim, force_axes, gains), force_axes)
+        super().__init__(robot, gains, force_axes=force_axes)
 
     def _external_estimates(self, t, meas, J, dt):
         return self.observer.observe(meas.q, meas.v, dt)

@@ -53,7 +53,7 @@ class OperationalSpaceControl(Controller):
     operational space formulation", IEEE J. Robot. Autom. 3(1), 1987.
     """
 
-    def __init__(self, robot, gains: ModalGains = ModalForceGains(), posture=None):
+    def __init__(self, robot, gains: ModalGains = ModalForceGains(), *, posture=None):
         self.tracking = tracks(gains.damping_form)
         self.task = PoseTask(robot, posture, self.tracking)   # before the base: diag_names
         kf = ki = None

@@ -73,8 +73,9 @@ class ParallelForcePosition(CartesianImpedance):
 
     channels = ("encoder", "velocity", "force")
 
-    def __init__(self, robot, gains: ParallelForceGains = ParallelForceGains(), posture=None):
-        super().__init__(robot, gains, posture)
+    def __init__(self, robot, gains: ParallelForceGains = ParallelForceGains(), *,
+                 posture=None):
+        super().__init__(robot, gains, posture=posture)
         k = robot.task_dim
         self.Kp, self.Kd = self.K, self.D
         self.Kf = positive_definite(gains.force_kp, k, "force gain force_kp (K_F)", semi=True)

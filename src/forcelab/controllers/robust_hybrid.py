@@ -301,9 +301,9 @@ class RobustHybridMotionForce(Controller):
         the variant (``"sign"`` or ``"sat"``), ``ε > 0`` (``"sat"`` only, Eq. 4.21),
         ``λ > 0`` [1/s] and the positive-definite target dynamics ``M_m, B_m, K_m, M_f,
         B_f, K_f`` (Eqs. 4.4–4.7).
-    frame : ComplianceFrame
+    frame : ComplianceFrame, keyword-only
         ``R(t)`` with ``Ṙ``, ``R̈`` (Eq. 3.1); any object with ``dim`` and ``at(t)``.
-    selection : (n,) or (n, n)
+    selection : (n,) or (n, n), keyword-only
         ``S``, diagonal 0/1; 1 = motion-controlled (``S' = I − S`` force-controlled).
 
     ``step`` reads ``ref.x, xd, xdd, f, fd, fdd`` (base frame, as :class:`HybridTask` fills
@@ -313,7 +313,7 @@ class RobustHybridMotionForce(Controller):
     channels = ("encoder", "velocity", "force")
     diag_names = ("eta_norm", "robust_norm", "n_saturated")
 
-    def __init__(self, regressor, gains: RobustHybridGains, frame, selection):
+    def __init__(self, regressor, gains: RobustHybridGains, *, frame, selection):
         super().__init__()
         if not isinstance(gains, RobustHybridGains):
             raise ValueError(f"gains must be a RobustHybridGains, got {type(gains).__name__}")

@@ -181,8 +181,8 @@ def _arm3(cfg):
 
 def _setup(cfg, plant_kind, arm, method, gains=None) -> Setup:
     robot, env, ref, q0, motion, force = arm(cfg)
-    ctl = CONTROLLERS[method](nominal_robot(robot, cfg.nominal), force,
-                              cfg.controller if gains is None else gains)
+    ctl = CONTROLLERS[method](nominal_robot(robot, cfg.nominal),
+                              cfg.controller if gains is None else gains, force_axes=force)
     return Setup(make_plant(plant_kind, robot, env, cfg.plant), ctl, ref, cfg.sim.duration,
                  cfg.sim.dt_control, cfg.sim.substeps, make_sensors(cfg.sensors), q0=q0,
                  meta={"motion_axes": motion, "force_axes": force, "method": method})

@@ -147,7 +147,7 @@ def make_controller(cfg, task, measured: float | None = None) -> RobustHybridMot
                          measured)
     gains = dataclasses.replace(cfg.controller, theta0=theta0)
     return RobustHybridMotionForce(PointMass2LinkRegressor(cfg.robot.lengths), gains,
-                                   task.frame, task.S)
+                                   frame=task.frame, selection=task.S)
 
 
 def initial_configuration(robot, task, cfg):

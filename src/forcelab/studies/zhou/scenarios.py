@@ -301,9 +301,10 @@ def make_controller(cfg, task, printed_gains: bool = False,
     if isinstance(cfg.controller, NonFragileHinfHybridGains):
         if free_space_torque is not None:
             raise ValueError("the hybrid controller estimates λ without a free-space record")
-        return NonFragileHinfHybrid(robot, drive, cfg.controller, dof, constraint)
-    return NonFragileHinfDecentralized(robot, drive, cfg.controller, dof, constraint,
-                                       free_space_torque)
+        return NonFragileHinfHybrid(robot, cfg.controller, drive=drive, design=dof,
+                                    constraint=constraint)
+    return NonFragileHinfDecentralized(robot, cfg.controller, drive=drive, design=dof,
+                                       constraint=constraint, free_space_torque=free_space_torque)
 
 
 def make_zhou_sensors(cfg: ZhouSensorsConfig) -> Sensors:
