@@ -28,7 +28,6 @@ from typing import NoReturn
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 try:  # typer >= 0.22 carries its own click, whose usage errors derive from TyperException
@@ -185,7 +184,7 @@ def _diverged(exc, directory: Path, seen=()) -> NoReturn:
 class _Bar:
     """A rich progress bar driven by the simulator's ``progress(k, n)`` callback."""
 
-    def __init__(self, progress: Progress):
+    def __init__(self, progress):
         self.p, self.task, self.label = progress, None, ""
 
     def start(self, label: str):
@@ -200,7 +199,11 @@ class _Bar:
         self.p.update(self.task, completed=k, total=n)
 
 
-def _progress() -> Progress:
+def _progress():
+    """The progress display of a command that runs something (rich.progress is imported
+    here, not at start-up: ``--help`` and ``list`` never need it)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                     TimeElapsedColumn(), console=err, transient=True, disable=not err.is_terminal)
 
@@ -228,31 +231,34 @@ def list_() -> None:
     """List the catalog: the papers' scenarios, the comparison's task × controller pairs
     (each runs by name too, and as its -realistic twin), the aliases and the reproduce
     groups."""
-    from forcelab import scenarios
+    # the light index (the catalog's names and summaries, tests/test_catalog_index.py keeps it
+    # current): building the catalog to list it cost 1-2.5 s of imports (issue 25)
+    from forcelab.scenarios import index
 
     table = Table("scenario", "summary")
-    for name in scenarios.names():
-        table.add_row(name, scenarios.get(name).summary)
+    for name, summary in index.scenarios().items():
+        table.add_row(name, summary)
     console.print(table)
-    from forcelab.comparison import task_names
-
     table = Table("comparison task", "controllers that support it (run as TASK/CONTROLLER)")
-    for task in task_names():
-        table.add_row(task, ", ".join(scenarios.task_controllers(task)))
+    for task, controllers in index.task_controllers().items():
+        table.add_row(task, ", ".join(controllers))
     console.print(table)
-    console.print("aliases: " + ", ".join(f"{a} = {t}" for a, t in scenarios.ALIASES.items()))
+    console.print("aliases: " + ", ".join(f"{a} = {t}" for a, t in index.ALIASES.items()))
     console.print("realistic twins: every pair and alias also runs as TASK/CONTROLLER-realistic "
                   "(the realistic condition, docs/conditions.md; an alias's twin is its "
                   "target's), as every scenario above has its -realistic twin")
-    console.print("reproduce groups: " + ", ".join(scenarios.groups()))
+    console.print("reproduce groups: " + ", ".join(index.groups()))
 
 
 @app.command()
 def describe(name: str) -> None:
     """List a scenario's parameters with their defaults and units."""
-    from forcelab import scenarios
+    from forcelab.scenarios import index
 
     try:
+        index.check(name)   # an unknown name is refused before the catalog is built
+        from forcelab import scenarios
+
         params = scenarios.describe(name)
     except ValueError as exc:
         _fail(exc)
@@ -879,8 +885,11 @@ def main(argv: list[str] | None = None) -> None:
     code = 0
     try:
         # standalone_mode=False: usage errors come back as exceptions, not as click's boxed panel;
-        # a bare "forcelab" shows the help, as --help does
-        code = app(args=args or ["--help"], prog_name=PROG, standalone_mode=False)
+        # a bare "forcelab" shows the help, as --help does. A bare "forcelab list" (no option
+        # to parse) is answered directly: typer coerces its absent --help flag through
+        # pydantic, whose import cost 0.13 s of the 0.43 s the listing took (issue 25)
+        code = (list_() if args == ["list"] else
+                app(args=args or ["--help"], prog_name=PROG, standalone_mode=False))
     except UsageLikeError as exc:  # unknown option or command, missing argument, bad option value
         _say(f"error: {exc.format_message() or type(exc).__name__}")
         code = getattr(exc, "exit_code", 2)

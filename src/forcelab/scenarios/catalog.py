@@ -9,10 +9,12 @@ Two kinds of entry, one namespace (:func:`get` resolves any of them):
   ``"<task>/<controller>"`` (:func:`pair_names`), built on first lookup.
 
 A pair that is bitwise the same run as a paper's scenario is that scenario: its name is an
-alias (:data:`ALIASES`). The catalog imports the studies and the comparison registry on
-first use: scenarios when a name is looked up, reports (figures, matplotlib) only when a
-group is asked for, so importing it costs nothing. Studies and the comparison never import
-the catalog, so the dependency runs one way.
+alias (:data:`ALIASES`; it and :data:`TWIN` live in the light :mod:`forcelab.scenarios.index`,
+whose generated table lists every name here for ``forcelab list`` without building the
+catalog). The catalog imports the studies and the comparison registry on first use:
+scenarios when a name is looked up, reports (figures, matplotlib) only when a group is asked
+for, so importing it costs no study. Studies and the comparison never import the catalog, so
+the dependency runs one way.
 
 Every pair and alias also has its realistic twin by the papers' naming rule,
 ``"<task>/<controller>-realistic"`` (:func:`forcelab.scenario.realistic`, the nominal-model
@@ -38,6 +40,7 @@ from forcelab.config import flatten
 from forcelab.files import atomic_write_all, text_writer
 from forcelab.provenance import one_line, provenance
 from forcelab.scenario import Group, Scenario
+from forcelab.scenarios.index import ALIASES, TWIN
 from forcelab.sections import PLANTS
 from forcelab.validation import choice, unknown
 
@@ -46,28 +49,6 @@ _PAIRS: dict[str, tuple[str, str]] = {}
 _PAIR_SCENARIOS: dict[str, Scenario] = {}
 _ALIAS_SCENARIOS: dict[str, Scenario] = {}
 _TWINS: dict[str, Scenario] = {}
-#: The suffix of a realistic twin's name (the studies' :func:`forcelab.scenario.index` rule).
-TWIN = "-realistic"
-#: Comparison pairs that are bitwise the same run as a paper's scenario: the pair's name is
-#: kept (``forcelab compare`` rows and docs/comparison.md use it) and runs the scenario, which
-#: the golden, the claims and the reproduce group already pin (tests/test_scenarios.py checks
-#: the pair's own build against it, bit for bit).
-#: Measured: each pair's default 10-s run and its target's have every signal bit for bit equal
-#: (constrained-plane/hinf and zhou/config-a both diverge at t = 3.953 s, the same way).
-ALIASES: dict[str, str] = {
-    "wall-slide-2dof/impedance": "baseline/impedance-wall",
-    "wall-slide-2dof/parallel-force": "baseline/parallel-force-wall",
-    "wall-slide-2dof/hybrid-rbf": "du-zhu/method1-2dof",
-    "wall-slide-2dof/hybrid-rbf-improved": "du-zhu/method1-2dof-improved",
-    "wall-slide-2dof/hybrid-observer": "du-zhu/observer-2dof",
-    "wall-slide-2dof/impedance-fuzzy": "du-zhu/method2-2dof",
-    "wall-slide-2dof/impedance-fuzzy-improved": "du-zhu/method2-2dof-improved",
-    "constrained-plane/hinf": "zhou/config-a",
-    "constrained-plane/hinf-improved": "zhou/config-a-improved",
-    "constrained-plane/hinf-hybrid": "zhou/config-a-hybrid",
-    "panda-press/parallel-force": "panda-press/parallel",
-    "ur5-press/parallel-force": "ur5-press/parallel",
-}
 _GROUPS: dict[str, Group] = {}
 _GROUP_STUDY: dict[str, str] = {}
 #: The record of a reproduce's failed groups, beside its ``summary.md`` (read by the page).
