@@ -92,6 +92,9 @@ def test_check_accepts_every_name_the_catalog_accepts():
 def test_importing_the_cli_and_the_scenarios_package_imports_nothing_heavy():
     got = _imported_by("import forcelab.cli, forcelab.scenarios, forcelab.scenarios.index")
     assert got["heavy"] == []
+    # the catalog itself loads what a scenario is, and the studies, on its first lookup
+    got = _imported_by("import forcelab.scenarios.catalog\nimport forcelab\nforcelab.run")
+    assert got["heavy"] == ["forcelab.scenarios.catalog"]
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["list"], ["run", "--help"], ["list", "--help"],

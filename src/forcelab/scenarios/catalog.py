@@ -13,8 +13,9 @@ alias (:data:`ALIASES`; it and :data:`TWIN` live in the light :mod:`forcelab.sce
 whose generated table lists every name here for ``forcelab list`` without building the
 catalog). The catalog imports the studies and the comparison registry on first use:
 scenarios when a name is looked up, reports (figures, matplotlib) only when a group is asked
-for, so importing it costs no study. Studies and the comparison never import the catalog, so
-the dependency runs one way.
+for, so importing it costs no study, controller or plant (:mod:`forcelab.scenario` loads with
+the first study). Studies and the comparison never import the catalog, so the dependency runs
+one way.
 
 Every pair and alias also has its realistic twin by the papers' naming rule,
 ``"<task>/<controller>-realistic"`` (:func:`forcelab.scenario.realistic`, the nominal-model
@@ -35,14 +36,16 @@ import os
 import pkgutil
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from forcelab.config import flatten
 from forcelab.files import atomic_write_all, text_writer
 from forcelab.provenance import one_line, provenance
-from forcelab.scenario import Group, Scenario
 from forcelab.scenarios.index import ALIASES, TWIN
-from forcelab.sections import PLANTS
 from forcelab.validation import choice, unknown
+
+if TYPE_CHECKING:  # what a scenario is (it imports the controllers): loaded with the studies
+    from forcelab.scenario import Group, Scenario
 
 _SCENARIOS: dict[str, Scenario] = {}
 _PAIRS: dict[str, tuple[str, str]] = {}
@@ -356,6 +359,8 @@ def reproduce(group: str | None, out_dir, progress=None, announce=None,
     the end of ``summary.md``) records where the output was made
     (:func:`forcelab.provenance.provenance`). Ctrl-C stops at once.
     """
+    from forcelab.sections import PLANTS
+
     started = time.time()
     choice(plant, PLANTS, "plant")
     all_groups = groups()
