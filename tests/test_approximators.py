@@ -6,7 +6,7 @@ import pytest
 
 from forcelab.adaptive_laws import fuzzy_gradient_step, rbf_gradient_step
 from forcelab.approximators import (APPENDIX_II_CENTRES, APPENDIX_II_SPREAD, FuzzyBasis,
-                                    RBFNetwork)
+                                    RBFBank, RBFNetwork)
 
 
 @pytest.fixture
@@ -162,3 +162,50 @@ def test_adaptive_law_sign_minus_eta_s_xi_is_the_stable_one():
     assert abs(x) < 2e-3 and h == pytest.approx(5.0, abs=0.1)
     x_plus, h_plus = _scalar_loop(sign=+1.0)
     assert abs(x_plus) > 100 * abs(x)
+
+
+def _general_rbf_step(net, z, e, dt, eta_w, eta_c, eta_b, xi):
+    """Eq. (6-a, c, d) as written: ``Ŵ̇ = −η_w ξ eᵀ``, ``ĉ̇_j = −η_c (Ŵe)_j ∂ξ_j/∂c_j``,
+    ``b̂̇_j = −η_b (Ŵe)_j ∂ξ_j/∂b_j`` with the network's own derivatives."""
+    e = np.atleast_1d(e)
+    g = net.weights @ e
+    net.integrate(dt, -eta_w * np.outer(xi, e),
+                  -eta_c * g[:, None] * net.dbasis_dcentres(z, xi) if eta_c else None,
+                  -eta_b * g * net.dbasis_dwidths(z, xi) if eta_b else None)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_rbf_gradient_step_fast_scalar_form_is_bitwise_the_law_as_written(rng, n):
+    for _ in range(50):
+        args = dict(centres=rng.normal(size=(5, n)), widths=rng.uniform(0.5, 2.0, 5),
+                    weights=rng.normal(size=(5, 1)))
+        fast, slow = RBFNetwork(n, 5, 1, **args), RBFNetwork(n, 5, 1, **args)
+        z, e = rng.normal(size=n), float(rng.normal())
+        eta = (rng.uniform(1, 50), rng.choice([0.0, 0.5]), rng.choice([0.0, 0.7]))
+        xi = fast.basis(z)
+        rbf_gradient_step(fast, z, e, 1e-3, *eta, xi=xi)
+        _general_rbf_step(slow, z, e, 1e-3, *eta, xi)
+        for a, b in ((fast.weights, slow.weights), (fast.centres, slow.centres),
+                     (fast.widths, slow.widths)):
+            np.testing.assert_array_equal(a, b)
+        assert not np.array_equal(fast.weights, args["weights"])    # the step moved them
+
+
+def test_rbf_bank_matches_separate_networks(rng):
+    nets = [RBFNetwork(2, 7, 1, centres=rng.normal(size=(7, 2)), widths=rng.uniform(0.5, 2, 7),
+                       weights=rng.normal(size=(7, 1))) for _ in range(3)]
+    bank = RBFBank(nets)
+    Z = rng.normal(size=(3, 2))
+    xi = bank.basis(Z)
+    for i, net in enumerate(nets):
+        np.testing.assert_allclose(xi[i], net.basis(Z[i]), rtol=1e-14, atol=0)
+        np.testing.assert_allclose(bank.outputs(xi)[i], net(Z[i]), rtol=1e-12, atol=1e-15)
+    dW = rng.normal(size=(3, 7))
+    bank.integrate(1e-2, dW)
+    for i, net in enumerate(nets):
+        net.integrate(1e-2, d_weights=dW[i])
+        np.testing.assert_array_equal(bank.weights[i], net.weights)
+    bank.reset()
+    np.testing.assert_array_equal(bank.weights[1], nets[1]._init[2])
+    with pytest.raises(ValueError, match="share"):
+        RBFBank([nets[0], RBFNetwork(3, 7, 1)])

@@ -24,11 +24,31 @@ def rbf_gradient_step(net, z: np.ndarray, e, dt: float, eta_w: float, eta_c: flo
     ``net`` is an :class:`~forcelab.approximators.RBFNetwork`; ``e`` has one entry per output.
     """
     xi = net.basis(z) if xi is None else xi
+    if isinstance(e, (float, int)) and net.p == 1:
+        _rbf_gradient_step_scalar(net, z, float(e), dt, eta_w, eta_c, eta_b, xi)
+        return
     e = np.atleast_1d(np.asarray(e, float))
     g = net.weights @ e  # (m,): the sensitivity of e·ŷ to node j's activation
     dc = -eta_c * g[:, None] * net.dbasis_dcentres(z, xi) if eta_c else None
     db = -eta_b * g * net.dbasis_dwidths(z, xi) if eta_b else None
     net.integrate(dt, -eta_w * np.outer(xi, e), dc, db)
+
+
+def _rbf_gradient_step_scalar(net, z, e: float, dt, eta_w, eta_c, eta_b, xi) -> None:
+    """:func:`rbf_gradient_step` for one output and a scalar ``e``: the same floating-point
+    operations on the same values (bitwise equal), with ``z − c_j`` formed once for both
+    derivatives and no ``outer``/``atleast_1d`` calls (``tests/test_approximators.py``)."""
+    g = net.weights[:, 0] * e                          # (Ŵ e)_j
+    d_w = (-eta_w * (xi * e))[:, None]                 # Eq. (6-a): −η_w ξ eᵀ
+    dc = db = None
+    if eta_c or eta_b:
+        d = z - net.centres                            # z − c_j, row j
+        b2 = net.widths**2
+        if eta_c:                                      # Eq. (6-c): ∂ξ_j/∂c_j = 2ξ_j(z − c_j)/b_j²
+            dc = ((-eta_c) * g)[:, None] * ((2.0 * (xi / b2))[:, None] * d)
+        if eta_b:                                      # Eq. (6-d): ∂ξ_j/∂b_j = 2ξ_j‖z − c_j‖²/b_j³
+            db = ((-eta_b) * g) * (2.0 * xi * np.einsum("ij,ij->i", d, d) / net.widths**3)
+    net.integrate(dt, d_w, dc, db)
 
 
 def fuzzy_gradient_step(basis, xi: np.ndarray, e: float, dt: float, eta: float,

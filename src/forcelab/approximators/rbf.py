@@ -85,7 +85,9 @@ class RBFNetwork:
                   min_width: float = 1e-3) -> None:
         """One explicit-Euler step of the adaptive laws (widths kept above ``min_width``)."""
         if d_weights is not None:
-            self.weights += dt * np.reshape(d_weights, self.weights.shape)
+            W = self.weights
+            W += dt * (d_weights if np.shape(d_weights) == W.shape
+                       else np.reshape(d_weights, W.shape))
         if d_centres is not None:
             self.centres += dt * d_centres
         if d_widths is not None:
@@ -105,3 +107,61 @@ class RBFNetwork:
         c = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, lows.size)
         spacing = np.max((highs - lows) / max(per_axis - 1, 1))
         return cls(lows.size, c.shape[0], n_outputs, c, width_scale * max(spacing, 1e-6))
+
+
+class RBFBank:
+    """``k`` independent :class:`RBFNetwork` s of one shape, each evaluated at its own input.
+
+    Row ``i`` of every array is network ``i``: centres ``(k, m, n)``, widths ``(k, m)``,
+    weights ``(k, m, p)``. One call evaluates all ``k`` networks (``ξ_ij = exp(−‖z_i −
+    c_ij‖²/b_ij²)``, Appendix I of Paper A, as :func:`gaussian_basis`), so a decentralised
+    controller with one network per joint (Paper B, Eqs. 22–30) pays numpy's per-call cost
+    once per tick, not once per joint. Same values as ``k`` separate networks
+    (``tests/test_approximators.py``).
+
+    Parameters
+    ----------
+    nets : sequence of RBFNetwork
+        The networks (their current parameters, one shape), copied into the bank; the bank's
+        :meth:`reset` restores these.
+    """
+
+    def __init__(self, nets):
+        nets = list(nets)
+        if not nets or not all(isinstance(n, RBFNetwork) for n in nets):
+            raise ValueError("RBFBank needs a non-empty sequence of RBFNetwork")
+        shape = (nets[0].n, nets[0].m, nets[0].p)
+        if any((n.n, n.m, n.p) != shape for n in nets):
+            raise ValueError("RBFBank networks must share (n_inputs, n_hidden, n_outputs), got "
+                             f"{sorted({(n.n, n.m, n.p) for n in nets})}")
+        self.k = len(nets)
+        self.n, self.m, self.p = shape
+        self._init = (np.stack([n.centres for n in nets]), np.stack([n.widths for n in nets]),
+                      np.stack([n.weights for n in nets]))
+        self.reset()
+
+    @classmethod
+    def grid(cls, k: int, lows, highs, per_axis: int, n_outputs: int = 1,
+             width_scale: float = 1.0) -> RBFBank:
+        """``k`` copies of :meth:`RBFNetwork.grid` (zero weights)."""
+        net = RBFNetwork.grid(lows, highs, per_axis, n_outputs, width_scale)
+        return cls([net] * count(k, "RBF bank size k"))
+
+    def reset(self) -> None:
+        """Restore the initial parameters."""
+        c, b, W = self._init
+        self.centres, self.widths, self.weights = c.copy(), b.copy(), W.copy()
+
+    def basis(self, Z: np.ndarray) -> np.ndarray:
+        """``ξ`` of every network at its input ``Z[i]``: ``Z`` (k, n) → (k, m)."""
+        d = Z[:, None, :] - self.centres
+        return np.exp(-np.einsum("kij,kij->ki", d, d) / self.widths**2)
+
+    def outputs(self, xi: np.ndarray) -> np.ndarray:
+        """``Ŵ_iᵀ ξ_i`` of every network from its basis ``xi`` (k, m) → (k, p)."""
+        return np.einsum("kmp,km->kp", self.weights, xi)
+
+    def integrate(self, dt: float, d_weights) -> None:
+        """One explicit-Euler step of the weight laws, ``d_weights`` (k, m, p) or, with one
+        output, (k, m)."""
+        self.weights += dt * np.reshape(d_weights, self.weights.shape)

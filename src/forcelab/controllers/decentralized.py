@@ -18,6 +18,7 @@ import numpy as np
 from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import MomentumObserver
+from forcelab.small_linalg import solve
 from forcelab.validation import indices, positive
 
 
@@ -115,7 +116,7 @@ class DecentralizedTaskController(Controller):
         dt = self._elapsed()
         x, J = self.robot.kinematics(meas.q)
         zeros = np.zeros_like(x)
-        return TaskSignals(dt, J, x, J @ meas.v, np.linalg.solve(J.T, meas.tau_joint),
+        return TaskSignals(dt, J, x, J @ meas.v, solve(J.T, meas.tau_joint),
                            self._teacher(t, meas, J, dt),
                            zeros if ref.xd is None else ref.xd,
                            zeros if ref.xdd is None else ref.xdd,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -171,8 +172,9 @@ def pose_diagnostics(ctrl, e, q, first: int = 0) -> None:
     """Fill ``ctrl.diag[first:first + 2]`` with :data:`POSE_DIAG` (the angle of ``e_o``
     [rad], ``‖q_n − q‖`` [rad])."""
     if ctrl.task.full_pose:
-        ctrl.diag[first] = float(np.linalg.norm(e[3:]))
-        ctrl.diag[first + 1] = float(np.linalg.norm(ctrl.task.posture - q))
+        eo, dq = e[3:], ctrl.task.posture - q       # ‖·‖ as np.linalg.norm: √(xᵀx)
+        ctrl.diag[first] = math.sqrt(eo @ eo)
+        ctrl.diag[first + 1] = math.sqrt(dq @ dq)
 
 
 def _pose_matrices(task, K, D, gains):

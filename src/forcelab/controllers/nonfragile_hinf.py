@@ -18,12 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from forcelab.approximators import RBFNetwork
+from forcelab.approximators import RBFBank
 from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.estimators import HarmonicDriveTorqueEstimator
 from forcelab.filters import Integrator
 from forcelab.robots.model import RobotModel
+from forcelab.small_linalg import solve_spd
 from forcelab.synthesis.nonfragile_hinf import DOFGains, DOFSynthesis, GainPerturbation
 from forcelab.transmissions.harmonic_drive import HarmonicDrive, torque_from_torsion
 from forcelab.validation import as_array, choice, count, finite, positive, positive_fields
@@ -247,8 +248,8 @@ class NonFragileHinfDecentralized(Controller):
         self._scale_f = np.array([gains.q_range, gains.v_range], float)
         self._scale_h = np.array([gains.e_range, gains.ed_range], float)
         self._scale_g = np.array([gains.q_range], float)
-        mk = lambda dim: [RBFNetwork.grid(-np.ones(dim), np.ones(dim), gains.rbf_per_axis)
-                          for _ in range(nq)]
+        # one network per joint and role, held as a bank (row i: joint i's network)
+        mk = lambda dim: RBFBank.grid(nq, -np.ones(dim), np.ones(dim), gains.rbf_per_axis)
         self.net_f, self.net_g, self.net_h = mk(2), mk(1), mk(2)
         super().__init__()
 
@@ -267,12 +268,17 @@ class NonFragileHinfDecentralized(Controller):
         big[:nc, :nc], big[:nc, nc:] = g.Ac, g.Bc
         E = expm(big * self.dt)
         self._Phi, self._Gam = E[:nc, :nc], E[:nc, nc:]
+        # [v, s, x_c⁺] = x_c K_x + y K_y per joint (rows): Eq. (39) and s of Eqs. (35)–(38)
+        self._Kx = np.column_stack([self._Cc, self._sN, self._Phi.T])
+        self._Ky = np.column_stack([self._Dc, self._sY, self._Gam.T])
         self._vel_a = np.exp(-self.gains.velocity_bandwidth * self.dt)
         n = self.nq
         self.xc = np.zeros((n, self.nc))
         self.sig = np.zeros((n, 2))
+        self._Y = np.empty((n, 4))             # the joints' y = [σ1, σ2, e, ė], one per row
+        self._Zf, self._Zh = np.empty((n, 2)), np.empty((n, 2))
         self.w_hat = np.zeros(n)
-        for net in self.net_f + self.net_g + self.net_h:
+        for net in (self.net_f, self.net_g, self.net_h):
             net.reset()
         self.q_prev = None
         self.vel = np.zeros(n)
@@ -311,47 +317,56 @@ class NonFragileHinfDecentralized(Controller):
         return np.atleast_2d(self.constraint.jacobian(meas.q))
 
     def _joint_loop(self, t, meas, ref, tau_d):
-        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15)."""
+        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15).
+
+        Each joint is its own subsystem, computed for all joints at once: joint ``i`` is row
+        ``i`` of ``y`` (Eq. 39's input), of ``x_c`` and of the RBF banks (its own networks,
+        Eqs. 22–30, adapted with its own ``s_i``, Eqs. 35–38)."""
         q = meas.q
         qd = self._estimate_velocity(q)
-        tau_fe = self.estimator.joint_torque(q, meas.aux, self.u_prev)
+        tau_fe = self.estimator.joint_torque(q, meas.aux, self.u_prev)   # Eq. (14)
         tau_fo_rec = None if self.free_space_torque is None else self.free_space_torque(t)
         eta_f, eta_g, eta_h, lam = self.eta
         dt = self.dt
-        u = np.empty(self.nq)
-        tau_eq = np.empty(self.nq)
-        s_all = np.empty(self.nq)
-        g_all = np.empty(self.nq)
-        for i in range(self.nq):
-            e, ed = q[i] - ref.q[i], qd[i] - ref.qd[i]
-            y = np.array([self.sig[i, 0], self.sig[i, 1], e, ed])
-            xc = self.xc[i]
-            v = self._Cc @ xc + self._Dc @ y
-            zf = np.array([q[i], qd[i]]) / self._scale_f
-            zg = q[i:i + 1] / self._scale_g
-            zh = np.array([e, ed]) / self._scale_h
-            pf, pg, ph = self.net_f[i].basis(zf), self.net_g[i].basis(zg), self.net_h[i].basis(zh)
-            f_hat = self.net_f[i].weights[:, 0] @ pf
-            g_hat = max(self.g0[i] + self.net_g[i].weights[:, 0] @ pg, self.g_min)
-            h_hat = self.net_h[i].weights[:, 0] @ ph
-            u[i] = (ref.qdd[i] + v - f_hat - h_hat - self.w_hat[i]) / g_hat + tau_d[i]
-            # Eq. (15) with the approximated subsystem model for the free-space torque.
-            tau_fo = ((self.acc[i] - f_hat - h_hat) / g_hat if tau_fo_rec is None
-                      else tau_fo_rec[i])
-            tau_eq[i] = tau_fe[i] - tau_fo
-            s = self._sY @ y + self._sN @ xc
-            # Adaptive laws (35)–(38), explicit Euler at the control rate.
-            self.net_f[i].integrate(dt, d_weights=eta_f * s * pf)
-            self.net_g[i].integrate(dt, d_weights=eta_g * s * pg * (self.u_prev[i] - tau_eq[i]))
-            self.net_h[i].integrate(dt, d_weights=eta_h * s * ph)
-            self.w_hat[i] += dt * lam * s
-            # Controller and integrator states (ZOH / Euler).
-            self.xc[i] = self._Phi @ xc + self._Gam @ y
-            self.sig[i, 0] += dt * (-e)
-            self.sig[i, 1] += dt * (-self.leak * self.sig[i, 1] - ed)
-            s_all[i], g_all[i] = s, g_hat
+        # y_i = [σ1, σ2, e, ė] as row i of Y (Eq. 21 in error coordinates)
+        Y = self._Y
+        Y[:, :2] = self.sig
+        e = np.subtract(q, ref.q, out=Y[:, 2])
+        ed = np.subtract(qd, ref.qd, out=Y[:, 3])
+        # The linear maps of (x_c, y), one product for every joint: Eq. (39)'s output
+        # v = C_Δ x_c + D_Δ y, the adaptive laws' s = e₄ᵀ(Y ξ + N x_c) (Eqs. 35–38) and the
+        # ZOH state update x_c⁺ = Φ x_c + Γ y (columns 0, 1 and 2: of the product).
+        lin = self.xc @ self._Kx + Y @ self._Ky
+        v, s_all = lin[:, 0], lin[:, 1]
+        Zf, Zh = self._Zf, self._Zh               # RBF inputs, scaled to the grids
+        np.divide(q, self._scale_f[0], out=Zf[:, 0])
+        np.divide(qd, self._scale_f[1], out=Zf[:, 1])
+        np.divide(e, self._scale_h[0], out=Zh[:, 0])
+        np.divide(ed, self._scale_h[1], out=Zh[:, 1])
+        Zg = q[:, None] / self._scale_g
+        # Eqs. (22)–(30): f̂_i = Ŵ_fᵀΦ_f(q_i, q̇_i), ĝ_i = g0 + Ŵ_gᵀΦ_g(q_i),
+        # ĥ_i = Ŵ_hᵀΦ_h(e_i, ė_i), joint i's networks being row i of each bank
+        Pf, Pg, Ph = self.net_f.basis(Zf), self.net_g.basis(Zg), self.net_h.basis(Zh)
+        f_hat = self.net_f.outputs(Pf)[:, 0]
+        g_hat = np.maximum(self.g0 + self.net_g.outputs(Pg)[:, 0], self.g_min)
+        h_hat = self.net_h.outputs(Ph)[:, 0]
+        u = (ref.qdd + v - f_hat - h_hat - self.w_hat) / g_hat + tau_d
+        # Eq. (15) with the approximated subsystem model for the free-space torque.
+        tau_fo = (self.acc - f_hat - h_hat) / g_hat if tau_fo_rec is None else tau_fo_rec
+        tau_eq = tau_fe - tau_fo
+        # Adaptive laws (35)–(37), explicit Euler: Ŵ̇_f = η_f s Φ_f, Ŵ̇_g = η_g s Φ_g (u − τ̂_eq),
+        # Ŵ̇_h = η_h s Φ_h, every joint's row with its own s_i
+        s_col = s_all[:, None]
+        self.net_f.integrate(dt, eta_f * s_col * Pf)
+        self.net_g.integrate(dt, eta_g * s_col * Pg * (self.u_prev - tau_eq)[:, None])
+        self.net_h.integrate(dt, eta_h * s_col * Ph)
+        self.w_hat += dt * lam * s_all             # Eq. (38)
+        # Controller and integrator states (ZOH / Euler).
+        self.xc = lin[:, 2:]
+        self.sig[:, 0] += dt * (-e)
+        self.sig[:, 1] += dt * (-self.leak * self.sig[:, 1] - ed)
         self.tau_fe = tau_fe
-        self._diag_joint = (s_all, g_all, tau_fe, tau_eq, tau_d)
+        self._diag_joint = (s_all, g_hat, tau_fe, tau_eq, tau_d)
         return u, tau_eq
 
     def step(self, t, meas, ref):
@@ -443,6 +458,8 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         self._B = d.ratio ** 2 * d.Jm
         self._D = d.ratio ** 2 * d.bm
         self._df = d.df
+        self._BI = self._B * np.eye(self.nq)
+        self._zeros = np.zeros(self.nq)
 
     def reset(self, dt) -> None:
         super().reset(dt)
@@ -471,10 +488,14 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
             vk = self._v_now
             tau_k = (self._tau_f(q, dth, self.u_prev)
                      + self._df * (3 * dth - 4 * d1 + d2) / (2 * dt))
+            # M(q), b(q, q̇_k), J_φ(q), J̇_φq̇_k are those of the split in :meth:`step` (same
+            # q, same velocity): computed once here and kept for it (one model pass a tick).
             J = np.atleast_2d(self.constraint.jacobian(q))
-            MiJt = np.linalg.solve(r.mass_matrix(q), J.T)
-            rhs = MiJt.T @ (tau_k - r.bias(q, vk)) + self.constraint.jdot_v(q, vk)
-            return np.linalg.solve(J @ MiJt, rhs)
+            M, b, jdv = r.mass_matrix(q), r.bias(q, vk), self.constraint.jdot_v(q, vk)
+            self._model_now = (J, M, b, jdv)
+            MiJt = solve_spd(M, J.T)                   # M⁻¹J_φᵀ: a Cholesky solve
+            rhs = MiJt.T @ (tau_k - b) + jdv
+            return solve_spd(J @ MiJt, rhs)            # λ = Λ_l(·), Λ_l⁻¹ = J M⁻¹ Jᵀ
         # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
         # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
         tau_f = ((self._tau_f(q2, d2, u1) + self._tau_f(q, dth, self.u_prev)) / 6
@@ -488,21 +509,28 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
 
     def step(self, t, meas, ref):
         q = meas.q
-        J = self._constraint_jacobian(meas)
-        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
+        self._model_now = None
         self.f_est = self._force_estimate(q, meas.aux)
-        u_pos, _ = self._joint_loop(t, meas, ref, np.zeros(self.nq))
+        u_pos, _ = self._joint_loop(t, meas, ref, self._zeros)
         v = self._v_now
         r = self.robot
-        Me = r.mass_matrix(q) + self._B * np.eye(self.nq)
-        h = r.bias(q, v) + self._D * v
-        MiJt = np.linalg.solve(Me, J.T)
-        Lam = np.linalg.inv(J @ MiJt)
-        A = J.T @ Lam @ MiJt.T                     # J_φᵀ Λ J_φ M_e⁻¹ (M_e symmetric)
+        if self._model_now is None:                # the inverse-dynamics estimate: at q_{k-1}
+            J = self._constraint_jacobian(meas)
+            M, b, jdv = r.mass_matrix(q), r.bias(q, v), self.constraint.jdot_v(q, v)
+        else:
+            J, M, b, jdv = self._model_now
+        lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
+        Me = M + self._BI                          # M_e = M(q) + δ²J_m I
+        h = b + self._D * v                        # h_e = b(q, q̇) + δ²b_m q̇
+        MiJt = solve_spd(Me, J.T)                  # M_e⁻¹J_φᵀ (Cholesky)
+        JMiJt = J @ MiJt
         if self.zeta is None:
             self.zeta = self._start_zeta(J.shape[0])
-        u = (u_pos - A @ u_pos + A @ h - J.T @ (Lam @ self.constraint.jdot_v(q, v))
-             + J.T @ (lam_d + self.zeta))
+        # u = (I − A) u_pos + A h_e − J_φᵀ Λ J̇_φq̇ + J_φᵀ(λ_d + ζ), A = J_φᵀ Λ J_φ M_e⁻¹,
+        # Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹: with A x = J_φᵀ Λ (M_e⁻¹J_φᵀ)ᵀ x, one solve with Λ⁻¹ for
+        # the three Λ-terms together (no inverse).
+        lam_terms = solve_spd(JMiJt, MiJt.T @ (h - u_pos) - jdv)
+        u = u_pos + J.T @ (lam_terms + lam_d + self.zeta)
         if self._n_hist > 2:           # the differences need two past samples
             self.zeta = self._zeta.step(lam_d - self.f_est, self.dt * self.force_gain)
         self.u_prev = u

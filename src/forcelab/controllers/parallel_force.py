@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -120,6 +121,6 @@ def pi_force(ctrl, meas, ref):
     ``f_est`` (the parallel and the operational-space laws share it)."""
     ef = ref.f - meas.f
     integral = ctrl._integral.step(ef, ctrl._elapsed())
-    ctrl.diag[0] = np.linalg.norm(integral)
+    ctrl.diag[0] = math.sqrt(integral @ integral)      # ‖∫e_f‖ (np.linalg.norm's √(xᵀx))
     ctrl.f_est = meas.f
     return ref.f + ctrl.Kf @ ef + ctrl.Ki @ integral

@@ -158,8 +158,8 @@ class PoseTask:
         from, and ``M⁻¹ Jᵀ`` (one solve, reused by the null-space projector)."""
         M = self.robot.mass_matrix(q) if M is None else M
         MiJt = np.linalg.solve(M, J.T)
-        inv = J @ MiJt
-        inv[np.diag_indices_from(inv)] += SINGULAR_DAMPING ** 2
+        inv = J @ MiJt                                 # Λ⁻¹ = J M⁻¹ Jᵀ (Khatib, Eq. 26)
+        inv.flat[::inv.shape[0] + 1] += SINGULAR_DAMPING ** 2   # + μ² I, on the diagonal
         return np.linalg.inv(0.5 * (inv + inv.T)), M, MiJt
 
     def null_space(self, q, v, J, stiffness, damping, inertia=None):

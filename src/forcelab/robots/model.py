@@ -286,8 +286,10 @@ class RobotModel:
             raise self._bad_input(e, q=q) from None
         M, R_TW = self._ee_placement, self.R_TW
         J6 = J.reshape(6, -1)
-        return (R_TW @ (M.translation - self.p_WT), R_TW @ M.rotation,
-                np.vstack([R_TW @ J6[:3], R_TW @ J6[3:]]))
+        Jt = np.empty_like(J6)                 # [R_TW J_v; R_TW J_ω], each block in place
+        np.matmul(R_TW, J6[:3], out=Jt[:3])
+        np.matmul(R_TW, J6[3:], out=Jt[3:])
+        return R_TW @ (M.translation - self.p_WT), R_TW @ M.rotation, Jt
 
     def task_space_inertia(self, q, J=None) -> np.ndarray:
         """Operational-space inertia ``Λ(q) = (J M⁻¹ Jᵀ)⁻¹`` [kg (or kg m² for rotation
