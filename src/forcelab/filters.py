@@ -23,6 +23,7 @@ class FirstOrderLag:
         if np.any(lam <= 0):
             raise ValueError(f"filter bandwidth must be > 0, got {bandwidth}")
         self.lam, self.size = lam, size
+        self._a_dt = self._a_lam = None          # the cached ZOH factor's period and bandwidth
         self._y0 = np.zeros(size) if y0 is None else np.asarray(y0, float).copy()
         self.reset()
 
@@ -34,7 +35,9 @@ class FirstOrderLag:
         return self.lam * (u - self.y)
 
     def step(self, u, dt: float) -> np.ndarray:
-        a = np.exp(-self.lam * dt)
+        if dt != self._a_dt or self.lam is not self._a_lam:   # e^{−λ dt}, once per period
+            self._a, self._a_dt, self._a_lam = np.exp(-self.lam * dt), dt, self.lam
+        a = self._a
         self.y = a * self.y + (1.0 - a) * u
         return self.y
 

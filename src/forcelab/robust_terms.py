@@ -16,7 +16,8 @@ def sign(x):
 
 def sat(x, eps: float):
     """``sat(x/ε)``: ``x/ε`` clipped to [−1, 1] (``ε > 0``)."""
-    return np.clip(np.asarray(x, float) / eps, -1.0, 1.0)
+    # np.clip's values, without its dispatch (a third of a tick's cost on a 2-vector)
+    return np.minimum(np.maximum(np.asarray(x, float) / eps, -1.0), 1.0)
 
 
 def switch(x, eps: float = 0.0):

@@ -78,7 +78,7 @@ class FuzzyBasis:
         Inputs far outside the centres are clipped to the outermost centre so the basis
         never degenerates to 0/0.
         """
-        x = x.clip(self._lo, self._hi)
+        x = np.minimum(np.maximum(x, self._lo), self._hi)   # clip's values, without its dispatch
         mu = self.memberships(x)
         mu = mu / mu.sum(axis=1, keepdims=True)
         return reduce(_outer, mu)  # = kron, without its overhead

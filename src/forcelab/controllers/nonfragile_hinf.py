@@ -389,6 +389,21 @@ class NonFragileHinfDecentralized(Controller):
         self.diag = np.concatenate([s_all, g_all, self.w_hat, tau_fe, tau_eq, tau_d])
 
 
+def tangent_split(u_pos, M_e, h_e, J, jdv, force):
+    """The hybrid split of :class:`NonFragileHinfHybrid` (ours, ``docs/zhou.md`` §7):
+
+    ``u = (I − A) u_pos + A h_e − J_φᵀ Λ J̇_φq̇ + J_φᵀ f``, ``A = J_φᵀ Λ J_φ M_e⁻¹``,
+    ``Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹``, ``f = λ_d + ζ``.
+
+    Computed as ``u = u_pos + J_φᵀ (Λ [(M_e⁻¹J_φᵀ)ᵀ(h_e − u_pos) − J̇_φq̇] + f)``: the three
+    ``Λ``-terms together, one Cholesky solve with ``Λ⁻¹`` and one with ``M_e`` (``M_e``
+    symmetric), no inverse; equal to the form above to rounding
+    (``tests/test_lean_controllers.py``)."""
+    MiJt = solve_spd(M_e, J.T)                     # M_e⁻¹J_φᵀ
+    lam_terms = solve_spd(J @ MiJt, MiJt.T @ (h_e - u_pos) - jdv)
+    return u_pos + J.T @ (lam_terms + force)
+
+
 class NonFragileHinfHybrid(NonFragileHinfDecentralized):
     """Ours: Paper B's joint loop on the constraint's tangent, a force loop along ``J_φᵀ``.
 
@@ -520,17 +535,10 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         else:
             J, M, b, jdv = self._model_now
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
-        Me = M + self._BI                          # M_e = M(q) + δ²J_m I
-        h = b + self._D * v                        # h_e = b(q, q̇) + δ²b_m q̇
-        MiJt = solve_spd(Me, J.T)                  # M_e⁻¹J_φᵀ (Cholesky)
-        JMiJt = J @ MiJt
         if self.zeta is None:
             self.zeta = self._start_zeta(J.shape[0])
-        # u = (I − A) u_pos + A h_e − J_φᵀ Λ J̇_φq̇ + J_φᵀ(λ_d + ζ), A = J_φᵀ Λ J_φ M_e⁻¹,
-        # Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹: with A x = J_φᵀ Λ (M_e⁻¹J_φᵀ)ᵀ x, one solve with Λ⁻¹ for
-        # the three Λ-terms together (no inverse).
-        lam_terms = solve_spd(JMiJt, MiJt.T @ (h - u_pos) - jdv)
-        u = u_pos + J.T @ (lam_terms + lam_d + self.zeta)
+        # M_e = M(q) + δ²J_m I, h_e = b(q, q̇) + δ²b_m q̇: the rigid equivalent of the drive arm
+        u = tangent_split(u_pos, M + self._BI, b + self._D * v, J, jdv, lam_d + self.zeta)
         if self._n_hist > 2:           # the differences need two past samples
             self.zeta = self._zeta.step(lam_d - self.f_est, self.dt * self.force_gain)
         self.u_prev = u

@@ -30,6 +30,7 @@ from forcelab.controllers.base import Controller
 from forcelab.filters import FirstOrderLag
 from forcelab.references.signals import as_signal, as_signals
 from forcelab.signals import Reference
+from forcelab.small_linalg import solve
 from forcelab.validation import (
     as_vector,
     choice,
@@ -419,15 +420,17 @@ class RobustHybridMotionForce(Controller):
         :func:`cartesian_terms` are applied without forming them.
         """
         Ms, Cs, gs, J, Jd = terms
-        Ji = np.linalg.inv(J)
-        JiT, JiJd = Ji.T, Ji @ Jd
-        a0, a1, b0, b1 = Ji @ u0, Ji @ u1, Ji @ v0, Ji @ v1
-        f = np.empty((self.n, self.m))
+        # H u + C_x v + G_x = J⁻ᵀ (M (J⁻¹u − J⁻¹J̇ J⁻¹v) + C J⁻¹v + g) for the columns
+        # (u, v) = (u0, v0) with g and (u1, v1) without, every mass group at once: three
+        # solves with J (no inverse), the ones of (a, b) = J⁻¹[u0 u1 | v0 v1] shared.
+        ab = solve(J, np.column_stack((u0, u1, v0, v1)))
+        b = ab[:, 2:]
+        p = ab[:, :2] - solve(J, Jd @ b)               # J⁻¹u − J⁻¹J̇ J⁻¹v
+        r = np.empty((self.n, self.m))
         for i, (M, C, g) in enumerate(zip(Ms, Cs, gs)):
-            # H u + C_x v = J⁻ᵀ (M J⁻¹ u + (C − M J⁻¹ J̇) J⁻¹ v)
-            f[:, 2 * i] = JiT @ (M @ a0 + C @ b0 - M @ (JiJd @ b0) + g)
-            f[:, 2 * i + 1] = JiT @ (M @ a1 + C @ b1 - M @ (JiJd @ b1))
-        return f
+            r[:, 2 * i:2 * i + 2] = M @ p + C @ b
+            r[:, 2 * i] += g
+        return solve(J.T, r)
 
     def step(self, t, meas, ref):
         """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21), with every desired signal from ``ref``."""
@@ -444,7 +447,7 @@ class RobustHybridMotionForce(Controller):
         sw = robust_terms.sign(s) if self.variant == "sign" else robust_terms.sat(s, self.eps)
         robust = f @ (self.K * sw)
         F_cmd = f @ self.theta0 - robust + F
-        self.diag[:] = (np.linalg.norm(eta), np.linalg.norm(robust),
+        self.diag[:] = (math.sqrt(eta @ eta), math.sqrt(robust @ robust),   # ‖·‖ (√(xᵀx))
                         np.count_nonzero(np.abs(sw) >= 1.0))
         self.f_est = F
         return J.T @ F_cmd
