@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from forcelab.small_linalg import inv_spd, solve, solve_spd
+from forcelab.small_linalg import inv_spd, lapack_inv, lapack_solve, solve, solve_spd
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 7])
@@ -36,3 +36,19 @@ def test_singular_or_indefinite_is_refused(n):
     if n <= 2:
         with pytest.raises(np.linalg.LinAlgError):
             inv_spd(-np.eye(n))
+
+
+@pytest.mark.parametrize("n", [2, 3, 6, 7])
+def test_lapack_forms_are_bitwise_numpy(rng, n):
+    """What keeps the task-space laws' results unchanged: the same dgesv as numpy's."""
+    for _ in range(100):
+        A = rng.normal(size=(n, n))
+        for B in (rng.normal(size=n), rng.normal(size=(n, 6)), np.asfortranarray(rng.normal(size=(n, 6)))):
+            x = lapack_solve(A, B)
+            np.testing.assert_array_equal(x, np.linalg.solve(A, B))
+            assert x.flags.c_contiguous        # the layout too: later products take one path
+        np.testing.assert_array_equal(lapack_inv(A), np.linalg.inv(A))
+        if n > 2:
+            np.testing.assert_array_equal(solve(A, A.T[:, :3]), np.linalg.solve(A, A.T[:, :3]))
+    with pytest.raises(np.linalg.LinAlgError):
+        lapack_solve(np.zeros((n, n)), np.ones(n))

@@ -2,10 +2,13 @@
 
 A 2×2 ``np.linalg.solve`` costs 5–10 µs of dispatch for a dozen flops; the controllers make
 several per tick (Paper B's split ``Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹``, the task-space laws' ``Λ``).
-Here the 1×1 and 2×2 symmetric positive-definite cases are closed forms in plain floats
-(a Cholesky factorisation, the numerically stable route for SPD matrices), larger ones go to
-LAPACK: one ``cho_factor`` reused by every right-hand side. Same results as
-``np.linalg.solve`` up to rounding (``tests/test_small_linalg.py``).
+Here the 1×1 and 2×2 cases are closed forms in plain floats (a Cholesky factorisation for
+the symmetric positive-definite ones, the numerically stable route for them; pivoted
+elimination for the general ones), larger ones call LAPACK directly through SciPy's thin
+wrappers (``dposv``: Cholesky factor and solve in one call; ``dgesv``: what
+``np.linalg.solve`` calls), 5–8× cheaper than numpy's checked wrappers on a 7×7. Same results
+as ``np.linalg.solve`` / ``np.linalg.inv`` up to rounding; ``solve`` above 2×2 is
+``np.linalg.solve``'s LAPACK routine itself (``tests/test_small_linalg.py``).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg.lapack import dgesv, dposv
 
 
 def solve_spd(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -49,7 +52,11 @@ def solve_spd(A: np.ndarray, B: np.ndarray) -> np.ndarray:
             x1 = (B[1, k] - l21 * y0) / l22 / l22
             out[0, k], out[1, k] = (y0 - l21 * x1) / l11, x1
         return out
-    return cho_solve(cho_factor(A, check_finite=False), B, check_finite=False)
+    _, x, info = dposv(A, B)
+    if info:
+        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK dposv info {info})"
+                                    if info > 0 else f"dposv: bad argument {-info}")
+    return x
 
 
 def solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -65,7 +72,7 @@ def solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
             raise np.linalg.LinAlgError("Singular matrix")
         return B / a
     if n != 2:
-        return np.linalg.solve(A, B)
+        return lapack_solve(A, B)
     a, b, c, d = float(A[0, 0]), float(A[0, 1]), float(A[1, 0]), float(A[1, 1])
     swap = abs(c) > abs(a)
     if swap:                                   # pivot: the larger first-column entry on top
@@ -86,6 +93,22 @@ def solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         o = out[col]
         o[0], o[1] = (b0 - b * x1) / a, x1
     return out
+
+
+def lapack_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(A, B)``, bitwise (the same LAPACK ``dgesv``), without its wrapper's
+    checks: for the task-space laws' 6×6 and 7×7 systems, whose results stay unchanged."""
+    _, _, x, info = dgesv(A, B)
+    if info:
+        raise np.linalg.LinAlgError("Singular matrix" if info > 0
+                                    else f"dgesv: bad argument {-info}")
+    # C order, as numpy returns it: a later product then takes the same BLAS path
+    return x if x.ndim == 1 else np.ascontiguousarray(x)
+
+
+def lapack_inv(A: np.ndarray) -> np.ndarray:
+    """``np.linalg.inv(A)``, bitwise: numpy's inverse is ``dgesv`` on the identity, as here."""
+    return lapack_solve(A, np.eye(A.shape[0]))
 
 
 def inv_spd(A: np.ndarray) -> np.ndarray:

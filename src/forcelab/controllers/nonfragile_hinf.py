@@ -374,7 +374,7 @@ class NonFragileHinfDecentralized(Controller):
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         u, tau_eq = self._joint_loop(t, meas, ref, J.T @ lam_d)
         JJt = J @ J.T
-        self.f_est = np.linalg.solve(JJt, J @ tau_eq)
+        self.f_est = solve_spd(JJt, J @ tau_eq)       # (J_φ J_φᵀ)⁻¹ J_φ τ̂_eq, Cholesky
         if self.force_gain:
             if self.zeta is None:
                 self.zeta = self._start_zeta(J.shape[0])
@@ -520,7 +520,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         a = (q - 2 * q1 + q2) / dt ** 2
         J = np.atleast_2d(self.constraint.jacobian(q1))
         tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
-        return np.linalg.solve(J @ J.T, J @ tau_c)
+        return solve_spd(J @ J.T, J @ tau_c)
 
     def step(self, t, meas, ref):
         q = meas.q

@@ -32,6 +32,7 @@ from scipy.linalg import expm
 
 from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.rotations import orientation_error
+from forcelab.small_linalg import lapack_inv, lapack_solve
 from forcelab.validation import as_vector, choice, finite, positive
 
 #: Damping ``μ`` of the task-space inertia's inverse near singularities [(m/s²)/N]: far
@@ -157,10 +158,12 @@ class PoseTask:
         ``(J M⁻¹ Jᵀ + μ² I)⁻¹`` (damped near singularities), the joint-space inertia it came
         from, and ``M⁻¹ Jᵀ`` (one solve, reused by the null-space projector)."""
         M = self.robot.mass_matrix(q) if M is None else M
-        MiJt = np.linalg.solve(M, J.T)
+        # np.linalg.solve and .inv bitwise (their LAPACK routine, dgesv), without the
+        # wrappers' cost (about 30 µs a tick on the Panda)
+        MiJt = lapack_solve(M, J.T)
         inv = J @ MiJt                                 # Λ⁻¹ = J M⁻¹ Jᵀ (Khatib, Eq. 26)
         inv.flat[::inv.shape[0] + 1] += SINGULAR_DAMPING ** 2   # + μ² I, on the diagonal
-        return np.linalg.inv(0.5 * (inv + inv.T)), M, MiJt
+        return lapack_inv(0.5 * (inv + inv.T)), M, MiJt
 
     def null_space(self, q, v, J, stiffness, damping, inertia=None):
         """``Nᵀ τ₀``: the posture torque ``τ₀ = K₀ (q_n − q) − D₀ q̇`` through the dynamically
