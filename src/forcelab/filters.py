@@ -76,14 +76,15 @@ class Integrator:
             raise ValueError(f"integrator limit must be > 0 per channel (inf: unbounded), "
                              f"{self.size} channel(s), got {limit!r}")
         self.limit = None if np.all(np.isinf(arr)) else arr
+        self._neg_limit = None if self.limit is None else -arr
 
     def reset(self) -> None:
         self.y = np.zeros(self.size)
 
     def step(self, u, dt: float) -> np.ndarray:
         self.y = self.y + dt * np.asarray(u, float)
-        if self.limit is not None:
-            self.y = np.clip(self.y, -self.limit, self.limit)
+        if self.limit is not None:     # np.clip(y, −L, L)'s values, without its dispatch
+            self.y = np.minimum(np.maximum(self.y, self._neg_limit), self.limit)
         return self.y
 
     @property

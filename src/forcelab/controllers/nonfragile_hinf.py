@@ -248,9 +248,12 @@ class NonFragileHinfDecentralized(Controller):
         self._scale_f = np.array([gains.q_range, gains.v_range], float)
         self._scale_h = np.array([gains.e_range, gains.ed_range], float)
         self._scale_g = np.array([gains.q_range], float)
-        # one network per joint and role, held as a bank (row i: joint i's network)
-        mk = lambda dim: RBFBank.grid(nq, -np.ones(dim), np.ones(dim), gains.rbf_per_axis)
-        self.net_f, self.net_g, self.net_h = mk(2), mk(1), mk(2)
+        # one network per joint and role, held as banks: f̂ of joint i is row i of net_fh, ĥ
+        # row nq + i (the same 2-input grid), ĝ row i of net_g
+        mk = lambda k, dim: RBFBank.grid(k, -np.ones(dim), np.ones(dim), gains.rbf_per_axis)
+        self.net_fh, self.net_g = mk(2 * nq, 2), mk(nq, 1)
+        self._Z_scale = np.repeat(np.vstack([self._scale_f, self._scale_h]), nq, axis=0)
+        self._eta_fh = np.repeat([float(gains.eta_f), float(gains.eta_h)], nq)
         super().__init__()
 
     @property
@@ -276,9 +279,9 @@ class NonFragileHinfDecentralized(Controller):
         self.xc = np.zeros((n, self.nc))
         self.sig = np.zeros((n, 2))
         self._Y = np.empty((n, 4))             # the joints' y = [σ1, σ2, e, ė], one per row
-        self._Zf, self._Zh = np.empty((n, 2)), np.empty((n, 2))
+        self._Z, self._s2 = np.empty((2 * n, 2)), np.empty(2 * n)
         self.w_hat = np.zeros(n)
-        for net in (self.net_f, self.net_g, self.net_h):
+        for net in (self.net_fh, self.net_g):
             net.reset()
         self.q_prev = None
         self.vel = np.zeros(n)
@@ -326,7 +329,7 @@ class NonFragileHinfDecentralized(Controller):
         qd = self._estimate_velocity(q)
         tau_fe = self.estimator.joint_torque(q, meas.aux, self.u_prev)   # Eq. (14)
         tau_fo_rec = None if self.free_space_torque is None else self.free_space_torque(t)
-        eta_f, eta_g, eta_h, lam = self.eta
+        _, eta_g, _, lam = self.eta                  # η_f, η_h: per bank row, self._eta_fh
         dt = self.dt
         # y_i = [σ1, σ2, e, ė] as row i of Y (Eq. 21 in error coordinates)
         Y = self._Y
@@ -338,28 +341,29 @@ class NonFragileHinfDecentralized(Controller):
         # ZOH state update x_c⁺ = Φ x_c + Γ y (columns 0, 1 and 2: of the product).
         lin = self.xc @ self._Kx + Y @ self._Ky
         v, s_all = lin[:, 0], lin[:, 1]
-        Zf, Zh = self._Zf, self._Zh               # RBF inputs, scaled to the grids
-        np.divide(q, self._scale_f[0], out=Zf[:, 0])
-        np.divide(qd, self._scale_f[1], out=Zf[:, 1])
-        np.divide(e, self._scale_h[0], out=Zh[:, 0])
-        np.divide(ed, self._scale_h[1], out=Zh[:, 1])
+        # RBF inputs scaled to the grids: rows 0..n-1 (q_i, q̇_i) of f̂, rows n..2n-1 (e_i, ė_i)
+        # of ĥ (one bank: the two grids are the same); ĝ's q_i
+        n = self.nq
+        Z = self._Z
+        Z[:n, 0], Z[:n, 1], Z[n:, 0], Z[n:, 1] = q, qd, e, ed
+        Z /= self._Z_scale
         Zg = q[:, None] / self._scale_g
         # Eqs. (22)–(30): f̂_i = Ŵ_fᵀΦ_f(q_i, q̇_i), ĝ_i = g0 + Ŵ_gᵀΦ_g(q_i),
-        # ĥ_i = Ŵ_hᵀΦ_h(e_i, ė_i), joint i's networks being row i of each bank
-        Pf, Pg, Ph = self.net_f.basis(Zf), self.net_g.basis(Zg), self.net_h.basis(Zh)
-        f_hat = self.net_f.outputs(Pf)[:, 0]
+        # ĥ_i = Ŵ_hᵀΦ_h(e_i, ė_i), joint i's networks being rows of the banks
+        Pfh, Pg = self.net_fh.basis(Z), self.net_g.basis(Zg)
+        fh_hat = self.net_fh.outputs(Pfh)[:, 0]
+        f_hat, h_hat = fh_hat[:n], fh_hat[n:]
         g_hat = np.maximum(self.g0 + self.net_g.outputs(Pg)[:, 0], self.g_min)
-        h_hat = self.net_h.outputs(Ph)[:, 0]
         u = (ref.qdd + v - f_hat - h_hat - self.w_hat) / g_hat + tau_d
         # Eq. (15) with the approximated subsystem model for the free-space torque.
         tau_fo = (self.acc - f_hat - h_hat) / g_hat if tau_fo_rec is None else tau_fo_rec
         tau_eq = tau_fe - tau_fo
-        # Adaptive laws (35)–(37), explicit Euler: Ŵ̇_f = η_f s Φ_f, Ŵ̇_g = η_g s Φ_g (u − τ̂_eq),
-        # Ŵ̇_h = η_h s Φ_h, every joint's row with its own s_i
-        s_col = s_all[:, None]
-        self.net_f.integrate(dt, eta_f * s_col * Pf)
-        self.net_g.integrate(dt, eta_g * s_col * Pg * (self.u_prev - tau_eq)[:, None])
-        self.net_h.integrate(dt, eta_h * s_col * Ph)
+        # Adaptive laws (35)–(37), explicit Euler: Ŵ̇_f = η_f s Φ_f, Ŵ̇_h = η_h s Φ_h (rows of
+        # the f̂/ĥ bank, η per row), Ŵ̇_g = η_g s Φ_g (u − τ̂_eq), every joint with its own s_i
+        s2 = self._s2
+        s2[:n] = s2[n:] = s_all
+        self.net_fh.integrate(dt, (self._eta_fh * s2)[:, None] * Pfh)
+        self.net_g.integrate(dt, eta_g * s_all[:, None] * Pg * (self.u_prev - tau_eq)[:, None])
         self.w_hat += dt * lam * s_all             # Eq. (38)
         # Controller and integrator states (ZOH / Euler).
         self.xc = lin[:, 2:]
