@@ -87,13 +87,23 @@ class ModelPlant:
         The joint stops part (:data:`~forcelab.plants.parts.STOPS`, checked here; bound to
         this plant, which gives it the arm and ``enforce_limits``). Default: today's,
         ``JointStops()``.
+    compiled : bool, keyword only
+        Step with the compiled kernels of :mod:`forcelab.plants.serial_chain` where they
+        cover the plant (default ``True``): the same equations, equal to rounding (~1e-15),
+        about 10× faster. They cover a revolute serial chain with rigid joints, no joint
+        friction or disturbance, in free space or on a :class:`SpringWall` (with its
+        friction and stiffness schedule); anything else (a drive, a constraint, friction, a
+        disturbance, another environment) and any step near a joint limit take the Pinocchio
+        path, as does every step with ``compiled=False``. :attr:`compiled` is the kernel's
+        binding or ``None``, :attr:`compiled_reason` why not.
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, enforce_limits: bool = True,
-                 saturate_effort: bool = True, *, stops=None):
+                 saturate_effort: bool = True, *, stops=None, compiled: bool = True):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
+        compiled = _flag(compiled, "compiled")
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")
         self.robot = robot.with_payload(payload_mass)      # always a copy: its own Data
@@ -110,6 +120,16 @@ class ModelPlant:
                  and self.friction is None and self.disturbance is None)
         self._fast = self._wall_derivative if plain else None
         self._fast_stops = self._wall_derivative_stops if plain else self._derivative_stops
+        #: The compiled RK4 step (:class:`~forcelab.plants.serial_chain.CompiledChain`) or
+        #: ``None``; :attr:`compiled_reason` says why not (``None`` when compiled).
+        self.compiled, self.compiled_reason = None, "compiled=False"
+        if compiled:
+            from forcelab.plants import serial_chain     # imports numba: only with a plant
+            self.compiled_reason = serial_chain.unsupported(
+                self.robot, self.environment, isinstance(self.transmission, RigidTransmission),
+                self.friction, self.disturbance, self._constraint)
+            if self.compiled_reason is None:
+                self.compiled = serial_chain.CompiledChain(self.robot, self.environment)
         self.monitor = LimitMonitor(self.robot)
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
         self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)
@@ -256,6 +276,8 @@ class ModelPlant:
 
     @staticmethod
     def _rk4(f, y, t, u, h, substeps):
+        """``substeps`` RK4 steps (the compiled path, ``serial_chain._rk4``, forms the same
+        stages in the same order)."""
         for _ in range(substeps):
             k1 = f(t, y, u)
             k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
@@ -280,6 +302,8 @@ class ModelPlant:
         if near and self._stops:
             self.stops.size(h, self.q)
             y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
+        elif self.compiled is not None:
+            y, t = self.compiled.rk4(y0, self.t, u, h, substeps)
         else:
             y, t = self._rk4(self._fast or self.derivative, y0, self.t, u, h, substeps)
         if self._watch:

@@ -1,0 +1,489 @@
+"""The model plant's step as compiled code: a revolute serial chain, free or on a spring wall.
+
+:class:`~forcelab.plants.ModelPlant` integrates ``M(q) a + C(q, v) v + G(q) = u − Jᵀ f`` in
+RK4 substeps; on the Pinocchio path each RK4 stage is four Python calls into Pinocchio and
+numpy (frame Jacobian, the wall's force, ``Jᵀ f``, ``aba``, 9–11 µs a stage on the 2-link arm).
+Here the same equations are numba kernels over the arm's parameters, read once from the
+Pinocchio model (:func:`chain_parameters`): the joint placements, axes and link inertias,
+the end-effector frame, the task rows and gravity. The kernels are
+
+- :func:`_kinematics`: the end-effector position in the task frame ``x = R_TW (p_WE − p_WT)``
+  and its translational Jacobian ``J`` (Pinocchio's ``LOCAL_WORLD_ALIGNED`` rows);
+- :func:`_aba`: Featherstone's articulated-body algorithm in the joints' local frames
+  (R. Featherstone, *Rigid Body Dynamics Algorithms*, 2008, Table 7.1; the algorithm
+  ``pin.aba`` runs), ``a = M⁻¹ (τ − C v − G)``;
+- :func:`_wall_force`: :class:`~forcelab.environments.SpringWall`'s law, ``f = max(0, K_e δ +
+  D δ̇) n`` while ``δ = nᵀx − offset > 0``, its stiffness schedule, and the regularised
+  Coulomb friction ``μ N v_t / max(‖v_t‖, v_s)`` where ``μ > 0``
+  (:func:`~forcelab.environments.wall.coulomb`);
+- :func:`_rk4`: ``substeps`` classical RK4 steps with the command held, the same stage
+  arithmetic, in the same order, as ``ModelPlant._rk4``.
+
+The results equal the Pinocchio path's to rounding (a different order of the same sums:
+~1e-15 relative; ``tests/test_compiled_plant.py`` checks 1e-12 on the catalog's arms, the
+Panda and the UR5). What the kernels cover is stated by :func:`unsupported` (revolute joints
+in a chain, no armature, rigid joints, no joint friction or disturbance, free space or a
+:class:`~forcelab.environments.SpringWall`); the plant takes its Pinocchio path for
+anything else, and for a step near a joint limit (the joint stops).
+
+``cache=True``: numba compiles once per machine and environment (about 10 s on the 2-core
+development machine) and loads the cached machine code afterwards (``docs/performance.md``).
+This module imports numba; :class:`~forcelab.plants.ModelPlant` imports it when the first
+plant is built, not when forcelab is.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from forcelab.environments.base import FreeSpace
+from forcelab.environments.wall import SpringWall
+
+#: The packed chain's header: ``n, k (task rows), ee joint (0-based), gx, gy, gz``.
+_HEAD = 6
+#: Per joint: placement rotation (9, row-major), translation (3), axis (3), spatial inertia
+#: (36, row-major, ``[linear; angular]`` ordering as Pinocchio's).
+_JOINT = 51
+_ALIGNED = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
+            "JointModelRZ": (0.0, 0.0, 1.0)}
+
+
+def _revolute_axis(joint):
+    """The unit axis of a revolute joint model in its own frame, else ``None``."""
+    name = joint.shortname()
+    if name in _ALIGNED:
+        return np.array(_ALIGNED[name])
+    if name == "JointModelRevoluteUnaligned":
+        return np.array(joint.extract().axis, float)
+    return None
+
+
+def unsupported(robot, environment, transmission_rigid: bool, friction, disturbance,
+                constraint: bool):
+    """Why the compiled step does not cover this plant (a short phrase), else ``None``."""
+    m = robot.model
+    if not transmission_rigid:
+        return "a compliant transmission (drive)"
+    if constraint:
+        return "a rigid constraint"
+    if friction is not None:
+        return "joint friction"
+    if disturbance is not None:
+        return "a disturbance torque"
+    if type(environment) not in (FreeSpace, SpringWall):
+        return f"the environment {type(environment).__name__}"
+    if m.nq != m.nv:
+        return "a joint whose configuration is not its velocity"
+    for i in range(1, m.njoints):
+        if m.parents[i] != i - 1:
+            return "a branched kinematic tree"
+        if _revolute_axis(m.joints[i]) is None:
+            return f"joint {m.names[i]!r} ({m.joints[i].shortname()}), not revolute"
+    if np.any(np.asarray(m.armature)):
+        return "joint armature"
+    return None
+
+
+def chain_parameters(robot) -> np.ndarray:
+    """The arm packed into one float vector, the kernels' only description of it: header
+    ``(n, k, ee joint, g)``, per joint its placement in the parent, axis and spatial inertia,
+    then the end-effector frame's placement in its joint, ``R_TW`` (k, 3) and ``p_WT``."""
+    m = robot.model
+    n, k = m.nv, robot.task_dim
+    frame = m.frames[robot.ee_id]
+    out = [np.array([n, k, frame.parentJoint - 1, *np.asarray(m.gravity.linear, float)])]
+    for i in range(1, m.njoints):
+        P = m.jointPlacements[i]
+        out += [np.asarray(P.rotation, float).ravel(), np.asarray(P.translation, float),
+                _revolute_axis(m.joints[i]), np.asarray(m.inertias[i].matrix(), float).ravel()]
+    out += [np.asarray(frame.placement.rotation, float).ravel(),
+            np.asarray(frame.placement.translation, float), robot.R_TW.ravel(), robot.p_WT]
+    return np.ascontiguousarray(np.concatenate(out), dtype=float)
+
+
+def environment_parameters(environment, k: int) -> np.ndarray:
+    """The environment packed for :func:`_wall_force`: ``kind`` (0 free space, 1 wall),
+    stiffness, damping, μ, v_s, the number of stiffness steps ``s``, ``normal`` (k), then the
+    ``s`` step times and the ``s`` stiffnesses. The offset is passed at each step (a wall
+    retracts, the ``contact_loss`` fault)."""
+    if isinstance(environment, SpringWall):
+        steps = environment.stiffness_steps
+        return np.array([1.0, environment.stiffness, environment.damping,
+                         environment.friction, environment.slip_velocity, len(steps),
+                         *environment.normal, *[s[0] for s in steps], *[s[1] for s in steps]],
+                        dtype=float)
+    return np.concatenate([np.zeros(6), np.zeros(k)])
+
+
+_jit = numba.njit(cache=True, nogil=True)
+
+@_jit
+def _rot(axis, q, R):
+    """Rodrigues: ``R = cos q I + sin q [a]× + (1 − cos q) a aᵀ`` (Pinocchio's revolute)."""
+    c, s = np.cos(q), np.sin(q)
+    t = 1.0 - c
+    x, y, z = axis[0], axis[1], axis[2]
+    R[0, 0] = c + t * x * x
+    R[0, 1] = t * x * y - s * z
+    R[0, 2] = t * x * z + s * y
+    R[1, 0] = t * x * y + s * z
+    R[1, 1] = c + t * y * y
+    R[1, 2] = t * y * z - s * x
+    R[2, 0] = t * x * z - s * y
+    R[2, 1] = t * y * z + s * x
+    R[2, 2] = c + t * z * z
+
+@_jit
+def _local(P, q, R, p):
+    """Each joint's placement in its parent at ``q``: ``R[i], p[i]`` (child → parent)."""
+    n = int(P[0])
+    Rq = np.empty((3, 3))
+    for i in range(n):
+        o = _HEAD + i * _JOINT
+        Rj = P[o: o + 9].reshape(3, 3)
+        _rot(P[o + 12: o + 15], q[i], Rq)
+        for a in range(3):
+            for b in range(3):
+                R[i, a, b] = Rj[a, 0] * Rq[0, b] + Rj[a, 1] * Rq[1, b] + Rj[a, 2] * Rq[2, b]
+            p[i, a] = P[o + 9 + a]
+
+@_jit
+def _kinematics(P, q, x, J):
+    """``x`` (k,) and ``J`` (k, n): the end effector's task position and translational
+    Jacobian (world-aligned, then rotated by ``R_TW``)."""
+    n, k, ee = int(P[0]), int(P[1]), int(P[2])
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    _local(P, q, R, p)
+    oR = np.empty((n, 3, 3))
+    op = np.empty((n, 3))
+    for i in range(n):
+        for a in range(3):
+            if i == 0:
+                op[i, a] = p[i, a]
+                for b in range(3):
+                    oR[i, a, b] = R[i, a, b]
+            else:
+                op[i, a] = (oR[i - 1, a, 0] * p[i, 0] + oR[i - 1, a, 1] * p[i, 1]
+                            + oR[i - 1, a, 2] * p[i, 2]) + op[i - 1, a]
+                for b in range(3):
+                    oR[i, a, b] = (oR[i - 1, a, 0] * R[i, 0, b] + oR[i - 1, a, 1] * R[i, 1, b]
+                                   + oR[i - 1, a, 2] * R[i, 2, b])
+    o = _HEAD + n * _JOINT
+    pf = P[o + 9: o + 12]
+    pe = np.empty(3)
+    for a in range(3):
+        pe[a] = (oR[ee, a, 0] * pf[0] + oR[ee, a, 1] * pf[1] + oR[ee, a, 2] * pf[2]) + op[ee, a]
+    RT = P[o + 12: o + 12 + 3 * k].reshape(k, 3)
+    pT = P[o + 12 + 3 * k: o + 15 + 3 * k]
+    Jw = np.zeros((3, n))
+    for j in range(ee + 1):
+        oj = _HEAD + j * _JOINT
+        ax = P[oj + 12: oj + 15]
+        w0 = oR[j, 0, 0] * ax[0] + oR[j, 0, 1] * ax[1] + oR[j, 0, 2] * ax[2]
+        w1 = oR[j, 1, 0] * ax[0] + oR[j, 1, 1] * ax[1] + oR[j, 1, 2] * ax[2]
+        w2 = oR[j, 2, 0] * ax[0] + oR[j, 2, 1] * ax[1] + oR[j, 2, 2] * ax[2]
+        r0, r1, r2 = pe[0] - op[j, 0], pe[1] - op[j, 1], pe[2] - op[j, 2]
+        Jw[0, j] = w1 * r2 - w2 * r1
+        Jw[1, j] = w2 * r0 - w0 * r2
+        Jw[2, j] = w0 * r1 - w1 * r0
+    for r in range(k):
+        x[r] = (RT[r, 0] * (pe[0] - pT[0]) + RT[r, 1] * (pe[1] - pT[1])
+                + RT[r, 2] * (pe[2] - pT[2]))
+        for j in range(n):
+            J[r, j] = RT[r, 0] * Jw[0, j] + RT[r, 1] * Jw[1, j] + RT[r, 2] * Jw[2, j]
+
+@_jit
+def _act_inv(R, p, m, out):
+    """A motion ``m = (v, ω)`` of the parent frame expressed in the child's:
+    ``(Rᵀ (v − p × ω), Rᵀ ω)``."""
+    w0, w1, w2 = m[3], m[4], m[5]
+    l0 = m[0] - (p[1] * w2 - p[2] * w1)
+    l1 = m[1] - (p[2] * w0 - p[0] * w2)
+    l2 = m[2] - (p[0] * w1 - p[1] * w0)
+    for a in range(3):
+        out[a] = R[0, a] * l0 + R[1, a] * l1 + R[2, a] * l2
+        out[3 + a] = R[0, a] * w0 + R[1, a] * w1 + R[2, a] * w2
+
+@_jit
+def _aba(P, q, v, tau, qdd):
+    """``qdd = M⁻¹ (τ − C v − G)``: the articulated-body algorithm (Featherstone 2008,
+    Table 7.1) in each joint's frame, spatial vectors ``[linear; angular]``."""
+    n = int(P[0])
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    _local(P, q, R, p)
+    V = np.zeros((n, 6))
+    C = np.zeros((n, 6))
+    IA = np.empty((n, 6, 6))
+    PA = np.empty((n, 6))
+    U = np.empty((n, 6))
+    D = np.empty(n)
+    uu = np.empty(n)
+    tmp = np.empty(6)
+    h = np.empty(6)
+    for i in range(n):
+        o = _HEAD + i * _JOINT
+        ax = P[o + 12: o + 15]
+        I = P[o + 15: o + 51].reshape(6, 6)
+        if i > 0:
+            _act_inv(R[i], p[i], V[i - 1], tmp)
+            for a in range(6):
+                V[i, a] = tmp[a]
+        wq = v[i]
+        V[i, 3] += ax[0] * wq
+        V[i, 4] += ax[1] * wq
+        V[i, 5] += ax[2] * wq
+        # c = v × (S q̇): S q̇ = (0, a q̇)
+        s0, s1, s2 = ax[0] * wq, ax[1] * wq, ax[2] * wq
+        vl0, vl1, vl2, w0, w1, w2 = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4], V[i, 5]
+        C[i, 0] = vl1 * s2 - vl2 * s1
+        C[i, 1] = vl2 * s0 - vl0 * s2
+        C[i, 2] = vl0 * s1 - vl1 * s0
+        C[i, 3] = w1 * s2 - w2 * s1
+        C[i, 4] = w2 * s0 - w0 * s2
+        C[i, 5] = w0 * s1 - w1 * s0
+        for a in range(6):
+            acc = 0.0
+            for b in range(6):
+                IA[i, a, b] = I[a, b]
+                acc += I[a, b] * V[i, b]
+            h[a] = acc
+        # p = v ×* (I v): (ω × h_lin, ω × h_ang + v × h_lin)
+        PA[i, 0] = w1 * h[2] - w2 * h[1]
+        PA[i, 1] = w2 * h[0] - w0 * h[2]
+        PA[i, 2] = w0 * h[1] - w1 * h[0]
+        PA[i, 3] = (w1 * h[5] - w2 * h[4]) + (vl1 * h[2] - vl2 * h[1])
+        PA[i, 4] = (w2 * h[3] - w0 * h[5]) + (vl2 * h[0] - vl0 * h[2])
+        PA[i, 5] = (w0 * h[4] - w1 * h[3]) + (vl0 * h[1] - vl1 * h[0])
+    Ia = np.empty((6, 6))
+    pa = np.empty(6)
+    X = np.zeros((6, 6))
+    XI = np.empty((6, 6))
+    for i in range(n - 1, -1, -1):
+        o = _HEAD + i * _JOINT
+        ax = P[o + 12: o + 15]
+        for a in range(6):
+            U[i, a] = IA[i, a, 3] * ax[0] + IA[i, a, 4] * ax[1] + IA[i, a, 5] * ax[2]
+        D[i] = ax[0] * U[i, 3] + ax[1] * U[i, 4] + ax[2] * U[i, 5]
+        uu[i] = tau[i] - (ax[0] * PA[i, 3] + ax[1] * PA[i, 4] + ax[2] * PA[i, 5])
+        if i == 0:
+            continue
+        Dinv = 1.0 / D[i]
+        for a in range(6):
+            for b in range(6):
+                Ia[a, b] = IA[i, a, b] - U[i, a] * U[i, b] * Dinv
+        for a in range(6):
+            acc = 0.0
+            for b in range(6):
+                acc += Ia[a, b] * C[i, b]
+            pa[a] = PA[i, a] + acc + U[i, a] * (uu[i] * Dinv)
+        # X: the parent's motions in this joint's frame, [[Rᵀ, −Rᵀ[p]×], [0, Rᵀ]]
+        Ri, pi = R[i], p[i]
+        for a in range(3):
+            for b in range(3):
+                X[a, b] = Ri[b, a]
+                X[3 + a, 3 + b] = Ri[b, a]
+            # −Rᵀ [p]×, column b: −Rᵀ (e_b × p)... row a: −(Rᵀ[p]×)[a, :]
+            r0, r1, r2 = Ri[0, a], Ri[1, a], Ri[2, a]
+            X[a, 3] = -(r1 * pi[2] - r2 * pi[1])
+            X[a, 4] = -(r2 * pi[0] - r0 * pi[2])
+            X[a, 5] = -(r0 * pi[1] - r1 * pi[0])
+        # parent += Xᵀ Ia X, Xᵀ pa
+        for a in range(6):
+            for b in range(6):
+                acc = 0.0
+                for c in range(6):
+                    acc += Ia[a, c] * X[c, b]
+                XI[a, b] = acc
+        for a in range(6):
+            for b in range(6):
+                acc = 0.0
+                for c in range(6):
+                    acc += X[c, a] * XI[c, b]
+                IA[i - 1, a, b] += acc
+            acc = 0.0
+            for c in range(6):
+                acc += X[c, a] * pa[c]
+            PA[i - 1, a] += acc
+    A = np.empty(6)
+    g = P[3:6]
+    A[0], A[1], A[2], A[3], A[4], A[5] = -g[0], -g[1], -g[2], 0.0, 0.0, 0.0
+    for i in range(n):
+        o = _HEAD + i * _JOINT
+        ax = P[o + 12: o + 15]
+        _act_inv(R[i], p[i], A, tmp)
+        for a in range(6):
+            tmp[a] += C[i, a]
+        acc = 0.0
+        for a in range(6):
+            acc += U[i, a] * tmp[a]
+        qdd[i] = (uu[i] - acc) / D[i]
+        for a in range(6):
+            A[a] = tmp[a]
+        A[3] += ax[0] * qdd[i]
+        A[4] += ax[1] * qdd[i]
+        A[5] += ax[2] * qdd[i]
+
+@_jit
+def _wall_force(E, offset, t, x, xd, f):
+    """:meth:`SpringWall.force` into ``f`` (zeros in free space or out of contact)."""
+    k = x.shape[0]
+    for r in range(k):
+        f[r] = 0.0
+    if E[0] == 0.0:
+        return False
+    nrm = E[6: 6 + k]
+    depth = 0.0
+    for r in range(k):
+        depth += nrm[r] * x[r]
+    depth = depth - offset
+    if depth <= 0.0:
+        return False
+    K = E[1]
+    s = int(E[5])
+    for i in range(s):
+        if t >= E[6 + k + i]:
+            K = E[6 + k + s + i]
+    ndot = 0.0
+    for r in range(k):
+        ndot += nrm[r] * xd[r]
+    mag = K * depth + E[2] * ndot
+    if not mag > 0.0:
+        return False
+    if E[3] == 0.0:
+        for r in range(k):
+            f[r] = nrm[r] * mag
+        return True
+    vt = np.empty(k)
+    sp = 0.0
+    for r in range(k):
+        vt[r] = xd[r] - nrm[r] * ndot
+        sp += vt[r] * vt[r]
+    sp = np.sqrt(sp)
+    scale = E[3] * mag / max(sp, E[4])
+    for r in range(k):
+        f[r] = nrm[r] * mag + scale * vt[r]
+    return True
+
+@_jit
+def _derivative(P, E, offset, t, y, u, dy):
+    """``ẏ = [v, M⁻¹(u − Jᵀ f − C v − G)]`` (the Pinocchio path's ``_wall_derivative``)."""
+    n, k = int(P[0]), int(P[1])
+    q, v = y[:n], y[n:]
+    tau = np.empty(n)
+    for i in range(n):
+        tau[i] = u[i]
+    if E[0] != 0.0:
+        x = np.empty(k)
+        J = np.empty((k, n))
+        _kinematics(P, q, x, J)
+        xd = np.zeros(k)
+        for r in range(k):
+            acc = 0.0
+            for j in range(n):
+                acc += J[r, j] * v[j]
+            xd[r] = acc
+        f = np.empty(k)
+        if _wall_force(E, offset, t, x, xd, f):
+            for j in range(n):
+                acc = 0.0
+                for r in range(k):
+                    acc += J[r, j] * f[r]
+                tau[j] = u[j] - acc
+    for i in range(n):
+        dy[i] = v[i]
+    _aba(P, q, v, tau, dy[n:])
+
+@_jit
+def _rk4(P, E, offset, y0, t, u, h, substeps):
+    """``substeps`` RK4 steps of ``h`` from ``(t, y0)``, ``u`` held: ``(y, t)``, the
+    stages as ``ModelPlant._rk4`` forms them."""
+    m = y0.shape[0]
+    y = y0.copy()
+    k1, k2, k3, k4 = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    ys = np.empty(m)
+    for _ in range(substeps):
+        _derivative(P, E, offset, t, y, u, k1)
+        for i in range(m):
+            ys[i] = y[i] + 0.5 * h * k1[i]
+        _derivative(P, E, offset, t + 0.5 * h, ys, u, k2)
+        for i in range(m):
+            ys[i] = y[i] + 0.5 * h * k2[i]
+        _derivative(P, E, offset, t + 0.5 * h, ys, u, k3)
+        for i in range(m):
+            ys[i] = y[i] + h * k3[i]
+        _derivative(P, E, offset, t + h, ys, u, k4)
+        for i in range(m):
+            y[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        t += h
+    return y, t
+
+@_jit
+def _derivative_out(P, E, offset, t, y, u):
+    dy = np.empty(y.shape[0])
+    _derivative(P, E, offset, t, y, u, dy)
+    return dy
+
+@_jit
+def _kinematics_out(P, q):
+    k = int(P[1])
+    x = np.empty(k)
+    J = np.empty((k, q.shape[0]))
+    _kinematics(P, q, x, J)
+    return x, J
+
+@_jit
+def _aba_out(P, q, v, tau):
+    qdd = np.empty(q.shape[0])
+    _aba(P, q, v, tau, qdd)
+    return qdd
+
+
+class CompiledChain:
+    """One plant's compiled step: the arm and environment packed, the kernels bound.
+
+    :meth:`rk4` is what :meth:`ModelPlant.step` calls in place of its Pinocchio RK4;
+    :meth:`derivative`, :meth:`kinematics` and :meth:`aba` expose the kernels for the checks
+    against Pinocchio."""
+
+    def __init__(self, robot, environment):
+        self.chain = chain_parameters(robot)
+        self.environment = environment
+        self.env = environment_parameters(environment, robot.task_dim)
+        self._wall = isinstance(environment, SpringWall)
+        self._rk4 = _rk4
+
+    def _offset(self) -> float:
+        return self.environment.offset if self._wall else 0.0
+
+    def rk4(self, y, t, u, h, substeps):
+        """``(y, t)`` after ``substeps`` RK4 steps of ``h`` [s] under the held ``u``."""
+        if u.dtype != np.float64 or not u.flags.c_contiguous:
+            u = np.ascontiguousarray(u, dtype=float)
+        if y.dtype != np.float64 or not y.flags.c_contiguous:
+            y = np.ascontiguousarray(y, dtype=float)
+        return self._rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
+                         y, t, u, h, substeps)
+
+    def derivative(self, t, y, u) -> np.ndarray:
+        return _derivative_out(self.chain, self.env, self._offset(), float(t),
+                               np.ascontiguousarray(y, float), np.ascontiguousarray(u, float))
+
+    def kinematics(self, q):
+        return _kinematics_out(self.chain, np.ascontiguousarray(q, float))
+
+    def aba(self, q, v, tau) -> np.ndarray:
+        return _aba_out(self.chain, np.ascontiguousarray(q, float),
+                        np.ascontiguousarray(v, float), np.ascontiguousarray(tau, float))
+
+
+def compiled_chain(robot, environment):
+    """A :class:`CompiledChain` for this arm and environment (the caller has checked
+    :func:`unsupported`)."""
+    return CompiledChain(robot, environment)
+
+
+__all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "environment_parameters",
+           "unsupported"]
