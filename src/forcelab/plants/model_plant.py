@@ -124,12 +124,12 @@ class ModelPlant:
         #: ``None``; :attr:`compiled_reason` says why not (``None`` when compiled).
         self.compiled, self.compiled_reason = None, "compiled=False"
         if compiled:
-            from forcelab.plants import serial_chain     # imports numba: only with a plant
-            self.compiled_reason = serial_chain.unsupported(
+            from forcelab.plants.serial_chain import CompiledChain, unsupported  # numba
+            self.compiled_reason = unsupported(
                 self.robot, self.environment, isinstance(self.transmission, RigidTransmission),
                 self.friction, self.disturbance, self._constraint)
             if self.compiled_reason is None:
-                self.compiled = serial_chain.CompiledChain(self.robot, self.environment)
+                self.compiled = CompiledChain(self.robot, self.environment)
         self.monitor = LimitMonitor(self.robot)
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
         self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)

@@ -135,10 +135,9 @@ def _rot(axis, q, R):
     R[2, 2] = c + t * z * z
 
 @_jit
-def _local(P, q, R, p):
+def _local(P, q, R, p, Rq):
     """Each joint's placement in its parent at ``q``: ``R[i], p[i]`` (child → parent)."""
     n = int(P[0])
-    Rq = np.empty((3, 3))
     for i in range(n):
         o = _HEAD + i * _JOINT
         Rj = P[o: o + 9].reshape(3, 3)
@@ -149,15 +148,11 @@ def _local(P, q, R, p):
             p[i, a] = P[o + 9 + a]
 
 @_jit
-def _kinematics(P, q, x, J):
+def _kinematics(P, R, p, x, J, oR, op, Jw, pe):
     """``x`` (k,) and ``J`` (k, n): the end effector's task position and translational
-    Jacobian (world-aligned, then rotated by ``R_TW``)."""
+    Jacobian (world-aligned, then rotated by ``R_TW``), from the joints' placements ``R, p``
+    (:func:`_local`); ``oR, op, Jw, pe``: scratch."""
     n, k, ee = int(P[0]), int(P[1]), int(P[2])
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
-    _local(P, q, R, p)
-    oR = np.empty((n, 3, 3))
-    op = np.empty((n, 3))
     for i in range(n):
         for a in range(3):
             if i == 0:
@@ -172,12 +167,13 @@ def _kinematics(P, q, x, J):
                                    + oR[i - 1, a, 2] * R[i, 2, b])
     o = _HEAD + n * _JOINT
     pf = P[o + 9: o + 12]
-    pe = np.empty(3)
     for a in range(3):
         pe[a] = (oR[ee, a, 0] * pf[0] + oR[ee, a, 1] * pf[1] + oR[ee, a, 2] * pf[2]) + op[ee, a]
     RT = P[o + 12: o + 12 + 3 * k].reshape(k, 3)
     pT = P[o + 12 + 3 * k: o + 15 + 3 * k]
-    Jw = np.zeros((3, n))
+    for a in range(3):
+        for j in range(n):
+            Jw[a, j] = 0.0
     for j in range(ee + 1):
         oj = _HEAD + j * _JOINT
         ax = P[oj + 12: oj + 15]
@@ -207,22 +203,29 @@ def _act_inv(R, p, m, out):
         out[3 + a] = R[0, a] * w0 + R[1, a] * w1 + R[2, a] * w2
 
 @_jit
-def _aba(P, q, v, tau, qdd):
+def _aba(P, R, p, v, tau, qdd, W):
     """``qdd = M⁻¹ (τ − C v − G)``: the articulated-body algorithm (Featherstone 2008,
-    Table 7.1) in each joint's frame, spatial vectors ``[linear; angular]``."""
+    Table 7.1) in each joint's frame, spatial vectors ``[linear; angular]``, from the joints'
+    placements ``R, p`` (:func:`_local`); ``W``: scratch, ``62 n + 132`` floats."""
     n = int(P[0])
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
-    _local(P, q, R, p)
-    V = np.zeros((n, 6))
-    C = np.zeros((n, 6))
-    IA = np.empty((n, 6, 6))
-    PA = np.empty((n, 6))
-    U = np.empty((n, 6))
-    D = np.empty(n)
-    uu = np.empty(n)
-    tmp = np.empty(6)
-    h = np.empty(6)
+    V = W[0: 6 * n].reshape(n, 6)
+    C = W[6 * n: 12 * n].reshape(n, 6)
+    IA = W[12 * n: 48 * n].reshape(n, 6, 6)
+    PA = W[48 * n: 54 * n].reshape(n, 6)
+    U = W[54 * n: 60 * n].reshape(n, 6)
+    D = W[60 * n: 61 * n]
+    uu = W[61 * n: 62 * n]
+    o = 62 * n
+    tmp = W[o: o + 6]
+    h = W[o + 6: o + 12]
+    Ia = W[o + 12: o + 48].reshape(6, 6)
+    pa = W[o + 48: o + 54]
+    X = W[o + 54: o + 90].reshape(6, 6)
+    XI = W[o + 90: o + 126].reshape(6, 6)
+    A = W[o + 126: o + 132]
+    for a in range(6):
+        for b in range(6):
+            X[a, b] = 0.0
     for i in range(n):
         o = _HEAD + i * _JOINT
         ax = P[o + 12: o + 15]
@@ -231,6 +234,9 @@ def _aba(P, q, v, tau, qdd):
             _act_inv(R[i], p[i], V[i - 1], tmp)
             for a in range(6):
                 V[i, a] = tmp[a]
+        else:
+            for a in range(6):
+                V[i, a] = 0.0
         wq = v[i]
         V[i, 3] += ax[0] * wq
         V[i, 4] += ax[1] * wq
@@ -257,10 +263,6 @@ def _aba(P, q, v, tau, qdd):
         PA[i, 3] = (w1 * h[5] - w2 * h[4]) + (vl1 * h[2] - vl2 * h[1])
         PA[i, 4] = (w2 * h[3] - w0 * h[5]) + (vl2 * h[0] - vl0 * h[2])
         PA[i, 5] = (w0 * h[4] - w1 * h[3]) + (vl0 * h[1] - vl1 * h[0])
-    Ia = np.empty((6, 6))
-    pa = np.empty(6)
-    X = np.zeros((6, 6))
-    XI = np.empty((6, 6))
     for i in range(n - 1, -1, -1):
         o = _HEAD + i * _JOINT
         ax = P[o + 12: o + 15]
@@ -307,7 +309,6 @@ def _aba(P, q, v, tau, qdd):
             for c in range(6):
                 acc += X[c, a] * pa[c]
             PA[i - 1, a] += acc
-    A = np.empty(6)
     g = P[3:6]
     A[0], A[1], A[2], A[3], A[4], A[5] = -g[0], -g[1], -g[2], 0.0, 0.0, 0.0
     for i in range(n):
@@ -327,8 +328,9 @@ def _aba(P, q, v, tau, qdd):
         A[5] += ax[2] * qdd[i]
 
 @_jit
-def _wall_force(E, offset, t, x, xd, f):
-    """:meth:`SpringWall.force` into ``f`` (zeros in free space or out of contact)."""
+def _wall_force(E, offset, t, x, xd, f, vt):
+    """:meth:`SpringWall.force` into ``f`` (zeros in free space or out of contact); ``vt``:
+    scratch (k,)."""
     k = x.shape[0]
     for r in range(k):
         f[r] = 0.0
@@ -356,7 +358,6 @@ def _wall_force(E, offset, t, x, xd, f):
         for r in range(k):
             f[r] = nrm[r] * mag
         return True
-    vt = np.empty(k)
     sp = 0.0
     for r in range(k):
         vt[r] = xd[r] - nrm[r] * ndot
@@ -368,25 +369,35 @@ def _wall_force(E, offset, t, x, xd, f):
     return True
 
 @_jit
-def _derivative(P, E, offset, t, y, u, dy):
-    """``ẏ = [v, M⁻¹(u − Jᵀ f − C v − G)]`` (the Pinocchio path's ``_wall_derivative``)."""
+def _derivative(P, E, offset, t, y, u, dy, W):
+    """``ẏ = [v, M⁻¹(u − Jᵀ f − C v − G)]`` (the Pinocchio path's ``_wall_derivative``);
+    ``W``: scratch of :func:`scratch_size`."""
     n, k = int(P[0]), int(P[1])
     q, v = y[:n], y[n:]
-    tau = np.empty(n)
+    R = W[0: 9 * n].reshape(n, 3, 3)
+    p = W[9 * n: 12 * n].reshape(n, 3)
+    tau = W[12 * n: 13 * n]
+    o = 13 * n
+    Rq = W[o: o + 9].reshape(3, 3)
+    x = W[o + 9: o + 9 + k]
+    xd = W[o + 9 + k: o + 9 + 2 * k]
+    f = W[o + 9 + 2 * k: o + 9 + 3 * k]
+    vt = W[o + 9 + 3 * k: o + 9 + 4 * k]
+    J = W[o + 9 + 4 * k: o + 9 + 4 * k + k * n].reshape(k, n)
+    o = o + 9 + 4 * k + k * n
+    _local(P, q, R, p, Rq)
     for i in range(n):
         tau[i] = u[i]
     if E[0] != 0.0:
-        x = np.empty(k)
-        J = np.empty((k, n))
-        _kinematics(P, q, x, J)
-        xd = np.zeros(k)
+        _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
+                    W[o + 9 * n: o + 12 * n].reshape(n, 3),
+                    W[o + 12 * n: o + 15 * n].reshape(3, n), W[o + 15 * n: o + 15 * n + 3])
         for r in range(k):
             acc = 0.0
             for j in range(n):
                 acc += J[r, j] * v[j]
             xd[r] = acc
-        f = np.empty(k)
-        if _wall_force(E, offset, t, x, xd, f):
+        if _wall_force(E, offset, t, x, xd, f, vt):
             for j in range(n):
                 acc = 0.0
                 for r in range(k):
@@ -394,51 +405,73 @@ def _derivative(P, E, offset, t, y, u, dy):
                 tau[j] = u[j] - acc
     for i in range(n):
         dy[i] = v[i]
-    _aba(P, q, v, tau, dy[n:])
+    _aba(P, R, p, v, tau, dy[n:], W[o:])
 
 @_jit
-def _rk4(P, E, offset, y0, t, u, h, substeps):
+def _rk4(P, E, offset, y0, t, u, h, substeps, W):
     """``substeps`` RK4 steps of ``h`` from ``(t, y0)``, ``u`` held: ``(y, t)``, the
-    stages as ``ModelPlant._rk4`` forms them."""
+    stages as ``ModelPlant._rk4`` forms them; ``W``: scratch of :func:`scratch_size`."""
     m = y0.shape[0]
     y = y0.copy()
-    k1, k2, k3, k4 = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    ys = np.empty(m)
+    k1, k2, k3, k4 = W[0: m], W[m: 2 * m], W[2 * m: 3 * m], W[3 * m: 4 * m]
+    ys = W[4 * m: 5 * m]
+    W = W[5 * m:]
     for _ in range(substeps):
-        _derivative(P, E, offset, t, y, u, k1)
+        _derivative(P, E, offset, t, y, u, k1, W)
         for i in range(m):
             ys[i] = y[i] + 0.5 * h * k1[i]
-        _derivative(P, E, offset, t + 0.5 * h, ys, u, k2)
+        _derivative(P, E, offset, t + 0.5 * h, ys, u, k2, W)
         for i in range(m):
             ys[i] = y[i] + 0.5 * h * k2[i]
-        _derivative(P, E, offset, t + 0.5 * h, ys, u, k3)
+        _derivative(P, E, offset, t + 0.5 * h, ys, u, k3, W)
         for i in range(m):
             ys[i] = y[i] + h * k3[i]
-        _derivative(P, E, offset, t + h, ys, u, k4)
+        _derivative(P, E, offset, t + h, ys, u, k4, W)
         for i in range(m):
             y[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t += h
     return y, t
 
 @_jit
-def _derivative_out(P, E, offset, t, y, u):
+def _derivative_out(P, E, offset, t, y, u, W):
     dy = np.empty(y.shape[0])
-    _derivative(P, E, offset, t, y, u, dy)
+    _derivative(P, E, offset, t, y, u, dy, W)
     return dy
 
-@_jit
-def _kinematics_out(P, q):
-    k = int(P[1])
-    x = np.empty(k)
-    J = np.empty((k, q.shape[0]))
-    _kinematics(P, q, x, J)
-    return x, J
 
 @_jit
-def _aba_out(P, q, v, tau):
-    qdd = np.empty(q.shape[0])
-    _aba(P, q, v, tau, qdd)
+def _kinematics_out(P, q, W):
+    n, k = int(P[0]), int(P[1])
+    x = np.empty(k)
+    J = np.empty((k, n))
+    R = W[0: 9 * n].reshape(n, 3, 3)
+    p = W[9 * n: 12 * n].reshape(n, 3)
+    o = 12 * n
+    _local(P, q, R, p, W[o: o + 9].reshape(3, 3))
+    o += 9
+    _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
+                W[o + 9 * n: o + 12 * n].reshape(n, 3), W[o + 12 * n: o + 15 * n].reshape(3, n),
+                W[o + 15 * n: o + 15 * n + 3])
+    return x, J
+
+
+@_jit
+def _aba_out(P, q, v, tau, W):
+    n = int(P[0])
+    qdd = np.empty(n)
+    R = W[0: 9 * n].reshape(n, 3, 3)
+    p = W[9 * n: 12 * n].reshape(n, 3)
+    o = 12 * n
+    _local(P, q, R, p, W[o: o + 9].reshape(3, 3))
+    _aba(P, R, p, v, tau, qdd, W[o + 9:])
     return qdd
+
+
+def scratch_size(n: int, k: int) -> int:
+    """Floats of scratch the kernels need for ``n`` joints and ``k`` task rows: the RK4
+    stages (``5 · 2n``), :func:`_derivative`'s placements, torques and contact quantities,
+    the kinematics' and :func:`_aba`'s work arrays (``62 n + 132``)."""
+    return 10 * n + 13 * n + 9 + 4 * k + k * n + 15 * n + 3 + 62 * n + 132
 
 
 class CompiledChain:
@@ -454,6 +487,8 @@ class CompiledChain:
         self.env = environment_parameters(environment, robot.task_dim)
         self._wall = isinstance(environment, SpringWall)
         self._rk4 = _rk4
+        #: The kernels' work memory, allocated once (they allocate only the new state).
+        self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim))
 
     def _offset(self) -> float:
         return self.environment.offset if self._wall else 0.0
@@ -465,18 +500,20 @@ class CompiledChain:
         if y.dtype != np.float64 or not y.flags.c_contiguous:
             y = np.ascontiguousarray(y, dtype=float)
         return self._rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
-                         y, t, u, h, substeps)
+                         y, t, u, h, substeps, self.scratch)
 
     def derivative(self, t, y, u) -> np.ndarray:
         return _derivative_out(self.chain, self.env, self._offset(), float(t),
-                               np.ascontiguousarray(y, float), np.ascontiguousarray(u, float))
+                               np.ascontiguousarray(y, float), np.ascontiguousarray(u, float),
+                               self.scratch)
 
     def kinematics(self, q):
-        return _kinematics_out(self.chain, np.ascontiguousarray(q, float))
+        return _kinematics_out(self.chain, np.ascontiguousarray(q, float), self.scratch)
 
     def aba(self, q, v, tau) -> np.ndarray:
         return _aba_out(self.chain, np.ascontiguousarray(q, float),
-                        np.ascontiguousarray(v, float), np.ascontiguousarray(tau, float))
+                        np.ascontiguousarray(v, float), np.ascontiguousarray(tau, float),
+                        self.scratch)
 
 
 def compiled_chain(robot, environment):
@@ -486,4 +523,4 @@ def compiled_chain(robot, environment):
 
 
 __all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "environment_parameters",
-           "unsupported"]
+           "scratch_size", "unsupported"]

@@ -1,0 +1,198 @@
+"""The compiled model plant (plants/serial_chain.py) against the Pinocchio plant: the kinematics,
+ABA, derivative and RK4 step to 1e-12 on free motion and on a wall (with and without friction,
+a stiffness schedule, a retracted wall), energy on free motion, and the explicit dispatch:
+every feature the kernels do not cover takes the Pinocchio path."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from forcelab import robots
+from forcelab.environments import FreeSpace, HolonomicConstraint, SpringWall
+from forcelab.plants import JointFriction, ModelPlant
+from forcelab.plants.friction import SinusoidalDisturbance
+from forcelab.robots import JointModule, LinkModule, assemble
+from forcelab.transmissions.harmonic_drive import HarmonicDrive
+
+ARMS = ["planar-2dof", "config-b", "reconfigurable-3dof", "exoskeleton-2dof",
+        "vertical-2link-point-mass", "panda", "ur5"]
+TOL = 1e-12
+
+
+def arm(name):
+    return getattr(robots, name)() if name in ("panda", "ur5") else robots.get(name)
+
+
+@pytest.fixture(scope="module")
+def arms():
+    return {name: arm(name) for name in ARMS}
+
+
+def close(a, b, tol=TOL):
+    """Relative to the reference's scale, absolute at unit scale."""
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b))) <= tol * max(1.0, float(np.max(np.abs(b))))
+
+
+def start(r, rng):
+    q = np.clip(r.neutral() + rng.uniform(-0.3, 0.3, r.nq), r.limits.lower + 0.05,
+                r.limits.upper - 0.05)
+    return q, rng.uniform(-0.5, 0.5, r.nq)
+
+
+def wall_through(r, q, depth=1e-3, friction=0.0, steps=()):
+    """A wall whose surface the end effector at ``q`` is ``depth`` [m] inside, oblique."""
+    k = r.task_dim
+    n = np.linspace(1.0, 0.4, k)
+    n /= np.linalg.norm(n)
+    return SpringWall(n, float(n @ r.fk(q)) - depth, 2e4, 30.0, friction=friction,
+                      stiffness_steps=steps)
+
+
+def pair(r, env, **kw):
+    """The same plant twice, compiled and on Pinocchio (each its own environment copy)."""
+    import copy
+    a = ModelPlant(r, env, **kw)
+    b = ModelPlant(r, copy.deepcopy(env), compiled=False, **kw)
+    assert a.compiled is not None, a.compiled_reason
+    assert b.compiled is None and b.compiled_reason == "compiled=False"
+    return a, b
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_kinematics_and_aba_equal_pinocchio(arms, name):
+    r = arms[name]
+    c = ModelPlant(r).compiled
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q, v = start(r, rng)
+        tau = rng.uniform(-5, 5, r.nq)
+        x, J = c.kinematics(q)
+        x0, J0 = r.kinematics(q)
+        assert close(x, x0) and close(J, J0)
+        assert close(c.aba(q, v, tau), pin.aba(r.model, r.data, q, v, tau))
+
+
+@pytest.mark.parametrize("name", ARMS)
+@pytest.mark.parametrize("case", ["free", "wall", "wall-friction", "wall-steps"])
+def test_derivative_and_step_equal_pinocchio(arms, name, case):
+    r = arms[name]
+    rng = np.random.default_rng(2)
+    q, v = start(r, rng)
+    env = {"free": lambda: FreeSpace(),
+           "wall": lambda: wall_through(r, q),
+           "wall-friction": lambda: wall_through(r, q, friction=0.4),
+           "wall-steps": lambda: wall_through(r, q, steps=[(0.0005, 4e4), (0.001, 1e4)])}[case]()
+    a, b = pair(r, env)
+    for p in (a, b):
+        p.reset(q, v)
+    u = r.gravity(q) + rng.uniform(-2, 2, r.nq)
+    y = a.y.copy()
+    for t in (0.0, 0.0007, 0.002):
+        assert close(a.compiled.derivative(t, y, u), b._wall_derivative(t, y, u))
+    if case != "free":              # the start is in contact: the wall's force is in it
+        assert np.any(b.environment.force(0.0, *_x_xd(r, y)))
+    for _ in range(20):
+        a.step(u, 1e-3, 2)
+        b.step(u, 1e-3, 2)
+    assert a.t == b.t
+    assert close(a.y, b.y, 1e-11), np.max(np.abs(a.y - b.y))
+
+
+def _x_xd(r, y):
+    x, J = r.kinematics(y[:r.nq])
+    return x, J @ y[r.nq:]
+
+
+def test_a_retracted_wall_is_seen_by_the_kernel(arms):
+    r = arms["planar-2dof"]
+    q = np.array([0.3, 1.2])
+    a, b = pair(r, wall_through(r, q, depth=2e-3))
+    for p in (a, b):
+        p.reset(q)
+        p.retract(0.01)                 # out of contact now
+    y, u = a.y.copy(), np.zeros(2)
+    assert close(a.compiled.derivative(0.0, y, u), b._wall_derivative(0.0, y, u))
+    assert not np.any(b.environment.force(0.0, *_x_xd(r, y)))
+    a.retract(0.0)
+    assert not close(a.compiled.derivative(0.0, y, u), b._wall_derivative(0.0, y, u))
+
+
+@pytest.mark.parametrize("name", ["planar-2dof", "panda"])
+def test_free_motion_without_gravity_conserves_energy(name):
+    r = arm(name)
+    r.model.gravity.linear = np.zeros(3)
+    a, b = pair(r, FreeSpace(), enforce_limits=False)     # no stop takes energy out
+    q = r.neutral()
+    v = np.linspace(0.8, -0.6, r.nq)
+    drift = {}
+    for p in (a, b):
+        p.reset(q, v)
+        e0 = p.energy()
+        worst = 0.0
+        for _ in range(1000):                   # 1 s at 1 kHz
+            p.step(np.zeros(r.nq), 1e-3)
+            worst = max(worst, abs(p.energy() - e0))
+        drift[p.compiled is not None] = worst / e0
+    # measured: 5.7e-14 (planar-2dof), 6.1e-14 (panda) of the energy, both paths alike
+    assert drift[True] < 1.5e-13, drift
+    assert drift[True] <= 2.0 * drift[False] + 1e-14, drift
+
+
+def _prismatic():
+    return assemble([JointModule("x", prismatic=True, lower=-5, upper=5), LinkModule(0.0, 1.0),
+                     JointModule("z"), LinkModule(0.5, 1.0)], gravity=(0, -9.81, 0))
+
+
+UNSUPPORTED = {
+    "drive": (lambda r: {"transmission": HarmonicDrive()}, "drive"),
+    "constraint": (lambda r: {"environment": HolonomicConstraint(
+        lambda q: np.array([q[1] - 0.9]), lambda q: np.array([[0.0, 1.0]]))}, "constraint"),
+    "friction": (lambda r: {"friction": JointFriction(viscous=0.5)}, "friction"),
+    "disturbance": (lambda r: {"disturbance": SinusoidalDisturbance(amplitude=1.0)},
+                    "disturbance"),
+    "subclassed wall": (lambda r: {"environment": type("MyWall", (SpringWall,), {})(
+        [1.0, 0.0], 5.0, 1e3)}, "MyWall"),
+    "prismatic": (None, "not revolute"),
+    "off": (lambda r: {"compiled": False}, "compiled=False"),
+}
+
+
+@pytest.mark.parametrize("feature", sorted(UNSUPPORTED))
+def test_each_unsupported_feature_takes_the_pinocchio_path(arms, feature, monkeypatch):
+    build, reason = UNSUPPORTED[feature]
+    r = _prismatic() if build is None else arms["planar-2dof"]
+    kw = {} if build is None else build(r)
+    plant = ModelPlant(r, **kw)
+    assert plant.compiled is None and reason in plant.compiled_reason, plant.compiled_reason
+    calls = []
+    rk4 = ModelPlant._rk4
+    monkeypatch.setattr(plant, "_rk4", lambda *a: calls.append(1) or rk4(*a))
+    q0 = np.array([0.1, 0.9])
+    plant.reset(q0)
+    plant.step(plant.robot.gravity(plant.q), 1e-3)
+    assert calls == [1]
+
+
+def test_the_supported_plant_takes_the_kernel_and_a_step_near_a_limit_pinocchio(arms,
+                                                                                 monkeypatch):
+    r = arms["exoskeleton-2dof"]                 # it declares position limits
+    plant = ModelPlant(r, FreeSpace())
+    assert plant.compiled is not None and plant.compiled_reason is None
+    calls = []
+    rk4 = ModelPlant._rk4
+    monkeypatch.setattr(plant, "_rk4", lambda f, *a: calls.append(f.__name__) or rk4(f, *a))
+    mid = 0.5 * (r.limits.lower + r.limits.upper)
+    plant.reset(mid)
+    plant.step(r.gravity(mid), 1e-3)
+    assert calls == []                           # the kernel
+    near = mid.copy()
+    near[0] = r.limits.upper[0] - 1e-3
+    plant.reset(near)
+    plant.step(r.gravity(near), 1e-3)
+    assert calls == ["_wall_derivative_stops"]   # the stops' Pinocchio path
+
+
+def test_compiled_must_be_a_bool(arms):
+    with pytest.raises(ValueError, match="compiled must be True or False"):
+        ModelPlant(arms["planar-2dof"], compiled="yes")
