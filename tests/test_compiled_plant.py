@@ -31,6 +31,10 @@ def arms():
 def close(a, b, tol=TOL):
     """Relative to the reference's scale, absolute at unit scale."""
     a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return False
+    if not b.size:
+        return True
     return float(np.max(np.abs(a - b))) <= tol * max(1.0, float(np.max(np.abs(b))))
 
 
@@ -97,6 +101,11 @@ def test_derivative_and_step_equal_pinocchio(arms, name, case):
         b.step(u, 1e-3, 2)
     assert a.t == b.t
     assert close(a.y, b.y, 1e-11), np.max(np.abs(a.y - b.y))
+    u = u + 1.0
+    ta, tb = a.observe(u), b.observe(u)
+    for key in ("x", "xd", "f_contact", "tau_joint", "quat"):
+        assert close(getattr(ta, key), getattr(tb, key), 1e-11), key
+    assert ta.quat.shape == ((4,) if r.spatial else (0,))
 
 
 def _x_xd(r, y):

@@ -258,7 +258,8 @@ def test_quat_on_the_model_plant_is_the_pinocchio_pose_and_mujoco_matches_it():
         mj.reset(q)
         a, b = mp.observe(np.zeros(7)), mj.observe(np.zeros(7))
         _, R, _ = PANDA.pose(q)
-        assert np.array_equal(a.quat, to_quaternion(R))
+        # the compiled plant's observe forms R_TE in its own order: equal to rounding
+        assert np.abs(a.quat - to_quaternion(R)).max() < 1e-14
         assert a.quat.shape == (4,) and abs(np.linalg.norm(b.quat) - 1) < 1e-12
         assert np.abs(a.quat - b.quat).max() < 1e-9          # measured 2.5e-14
 

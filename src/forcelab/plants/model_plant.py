@@ -329,17 +329,22 @@ class ModelPlant:
         q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
         if self.saturate_effort and self._effort:
             u = self.monitor.clip(u)
-        x, J = self.robot.kinematics(q)
-        quat = _EMPTY
-        if self._spatial:     # the kinematics pass has just placed the end-effector frame
-            r = self.robot
-            quat = to_quaternion(r.R_TW @ r.data.oMf[r.ee_id].rotation)
-        xd = J @ v
-        tau_link = self.transmission.link_torque(q, v, z, u)
-        if self._constraint:  # the multiplier depends on the command: solve the dynamics
-            f = self._accel(self.t, q, v, tau_link, bool(self._stops))[1]
+        if self.compiled is not None:   # one kernel call: the same kinematics and wall law
+            x, xd, f, R_TE = self.compiled.observe(self.t, self.y)
+            quat = to_quaternion(R_TE) if self._spatial else _EMPTY
+            tau_link = u
         else:
-            f = self.environment.force(self.t, x, xd)
+            x, J = self.robot.kinematics(q)
+            quat = _EMPTY
+            if self._spatial:     # the kinematics pass has just placed the end-effector frame
+                r = self.robot
+                quat = to_quaternion(r.R_TW @ r.data.oMf[r.ee_id].rotation)
+            xd = J @ v
+            tau_link = self.transmission.link_torque(q, v, z, u)
+            if self._constraint:  # the multiplier depends on the command: solve the dynamics
+                f = self._accel(self.t, q, v, tau_link, bool(self._stops))[1]
+            else:
+                f = self.environment.force(self.t, x, xd)
         tau_joint = tau_link - (self.friction(v) if self.friction is not None else 0.0)
         if self.y is self._quiet_y:        # the last step's scan found nothing to log
             self.monitor.quiet()

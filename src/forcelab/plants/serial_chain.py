@@ -467,11 +467,50 @@ def _aba_out(P, q, v, tau, W):
     return qdd
 
 
+@_jit
+def _observe_out(P, E, offset, t, y, W):
+    """``(x, ẋ, f, R_TE)`` at the state ``y``: what ``ModelPlant.observe`` reads of the arm
+    and a compliant environment (``R_TE``, the end effector's orientation in the task
+    frame, meaningful for a spatial task only)."""
+    n, k, ee = int(P[0]), int(P[1]), int(P[2])
+    q, v = y[:n], y[n:2 * n]
+    x = np.empty(k)
+    xd = np.empty(k)
+    f = np.empty(k)
+    J = np.empty((k, n))
+    R = W[0: 9 * n].reshape(n, 3, 3)
+    p = W[9 * n: 12 * n].reshape(n, 3)
+    o = 12 * n
+    _local(P, q, R, p, W[o: o + 9].reshape(3, 3))
+    o += 9
+    oR = W[o: o + 9 * n].reshape(n, 3, 3)
+    _kinematics(P, R, p, x, J, oR, W[o + 9 * n: o + 12 * n].reshape(n, 3),
+                W[o + 12 * n: o + 15 * n].reshape(3, n), W[o + 15 * n: o + 15 * n + 3])
+    for r in range(k):
+        acc = 0.0
+        for j in range(n):
+            acc += J[r, j] * v[j]
+        xd[r] = acc
+    _wall_force(E, offset, t, x, xd, f, W[o + 15 * n + 3: o + 15 * n + 3 + k])
+    c = _HEAD + n * _JOINT
+    Rf = P[c: c + 9].reshape(3, 3)
+    RT = P[c + 12: c + 12 + 3 * k].reshape(k, 3)
+    RE = np.empty((k, 3))
+    for r in range(k):
+        for b in range(3):
+            acc = 0.0
+            for a in range(3):
+                acc += RT[r, a] * (oR[ee, a, 0] * Rf[0, b] + oR[ee, a, 1] * Rf[1, b]
+                                   + oR[ee, a, 2] * Rf[2, b])
+            RE[r, b] = acc
+    return x, xd, f, RE
+
+
 def scratch_size(n: int, k: int) -> int:
     """Floats of scratch the kernels need for ``n`` joints and ``k`` task rows: the RK4
     stages (``5 · 2n``), :func:`_derivative`'s placements, torques and contact quantities,
     the kinematics' and :func:`_aba`'s work arrays (``62 n + 132``)."""
-    return 10 * n + 13 * n + 9 + 4 * k + k * n + 15 * n + 3 + 62 * n + 132
+    return 10 * n + 13 * n + 9 + 4 * k + k * n + 15 * n + 3 + 62 * n + 132 + k
 
 
 class CompiledChain:
@@ -486,7 +525,6 @@ class CompiledChain:
         self.environment = environment
         self.env = environment_parameters(environment, robot.task_dim)
         self._wall = isinstance(environment, SpringWall)
-        self._rk4 = _rk4
         #: The kernels' work memory, allocated once (they allocate only the new state).
         self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim))
 
@@ -499,8 +537,12 @@ class CompiledChain:
             u = np.ascontiguousarray(u, dtype=float)
         if y.dtype != np.float64 or not y.flags.c_contiguous:
             y = np.ascontiguousarray(y, dtype=float)
-        return self._rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
-                         y, t, u, h, substeps, self.scratch)
+        return _rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
+                    y, t, u, h, substeps, self.scratch)
+
+    def observe(self, t, y):
+        """``(x, ẋ, f, R_TE)`` at plant time ``t`` and state ``y`` (:func:`_observe_out`)."""
+        return _observe_out(self.chain, self.env, self._offset(), float(t), y, self.scratch)
 
     def derivative(self, t, y, u) -> np.ndarray:
         return _derivative_out(self.chain, self.env, self._offset(), float(t),
