@@ -1,7 +1,7 @@
 """The compiled model plant (plants/serial_chain.py) against the Pinocchio plant: the kinematics,
-ABA, derivative and RK4 step to 1e-12 on free motion and on a wall (with and without friction,
-a stiffness schedule, a retracted wall), energy on free motion, and the explicit dispatch:
-every feature the kernels do not cover takes the Pinocchio path."""
+ABA, derivative, RK4 step and observation to 1e-12 on free motion, on a wall (with and without
+its friction, with a stiffness schedule, retracted), with joint friction; energy on free motion;
+and the explicit dispatch: every feature the kernels do not cover takes the Pinocchio path."""
 
 import numpy as np
 import pinocchio as pin
@@ -78,7 +78,8 @@ def test_kinematics_and_aba_equal_pinocchio(arms, name):
 
 
 @pytest.mark.parametrize("name", ARMS)
-@pytest.mark.parametrize("case", ["free", "wall", "wall-friction", "wall-steps"])
+@pytest.mark.parametrize("case", ["free", "wall", "wall-friction", "wall-steps",
+                                  "joint-friction"])
 def test_derivative_and_step_equal_pinocchio(arms, name, case):
     r = arms[name]
     rng = np.random.default_rng(2)
@@ -86,14 +87,16 @@ def test_derivative_and_step_equal_pinocchio(arms, name, case):
     env = {"free": lambda: FreeSpace(),
            "wall": lambda: wall_through(r, q),
            "wall-friction": lambda: wall_through(r, q, friction=0.4),
-           "wall-steps": lambda: wall_through(r, q, steps=[(0.0005, 4e4), (0.001, 1e4)])}[case]()
-    a, b = pair(r, env)
+           "wall-steps": lambda: wall_through(r, q, steps=[(0.0005, 4e4), (0.001, 1e4)]),
+           "joint-friction": lambda: wall_through(r, q)}[case]()
+    kw = {"friction": JointFriction(0.3, 0.8, 0.05)} if case == "joint-friction" else {}
+    a, b = pair(r, env, **kw)
     for p in (a, b):
         p.reset(q, v)
     u = r.gravity(q) + rng.uniform(-2, 2, r.nq)
     y = a.y.copy()
     for t in (0.0, 0.0007, 0.002):
-        assert close(a.compiled.derivative(t, y, u), b._wall_derivative(t, y, u))
+        assert close(a.compiled.derivative(t, y, u), (b._fast or b.derivative)(t, y, u))
     if case != "free":              # the start is in contact: the wall's force is in it
         assert np.any(b.environment.force(0.0, *_x_xd(r, y)))
     for _ in range(20):
@@ -121,10 +124,10 @@ def test_a_retracted_wall_is_seen_by_the_kernel(arms):
         p.reset(q)
         p.retract(0.01)                 # out of contact now
     y, u = a.y.copy(), np.zeros(2)
-    assert close(a.compiled.derivative(0.0, y, u), b._wall_derivative(0.0, y, u))
+    assert close(a.compiled.derivative(0.0, y, u), b._fast(0.0, y, u))
     assert not np.any(b.environment.force(0.0, *_x_xd(r, y)))
     a.retract(0.0)
-    assert not close(a.compiled.derivative(0.0, y, u), b._wall_derivative(0.0, y, u))
+    assert not close(a.compiled.derivative(0.0, y, u), b._fast(0.0, y, u))
 
 
 @pytest.mark.parametrize("name", ["planar-2dof", "panda"])
@@ -157,7 +160,6 @@ UNSUPPORTED = {
     "drive": (lambda r: {"transmission": HarmonicDrive()}, "drive"),
     "constraint": (lambda r: {"environment": HolonomicConstraint(
         lambda q: np.array([q[1] - 0.9]), lambda q: np.array([[0.0, 1.0]]))}, "constraint"),
-    "friction": (lambda r: {"friction": JointFriction(viscous=0.5)}, "friction"),
     "disturbance": (lambda r: {"disturbance": SinusoidalDisturbance(amplitude=1.0)},
                     "disturbance"),
     "subclassed wall": (lambda r: {"environment": type("MyWall", (SpringWall,), {})(

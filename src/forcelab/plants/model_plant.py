@@ -90,9 +90,9 @@ class ModelPlant:
     compiled : bool, keyword only
         Step with the compiled kernels of :mod:`forcelab.plants.serial_chain` where they
         cover the plant (default ``True``): the same equations, equal to rounding (~1e-15),
-        about 10× faster. They cover a revolute serial chain with rigid joints, no joint
-        friction or disturbance, in free space or on a :class:`SpringWall` (with its
-        friction and stiffness schedule); anything else (a drive, a constraint, friction, a
+        about 10× faster. They cover a revolute serial chain with rigid joints, with or
+        without joint friction, no disturbance, in free space or on a :class:`SpringWall`
+        (with its friction and stiffness schedule); anything else (a drive, a constraint, a
         disturbance, another environment) and any step near a joint limit take the Pinocchio
         path, as does every step with ``compiled=False``. :attr:`compiled` is the kernel's
         binding or ``None``, :attr:`compiled_reason` why not.
@@ -127,9 +127,9 @@ class ModelPlant:
             from forcelab.plants.serial_chain import CompiledChain, unsupported  # numba
             self.compiled_reason = unsupported(
                 self.robot, self.environment, isinstance(self.transmission, RigidTransmission),
-                self.friction, self.disturbance, self._constraint)
+                self.disturbance, self._constraint)
             if self.compiled_reason is None:
-                self.compiled = CompiledChain(self.robot, self.environment)
+                self.compiled = CompiledChain(self.robot, self.environment, self.friction)
         self.monitor = LimitMonitor(self.robot)
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
         self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)

@@ -16,13 +16,14 @@ the end-effector frame, the task rows and gravity. The kernels are
   D δ̇) n`` while ``δ = nᵀx − offset > 0``, its stiffness schedule, and the regularised
   Coulomb friction ``μ N v_t / max(‖v_t‖, v_s)`` where ``μ > 0``
   (:func:`~forcelab.environments.wall.coulomb`);
+- joint friction ``τ_f = b v + f_c tanh(v / v_s)`` (:class:`~forcelab.plants.JointFriction`);
 - :func:`_rk4`: ``substeps`` classical RK4 steps with the command held, the same stage
   arithmetic, in the same order, as ``ModelPlant._rk4``.
 
 The results equal the Pinocchio path's to rounding (a different order of the same sums:
 ~1e-15 relative; ``tests/test_compiled_plant.py`` checks 1e-12 on the catalog's arms, the
 Panda and the UR5). What the kernels cover is stated by :func:`unsupported` (revolute joints
-in a chain, no armature, rigid joints, no joint friction or disturbance, free space or a
+in a chain, no armature, rigid joints, no disturbance, free space or a
 :class:`~forcelab.environments.SpringWall`); the plant takes its Pinocchio path for
 anything else, and for a step near a joint limit (the joint stops).
 
@@ -40,8 +41,9 @@ import numpy as np
 from forcelab.environments.base import FreeSpace
 from forcelab.environments.wall import SpringWall
 
-#: The packed chain's header: ``n, k (task rows), ee joint (0-based), gx, gy, gz``.
-_HEAD = 6
+#: The packed chain's header: ``n, k (task rows), ee joint (0-based), gx, gy, gz``, and the
+#: joint friction ``τ_f = b v + f_c tanh(v / v_s)``: ``b, f_c, v_s`` (0, 0, 1 without).
+_HEAD = 9
 #: Per joint: placement rotation (9, row-major), translation (3), axis (3), spatial inertia
 #: (36, row-major, ``[linear; angular]`` ordering as Pinocchio's).
 _JOINT = 51
@@ -59,7 +61,7 @@ def _revolute_axis(joint):
     return None
 
 
-def unsupported(robot, environment, transmission_rigid: bool, friction, disturbance,
+def unsupported(robot, environment, transmission_rigid: bool, disturbance,
                 constraint: bool):
     """Why the compiled step does not cover this plant (a short phrase), else ``None``."""
     m = robot.model
@@ -67,8 +69,6 @@ def unsupported(robot, environment, transmission_rigid: bool, friction, disturba
         return "a compliant transmission (drive)"
     if constraint:
         return "a rigid constraint"
-    if friction is not None:
-        return "joint friction"
     if disturbance is not None:
         return "a disturbance torque"
     if type(environment) not in (FreeSpace, SpringWall):
@@ -85,14 +85,18 @@ def unsupported(robot, environment, transmission_rigid: bool, friction, disturba
     return None
 
 
-def chain_parameters(robot) -> np.ndarray:
+def chain_parameters(robot, friction=None) -> np.ndarray:
     """The arm packed into one float vector, the kernels' only description of it: header
-    ``(n, k, ee joint, g)``, per joint its placement in the parent, axis and spatial inertia,
+    ``(n, k, ee joint, g, b, f_c, v_s)`` (``friction``: a
+    :class:`~forcelab.plants.JointFriction` or ``None``), per joint its placement in the parent, axis and spatial inertia,
     then the end-effector frame's placement in its joint, ``R_TW`` (k, 3) and ``p_WT``."""
     m = robot.model
     n, k = m.nv, robot.task_dim
     frame = m.frames[robot.ee_id]
-    out = [np.array([n, k, frame.parentJoint - 1, *np.asarray(m.gravity.linear, float)])]
+    b, fc, vs = ((friction.viscous, friction.coulomb, friction.smoothing) if friction is not None
+                 else (0.0, 0.0, 1.0))
+    out = [np.array([n, k, frame.parentJoint - 1, *np.asarray(m.gravity.linear, float), b, fc,
+                     vs])]
     for i in range(1, m.njoints):
         P = m.jointPlacements[i]
         out += [np.asarray(P.rotation, float).ravel(), np.asarray(P.translation, float),
@@ -370,7 +374,8 @@ def _wall_force(E, offset, t, x, xd, f, vt):
 
 @_jit
 def _derivative(P, E, offset, t, y, u, dy, W):
-    """``ẏ = [v, M⁻¹(u − Jᵀ f − C v − G)]`` (the Pinocchio path's ``_wall_derivative``);
+    """``ẏ = [v, M⁻¹(u − τ_f(v) − Jᵀ f − C v − G)]`` (the Pinocchio path's
+    ``_wall_derivative``, and ``derivative`` with joint friction);
     ``W``: scratch of :func:`scratch_size`."""
     n, k = int(P[0]), int(P[1])
     q, v = y[:n], y[n:]
@@ -386,8 +391,12 @@ def _derivative(P, E, offset, t, y, u, dy, W):
     J = W[o + 9 + 4 * k: o + 9 + 4 * k + k * n].reshape(k, n)
     o = o + 9 + 4 * k + k * n
     _local(P, q, R, p, Rq)
-    for i in range(n):
-        tau[i] = u[i]
+    if P[6] != 0.0 or P[7] != 0.0:       # u − τ_f(v), as ModelPlant._accel forms it
+        for i in range(n):
+            tau[i] = u[i] - (P[6] * v[i] + P[7] * np.tanh(v[i] / P[8]))
+    else:
+        for i in range(n):
+            tau[i] = u[i]
     if E[0] != 0.0:
         _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
                     W[o + 9 * n: o + 12 * n].reshape(n, 3),
@@ -402,7 +411,7 @@ def _derivative(P, E, offset, t, y, u, dy, W):
                 acc = 0.0
                 for r in range(k):
                     acc += J[r, j] * f[r]
-                tau[j] = u[j] - acc
+                tau[j] = tau[j] - acc
     for i in range(n):
         dy[i] = v[i]
     _aba(P, R, p, v, tau, dy[n:], W[o:])
@@ -520,8 +529,8 @@ class CompiledChain:
     :meth:`derivative`, :meth:`kinematics` and :meth:`aba` expose the kernels for the checks
     against Pinocchio."""
 
-    def __init__(self, robot, environment):
-        self.chain = chain_parameters(robot)
+    def __init__(self, robot, environment, friction=None):
+        self.chain = chain_parameters(robot, friction)
         self.environment = environment
         self.env = environment_parameters(environment, robot.task_dim)
         self._wall = isinstance(environment, SpringWall)
@@ -558,10 +567,10 @@ class CompiledChain:
                         self.scratch)
 
 
-def compiled_chain(robot, environment):
-    """A :class:`CompiledChain` for this arm and environment (the caller has checked
-    :func:`unsupported`)."""
-    return CompiledChain(robot, environment)
+def compiled_chain(robot, environment, friction=None):
+    """A :class:`CompiledChain` for this arm, environment and joint friction (the caller
+    has checked :func:`unsupported`)."""
+    return CompiledChain(robot, environment, friction)
 
 
 __all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "environment_parameters",
