@@ -204,6 +204,14 @@ def test_the_supported_plant_takes_the_kernel_and_a_step_near_a_limit_pinocchio(
     assert calls == ["_wall_derivative_stops"]   # the stops' Pinocchio path
 
 
+def test_a_command_of_the_wrong_length_is_refused(arms):
+    plant = ModelPlant(arms["planar-2dof"])
+    plant.reset([0.3, 1.2])
+    with pytest.raises(ValueError, match=r"command u must have shape \(2,\)"):
+        plant.step(np.zeros(3), 1e-3)
+    plant.step([0.0, 0.0], 1e-3)                 # a list is taken as the array it spells
+
+
 def test_compiled_must_be_a_bool(arms):
     with pytest.raises(ValueError, match="compiled must be True or False"):
         ModelPlant(arms["planar-2dof"], compiled="yes")

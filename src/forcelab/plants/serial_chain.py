@@ -82,6 +82,8 @@ def unsupported(robot, environment, transmission_rigid: bool, disturbance,
             return f"joint {m.names[i]!r} ({m.joints[i].shortname()}), not revolute"
     if np.any(np.asarray(m.armature)):
         return "joint armature"
+    if m.frames[robot.ee_id].parentJoint == 0:
+        return "an end effector fixed to the base"
     return None
 
 
@@ -534,6 +536,7 @@ class CompiledChain:
         self.environment = environment
         self.env = environment_parameters(environment, robot.task_dim)
         self._wall = isinstance(environment, SpringWall)
+        self._nu, self._ny = (robot.nq,), (2 * robot.nq,)
         #: The kernels' work memory, allocated once (they allocate only the new state).
         self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim))
 
@@ -542,10 +545,13 @@ class CompiledChain:
 
     def rk4(self, y, t, u, h, substeps):
         """``(y, t)`` after ``substeps`` RK4 steps of ``h`` [s] under the held ``u``."""
-        if u.dtype != np.float64 or not u.flags.c_contiguous:
+        if type(u) is not np.ndarray or u.dtype != np.float64 or not u.flags.c_contiguous:
             u = np.ascontiguousarray(u, dtype=float)
         if y.dtype != np.float64 or not y.flags.c_contiguous:
             y = np.ascontiguousarray(y, dtype=float)
+        if u.shape != self._nu or y.shape != self._ny:   # the kernels do not check bounds
+            raise ValueError(f"command u must have shape {self._nu} and state y shape "
+                             f"{self._ny}, got {u.shape} and {y.shape}")
         return _rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
                     y, t, u, h, substeps, self.scratch)
 
