@@ -87,13 +87,23 @@ class ModelPlant:
         The joint stops part (:data:`~forcelab.plants.parts.STOPS`, checked here; bound to
         this plant, which gives it the arm and ``enforce_limits``). Default: today's,
         ``JointStops()``.
+    compiled : bool, keyword only
+        Step with the compiled kernels of :mod:`forcelab.plants.serial_chain` where they
+        cover the plant (default ``True``): the same equations, equal to rounding (~1e-15),
+        about 10× faster. They cover a revolute serial chain with rigid joints, with or
+        without joint friction, no disturbance, in free space or on a :class:`SpringWall`
+        (with its friction and stiffness schedule); anything else (a drive, a constraint, a
+        disturbance, another environment) and any step near a joint limit take the Pinocchio
+        path, as does every step with ``compiled=False``. :attr:`compiled` is the kernel's
+        binding or ``None``, :attr:`compiled_reason` why not.
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
                  transmission: Transmission | None = None, friction: JointFriction | None = None,
                  disturbance=None, payload_mass: float = 0.0, enforce_limits: bool = True,
-                 saturate_effort: bool = True, *, stops=None):
+                 saturate_effort: bool = True, *, stops=None, compiled: bool = True):
         positive(payload_mass, "payload_mass [kg]", allow_zero=True)
+        compiled = _flag(compiled, "compiled")
         self.enforce_limits = _flag(enforce_limits, "enforce_limits")
         self.saturate_effort = _flag(saturate_effort, "saturate_effort")
         self.robot = robot.with_payload(payload_mass)      # always a copy: its own Data
@@ -110,6 +120,16 @@ class ModelPlant:
                  and self.friction is None and self.disturbance is None)
         self._fast = self._wall_derivative if plain else None
         self._fast_stops = self._wall_derivative_stops if plain else self._derivative_stops
+        #: The compiled RK4 step (:class:`~forcelab.plants.serial_chain.CompiledChain`) or
+        #: ``None``; :attr:`compiled_reason` says why not (``None`` when compiled).
+        self.compiled, self.compiled_reason = None, "compiled=False"
+        if compiled:
+            from forcelab.plants.serial_chain import CompiledChain, unsupported  # numba
+            self.compiled_reason = unsupported(
+                self.robot, self.environment, isinstance(self.transmission, RigidTransmission),
+                self.disturbance, self._constraint)
+            if self.compiled_reason is None:
+                self.compiled = CompiledChain(self.robot, self.environment, self.friction)
         self.monitor = LimitMonitor(self.robot)
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
         self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)
@@ -256,6 +276,8 @@ class ModelPlant:
 
     @staticmethod
     def _rk4(f, y, t, u, h, substeps):
+        """``substeps`` RK4 steps (the compiled path, ``serial_chain._rk4``, forms the same
+        stages in the same order)."""
         for _ in range(substeps):
             k1 = f(t, y, u)
             k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
@@ -280,6 +302,8 @@ class ModelPlant:
         if near and self._stops:
             self.stops.size(h, self.q)
             y, t = self._rk4(self._fast_stops, y0, self.t, u, h, substeps)
+        elif self.compiled is not None:
+            y, t = self.compiled.rk4(y0, self.t, u, h, substeps)
         else:
             y, t = self._rk4(self._fast or self.derivative, y0, self.t, u, h, substeps)
         if self._watch:
@@ -305,17 +329,22 @@ class ModelPlant:
         q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
         if self.saturate_effort and self._effort:
             u = self.monitor.clip(u)
-        x, J = self.robot.kinematics(q)
-        quat = _EMPTY
-        if self._spatial:     # the kinematics pass has just placed the end-effector frame
-            r = self.robot
-            quat = to_quaternion(r.R_TW @ r.data.oMf[r.ee_id].rotation)
-        xd = J @ v
-        tau_link = self.transmission.link_torque(q, v, z, u)
-        if self._constraint:  # the multiplier depends on the command: solve the dynamics
-            f = self._accel(self.t, q, v, tau_link, bool(self._stops))[1]
+        if self.compiled is not None:   # one kernel call: the same kinematics and wall law
+            x, xd, f, R_TE = self.compiled.observe(self.t, self.y)
+            quat = to_quaternion(R_TE) if self._spatial else _EMPTY
+            tau_link = u
         else:
-            f = self.environment.force(self.t, x, xd)
+            x, J = self.robot.kinematics(q)
+            quat = _EMPTY
+            if self._spatial:     # the kinematics pass has just placed the end-effector frame
+                r = self.robot
+                quat = to_quaternion(r.R_TW @ r.data.oMf[r.ee_id].rotation)
+            xd = J @ v
+            tau_link = self.transmission.link_torque(q, v, z, u)
+            if self._constraint:  # the multiplier depends on the command: solve the dynamics
+                f = self._accel(self.t, q, v, tau_link, bool(self._stops))[1]
+            else:
+                f = self.environment.force(self.t, x, xd)
         tau_joint = tau_link - (self.friction(v) if self.friction is not None else 0.0)
         if self.y is self._quiet_y:        # the last step's scan found nothing to log
             self.monitor.quiet()
