@@ -33,6 +33,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from forcelab.controllers.nonfragile_hinf import constraint_multiplier
 from forcelab.estimators import HarmonicDriveTorqueEstimator, JointTorqueObserver, MomentumObserver
 from forcelab.sim.simulate import SimulationDiverged
 
@@ -208,9 +209,7 @@ class TorsionEstimator(PassiveEstimator):
                + self.df * (3 * dth - 4 * d1 + d2) / (2 * h))
         r, c = self.robot, self.constraint
         J = np.atleast_2d(c.jacobian(q))
-        MiJt = np.linalg.solve(r.mass_matrix(q), J.T)
-        rhs = MiJt.T @ (tau - r.bias(q, v)) + c.jdot_v(q, v)
-        return np.linalg.solve(J @ MiJt, rhs)
+        return constraint_multiplier(r.mass_matrix(q), r.bias(q, v), J, c.jdot_v(q, v), tau)
 
     def record(self, tau):
         self._u = np.array(tau, float)

@@ -129,10 +129,11 @@ class RBFBank:
     def __init__(self, nets):
         nets = list(nets)
         if not nets or not all(isinstance(n, RBFNetwork) for n in nets):
-            raise ValueError("RBFBank needs a non-empty sequence of RBFNetwork")
+            raise ValueError("RBFBank: nets must be a non-empty sequence of RBFNetwork, got "
+                             f"{nets!r:.80}")
         shape = (nets[0].n, nets[0].m, nets[0].p)
         if any((n.n, n.m, n.p) != shape for n in nets):
-            raise ValueError("RBFBank networks must share (n_inputs, n_hidden, n_outputs), got "
+            raise ValueError("RBFBank: the nets must share (n_inputs, n_hidden, n_outputs), got "
                              f"{sorted({(n.n, n.m, n.p) for n in nets})}")
         self.k = len(nets)
         self.n, self.m, self.p = shape

@@ -393,6 +393,16 @@ class NonFragileHinfDecentralized(Controller):
         self.diag = np.concatenate([s_all, g_all, self.w_hat, tau_fe, tau_eq, tau_d])
 
 
+def constraint_multiplier(M, b, J, jdv, tau):
+    """The rigid constraint's multiplier ``λ = Λ_l (J M⁻¹(τ − b) + J̇ q̇)``, ``Λ_l⁻¹ = J M⁻¹ Jᵀ``
+    (from ``J q̈ + J̇ q̇ = 0`` with ``M q̈ = τ − b − Jᵀλ``): the constrained reading of Paper B's
+    Eq. (15) (``zhou-dong-li-nonfragile-hinf-torque-sensorless.txt``), by two Cholesky solves and no inverse. Shared by
+    :class:`NonFragileHinfHybrid` and the estimation harness's torsion estimator, so both give
+    the same bits."""
+    MiJt = solve_spd(M, J.T)                           # M⁻¹J_φᵀ
+    return solve_spd(J @ MiJt, MiJt.T @ (tau - b) + jdv)
+
+
 def tangent_split(u_pos, M_e, h_e, J, jdv, force):
     """The hybrid split of :class:`NonFragileHinfHybrid` (ours, ``docs/zhou.md`` §7):
 
@@ -512,9 +522,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
             J = np.atleast_2d(self.constraint.jacobian(q))
             M, b, jdv = r.mass_matrix(q), r.bias(q, vk), self.constraint.jdot_v(q, vk)
             self._model_now = (J, M, b, jdv)
-            MiJt = solve_spd(M, J.T)                   # M⁻¹J_φᵀ: a Cholesky solve
-            rhs = MiJt.T @ (tau_k - b) + jdv
-            return solve_spd(J @ MiJt, rhs)            # λ = Λ_l(·), Λ_l⁻¹ = J M⁻¹ Jᵀ
+            return constraint_multiplier(M, b, J, jdv, tau_k)
         # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
         # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
         tau_f = ((self._tau_f(q2, d2, u1) + self._tau_f(q, dth, self.u_prev)) / 6
