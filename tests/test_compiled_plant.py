@@ -1,7 +1,9 @@
 """The compiled model plant (plants/serial_chain.py) against the Pinocchio plant: the kinematics,
 ABA, derivative, RK4 step and observation to 1e-12 on free motion, on a wall (with and without
-its friction, with a stiffness schedule, retracted), with joint friction; energy on free motion;
-and the explicit dispatch: every feature the kernels do not cover takes the Pinocchio path."""
+its friction, with a stiffness schedule, retracted), with joint friction; Paper D's plant (the
+exoskeleton held by a simulated subject, :class:`HumanArm`, with and without the sinusoidal
+joint disturbance, 40 substeps a tick); energy on free motion; and the explicit dispatch:
+every feature the kernels do not cover takes the Pinocchio path."""
 
 import numpy as np
 import pinocchio as pin
@@ -9,6 +11,7 @@ import pytest
 
 from forcelab import robots
 from forcelab.environments import FreeSpace, HolonomicConstraint, SpringWall
+from forcelab.environments.human import HumanArm, subjects
 from forcelab.plants import JointFriction, ModelPlant
 from forcelab.plants.friction import SinusoidalDisturbance
 from forcelab.robots import JointModule, LinkModule, assemble
@@ -111,6 +114,49 @@ def test_derivative_and_step_equal_pinocchio(arms, name, case):
     assert ta.quat.shape == ((4,) if r.spatial else (0,))
 
 
+@pytest.mark.parametrize("disturbance", [None, SinusoidalDisturbance(0.5, 1.0, 0.3)],
+                         ids=["human", "human-disturbance"])
+def test_paper_d_plant_equals_pinocchio(arms, disturbance):
+    """Paper D's plant: the exoskeleton held by Subject 1 (intention, stiffness schedule
+    across its bracing at 14 s, damping), f_dis as huang's scenarios set it; 25 Hz ticks of
+    40 RK4 substeps (1 kHz) from 13.9 s, so the ticks cross the stiffening ramp.
+    Measured: derivative 6e-14 of its scale, state after 25 ticks 1.4e-14."""
+    import copy
+    r = arms["exoskeleton-2dof"]
+    c = np.array([-1.2, 1.0])
+    human = subjects()[0].arm(robots.get("exoskeleton-2dof"), c)
+    a = ModelPlant(r, human, disturbance=disturbance)
+    b = ModelPlant(r, copy.deepcopy(human), disturbance=disturbance, compiled=False)
+    assert a.compiled is not None, a.compiled_reason
+    for p in (a, b):
+        p.reset(c, [0.2, -0.3], t0=13.9)
+    u = r.gravity(c) + 0.5
+    for t in (13.9, 14.5, 30.0):
+        assert close(a.compiled.derivative(t, a.y, u), (b._fast or b.derivative)(t, a.y, u))
+    assert np.any(b.environment.force(13.9, *_x_xd(r, a.y)))
+    for _ in range(25):
+        a.step(u, 0.04, 40)
+        b.step(u, 0.04, 40)
+    assert a.t == b.t
+    assert close(a.y, b.y, 1e-11), np.max(np.abs(a.y - b.y))
+    assert not close(a.y[:2], c, 1e-3)              # it moved: the check compares motion
+    ta, tb = a.observe(u), b.observe(u)
+    for key in ("x", "xd", "f_contact", "tau_joint"):
+        assert close(getattr(ta, key), getattr(tb, key), 1e-11), key
+
+
+def test_the_human_rows_are_the_stage_times_of_the_rk4():
+    """Rows 2i, 2i+1, 2i+2 are substep i's start, middle and end, by the kernel's own float
+    operations (the end equals the next start bit for bit)."""
+    from forcelab.plants.serial_chain import stage_times
+    t, h = 13.96, 0.04 / 40
+    times = stage_times(t, h, 40)
+    assert len(times) == 81
+    for _ in range(40):
+        assert times[0] == t and times[1] == t + 0.5 * h and times[2] == t + h
+        times, t = times[2:], t + h
+
+
 def _x_xd(r, y):
     x, J = r.kinematics(y[:r.nq])
     return x, J @ y[r.nq:]
@@ -160,8 +206,12 @@ UNSUPPORTED = {
     "drive": (lambda r: {"transmission": HarmonicDrive()}, "drive"),
     "constraint": (lambda r: {"environment": HolonomicConstraint(
         lambda q: np.array([q[1] - 0.9]), lambda q: np.array([[0.0, 1.0]]))}, "constraint"),
-    "disturbance": (lambda r: {"disturbance": SinusoidalDisturbance(amplitude=1.0)},
-                    "disturbance"),
+    "other disturbance": (lambda r: {"disturbance": lambda t, nq: np.full(nq, 0.1)},
+                          "disturbance torque function"),
+    "subclassed disturbance": (lambda r: {"disturbance": type(
+        "MyDisturbance", (SinusoidalDisturbance,), {})(amplitude=1.0)}, "MyDisturbance"),
+    "subclassed human": (lambda r: {"environment": type("MyHuman", (HumanArm,), {})(
+        lambda t: (np.zeros(2), np.zeros(2)), 300.0, 10.0)}, "MyHuman"),
     "subclassed wall": (lambda r: {"environment": type("MyWall", (SpringWall,), {})(
         [1.0, 0.0], 5.0, 1e3)}, "MyWall"),
     "prismatic": (None, "not revolute"),
@@ -202,6 +252,18 @@ def test_the_supported_plant_takes_the_kernel_and_a_step_near_a_limit_pinocchio(
     plant.reset(near)
     plant.step(r.gravity(near), 1e-3)
     assert calls == ["_wall_derivative_stops"]   # the stops' Pinocchio path
+
+
+@pytest.mark.parametrize("kw", [{"disturbance": SinusoidalDisturbance(amplitude=1.0)},
+                                {"environment": HumanArm(lambda t: (np.zeros(2), np.zeros(2)),
+                                                         300.0, 10.0)}],
+                         ids=["sinusoidal-disturbance", "human"])
+def test_paper_d_features_take_the_kernel(arms, kw, monkeypatch):
+    plant = ModelPlant(arms["planar-2dof"], **kw)
+    assert plant.compiled is not None and plant.compiled_reason is None
+    monkeypatch.setattr(plant, "_rk4", lambda *a: pytest.fail("took the Pinocchio path"))
+    plant.reset([0.1, 0.9])
+    plant.step(plant.robot.gravity(plant.q), 1e-3, 4)
 
 
 def test_a_command_of_the_wrong_length_is_refused(arms):

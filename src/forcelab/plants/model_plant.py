@@ -129,7 +129,8 @@ class ModelPlant:
                 self.robot, self.environment, isinstance(self.transmission, RigidTransmission),
                 self.disturbance, self._constraint)
             if self.compiled_reason is None:
-                self.compiled = CompiledChain(self.robot, self.environment, self.friction)
+                self.compiled = CompiledChain(self.robot, self.environment, self.friction,
+                                              self.disturbance)
         self.monitor = LimitMonitor(self.robot)
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
         self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)

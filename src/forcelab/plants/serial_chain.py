@@ -39,7 +39,9 @@ import numba
 import numpy as np
 
 from forcelab.environments.base import FreeSpace
+from forcelab.environments.human import HumanArm
 from forcelab.environments.wall import SpringWall
+from forcelab.plants.friction import SinusoidalDisturbance
 
 #: The packed chain's header: ``n, k (task rows), ee joint (0-based), gx, gy, gz``, and the
 #: joint friction ``τ_f = b v + f_c tanh(v / v_s)``: ``b, f_c, v_s`` (0, 0, 1 without).
@@ -63,15 +65,24 @@ def _revolute_axis(joint):
 
 def unsupported(robot, environment, transmission_rigid: bool, disturbance,
                 constraint: bool):
-    """Why the compiled step does not cover this plant (a short phrase), else ``None``."""
+    """Why the compiled step does not cover this plant (a short phrase), else ``None``.
+
+    Covered: a revolute serial chain (no armature, end effector on a moving joint), rigid
+    joints, with or without joint friction; free space, a :class:`SpringWall` or a
+    :class:`~forcelab.environments.HumanArm` (Paper D's subject: its time-only side, the
+    intention and stiffness schedule, is evaluated by its own Python objects at the RK4
+    stage times and passed in, :func:`human_rows`); no disturbance or a
+    :class:`~forcelab.plants.friction.SinusoidalDisturbance` (Paper D's ``f_dis``, a closed
+    form of ``t``). Not covered (the Pinocchio path): a drive, a rigid constraint, any other
+    disturbance or environment (subclasses included: their law may differ)."""
     m = robot.model
     if not transmission_rigid:
         return "a compliant transmission (drive)"
     if constraint:
         return "a rigid constraint"
-    if disturbance is not None:
-        return "a disturbance torque"
-    if type(environment) not in (FreeSpace, SpringWall):
+    if disturbance is not None and type(disturbance) is not SinusoidalDisturbance:
+        return f"the disturbance torque {type(disturbance).__name__}"
+    if type(environment) not in (FreeSpace, SpringWall, HumanArm):
         return f"the environment {type(environment).__name__}"
     if m.nq != m.nv:
         return "a joint whose configuration is not its velocity"
@@ -112,7 +123,10 @@ def environment_parameters(environment, k: int) -> np.ndarray:
     """The environment packed for :func:`_wall_force`: ``kind`` (0 free space, 1 wall),
     stiffness, damping, μ, v_s, the number of stiffness steps ``s``, ``normal`` (k), then the
     ``s`` step times and the ``s`` stiffnesses. The offset is passed at each step (a wall
-    retracts, the ``contact_loss`` fault)."""
+    retracts, the ``contact_loss`` fault). A :class:`HumanArm`: ``kind`` 2 and its damping
+    ``D_h`` (its time-dependent side comes in the rows of :func:`human_rows`)."""
+    if isinstance(environment, HumanArm):
+        return np.concatenate([[2.0, environment.damping], np.zeros(4 + k)])
     if isinstance(environment, SpringWall):
         steps = environment.stiffness_steps
         return np.array([1.0, environment.stiffness, environment.damping,
@@ -120,6 +134,37 @@ def environment_parameters(environment, k: int) -> np.ndarray:
                          *environment.normal, *[s[0] for s in steps], *[s[1] for s in steps]],
                         dtype=float)
     return np.concatenate([np.zeros(6), np.zeros(k)])
+
+
+def disturbance_parameters(disturbance) -> np.ndarray:
+    """``(amplitude, ω, phase)`` of a :class:`SinusoidalDisturbance` (zeros: none)."""
+    if disturbance is None:
+        return np.zeros(3)
+    return np.array([disturbance.amplitude, disturbance.omega, disturbance.phase], float)
+
+
+def stage_times(t: float, h: float, substeps: int) -> list:
+    """The ``2 substeps + 1`` distinct times at which :func:`_rk4` evaluates the derivative,
+    formed by the same float operations (``t``, ``t + 0.5 h``, ``t + h``, then ``t += h``):
+    row ``2 i`` is substep ``i``'s start, ``2 i + 1`` its middle (stages 2 and 3)."""
+    out = []
+    for _ in range(substeps):
+        out += [t, t + 0.5 * h]
+        t += h
+    out.append(t)
+    return out
+
+
+def human_rows(human, times) -> np.ndarray:
+    """``(len(times), 1 + 2k)``: ``K_h(t), x_h(t), ẋ_h(t)`` of a :class:`HumanArm` at each
+    time, evaluated by its own objects (``human.stiffness``, ``human.intention``: exact, the
+    signals are not re-implemented). The human's side depends on ``t`` only, which is what
+    lets it be formed before the kernel runs the tick's RK4."""
+    rows = []
+    for t in times:
+        x_h, xd_h = human.intention(t)
+        rows.append(np.concatenate([[human.stiffness.value(t)], x_h, xd_h]))
+    return np.ascontiguousarray(rows, dtype=float)
 
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -340,7 +385,7 @@ def _wall_force(E, offset, t, x, xd, f, vt):
     k = x.shape[0]
     for r in range(k):
         f[r] = 0.0
-    if E[0] == 0.0:
+    if E[0] != 1.0:
         return False
     nrm = E[6: 6 + k]
     depth = 0.0
@@ -375,9 +420,19 @@ def _wall_force(E, offset, t, x, xd, f, vt):
     return True
 
 @_jit
-def _derivative(P, E, offset, t, y, u, dy, W):
-    """``ẏ = [v, M⁻¹(u − τ_f(v) − Jᵀ f − C v − G)]`` (the Pinocchio path's
-    ``_wall_derivative``, and ``derivative`` with joint friction);
+def _human_force(E, H, s, x, xd, f):
+    """:meth:`HumanArm.force`, ``K_h (x − x_h) + D_h (ẋ − ẋ_h)`` (the robot's force on the
+    human), with ``K_h, x_h, ẋ_h`` row ``s`` of ``H`` (:func:`human_rows`)."""
+    k = x.shape[0]
+    for r in range(k):
+        f[r] = H[s, 0] * (x[r] - H[s, 1 + r]) + E[1] * (xd[r] - H[s, 1 + k + r])
+
+@_jit
+def _derivative(P, E, offset, t, y, u, dy, W, D, H, s):
+    """``ẏ = [v, M⁻¹(u − τ_f(v) − d(t) − Jᵀ f − C v − G)]`` (the Pinocchio path's
+    ``_wall_derivative``, and ``derivative`` with joint friction and the disturbance
+    ``d(t) = D[0] sin(D[1] t + D[2])``, :class:`SinusoidalDisturbance`); ``H, s``: the
+    human's rows and this stage's row (:func:`human_rows`; unused otherwise);
     ``W``: scratch of :func:`scratch_size`."""
     n, k = int(P[0]), int(P[1])
     q, v = y[:n], y[n:]
@@ -399,6 +454,10 @@ def _derivative(P, E, offset, t, y, u, dy, W):
     else:
         for i in range(n):
             tau[i] = u[i]
+    if D[0] != 0.0:                      # − d(t), as ModelPlant._accel subtracts it
+        d = D[0] * np.sin(D[1] * t + D[2])
+        for i in range(n):
+            tau[i] = tau[i] - d
     if E[0] != 0.0:
         _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
                     W[o + 9 * n: o + 12 * n].reshape(n, 3),
@@ -408,7 +467,12 @@ def _derivative(P, E, offset, t, y, u, dy, W):
             for j in range(n):
                 acc += J[r, j] * v[j]
             xd[r] = acc
-        if _wall_force(E, offset, t, x, xd, f, vt):
+        if E[0] == 2.0:
+            _human_force(E, H, s, x, xd, f)
+            contact = True
+        else:
+            contact = _wall_force(E, offset, t, x, xd, f, vt)
+        if contact:
             for j in range(n):
                 acc = 0.0
                 for r in range(k):
@@ -419,34 +483,36 @@ def _derivative(P, E, offset, t, y, u, dy, W):
     _aba(P, R, p, v, tau, dy[n:], W[o:])
 
 @_jit
-def _rk4(P, E, offset, y0, t, u, h, substeps, W):
+def _rk4(P, E, offset, y0, t, u, h, substeps, W, D, H):
     """``substeps`` RK4 steps of ``h`` from ``(t, y0)``, ``u`` held: ``(y, t)``, the
-    stages as ``ModelPlant._rk4`` forms them; ``W``: scratch of :func:`scratch_size`."""
+    stages as ``ModelPlant._rk4`` forms them; ``D``: the disturbance, ``H``: the human's
+    rows at :func:`stage_times` (substep ``i``'s stages use rows ``2i, 2i+1, 2i+1, 2i+2``);
+    ``W``: scratch of :func:`scratch_size`."""
     m = y0.shape[0]
     y = y0.copy()
     k1, k2, k3, k4 = W[0: m], W[m: 2 * m], W[2 * m: 3 * m], W[3 * m: 4 * m]
     ys = W[4 * m: 5 * m]
     W = W[5 * m:]
-    for _ in range(substeps):
-        _derivative(P, E, offset, t, y, u, k1, W)
+    for j in range(substeps):
+        _derivative(P, E, offset, t, y, u, k1, W, D, H, 2 * j)
         for i in range(m):
             ys[i] = y[i] + 0.5 * h * k1[i]
-        _derivative(P, E, offset, t + 0.5 * h, ys, u, k2, W)
+        _derivative(P, E, offset, t + 0.5 * h, ys, u, k2, W, D, H, 2 * j + 1)
         for i in range(m):
             ys[i] = y[i] + 0.5 * h * k2[i]
-        _derivative(P, E, offset, t + 0.5 * h, ys, u, k3, W)
+        _derivative(P, E, offset, t + 0.5 * h, ys, u, k3, W, D, H, 2 * j + 1)
         for i in range(m):
             ys[i] = y[i] + h * k3[i]
-        _derivative(P, E, offset, t + h, ys, u, k4, W)
+        _derivative(P, E, offset, t + h, ys, u, k4, W, D, H, 2 * j + 2)
         for i in range(m):
             y[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t += h
     return y, t
 
 @_jit
-def _derivative_out(P, E, offset, t, y, u, W):
+def _derivative_out(P, E, offset, t, y, u, W, D, H):
     dy = np.empty(y.shape[0])
-    _derivative(P, E, offset, t, y, u, dy, W)
+    _derivative(P, E, offset, t, y, u, dy, W, D, H, 0)
     return dy
 
 
@@ -531,11 +597,15 @@ class CompiledChain:
     :meth:`derivative`, :meth:`kinematics` and :meth:`aba` expose the kernels for the checks
     against Pinocchio."""
 
-    def __init__(self, robot, environment, friction=None):
+    def __init__(self, robot, environment, friction=None, disturbance=None):
         self.chain = chain_parameters(robot, friction)
         self.environment = environment
         self.env = environment_parameters(environment, robot.task_dim)
+        self.disturbance = disturbance_parameters(disturbance)
         self._wall = isinstance(environment, SpringWall)
+        self._human = isinstance(environment, HumanArm)
+        #: No human: a placeholder row the kernels never read.
+        self._no_rows = np.zeros((1, 1 + 2 * robot.task_dim))
         self._nu, self._ny = (robot.nq,), (2 * robot.nq,)
         #: The kernels' work memory, allocated once (they allocate only the new state).
         self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim))
@@ -552,17 +622,26 @@ class CompiledChain:
         if u.shape != self._nu or y.shape != self._ny:   # the kernels do not check bounds
             raise ValueError(f"command u must have shape {self._nu} and state y shape "
                              f"{self._ny}, got {u.shape} and {y.shape}")
+        H = (human_rows(self.environment, stage_times(t, h, substeps)) if self._human
+             else self._no_rows)
         return _rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
-                    y, t, u, h, substeps, self.scratch)
+                    y, t, u, h, substeps, self.scratch, self.disturbance, H)
 
     def observe(self, t, y):
-        """``(x, ẋ, f, R_TE)`` at plant time ``t`` and state ``y`` (:func:`_observe_out`)."""
-        return _observe_out(self.chain, self.env, self._offset(), float(t), y, self.scratch)
+        """``(x, ẋ, f, R_TE)`` at plant time ``t`` and state ``y`` (:func:`_observe_out`;
+        a human's force by its own :meth:`HumanArm.force`, as the Pinocchio path)."""
+        x, xd, f, R = _observe_out(self.chain, self.env, self._offset(), float(t), y,
+                                   self.scratch)
+        if self._human:
+            f = self.environment.force(t, x, xd)
+        return x, xd, f, R
 
     def derivative(self, t, y, u) -> np.ndarray:
-        return _derivative_out(self.chain, self.env, self._offset(), float(t),
+        t = float(t)
+        H = human_rows(self.environment, [t]) if self._human else self._no_rows
+        return _derivative_out(self.chain, self.env, self._offset(), t,
                                np.ascontiguousarray(y, float), np.ascontiguousarray(u, float),
-                               self.scratch)
+                               self.scratch, self.disturbance, H)
 
     def kinematics(self, q):
         return _kinematics_out(self.chain, np.ascontiguousarray(q, float), self.scratch)
@@ -573,11 +652,12 @@ class CompiledChain:
                         self.scratch)
 
 
-def compiled_chain(robot, environment, friction=None):
-    """A :class:`CompiledChain` for this arm, environment and joint friction (the caller
-    has checked :func:`unsupported`)."""
-    return CompiledChain(robot, environment, friction)
+def compiled_chain(robot, environment, friction=None, disturbance=None):
+    """A :class:`CompiledChain` for this arm, environment, joint friction and disturbance
+    (the caller has checked :func:`unsupported`)."""
+    return CompiledChain(robot, environment, friction, disturbance)
 
 
-__all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "environment_parameters",
-           "scratch_size", "unsupported"]
+__all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "disturbance_parameters",
+           "environment_parameters", "human_rows", "scratch_size", "stage_times",
+           "unsupported"]
