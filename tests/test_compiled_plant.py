@@ -128,6 +128,7 @@ def test_paper_d_plant_equals_pinocchio(arms, disturbance):
     a = ModelPlant(r, human, disturbance=disturbance)
     b = ModelPlant(r, copy.deepcopy(human), disturbance=disturbance, compiled=False)
     assert a.compiled is not None, a.compiled_reason
+    assert a.compiled._hchain is not None           # the intention mapped in compiled code
     for p in (a, b):
         p.reset(c, [0.2, -0.3], t0=13.9)
     u = r.gravity(c) + 0.5
@@ -155,6 +156,20 @@ def test_the_human_rows_are_the_stage_times_of_the_rk4():
     for _ in range(40):
         assert times[0] == t and times[1] == t + 0.5 * h and times[2] == t + h
         times, t = times[2:], t + h
+
+
+def test_the_intention_mapped_in_the_kernel_equals_its_own_kinematics():
+    """Paper D's joint-space intention: the kernel's ``fk(q_h)``, ``J(q_h) q̇_h`` against the
+    intention's own (Pinocchio) call, at times across the shift and the bracing."""
+    from forcelab.plants.serial_chain import human_rows, intention_chain, scratch_size
+    human = subjects()[1].arm(robots.get("exoskeleton-2dof"), np.array([-1.2, 1.0]))
+    chain = intention_chain(human, 2)
+    assert chain is not None
+    times = list(np.linspace(0.0, 30.0, 61))
+    fast = human_rows(human, times, chain, np.zeros(scratch_size(2, 2)))
+    slow = human_rows(human, times)
+    assert fast.shape == slow.shape == (61, 5)
+    assert close(fast, slow) and np.ptp(slow[:, 0]) > 100.0     # K_h(t) braces: 320 -> 510
 
 
 def _x_xd(r, y):

@@ -39,7 +39,7 @@ import numba
 import numpy as np
 
 from forcelab.environments.base import FreeSpace
-from forcelab.environments.human import HumanArm
+from forcelab.environments.human import HumanArm, JointSpaceIntention
 from forcelab.environments.wall import SpringWall
 from forcelab.plants.friction import SinusoidalDisturbance
 
@@ -155,12 +155,34 @@ def stage_times(t: float, h: float, substeps: int) -> list:
     return out
 
 
-def human_rows(human, times) -> np.ndarray:
+def intention_chain(human, k: int):
+    """The packed arm (:func:`chain_parameters`) of a :class:`HumanArm`'s
+    :class:`~forcelab.environments.human.JointSpaceIntention` where the kernels cover that
+    arm (its own copy of the robot, Paper D's case), else ``None``: then
+    :func:`human_rows` maps the intended joints through the kinematics in compiled code,
+    ``x_h = fk(q_h)``, ``ẋ_h = J(q_h) q̇_h`` (to rounding, as the plant's own kinematics)."""
+    intention = human.intention
+    if type(intention) is not JointSpaceIntention or intention.robot.task_dim != k:
+        return None
+    if unsupported(intention.robot, FreeSpace(), True, None, False) is not None:
+        return None
+    return chain_parameters(intention.robot)
+
+
+def human_rows(human, times, chain=None, scratch=None) -> np.ndarray:
     """``(len(times), 1 + 2k)``: ``K_h(t), x_h(t), ẋ_h(t)`` of a :class:`HumanArm` at each
     time, evaluated by its own objects (``human.stiffness``, ``human.intention``: exact, the
     signals are not re-implemented). The human's side depends on ``t`` only, which is what
-    lets it be formed before the kernel runs the tick's RK4."""
+    lets it be formed before the kernel runs the tick's RK4. With ``chain``
+    (:func:`intention_chain`) the intention's joint signals are evaluated here (its
+    ``joints(t)``) and mapped to the hand by :func:`_intention_rows` (``scratch``: of
+    :func:`scratch_size` for that arm)."""
     rows = []
+    if chain is not None:
+        for t in times:
+            q_h, qd_h = human.intention.joints(t)
+            rows.append(np.concatenate([[human.stiffness.value(t)], q_h, qd_h]))
+        return _intention_rows(chain, np.ascontiguousarray(rows, dtype=float), scratch)
     for t in times:
         x_h, xd_h = human.intention(t)
         rows.append(np.concatenate([[human.stiffness.value(t)], x_h, xd_h]))
@@ -510,6 +532,35 @@ def _rk4(P, E, offset, y0, t, u, h, substeps, W, D, H):
     return y, t
 
 @_jit
+def _intention_rows(P, Hq, W):
+    """Rows ``(K_h, q_h, q̇_h)`` to ``(K_h, x_h, ẋ_h)``: ``x_h = fk(q_h)``, ``ẋ_h = J(q_h) q̇_h``
+    on the intention's arm ``P`` (:meth:`JointSpaceIntention.__call__`)."""
+    n, k = int(P[0]), int(P[1])
+    out = np.empty((Hq.shape[0], 1 + 2 * k))
+    x = np.empty(k)
+    J = np.empty((k, n))
+    R = W[0: 9 * n].reshape(n, 3, 3)
+    p = W[9 * n: 12 * n].reshape(n, 3)
+    o = 12 * n
+    Rq = W[o: o + 9].reshape(3, 3)
+    o += 9
+    oR = W[o: o + 9 * n].reshape(n, 3, 3)
+    op = W[o + 9 * n: o + 12 * n].reshape(n, 3)
+    Jw = W[o + 12 * n: o + 15 * n].reshape(3, n)
+    pe = W[o + 15 * n: o + 15 * n + 3]
+    for s in range(Hq.shape[0]):
+        _local(P, Hq[s, 1: 1 + n], R, p, Rq)
+        _kinematics(P, R, p, x, J, oR, op, Jw, pe)
+        out[s, 0] = Hq[s, 0]
+        for r in range(k):
+            out[s, 1 + r] = x[r]
+            acc = 0.0
+            for j in range(n):
+                acc += J[r, j] * Hq[s, 1 + n + j]
+            out[s, 1 + k + r] = acc
+    return out
+
+@_jit
 def _derivative_out(P, E, offset, t, y, u, W, D, H):
     dy = np.empty(y.shape[0])
     _derivative(P, E, offset, t, y, u, dy, W, D, H, 0)
@@ -606,6 +657,10 @@ class CompiledChain:
         self._human = isinstance(environment, HumanArm)
         #: No human: a placeholder row the kernels never read.
         self._no_rows = np.zeros((1, 1 + 2 * robot.task_dim))
+        #: A joint-space intention's arm, mapped to the hand in compiled code (or ``None``).
+        self._hchain = intention_chain(environment, robot.task_dim) if self._human else None
+        self._hscratch = (None if self._hchain is None else
+                          np.zeros(scratch_size(int(self._hchain[0]), robot.task_dim)))
         self._nu, self._ny = (robot.nq,), (2 * robot.nq,)
         #: The kernels' work memory, allocated once (they allocate only the new state).
         self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim))
@@ -622,8 +677,8 @@ class CompiledChain:
         if u.shape != self._nu or y.shape != self._ny:   # the kernels do not check bounds
             raise ValueError(f"command u must have shape {self._nu} and state y shape "
                              f"{self._ny}, got {u.shape} and {y.shape}")
-        H = (human_rows(self.environment, stage_times(t, h, substeps)) if self._human
-             else self._no_rows)
+        H = (human_rows(self.environment, stage_times(t, h, substeps), self._hchain,
+                        self._hscratch) if self._human else self._no_rows)
         return _rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
                     y, t, u, h, substeps, self.scratch, self.disturbance, H)
 
@@ -638,7 +693,8 @@ class CompiledChain:
 
     def derivative(self, t, y, u) -> np.ndarray:
         t = float(t)
-        H = human_rows(self.environment, [t]) if self._human else self._no_rows
+        H = (human_rows(self.environment, [t], self._hchain, self._hscratch) if self._human
+             else self._no_rows)
         return _derivative_out(self.chain, self.env, self._offset(), t,
                                np.ascontiguousarray(y, float), np.ascontiguousarray(u, float),
                                self.scratch, self.disturbance, H)
@@ -659,5 +715,6 @@ def compiled_chain(robot, environment, friction=None, disturbance=None):
 
 
 __all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "disturbance_parameters",
-           "environment_parameters", "human_rows", "scratch_size", "stage_times",
+           "environment_parameters", "human_rows", "intention_chain", "scratch_size",
+           "stage_times",
            "unsupported"]
