@@ -177,12 +177,18 @@ def human_rows(human, times, chain=None, scratch=None) -> np.ndarray:
     (:func:`intention_chain`) the intention's joint signals are evaluated here (its
     ``joints(t)``) and mapped to the hand by :func:`_intention_rows` (``scratch``: of
     :func:`scratch_size` for that arm)."""
+    if chain is not None:             # JointSpaceIntention.joints(t), one signal at a time
+        signals, stiffness = human.intention.signals, human.stiffness.value
+        n = len(signals)
+        rows = np.empty((len(times), 1 + 2 * n))
+        for r, t in enumerate(times):
+            row = rows[r]
+            row[0] = stiffness(t)
+            for i, sig in enumerate(signals):
+                row[1 + i] = sig.value(t)
+                row[1 + n + i] = sig.d1(t)
+        return _intention_rows(chain, rows, scratch)
     rows = []
-    if chain is not None:
-        for t in times:
-            q_h, qd_h = human.intention.joints(t)
-            rows.append(np.concatenate([[human.stiffness.value(t)], q_h, qd_h]))
-        return _intention_rows(chain, np.ascontiguousarray(rows, dtype=float), scratch)
     for t in times:
         x_h, xd_h = human.intention(t)
         rows.append(np.concatenate([[human.stiffness.value(t)], x_h, xd_h]))
