@@ -91,10 +91,11 @@ class ModelPlant:
         Step with the compiled kernels of :mod:`forcelab.plants.serial_chain` where they
         cover the plant (default ``True``): the same equations, equal to rounding (~1e-15),
         about 10× faster. They cover a revolute serial chain with rigid joints, with or
-        without joint friction, no disturbance, in free space or on a :class:`SpringWall`
-        (with its friction and stiffness schedule); anything else (a drive, a constraint, a
-        disturbance, another environment) and any step near a joint limit take the Pinocchio
-        path, as does every step with ``compiled=False``. :attr:`compiled` is the kernel's
+        without joint friction, with or without a :class:`SinusoidalDisturbance`, in free
+        space, on a :class:`SpringWall` (with its friction and stiffness schedule) or held by
+        a :class:`~forcelab.environments.HumanArm` (Paper D's plant); anything else (a drive,
+        a constraint, another disturbance or environment) and any step near a joint limit
+        take the Pinocchio path, as does every step with ``compiled=False``. :attr:`compiled` is the kernel's
         binding or ``None``, :attr:`compiled_reason` why not.
     """
 

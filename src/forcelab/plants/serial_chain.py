@@ -23,9 +23,20 @@ the end-effector frame, the task rows and gravity. The kernels are
 The results equal the Pinocchio path's to rounding (a different order of the same sums:
 ~1e-15 relative; ``tests/test_compiled_plant.py`` checks 1e-12 on the catalog's arms, the
 Panda and the UR5). What the kernels cover is stated by :func:`unsupported` (revolute joints
-in a chain, no armature, rigid joints, no disturbance, free space or a
-:class:`~forcelab.environments.SpringWall`); the plant takes its Pinocchio path for
-anything else, and for a step near a joint limit (the joint stops).
+in a chain, no armature, rigid joints, no disturbance or a sinusoidal one, free space, a
+:class:`~forcelab.environments.SpringWall` or a :class:`~forcelab.environments.HumanArm`);
+the plant takes its Pinocchio path for anything else, and for a step near a joint limit
+(the joint stops).
+
+Paper D's plant (``huang-li-yang-admittance-exoskeleton.txt``, §IV: the exoskeleton held by a
+subject, ``f_dis`` on the joints, 40 RK4 substeps a 25 Hz tick): the disturbance
+``d(t) = A sin(ω t + φ)`` is a closed form in :func:`_derivative`; the human's law
+``F = K_h(t) (x − x_h(t)) + D_h (ẋ − ẋ_h(t))`` (:meth:`HumanArm.force`) has a side that
+depends on time only. Its Python objects (the stiffness schedule, the intention's joint
+signals) are evaluated at the tick's ``2 substeps + 1`` stage times (:func:`stage_times`,
+:func:`human_rows`: exact, not re-implemented) and passed in as rows; a
+:class:`~forcelab.environments.human.JointSpaceIntention`'s hand path ``fk(q_h)``,
+``J(q_h) q̇_h`` is mapped in compiled code on its own arm (:func:`_intention_rows`).
 
 ``cache=True``: numba compiles once per machine and environment (about 10 s on the 2-core
 development machine) and loads the cached machine code afterwards (``docs/performance.md``).
