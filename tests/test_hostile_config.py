@@ -18,9 +18,44 @@ import pytest
 import forcelab
 from forcelab.config import Range, apply_overrides, flatten, validate
 from forcelab.scenarios import catalog
+from forcelab.studies.zhou import scenarios as zhou_scenarios
 
 HOSTILE = (math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, "abc", None, "wrong length")
 BASE = [n for n in catalog.names() if not n.endswith("-realistic")]
+
+
+_CERTIFIED: dict = {}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_synthesis_per_problem():
+    """Paper B's §5 design of one ``(leak, centre, radius)`` is computed once per process.
+
+    The corpus builds every ``zhou/*`` entry with the same legal-ordinary synthesis values
+    (``synthesis.disk_radius = 1`` and the like), so each entry asked
+    :func:`~forcelab.studies.zhou.designs.certified` for the same problem; a problem whose
+    synthesis fails verification is not cached by its ``lru_cache`` (an exception), so the
+    ≈15–25 s LMI solve ran again for each of the 9 entries. Here its outcome — the design
+    or the very ``SynthesisError`` — is kept and given back for the identical problem: the
+    first entry runs the synthesis, the others see its result, and every key of every entry
+    is still built and judged by the same assertions (issue 25)."""
+    real = zhou_scenarios.certified
+
+    def memo(leak, centre, radius):
+        k = (float(leak), float(centre), float(radius))
+        if k not in _CERTIFIED:
+            try:
+                _CERTIFIED[k] = real(leak, centre, radius)
+            except ValueError as exc:
+                _CERTIFIED[k] = exc
+        out = _CERTIFIED[k]
+        if isinstance(out, ValueError):
+            raise out.with_traceback(None)
+        return out
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(zhou_scenarios, "certified", memo)
+        yield
 
 
 def checks(cfg, prefix=""):
