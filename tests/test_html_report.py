@@ -56,7 +56,9 @@ class _Value(float):
 @pytest.fixture(scope="module")
 def page(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
-    reproduce("baseline", out)
+    # the page's structure and its images are the point, not the runs' length: 2 s each
+    # (the metrics start at 1 s; 10 s by default)
+    reproduce("baseline", out, overrides={"sim.duration": 2.0})
     group = out / "claims"         # a group with a claim of each verdict, written as reproduce does
     known = {("x/a", "model"): _Value(0.5), ("x/a-realistic", "model"): _Value(2.0),
              ("x/b", "model"): _Value(3.0), ("x/b-improved", "model"): _Value(0.1),

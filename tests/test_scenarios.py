@@ -165,7 +165,11 @@ def test_cli_run_writes_results_and_figure(tmp_path):
 
 
 def test_reproduce_baseline_writes_summary(tmp_path):
-    res = runner.invoke(app, ["reproduce", "baseline", "--out", str(tmp_path)])
+    # the files and the summary's rows are the point, not the runs' length: 2 s of each run
+    # (its metrics start at 1 s; 10 s by default)
+    # (the README's `forcelab reproduce baseline`, tests/test_readme.py, runs it in full)
+    res = runner.invoke(app, ["reproduce", "baseline", "--set", "sim.duration=2",
+                              "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
     text = (tmp_path / "summary.md").read_text()
     assert "baseline/impedance-wall" in text and "RMS force" in text
