@@ -154,7 +154,14 @@ def test_zeroing_the_robust_gain_turns_a_pinned_claim_red():
 
     pinned = json.loads(PINS.read_text())
     broken = {"controller.K": (0.0, 0.0, 0.0, 0.0)}
-    run = lambda name: forcelab.run(spec(name)[0], broken | spec(name)[1])  # noqa: E731
+    done = {}     # the three C-sat claims judge the same run: it is simulated once, not thrice
+
+    def run(name):
+        key = repr(spec(name))
+        if key not in done:
+            done[key] = forcelab.run(spec(name)[0], broken | spec(name)[1])
+        return done[key]
+
     red = []
     for claim in robust.CLAIMS:
         if claim.id.startswith("C-sat"):
