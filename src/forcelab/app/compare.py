@@ -23,7 +23,6 @@ from collections.abc import Callable
 
 from forcelab.comparison import run as cmp
 from forcelab.comparison.registry import CONTROLLERS, TASKS, get_task, supported
-from forcelab.config import flatten
 from forcelab.scenarios import catalog
 from forcelab.sections import PLANTS
 from forcelab.validation import unknown
@@ -116,13 +115,8 @@ def spread(common: dict, runs) -> dict[str, dict]:
     ``ValueError`` for a key no run has, or a value a run refuses (naming it)."""
     out, used = {}, set()
     for key, sc in runs:
-        have = {p.key for p in flatten(sc.config)}
-        mine = {k: v for k, v in common.items() if k in have}
+        mine = catalog.overrides_it_has(key, sc, common)
         if mine:
-            try:
-                sc.configure(mine)
-            except ValueError as exc:
-                raise ValueError(f"{key}: {exc}") from None
             out[key] = mine
             used |= set(mine)
     for k in common:

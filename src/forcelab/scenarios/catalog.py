@@ -270,6 +270,20 @@ def _group_scenarios(group: str) -> dict[str, Scenario]:
     return importlib.import_module(f"forcelab.studies.{study}.scenarios").SCENARIOS
 
 
+def overrides_it_has(name: str, sc: Scenario, overrides: dict) -> dict:
+    """The overrides of ``overrides`` whose key the scenario ``sc`` has, checked against its
+    ranges (``ValueError`` prefixed with ``name`` for a value it refuses); ``{}`` if none.
+    What a group's reproduce and a comparison's ``--set`` give each of their runs."""
+    have = {p.key for p in flatten(sc.config)}
+    mine = {k: v for k, v in overrides.items() if k in have}
+    if mine:
+        try:
+            sc.configure(mine)
+        except ValueError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+    return mine
+
+
 def group_overrides(group: str | None, overrides: dict | None) -> dict[str, dict]:
     """``{group: {scenario: overrides}}``: each override for every scenario of the group (of
     every group, for ``None``) that has its key, checked against each one's ranges.
@@ -285,13 +299,8 @@ def group_overrides(group: str | None, overrides: dict | None) -> dict[str, dict
     used: set[str] = set()
     for g in names if overrides else ():
         for name, sc in _group_scenarios(g).items():
-            have = {p.key for p in flatten(sc.config)}
-            mine = {k: v for k, v in overrides.items() if k in have}
+            mine = overrides_it_has(name, sc, overrides)
             if mine:
-                try:
-                    sc.configure(mine)
-                except ValueError as exc:
-                    raise ValueError(f"{name}: {exc}") from None
                 out[g][name] = mine
                 used |= set(mine)
     for k in overrides:
