@@ -87,15 +87,22 @@ class Sensors:
             if getattr(self, name) is None:
                 setattr(self, name, Channel())
         self._previous = None       # (t, encoder sample) for the differenced velocity
+        self._exact = False         # known at reset (a channel may be changed until then)
 
     @classmethod
     def ideal(cls) -> "Sensors":
         return cls()
 
     def reset(self):
-        for ch in (self.encoder, self.velocity, self.joint_torque, self.force, self.aux):
+        chans = (self.encoder, self.velocity, self.joint_torque, self.force, self.aux)
+        for ch in chans:
             ch.reset()
         self._previous = None
+        #: Every channel exact (no bias, noise or dropout) and no differencing: a sample is
+        #: a copy of the true signal, with no random draw (what the channels would give).
+        self._exact = (not self.differentiate and type(self).samples is Sensors.samples
+                       and all(type(ch) is Channel and not (ch.bias or ch.noise_std or ch.dropout)
+                               for ch in chans))
 
     def _velocity(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         if not self.differentiate:
@@ -106,6 +113,9 @@ class Sensors:
         return (q - prev[1]) / (t - prev[0])
 
     def measure(self, truth: Truth, rng: np.random.Generator) -> Measurement:
+        if self._exact:
+            return Measurement(truth.t, truth.q.copy(), truth.v.copy(), truth.tau_joint.copy(),
+                               truth.f_contact.copy(), truth.aux.copy())
         return Measurement(truth.t, *self.samples(truth, rng))
 
     def samples(self, truth: Truth, rng: np.random.Generator) -> list:

@@ -112,6 +112,8 @@ class ModelPlant:
         self.environment.check(self.robot)
         self.transmission = transmission or RigidTransmission()
         self.transmission.bind(robot.nq)
+        #: No transmission signals (the base class's empty ``aux``): the Truth shares one.
+        self._no_aux = type(self.transmission).aux is Transmission.aux
         self.friction = friction if friction is not None and friction.active else None
         self.disturbance = disturbance if disturbance is not None and getattr(
             disturbance, "active", True) else None
@@ -328,13 +330,15 @@ class ModelPlant:
         ``quat`` is the end effector's orientation in the task frame (spatial arms only).
         """
         n = self.nq
-        q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
+        y = self.y.copy()          # the Truth's q and v: views of one copy of the state
+        q, v, z = y[:n], y[n: 2 * n], y[2 * n:]
         if self.saturate_effort and self._effort:
             u = self.monitor.clip(u)
         if self.compiled is not None:   # one kernel call: the same kinematics and wall law
             x, xd, f, R_TE = self.compiled.observe(self.t, self.y)
             quat = to_quaternion(R_TE) if self._spatial else _EMPTY
-            tau_link = u
+            tau_joint = u - self.friction(v) if self.friction is not None else u.copy()
+            return self._truth(q, v, x, xd, f, tau_joint, z, quat)
         else:
             x, J = self.robot.kinematics(q)
             quat = _EMPTY
@@ -348,12 +352,17 @@ class ModelPlant:
             else:
                 f = self.environment.force(self.t, x, xd)
         tau_joint = tau_link - (self.friction(v) if self.friction is not None else 0.0)
+        return self._truth(q, v, x, xd, np.array(f, dtype=float), tau_joint, z, quat)
+
+    def _truth(self, q, v, x, xd, f, tau_joint, z, quat) -> Truth:
+        """The tick's :class:`Truth` (``q``, ``v`` and ``f`` the plant's own copies), once
+        the state is checked against the limits."""
         if self.y is self._quiet_y:        # the last step's scan found nothing to log
             self.monitor.quiet()
         else:
             self.monitor.observe(self.t, q, v)
-        return Truth(self.t, q.copy(), v.copy(), x, xd, np.array(f, dtype=float), tau_joint,
-                     self.transmission.aux(q, v, z), quat)
+        aux = _EMPTY if self._no_aux else self.transmission.aux(q, v, z)
+        return Truth(self.t, q, v, x, xd, f, tau_joint, aux, quat)
 
     def energy(self) -> float:
         """Kinetic plus gravitational potential energy of the links [J]."""

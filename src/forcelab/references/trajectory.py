@@ -12,11 +12,14 @@ from forcelab.validation import as_matrix
 class _Axes:
     """One group of per-axis signals, evaluated with their first two derivatives. A group of
     constants is evaluated once (read-only arrays: a consumer that wrote into a reference
-    would corrupt the next tick's)."""
+    would corrupt the next tick's); otherwise one array a tick holds the three rows (the
+    values, then the first and the second derivatives: the same floats as one array each)."""
 
     def __init__(self, signals):
         self._fns = ([s.value for s in signals], [s.d1 for s in signals],
                      [s.d2 for s in signals])
+        self._all = [f for fns in self._fns for f in fns]
+        self._shape = (3, len(signals))
         self.fixed = None
         if all(isinstance(s, Constant) for s in signals):
             self.fixed = tuple(self._frozen(fns) for fns in self._fns)
@@ -37,7 +40,8 @@ class _Axes:
         """``(values, first derivatives, second derivatives)`` at ``t``."""
         if self.fixed is not None:
             return self.fixed
-        return tuple(np.array([f(t) for f in fns]) for fns in self._fns)
+        rows = np.array([f(t) for f in self._all]).reshape(self._shape)
+        return rows[0], rows[1], rows[2]
 
 
 class TrajectoryReference:

@@ -202,6 +202,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     truth = run.truth                # a stage's start may read tick 0 again (FaultInjection)
     diag_names = run.diag_names = tuple(controller.diag_names)
     diag = run.diag = np.empty((n, len(diag_names)))
+    log_diag = len(diag_names) > 0          # an empty row's copy is not free
     (on_ticking, on_observed, measures, on_command, on_logged, on_stepping,
      on_stepped) = (hooks(stages, h) for h in HOOKS)
     on_close = hooks(stages, "close")
@@ -251,7 +252,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 log_aux[k] = truth.aux
             if log_quat is not None:
                 log_quat[k] = truth.quat
-            diag[k] = controller.diag
+            if log_diag:
+                diag[k] = controller.diag
 
             for hook in on_logged:          # faults' row first; safety, divergence may stop
                 hook(k, t, truth, u)
