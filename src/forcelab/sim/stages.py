@@ -176,9 +176,18 @@ def hooks(stages, name: str) -> list:
 
 # ------------------------------------------------------------------ divergence
 def finite(a: np.ndarray) -> bool:
-    """Every entry of ``a`` finite: one dot product (a NaN or inf makes it non-finite), the
-    exact test only when it is not (a finite ``a`` beyond 1e154 overflows the dot)."""
-    return math.isfinite(a @ a) or bool(np.all(np.isfinite(a)))
+    """Every entry of ``a`` finite: one sum of its floats (a NaN or inf makes it
+    non-finite), the exact test only when it is not (finite entries beyond 1e308 overflow
+    the sum)."""
+    return math.isfinite(sum(a.ravel().tolist())) or bool(np.all(np.isfinite(a)))
+
+
+def square_norm(a: np.ndarray) -> float:
+    """``aᵀa`` of a short vector, on its floats (cheaper than a numpy call at this size)."""
+    s = 0.0
+    for x in a.ravel().tolist():
+        s += x * x
+    return s
 
 
 class Divergence(Stage):
@@ -204,7 +213,7 @@ class Divergence(Stage):
 
     def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
         v = truth.v
-        if not finite(u) or float(v @ v) > self._speed2:
+        if not finite(u) or square_norm(v) > self._speed2:
             problem = self.problem(u)
             if problem:          # a non-finite command never enters the log or the plant
                 rows = k + 1 if np.all(np.isfinite(u)) else k
