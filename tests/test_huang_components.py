@@ -312,3 +312,32 @@ def test_nominal_dob_start_needs_it_in_tau():
 def test_controller_rejects_other_arms():
     with pytest.raises(ValueError, match="2-joint"):
         _controller(robot=robots.get("reconfigurable-3dof"))
+
+
+def test_signal_samples_are_their_scalar_values_bit_for_bit():
+    """``Signal.sample`` (the compiled plant's human rows at every RK4 stage time at once)
+    gives each time the floats of ``value`` and ``d1``, the signs of zeros included: the
+    subjects' stiffness schedules and intentions (sums of smooth steps and sines), a ramp
+    and the base class's loop (a signal that does not override it)."""
+    from forcelab.references.signals import Constant, Ramp, Signal, Sine
+
+    class Square(Signal):                       # the base class's sample: a loop
+        def value(self, t):
+            return t * t
+
+        def d1(self, t):
+            return 2.0 * t
+
+    rng = np.random.default_rng(3)
+    times = np.concatenate([rng.uniform(0.0, 40.0, 2000), [0.0, 9.0, 11.0, 14.0, 24.0, 26.0]])
+    signals = [Sine(0.3, -2.0, 7.0, 1.0), Constant(-0.0), Ramp(0.1, 0.5), Square(),
+               SmoothStep(1.0, 2.0), SmoothStep(-1.0, 1.0, 3.0, 0.5) + Sine(0.0, 1.0, 2.0)]
+    for s in subjects():
+        signals += [s.stiffness_schedule(), *s.intention_signals([0.1, -0.2])]
+    for sig in signals:
+        value, d1 = sig.sample(times)
+        want_v = np.array([sig.value(t) for t in times])
+        want_d = np.array([sig.d1(t) for t in times])
+        for got, want in ((value, want_v), (d1, want_d)):
+            assert np.array_equal(got, want), sig
+            assert np.array_equal(np.signbit(got), np.signbit(want)), sig

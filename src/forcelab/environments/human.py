@@ -78,6 +78,15 @@ class SmoothStep(Signal):
     def d2(self, t):
         return (self.v1 - self.v0) * self._s(t)[2]
 
+    def sample(self, times):
+        u = (times - self.t0) / self.ramp
+        inside = (u > 0.0) & (u < 1.0)
+        ui, r = u[inside], self.ramp
+        s, ds = (u >= 1.0).astype(float), np.zeros(times.shape)
+        s[inside] = ui * ui * (3.0 - 2.0 * ui)
+        ds[inside] = 6.0 * ui * (1.0 - ui) / r
+        return self.v0 + (self.v1 - self.v0) * s, (self.v1 - self.v0) * ds
+
 
 class HumanArm(CompliantEnvironment):
     """A human arm holding the end effector: impedance ``K_h(t)``, ``D_h`` toward ``x_h(t)``.

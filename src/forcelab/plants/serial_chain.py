@@ -186,18 +186,16 @@ def human_rows(human, times, chain=None, scratch=None) -> np.ndarray:
     signals are not re-implemented). The human's side depends on ``t`` only, which is what
     lets it be formed before the kernel runs the tick's RK4. With ``chain``
     (:func:`intention_chain`) the intention's joint signals are evaluated here (its
-    ``joints(t)``) and mapped to the hand by :func:`_intention_rows` (``scratch``: of
+    ``joints(t)``, each signal at every time at once: :meth:`Signal.sample`, bit for bit its
+    ``value`` and ``d1``) and mapped to the hand by :func:`_intention_rows` (``scratch``: of
     :func:`scratch_size` for that arm)."""
-    if chain is not None:             # JointSpaceIntention.joints(t), one signal at a time
-        signals, stiffness = human.intention.signals, human.stiffness.value
+    if chain is not None:     # JointSpaceIntention.joints(t) at every time, signal by signal
+        signals, times = human.intention.signals, np.asarray(times, float)
         n = len(signals)
         rows = np.empty((len(times), 1 + 2 * n))
-        for r, t in enumerate(times):
-            row = rows[r]
-            row[0] = stiffness(t)
-            for i, sig in enumerate(signals):
-                row[1 + i] = sig.value(t)
-                row[1 + n + i] = sig.d1(t)
+        rows[:, 0] = human.stiffness.sample(times)[0]
+        for i, sig in enumerate(signals):
+            rows[:, 1 + i], rows[:, 1 + n + i] = sig.sample(times)
         return _intention_rows(chain, rows, scratch)
     rows = []
     for t in times:

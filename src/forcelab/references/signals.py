@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+import numpy as np
+
 from forcelab.validation import finite
 
 
@@ -27,6 +29,13 @@ class Signal:
     def d2(self, t: float) -> float:
         raise NotImplementedError
 
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(value, d1)`` at each of ``times`` (a float array): the floats :meth:`value` and
+        :meth:`d1` give one time at a time, bit for bit (the signals below form the same
+        operations elementwise, the sines by ``math``, as their scalar forms do)."""
+        return (np.array([self.value(t) for t in times.tolist()]),
+                np.array([self.d1(t) for t in times.tolist()]))
+
     def __add__(self, other: "Signal") -> "Signal":
         return Sum((self, as_signal(other)))
 
@@ -40,6 +49,9 @@ class Constant(Signal):
 
     def d1(self, t):
         return 0.0
+
+    def sample(self, times):
+        return np.full(times.shape, float(self.c)), np.zeros(times.shape)
 
     def d2(self, t):
         return 0.0
@@ -62,6 +74,12 @@ class Sine(Signal):
 
     def d2(self, t):
         return -self.amplitude * self.omega**2 * math.sin(self.omega * t + self.phase)
+
+    def sample(self, times):
+        arg = (self.omega * times + self.phase).tolist()
+        sin = np.array([math.sin(a) for a in arg])
+        cos = np.array([math.cos(a) for a in arg])
+        return self.offset + self.amplitude * sin, (self.amplitude * self.omega) * cos
 
 
 def Cosine(offset=0.0, amplitude=1.0, omega=1.0, phase=0.0) -> Sine:
@@ -88,6 +106,13 @@ class Sum(Signal):
     def d2(self, t):
         return sum(s.d2(t) for s in self.terms)
 
+    def sample(self, times):
+        value, d1 = np.zeros(times.shape), np.zeros(times.shape)   # sum() starts at 0
+        for s in self.terms:
+            v, d = s.sample(times)
+            value, d1 = value + v, d1 + d
+        return value, d1
+
 
 @dataclass(frozen=True)
 class Ramp(Signal):
@@ -104,6 +129,9 @@ class Ramp(Signal):
 
     def d2(self, t):
         return 0.0
+
+    def sample(self, times):
+        return self.start + self.rate * times, np.full(times.shape, float(self.rate))
 
 
 def as_signal(s, name: str = "signal") -> Signal:
