@@ -294,3 +294,47 @@ def test_cli_runs_and_describes_a_comparison_pair_by_name(tmp_path):
     assert res.exit_code == 0 and "nominal.stiffness_scale" in res.output
     res = runner.invoke(app, ["list"])
     assert res.exit_code == 0 and "constrained-plane" in res.output and "aliases:" in res.output
+
+
+def test_a_remembered_reach_check_still_refuses_another_arm_or_a_mutable_signal():
+    """``check_reachable`` remembers a check that passed (every build of a task repeats it):
+    the same reference on a shorter arm, and a wider one on the same arm, are checked
+    again and refused, and a signal that can change (not a frozen dataclass) is never remembered."""
+    from forcelab import robots
+    from forcelab.references.signals import Constant, Signal, Sine
+    from forcelab.references.trajectory import (_REACHABLE, TrajectoryReference,
+                                                check_reachable)
+
+    ref = TrajectoryReference(position=[Constant(1.2), Sine(0.0, 0.3, 2.0)])
+    arm = robots.get("planar-2dof", lengths=(1.0, 1.0))
+    q0 = np.array([0.3, 0.9])
+    check_reachable(arm, ref, 2.0, q0=q0)
+    check_reachable(arm, ref, 2.0, q0=q0)                 # remembered: no new entry
+    n = len(_REACHABLE)
+    with pytest.raises(ValueError, match="leaves the workspace"):
+        check_reachable(robots.get("planar-2dof", lengths=(0.6, 0.6)), ref, 2.0, q0=q0)
+    with pytest.raises(ValueError, match="leaves the workspace"):
+        check_reachable(robots.get("planar-2dof", lengths=(1.0, 1.0)),
+                        TrajectoryReference(position=[Constant(1.2), Sine(0.0, 3.0, 2.0)]),
+                        2.0, q0=q0)
+
+    class Moving(Signal):                                  # mutable: never remembered
+        def __init__(self, c):
+            self.c = c
+
+        def value(self, t):
+            return self.c
+
+        def d1(self, t):
+            return 0.0
+
+        def d2(self, t):
+            return 0.0
+
+    far = Moving(0.0)
+    moving = TrajectoryReference(position=[Constant(1.2), far])
+    check_reachable(arm, moving, 2.0, q0=q0)
+    far.c = 5.0
+    with pytest.raises(ValueError, match="leaves the workspace"):
+        check_reachable(arm, moving, 2.0, q0=q0)
+    assert len(_REACHABLE) == n

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from forcelab.references.signals import Constant, as_signals
@@ -91,13 +93,61 @@ def _rotation(R) -> np.ndarray:
     return R
 
 
+#: Checks that passed, by :func:`_reach_key` (every scenario build checks its reference: a
+#: sweep's or a test suite's builds of one task repeat the same 50 inverse kinematics).
+_REACHABLE: dict = {}
+
+
+def _frozen(value) -> bool:
+    """``value`` cannot change: a number, or a frozen dataclass (a signal) of such values
+    (a tuple of them, a :class:`~forcelab.references.signals.Sum`'s terms, included)."""
+    if isinstance(value, (int, float, str)):
+        return True
+    if isinstance(value, tuple):
+        return all(map(_frozen, value))
+    params = getattr(type(value), "__dataclass_params__", None)
+    return (params is not None and params.frozen
+            and all(_frozen(getattr(value, f.name)) for f in dataclasses.fields(value)))
+
+
+def _reach_key(robot, reference, duration, samples, q0, axes):
+    """What a check's outcome depends on, or ``None`` where it cannot be told: the arm's
+    kinematics and limits (its forward kinematics and Jacobian at three fixed
+    configurations, which any change of a joint's placement, axis or type moves, and the
+    limits, as bytes), the reference's position signals (frozen dataclasses: equal
+    signals give equal keys), the duration, the samples, the start and the axes."""
+    if (type(reference) is not TrajectoryReference or not hasattr(robot, "kinematics")
+            or reference.position is None or not all(map(_frozen, reference.position))):
+        return None
+    probes = np.linspace(-0.9, 1.1, 3 * robot.nq).reshape(3, robot.nq)
+    shape = b"".join(np.concatenate([x.ravel(), J.ravel()]).tobytes()
+                     for x, J in map(robot.kinematics, probes))
+    limits = np.concatenate([robot.limits.lower, robot.limits.upper]).tobytes()
+    start = None if q0 is None else np.asarray(q0, float).tobytes()
+    return (shape, limits, reference.position, float(duration), int(samples), start,
+            None if axes is None else tuple(axes))
+
+
 def check_reachable(robot, reference, duration: float, samples: int = 50, q0=None,
                     axes=None) -> None:
     """Raise ``ValueError`` if the position reference leaves the workspace within ``duration``.
 
     ``axes`` restricts the check to the motion-controlled axes: a force-controlled axis's
     position value is replaced by the current solution's (``None``: check every axis).
+    A check that passed is remembered (:func:`_reach_key`), so the same arm and reference
+    are checked once a process.
     """
+    key = _reach_key(robot, reference, duration, samples, q0, axes)
+    if key is not None and key in _REACHABLE:
+        return
+    _check_reachable(robot, reference, duration, samples, q0, axes)
+    if key is not None:
+        if len(_REACHABLE) > 1024:
+            _REACHABLE.clear()
+        _REACHABLE[key] = True
+
+
+def _check_reachable(robot, reference, duration, samples, q0, axes) -> None:
     q = robot.neutral() if q0 is None else np.asarray(q0, float)
     for t in np.linspace(0.0, duration, samples):
         try:
