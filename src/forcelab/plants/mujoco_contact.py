@@ -162,14 +162,19 @@ def wall_force(m, d, ball: int, f6: np.ndarray | None = None) -> np.ndarray:
     wall: minus the force on the ball); ``f6``: a (6,) scratch buffer (the plant's, so that
     the per-tick read allocates none)."""
     f_w = np.zeros(3)
+    n = d.ncon
+    if n == 0:
+        return f_w
     f6 = np.zeros(6) if f6 is None else f6
-    for i in range(d.ncon):
-        c = d.contact[i]
-        if ball not in (c.geom1, c.geom2):
+    con = d.contact               # the contacts' fields as arrays (one view each, not a
+    geom1, geom2, frames = con.geom1, con.geom2, con.frame   # wrapper per contact)
+    for i in range(n):
+        g1 = geom1[i]
+        if ball != g1 and ball != geom2[i]:
             continue
         mujoco.mj_contactForce(m, d, i, f6)
-        on_geom2 = c.frame.reshape(3, 3).T @ f6[:3]       # normal: geom1 → geom2
-        f_w += on_geom2 if c.geom1 == ball else -on_geom2
+        on_geom2 = frames[i].reshape(3, 3).T @ f6[:3]     # normal: geom1 → geom2
+        f_w += on_geom2 if g1 == ball else -on_geom2
     return f_w
 
 

@@ -79,6 +79,11 @@ from forcelab.transmissions.harmonic_drive import HarmonicDrive
 from forcelab.transmissions.rigid import RigidTransmission, Transmission
 from forcelab.validation import as_vector, positive
 
+#: MuJoCo's constraint types as plain ints: an array compared with the enum itself costs
+#: about 10 µs (the enum is converted element by element), with its int well under 1 µs.
+_FRICTION_DOF = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
+_LIMIT_JOINT = int(mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
+
 #: The plant, and the names of its parts it re-exports (they were defined here before the
 #: split by job; ``sections.make_plant`` and the tests import them from this module).
 __all__ = ["ARM_TIMECONST", "CARRIAGE_MASS", "EE_RADIUS", "NATIVE_DAMPRATIO", "NATIVE_FRICTION",
@@ -477,15 +482,13 @@ class MujocoPlant:
 
     def _constraint_force(self) -> np.ndarray:
         """Generalized force of the contact and equality rows on the arm's joints."""
-        c = mujoco.mjtConstraint
-        return self._rows_force(lambda t: (t != c.mjCNSTR_FRICTION_DOF)
-                                & (t != c.mjCNSTR_LIMIT_JOINT))
+        return self._rows_force(lambda t: (t != _FRICTION_DOF) & (t != _LIMIT_JOINT))
 
     def _joint_friction(self) -> np.ndarray:
         """MuJoCo's joint friction torque on the links: damping and dry friction [N m]."""
         if not self._dry:
             return -self.data.qfrc_passive[: self.nq]
-        dry = self._rows_force(lambda t: t == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
+        dry = self._rows_force(lambda t: t == _FRICTION_DOF)
         return -(self.data.qfrc_passive[: self.nq] + dry)
 
     def _friction(self, xd, f_wall=None) -> np.ndarray:
