@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcelab.signals import Measurement, Truth
-from forcelab.validation import finite, positive
+from forcelab.validation import all_finite, finite, positive
 
 #: The channels of a :class:`Sensors` suite, in :class:`~forcelab.signals.Measurement` order.
 CHANNELS = ("encoder", "velocity", "joint_torque", "force", "aux")
@@ -151,7 +151,7 @@ class SensorDriver:
         """
         stale = []
         for i, y in enumerate(samples):
-            if y is not None and (y.size == 0 or np.isfinite(y).all()):
+            if y is not None and (y.size == 0 or all_finite(y)):
                 self._valid[i] = y
                 continue
             if self._valid[i] is None:

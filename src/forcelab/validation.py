@@ -6,6 +6,7 @@ Validation happens at construction time, never on the per-tick hot path.
 from __future__ import annotations
 
 import difflib
+import math
 
 import numpy as np
 
@@ -57,6 +58,13 @@ def check_finite(arr, name: str, allow_inf: bool = False) -> None:
         where = "" if arr.ndim == 0 else f" (entry {np.argwhere(bad)[0].tolist()})"
         raise ValueError(f"{name} must be {'a number' if allow_inf else 'finite'}, got "
                          f"{arr[bad].flat[0]}{where}")
+
+
+def all_finite(a: np.ndarray) -> bool:
+    """Every entry of ``a`` finite, for the per-tick checks: one sum of its floats (a NaN or
+    inf makes it non-finite; cheaper than a numpy call at a state's size), the exact test
+    only when it is not (finite entries beyond 1e308 overflow the sum)."""
+    return math.isfinite(sum(a.ravel().tolist())) or bool(np.all(np.isfinite(a)))
 
 
 def _short(value) -> str:

@@ -53,7 +53,6 @@ A user stage, e.g. one that logs a signal and stops a run once the arm touches::
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 import warnings
 
@@ -64,6 +63,7 @@ from forcelab.safety import Safety, environment_reach
 from forcelab.sensors import CHANNELS
 from forcelab.sim.checks import force_direction, no_contact, record, warn
 from forcelab.sim.result import SimResult
+from forcelab.validation import all_finite
 
 #: The per-tick hooks, in the order the loop calls them within a tick.
 HOOKS = ("ticking", "observed", "measure", "command", "logged", "stepping", "stepped")
@@ -175,13 +175,6 @@ def hooks(stages, name: str) -> list:
 
 
 # ------------------------------------------------------------------ divergence
-def finite(a: np.ndarray) -> bool:
-    """Every entry of ``a`` finite: one sum of its floats (a NaN or inf makes it
-    non-finite), the exact test only when it is not (finite entries beyond 1e308 overflow
-    the sum)."""
-    return math.isfinite(sum(a.ravel().tolist())) or bool(np.all(np.isfinite(a)))
-
-
 def square_norm(a: np.ndarray) -> float:
     """``aᵀa`` of a short vector, on its floats (cheaper than a numpy call at this size)."""
     s = 0.0
@@ -207,13 +200,13 @@ class Divergence(Stage):
         self.run, self.plant = run, run.plant
 
     def observed(self, k: int, t: float, truth) -> None:
-        if not finite(self.plant.y):
+        if not all_finite(self.plant.y):
             raise SimulationDiverged(f"simulation diverged at t = {t:.4f} s: the plant "
                                      "state is not finite", self.run.partial(k), t)
 
     def logged(self, k: int, t: float, truth, u: np.ndarray) -> None:
         v = truth.v
-        if not finite(u) or square_norm(v) > self._speed2:
+        if not all_finite(u) or square_norm(v) > self._speed2:
             problem = self.problem(u)
             if problem:          # a non-finite command never enters the log or the plant
                 rows = k + 1 if np.all(np.isfinite(u)) else k
