@@ -217,10 +217,27 @@ def _prismatic():
                      JointModule("z"), LinkModule(0.5, 1.0)], gravity=(0, -9.81, 0))
 
 
+def _replaced_phi():
+    """Paper B's plane whose φ was replaced after it declared its closed form: no longer
+    the form the kernel evaluates."""
+    from forcelab.environments import config_a_plane
+    env = config_a_plane(1.0, 1.0, 1.0)
+    env.phi_fn = lambda q: np.array([np.cos(q[0]) + np.cos(q[0] + q[1]) - 1.1])
+    return env
+
+
 UNSUPPORTED = {
-    "drive": (lambda r: {"transmission": HarmonicDrive()}, "drive"),
+    "subclassed drive": (lambda r: {"transmission": type("MyDrive", (HarmonicDrive,), {})()},
+                         "MyDrive"),
     "constraint": (lambda r: {"environment": HolonomicConstraint(
-        lambda q: np.array([q[1] - 0.9]), lambda q: np.array([[0.0, 1.0]]))}, "constraint"),
+        lambda q: np.array([q[1] - 0.9]), lambda q: np.array([[0.0, 1.0]]))},
+                   "constraint without a closed form"),
+    "constraint's function replaced": (lambda r: {"environment": _replaced_phi()},
+                                       "constraint without a closed form"),
+    "subclassed constraint": (lambda r: {"environment": type(
+        "MyConstraint", (HolonomicConstraint,), {})(
+        lambda q: np.array([q[1] - 0.9]), lambda q: np.array([[0.0, 1.0]])).declare_closed_form(
+        "zhou-config-b-cylinder", (1.0, 1.0, 1.5))}, "MyConstraint"),
     "other disturbance": (lambda r: {"disturbance": lambda t, nq: np.full(nq, 0.1)},
                           "disturbance torque function"),
     "subclassed disturbance": (lambda r: {"disturbance": type(
@@ -248,6 +265,15 @@ def test_each_unsupported_feature_takes_the_pinocchio_path(arms, feature, monkey
     plant.reset(q0)
     plant.step(plant.robot.gravity(plant.q), 1e-3)
     assert calls == [1]
+
+
+def test_a_closed_form_constraint_on_another_arm_is_not_the_kernels(arms):
+    from forcelab.environments import config_a_plane
+    from forcelab.plants.serial_chain import unsupported
+    r = arms["reconfigurable-3dof"]
+    why = unsupported(r, config_a_plane(), HarmonicDrive(), None, True)
+    assert why is not None and "3 joints" in why
+    assert unsupported(arms["config-b"], config_a_plane(), HarmonicDrive(), None, True) is None
 
 
 def test_the_supported_plant_takes_the_kernel_and_a_step_near_a_limit_pinocchio(arms,
@@ -292,3 +318,168 @@ def test_a_command_of_the_wrong_length_is_refused(arms):
 def test_compiled_must_be_a_bool(arms):
     with pytest.raises(ValueError, match="compiled must be True or False"):
         ModelPlant(arms["planar-2dof"], compiled="yes")
+
+
+# ---------------------------------------------------------------- Paper B's plant
+def _drive_pair(r, env, **kw):
+    """The same plant with a harmonic drive per joint, compiled and on Pinocchio."""
+    return pair(r, env, transmission=HarmonicDrive(), **kw)
+
+
+def close_blocks(a, b, n, tol=TOL):
+    """:func:`close` on each block of ``n`` (``q, v, θ_m, ω_m`` or their rates), each to its
+    own scale: the motor's rates (~1e4) do not hide an error in the links'."""
+    return all(close(a[i: i + n], b[i: i + n], tol) for i in range(0, len(b), n))
+
+
+def _drive_state(p, rng):
+    """A state off the drive's equilibrium: torsion and motor speeds perturbed, so that
+    Eq. (14)'s spring, Eq. (12)'s term and the torsion damping all act."""
+    n = p.nq
+    y = p.y.copy()
+    y[2 * n: 3 * n] += p.transmission.ratio * rng.uniform(-2e-3, 2e-3, n)
+    y[3 * n:] += rng.uniform(-20.0, 20.0, n)
+    return y
+
+
+@pytest.mark.parametrize("name", ["planar-2dof", "config-b", "panda"])
+@pytest.mark.parametrize("case", ["free", "wall", "wall-friction"])
+def test_the_harmonic_drive_in_the_kernel_equals_pinocchio(arms, name, case):
+    """Paper B's drive (zhou-dong-li-nonfragile-hinf-torque-sensorless.txt, Eqs. 12-14: the
+    flexspline torque from torsion, the wave-generator term, the torsion damping, the motor
+    equation) on free motion and a wall, with joint friction on the frictional wall.
+    Measured (each block of q, v, θ_m, ω_m to its own scale): derivative 2.9e-16, 20 steps
+    3.4e-15, observation 3.6e-16."""
+    r = arms[name]
+    rng = np.random.default_rng(3)
+    q, v = start(r, rng)
+    env = {"free": lambda: FreeSpace(), "wall": lambda: wall_through(r, q),
+           "wall-friction": lambda: wall_through(r, q, friction=0.4)}[case]()
+    kw = {"friction": JointFriction(0.3, 0.8, 0.05)} if case == "wall-friction" else {}
+    a, b = _drive_pair(r, env, **kw)
+    u = r.gravity(q) + rng.uniform(-2, 2, r.nq)
+    for p in (a, b):
+        p.reset(q, v, tau0=u)
+    y = _drive_state(a, rng)
+    for t in (0.0, 0.0007):
+        da, db = a.compiled.derivative(t, y, u), b.derivative(t, y, u)
+        assert close_blocks(da, db, r.nq), np.abs(da - db)
+    assert np.ptp(b.transmission.link_torque(y[:r.nq], y[r.nq:2 * r.nq], y[2 * r.nq:], u)
+                  - u) > 1.0                  # the drive's torque is not the command
+    for p in (a, b):
+        p.y = y.copy()
+    for _ in range(20):
+        a.step(u, 1e-3, 2)
+        b.step(u, 1e-3, 2)
+    assert a.t == b.t
+    assert close_blocks(a.y, b.y, r.nq, 1e-11), np.abs(a.y - b.y)
+    u = u + 1.0
+    ta, tb = a.observe(u), b.observe(u)
+    for key in ("x", "xd", "f_contact", "tau_joint", "aux", "quat"):
+        assert close(getattr(ta, key), getattr(tb, key), 1e-11), key
+
+
+def _zhou(config, **kw):
+    """Paper B's arm of configuration a or b, its constraint and a start on it."""
+    from forcelab.environments import config_a_plane, config_b_cylinder
+    if config == "a":
+        r, env = robots.get("config-a"), config_a_plane(1.0, 1.0, 1.0, **kw)
+        q = np.array([1.0, np.arccos(1.0 - np.cos(1.0)) - 1.0])    # x = cos q1 + cos q12 = 1
+    else:
+        r, env = robots.get("config-b"), config_b_cylinder(1.0, 1.0, 1.5, **kw)
+        q = np.array([1.0, np.pi / 3])
+    assert abs(env.phi(q)[0]) < 1e-12
+    return r, env, q
+
+
+@pytest.mark.parametrize("config", ["a", "b"])
+@pytest.mark.parametrize("case", ["drive", "drive-friction", "rigid"])
+def test_the_rigid_constraint_in_the_kernel_equals_pinocchio(config, case):
+    """Paper B's constraints (Eq. 69 and §5) solved in the kernel as ModelPlant._accel solves
+    them (M, C v + G, the KKT system with Baumgarte's terms), with and without the drive;
+    observe's multiplier under a new command. Measured (per block, to its scale): derivative
+    1.4e-15, 20 steps 2.2e-16, observation (λ included) 4.0e-16."""
+    r, env, q = _zhou(config)
+    kw = {"friction": JointFriction(0.02, 0.05, 0.01)} if case == "drive-friction" else {}
+    if case != "rigid":
+        kw["transmission"] = HarmonicDrive()
+    a, b = pair(r, env, **kw)
+    rng = np.random.default_rng(4)
+    u = r.gravity(q) + rng.uniform(-5, 5, r.nq)
+    for p in (a, b):
+        p.reset(q, [0.4, -0.3], tau0=u)
+    y = _drive_state(a, rng) if case != "rigid" else a.y.copy()
+    y[: r.nq] += 1e-3                          # off the surface: Baumgarte's φ term acts
+    for t in (0.0, 0.5):
+        da, db = a.compiled.derivative(t, y, u), b.derivative(t, y, u)
+        assert close_blocks(da, db, r.nq), np.abs(da - db)
+    for p in (a, b):
+        p.y = y.copy()
+    for _ in range(20):
+        a.step(u, 1e-3, 2)
+        b.step(u, 1e-3, 2)
+    assert a.t == b.t
+    assert close_blocks(a.y, b.y, r.nq, 1e-11), np.abs(a.y - b.y)
+    ta, tb = a.observe(u + 3.0), b.observe(u + 3.0)
+    for key in ("x", "xd", "f_contact", "tau_joint", "aux"):
+        assert close(getattr(ta, key), getattr(tb, key), 1e-11), key
+    assert ta.f_contact.shape == (1,) and abs(tb.f_contact[0]) > 0.1
+    assert not close(a.observe(u).f_contact, ta.f_contact, 1e-3)   # λ follows the command
+
+
+def test_a_constraint_multiplier_beyond_a_stop_takes_the_pinocchio_path():
+    """observe's λ includes the joint stops' torque where a joint is beyond its limit (the
+    Pinocchio path's _accel with the stops); the kernel has no stops, so that observation
+    is not its."""
+    r, env, q = _zhou("b")
+    a, b = pair(r, env, transmission=HarmonicDrive())
+    beyond = np.array([1.0, r.limits.upper[1] + 0.02])
+    for p in (a, b):
+        p.reset(q)
+        p.stops.size(5e-4, q)
+        p.y = np.concatenate([beyond, [0.0, 0.5], a.y[4:]])
+    u = np.array([1.0, -2.0])
+    ta, tb = a.observe(u), b.observe(u)
+    assert close(ta.f_contact, tb.f_contact, 1e-12)
+    kernel = a.compiled.observe(a.t, a.y, u)[2]
+    assert not close(kernel, tb.f_contact, 1e-3)    # the stop's torque moved λ
+
+
+def test_a_singular_constraint_raises_as_on_pinocchio():
+    """config-b's cylinder at q2 = 0: ``J_φ = 0``, the KKT matrix is singular; both paths
+    raise numpy's LinAlgError."""
+    r, env, q = _zhou("b")
+    a, b = pair(r, env, transmission=HarmonicDrive())
+    for p in (a, b):
+        p.reset(q)
+    y = a.y.copy()
+    y[1] = 0.0
+    with pytest.raises(np.linalg.LinAlgError):
+        b.derivative(0.0, y, np.zeros(2))
+    with pytest.raises(np.linalg.LinAlgError, match="Singular matrix"):
+        a.compiled.derivative(0.0, y, np.zeros(2))
+    a.y = y
+    with pytest.raises(np.linalg.LinAlgError, match="Singular matrix"):
+        a.step(np.zeros(2), 1e-3)
+
+
+def test_zhou_config_a_run_compiled_equals_pinocchio():
+    """A whole 1 s zhou/config-a run (the drive, the plane, Paper B's controller and
+    estimator in the loop, 1,001 ticks of 2 substeps): every logged signal compiled vs the
+    Pinocchio path (``plant.compiled = None``). Measured: 4.1e-13 of each signal's scale
+    (f_contact), every signal within 1e-9."""
+    from forcelab.scenarios import catalog
+    runs = {}
+    for compiled in (True, False):
+        s = catalog.build("zhou/config-a", {"sim.duration": 1.0})
+        assert s.plant.compiled is not None, s.plant.compiled_reason
+        if not compiled:
+            s.plant.compiled = None
+        runs[compiled] = s.simulate()
+    a, b = runs[True].signals, runs[False].signals
+    assert sorted(a) == sorted(b) and len(b["t"]) == 1001
+    for key, ref in b.items():           # NaN where a signal is not defined (x_des)
+        got, ref = np.asarray(a[key], float), np.asarray(ref, float)
+        assert np.array_equal(np.isnan(got), np.isnan(ref)), key
+        assert close(np.nan_to_num(got), np.nan_to_num(ref), 1e-9), key
+    assert np.ptp(b["f_contact"]) > 1.0

@@ -68,6 +68,9 @@ class HolonomicConstraint(Environment):
 
     kind = "constraint"
     no_retraction = "a rigid bilateral constraint holds the end effector on it"
+    #: ``(form, params, (phi, jacobian, jdot_v))`` where the constraint's functions are a
+    #: closed form a compiled plant knows by name (:meth:`declare_closed_form`), else ``None``.
+    closed_form = None
 
     def __init__(self, phi: Callable, jacobian: Callable | None = None,
                  jdot_v: Callable | None = None, alpha: float = 20.0, beta: float = 20.0,
@@ -86,6 +89,25 @@ class HolonomicConstraint(Environment):
 
     def force_dim(self, robot) -> int:
         return int(np.atleast_1d(self.phi_fn(robot.neutral())).shape[0])
+
+    def declare_closed_form(self, form: str, params) -> "HolonomicConstraint":
+        """Record that ``φ``, ``J_φ`` and ``J̇_φ v`` are the closed form ``form`` with
+        ``params`` (floats), so that :mod:`forcelab.plants.serial_chain` can evaluate the
+        same formulas in compiled code. The record names the three functions it describes:
+        a constraint whose functions are later replaced is no longer that form
+        (:meth:`closed_form_of`). Returns ``self``."""
+        self.closed_form = (str(form), tuple(float(p) for p in params),
+                            (self.phi_fn, self.jac_fn, self.jdv_fn))
+        return self
+
+    def closed_form_of(self):
+        """``(form, params)`` where the constraint still has the functions its
+        :meth:`declare_closed_form` described, else ``None``."""
+        form = self.closed_form
+        if form is None or any(a is not b for a, b in zip(
+                form[2], (self.phi_fn, self.jac_fn, self.jdv_fn))):
+            return None
+        return form[0], form[1]
 
     def phi(self, q) -> np.ndarray:
         return np.atleast_1d(np.asarray(self.phi_fn(q), float))

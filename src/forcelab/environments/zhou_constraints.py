@@ -14,6 +14,12 @@ import numpy as np
 from forcelab.environments.constraint import HolonomicConstraint, JointLock, PlaneSurface
 from forcelab.validation import finite, positive
 
+#: The closed forms' names (:meth:`HolonomicConstraint.declare_closed_form`): the compiled
+#: plant (:mod:`forcelab.plants.serial_chain`) evaluates these two constraints' formulas,
+#: the same operations as the functions below, by these names.
+CONFIG_A_PLANE = "zhou-config-a-plane"
+CONFIG_B_CYLINDER = "zhou-config-b-cylinder"
+
 
 def config_a_plane(l1: float = 1.0, l2: float = 1.0, offset: float = 1.0,
                    **kw) -> HolonomicConstraint:
@@ -40,7 +46,8 @@ def config_a_plane(l1: float = 1.0, l2: float = 1.0, offset: float = 1.0,
         return np.array([-l1 * np.cos(q[0]) * v[0] ** 2 - l2 * np.cos(q[0] + q[1]) * w12 ** 2])
 
     return HolonomicConstraint(phi, jac, jdv, name="zhou-config-a-plane",
-                               geometry=PlaneSurface((1.0, 0.0), float(offset)), **kw)
+                               geometry=PlaneSurface((1.0, 0.0), float(offset)),
+                               **kw).declare_closed_form(CONFIG_A_PLANE, (l1, l2, offset))
 
 
 def config_b_cylinder(l1: float = 1.0, l2: float = 1.0, radius: float = 1.5,
@@ -65,4 +72,5 @@ def config_b_cylinder(l1: float = 1.0, l2: float = 1.0, radius: float = 1.5,
         raise ValueError(f"the cylinder r = {radius} m is out of reach of l1 = {l1}, l2 = {l2} m")
     # φ = 0 ⇔ q2 = ±arccos((r − l1)/l2): the arm keeps the elbow-up root.
     lock = JointLock(1, float(np.arccos((radius - l1) / l2)))
-    return HolonomicConstraint(phi, jac, jdv, name="zhou-config-b-cylinder", geometry=lock, **kw)
+    return HolonomicConstraint(phi, jac, jdv, name="zhou-config-b-cylinder", geometry=lock,
+                               **kw).declare_closed_form(CONFIG_B_CYLINDER, (l1, l2, radius))

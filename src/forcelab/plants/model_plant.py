@@ -90,13 +90,17 @@ class ModelPlant:
     compiled : bool, keyword only
         Step with the compiled kernels of :mod:`forcelab.plants.serial_chain` where they
         cover the plant (default ``True``): the same equations, equal to rounding (~1e-15),
-        about 10× faster. They cover a revolute serial chain with rigid joints, with or
-        without joint friction, with or without a :class:`SinusoidalDisturbance`, in free
-        space, on a :class:`SpringWall` (with its friction and stiffness schedule) or held by
-        a :class:`~forcelab.environments.HumanArm` (Paper D's plant); anything else (a drive,
-        a constraint, another disturbance or environment) and any step near a joint limit
-        take the Pinocchio path, as does every step with ``compiled=False``. :attr:`compiled` is the kernel's
-        binding or ``None``, :attr:`compiled_reason` why not.
+        about 10× faster. They cover a revolute serial chain with rigid joints or a
+        :class:`~forcelab.transmissions.HarmonicDrive` (Paper B's drive), with or without
+        joint friction, with or without a :class:`SinusoidalDisturbance`, in free space, on a
+        :class:`SpringWall` (with its friction and stiffness schedule), held by a
+        :class:`~forcelab.environments.HumanArm` (Paper D's plant) or by one of Paper B's rigid
+        constraints (a closed form the kernel has,
+        :meth:`~forcelab.environments.HolonomicConstraint.closed_form_of`); anything else
+        (another transmission or constraint, another disturbance or environment) and any
+        step near a joint limit take the Pinocchio path, as does every step with
+        ``compiled=False``. :attr:`compiled` is the kernel's binding or ``None``,
+        :attr:`compiled_reason` why not.
     """
 
     def __init__(self, robot: RobotModel, environment: Environment | None = None,
@@ -126,12 +130,11 @@ class ModelPlant:
         self.compiled, self.compiled_reason = None, "compiled=False"
         if compiled:
             from forcelab.plants.serial_chain import CompiledChain, unsupported  # numba
-            self.compiled_reason = unsupported(
-                self.robot, self.environment, isinstance(self.transmission, RigidTransmission),
-                self.disturbance, self._constraint)
+            self.compiled_reason = unsupported(self.robot, self.environment, self.transmission,
+                                               self.disturbance, self._constraint)
             if self.compiled_reason is None:
                 self.compiled = CompiledChain(self.robot, self.environment, self.friction,
-                                              self.disturbance)
+                                              self.disturbance, self.transmission)
         self.monitor = LimitMonitor(self.robot)
         #: The joint stops and the per-step limit scan (:mod:`forcelab.plants.joint_stops`).
         self.stops = require(stops if stops is not None else JointStops(), "stops", STOPS)
@@ -331,10 +334,13 @@ class ModelPlant:
         q, v, z = self.y[:n], self.y[n: 2 * n], self.y[2 * n:]
         if self.saturate_effort and self._effort:
             u = self.monitor.clip(u)
-        if self.compiled is not None:   # one kernel call: the same kinematics and wall law
-            x, xd, f, R_TE = self.compiled.observe(self.t, self.y)
+        if self.compiled is not None and (not self._constraint or not self._stops
+                                          or self.y is self._quiet_y
+                                          or self.stops.torque(q, v) is None):
+            # one kernel call: the same kinematics, drive and wall law or constraint solve
+            # (a constraint's multiplier with a joint beyond its stop: the Pinocchio path)
+            x, xd, f, R_TE, tau_link = self.compiled.observe(self.t, self.y, u)
             quat = to_quaternion(R_TE) if self._spatial else _EMPTY
-            tau_link = u
         else:
             x, J = self.robot.kinematics(q)
             quat = _EMPTY

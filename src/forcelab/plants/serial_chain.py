@@ -50,9 +50,13 @@ import numba
 import numpy as np
 
 from forcelab.environments.base import FreeSpace
+from forcelab.environments.constraint import HolonomicConstraint
 from forcelab.environments.human import HumanArm, JointSpaceIntention
 from forcelab.environments.wall import SpringWall
+from forcelab.environments.zhou_constraints import CONFIG_A_PLANE, CONFIG_B_CYLINDER
 from forcelab.plants.friction import SinusoidalDisturbance
+from forcelab.transmissions.harmonic_drive import _TAN_CAP, HarmonicDrive
+from forcelab.transmissions.rigid import RigidTransmission
 
 #: The packed chain's header: ``n, k (task rows), ee joint (0-based), gx, gy, gz``, and the
 #: joint friction ``τ_f = b v + f_c tanh(v / v_s)``: ``b, f_c, v_s`` (0, 0, 1 without).
@@ -74,27 +78,35 @@ def _revolute_axis(joint):
     return None
 
 
-def unsupported(robot, environment, transmission_rigid: bool, disturbance,
-                constraint: bool):
+def unsupported(robot, environment, transmission, disturbance, constraint: bool):
     """Why the compiled step does not cover this plant (a short phrase), else ``None``.
 
     Covered: a revolute serial chain (no armature, end effector on a moving joint), rigid
-    joints, with or without joint friction; free space, a :class:`SpringWall` or a
+    joints or a :class:`~forcelab.transmissions.HarmonicDrive` per joint (Paper B's drive),
+    with or without joint friction; free space, a :class:`SpringWall`, a
     :class:`~forcelab.environments.HumanArm` (Paper D's subject: its time-only side, the
     intention and stiffness schedule, is evaluated by its own Python objects at the RK4
-    stage times and passed in, :func:`human_rows`); no disturbance or a
+    stage times and passed in, :func:`human_rows`) or a rigid constraint whose functions
+    are a closed form the kernel has (Paper B's two surfaces,
+    :mod:`forcelab.environments.zhou_constraints`,
+    :meth:`~forcelab.environments.HolonomicConstraint.closed_form_of`); no disturbance or a
     :class:`~forcelab.plants.friction.SinusoidalDisturbance` (Paper D's ``f_dis``, a closed
-    form of ``t``). Not covered (the Pinocchio path): a drive, a rigid constraint, any other
-    disturbance or environment (subclasses included: their law may differ)."""
+    form of ``t``). Not covered (the Pinocchio path): another transmission, a constraint
+    without such a closed form, any other disturbance or environment (subclasses included:
+    their law may differ)."""
     m = robot.model
-    if not transmission_rigid:
-        return "a compliant transmission (drive)"
+    if type(transmission) not in (RigidTransmission, HarmonicDrive):
+        return f"the transmission {type(transmission).__name__}"
     if constraint:
-        return "a rigid constraint"
+        if type(environment) is not HolonomicConstraint:
+            return f"the rigid constraint {type(environment).__name__}"
+        form = environment.closed_form_of()
+        if form is None or form[0] not in _FORMS:
+            return "a rigid constraint without a closed form the kernel has"
+    elif type(environment) not in (FreeSpace, SpringWall, HumanArm):
+        return f"the environment {type(environment).__name__}"
     if disturbance is not None and type(disturbance) is not SinusoidalDisturbance:
         return f"the disturbance torque {type(disturbance).__name__}"
-    if type(environment) not in (FreeSpace, SpringWall, HumanArm):
-        return f"the environment {type(environment).__name__}"
     if m.nq != m.nv:
         return "a joint whose configuration is not its velocity"
     for i in range(1, m.njoints):
@@ -106,6 +118,8 @@ def unsupported(robot, environment, transmission_rigid: bool, disturbance,
         return "joint armature"
     if m.frames[robot.ee_id].parentJoint == 0:
         return "an end effector fixed to the base"
+    if constraint and m.nv != 2:
+        return f"the constraint {form[0]} on an arm of {m.nv} joints (its law has 2)"
     return None
 
 
@@ -135,7 +149,14 @@ def environment_parameters(environment, k: int) -> np.ndarray:
     stiffness, damping, μ, v_s, the number of stiffness steps ``s``, ``normal`` (k), then the
     ``s`` step times and the ``s`` stiffnesses. The offset is passed at each step (a wall
     retracts, the ``contact_loss`` fault). A :class:`HumanArm`: ``kind`` 2 and its damping
-    ``D_h`` (its time-dependent side comes in the rows of :func:`human_rows`)."""
+    ``D_h`` (its time-dependent side comes in the rows of :func:`human_rows`). A rigid
+    constraint with a closed form: ``kind`` 3, the Baumgarte ``α``, ``β²`` (as
+    :meth:`HolonomicConstraint.solve` forms it), the form's number (:data:`_FORMS`), the
+    rows ``m`` and the form's parameters (:func:`_constraint_rows`)."""
+    if isinstance(environment, HolonomicConstraint):
+        form, params = environment.closed_form_of()
+        head = [3.0, environment.alpha, environment.beta**2, _FORMS[form], 1.0, *params]
+        return np.concatenate([np.array(head, float), np.zeros(max(0, 6 + k - len(head)))])
     if isinstance(environment, HumanArm):
         return np.concatenate([[2.0, environment.damping], np.zeros(4 + k)])
     if isinstance(environment, SpringWall):
@@ -145,6 +166,22 @@ def environment_parameters(environment, k: int) -> np.ndarray:
                          *environment.normal, *[s[0] for s in steps], *[s[1] for s in steps]],
                         dtype=float)
     return np.concatenate([np.zeros(6), np.zeros(k)])
+
+
+#: The constraints' closed forms the kernel has, by :meth:`declare_closed_form` name
+#: (:func:`_constraint_rows`): Paper B's plane of configuration a, cylinder of b.
+_FORMS = {CONFIG_A_PLANE: 1.0, CONFIG_B_CYLINDER: 2.0}
+
+
+def drive_parameters(transmission) -> np.ndarray:
+    """The transmission packed for :func:`_link_torque`: ``kind`` (0 rigid, 1 harmonic
+    drive), then the drive's ``δ, a_f, L_fo, a_g, L_go, J_m, b_m, d_f`` and the clip
+    ``_TAN_CAP`` of Eq. (14)'s argument (:class:`HarmonicDrive`)."""
+    if isinstance(transmission, HarmonicDrive):
+        d = transmission
+        return np.array([1.0, d.ratio, d.a_f, d.L_fo, d.a_g, d.L_go, d.Jm, d.bm, d.df,
+                         _TAN_CAP], float)
+    return np.zeros(10)
 
 
 def disturbance_parameters(disturbance) -> np.ndarray:
@@ -175,7 +212,7 @@ def intention_chain(human, k: int):
     intention = human.intention
     if type(intention) is not JointSpaceIntention or intention.robot.task_dim != k:
         return None
-    if unsupported(intention.robot, FreeSpace(), True, None, False) is not None:
+    if unsupported(intention.robot, FreeSpace(), RigidTransmission(), None, False) is not None:
         return None
     return chain_parameters(intention.robot)
 
@@ -467,14 +504,223 @@ def _human_force(E, H, s, x, xd, f):
         f[r] = H[s, 0] * (x[r] - H[s, 1 + r]) + E[1] * (xd[r] - H[s, 1 + k + r])
 
 @_jit
-def _derivative(P, E, offset, t, y, u, dy, W, D, H, s):
-    """``ẏ = [v, M⁻¹(u − τ_f(v) − d(t) − Jᵀ f − C v − G)]`` (the Pinocchio path's
+def _link_torque(T, y, u, n, tl):
+    """``τ_link`` into ``tl`` (n,): the command for rigid joints (``T[0] == 0``); for a
+    :class:`HarmonicDrive` (Paper B, `zhou-dong-li-nonfragile-hinf-torque-sensorless.txt`)
+    Eq. (14)'s flexspline torque at the torsion ``Δθ = θ_m/δ − q`` under the wave-generator
+    torque ``τ_g = u/δ``, with Eq. (12)'s term ``Δθ_g = sign(τ_g)(1 − e^{−a_g|τ_g|})/(a_g
+    L_go)`` and the clip ``±_TAN_CAP`` of the tangent's argument, plus the torsion damping
+    ``d_f (ω_m/δ − v)``: :meth:`HarmonicDrive.link_torque`, the same operations in the same
+    order. ``y = [q, v, θ_m, ω_m]``."""
+    if T[0] == 0.0:
+        for i in range(n):
+            tl[i] = u[i]
+        return
+    delta, af, Lfo, ag, Lgo, df, cap = T[1], T[2], T[3], T[4], T[5], T[8], T[9]
+    for i in range(n):
+        tg = u[i] / delta
+        sg = 1.0 if tg > 0.0 else (-1.0 if tg < 0.0 else 0.0)
+        wg = sg * (1.0 - np.exp(-ag * abs(tg))) / (ag * Lgo)
+        arg = af * Lfo * ((y[2 * n + i] / delta - y[i]) + wg / delta)
+        arg = min(max(arg, -cap), cap)
+        tl[i] = np.tan(arg) / af + df * (y[3 * n + i] / delta - y[n + i])
+
+@_jit
+def _rnea(P, R, p, v, qdd, gravity, tau, W):
+    """``τ = M(q) q̈ + C(q, v) v + G(q)`` (``gravity`` 1.0; 0.0: without ``G``): the
+    recursive Newton–Euler algorithm (Featherstone 2008, Table 5.1) in each joint's frame,
+    spatial vectors ``[linear; angular]``, the motion and force recursions of :func:`_aba`;
+    ``W``: scratch, ``18 n + 12`` floats."""
+    n = int(P[0])
+    V = W[0: 6 * n].reshape(n, 6)
+    A = W[6 * n: 12 * n].reshape(n, 6)
+    F = W[12 * n: 18 * n].reshape(n, 6)
+    tmp = W[18 * n: 18 * n + 6]
+    h = W[18 * n + 6: 18 * n + 12]
+    g = P[3:6]
+    for i in range(n):
+        o = _HEAD + i * _JOINT
+        ax = P[o + 12: o + 15]
+        I = P[o + 15: o + 51].reshape(6, 6)
+        if i > 0:
+            _act_inv(R[i], p[i], V[i - 1], tmp)
+            for a in range(6):
+                V[i, a] = tmp[a]
+            _act_inv(R[i], p[i], A[i - 1], tmp)
+        else:
+            for a in range(6):
+                V[i, a] = 0.0
+                h[a] = 0.0
+            h[0], h[1], h[2] = -gravity * g[0], -gravity * g[1], -gravity * g[2]
+            _act_inv(R[i], p[i], h, tmp)
+        wq = v[i]
+        V[i, 3] += ax[0] * wq
+        V[i, 4] += ax[1] * wq
+        V[i, 5] += ax[2] * wq
+        s0, s1, s2 = ax[0] * wq, ax[1] * wq, ax[2] * wq
+        vl0, vl1, vl2, w0, w1, w2 = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4], V[i, 5]
+        A[i, 0] = tmp[0] + (vl1 * s2 - vl2 * s1)
+        A[i, 1] = tmp[1] + (vl2 * s0 - vl0 * s2)
+        A[i, 2] = tmp[2] + (vl0 * s1 - vl1 * s0)
+        A[i, 3] = tmp[3] + (w1 * s2 - w2 * s1) + ax[0] * qdd[i]
+        A[i, 4] = tmp[4] + (w2 * s0 - w0 * s2) + ax[1] * qdd[i]
+        A[i, 5] = tmp[5] + (w0 * s1 - w1 * s0) + ax[2] * qdd[i]
+        for a in range(6):
+            acc = 0.0
+            acc2 = 0.0
+            for b in range(6):
+                acc += I[a, b] * V[i, b]
+                acc2 += I[a, b] * A[i, b]
+            h[a] = acc
+            F[i, a] = acc2
+        # f = I a + v ×* (I v)
+        F[i, 0] += w1 * h[2] - w2 * h[1]
+        F[i, 1] += w2 * h[0] - w0 * h[2]
+        F[i, 2] += w0 * h[1] - w1 * h[0]
+        F[i, 3] += (w1 * h[5] - w2 * h[4]) + (vl1 * h[2] - vl2 * h[1])
+        F[i, 4] += (w2 * h[3] - w0 * h[5]) + (vl2 * h[0] - vl0 * h[2])
+        F[i, 5] += (w0 * h[4] - w1 * h[3]) + (vl0 * h[1] - vl1 * h[0])
+    for i in range(n - 1, -1, -1):
+        o = _HEAD + i * _JOINT
+        ax = P[o + 12: o + 15]
+        tau[i] = ax[0] * F[i, 3] + ax[1] * F[i, 4] + ax[2] * F[i, 5]
+        if i == 0:
+            continue
+        # the parent's force += Xᵀ f = (R f_lin, p × (R f_lin) + R f_ang)
+        Ri, pi = R[i], p[i]
+        for a in range(3):
+            tmp[a] = Ri[a, 0] * F[i, 0] + Ri[a, 1] * F[i, 1] + Ri[a, 2] * F[i, 2]
+            tmp[3 + a] = Ri[a, 0] * F[i, 3] + Ri[a, 1] * F[i, 4] + Ri[a, 2] * F[i, 5]
+        F[i - 1, 0] += tmp[0]
+        F[i - 1, 1] += tmp[1]
+        F[i - 1, 2] += tmp[2]
+        F[i - 1, 3] += tmp[3] + (pi[1] * tmp[2] - pi[2] * tmp[1])
+        F[i - 1, 4] += tmp[4] + (pi[2] * tmp[0] - pi[0] * tmp[2])
+        F[i - 1, 5] += tmp[5] + (pi[0] * tmp[1] - pi[1] * tmp[0])
+
+@_jit
+def _constraint_rows(E, q, v, Jc, phi, jdv):
+    """``J_φ`` (1, 2), ``φ`` and ``J̇_φ v`` of Paper B's closed forms
+    (`zhou-dong-li-nonfragile-hinf-torque-sensorless.txt`, Eq. 69 and §5), the operations of
+    :mod:`forcelab.environments.zhou_constraints`' functions in their order: form 1,
+    configuration a's plane ``φ = l1 cos q1 + l2 cos(q1 + q2) − offset``; form 2,
+    configuration b's cylinder ``φ = l1 + l2 cos q2 − radius``; ``E[5:8] = l1, l2`` and the
+    offset or radius."""
+    l1, l2, c = E[5], E[6], E[7]
+    if E[3] == 1.0:
+        s1, s12 = np.sin(q[0]), np.sin(q[0] + q[1])
+        Jc[0, 0] = -l1 * s1 - l2 * s12
+        Jc[0, 1] = -l2 * s12
+        phi[0] = l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]) - c
+        w12 = v[0] + v[1]
+        jdv[0] = -l1 * np.cos(q[0]) * v[0] ** 2 - l2 * np.cos(q[0] + q[1]) * w12 ** 2
+    else:
+        Jc[0, 0] = 0.0
+        Jc[0, 1] = -l2 * np.sin(q[1])
+        phi[0] = l1 + l2 * np.cos(q[1]) - c
+        jdv[0] = -l2 * np.cos(q[1]) * v[1] ** 2
+
+@_jit
+def _solve(K, b):
+    """``b ← K⁻¹ b`` in place by Gaussian elimination with partial pivoting, LAPACK's
+    ``dgesv`` (``np.linalg.solve``): row interchanges to the column's largest magnitude,
+    the multipliers by the pivot's reciprocal, then the triangular solves column by column.
+    ``False`` (``b`` undefined) where a pivot is exactly zero, where ``dgesv`` reports a
+    singular matrix."""
+    N = b.shape[0]
+    for c in range(N):
+        piv, big = c, abs(K[c, c])
+        for r in range(c + 1, N):
+            if abs(K[r, c]) > big:
+                piv, big = r, abs(K[r, c])
+        if big == 0.0:
+            return False
+        if piv != c:
+            for j in range(N):
+                K[c, j], K[piv, j] = K[piv, j], K[c, j]
+            b[c], b[piv] = b[piv], b[c]
+        rp = 1.0 / K[c, c]
+        for r in range(c + 1, N):
+            K[r, c] *= rp
+        for j in range(c + 1, N):
+            for r in range(c + 1, N):
+                K[r, j] -= K[r, c] * K[c, j]
+    for j in range(N):                   # L y = b, L unit lower
+        for r in range(j + 1, N):
+            b[r] -= b[j] * K[r, j]
+    for j in range(N - 1, -1, -1):       # U x = y
+        b[j] /= K[j, j]
+        for r in range(j):
+            b[r] -= b[j] * K[r, j]
+    return True
+
+@_jit
+def _constrained(P, E, R, p, q, v, rhs, qdd, lam, W):
+    """The rigid constraint's KKT system, :meth:`HolonomicConstraint.solve` as
+    ``ModelPlant._accel`` calls it: ``M = M(q)`` (columns by :func:`_rnea` at ``q̈ = e_j``
+    without gravity and velocity, the upper triangle mirrored as ``RobotModel.mass_matrix``
+    mirrors ``crba``'s), ``b = C v + G`` (:func:`_rnea` at ``q̈ = 0``, Pinocchio's
+    ``nonLinearEffects``), ``γ = −J̇_φ v − 2α J_φ v − β² φ`` and ``[[M, J_φᵀ], [J_φ, 0]]
+    [q̈; λ] = [rhs − b; γ]`` (:func:`_solve`). ``False`` where the system is singular."""
+    n, m = int(P[0]), int(E[4])
+    N = n + m
+    K = W[0: N * N].reshape(N, N)
+    b = W[N * N: N * N + N]
+    Jc = W[N * N + N: N * N + N + m * n].reshape(m, n)
+    o = N * N + N + m * n
+    phi = W[o: o + m]
+    jdv = W[o + m: o + 2 * m]
+    e = W[o + 2 * m: o + 2 * m + n]
+    z = W[o + 2 * m + n: o + 2 * m + 2 * n]
+    col = W[o + 2 * m + 2 * n: o + 2 * m + 3 * n]
+    Wr = W[o + 2 * m + 3 * n:]
+    for i in range(n):
+        z[i] = 0.0
+        e[i] = 0.0
+    for j in range(n):
+        e[j] = 1.0
+        _rnea(P, R, p, z, e, 0.0, col, Wr)
+        e[j] = 0.0
+        for i in range(j + 1):            # the upper triangle, mirrored
+            K[i, j] = col[i]
+            K[j, i] = col[i]
+    _rnea(P, R, p, v, z, 1.0, col, Wr)
+    for i in range(n):
+        b[i] = rhs[i] - col[i]
+    _constraint_rows(E, q, v, Jc, phi, jdv)
+    two_alpha, beta2 = 2.0 * E[1], E[2]
+    for r in range(m):
+        jv = 0.0
+        for j in range(n):
+            jv += Jc[r, j] * v[j]
+        b[n + r] = -jdv[r] - two_alpha * jv - beta2 * phi[r]
+        for j in range(n):
+            K[n + r, j] = Jc[r, j]
+            K[j, n + r] = Jc[r, j]
+        for c in range(m):
+            K[n + r, n + c] = 0.0
+    if not _solve(K, b):
+        return False
+    for i in range(n):
+        qdd[i] = b[i]
+    for r in range(m):
+        lam[r] = b[n + r]
+    return True
+
+@_jit
+def _derivative(P, E, T, offset, t, y, u, dy, W, D, H, s):
+    """``ẏ = [v, M⁻¹(τ_link − τ_f(v) − d(t) − Jᵀ f − C v − G), ż]`` (the Pinocchio path's
     ``_wall_derivative``, and ``derivative`` with joint friction and the disturbance
     ``d(t) = D[0] sin(D[1] t + D[2])``, :class:`SinusoidalDisturbance`); ``H, s``: the
-    human's rows and this stage's row (:func:`human_rows`; unused otherwise);
-    ``W``: scratch of :func:`scratch_size`."""
+    human's rows and this stage's row (:func:`human_rows`; unused otherwise). ``T``: the
+    transmission (:func:`drive_parameters`): ``τ_link = u`` for rigid joints, else the
+    harmonic drive's (:func:`_link_torque`) and its states' ``ż = [ω_m, (u/δ − b_m ω_m −
+    τ_link/δ)/J_m]`` (:meth:`HarmonicDrive.derivative`). A rigid constraint (``E[0] == 3``)
+    replaces ``Jᵀ f`` and the ABA by the KKT solve (:func:`_constrained`; its multiplier
+    ``λ`` is left in ``W``'s last ``m`` floats). ``W``: scratch of :func:`scratch_size`;
+    ``False`` where the constraint's system is singular."""
     n, k = int(P[0]), int(P[1])
-    q, v = y[:n], y[n:]
+    q, v = y[:n], y[n: 2 * n]
     R = W[0: 9 * n].reshape(n, 3, 3)
     p = W[9 * n: 12 * n].reshape(n, 3)
     tau = W[12 * n: 13 * n]
@@ -486,17 +732,32 @@ def _derivative(P, E, offset, t, y, u, dy, W, D, H, s):
     vt = W[o + 9 + 3 * k: o + 9 + 4 * k]
     J = W[o + 9 + 4 * k: o + 9 + 4 * k + k * n].reshape(k, n)
     o = o + 9 + 4 * k + k * n
+    tl = W[o: o + n]
+    o += n
     _local(P, q, R, p, Rq)
-    if P[6] != 0.0 or P[7] != 0.0:       # u − τ_f(v), as ModelPlant._accel forms it
+    _link_torque(T, y, u, n, tl)
+    if P[6] != 0.0 or P[7] != 0.0:       # τ_link − τ_f(v), as ModelPlant._accel forms it
         for i in range(n):
-            tau[i] = u[i] - (P[6] * v[i] + P[7] * np.tanh(v[i] / P[8]))
+            tau[i] = tl[i] - (P[6] * v[i] + P[7] * np.tanh(v[i] / P[8]))
     else:
         for i in range(n):
-            tau[i] = u[i]
+            tau[i] = tl[i]
     if D[0] != 0.0:                      # − d(t), as ModelPlant._accel subtracts it
         d = D[0] * np.sin(D[1] * t + D[2])
         for i in range(n):
             tau[i] = tau[i] - d
+    for i in range(n):
+        dy[i] = v[i]
+    if T[0] != 0.0:                      # HarmonicDrive.derivative
+        Jm, bm, delta = T[6], T[7], T[1]
+        for i in range(n):
+            wm = y[3 * n + i]
+            dy[2 * n + i] = wm
+            dy[3 * n + i] = (u[i] / delta - bm * wm - tl[i] / delta) / Jm
+    if E[0] == 3.0:
+        mrows = int(E[4])
+        return _constrained(P, E, R, p, q, v, tau, dy[n: 2 * n],
+                            W[W.shape[0] - mrows:], W[o: W.shape[0] - mrows])
     if E[0] != 0.0:
         _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
                     W[o + 9 * n: o + 12 * n].reshape(n, 3),
@@ -517,36 +778,40 @@ def _derivative(P, E, offset, t, y, u, dy, W, D, H, s):
                 for r in range(k):
                     acc += J[r, j] * f[r]
                 tau[j] = tau[j] - acc
-    for i in range(n):
-        dy[i] = v[i]
-    _aba(P, R, p, v, tau, dy[n:], W[o:])
+    _aba(P, R, p, v, tau, dy[n: 2 * n], W[o:])
+    return True
 
 @_jit
-def _rk4(P, E, offset, y0, t, u, h, substeps, W, D, H):
-    """``substeps`` RK4 steps of ``h`` from ``(t, y0)``, ``u`` held: ``(y, t)``, the
+def _rk4(P, E, T, offset, y0, t, u, h, substeps, W, D, H):
+    """``substeps`` RK4 steps of ``h`` from ``(t, y0)``, ``u`` held: ``(y, t, ok)``, the
     stages as ``ModelPlant._rk4`` forms them; ``D``: the disturbance, ``H``: the human's
     rows at :func:`stage_times` (substep ``i``'s stages use rows ``2i, 2i+1, 2i+1, 2i+2``);
-    ``W``: scratch of :func:`scratch_size`."""
+    ``W``: scratch of :func:`scratch_size`; ``ok`` false where a constraint's KKT system was
+    singular (the step stops there)."""
     m = y0.shape[0]
     y = y0.copy()
     k1, k2, k3, k4 = W[0: m], W[m: 2 * m], W[2 * m: 3 * m], W[3 * m: 4 * m]
     ys = W[4 * m: 5 * m]
     W = W[5 * m:]
     for j in range(substeps):
-        _derivative(P, E, offset, t, y, u, k1, W, D, H, 2 * j)
+        if not _derivative(P, E, T, offset, t, y, u, k1, W, D, H, 2 * j):
+            return y, t, False
         for i in range(m):
             ys[i] = y[i] + 0.5 * h * k1[i]
-        _derivative(P, E, offset, t + 0.5 * h, ys, u, k2, W, D, H, 2 * j + 1)
+        if not _derivative(P, E, T, offset, t + 0.5 * h, ys, u, k2, W, D, H, 2 * j + 1):
+            return y, t, False
         for i in range(m):
             ys[i] = y[i] + 0.5 * h * k2[i]
-        _derivative(P, E, offset, t + 0.5 * h, ys, u, k3, W, D, H, 2 * j + 1)
+        if not _derivative(P, E, T, offset, t + 0.5 * h, ys, u, k3, W, D, H, 2 * j + 1):
+            return y, t, False
         for i in range(m):
             ys[i] = y[i] + h * k3[i]
-        _derivative(P, E, offset, t + h, ys, u, k4, W, D, H, 2 * j + 2)
+        if not _derivative(P, E, T, offset, t + h, ys, u, k4, W, D, H, 2 * j + 2):
+            return y, t, False
         for i in range(m):
             y[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         t += h
-    return y, t
+    return y, t, True
 
 @_jit
 def _intention_rows(P, Hq, W):
@@ -578,10 +843,10 @@ def _intention_rows(P, Hq, W):
     return out
 
 @_jit
-def _derivative_out(P, E, offset, t, y, u, W, D, H):
+def _derivative_out(P, E, T, offset, t, y, u, W, D, H):
     dy = np.empty(y.shape[0])
-    _derivative(P, E, offset, t, y, u, dy, W, D, H, 0)
-    return dy
+    ok = _derivative(P, E, T, offset, t, y, u, dy, W, D, H, 0)
+    return dy, ok
 
 
 @_jit
@@ -613,12 +878,24 @@ def _aba_out(P, q, v, tau, W):
 
 
 @_jit
-def _observe_out(P, E, offset, t, y, W):
-    """``(x, ẋ, f, R_TE)`` at the state ``y``: what ``ModelPlant.observe`` reads of the arm
-    and a compliant environment (``R_TE``, the end effector's orientation in the task
-    frame, meaningful for a spatial task only)."""
+def _observe_out(P, E, T, offset, t, y, u, W, D):
+    """``(x, ẋ, f, R_TE, τ_link, ok)`` at the state ``y`` under the command ``u``: what
+    ``ModelPlant.observe`` reads of the arm, the transmission (:func:`_link_torque`) and the
+    environment (``R_TE``, the end effector's orientation in the task frame, meaningful for
+    a spatial task only). For a rigid constraint ``f`` is its multiplier ``λ`` (m,), which
+    depends on the command: :func:`_derivative`'s KKT solve at ``(t, y, u)``, as the
+    Pinocchio path's ``_accel``; ``ok`` false where that system is singular."""
     n, k, ee = int(P[0]), int(P[1]), int(P[2])
     q, v = y[:n], y[n:2 * n]
+    tl = np.empty(n)
+    _link_torque(T, y, u, n, tl)
+    ok = True
+    lam = np.empty(0)
+    if E[0] == 3.0:
+        m = int(E[4])
+        ok = _derivative(P, E, T, offset, t, y, u, np.empty(y.shape[0]), W, D,
+                         np.zeros((1, 1)), 0)
+        lam = W[W.shape[0] - m:].copy()
     x = np.empty(k)
     xd = np.empty(k)
     f = np.empty(k)
@@ -648,42 +925,65 @@ def _observe_out(P, E, offset, t, y, W):
                 acc += RT[r, a] * (oR[ee, a, 0] * Rf[0, b] + oR[ee, a, 1] * Rf[1, b]
                                    + oR[ee, a, 2] * Rf[2, b])
             RE[r, b] = acc
-    return x, xd, f, RE
+    if E[0] == 3.0:
+        return x, xd, lam, RE, tl, ok
+    return x, xd, f, RE, tl, ok
 
 
-def scratch_size(n: int, k: int) -> int:
-    """Floats of scratch the kernels need for ``n`` joints and ``k`` task rows: the RK4
-    stages (``5 · 2n``), :func:`_derivative`'s placements, torques and contact quantities,
-    the kinematics' and :func:`_aba`'s work arrays (``62 n + 132``)."""
-    return 10 * n + 13 * n + 9 + 4 * k + k * n + 15 * n + 3 + 62 * n + 132 + k
+def scratch_size(n: int, k: int, m: int = 0, nz: int = 0) -> int:
+    """Floats of scratch the kernels need for ``n`` joints, ``k`` task rows, ``m`` rows of a
+    rigid constraint and ``nz`` transmission states: the RK4 stages (``5 (2n + nz)``),
+    :func:`_derivative`'s placements, torques, link torques and contact quantities, the
+    kinematics' and :func:`_aba`'s work arrays (``62 n + 132``), and for a constraint the
+    KKT system's (:func:`_constrained`, :func:`_rnea`) and the multiplier's."""
+    extra = 0
+    if m:
+        N = n + m
+        extra = N * N + N + m * n + 2 * m + 3 * n + 18 * n + 12 + m
+    return (5 * (2 * n + nz) + 13 * n + 9 + 4 * k + k * n + n + 15 * n + 3 + 62 * n + 132 + k
+            + extra)
 
 
 class CompiledChain:
-    """One plant's compiled step: the arm and environment packed, the kernels bound.
+    """One plant's compiled step: the arm, transmission and environment packed, the kernels
+    bound.
 
     :meth:`rk4` is what :meth:`ModelPlant.step` calls in place of its Pinocchio RK4;
     :meth:`derivative`, :meth:`kinematics` and :meth:`aba` expose the kernels for the checks
-    against Pinocchio."""
+    against Pinocchio. ``transmission``: a :class:`RigidTransmission` (``None``, the
+    default) or a bound :class:`HarmonicDrive`; ``environment`` may be a rigid constraint
+    with a closed form (:func:`unsupported`)."""
 
-    def __init__(self, robot, environment, friction=None, disturbance=None):
+    def __init__(self, robot, environment, friction=None, disturbance=None,
+                 transmission=None):
         self.chain = chain_parameters(robot, friction)
         self.environment = environment
         self.env = environment_parameters(environment, robot.task_dim)
+        self.drive = drive_parameters(transmission)
         self.disturbance = disturbance_parameters(disturbance)
         self._wall = isinstance(environment, SpringWall)
         self._human = isinstance(environment, HumanArm)
+        self._constraint = isinstance(environment, HolonomicConstraint)
         #: No human: a placeholder row the kernels never read.
         self._no_rows = np.zeros((1, 1 + 2 * robot.task_dim))
         #: A joint-space intention's arm, mapped to the hand in compiled code (or ``None``).
         self._hchain = intention_chain(environment, robot.task_dim) if self._human else None
         self._hscratch = (None if self._hchain is None else
                           np.zeros(scratch_size(int(self._hchain[0]), robot.task_dim)))
-        self._nu, self._ny = (robot.nq,), (2 * robot.nq,)
+        nz = 2 * robot.nq if self.drive[0] else 0
+        self._nu, self._ny = (robot.nq,), (2 * robot.nq + nz,)
+        m = int(self.env[4]) if self._constraint else 0
         #: The kernels' work memory, allocated once (they allocate only the new state).
-        self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim))
+        self.scratch = np.zeros(scratch_size(robot.nq, robot.task_dim, m, nz))
 
     def _offset(self) -> float:
         return self.environment.offset if self._wall else 0.0
+
+    @staticmethod
+    def _singular():
+        """What ``np.linalg.solve`` raises on the Pinocchio path for the same system."""
+        return np.linalg.LinAlgError("Singular matrix: the rigid constraint's KKT system "
+                                     "[[M, J_phi^T], [J_phi, 0]] (J_phi has lost rank)")
 
     def rk4(self, y, t, u, h, substeps):
         """``(y, t)`` after ``substeps`` RK4 steps of ``h`` [s] under the held ``u``."""
@@ -696,25 +996,39 @@ class CompiledChain:
                              f"{self._ny}, got {u.shape} and {y.shape}")
         H = (human_rows(self.environment, stage_times(t, h, substeps), self._hchain,
                         self._hscratch) if self._human else self._no_rows)
-        return _rk4(self.chain, self.env, self.environment.offset if self._wall else 0.0,
-                    y, t, u, h, substeps, self.scratch, self.disturbance, H)
+        y, t, ok = _rk4(self.chain, self.env, self.drive,
+                        self.environment.offset if self._wall else 0.0,
+                        y, t, u, h, substeps, self.scratch, self.disturbance, H)
+        if not ok:
+            raise self._singular()
+        return y, t
 
-    def observe(self, t, y):
-        """``(x, ẋ, f, R_TE)`` at plant time ``t`` and state ``y`` (:func:`_observe_out`;
-        a human's force by its own :meth:`HumanArm.force`, as the Pinocchio path)."""
-        x, xd, f, R = _observe_out(self.chain, self.env, self._offset(), float(t), y,
-                                   self.scratch)
+    def observe(self, t, y, u):
+        """``(x, ẋ, f, R_TE, τ_link)`` at plant time ``t``, state ``y`` and command ``u``
+        (:func:`_observe_out`; a human's force by its own :meth:`HumanArm.force`, as the
+        Pinocchio path; a constraint's multiplier ``λ`` as ``f``)."""
+        u = np.ascontiguousarray(u, dtype=float)
+        if u.shape != self._nu:
+            raise ValueError(f"command u must have shape {self._nu}, got {u.shape}")
+        x, xd, f, R, tl, ok = _observe_out(self.chain, self.env, self.drive, self._offset(),
+                                           float(t), y, u, self.scratch, self.disturbance)
+        if not ok:
+            raise self._singular()
         if self._human:
             f = self.environment.force(t, x, xd)
-        return x, xd, f, R
+        return x, xd, f, R, tl
 
     def derivative(self, t, y, u) -> np.ndarray:
         t = float(t)
         H = (human_rows(self.environment, [t], self._hchain, self._hscratch) if self._human
              else self._no_rows)
-        return _derivative_out(self.chain, self.env, self._offset(), t,
-                               np.ascontiguousarray(y, float), np.ascontiguousarray(u, float),
-                               self.scratch, self.disturbance, H)
+        dy, ok = _derivative_out(self.chain, self.env, self.drive, self._offset(), t,
+                                 np.ascontiguousarray(y, float),
+                                 np.ascontiguousarray(u, float), self.scratch,
+                                 self.disturbance, H)
+        if not ok:
+            raise self._singular()
+        return dy
 
     def kinematics(self, q):
         return _kinematics_out(self.chain, np.ascontiguousarray(q, float), self.scratch)
@@ -725,13 +1039,12 @@ class CompiledChain:
                         self.scratch)
 
 
-def compiled_chain(robot, environment, friction=None, disturbance=None):
-    """A :class:`CompiledChain` for this arm, environment, joint friction and disturbance
-    (the caller has checked :func:`unsupported`)."""
-    return CompiledChain(robot, environment, friction, disturbance)
+def compiled_chain(robot, environment, friction=None, disturbance=None, transmission=None):
+    """A :class:`CompiledChain` for this arm, environment, joint friction, disturbance and
+    transmission (the caller has checked :func:`unsupported`)."""
+    return CompiledChain(robot, environment, friction, disturbance, transmission)
 
 
 __all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "disturbance_parameters",
-           "environment_parameters", "human_rows", "intention_chain", "scratch_size",
-           "stage_times",
-           "unsupported"]
+           "drive_parameters", "environment_parameters", "human_rows", "intention_chain",
+           "scratch_size", "stage_times", "unsupported"]
