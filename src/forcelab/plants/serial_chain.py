@@ -1,4 +1,5 @@
-"""The model plant's step as compiled code: a revolute serial chain, free or on a spring wall.
+"""The model plant's step as compiled code: a revolute serial chain, free, on a spring wall,
+held by a human or by Paper B's rigid constraints, with rigid joints or Paper B's drive.
 
 :class:`~forcelab.plants.ModelPlant` integrates ``M(q) a + C(q, v) v + G(q) = u − Jᵀ f`` in
 RK4 substeps; on the Pinocchio path each RK4 stage is four Python calls into Pinocchio and
@@ -17,16 +18,33 @@ the end-effector frame, the task rows and gravity. The kernels are
   Coulomb friction ``μ N v_t / max(‖v_t‖, v_s)`` where ``μ > 0``
   (:func:`~forcelab.environments.wall.coulomb`);
 - joint friction ``τ_f = b v + f_c tanh(v / v_s)`` (:class:`~forcelab.plants.JointFriction`);
+- Paper B's harmonic drive (:func:`_link_torque`, `zhou-dong-li-nonfragile-hinf-torque-sensorless.txt`,
+  Eqs. 12–14): the flexspline torque from torsion with the wave-generator term and the
+  ``_TAN_CAP`` clip, the torsion damping, and the motor equation for the drive's states
+  ``θ_m, ω_m`` (:func:`drive_parameters`, :class:`~forcelab.transmissions.HarmonicDrive`);
+- Paper B's rigid constraints (:func:`_constrained`, Eq. 69 and §5): the KKT system of
+  :meth:`~forcelab.environments.HolonomicConstraint.solve` with ``M(q)`` and ``C v + G`` by
+  the recursive Newton–Euler algorithm (:func:`_rnea`), the closed forms' ``φ``, ``J_φ``,
+  ``J̇_φ v`` (:func:`_constraint_rows`) and Gaussian elimination with partial pivoting, as
+  LAPACK's ``dgesv`` (:func:`_solve`);
 - :func:`_rk4`: ``substeps`` classical RK4 steps with the command held, the same stage
   arithmetic, in the same order, as ``ModelPlant._rk4``.
 
 The results equal the Pinocchio path's to rounding (a different order of the same sums:
 ~1e-15 relative; ``tests/test_compiled_plant.py`` checks 1e-12 on the catalog's arms, the
-Panda and the UR5). What the kernels cover is stated by :func:`unsupported` (revolute joints
-in a chain, no armature, rigid joints, no disturbance or a sinusoidal one, free space, a
-:class:`~forcelab.environments.SpringWall` or a :class:`~forcelab.environments.HumanArm`);
-the plant takes its Pinocchio path for anything else, and for a step near a joint limit
-(the joint stops).
+Panda and the UR5; Paper B's plant, drive and constraints, to ~1e-15, and a whole 1 s
+zhou/config-a run to 4e-13 of each signal's scale). What the kernels cover is stated by
+:func:`unsupported` (revolute joints in a chain, no armature, rigid joints or a harmonic
+drive, no disturbance or a sinusoidal one, free space, a
+:class:`~forcelab.environments.SpringWall`, a :class:`~forcelab.environments.HumanArm` or
+one of Paper B's constraints); the plant takes its Pinocchio path for anything else, and for
+a step near a joint limit (the joint stops).
+
+Paper B's plant (``zhou/*``: the drive on both joints, the arm held on the plane of
+configuration a or the cylinder of b, 2 RK4 substeps a 1 ms tick) was 880 µs a plant step on
+the Pinocchio path (60× ``mj_step``), dominated by the KKT solve's Python calls (``crba``,
+``nonLinearEffects``, the constraint's closures, ``np.linalg.solve``) at every stage; its
+kernel step is measured in ``docs/performance.md`` ("Paper B's plant in the kernel").
 
 Paper D's plant (``huang-li-yang-admittance-exoskeleton.txt``, §IV: the exoskeleton held by a
 subject, ``f_dis`` on the joints, 40 RK4 substeps a 25 Hz tick): the disturbance
