@@ -41,10 +41,12 @@ one of Paper B's constraints); the plant takes its Pinocchio path for anything e
 a step near a joint limit (the joint stops).
 
 Paper B's plant (``zhou/*``: the drive on both joints, the arm held on the plane of
-configuration a or the cylinder of b, 2 RK4 substeps a 1 ms tick) was 880 µs a plant step on
-the Pinocchio path (60× ``mj_step``), dominated by the KKT solve's Python calls (``crba``,
-``nonLinearEffects``, the constraint's closures, ``np.linalg.solve``) at every stage; its
-kernel step is measured in ``docs/performance.md`` ("Paper B's plant in the kernel").
+configuration a or the cylinder of b, 2 RK4 substeps a 1 ms tick) took about 1,000 µs a
+plant step on the Pinocchio path (≈ 64× ``mj_step``), the KKT solve's Python calls
+(``crba``, ``nonLinearEffects``, the constraint's closures, ``np.linalg.solve``) at every
+stage; in the kernel zhou/config-a's step is 22 µs (≈ 1.3× ``mj_step``) and
+zhou/config-a-hybrid's (1 substep) 307 → 10.5 µs (``forcelab bench``, medians of three
+alternated runs on the 2-core VM; ``docs/performance.md``, "Paper B's plant in the kernel").
 
 Paper D's plant (``huang-li-yang-admittance-exoskeleton.txt``, §IV: the exoskeleton held by a
 subject, ``f_dis`` on the joints, 40 RK4 substeps a 25 Hz tick): the disturbance
@@ -57,7 +59,9 @@ signals) are evaluated at the tick's ``2 substeps + 1`` stage times (:func:`stag
 ``J(q_h) q̇_h`` is mapped in compiled code on its own arm (:func:`_intention_rows`).
 
 ``cache=True``: numba compiles once per machine and environment (about 10 s on the 2-core
-development machine) and loads the cached machine code afterwards (``docs/performance.md``).
+development machine; Paper B's signatures, the drive and the constraint, 26 s more: 17 s the
+step's, 9 s ``observe``'s, from a fresh ``NUMBA_CACHE_DIR`` under load) and loads the cached
+machine code afterwards (0.3 s; ``docs/performance.md``).
 This module imports numba; :class:`~forcelab.plants.ModelPlant` imports it when the first
 plant is built, not when forcelab is.
 """
