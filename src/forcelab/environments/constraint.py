@@ -90,7 +90,7 @@ class HolonomicConstraint(Environment):
     def force_dim(self, robot) -> int:
         return int(np.atleast_1d(self.phi_fn(robot.neutral())).shape[0])
 
-    def declare_closed_form(self, form: str, params) -> "HolonomicConstraint":
+    def declare_closed_form(self, form: str, params) -> HolonomicConstraint:
         """Record that ``φ``, ``J_φ`` and ``J̇_φ v`` are the closed form ``form`` with
         ``params`` (floats), so that :mod:`forcelab.plants.serial_chain` can evaluate the
         same formulas in compiled code. The record names the three functions it describes:
