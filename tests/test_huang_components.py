@@ -341,3 +341,20 @@ def test_signal_samples_are_their_scalar_values_bit_for_bit():
         for got, want in ((value, want_v), (d1, want_d)):
             assert np.array_equal(got, want), sig
             assert np.array_equal(np.signbit(got), np.signbit(want)), sig
+
+
+def test_a_prepared_human_gives_the_forces_it_computes_itself():
+    """``HumanArm.prepare(times)`` (the MuJoCo plant's physics steps of a tick, told at once)
+    changes no force: at each prepared time, and at a time it was not told, ``force`` gives
+    the floats of a human that was never prepared."""
+    robot = robots.get("exoskeleton-2dof")
+    s = subjects()[0]
+    told, fresh = s.arm(robot.copy(), [0.3, 0.6]), s.arm(robot.copy(), [0.3, 0.6])
+    times, t = [], 13.9                       # across the bracing ramp
+    for _ in range(40):
+        times.append(t)
+        t += 2.5e-4
+    told.prepare(times)
+    x, xd = np.array([0.5, 0.4]), np.array([0.1, -0.2])
+    for t in [*times, 20.0]:
+        assert np.array_equal(told.force(t, x, xd), fresh.force(t, x, xd))

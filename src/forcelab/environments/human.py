@@ -120,6 +120,7 @@ class HumanArm(CompliantEnvironment):
         self.damping = positive(damping, "human damping D_h [N s/m]", allow_zero=True)
         self.intention = intention
         self._t = None                   # the time of the memo below
+        self._rows: dict = {}            # prepare()'s times: (K_h, (x_h, ẋ_h))
 
     def check(self, robot) -> None:
         x_h, _ = self.intention(0.0)
@@ -131,10 +132,26 @@ class HumanArm(CompliantEnvironment):
         """True ``K_h(t)`` [N/m]."""
         return self.stiffness.value(t)
 
+    def prepare(self, times) -> None:
+        """Evaluate the time-only side, ``K_h(t)``, ``x_h(t)``, ``ẋ_h(t)``, at each of
+        ``times`` at once (the MuJoCo plant's physics steps of a tick): each signal over all
+        the times (:meth:`~forcelab.references.signals.Signal.sample`), the intention's
+        hand path by its ``at_times`` where it has one. :meth:`force` at one of them reads
+        it: the same floats it would compute."""
+        times = np.asarray(times, float)
+        k = self.stiffness.sample(times)[0].tolist()
+        at = getattr(self.intention, "at_times", None)
+        hand = at(times) if at is not None else [self.intention(t) for t in times.tolist()]
+        self._rows = dict(zip(times.tolist(), zip(k, hand)))
+
     def force(self, t, x, xd):
         if t != self._t:    # the human's side depends on t only: RK4's stages share times
-            self._t, (self._x_h, self._xd_h) = t, self.intention(t)
-            self._k = self.stiffness.value(t)
+            row = self._rows.get(t)
+            if row is None:
+                self._t, (self._x_h, self._xd_h) = t, self.intention(t)
+                self._k = self.stiffness.value(t)
+            else:
+                self._t, (self._k, (self._x_h, self._xd_h)) = t, row
         return self._k * (x - self._x_h) + self.damping * (xd - self._xd_h)
 
 
@@ -157,6 +174,15 @@ class JointSpaceIntention:
     def __call__(self, t):
         q, qd = self.joints(t)
         return self.robot.fk(q), self.robot.jacobian(q) @ qd
+
+    def at_times(self, times) -> list:
+        """``[(x_h, ẋ_h)]`` at each of ``times``: :meth:`__call__`'s floats, its joint
+        signals evaluated over all the times at once."""
+        cols = [s.sample(times) for s in self.signals]
+        q = np.array([c[0] for c in cols]).T.copy()
+        qd = np.array([c[1] for c in cols]).T.copy()
+        fk, jac = self.robot.fk, self.robot.jacobian
+        return [(fk(a), jac(a) @ b) for a, b in zip(q, qd)]
 
 
 @dataclass(frozen=True)

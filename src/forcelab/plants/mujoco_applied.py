@@ -30,6 +30,14 @@ class AppliedForce:
         self.nq = plant.nq
         self._ee_state = plant.ee_state
 
+    def prepare(self, times) -> None:
+        """The plant's physics-step times of the coming tick: an environment whose
+        time-only side can be evaluated at once (``prepare(times)``, as
+        :meth:`~forcelab.environments.HumanArm.prepare`) is told them."""
+        prepare = getattr(self.environment, "prepare", None)
+        if prepare is not None:
+            prepare(times)
+
     def force(self, t: float) -> np.ndarray:
         """The robot's force on the environment [N] (task frame) at the current state."""
         x, xd, _ = self._ee_state()

@@ -258,6 +258,9 @@ class MujocoPlant:
             require(self.applied, "applied",
                     APPLIED + (("force",) if self._kind == "applied" else ()))
             self.applied.bind(self)
+        #: An applied part's optional ``prepare(times)``: told a tick's physics-step times
+        #: before they are stepped (``None``: it has none).
+        self._prepare = getattr(self.applied, "prepare", None)
 
     # ------------------------------------------------------------------ model
     @property
@@ -530,6 +533,12 @@ class MujocoPlant:
             1, math.ceil(h / self.physics_dt - 1e-9))
         self.model.opt.timestep = dt / n
         self._stiffen_limits(dt / n)
+        if self._prepare is not None:    # the applied environment's time-only side, at once
+            times, t = [], self.t
+            for _ in range(n):           # the clock's own float steps, as below
+                times.append(t)
+                t += dt / n
+            self._prepare(times)
         for _ in range(n):
             if self._scheduled:
                 self._follow_stiffness()
