@@ -36,3 +36,19 @@ def test_parallel_groups_write_what_the_serial_run_writes(tmp_path, monkeypatch)
         assert (serial / f).read_bytes() == (parallel / f).read_bytes(), f
     text = (parallel / "summary.md").read_text()
     assert text.index("## a:") < text.index("## b:") < text.index("## c:")
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the pool's workers inherit the groups")
+def test_a_parallel_reproduce_starts_the_costliest_groups_first(tmp_path, monkeypatch):
+    """The pool starts the groups by ``Group.cost``, highest first (so that the longest does
+    not start last), and the summary keeps the catalog's order."""
+    import dataclasses
+
+    groups = {n: dataclasses.replace(_group(n, 0.05), cost=c)
+              for n, c in (("a", 0.5), ("b", 3.0), ("c", 1.0))}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+    started = []
+    out = catalog.reproduce(None, tmp_path, workers=2, announce=lambda g: started.append(g.name))
+    assert started == ["b", "c", "a"]
+    text = (out / "summary.md").read_text()
+    assert text.index("## a:") < text.index("## b:") < text.index("## c:")

@@ -122,12 +122,16 @@ class Group:
     """A reproduce group: ``reproduce(out_dir, progress, plant) -> markdown summary``.
 
     ``claims``: the :class:`~forcelab.report.claims.Claim` objects its report judges, so that a
-    group that fails before judging them still lists them, as not measured."""
+    group that fails before judging them still lists them, as not measured. ``cost``: the
+    group's reproduce time relative to the others' (measured, ``docs/performance.md``): a
+    parallel reproduce starts the costliest groups first, so that the longest is not the
+    last to start; it changes nothing of what is written."""
 
     name: str
     summary: str
     reproduce: Callable
     claims: tuple = ()
+    cost: float = 1.0
 
 
 #: The mild condition (the first round's realistic one): the controller's masses are all

@@ -504,7 +504,8 @@ def _reproduce_group(name: str, gdir: Path, plant: str, per_scenario=None, group
 
 def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
                         per_group=None) -> list[tuple[str | None, str | None]]:
-    """Every group of ``selected`` in a process pool; their outcomes in the order given.
+    """Every group of ``selected`` in a process pool, the costliest first (``Group.cost``);
+    their outcomes in the order given.
 
     A worker that dies (``BrokenProcessPool``) fails the groups it leaves unfinished. On
     Ctrl-C (or any other ``BaseException``) the queued groups are cancelled and the workers
@@ -515,7 +516,7 @@ def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
     pool = ProcessPoolExecutor(max_workers=workers)
     try:
         futures = {}
-        for g in selected:
+        for g in sorted(selected, key=lambda g: -g.cost):   # the longest first
             if announce is not None:
                 announce(g)
             futures[pool.submit(_reproduce_group, g.name, out / g.name, plant,

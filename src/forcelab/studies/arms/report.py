@@ -112,4 +112,5 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
 
 
 GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "
-              "parallel force/position and operational-space control", reproduce, CLAIMS)
+              "parallel force/position and operational-space control", reproduce, CLAIMS,
+              cost=1.0)
