@@ -332,6 +332,18 @@ def close_blocks(a, b, n, tol=TOL):
     return all(close(a[i: i + n], b[i: i + n], tol) for i in range(0, len(b), n))
 
 
+def _step_both(a, b, y, u, nq):
+    """20 steps of 2 RK4 substeps of both plants from ``y`` under ``u``: the same clock, the
+    states within 1e-11 of each block's scale."""
+    for p in (a, b):
+        p.y = y.copy()
+    for _ in range(20):
+        a.step(u, 1e-3, 2)
+        b.step(u, 1e-3, 2)
+    assert a.t == b.t
+    assert close_blocks(a.y, b.y, nq, 1e-11), np.abs(a.y - b.y)
+
+
 def _drive_state(p, rng):
     """A state off the drive's equilibrium: torsion and motor speeds perturbed, so that
     Eq. (14)'s spring, Eq. (12)'s term and the torsion damping all act."""
@@ -366,13 +378,7 @@ def test_the_harmonic_drive_in_the_kernel_equals_pinocchio(arms, name, case):
         assert close_blocks(da, db, r.nq), np.abs(da - db)
     assert np.ptp(b.transmission.link_torque(y[:r.nq], y[r.nq:2 * r.nq], y[2 * r.nq:], u)
                   - u) > 1.0                  # the drive's torque is not the command
-    for p in (a, b):
-        p.y = y.copy()
-    for _ in range(20):
-        a.step(u, 1e-3, 2)
-        b.step(u, 1e-3, 2)
-    assert a.t == b.t
-    assert close_blocks(a.y, b.y, r.nq, 1e-11), np.abs(a.y - b.y)
+    _step_both(a, b, y, u, r.nq)
     u = u + 1.0
     ta, tb = a.observe(u), b.observe(u)
     for key in ("x", "xd", "f_contact", "tau_joint", "aux", "quat"):
@@ -413,13 +419,7 @@ def test_the_rigid_constraint_in_the_kernel_equals_pinocchio(config, case):
     for t in (0.0, 0.5):
         da, db = a.compiled.derivative(t, y, u), b.derivative(t, y, u)
         assert close_blocks(da, db, r.nq), np.abs(da - db)
-    for p in (a, b):
-        p.y = y.copy()
-    for _ in range(20):
-        a.step(u, 1e-3, 2)
-        b.step(u, 1e-3, 2)
-    assert a.t == b.t
-    assert close_blocks(a.y, b.y, r.nq, 1e-11), np.abs(a.y - b.y)
+    _step_both(a, b, y, u, r.nq)
     ta, tb = a.observe(u + 3.0), b.observe(u + 3.0)
     for key in ("x", "xd", "f_contact", "tau_joint", "aux"):
         assert close(getattr(ta, key), getattr(tb, key), 1e-11), key

@@ -350,6 +350,21 @@ def _act_inv(R, p, m, out):
         out[3 + a] = R[0, a] * w0 + R[1, a] * w1 + R[2, a] * w2
 
 @_jit
+def _joint_velocity(R, p, V, i, ax, wq, tmp):
+    """``V[i] = X_i V[i−1] + S_i q̇_i`` (zero velocity before the first joint): the motion
+    recursion's step, which ABA and RNEA share; ``tmp``: scratch (6,)."""
+    if i > 0:
+        _act_inv(R[i], p[i], V[i - 1], tmp)
+        for a in range(6):
+            V[i, a] = tmp[a]
+    else:
+        for a in range(6):
+            V[i, a] = 0.0
+    V[i, 3] += ax[0] * wq
+    V[i, 4] += ax[1] * wq
+    V[i, 5] += ax[2] * wq
+
+@_jit
 def _aba(P, R, p, v, tau, qdd, W):
     """``qdd = M⁻¹ (τ − C v − G)``: the articulated-body algorithm (Featherstone 2008,
     Table 7.1) in each joint's frame, spatial vectors ``[linear; angular]``, from the joints'
@@ -377,17 +392,8 @@ def _aba(P, R, p, v, tau, qdd, W):
         o = _HEAD + i * _JOINT
         ax = P[o + 12: o + 15]
         I = P[o + 15: o + 51].reshape(6, 6)
-        if i > 0:
-            _act_inv(R[i], p[i], V[i - 1], tmp)
-            for a in range(6):
-                V[i, a] = tmp[a]
-        else:
-            for a in range(6):
-                V[i, a] = 0.0
+        _joint_velocity(R, p, V, i, ax, v[i], tmp)
         wq = v[i]
-        V[i, 3] += ax[0] * wq
-        V[i, 4] += ax[1] * wq
-        V[i, 5] += ax[2] * wq
         # c = v × (S q̇): S q̇ = (0, a q̇)
         s0, s1, s2 = ax[0] * wq, ax[1] * wq, ax[2] * wq
         vl0, vl1, vl2, w0, w1, w2 = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4], V[i, 5]
@@ -562,21 +568,15 @@ def _rnea(P, R, p, v, qdd, gravity, tau, W):
         o = _HEAD + i * _JOINT
         ax = P[o + 12: o + 15]
         I = P[o + 15: o + 51].reshape(6, 6)
+        _joint_velocity(R, p, V, i, ax, v[i], tmp)
         if i > 0:
-            _act_inv(R[i], p[i], V[i - 1], tmp)
-            for a in range(6):
-                V[i, a] = tmp[a]
             _act_inv(R[i], p[i], A[i - 1], tmp)
         else:
             for a in range(6):
-                V[i, a] = 0.0
                 h[a] = 0.0
             h[0], h[1], h[2] = -gravity * g[0], -gravity * g[1], -gravity * g[2]
             _act_inv(R[i], p[i], h, tmp)
         wq = v[i]
-        V[i, 3] += ax[0] * wq
-        V[i, 4] += ax[1] * wq
-        V[i, 5] += ax[2] * wq
         s0, s1, s2 = ax[0] * wq, ax[1] * wq, ax[2] * wq
         vl0, vl1, vl2, w0, w1, w2 = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4], V[i, 5]
         A[i, 0] = tmp[0] + (vl1 * s2 - vl2 * s1)
