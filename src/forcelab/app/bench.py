@@ -2,7 +2,11 @@
 
 The machines are noisy, so every figure is a median over repeated blocks, and every ratio is
 against ``mj_step`` measured in the same process, on the arm of the same scenario (its links,
-joints and time step; no contact). Timed here, never in the test suite.
+joints and time step; no contact). The medians are the thread's CPU time
+(``time.thread_time``): on a loaded machine a preempted process accrues none, so the
+ratios hold there too (every figure here is single-threaded: numpy's BLAS sees 2×2 to 7×7
+arrays). The controller's tail (``controller_step_p99_us``) is wall time, call by call: what
+a real-time loop sees. Timed here, never in the test suite.
 
     rows = bench(["baseline/impedance-wall"], ticks=500, repeats=7)
     write_records("out/bench", rows)
@@ -40,13 +44,14 @@ class BenchRow:
 
 
 def _median_us(fn: Callable, ticks: int, repeats: int) -> float:
-    """Median over ``repeats`` blocks of the mean cost of ``fn()`` in a block of ``ticks``."""
+    """Median over ``repeats`` blocks of the mean CPU time of ``fn()`` in a block of ``ticks``."""
     samples = []
+    clock = time.thread_time                # CPU time: preemption does not count
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(ticks):
             fn()
-        samples.append((time.perf_counter() - t0) / ticks * 1e6)
+        samples.append((clock() - t0) / ticks * 1e6)
     return statistics.median(samples)
 
 
