@@ -14,7 +14,8 @@ import forcelab
 SRC = Path(forcelab.__file__).parent
 #: Reusable parts: they must not import a study, the catalog, the report or the CLI.
 REUSABLE = ("adaptive_laws", "approximators", "controllers", "environments", "estimators",
-            "faults", "filters", "metrics", "plants", "references", "robots", "robust_terms",
+            "faults", "filters", "identification", "metrics", "plants", "references", "robots",
+            "robust_terms",
             "sensors", "signals", "sim", "small_linalg", "synthesis", "transmissions", "validation",
             "config")
 APPLICATION = ("forcelab.studies", "forcelab.scenarios", "forcelab.report", "forcelab.cli",

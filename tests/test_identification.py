@@ -1,0 +1,133 @@
+"""The arm's inertial parameters from joint torques (forcelab.identification.inertial,
+issue 26): Eq. (1) against Pinocchio's inverse dynamics, the base columns, and the fit's
+recovery on noise-free and noisy torques."""
+
+import numpy as np
+import pytest
+
+from forcelab import robots
+from forcelab.identification import (base_columns, fit, parameter_names, parameters,
+                                     regressor, stacked, with_parameters)
+from forcelab.plants import JointFriction
+
+
+def _samples(robot, T, seed):
+    """T random states within the joint limits (finite ones; else ±π), speeds ±2 rad/s,
+    accelerations ±10 rad/s² (none exactly zero: every Coulomb column is exercised)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.limits.lower, robot.limits.upper
+    lo, hi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    Q = rng.uniform(lo, hi, (T, robot.nq))
+    V = rng.uniform(0.1, 2.0, (T, robot.nq)) * rng.choice([-1.0, 1.0], (T, robot.nq))
+    A = rng.uniform(-10.0, 10.0, (T, robot.nq))
+    return Q, V, A
+
+
+def _torques(robot, friction, Q, V, A):
+    """The true torques: Pinocchio's RNEA plus the friction's viscous and (sign) Coulomb."""
+    return np.array([robot.inverse_dynamics(q, v, a) + friction.viscous * v
+                     + friction.coulomb * np.sign(v) for q, v, a in zip(Q, V, A)])
+
+
+@pytest.mark.parametrize("arm", ["planar-2dof", "reconfigurable-3dof", "panda", "ur5"])
+def test_the_regressor_times_the_parameters_is_the_inverse_dynamics(arm):
+    robot = robots.get(arm)
+    friction = JointFriction(viscous=0.3, coulomb=0.7)
+    theta = parameters(robot, friction)
+    assert theta.shape == (12 * robot.nq,) == (len(parameter_names(robot)),)
+    for q, v, a in zip(*_samples(robot, 5, 1)):
+        tau = robot.inverse_dynamics(q, v, a) + 0.3 * v + 0.7 * np.sign(v)
+        np.testing.assert_allclose(regressor(robot, q, v, a) @ theta, tau, rtol=1e-12,
+                                   atol=1e-10)
+
+
+def test_stacked_rows_are_each_samples_regressor_and_bad_shapes_are_refused():
+    robot = robots.get("planar-2dof")
+    Q, V, A = _samples(robot, 4, 2)
+    Y = stacked(robot, Q, V, A)
+    for k in range(4):
+        np.testing.assert_array_equal(Y[2 * k: 2 * k + 2], regressor(robot, Q[k], V[k], A[k]))
+    with pytest.raises(ValueError, match=r"\(T, 2\) arrays of one shape"):
+        stacked(robot, Q, V[:3], A)
+
+
+def test_base_columns_drop_what_the_torques_cannot_see():
+    """The planar arm turns about z only: no x/y rotational inertia, no z first moment and
+    no z-offset products move a torque; the first link's mass and its x/y first moment
+    neither (its joint is fixed in the world), and a column that duplicates another is
+    dropped. The base set has the regressor's rank."""
+    robot = robots.get("planar-2dof")
+    Y = stacked(robot, *_samples(robot, 50, 3))
+    base = base_columns(Y)
+    assert base.size == np.linalg.matrix_rank(Y) == 10     # 6 inertial, 4 friction
+    names = {parameter_names(robot)[i] for i in base}
+    assert not any(n.endswith((".Ixx", ".Iyy", ".Ixy", ".Ixz", ".Iyz", ".mcz")) for n in names)
+    assert "joint1.m" not in names                 # the first link's mass moves no torque
+    assert {"joint1.b", "joint2.b", "joint1.fc", "joint2.fc", "joint2.Izz"} <= names
+    duplicated = np.hstack([Y, Y[:, base[:1]]])    # a copy of a chosen column is not chosen
+    np.testing.assert_array_equal(base_columns(duplicated), base)
+    np.testing.assert_array_equal(base_columns(np.zeros((4, 3))), [])
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_base_columns_have_the_rank_of_the_scaled_regressor(arm):
+    """On the 7- and 6-joint arms the base set's size is the rank of the column-scaled
+    regressor, a column that is zero but for rounding (1e-15 against 1e2) left out."""
+    robot = robots.get(arm)
+    Y = stacked(robot, *_samples(robot, 60, 3))
+    norms = np.linalg.norm(Y, axis=0)
+    live = norms > 1e-9 * norms.max()
+    assert base_columns(Y).size == np.linalg.matrix_rank(Y[:, live] / norms[live], tol=1e-9)
+
+
+@pytest.mark.parametrize("arm", ["planar-2dof", "panda"])
+def test_noise_free_torques_give_back_the_base_parameters(arm):
+    """From a told model 20 % off (masses, first moments, inertias), noise-free torques: the
+    identified model predicts the true torques of new samples to 1e-6 relative, each
+    identified base combination is the true one, and what is not identified keeps the told
+    value."""
+    robot = robots.get(arm)
+    friction = JointFriction(viscous=0.2, coulomb=0.5)
+    true = parameters(robot, friction)
+    told = true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+    Q, V, A = _samples(robot, 80, 4)
+    result = fit(robot, Q, V, A, _torques(robot, friction, Q, V, A), told)
+    Qn, Vn, An = _samples(robot, 20, 5)
+    want = _torques(robot, friction, Qn, Vn, An).ravel()
+    got = stacked(robot, Qn, Vn, An) @ result.theta
+    assert np.max(np.abs(got - want)) <= 1e-6 * np.max(np.abs(want))
+    np.testing.assert_array_equal(result.theta[~result.identified], told[~result.identified])
+    assert result.residual_rms < 1e-9 * np.max(np.abs(want))
+    assert result.not_identified() and result.condition > 1.0
+
+
+def test_noisy_torques_stay_within_their_standard_errors():
+    """Torques with N(0, 0.05²) N m noise on the 2-DOF arm: over 40 seeds each base
+    parameter's error is within 2 of its standard errors about 95 % of the time (checked
+    at 85 %: a wrong σ̂ or covariance would miss by far)."""
+    robot = robots.get("planar-2dof")
+    friction = JointFriction(viscous=0.2, coulomb=0.5)
+    true = parameters(robot, friction)
+    Q, V, A = _samples(robot, 200, 6)
+    clean = _torques(robot, friction, Q, V, A)
+    exact = fit(robot, Q, V, A, clean, true)            # the base values the data define
+    inside = []
+    for seed in range(40):
+        noisy = clean + np.random.default_rng(100 + seed).normal(0.0, 0.05, clean.shape)
+        r = fit(robot, Q, V, A, noisy, true)
+        ok = r.identified
+        inside.append(np.abs(r.theta[ok] - exact.theta[ok]) <= 2.0 * r.stderr[ok])
+    assert np.mean(inside) >= 0.85
+
+
+def test_an_identified_model_is_a_robot_with_those_links():
+    robot = robots.get("planar-2dof")
+    theta = parameters(robot, False) * 1.5
+    out = with_parameters(robot, theta)
+    np.testing.assert_allclose(parameters(out, False), theta, rtol=1e-12)
+    q = np.array([0.3, 0.4])
+    np.testing.assert_allclose(out.fk(q), robot.fk(q), rtol=0, atol=0)
+    bad = theta.copy()
+    bad[10] = -1.0
+    with pytest.raises(ValueError, match=r"identified mass -1 kg is not > 0"):
+        with_parameters(robot, bad)
