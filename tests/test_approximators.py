@@ -209,3 +209,84 @@ def test_rbf_bank_matches_separate_networks(rng):
     np.testing.assert_array_equal(bank.weights[1], nets[1]._init[2])
     with pytest.raises(ValueError, match="share"):
         RBFBank([nets[0], RBFNetwork(3, 7, 1)])
+
+
+# ------------------------------------------------- the compiled forms against the numpy ones
+@pytest.mark.parametrize("n, m", [(1, 3), (2, 5), (3, 5), (3, 9)])
+def test_rbf_evaluate_matches_basis_and_output(rng, n, m):
+    """``evaluate`` (one compiled call) = ``basis`` and ``Wᵀξ`` (numpy), 1e-12 relative."""
+    for _ in range(50):
+        net = RBFNetwork(n, m, 1, centres=rng.normal(size=(m, n)),
+                         widths=rng.uniform(0.3, 2.0, m), weights=rng.normal(size=(m, 1)))
+        z = rng.normal(size=n)
+        y = net.evaluate(z)
+        assert isinstance(y, float)
+        np.testing.assert_allclose(net.xi, net.basis(z), rtol=1e-12, atol=0)
+        assert y == pytest.approx(float(net(z)[0]), rel=1e-12, abs=1e-300)
+        xi = np.empty(m)
+        assert net.evaluate(z, xi) == y and np.array_equal(xi, net.xi)
+    with pytest.raises(ValueError, match="shape"):
+        net.evaluate(np.zeros(n + 1))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_rbf_gradient_step_forming_xi_matches_the_numpy_law(rng, n):
+    """``xi=None``: the kernel forms ξ (Appendix I), returns ``Ŵᵀξ`` before the step and steps
+    W, c, b as Eq. (6) written in numpy, 1e-12 relative."""
+    for _ in range(50):
+        args = dict(centres=rng.normal(size=(5, n)), widths=rng.uniform(0.5, 2.0, 5),
+                    weights=rng.normal(size=(5, 1)))
+        fast, slow = RBFNetwork(n, 5, 1, **args), RBFNetwork(n, 5, 1, **args)
+        z, e = rng.normal(size=n), float(rng.normal())
+        eta = (rng.uniform(1, 50), rng.choice([0.0, 0.5]), rng.choice([0.0, 0.7]))
+        y_before = float(slow(z)[0])
+        y = rbf_gradient_step(fast, z, e, 1e-2, *eta)
+        assert y == pytest.approx(y_before, rel=1e-12)
+        np.testing.assert_allclose(fast.xi, slow.basis(z), rtol=1e-12, atol=0)
+        _general_rbf_step(slow, z, e, 1e-2, *eta, slow.basis(z))
+        for a, b in ((fast.weights, slow.weights), (fast.centres, slow.centres),
+                     (fast.widths, slow.widths)):
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-300)
+        assert not np.allclose(fast.weights, args["weights"], rtol=1e-6, atol=0)
+
+
+def test_rbf_gradient_step_keeps_the_width_floor():
+    """Eq. (6-d)'s Euler step keeps ``b_j ≥ MIN_WIDTH`` in the compiled form as in numpy."""
+    from forcelab.approximators.rbf import MIN_WIDTH
+    net = RBFNetwork(2, 3, 1, centres=np.full((3, 2), 0.5), widths=0.01,
+                     weights=np.ones((3, 1)))
+    rbf_gradient_step(net, np.array([0.5, 0.52]), 1.0, 1.0, 1.0, 0.0, 1e6)
+    np.testing.assert_array_equal(net.widths, MIN_WIDTH)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_fuzzy_compiled_basis_matches_numpy(rng, n):
+    """``basis``/``evaluate``/``output`` (compiled) = the numpy formula (memberships,
+    per-input normalisation, kron), inputs inside and outside the centres, 1e-12 relative."""
+    from forcelab.approximators.fuzzy import basis_numpy
+    fb = FuzzyBasis(n, theta0=rng.normal(size=7**n))
+    for _ in range(50):
+        x = rng.uniform(-3.0, 3.0, n)
+        ref = basis_numpy(fb, x)
+        np.testing.assert_allclose(fb.basis(x), ref, rtol=1e-12, atol=0)
+        y = fb.evaluate(x)
+        np.testing.assert_allclose(fb.xi, ref, rtol=1e-12, atol=0)
+        assert y == pytest.approx(float(fb.theta[:, 0] @ ref), rel=1e-12, abs=1e-14)
+        assert fb.output(fb.xi) == pytest.approx(y, rel=1e-12, abs=1e-14)
+    with pytest.raises(ValueError, match="shape"):
+        fb.basis(np.zeros(n + 1))
+    with pytest.raises(ValueError, match="shape"):
+        fb.evaluate(np.zeros(n + 1))
+
+
+def test_fuzzy_gradient_step_compiled_is_bitwise_the_numpy_step(rng):
+    """Eq. (13)'s compiled step ``θ += dt (c ξ)`` is the numpy ``integrate`` bitwise."""
+    fast, slow = FuzzyBasis(2, theta0=rng.normal(size=49)), FuzzyBasis(2, theta0=rng.normal(size=49))
+    slow.theta = fast.theta.copy()
+    for _ in range(20):
+        xi = fast.basis(rng.uniform(-2, 2, 2))
+        e, r, eta = rng.normal(), rng.normal(), rng.uniform(1, 400)
+        fuzzy_gradient_step(fast, xi, e, 1e-3, eta, r)
+        slow.integrate(1e-3, (-eta * e * r) * xi)
+    np.testing.assert_array_equal(fast.theta, slow.theta)
+    assert not np.array_equal(fast.theta, fast._theta0)

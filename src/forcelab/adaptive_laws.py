@@ -15,18 +15,37 @@ from __future__ import annotations
 
 import numpy as np
 
+from forcelab.approximators.rbf import MIN_WIDTH
+
+_k = None  # forcelab.approximators.compiled (numba), imported on the first compiled step
+
+
+def _kernels():
+    global _k
+    import forcelab.approximators.compiled as _k
+    return _k
+
 
 def rbf_gradient_step(net, z: np.ndarray, e, dt: float, eta_w: float, eta_c: float = 0.0,
-                      eta_b: float = 0.0, xi: np.ndarray | None = None) -> None:
+                      eta_b: float = 0.0, xi: np.ndarray | None = None) -> float | None:
     """Paper A, Eq. (6-a…f): ``Ŵ̇ = −η_w ξ eᵀ``, ``ĉ̇_j = −η_c (Ŵ e)_j ∂ξ_j/∂c_j``,
     ``b̂̇_j = −η_b (Ŵ e)_j ∂ξ_j/∂b_j``.
 
-    ``net`` is an :class:`~forcelab.approximators.RBFNetwork`; ``e`` has one entry per output.
+    ``net`` is an :class:`~forcelab.approximators.RBFNetwork`; ``e`` has one entry per output;
+    ``xi`` is ``ξ(z)`` at the current parameters (``None``: formed here).
+
+    One output and a float ``e`` (every Paper A law) take one compiled call that forms ``ξ``
+    (when not given), the three derivatives and the Euler step in place
+    (:func:`~forcelab.approximators.compiled.rbf_gradient_step`; the numpy form below to
+    rounding, ``tests/test_approximators.py``) and return the output ``Ŵ[:, 0]ᵀξ`` before the
+    step (``ŷ`` of the tick, with ``ξ`` left in ``net.xi`` when formed here). Otherwise the
+    numpy form, returning ``None``.
     """
+    if net.p == 1 and isinstance(e, (float, int)) and z.shape == (net.n,):
+        return (_k or _kernels()).rbf_gradient_step(
+            z, net.centres, net.widths, net.weights, net.xi if xi is None else xi, float(e),
+            dt, eta_w, eta_c, eta_b, MIN_WIDTH, xi is None)
     xi = net.basis(z) if xi is None else xi
-    if isinstance(e, (float, int)) and net.p == 1:
-        _rbf_gradient_step_scalar(net, z, float(e), dt, eta_w, eta_c, eta_b, xi)
-        return
     e = np.atleast_1d(np.asarray(e, float))
     g = net.weights @ e  # (m,): the sensitivity of e·ŷ to node j's activation
     dc = -eta_c * g[:, None] * net.dbasis_dcentres(z, xi) if eta_c else None
@@ -34,28 +53,18 @@ def rbf_gradient_step(net, z: np.ndarray, e, dt: float, eta_w: float, eta_c: flo
     net.integrate(dt, -eta_w * np.outer(xi, e), dc, db)
 
 
-def _rbf_gradient_step_scalar(net, z, e: float, dt, eta_w, eta_c, eta_b, xi) -> None:
-    """:func:`rbf_gradient_step` for one output and a scalar ``e``: the same floating-point
-    operations on the same values (bitwise equal), with ``z − c_j`` formed once for both
-    derivatives and no ``outer``/``atleast_1d`` calls (``tests/test_approximators.py``)."""
-    g = net.weights[:, 0] * e                          # (Ŵ e)_j
-    d_w = (-eta_w * (xi * e))[:, None]                 # Eq. (6-a): −η_w ξ eᵀ
-    dc = db = None
-    if eta_c or eta_b:
-        d = z - net.centres                            # z − c_j, row j
-        b2 = net.widths**2
-        if eta_c:                                      # Eq. (6-c): ∂ξ_j/∂c_j = 2ξ_j(z − c_j)/b_j²
-            dc = ((-eta_c) * g)[:, None] * ((2.0 * (xi / b2))[:, None] * d)
-        if eta_b:                                      # Eq. (6-d): ∂ξ_j/∂b_j = 2ξ_j‖z − c_j‖²/b_j³
-            db = ((-eta_b) * g) * (2.0 * xi * np.einsum("ij,ij->i", d, d) / net.widths**3)
-    net.integrate(dt, d_w, dc, db)
-
-
 def fuzzy_gradient_step(basis, xi: np.ndarray, e: float, dt: float, eta: float,
                         regressor: float = 1.0) -> None:
     """Paper A, Eq. (13-a…f): ``θ̂̇ = −η σ ξ r`` (``r`` = ``ẍ_eq``, ``ẋ_eq`` or 1).
 
     ``basis`` is a :class:`~forcelab.approximators.FuzzyBasis`, ``xi`` its basis at the
-    current input (computed once per tick by the caller).
+    current input (computed once per tick by the caller). One output: one compiled call,
+    ``θ̂_l += dt (c ξ_l)`` with ``c = −η e r`` (:func:`~forcelab.approximators.compiled.
+    fuzzy_step`: the numpy form's operations, bitwise); otherwise
+    ``basis.integrate(dt, c ξ)``.
     """
-    basis.integrate(dt, (-eta * e * regressor) * xi)
+    c = -eta * e * regressor
+    if basis.p == 1:
+        (_k or _kernels()).fuzzy_step(basis.theta, xi, float(c), dt)
+    else:
+        basis.integrate(dt, c * xi)

@@ -7,6 +7,10 @@ memberships ``μ_k(x) = exp(−(x − c_k)² / 0.2831)`` with centres
 we read it as 2). The rule base is the full grid of memberships, so with centre-average
 defuzzification the basis ``ξ_l = Π_i μ_{l_i}(x_i) / Σ_l Π_i μ_{l_i}(x_i)`` is normalised
 (``Σ ξ = 1``), and ``y = θᵀ ξ(x)``.
+
+:meth:`FuzzyBasis.basis` and :meth:`FuzzyBasis.evaluate` are one compiled call each
+(:func:`~forcelab.approximators.compiled.fuzzy_basis`); :meth:`FuzzyBasis.memberships` and
+:func:`basis_numpy` are the same formula in numpy (equal to rounding).
 """
 
 from __future__ import annotations
@@ -19,6 +23,13 @@ from forcelab.validation import as_array, as_vector, count, positive
 
 APPENDIX_II_CENTRES = (-2.0, -4.0 / 3.0, -2.0 / 3.0, 0.0, 2.0 / 3.0, 4.0 / 3.0, 2.0)
 APPENDIX_II_SPREAD = 0.2831  # the denominator of Appendix II: exp(-(x-c)^2 / 0.2831)
+_k = None  # forcelab.approximators.compiled, imported (numba) when the first basis is built
+
+
+def _kernels():
+    global _k
+    import forcelab.approximators.compiled as _k
+    return _k
 
 
 def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -60,6 +71,8 @@ class FuzzyBasis:
                                  f"rules of {self.centres.size} centres on {self.n} inputs x "
                                  f"outputs), got shape {theta0.shape}")
             self._theta0 = theta0.reshape(self.n_rules, self.p)
+        self.xi = np.zeros(self.n_rules)  # ξ of the last evaluate
+        _k or _kernels()
         self.reset()
 
     def reset(self) -> None:
@@ -72,16 +85,32 @@ class FuzzyBasis:
         return np.exp(-((x[:, None] - self._centre_row) ** 2) / self.spread)
 
     def basis(self, x: np.ndarray) -> np.ndarray:
-        """Normalised rule firing strengths ``ξ(x)``, shape (n_rules,), summing to 1.
+        """Normalised rule firing strengths ``ξ(x)``, shape (n_rules,), summing to 1 (a new
+        array).
 
         The grid product normalises factor by factor: ``Σ_l Π_i μ = Π_i Σ_k μ_k(x_i)``.
         Inputs far outside the centres are clipped to the outermost centre so the basis
-        never degenerates to 0/0.
+        never degenerates to 0/0. One compiled call (:func:`basis_numpy` in numpy).
         """
-        x = np.minimum(np.maximum(x, self._lo), self._hi)   # clip's values, without its dispatch
-        mu = self.memberships(x)
-        mu = mu / mu.sum(axis=1, keepdims=True)
-        return reduce(_outer, mu)  # = kron, without its overhead
+        if x.shape != (self.n,):
+            self.memberships(x)  # raises
+        out = np.empty(self.n_rules)
+        _k.fuzzy_basis(x, self.centres, self.spread, self.theta, out)
+        return out
+
+    def evaluate(self, x: np.ndarray, xi: np.ndarray | None = None) -> float:
+        """The first output ``θ[:, 0]ᵀ ξ(x)`` as a float, with ``ξ(x)`` written into ``xi``
+        (float (n_rules,), default :attr:`xi`): :meth:`basis` and the output in one
+        compiled call."""
+        if x.shape != (self.n,):
+            self.memberships(x)  # raises
+        return _k.fuzzy_basis(x, self.centres, self.spread, self.theta,
+                              self.xi if xi is None else xi)
+
+    def output(self, xi: np.ndarray) -> float:
+        """``θ[:, 0]ᵀ ξ`` for a basis ``xi`` formed by :meth:`basis` or :meth:`evaluate` (of
+        this basis or one of the same rules), as a float (one compiled call)."""
+        return _k.dot_first(self.theta, xi)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self.theta.T @ self.basis(x)
@@ -89,3 +118,12 @@ class FuzzyBasis:
     def integrate(self, dt: float, d_theta) -> None:
         """One explicit-Euler step of an adaptive law ``θ̇``."""
         self.theta += dt * d_theta.reshape(self.theta.shape)
+
+
+def basis_numpy(fb: FuzzyBasis, x: np.ndarray) -> np.ndarray:
+    """:meth:`FuzzyBasis.basis` in numpy: the clipped inputs' memberships, normalised per
+    input, and their ``kron`` product (Appendix II; the reference of the compiled form)."""
+    x = np.minimum(np.maximum(x, fb._lo), fb._hi)
+    mu = fb.memberships(x)
+    mu = mu / mu.sum(axis=1, keepdims=True)
+    return reduce(_outer, mu)

@@ -7,6 +7,8 @@ divides a squared norm by ``b_j²``).
 
 The network holds its parameters as arrays; adaptive laws (in the estimators and
 controllers) compute their time derivatives and call :meth:`RBFNetwork.integrate`.
+:meth:`RBFNetwork.evaluate` is the fused form of :meth:`~RBFNetwork.basis` and the first
+output for one call a tick (:mod:`forcelab.approximators.compiled`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,16 @@ from __future__ import annotations
 import numpy as np
 
 from forcelab.validation import as_array, as_vector, count, positive, positive_vector
+
+#: The floor of the adapted widths ``b_j`` (:meth:`RBFNetwork.integrate`, Eq. (6-d)'s step).
+MIN_WIDTH = 1e-3
+_k = None  # forcelab.approximators.compiled, imported (numba) when the first network is built
+
+
+def _kernels():
+    global _k
+    import forcelab.approximators.compiled as _k
+    return _k
 
 
 def gaussian_basis(z: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
@@ -51,6 +63,8 @@ class RBFNetwork:
         if W.shape != (self.m, self.p):
             raise ValueError(f"RBF weights must have shape ({self.m}, {self.p}), got {W.shape}")
         self._init = (c.copy(), b.copy(), W.copy())
+        self.xi = np.zeros(self.m)  # ξ of the last evaluate / fused gradient step
+        _k or _kernels()
         self.reset()
 
     def reset(self) -> None:
@@ -70,6 +84,16 @@ class RBFNetwork:
         """Network output ``Wᵀ ξ(z)``, shape (p,)."""
         return self.weights.T @ self.basis(z)
 
+    def evaluate(self, z: np.ndarray, xi: np.ndarray | None = None) -> float:
+        """The first output ``Ŵ[:, 0]ᵀ ξ(z)`` as a float, with ``ξ(z)`` (Appendix I) written
+        into ``xi`` (float (m,), default :attr:`xi`): :meth:`basis` and :meth:`__call__` in
+        one compiled call (:func:`~forcelab.approximators.compiled.gaussian_output`; equal to
+        them to rounding). ``z``: float (n,)."""
+        if z.shape != (self.n,):
+            self._check(z)
+        return _k.gaussian_output(z, self.centres, self.widths, self.weights,
+                                  self.xi if xi is None else xi)
+
     def dbasis_dcentres(self, z: np.ndarray, xi: np.ndarray | None = None) -> np.ndarray:
         """``∂ξ_j/∂c_j = 2 ξ_j (z − c_j)/b_j²``, shape (m, n) (row j: node j's centre)."""
         xi = self.basis(z) if xi is None else xi
@@ -82,7 +106,7 @@ class RBFNetwork:
         return 2.0 * xi * np.einsum("ij,ij->i", d, d) / self.widths**3
 
     def integrate(self, dt: float, d_weights=None, d_centres=None, d_widths=None,
-                  min_width: float = 1e-3) -> None:
+                  min_width: float = MIN_WIDTH) -> None:
         """One explicit-Euler step of the adaptive laws (widths kept above ``min_width``)."""
         if d_weights is not None:
             W = self.weights

@@ -148,12 +148,11 @@ class HybridSubsystem:
             s = (xdot - xdot_d) + g.k_p * e_p + g.lam * self._int.step(e_p, dt)[0]
         z = self._zh
         z[0], z[1] = abs(e_p), s
-        xi = self.h.basis(z)
-        h_hat = float(self.h.weights[:, 0] @ xi)
+        # ĥ = Ŵ_hᵀξ_h(z) before the step, and Eq. (6-b, e, f)'s step: one compiled call
+        h_hat = rbf_gradient_step(self.h, z, float(s), dt, g.eta_h, g.eta_hc, g.eta_hb)
         sw = switch(s, g.eps)
         F = (self.f_hat + h_hat - g.m * s - (g.e_f + g.e_h) * sw
              - g.k_tau * abs(self.F - f_u) * sw)
-        rbf_gradient_step(self.h, z, s, dt, g.eta_h, g.eta_hc, g.eta_hb, xi)
         if self.sensor is not None:
             self.sensor.adapt(s, dt, f_teacher)
         self.s, self.F = s, F

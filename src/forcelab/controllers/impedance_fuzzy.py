@@ -160,7 +160,7 @@ class FuzzyPredictionOuterLoop:
         f_c_k = f_hat - impedance
         self.f_p = f_c_ki + g.beta * (f_hat - f_c_k)
         self._z[0] = 2.0 * abs(f_d - f_hat) / g.force_scale
-        rho = float(self.rho(self._z)[0])
+        rho = self.rho.evaluate(self._z)
         self.xd_r = rho * g.rate * (f_d - self.f_p) / self.k_d
         self.x_r += dt * self.xd_r
         if self._swing is not None:
@@ -229,10 +229,11 @@ class ImpedanceSubsystem:
         xd_eq, xdd_eq = xd_ref - p - mu, xdd_ref - p_dot - mu_dot
         z1, z2 = self._z1, self._z2
         z1[0], z2[0], z2[1] = x, x, xdot
-        xi1, xi2 = self.M.basis(z1), self.C.basis(z2)  # same memberships for M, G / C, F_f, Z
-        m_hat, g_hat = self.M.theta[:, 0] @ xi1, self.G.theta[:, 0] @ xi1
-        c_hat = self.C.theta[:, 0] @ xi2
-        ff_z = (self.Ff.theta[:, 0] + self.Z.theta[:, 0]) @ xi2
+        # the same memberships for M, G (ξ1) and for C, F_f, Z (ξ2): one compiled call each
+        xi1, xi2 = self.M.xi, self.C.xi
+        m_hat, c_hat = self.M.evaluate(z1), self.C.evaluate(z2)
+        g_hat = self.G.output(xi1)
+        ff_z = self.Ff.output(xi2) + self.Z.output(xi2)
         sw = switch(sigma, g.eps)
         u_c = -(g.d_m * abs(xdd_eq) + g.d_c * abs(xd_eq) + g.d_g + g.d_f + g.d_z + g.d_fc) * sw
         F = float(self.f_hat + c_hat * xd_eq + g_hat + ff_z + m_hat * xdd_eq - g.m * sigma

@@ -54,8 +54,7 @@ class FuzzyForceSoftSensor:
     def estimate(self, e_p: float, xdot: float, sigma_abs: float) -> float:
         z = self._z
         z[0], z[1], z[2] = abs(e_p), xdot, sigma_abs
-        self._xi = self.basis.basis(z)
-        self.value = float(self.basis.theta[:, 0] @ self._xi)
+        self.value = self.basis.evaluate(z, self._xi)   # ξ into self._xi, θᵀξ (one call)
         return self.value
 
     def adapt(self, sigma: float, dt: float, teacher: float | None = None) -> None:

@@ -64,8 +64,7 @@ class RBFForceSoftSensor:
         """``F̂_c`` at the inputs ``(|e_p|, ẋ, |s|)``; caches ``ξ`` for :meth:`adapt`."""
         z = self._z
         z[0], z[1], z[2] = abs(e_p), xdot, s_abs
-        self._xi = self.net.basis(z)
-        self.value = float(self.net.weights[:, 0] @ self._xi)
+        self.value = self.net.evaluate(z, self._xi)     # ξ into self._xi, Ŵᵀξ (one call)
         return self.value
 
     def adapt(self, s: float, dt: float, teacher: float | None = None) -> None:
