@@ -191,6 +191,43 @@ def test_filters_integrate_over_the_control_period():
         np.testing.assert_array_equal(again, runs[0])
 
 
+@pytest.mark.parametrize("variant, eps", [("sat", 0.05), ("sat", 30.0), ("sign", 0.05)])
+@pytest.mark.parametrize("angle", [0.0, Sine(0.6, 0.4, math.pi / 4)])
+def test_compiled_law_matches_the_numpy_law(variant, eps, angle):
+    """The planar task's compiled step (``robust_hybrid_compiled.hybrid_law``) = the numpy
+    sequence of ``step`` (Eqs. 3.1, 4.1–4.13, 4.21) at random states, over 40 ticks so the
+    filters' inputs are compared too: τ, the diagnostics and the filter states, 1e-12
+    relative (to the largest entry)."""
+    rng = np.random.default_rng(11)
+    task = _task(angle)
+    fast, slow = (_controller(task.frame, variant=variant, eps=eps) for _ in range(2))
+    assert fast.compiled
+    slow.compiled = False
+    for c in (fast, slow):
+        c.reset(1e-3)
+    n_sat = set()
+    for k in range(40):
+        t = k * 1e-3 + rng.uniform(0, 5) * (k == 0)
+        meas = _meas(t, q=(rng.uniform(-np.pi, np.pi), rng.uniform(0.3, 2.8)),
+                     v=rng.normal(size=2), f=rng.normal(size=2) * 5)
+        ref = task(t)
+        a, b = fast.step(t, meas, ref), slow.step(t, meas, ref)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.max(np.abs(b)))
+        np.testing.assert_allclose(fast.diag, slow.diag, rtol=1e-12, atol=0)
+        for zf, zs in ((fast._zm, slow._zm), (fast._z0, slow._z0), (fast._z1, slow._z1)):
+            np.testing.assert_allclose(zf.y, zs.y, rtol=0, atol=1e-12 * max(1.0, *abs(zs.y)))
+        n_sat.add(int(slow.diag[2]))
+    if eps > 1.0:                                   # inside the boundary layer as well
+        assert min(n_sat) < 4
+
+
+def test_compiled_law_reports_a_singular_jacobian():
+    ctrl = _controller()
+    ctrl.reset(1e-3)
+    with pytest.raises(np.linalg.LinAlgError, match="Singular"):
+        ctrl.step(0.0, _meas(0.0, q=(0.3, 0.0)), _task()(0.0))
+
+
 # --------------------------------------------------------------------------- bad input
 def test_gains_must_be_the_dataclass():
     with pytest.raises(ValueError, match="gains must be a RobustHybridGains"):

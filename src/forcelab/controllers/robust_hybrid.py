@@ -353,6 +353,15 @@ class RobustHybridMotionForce(Controller):
         self._z0 = FirstOrderLag(self.lam, n)
         self._z1 = FirstOrderLag(self.lam, n)
         self._w = (np.zeros(n),) * 3
+        # a planar task: the whole law in one compiled call (robust_hybrid_compiled.py)
+        self.compiled = n == 2
+        if self.compiled:
+            import forcelab.controllers.robust_hybrid_compiled as compiled  # numba
+            self._law = compiled.hybrid_law
+            self._G4 = np.stack([self.Mmi_Bm, self.Mmi_Km, self.Mfi_Bf, self.Mfi_Kf])
+            self._fl = np.stack([self._zm.lam, self._z0.lam, self._z1.lam])
+            self._wbuf = np.zeros((3, n))
+            self._wrows = (self._wbuf[0], self._wbuf[1], self._wbuf[2])
 
     def reset(self, dt) -> None:
         super().reset(dt)
@@ -433,13 +442,19 @@ class RobustHybridMotionForce(Controller):
         return solve(J.T, r)
 
     def step(self, t, meas, ref):
-        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21), with every desired signal from ``ref``."""
+        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21), with every desired signal from ``ref``.
+
+        A planar task (``frame.dim == 2``) runs the sequence below in one compiled call
+        (:func:`~forcelab.controllers.robust_hybrid_compiled.hybrid_law`, equal to it to
+        rounding: ``tests/test_robust_hybrid.py``)."""
         self._advance()
         q, qd, F = meas.q, meas.v, meas.f
         terms = self.regressor.terms(q, qd)
         J = terms[3]
         x, xd = self.regressor.fk(q), J @ qd
         R, Rd, Rdd = self.frame.at(t)
+        if self.compiled:
+            return self._step_compiled(x, xd, F, R, Rd, Rdd, ref, terms)
         sig, self._w = self._loop_signals(x, xd, F, R, Rd, self.desired(ref, R, Rd, Rdd))
         u0, u1, v0, v1, eta = self._base_frame(x, xd, R, Rd, Rdd, *sig)
         f = self.regressor_matrix(terms, u0, u1, v0, v1)
@@ -451,6 +466,24 @@ class RobustHybridMotionForce(Controller):
                         np.count_nonzero(np.abs(sw) >= 1.0))
         self.f_est = F
         return J.T @ F_cmd
+
+    def _step_compiled(self, x, xd, F, R, Rd, Rdd, ref, terms):
+        """:meth:`step`'s law for a planar task, one call to the kernel."""
+        if ref.fdd is None or ref.fd is None or ref.f is None or ref.xdd is None or \
+                ref.xd is None or ref.x is None:
+            self.desired(ref, R, Rd, Rdd)  # raises, naming the missing fields
+        Ms, Cs, gs, J, Jd = terms
+        tau = np.empty(2)
+        ok = self._law(x, xd, F, R, Rd, Rdd, ref.x, ref.xd, ref.xdd, ref.f, ref.fd, ref.fdd,
+                       self._zm.y, self._z0.y, self._z1.y, self._fl, tuple(Ms), tuple(Cs),
+                       tuple(gs), J, Jd, self._s, self._sp, self._G4, self.theta0, self.K,
+                       self.lam, self.ke_hat, self.eps, self.variant == "sat", self._wbuf, tau,
+                       self.diag)
+        if not ok:
+            raise np.linalg.LinAlgError("Singular matrix")
+        self._w = self._wrows
+        self.f_est = F
+        return tau
 
     def _advance(self):
         """Integrate the filters over the control period with the last inputs held (ZOH):

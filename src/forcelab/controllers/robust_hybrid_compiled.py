@@ -1,0 +1,189 @@
+"""Paper C's control law on a planar task as one compiled call (numba).
+
+:class:`~forcelab.controllers.robust_hybrid.RobustHybridMotionForce` forms, per tick, the
+compliance-frame signals, the filters' inputs, the base-frame ``u, v, η``, the regressor
+``f(·)`` and the robust term (`robust-hybrid-motion-force.txt`, Eqs. 3.1, 4.1–4.13, 4.21):
+about a hundred numpy calls on 2-vectors and 2×2 matrices, each costing more in dispatch
+than in arithmetic. :func:`hybrid_law` is the same sequence of operations in one loop-free
+kernel for a task of dimension 2 (the controller keeps its numpy form for any other
+dimension, and as the reference: ``tests/test_robust_hybrid.py`` checks them against each
+other at 1e-12 relative). The arithmetic is the numpy form's in the same order; only the
+2-term sums of the 2×2 products (BLAS may fuse them) differ in the last bits.
+
+``cache=True``: compiled once per machine and environment (``docs/performance.md``, "Paper
+A's and C's laws"); the controller imports this module when it is built.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def _mv(A, v0, v1):
+    """``A v`` of a 2×2 ``A``."""
+    return A[0, 0] * v0 + A[0, 1] * v1, A[1, 0] * v0 + A[1, 1] * v1
+
+
+@_jit
+def _mtv(A, v0, v1):
+    """``Aᵀ v`` of a 2×2 ``A``."""
+    return A[0, 0] * v0 + A[1, 0] * v1, A[0, 1] * v0 + A[1, 1] * v1
+
+
+@_jit
+def _solve2(a, b, c, d, B, out):
+    """``[[a, b], [c, d]]⁻¹ B`` for ``B`` (2, k) into ``out``: partial pivoting, the
+    arithmetic of :func:`forcelab.small_linalg.solve`. Returns False if singular."""
+    swap = abs(c) > abs(a)
+    if swap:
+        a, b, c, d = c, d, a, b
+    if a == 0.0:
+        return False
+    m = c / a
+    r = d - m * b
+    if r == 0.0 or not math.isfinite(r):
+        return False
+    for k in range(B.shape[1]):
+        b0, b1 = (B[1, k], B[0, k]) if swap else (B[0, k], B[1, k])
+        x1 = (b1 - m * b0) / r
+        out[0, k], out[1, k] = (b0 - b * x1) / a, x1
+    return True
+
+
+@_jit
+def hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, fl, Ms, Cs, gs,
+               J, Jd, s, sp, G4, theta0, K, lam, ke, eps, use_sat, w, tau, diag):
+    """One tick of Eq. (4.13) (``use_sat`` False) or Eq. (4.21) on a planar task.
+
+    Inputs as :meth:`RobustHybridMotionForce.step` forms them: the end-effector ``x, ẋ``,
+    the measured force ``F``, the frame ``R, Ṙ, R̈`` (Eq. 3.1), the base-frame reference
+    ``ref.x … ref.fdd``, the filter states ``z_m, z_0, z_1`` and their bandwidths ``fl``
+    (3, 2), the regressor's per-group ``M_i, C_i, g_i`` and ``J, J̇``, the diagonals of
+    ``S, S'``, ``G4`` = ``[M_m⁻¹B_m, M_m⁻¹K_m, M_f⁻¹B_f, M_f⁻¹K_f]``, ``θ₀``, ``K``, ``λ``,
+    ``k̂_e``, ``ε``. Writes the filters' next inputs ``w`` (3, 2), ``τ = Jᵀ F_cmd`` and the
+    diagnostics ``(‖η‖, ‖f K sw‖, #saturated)``. Returns False if ``J`` is singular.
+    """
+    # compliance-frame desired signals, Eq. (3.1): x_c = Rᵀx, ẋ_c = Ṙᵀx + Rᵀẋ, ...
+    a0, a1 = _mtv(R, rx[0], rx[1])
+    xcd = (a0, a1)
+    a0, a1 = _mtv(Rd, rx[0], rx[1])
+    b0, b1 = _mtv(R, rxd[0], rxd[1])
+    xcd_d = (a0 + b0, a1 + b1)
+    a0, a1 = _mtv(Rdd, rx[0], rx[1])
+    b0, b1 = _mtv(Rd, rxd[0], rxd[1])
+    c0, c1 = _mtv(R, rxdd[0], rxdd[1])
+    xcd_dd = (a0 + 2.0 * b0 + c0, a1 + 2.0 * b1 + c1)
+    a0, a1 = _mtv(R, rf[0], rf[1])
+    fcd = (a0, a1)
+    a0, a1 = _mtv(Rd, rf[0], rf[1])
+    b0, b1 = _mtv(R, rfd[0], rfd[1])
+    fcd_d = (a0 + b0, a1 + b1)
+    a0, a1 = _mtv(Rdd, rf[0], rf[1])
+    b0, b1 = _mtv(Rd, rfd[0], rfd[1])
+    c0, c1 = _mtv(R, rfdd[0], rfdd[1])
+    fcd_dd = (a0 + 2.0 * b0 + c0, a1 + 2.0 * b1 + c1)
+    # the loop's compliance-frame signals and the filters' inputs (Eqs. 4.4–4.11)
+    xc = _mtv(R, x[0], x[1])
+    a0, a1 = _mtv(Rd, x[0], x[1])
+    b0, b1 = _mtv(R, xd[0], xd[1])
+    xc_d = (a0 + b0, a1 + b1)
+    Fc = _mtv(R, F[0], F[1])
+    e = (s[0] * (xcd[0] - xc[0]), s[1] * (xcd[1] - xc[1]))
+    ed = (s[0] * (xcd_d[0] - xc_d[0]), s[1] * (xcd_d[1] - xc_d[1]))
+    ef = (sp[0] * (fcd[0] - Fc[0]), sp[1] * (fcd[1] - Fc[1]))
+    a0, a1 = _mv(G4[0], ed[0], ed[1])
+    b0, b1 = _mv(G4[1], e[0], e[1])
+    w[0, 0] = s[0] * (a0 + b0 - lam * ed[0]) / lam
+    w[0, 1] = s[1] * (a1 + b1 - lam * ed[1]) / lam
+    sx0, sx1 = sp[0] * xc_d[0], sp[1] * xc_d[1]
+    a0, a1 = _mv(G4[2], sx0, sx1)
+    w[1, 0] = -sp[0] * (a0 - lam * sx0) / lam
+    w[1, 1] = -sp[1] * (a1 - lam * sx1) / lam
+    a0, a1 = _mv(G4[2], sp[0] * fcd_d[0], sp[1] * fcd_d[1])
+    b0, b1 = _mv(G4[3], ef[0], ef[1])
+    w[2, 0] = sp[0] * (a0 + b0 - lam * fcd_d[0]) / lam
+    w[2, 1] = sp[1] * (a1 + b1 - lam * fcd_d[1]) / lam
+    vc0, vc1, uc0, uc1 = np.empty(2), np.empty(2), np.empty(2), np.empty(2)
+    for i in range(2):
+        zm_d = fl[0, i] * (w[0, i] - ym[i])                  # FirstOrderLag.derivative
+        z0_d = fl[1, i] * (w[1, i] - y0[i])
+        z1_d = fl[2, i] * (w[2, i] - y1[i])
+        vc0[i] = s[i] * (xcd_d[i] + ym[i]) + sp[i] * y0[i]
+        vc1[i] = sp[i] * (fcd_d[i] + y1[i])
+        vc0_d = s[i] * (xcd_dd[i] + zm_d) + sp[i] * z0_d
+        vc1_d = sp[i] * (fcd_dd[i] + z1_d)
+        uc0[i] = vc0_d - lam * (xc_d[i] - vc0[i])
+        uc1[i] = vc1_d + lam * vc1[i]
+    # base frame, Eq. (4.1): u = u0 + u1/k_e, v = v0 + v1/k_e, η
+    ec0 = (xc_d[0] - vc0[0], xc_d[1] - vc0[1])
+    UV = np.empty((2, 4))
+    a0, a1 = _mv(R, uc0[0], uc0[1])
+    p0, p1 = _mtv(Rdd, x[0], x[1])
+    b0, b1 = _mv(R, p0, p1)
+    p0, p1 = _mtv(Rd, xd[0], xd[1])
+    c0, c1 = _mv(R, p0, p1)
+    d0, d1 = _mv(Rd, ec0[0], ec0[1])
+    UV[0, 0], UV[1, 0] = a0 - b0 - 2.0 * c0 - d0, a1 - b1 - 2.0 * c1 - d1
+    a0, a1 = _mv(R, uc1[0], uc1[1])
+    b0, b1 = _mv(Rd, vc1[0], vc1[1])
+    UV[0, 1], UV[1, 1] = a0 + b0, a1 + b1
+    a0, a1 = _mv(R, ec0[0], ec0[1])
+    UV[0, 2], UV[1, 2] = xd[0] - a0, xd[1] - a1
+    UV[0, 3], UV[1, 3] = _mv(R, vc1[0], vc1[1])
+    eta = _mv(R, ec0[0] - vc1[0] / ke, ec0[1] - vc1[1] / ke)
+    # Eq. (4.12): f θ = H u + C_x v + G_x = J⁻ᵀ(M (J⁻¹u − J⁻¹J̇J⁻¹v) + C J⁻¹v + g)
+    ab = np.empty((2, 4))
+    if not _solve2(J[0, 0], J[0, 1], J[1, 0], J[1, 1], UV, ab):
+        return False
+    Jb = np.empty((2, 2))
+    for i in range(2):
+        for k in range(2):
+            Jb[i, k] = Jd[i, 0] * ab[0, 2 + k] + Jd[i, 1] * ab[1, 2 + k]
+    sJb = np.empty((2, 2))
+    if not _solve2(J[0, 0], J[0, 1], J[1, 0], J[1, 1], Jb, sJb):
+        return False
+    m = theta0.size
+    r = np.empty((2, m))
+    for g in range(m // 2):
+        M, C, gv = Ms[g], Cs[g], gs[g]
+        for i in range(2):
+            for k in range(2):
+                p0, p1 = ab[0, k] - sJb[0, k], ab[1, k] - sJb[1, k]
+                r[i, 2 * g + k] = ((M[i, 0] * p0 + M[i, 1] * p1)
+                                   + (C[i, 0] * ab[0, 2 + k] + C[i, 1] * ab[1, 2 + k]))
+            r[i, 2 * g] += gv[i]
+    f = np.empty((2, m))
+    if not _solve2(J[0, 0], J[1, 0], J[0, 1], J[1, 1], r, f):
+        return False
+    # Eq. (4.13) / (4.21): F_cmd = f θ₀ − f K sw + F, sw = sign(fᵀη) or sat(fᵀη/ε)
+    ft0 = ft1 = rb0 = rb1 = 0.0
+    n_sat = 0
+    for k in range(m):
+        sk = f[0, k] * eta[0] + f[1, k] * eta[1]
+        if use_sat:
+            sw = sk / eps
+            if sw < -1.0:
+                sw = -1.0
+            elif sw > 1.0:
+                sw = 1.0
+        else:
+            sw = 1.0 if sk > 0.0 else (-1.0 if sk < 0.0 else sk * 0.0)
+        if abs(sw) >= 1.0:
+            n_sat += 1
+        ks = K[k] * sw
+        rb0 += f[0, k] * ks
+        rb1 += f[1, k] * ks
+        ft0 += f[0, k] * theta0[k]
+        ft1 += f[1, k] * theta0[k]
+    F0, F1 = ft0 - rb0 + F[0], ft1 - rb1 + F[1]
+    tau[0], tau[1] = _mtv(J, F0, F1)
+    diag[0] = math.sqrt(eta[0] * eta[0] + eta[1] * eta[1])
+    diag[1] = math.sqrt(rb0 * rb0 + rb1 * rb1)
+    diag[2] = n_sat
+    return True
