@@ -47,3 +47,22 @@ def test_robust_terms():
     np.testing.assert_allclose(sat(x, 0.1), [-1, -0.1, 0, 0.1, 1])
     np.testing.assert_array_equal(switch(x, 0.0), sign(x))
     np.testing.assert_allclose(switch(x, 0.1), sat(x, 0.1))
+
+
+@pytest.mark.parametrize("limit", [None, 0.05])
+def test_scalar_steps_are_bitwise_the_array_steps(limit):
+    """``step_scalar`` (floats, one channel) = ``step`` on a 1-vector, bitwise, the clamp and
+    a change of period included; NaN propagates through the clamp as through ``clip``."""
+    rng = np.random.default_rng(5)
+    lag_f, lag_a = FirstOrderLag(37.0, 1), FirstOrderLag(37.0, 1)
+    int_f, int_a = Integrator(1, limit), Integrator(1, limit)
+    for k in range(200):
+        u, dt = float(rng.normal() * 10), (1e-3 if k < 100 else 2.5e-3)
+        assert lag_f.step_scalar(u, dt) == lag_a.step(np.array([u]), dt)[0]
+        assert int_f.step_scalar(u, dt) == int_a.step(u, dt)[0]
+        np.testing.assert_array_equal(lag_f.y, lag_a.y)
+        np.testing.assert_array_equal(int_f.y, int_a.y)
+    if limit is not None:
+        assert abs(int_f.y[0]) <= limit and int_f.clamped[0] == int_a.clamped[0]
+    assert np.isnan(int_f.step_scalar(float("nan"), 1e-3))
+    assert np.isnan(int_a.step(float("nan"), 1e-3)[0])

@@ -37,9 +37,22 @@ class FirstOrderLag:
     def step(self, u, dt: float) -> np.ndarray:
         if dt != self._a_dt or self.lam is not self._a_lam:   # e^{−λ dt}, once per period
             self._a, self._a_dt, self._a_lam = np.exp(-self.lam * dt), dt, self.lam
+            self._a0 = float(self._a[0])
         a = self._a
         self.y = a * self.y + (1.0 - a) * u
         return self.y
+
+    def step_scalar(self, u: float, dt: float) -> float:
+        """:meth:`step` of a one-channel lag for a float input, in floats: the same
+        arithmetic on the same values (bitwise), without numpy's per-call cost on a
+        1-vector. Returns the new state (also in :attr:`y`, a new 1-vector)."""
+        if dt != self._a_dt or self.lam is not self._a_lam:
+            self._a, self._a_dt, self._a_lam = np.exp(-self.lam * dt), dt, self.lam
+            self._a0 = float(self._a[0])
+        a = self._a0
+        y = a * float(self.y[0]) + (1.0 - a) * u
+        self.y = np.array([y])
+        return y
 
 
 class Integrator:
@@ -86,6 +99,16 @@ class Integrator:
         if self.limit is not None:     # np.clip(y, −L, L)'s values, without its dispatch
             self.y = np.minimum(np.maximum(self.y, self._neg_limit), self.limit)
         return self.y
+
+    def step_scalar(self, u: float, dt: float) -> float:
+        """:meth:`step` of a one-channel integrator for a float input, in floats (bitwise the
+        same values, ``clip``'s NaN included). Returns the new state (also in :attr:`y`)."""
+        y = float(self.y[0]) + dt * u
+        if self.limit is not None:
+            lim = float(self.limit[0])
+            y = min(max(y, -lim), lim) if y == y else y
+        self.y = np.array([y])
+        return y
 
     @property
     def clamped(self) -> np.ndarray:

@@ -102,6 +102,8 @@ class DecentralizedTaskController(Controller):
             sub.reset()
         self.F = np.zeros(self.robot.task_dim)
         self.f_est = np.zeros(self.robot.task_dim)
+        self._zeros = np.zeros(self.robot.task_dim)
+        self._zeros.flags.writeable = False
 
     def _eta_teacher(self, gains) -> float:
         """The supervised rate of the soft sensors (0: the faithful laws)."""
@@ -115,7 +117,7 @@ class DecentralizedTaskController(Controller):
     def _signals(self, t, meas, ref) -> TaskSignals:
         dt = self._elapsed()
         x, J = self.robot.kinematics(meas.q)
-        zeros = np.zeros_like(x)
+        zeros = self._zeros                     # read-only: an absent reference signal
         return TaskSignals(dt, J, x, J @ meas.v, solve(J.T, meas.tau_joint),
                            self._teacher(t, meas, J, dt),
                            zeros if ref.xd is None else ref.xd,

@@ -143,9 +143,9 @@ class HybridSubsystem:
             else:
                 self.f_hat = 0.0 if f_ext is None else float(f_ext)
             e_f = self.f_hat - f_d
-            s = xdot + g.k_f * e_f + g.gamma * self._int.step(e_f, dt)[0]
+            s = xdot + g.k_f * e_f + g.gamma * self._int.step_scalar(e_f, dt)
         else:
-            s = (xdot - xdot_d) + g.k_p * e_p + g.lam * self._int.step(e_p, dt)[0]
+            s = (xdot - xdot_d) + g.k_p * e_p + g.lam * self._int.step_scalar(e_p, dt)
         z = self._zh
         z[0], z[1] = abs(e_p), s
         # ĥ = Ŵ_hᵀξ_h(z) before the step, and Eq. (6-b, e, f)'s step: one compiled call

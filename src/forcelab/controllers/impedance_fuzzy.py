@@ -245,8 +245,8 @@ class ImpedanceSubsystem:
         fuzzy_gradient_step(self.Ff, xi2, sigma, dt, g.eta_f)
         if self.sensor is not None:
             self.sensor.adapt(sigma, dt, f_teacher)
-        self._mu.step(np.array([self.eta * e_f / self.k]), dt)
-        self._p.step(np.array([self.lam * e_p / self.k]), dt)
+        self._mu.step_scalar(self.eta * e_f / self.k, dt)
+        self._p.step_scalar(self.lam * e_p / self.k, dt)
         self.sigma, self.F = sigma, F
         return F
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from forcelab.small_linalg import solve
+
 
 class ContactTorqueObserver:
     """Base of observers of ``τ_c`` in ``M q̈ + C q̇ + G = τ − τ_c`` (Paper A, Eq. (1)),
@@ -38,5 +40,6 @@ class ContactTorqueObserver:
         return self.f_est
 
     def _to_task(self, q) -> np.ndarray:
-        self.f_est = np.linalg.solve(self.robot.jacobian(q).T, self.tau_c)
+        # small_linalg.solve: a 2x2 in floats, LAPACK's dgesv above (np.linalg.solve's own)
+        self.f_est = solve(self.robot.jacobian(q).T, self.tau_c)
         return self.f_est
