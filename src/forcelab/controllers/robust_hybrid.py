@@ -66,11 +66,14 @@ class ComplianceFrame:
         """``(R, Ṙ, R̈)`` at time ``t``."""
         a, ad, add = self.angle.value(t), self.angle.d1(t), self.angle.d2(t)
         c, s = math.cos(a), math.sin(a)
-        R = np.array([[c, -s], [s, c]])
-        dR = np.array([[-s, -c], [c, -s]])        # ∂R/∂α
-        Rd = ad * dR
-        Rdd = add * dR - ad * ad * R              # ∂²R/∂α² = −R
-        return R, Rd, Rdd
+        # R, Ṙ = α̇ ∂R/∂α with ∂R/∂α = [[−s, −c], [c, −s]], R̈ = α̈ ∂R/∂α − α̇² R (∂²R/∂α² =
+        # −R), entry by entry in floats: three views of one array
+        ad2 = ad * ad
+        m = np.array((c, -s, s, c,
+                      ad * -s, ad * -c, ad * c, ad * -s,
+                      add * -s - ad2 * c, add * -c - ad2 * -s, add * c - ad2 * s,
+                      add * -s - ad2 * c), float).reshape(3, 2, 2)
+        return m[0], m[1], m[2]
 
 
 class HybridTask:
@@ -176,24 +179,26 @@ class PointMass2LinkRegressor:
         self.g = positive(gravity, "gravity [m/s^2]", allow_zero=True)
 
     def terms(self, q, qd):
-        """``(Ms, Cs, gs, J, J̇)``: per-mass matrices (lists of 2) and the Jacobian pair."""
+        """``(Ms, Cs, gs, J, J̇)``: the per-mass matrices stacked, ``Ms[i]`` and ``Cs[i]``
+        (2, 2), ``gs[i]`` (2,), and the Jacobian pair (views of one array)."""
         l1, l2, g = self.l1, self.l2, self.g
         c1, s1 = math.cos(q[0]), math.sin(q[0])
         c2, s2 = math.cos(q[1]), math.sin(q[1])
         c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
         w1, w12 = qd[0], qd[0] + qd[1]
         h = -l1 * l2 * s2
-        M1 = np.array([[l1 * l1, 0.0], [0.0, 0.0]])
         m12 = l2 * l2 + l1 * l2 * c2
-        M2 = np.array([[l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12], [m12, l2 * l2]])
-        C1 = np.zeros((2, 2))
-        C2 = h * np.array([[qd[1], w12], [-qd[0], 0.0]])
-        g1 = np.array([g * l1 * c1, 0.0])
-        g2 = np.array([g * (l1 * c1 + l2 * c12), g * l2 * c12])
-        J = np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12]])
-        Jd = np.array([[-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12],
-                       [-l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12]])
-        return (M1, M2), (C1, C2), (g1, g2), J, Jd
+        # one array of every entry, the matrices views of it (one allocation, not eight)
+        a = np.array((l1 * l1, 0.0, 0.0, 0.0,                                      # M1
+                      l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12, m12, l2 * l2,      # M2
+                      0.0, 0.0, 0.0, 0.0,                                          # C1
+                      h * qd[1], h * w12, h * -qd[0], h * 0.0,                     # C2
+                      g * l1 * c1, 0.0, g * (l1 * c1 + l2 * c12), g * l2 * c12,    # g1, g2
+                      -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12,  # J
+                      -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12,             # J̇
+                      -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12), float)
+        return (a[:8].reshape(2, 2, 2), a[8:16].reshape(2, 2, 2), a[16:20].reshape(2, 2),
+                a[20:24].reshape(2, 2), a[24:28].reshape(2, 2))
 
     def fk(self, q) -> np.ndarray:
         """Tip position ``[l1 c1 + l2 c12, l1 s1 + l2 s12]`` [m]."""
@@ -294,7 +299,8 @@ class RobustHybridMotionForce(Controller):
     Parameters
     ----------
     regressor : PointMass2LinkRegressor
-        The nominal model: or any object with ``n_groups``, ``terms(q, q̇)`` and ``fk(q)``
+        The nominal model: or any object with ``n_groups``, ``terms(q, q̇)`` (per group
+        ``M_i, C_i, g_i``, stacked or as sequences, then ``J, J̇``) and ``fk(q)``
         for an arm whose ``M, C, g`` are linear in ``n_groups`` parameters (θ then has two
         entries per group).
     gains : RobustHybridGains
@@ -475,8 +481,9 @@ class RobustHybridMotionForce(Controller):
         Ms, Cs, gs, J, Jd = terms
         tau = np.empty(2)
         ok = self._law(x, xd, F, R, Rd, Rdd, ref.x, ref.xd, ref.xdd, ref.f, ref.fd, ref.fdd,
-                       self._zm.y, self._z0.y, self._z1.y, self._fl, tuple(Ms), tuple(Cs),
-                       tuple(gs), J, Jd, self._s, self._sp, self._G4, self.theta0, self.K,
+                       self._zm.y, self._z0.y, self._z1.y, self._fl, np.asarray(Ms, float),
+                       np.asarray(Cs, float), np.asarray(gs, float), J, Jd, self._s, self._sp,
+                       self._G4, self.theta0, self.K,
                        self.lam, self.ke_hat, self.eps, self.variant == "sat", self._wbuf, tau,
                        self.diag)
         if not ok:

@@ -64,7 +64,8 @@ def hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, f
     Inputs as :meth:`RobustHybridMotionForce.step` forms them: the end-effector ``x, ẋ``,
     the measured force ``F``, the frame ``R, Ṙ, R̈`` (Eq. 3.1), the base-frame reference
     ``ref.x … ref.fdd``, the filter states ``z_m, z_0, z_1`` and their bandwidths ``fl``
-    (3, 2), the regressor's per-group ``M_i, C_i, g_i`` and ``J, J̇``, the diagonals of
+    (3, 2), the regressor's per-group ``M_i, C_i, g_i`` stacked ((g, 2, 2), (g, 2, 2),
+    (g, 2)) and ``J, J̇``, the diagonals of
     ``S, S'``, ``G4`` = ``[M_m⁻¹B_m, M_m⁻¹K_m, M_f⁻¹B_f, M_f⁻¹K_f]``, ``θ₀``, ``K``, ``λ``,
     ``k̂_e``, ``ε``. Writes the filters' next inputs ``w`` (3, 2), ``τ = Jᵀ F_cmd`` and the
     diagnostics ``(‖η‖, ‖f K sw‖, #saturated)``. Returns False if ``J`` is singular.
