@@ -16,6 +16,7 @@ import forcelab
 from forcelab import robots
 from forcelab.controllers import RobustHybridMotionForce
 from forcelab.controllers.robust_hybrid import (
+    REFERENCE_FIELDS,
     ComplianceFrame,
     HybridTask,
     PointMass2LinkRegressor,
@@ -189,6 +190,23 @@ def test_filters_integrate_over_the_control_period():
         again = np.array([ctrl.step(k * dt, _meas(k * dt, q=(-0.7 + 0.01 * k, 2.0)), task(k * dt))
                           for k in range(30)])
         np.testing.assert_array_equal(again, runs[0])
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.4, Sine(0.6, 0.4, math.pi / 4)])
+def test_planar_reference_matches_the_numpy_form(angle):
+    """``HybridTask`` on a planar frame (floats) = its numpy form (Eq. 3.1 inverted), every
+    field, 1e-12 relative, force and position on both axes (a constant and a cosine)."""
+    rng = np.random.default_rng(2)
+    task = HybridTask(ComplianceFrame(angle), [0.2, Cosine(0.5, 0.2, math.pi / 2)],
+                      [Cosine(1.0, 0.5, math.pi / 2), 0.3], [0.0, 1.0], surface=[1.0, 0.2],
+                      stiffness=1000.0)
+    for t in rng.uniform(0, 10, 100):
+        fast, slow = task(t), task.reference_numpy(t)
+        for name in REFERENCE_FIELDS:
+            want = getattr(slow, name)
+            np.testing.assert_allclose(getattr(fast, name), want, rtol=0,
+                                       atol=1e-12 * max(1.0, np.max(np.abs(want))))
+        assert fast.q is None and slow.q is None
 
 
 @pytest.mark.parametrize("variant, eps", [("sat", 0.05), ("sat", 30.0), ("sign", 0.05)])

@@ -107,6 +107,9 @@ class HybridTask:
         self.surface = as_vector(surface, n, "surface position x_ec")
         self.stiffness = positive(stiffness, "logging stiffness k_e [N/m]")
         self.n = n
+        if n == 2:      # the floats of the planar form (_planar)
+            self._s2, self._sp2 = tuple(self._s.tolist()), tuple(self._sp.tolist())
+            self._surface2 = tuple(self.surface.tolist())
 
     def desired(self, t: float):
         """``(x_cd, ẋ_cd, ẍ_cd, F_cd, Ḟ_cd, F̈_cd)`` in the compliance frame."""
@@ -122,8 +125,13 @@ class HybridTask:
         position that the desired force implies; the controller never uses it),
         ``ẋ = R ẋ_c + Ṙ x_c``, ``ẍ = R ẍ_c + 2Ṙ ẋ_c + R̈ x_c``; ``F = R S' F_cd``,
         ``Ḟ = R S' Ḟ_cd + Ṙ S' F_cd``, ``F̈ = R S' F̈_cd + 2Ṙ S' Ḟ_cd + R̈ S' F_cd`` (Eq. 3.1
-        inverted, with the analytic derivatives of the signals and of ``R(t)``).
+        inverted, with the analytic derivatives of the signals and of ``R(t)``). A planar
+        frame takes :meth:`_planar`, the same formulas in floats (equal to rounding).
         """
+        return self._planar(t) if self.n == 2 else self.reference_numpy(t)
+
+    def reference_numpy(self, t: float) -> Reference:
+        """:meth:`__call__` in numpy, for any frame dimension (the planar form's reference)."""
         xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = self.desired(t)
         R, Rd, Rdd = self.frame.at(t)
         S, Sp, ke = self._s, self._sp, self.stiffness
@@ -135,6 +143,34 @@ class HybridTask:
                          xdd=R @ xc_dd + 2.0 * (Rd @ xc_d) + Rdd @ xc,
                          f=R @ fc, fd=R @ fc_d + Rd @ fc,
                          fdd=R @ fc_dd + 2.0 * (Rd @ fc_d) + Rdd @ fc)
+
+    def _planar(self, t: float) -> Reference:
+        """:meth:`__call__` for a planar frame in floats: the same formulas entry by entry (a
+        2×2 product's two terms summed left to right), the six fields views of one array;
+        numpy's per-call cost exceeds a 2-vector's arithmetic."""
+        (p0, p1), (f0, f1) = self.position, self.force
+        R, Rd, Rdd = (m.tolist() for m in self.frame.at(t))
+        (s0, s1), (q0, q1), ke = self._s2, self._sp2, self.stiffness
+        e0, e1 = self._surface2
+        a0, a1 = f0.value(t), f1.value(t)
+        b0, b1 = f0.d1(t), f1.d1(t)
+        c0, c1 = f0.d2(t), f1.d2(t)
+        xc = (s0 * p0.value(t) + q0 * (e0 + a0 / ke), s1 * p1.value(t) + q1 * (e1 + a1 / ke))
+        xc_d = (s0 * p0.d1(t) + q0 * (b0 / ke), s1 * p1.d1(t) + q1 * (b1 / ke))
+        xc_dd = (s0 * p0.d2(t) + q0 * (c0 / ke), s1 * p1.d2(t) + q1 * (c1 / ke))
+        fc, fc_d, fc_dd = (q0 * a0, q1 * a1), (q0 * b0, q1 * b1), (q0 * c0, q1 * c1)
+
+        def mv(A, v):
+            return A[0][0] * v[0] + A[0][1] * v[1], A[1][0] * v[0] + A[1][1] * v[1]
+
+        out = []
+        for y, y_d, y_dd in ((xc, xc_d, xc_dd), (fc, fc_d, fc_dd)):
+            u, ud, udd = mv(R, y), mv(R, y_d), mv(R, y_dd)
+            w, wd, w2 = mv(Rd, y), mv(Rd, y_d), mv(Rdd, y)
+            out += [u, (ud[0] + w[0], ud[1] + w[1]),
+                    (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
+        a = np.array(out, float)
+        return Reference(x=a[0], xd=a[1], xdd=a[2], f=a[3], fd=a[4], fdd=a[5])
 
     def errors(self, t, x, f):
         """True compliance-frame errors ``e_xc = S(x_cd − x_c)``, ``e_fc = S'(F_cd − F_c)``.
