@@ -49,6 +49,16 @@ def test_robust_terms():
     np.testing.assert_allclose(switch(x, 0.1), sat(x, 0.1))
 
 
+@pytest.mark.parametrize("eps", [0.0, 0.1])
+def test_switch_of_a_float_is_the_array_form(eps):
+    """The float path of ``switch`` = the numpy one, value for value (NaN and ±0 included)."""
+    xs = [-2.0, -0.1, -0.05, -0.0, 0.0, 1e-300, 0.05, 0.1, 2.0, float("inf"), float("nan")]
+    for x in xs:
+        got, want = switch(x, eps), (sign if eps == 0.0 else lambda v: sat(v, eps))(np.array([x]))[0]
+        assert type(got) is float
+        assert (np.isnan(got) and np.isnan(want)) or got == want, (x, got, want)
+
+
 @pytest.mark.parametrize("limit", [None, 0.05])
 def test_scalar_steps_are_bitwise_the_array_steps(limit):
     """``step_scalar`` (floats, one channel) = ``step`` on a 1-vector, bitwise, the clamp and

@@ -21,5 +21,12 @@ def sat(x, eps: float):
 
 
 def switch(x, eps: float = 0.0):
-    """``sign(x)`` if ``eps == 0``, else ``sat(x/eps)``."""
+    """``sign(x)`` if ``eps == 0``, else ``sat(x/eps)``. A float ``x`` (Paper A's scalar
+    sliding variables) takes the same values in floats, NaN propagated, without numpy's
+    per-call cost; arrays go to :func:`sign` / :func:`sat`."""
+    if isinstance(x, float):        # np.float64 too
+        if eps == 0.0:
+            return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else x * 0.0)
+        v = x / eps
+        return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
     return sign(x) if eps == 0.0 else sat(x, eps)
