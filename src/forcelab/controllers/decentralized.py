@@ -154,4 +154,4 @@ class MomentumTaught:
         return self._eta_t
 
     def _teacher(self, t, meas, J, dt):
-        return self.teacher.observe(meas.q, meas.v, dt)
+        return self.teacher.observe(meas.q, meas.v, dt, J)

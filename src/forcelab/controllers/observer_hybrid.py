@@ -44,4 +44,4 @@ class DecentralizedHybridObserver(DecentralizedHybrid):
         super().__init__(robot, gains, force_axes=force_axes)
 
     def _external_estimates(self, t, meas, J, dt):
-        return self.observer.observe(meas.q, meas.v, dt)
+        return self.observer.observe(meas.q, meas.v, dt, J)

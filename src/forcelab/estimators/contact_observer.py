@@ -30,16 +30,17 @@ class ContactTorqueObserver:
         """Remember the command ``τ`` that will be applied over the next interval."""
         self._tau = np.array(tau, float)
 
-    def observe(self, q, v, dt: float) -> np.ndarray:
+    def observe(self, q, v, dt: float, J=None) -> np.ndarray:
         """Inside a controller loop: initialise at the first call, then :meth:`update` with
-        the last :meth:`record`-ed command. Returns ``F̂_c``."""
+        the last :meth:`record`-ed command. Returns ``F̂_c``. ``J``: the task Jacobian at
+        ``q`` where the caller has it (the same matrix; saves the model's call)."""
         if not self.ready:
             self.reset(q, v)
         elif dt > 0.0:
-            self.update(q, v, self._tau, dt)
+            self.update(q, v, self._tau, dt, J)
         return self.f_est
 
-    def _to_task(self, q) -> np.ndarray:
+    def _to_task(self, q, J=None) -> np.ndarray:
         # small_linalg.solve: a 2x2 in floats, LAPACK's dgesv above (np.linalg.solve's own)
-        self.f_est = solve(self.robot.jacobian(q).T, self.tau_c)
+        self.f_est = solve((self.robot.jacobian(q) if J is None else J).T, self.tau_c)
         return self.f_est

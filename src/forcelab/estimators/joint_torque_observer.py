@@ -59,11 +59,11 @@ class JointTorqueObserver(ContactTorqueObserver):
         self.tau_c = np.zeros(self.robot.nq)
         self.f_est = np.zeros(self.robot.task_dim)
 
-    def update(self, q, v, tau, dt: float) -> np.ndarray:
+    def update(self, q, v, tau, dt: float, J=None) -> np.ndarray:
         """Advance by ``dt`` with the torque ``τ`` applied over it; returns ``F̂_c``."""
         r = self.robot
         b = self.l * self.m0 * v
         n0 = r.bias(q, v)
         self._lag.step(tau - n0 + b, dt)
         self.tau_c = self._lag.y - b
-        return self._to_task(q)
+        return self._to_task(q, J)

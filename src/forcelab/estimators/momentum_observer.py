@@ -46,8 +46,8 @@ class MomentumObserver(ContactTorqueObserver):
             v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
             self._p0 = self.robot.mass_matrix(np.asarray(q0, float)) @ v0
 
-    def update(self, q, v, tau, dt: float) -> np.ndarray:
+    def update(self, q, v, tau, dt: float, J=None) -> np.ndarray:
         r = self.robot
         self._w += dt * (tau + r.coriolis_matrix(q, v).T @ v - r.gravity(q) - self.tau_c)
         self.tau_c = self.L * (self._p0 - r.mass_matrix(q) @ v + self._w)
-        return self._to_task(q)
+        return self._to_task(q, J)
