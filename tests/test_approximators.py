@@ -290,3 +290,16 @@ def test_fuzzy_gradient_step_compiled_is_bitwise_the_numpy_step(rng):
         slow.integrate(1e-3, (-eta * e * r) * xi)
     np.testing.assert_array_equal(fast.theta, slow.theta)
     assert not np.array_equal(fast.theta, fast._theta0)
+
+
+def test_compiled_forms_propagate_nan_as_numpy_does():
+    """A NaN input gives a NaN basis and NaN parameters in the kernels as in numpy (the
+    clip and the width floor do not hide it)."""
+    fb = FuzzyBasis(2)
+    assert np.all(np.isnan(fb.basis(np.array([np.nan, 0.1]))))
+    from forcelab.approximators.fuzzy import basis_numpy
+    assert np.all(np.isnan(basis_numpy(fb, np.array([np.nan, 0.1]))))
+    net = RBFNetwork(2, 3, 1, weights=np.ones((3, 1)))
+    assert np.isnan(net.evaluate(np.array([np.nan, 0.0])))
+    rbf_gradient_step(net, np.array([0.1, 0.2]), float("nan"), 1e-3, 1.0, 0.5, 0.5)
+    assert np.all(np.isnan(net.widths)) and np.all(np.isnan(net.weights))

@@ -87,7 +87,8 @@ def rbf_gradient_step(z, centres, widths, weights, xi, e, dt, eta_w, eta_c, eta_
                     centres[j, i] += dt * (((-eta_c) * g) * (kc * d))
             if eta_b != 0.0:                                 # Eq. (6-d): 2ξ_j‖z − c_j‖²/b_j³
                 db = ((-eta_b) * g) * (2.0 * xi[j] * ss / b ** 3.0)
-                widths[j] = max(b + dt * db, min_width)
+                bn = b + dt * db                             # np.maximum's: NaN stays NaN
+                widths[j] = min_width if bn < min_width else bn
     return y
 
 
@@ -101,7 +102,11 @@ def fuzzy_basis(x, centres, spread, theta, out):
     mu = np.empty(K)
     size = 1
     for i in range(n):
-        xc = min(max(x[i], lo), hi)
+        xc = x[i]                  # clipped as np.minimum(np.maximum(x, lo), hi): NaN stays
+        if xc < lo:
+            xc = lo
+        elif xc > hi:
+            xc = hi
         s = 0.0
         for k in range(K):
             d = xc - centres[k]
