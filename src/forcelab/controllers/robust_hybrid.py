@@ -66,11 +66,14 @@ class ComplianceFrame:
         """``(R, Ṙ, R̈)`` at time ``t``."""
         a, ad, add = self.angle.value(t), self.angle.d1(t), self.angle.d2(t)
         c, s = math.cos(a), math.sin(a)
-        R = np.array([[c, -s], [s, c]])
-        dR = np.array([[-s, -c], [c, -s]])        # ∂R/∂α
-        Rd = ad * dR
-        Rdd = add * dR - ad * ad * R              # ∂²R/∂α² = −R
-        return R, Rd, Rdd
+        # R, Ṙ = α̇ ∂R/∂α with ∂R/∂α = [[−s, −c], [c, −s]], R̈ = α̈ ∂R/∂α − α̇² R (∂²R/∂α² =
+        # −R), entry by entry in floats: three views of one array
+        ad2 = ad * ad
+        m = np.array((c, -s, s, c,
+                      ad * -s, ad * -c, ad * c, ad * -s,
+                      add * -s - ad2 * c, add * -c - ad2 * -s, add * c - ad2 * s,
+                      add * -s - ad2 * c), float).reshape(3, 2, 2)
+        return m[0], m[1], m[2]
 
 
 class HybridTask:
@@ -104,6 +107,9 @@ class HybridTask:
         self.surface = as_vector(surface, n, "surface position x_ec")
         self.stiffness = positive(stiffness, "logging stiffness k_e [N/m]")
         self.n = n
+        if n == 2:      # the floats of the planar form (_planar)
+            self._s2, self._sp2 = tuple(self._s.tolist()), tuple(self._sp.tolist())
+            self._surface2 = tuple(self.surface.tolist())
 
     def desired(self, t: float):
         """``(x_cd, ẋ_cd, ẍ_cd, F_cd, Ḟ_cd, F̈_cd)`` in the compliance frame."""
@@ -119,8 +125,13 @@ class HybridTask:
         position that the desired force implies; the controller never uses it),
         ``ẋ = R ẋ_c + Ṙ x_c``, ``ẍ = R ẍ_c + 2Ṙ ẋ_c + R̈ x_c``; ``F = R S' F_cd``,
         ``Ḟ = R S' Ḟ_cd + Ṙ S' F_cd``, ``F̈ = R S' F̈_cd + 2Ṙ S' Ḟ_cd + R̈ S' F_cd`` (Eq. 3.1
-        inverted, with the analytic derivatives of the signals and of ``R(t)``).
+        inverted, with the analytic derivatives of the signals and of ``R(t)``). A planar
+        frame takes :meth:`_planar`, the same formulas in floats (equal to rounding).
         """
+        return self._planar(t) if self.n == 2 else self.reference_numpy(t)
+
+    def reference_numpy(self, t: float) -> Reference:
+        """:meth:`__call__` in numpy, for any frame dimension (the planar form's reference)."""
         xcd, xcd_d, xcd_dd, fcd, fcd_d, fcd_dd = self.desired(t)
         R, Rd, Rdd = self.frame.at(t)
         S, Sp, ke = self._s, self._sp, self.stiffness
@@ -132,6 +143,34 @@ class HybridTask:
                          xdd=R @ xc_dd + 2.0 * (Rd @ xc_d) + Rdd @ xc,
                          f=R @ fc, fd=R @ fc_d + Rd @ fc,
                          fdd=R @ fc_dd + 2.0 * (Rd @ fc_d) + Rdd @ fc)
+
+    def _planar(self, t: float) -> Reference:
+        """:meth:`__call__` for a planar frame in floats: the same formulas entry by entry (a
+        2×2 product's two terms summed left to right), the six fields views of one array;
+        numpy's per-call cost exceeds a 2-vector's arithmetic."""
+        (p0, p1), (f0, f1) = self.position, self.force
+        R, Rd, Rdd = (m.tolist() for m in self.frame.at(t))
+        (s0, s1), (q0, q1), ke = self._s2, self._sp2, self.stiffness
+        e0, e1 = self._surface2
+        a0, a1 = f0.value(t), f1.value(t)
+        b0, b1 = f0.d1(t), f1.d1(t)
+        c0, c1 = f0.d2(t), f1.d2(t)
+        xc = (s0 * p0.value(t) + q0 * (e0 + a0 / ke), s1 * p1.value(t) + q1 * (e1 + a1 / ke))
+        xc_d = (s0 * p0.d1(t) + q0 * (b0 / ke), s1 * p1.d1(t) + q1 * (b1 / ke))
+        xc_dd = (s0 * p0.d2(t) + q0 * (c0 / ke), s1 * p1.d2(t) + q1 * (c1 / ke))
+        fc, fc_d, fc_dd = (q0 * a0, q1 * a1), (q0 * b0, q1 * b1), (q0 * c0, q1 * c1)
+
+        def mv(A, v):
+            return A[0][0] * v[0] + A[0][1] * v[1], A[1][0] * v[0] + A[1][1] * v[1]
+
+        out = []
+        for y, y_d, y_dd in ((xc, xc_d, xc_dd), (fc, fc_d, fc_dd)):
+            u, ud, udd = mv(R, y), mv(R, y_d), mv(R, y_dd)
+            w, wd, w2 = mv(Rd, y), mv(Rd, y_d), mv(Rdd, y)
+            out += [u, (ud[0] + w[0], ud[1] + w[1]),
+                    (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
+        a = np.array(out, float)
+        return Reference(x=a[0], xd=a[1], xdd=a[2], f=a[3], fd=a[4], fdd=a[5])
 
     def errors(self, t, x, f):
         """True compliance-frame errors ``e_xc = S(x_cd − x_c)``, ``e_fc = S'(F_cd − F_c)``.
@@ -176,24 +215,26 @@ class PointMass2LinkRegressor:
         self.g = positive(gravity, "gravity [m/s^2]", allow_zero=True)
 
     def terms(self, q, qd):
-        """``(Ms, Cs, gs, J, J̇)``: per-mass matrices (lists of 2) and the Jacobian pair."""
+        """``(Ms, Cs, gs, J, J̇)``: the per-mass matrices stacked, ``Ms[i]`` and ``Cs[i]``
+        (2, 2), ``gs[i]`` (2,), and the Jacobian pair (views of one array)."""
         l1, l2, g = self.l1, self.l2, self.g
         c1, s1 = math.cos(q[0]), math.sin(q[0])
         c2, s2 = math.cos(q[1]), math.sin(q[1])
         c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
         w1, w12 = qd[0], qd[0] + qd[1]
         h = -l1 * l2 * s2
-        M1 = np.array([[l1 * l1, 0.0], [0.0, 0.0]])
         m12 = l2 * l2 + l1 * l2 * c2
-        M2 = np.array([[l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12], [m12, l2 * l2]])
-        C1 = np.zeros((2, 2))
-        C2 = h * np.array([[qd[1], w12], [-qd[0], 0.0]])
-        g1 = np.array([g * l1 * c1, 0.0])
-        g2 = np.array([g * (l1 * c1 + l2 * c12), g * l2 * c12])
-        J = np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12]])
-        Jd = np.array([[-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12],
-                       [-l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12]])
-        return (M1, M2), (C1, C2), (g1, g2), J, Jd
+        # one array of every entry, the matrices views of it (one allocation, not eight)
+        a = np.array((l1 * l1, 0.0, 0.0, 0.0,                                      # M1
+                      l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12, m12, l2 * l2,      # M2
+                      0.0, 0.0, 0.0, 0.0,                                          # C1
+                      h * qd[1], h * w12, h * -qd[0], h * 0.0,                     # C2
+                      g * l1 * c1, 0.0, g * (l1 * c1 + l2 * c12), g * l2 * c12,    # g1, g2
+                      -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12,  # J
+                      -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12,             # J̇
+                      -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12), float)
+        return (a[:8].reshape(2, 2, 2), a[8:16].reshape(2, 2, 2), a[16:20].reshape(2, 2),
+                a[20:24].reshape(2, 2), a[24:28].reshape(2, 2))
 
     def fk(self, q) -> np.ndarray:
         """Tip position ``[l1 c1 + l2 c12, l1 s1 + l2 s12]`` [m]."""
@@ -294,7 +335,8 @@ class RobustHybridMotionForce(Controller):
     Parameters
     ----------
     regressor : PointMass2LinkRegressor
-        The nominal model: or any object with ``n_groups``, ``terms(q, q̇)`` and ``fk(q)``
+        The nominal model: or any object with ``n_groups``, ``terms(q, q̇)`` (per group
+        ``M_i, C_i, g_i``, stacked or as sequences, then ``J, J̇``) and ``fk(q)``
         for an arm whose ``M, C, g`` are linear in ``n_groups`` parameters (θ then has two
         entries per group).
     gains : RobustHybridGains
@@ -353,6 +395,15 @@ class RobustHybridMotionForce(Controller):
         self._z0 = FirstOrderLag(self.lam, n)
         self._z1 = FirstOrderLag(self.lam, n)
         self._w = (np.zeros(n),) * 3
+        # a planar task: the whole law in one compiled call (robust_hybrid_compiled.py)
+        self.compiled = n == 2
+        if self.compiled:
+            import forcelab.controllers.robust_hybrid_compiled as compiled  # numba
+            self._law = compiled.hybrid_law
+            self._G4 = np.stack([self.Mmi_Bm, self.Mmi_Km, self.Mfi_Bf, self.Mfi_Kf])
+            self._fl = np.stack([self._zm.lam, self._z0.lam, self._z1.lam])
+            self._wbuf = np.zeros((3, n))
+            self._wrows = (self._wbuf[0], self._wbuf[1], self._wbuf[2])
 
     def reset(self, dt) -> None:
         super().reset(dt)
@@ -433,13 +484,19 @@ class RobustHybridMotionForce(Controller):
         return solve(J.T, r)
 
     def step(self, t, meas, ref):
-        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21), with every desired signal from ``ref``."""
+        """``τ = Jᵀ F_cmd`` (Eq. 4.13 / 4.21), with every desired signal from ``ref``.
+
+        A planar task (``frame.dim == 2``) runs the sequence below in one compiled call
+        (:func:`~forcelab.controllers.robust_hybrid_compiled.hybrid_law`, equal to it to
+        rounding: ``tests/test_robust_hybrid.py``)."""
         self._advance()
         q, qd, F = meas.q, meas.v, meas.f
         terms = self.regressor.terms(q, qd)
         J = terms[3]
         x, xd = self.regressor.fk(q), J @ qd
         R, Rd, Rdd = self.frame.at(t)
+        if self.compiled:
+            return self._step_compiled(x, xd, F, R, Rd, Rdd, ref, terms)
         sig, self._w = self._loop_signals(x, xd, F, R, Rd, self.desired(ref, R, Rd, Rdd))
         u0, u1, v0, v1, eta = self._base_frame(x, xd, R, Rd, Rdd, *sig)
         f = self.regressor_matrix(terms, u0, u1, v0, v1)
@@ -451,6 +508,25 @@ class RobustHybridMotionForce(Controller):
                         np.count_nonzero(np.abs(sw) >= 1.0))
         self.f_est = F
         return J.T @ F_cmd
+
+    def _step_compiled(self, x, xd, F, R, Rd, Rdd, ref, terms):
+        """:meth:`step`'s law for a planar task, one call to the kernel."""
+        if ref.fdd is None or ref.fd is None or ref.f is None or ref.xdd is None or \
+                ref.xd is None or ref.x is None:
+            self.desired(ref, R, Rd, Rdd)  # raises, naming the missing fields
+        Ms, Cs, gs, J, Jd = terms
+        tau = np.empty(2)
+        ok = self._law(x, xd, F, R, Rd, Rdd, ref.x, ref.xd, ref.xdd, ref.f, ref.fd, ref.fdd,
+                       self._zm.y, self._z0.y, self._z1.y, self._fl, np.asarray(Ms, float),
+                       np.asarray(Cs, float), np.asarray(gs, float), J, Jd, self._s, self._sp,
+                       self._G4, self.theta0, self.K,
+                       self.lam, self.ke_hat, self.eps, self.variant == "sat", self._wbuf, tau,
+                       self.diag)
+        if not ok:
+            raise np.linalg.LinAlgError("Singular matrix")
+        self._w = self._wrows
+        self.f_est = F
+        return tau
 
     def _advance(self):
         """Integrate the filters over the control period with the last inputs held (ZOH):
