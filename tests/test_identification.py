@@ -131,3 +131,48 @@ def test_an_identified_model_is_a_robot_with_those_links():
     bad[10] = -1.0
     with pytest.raises(ValueError, match=r"identified mass -1 kg is not > 0"):
         with_parameters(robot, bad)
+
+
+@pytest.mark.parametrize("arm", ["planar-2dof", "panda"])
+def test_the_consistent_fit_is_a_body_where_least_squares_is_not(arm):
+    """Torques with 0.5 N m of noise, a told model 20 % off: plain least squares (the base
+    columns, the others told) gives links no body has; the LMI fit gives every link a
+    positive semidefinite pseudo-inertia, a mass > 0 and non-negative friction, and fits
+    the torques as well (its residual within 1 % of least squares')."""
+    from forcelab.identification import consistent_fit, is_physical, pseudo_inertia
+
+    robot = robots.get(arm)
+    friction = JointFriction(viscous=0.2, coulomb=0.5)
+    true = parameters(robot, friction)
+    told = true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+    Q, V, A = _samples(robot, 100, 4)
+    tau = _torques(robot, friction, Q, V, A)
+    tau = tau + np.random.default_rng(1).normal(0.0, 0.5, tau.shape)
+    plain = fit(robot, Q, V, A, tau, told)
+    assert not is_physical(plain.theta, robot.nq)
+    got = consistent_fit(robot, Q, V, A, tau, told)
+    for i in range(robot.nq):
+        J = pseudo_inertia(got.theta[10 * i: 10 * i + 10])
+        assert np.linalg.eigvalsh(J)[0] >= -1e-7 * np.abs(J).max() and J[3, 3] > 0.0
+    assert np.all(got.theta[10 * robot.nq:] >= -1e-9)
+    assert got.residual_rms <= 1.01 * plain.residual_rms
+    assert pseudo_inertia(true[:10]).shape == (4, 4) and is_physical(true, robot.nq)
+
+
+def test_the_consistent_fit_of_exact_torques_predicts_new_torques():
+    """Noise-free torques, a told model 20 % off: the consistent fit predicts the torques of
+    new samples to 1e-4 of their scale (what the torques define; the directions they cannot
+    see are held only by the weak pull towards the told model) and is physical."""
+    from forcelab.identification import consistent_fit, is_physical
+
+    robot = robots.get("planar-2dof")
+    friction = JointFriction(viscous=0.2, coulomb=0.5)
+    true = parameters(robot, friction)
+    told = true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+    Q, V, A = _samples(robot, 60, 7)
+    got = consistent_fit(robot, Q, V, A, _torques(robot, friction, Q, V, A), told)
+    Qn, Vn, An = _samples(robot, 20, 8)
+    want = _torques(robot, friction, Qn, Vn, An).ravel()
+    assert np.max(np.abs(stacked(robot, Qn, Vn, An) @ got.theta - want)) <= (
+        1e-4 * np.max(np.abs(want)))
+    assert is_physical(got.theta, robot.nq, 1e-6)
