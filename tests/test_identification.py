@@ -176,3 +176,48 @@ def test_the_consistent_fit_of_exact_torques_predicts_new_torques():
     assert np.max(np.abs(stacked(robot, Qn, Vn, An) @ got.theta - want)) <= (
         1e-4 * np.max(np.abs(want)))
     assert is_physical(got.theta, robot.nq, 1e-6)
+
+
+@pytest.mark.parametrize("arm, iterations, worst", [("planar-2dof", 40, 8.0), ("ur5", 4, 25.0),
+                                                   ("panda", 2, 130.0)])
+def test_the_excitation_starts_at_rest_and_keeps_every_limit(arm, iterations, worst):
+    """Eq. (2) designed from a start: ``q(0)`` is the start, ``q̇(0) = q̈(0) = 0``; over a
+    whole period sampled 10× finer than the design, the joints stay inside their position
+    limits, their speeds within half their velocity limits (with 5 % for the samples in
+    between) and the told torques within their effort limits; the base regressor's condition
+    number is what the optimiser reached in ``iterations`` (measured 4.1, 11 and 64; the
+    Panda's random start is 2e4), and Eq. (2)'s derivatives are the finite differences of
+    its positions."""
+    from forcelab.identification.excitation import (_structural_base, condition,
+                                                    design_excitation)
+
+    robot = robots.get(arm)
+    lo, hi = robot.limits.lower, robot.limits.upper
+    start = np.clip(robot.neutral(), lo + 0.2, hi - 0.2)
+    e = design_excitation(robot, start, iterations=iterations)
+    q, qd, qdd = e(np.linspace(0.0, e.period, 600))
+    np.testing.assert_allclose(q[0], start, atol=1e-12)
+    assert np.max(np.abs(qd[0])) < 1e-12 and np.max(np.abs(qdd[0])) < 1e-12
+    assert np.all(q >= lo) and np.all(q <= hi)
+    vmax = np.where(np.isfinite(robot.limits.velocity), robot.limits.velocity, 2.0)
+    assert np.all(np.abs(qd) <= 0.5 * 1.05 * vmax)
+    umax = robot.limits.effort
+    if np.all(np.isfinite(umax) & (umax > 0)):
+        tau = np.array([robot.inverse_dynamics(*s) for s in zip(q, qd, qdd)])
+        assert np.all(np.abs(tau) <= umax)
+    base = _structural_base(robot, True, 0)
+    assert condition(stacked(robot, q, qd, qdd)[:, base]) < worst
+    h = 1e-5
+    qp, qdp, _ = e(np.array([1.0 + h]))
+    qm, qdm, _ = e(np.array([1.0 - h]))
+    _, qd1, qdd1 = e(1.0)
+    np.testing.assert_allclose((qp[0] - qm[0]) / (2 * h), qd1, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose((qdp[0] - qdm[0]) / (2 * h), qdd1, rtol=1e-6, atol=1e-7)
+
+
+def test_an_excitation_from_outside_the_limits_is_refused():
+    from forcelab.identification.excitation import design_excitation
+
+    robot = robots.get("ur5")
+    with pytest.raises(ValueError, match="must lie inside the joint limits shrunk by 0.1 rad"):
+        design_excitation(robot, robot.limits.upper)

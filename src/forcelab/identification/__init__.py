@@ -1,12 +1,15 @@
 """Identification of what a controller's model needs from measurements (issue 26): the arm's
 inertial parameters and joint friction (:mod:`forcelab.identification.inertial`), fitted
-physically consistent (:mod:`forcelab.identification.consistent`)."""
+physically consistent (:mod:`forcelab.identification.consistent`), from an exciting
+trajectory (:mod:`forcelab.identification.excitation`)."""
 
 from forcelab.identification.consistent import (ConsistentFit, consistent_fit, is_physical,
                                                 pseudo_inertia)
+from forcelab.identification.excitation import FourierExcitation, design_excitation
 from forcelab.identification.inertial import (InertialFit, base_columns, fit, parameter_names,
                                               parameters, regressor, stacked, with_parameters)
 
-__all__ = ["ConsistentFit", "InertialFit", "base_columns", "consistent_fit", "fit",
+__all__ = ["ConsistentFit", "FourierExcitation", "InertialFit", "base_columns",
+           "consistent_fit", "design_excitation", "fit",
            "is_physical", "parameter_names", "parameters", "pseudo_inertia", "regressor",
            "stacked", "with_parameters"]
