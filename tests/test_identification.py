@@ -221,3 +221,75 @@ def test_an_excitation_from_outside_the_limits_is_refused():
     robot = robots.get("ur5")
     with pytest.raises(ValueError, match="must lie inside the joint limits shrunk by 0.1 rad"):
         design_excitation(robot, robot.limits.upper)
+
+
+def _gravity_in_sensor(count, seed):
+    """Gravity (−9.81 ẑ in the world) in ``count`` random sensor orientations."""
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.random(count, random_state=seed).as_matrix()
+    return np.einsum("kji,j->ki", R, np.array([0.0, 0.0, -9.81]))   # R_SWᵀ g_W
+
+
+def _readings(G, mass, com, bf, bt):
+    return np.array([np.concatenate([mass * g + bf, np.cross(com, mass * g) + bt]) for g in G])
+
+
+def test_the_tool_and_the_bias_come_back_from_exact_static_readings():
+    """Eq. (3) on 8 chosen poses of 40 random orientations: the mass, centre of mass and
+    both biases to 1e-9; the compensated reading of a pose with a contact wrench is that
+    wrench."""
+    from forcelab.identification.ft_sensor import (choose_poses, compensate, fit_tool,
+                                                   tool_regressor)
+
+    cands = _gravity_in_sensor(40, 1)
+    pick = choose_poses(cands, 8)
+    assert len(set(pick.tolist())) == 8
+    mass, com = 1.3, np.array([0.01, -0.02, 0.05])
+    bf, bt = np.array([0.4, -0.3, 1.2]), np.array([0.05, 0.02, -0.04])
+    tool = fit_tool(cands[pick], _readings(cands[pick], mass, com, bf, bt))
+    assert abs(tool.mass - mass) < 1e-9
+    np.testing.assert_allclose(tool.com, com, atol=1e-9)
+    np.testing.assert_allclose(tool.force_bias, bf, atol=1e-9)
+    np.testing.assert_allclose(tool.torque_bias, bt, atol=1e-9)
+    contact = np.array([0.0, 0.0, 10.0, 0.1, -0.2, 0.0])
+    g = cands[3]
+    reading = _readings([g], mass, com, bf, bt)[0] + contact
+    np.testing.assert_allclose(compensate(reading, g, tool), contact, atol=1e-9)
+    first = np.linalg.cond(np.vstack([tool_regressor(g) for g in cands[:8]]))
+    assert tool.condition < first           # the chosen poses beat the first eight
+
+
+def test_noisy_static_readings_give_the_tool_within_its_standard_errors():
+    """0.05 N and 0.005 N m of noise on each of 10 chosen poses: over 40 seeds the mass is
+    within 2 standard errors about 95 % of the time (checked at 85 %) and within 2 % of a
+    1 kg tool; the centre of mass within 5 mm."""
+    from forcelab.identification.ft_sensor import choose_poses, fit_tool
+
+    cands = _gravity_in_sensor(40, 2)
+    G = cands[choose_poses(cands, 10)]
+    com = np.array([0.0, 0.0, 0.05])
+    clean = _readings(G, 1.0, com, np.zeros(3), np.zeros(3))
+    inside, worst_m, worst_c = [], 0.0, 0.0
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        noise = np.hstack([rng.normal(0.0, 0.05, (len(G), 3)),
+                           rng.normal(0.0, 0.005, (len(G), 3))])
+        tool = fit_tool(G, clean + noise)
+        inside.append(abs(tool.mass - 1.0) <= 2.0 * tool.stderr[0])
+        worst_m = max(worst_m, abs(tool.mass - 1.0))
+        worst_c = max(worst_c, float(np.linalg.norm(tool.com - com)))
+    assert np.mean(inside) >= 0.85
+    assert worst_m < 0.02 and worst_c < 0.005
+
+
+def test_poses_that_only_turn_about_gravity_are_refused():
+    from forcelab.identification.ft_sensor import choose_poses, fit_tool
+
+    G = np.tile([0.0, 0.0, -9.81], (5, 1))
+    with pytest.raises(ValueError, match="vary the sensor's orientation about two axes"):
+        fit_tool(G, np.zeros((5, 6)))
+    with pytest.raises(ValueError, match=r"P >= 3 poses"):
+        fit_tool(G[:2], np.zeros((2, 6)))
+    with pytest.raises(ValueError, match=r"count must be 3..5"):
+        choose_poses(G, 6)
