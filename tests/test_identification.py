@@ -293,3 +293,63 @@ def test_poses_that_only_turn_about_gravity_are_refused():
         fit_tool(G[:2], np.zeros((2, 6)))
     with pytest.raises(ValueError, match=r"count must be 3..5"):
         choose_poses(G, 6)
+
+
+def test_the_measurement_log_keeps_what_the_controller_saw_and_changes_nothing():
+    """``MeasurementLog`` records the sensors' samples (here the encoders' noise: their
+    difference from the true angles has the channel's spread) and the run is bitwise the
+    run without it."""
+    import forcelab
+    from forcelab.sim import simulate
+    from forcelab.sim.stages import MeasurementLog, default_stages
+
+    def run(extra):
+        b = forcelab.scenarios.build("baseline/impedance-wall",
+                                     {"sim.duration": 0.5, "sensors.encoder_noise_std": 1e-4})
+        return simulate(b.plant, b.controller, b.reference, b.duration, b.dt_control,
+                        b.substeps, sensors=b.sensors, q0=b.q0, v0=b.v0,
+                        stages=[*default_stages(b.max_speed, b.safety), *extra])
+
+    plain, logged = run([]), run([MeasurementLog()])
+    for key, value in plain.signals.items():
+        np.testing.assert_array_equal(value, logged.signals[key])
+    err = logged.signals["meas/q"] - logged.signals["q"]
+    assert 0.8e-4 < np.std(err) < 1.2e-4
+    assert logged.signals["meas/f"].shape == logged.signals["f_contact"].shape
+
+
+def test_joint_rates_of_a_sampled_sine_are_its_derivatives():
+    from forcelab.identification.experiment import joint_rates
+
+    t = np.arange(0.0, 6.0, 1e-3)
+    q = np.stack([np.sin(2.0 * t), 0.5 * np.cos(3.0 * t)], axis=1)
+    _, qd, qdd = joint_rates(t, q, cutoff=10.0)
+    mid = slice(500, -500)
+    np.testing.assert_allclose(qd[mid, 0], 2.0 * np.cos(2.0 * t[mid]), atol=1e-4)
+    np.testing.assert_allclose(qdd[mid, 1], -4.5 * np.cos(3.0 * t[mid]), atol=2e-3)
+
+
+def test_the_arm_identified_from_its_own_run_predicts_its_torques():
+    """The 2-DOF arm with joint friction, told masses 20 % low: three periods of the
+    excitation on the model plant, read through 1e-5 rad encoders and 0.02 N m of drive
+    noise on the command. The identified model's torques along the excitation are within
+    1 % of the true torques' RMS (measured 0.07 %; the told model's 20 %), and the friction
+    comes back within 25 % (measured 5-18 %)."""
+    from forcelab.identification import design_excitation
+    from forcelab.identification.experiment import record, samples
+    from forcelab.plants import ModelPlant
+    from forcelab.sensors import Channel, Sensors
+
+    true_arm, told_arm = robots.get("planar-2dof"), robots.get("planar-2dof").scaled(0.8)
+    friction = JointFriction(viscous=0.2, coulomb=0.5)
+    e = design_excitation(told_arm, [0.3, 0.9], period=6.0)
+    rec = record(ModelPlant(true_arm, friction=friction), told_arm, e,
+                 Sensors(encoder=Channel(noise_std=1e-5)), periods=3, torque_noise_std=0.02)
+    got = fit(told_arm, *samples(rec, cutoff=5.0), parameters(told_arm, None))
+    q, qd, qdd = e(np.linspace(0.7, 5.3, 200))
+    Y = stacked(true_arm, q, qd, qdd)
+    want = Y @ parameters(true_arm, friction)
+    rms = np.sqrt(np.mean(want**2))
+    assert np.sqrt(np.mean((Y @ got.theta - want) ** 2)) < 0.01 * rms
+    assert np.sqrt(np.mean((Y @ parameters(told_arm, None) - want) ** 2)) > 0.1 * rms
+    np.testing.assert_allclose(got.theta[-4:], [0.2, 0.2, 0.5, 0.5], rtol=0.25)

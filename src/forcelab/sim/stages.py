@@ -346,6 +346,29 @@ class SafetyGuard(Stage):
     def finish(self, result: SimResult) -> None:
         result.meta["safety"]["rate_limited_ticks"] = self.guard.rate_limited
 
+# ------------------------------------------------------------------ measurements
+class MeasurementLog(Stage):
+    """Logs what the controller was given: ``meas/q``, ``meas/v``, ``meas/tau_joint`` and
+    ``meas/f`` (the sensors' samples, noise, bias and dropout included), for what reads a
+    run as a real cell's recorder would (identification: never the true signals). It
+    measures through the run's sensors, as the loop does without it, with the same random
+    draws, so the run is bitwise the one without it; it cannot be combined with another
+    measuring stage (``FaultInjection`` with faults on)."""
+
+    def start(self, run: Run) -> None:
+        self.sensors = run.sensors
+        t = run.truth
+        self.cols = [run.column(f"meas/{name}", size) for name, size in
+                     (("q", t.q.size), ("v", t.v.size), ("tau_joint", t.tau_joint.size),
+                      ("f", t.f_contact.size))]
+
+    def measure(self, k: int, t: float, truth, rng):
+        meas = self.sensors.measure(truth, rng)
+        for col, value in zip(self.cols, (meas.q, meas.v, meas.tau_joint, meas.f)):
+            col[k] = value
+        return meas
+
+
 # ------------------------------------------------------------------ fault injection
 class FaultInjection(Stage):
     """The faults of a real cell (:class:`~forcelab.faults.Faults`, :mod:`forcelab.faults`,

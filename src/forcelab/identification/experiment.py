@@ -1,0 +1,79 @@
+"""The identification experiment: the excitation run on a plant, read as a real cell's
+recorder reads it (issue 26, part 3).
+
+The arm tracks the excitation (Eq. 2, :mod:`forcelab.identification.excitation`) under a
+joint PD with gravity compensation on the *told* model, sampled by the run's sensors; what
+comes back is what a recorder has: the encoders' angles, the commanded torques (a motor
+current model: the command plus the drive's own noise, ``torque_noise_std``), the sample
+times. Never the plant's true signals. The rates that Eq. (1) needs come from the measured
+angles by a zero-phase low-pass filter and central differences (:func:`joint_rates`), the
+classic offline route (the filter's lag would bias the fit; forward-backward filtering has
+none). Samples slower than ``min_speed`` on a joint are left out of the fit: there the
+plant's smoothed Coulomb friction is not ``sign q̇``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+from forcelab.controllers.joint_pd import JointPDGains, JointPDGravity
+from forcelab.signals import Reference
+from forcelab.sim.simulate import simulate
+from forcelab.sim.stages import MeasurementLog, default_stages
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What the recorder kept: ``t`` (T,), the measured angles ``q`` and the commanded
+    torques ``tau`` (T, nq)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    tau: np.ndarray
+
+
+def record(plant, told, excitation, sensors=None, periods: int = 2, dt: float = 1e-3,
+           gains: JointPDGains | None = None, torque_noise_std: float = 0.0,
+           seed: int = 0) -> Recording:
+    """Run ``excitation`` for ``periods`` periods on ``plant`` (from its start, at rest)
+    under a joint PD with gravity compensation on ``told`` and the ``sensors``, and keep
+    what a recorder has (see the module)."""
+    q0 = excitation(0.0)[0]
+
+    def reference(t):
+        q, qd, qdd = excitation(t)
+        return Reference(q=q, qd=qd, qdd=qdd)
+
+    ctl = JointPDGravity(told, gains or JointPDGains(400.0, 40.0))
+    result = simulate(plant, ctl, reference, periods * excitation.period, dt, seed=seed,
+                      sensors=sensors, q0=q0, stages=[*default_stages(), MeasurementLog()])
+    tau = result.signals["tau"]
+    if torque_noise_std:
+        tau = tau + np.random.default_rng([seed, 1]).normal(0.0, torque_noise_std, tau.shape)
+    return Recording(result.signals["t"], result.signals["meas/q"], tau)
+
+
+def joint_rates(t, q, cutoff: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q̂, q̂̇, q̂̈)``: the angles low-passed at ``cutoff`` [Hz] forward and backward
+    (4th-order Butterworth, ``filtfilt``: no lag) and their central differences."""
+    t, q = np.asarray(t, float), np.asarray(q, float)
+    dt = float(np.median(np.diff(t)))
+    b, a = butter(4, cutoff * 2.0 * dt)
+    qf = filtfilt(b, a, q, axis=0)
+    qd = np.gradient(qf, dt, axis=0)
+    return qf, qd, np.gradient(qd, dt, axis=0)
+
+
+def samples(rec: Recording, cutoff: float, min_speed: float = 0.05, trim: float = 0.5,
+            stride: int = 10):
+    """``(Q, V, A, tau)`` for Eq. (1)'s fit: the filtered angles and their rates, every
+    ``stride``-th sample, without the first and last ``trim`` seconds (the filter's ends)
+    and without samples where a joint is slower than ``min_speed`` [rad/s]."""
+    Q, V, A = joint_rates(rec.t, rec.q, cutoff)
+    keep = (rec.t >= rec.t[0] + trim) & (rec.t <= rec.t[-1] - trim)
+    keep &= np.all(np.abs(V) >= min_speed, axis=1)
+    idx = np.flatnonzero(keep)[::stride]
+    return Q[idx], V[idx], A[idx], rec.tau[idx]
