@@ -353,3 +353,70 @@ def test_the_arm_identified_from_its_own_run_predicts_its_torques():
     assert np.sqrt(np.mean((Y @ got.theta - want) ** 2)) < 0.01 * rms
     assert np.sqrt(np.mean((Y @ parameters(told_arm, None) - want) ** 2)) > 0.1 * rms
     np.testing.assert_allclose(got.theta[-4:], [0.2, 0.2, 0.5, 0.5], rtol=0.25)
+
+
+def _with_load(arm, mass, com, inertia):
+    """``arm`` carrying a body of ``mass`` at ``com`` (end-effector frame) with rotational
+    inertia ``inertia`` about its centre: the true plant's arm."""
+    import copy
+
+    import pinocchio as pin
+
+    from forcelab.robots.model import RobotModel
+
+    model = copy.deepcopy(arm.model)
+    frame = model.frames[arm.ee_id]
+    load = pin.Inertia(mass, np.asarray(com, float), np.asarray(inertia, float))
+    model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + frame.placement.act(load)
+    return RobotModel(model, arm.ee_frame, arm.R_TW, arm.p_WT, arm.name + "+load")
+
+
+def test_the_frame_map_is_pinocchios_placement_of_an_inertia():
+    import pinocchio as pin
+
+    from forcelab.identification.payload import frame_map
+
+    M = pin.SE3(pin.utils.rotate("z", 0.3) @ pin.utils.rotate("x", -0.5),
+                np.array([0.1, -0.2, 0.3]))
+    body = pin.Inertia(1.3, np.array([0.01, 0.02, 0.05]), np.diag([0.01, 0.02, 0.03]))
+    np.testing.assert_allclose(frame_map(M) @ body.toDynamicParameters(),
+                               M.act(body).toDynamicParameters(), atol=1e-14)
+
+
+def test_a_load_comes_back_from_exact_torques():
+    """A 1.3 kg load off-centre on the Panda, exact torques at 150 random states: mass,
+    centre of mass and inertia about the centre to 1e-8."""
+    from forcelab.identification.payload import fit_load
+
+    arm = robots.get("panda")
+    inertia = np.array([[3e-3, 2e-4, 0.0], [2e-4, 2e-3, 1e-4], [0.0, 1e-4, 1e-3]])
+    true = _with_load(arm, 1.3, [0.02, -0.01, 0.06], inertia)
+    Q, V, A = _samples(arm, 150, 9)
+    tau = np.array([true.inverse_dynamics(q, v, a) for q, v, a in zip(Q, V, A)])
+    got = fit_load(arm, Q, V, A, tau, friction=False)
+    assert abs(got.mass - 1.3) < 1e-8 and got.identified.all()
+    np.testing.assert_allclose(got.com, [0.02, -0.01, 0.06], atol=1e-8)
+    np.testing.assert_allclose(got.inertia, inertia, atol=1e-8)
+
+
+def test_a_payload_is_identified_from_the_arms_own_run():
+    """A 1 kg load 5 cm out on the Panda's flange, joint friction the controller does not
+    know (0.02 N m s/rad, 0.05 N m), 1e-5 rad encoders and 0.02 N m of drive noise: two
+    periods of an excitation on the model plant give the mass within 2 % and the centre of
+    mass within 5 mm (measured 0.04 % and 0.3 mm), and the Coulomb friction within 20 %."""
+    from forcelab.identification import design_excitation
+    from forcelab.identification.experiment import record, samples
+    from forcelab.identification.payload import fit_load
+    from forcelab.plants import ModelPlant
+    from forcelab.sensors import Channel, Sensors
+
+    arm = robots.get("panda")
+    true = _with_load(arm, 1.0, [0.0, 0.0, 0.05], np.diag([2e-3, 2e-3, 1e-3]))
+    start = np.clip(arm.neutral(), arm.limits.lower + 0.2, arm.limits.upper - 0.2)
+    e = design_excitation(arm, start, iterations=2)
+    rec = record(ModelPlant(true, friction=JointFriction(0.02, 0.05)), arm, e,
+                 Sensors(encoder=Channel(noise_std=1e-5)), periods=2, torque_noise_std=0.02)
+    got = fit_load(arm, *samples(rec, cutoff=5.0, min_speed=0.02))
+    assert abs(got.mass - 1.0) < 0.02
+    assert np.linalg.norm(got.com - [0.0, 0.0, 0.05]) < 0.005
+    np.testing.assert_allclose(got.friction[arm.nq:], 0.05, rtol=0.2)

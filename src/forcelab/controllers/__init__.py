@@ -10,14 +10,14 @@ from forcelab.controllers.impedance_fuzzy import (ImpedanceFuzzyForce,
                                                   ImpedanceFuzzyForceImproved,
                                                   ImpedanceFuzzyGains,
                                                   ImpedanceFuzzyImprovedGains)
-from forcelab.controllers.joint_pd import JointPDGains, JointPDGravity
+from forcelab.controllers.joint_pd import JointPDFeedforward, JointPDGains, JointPDGravity
 from forcelab.controllers.operational_space import OperationalSpaceControl
 from forcelab.controllers.task_space import GainWarning, ModalForceGains, ModalGains
 from forcelab.controllers.observer_hybrid import DecentralizedHybridObserver, HybridObserverGains
 from forcelab.controllers.parallel_force import ParallelForceGains, ParallelForcePosition
 from forcelab.controllers.robust_hybrid import RobustHybridMotionForce
 
-__all__ = ["Controller", "JointPDGravity", "JointPDGains", "CartesianImpedance",
+__all__ = ["Controller", "JointPDGravity", "JointPDFeedforward", "JointPDGains", "CartesianImpedance",
            "ImpedanceGains", "ParallelForcePosition", "ParallelForceGains",
            "DecentralizedHybridRBF", "DecentralizedHybridRBFImproved", "HybridRBFGains",
            "HybridRBFImprovedGains", "DecentralizedHybridObserver", "HybridObserverGains",

@@ -41,3 +41,17 @@ class JointPDGravity(Controller):
             raise ValueError("JointPDGravity needs a joint reference (Reference.q)")
         qd = 0.0 if ref.qd is None else ref.qd
         return self.kp * (ref.q - meas.q) + self.kd * (qd - meas.v) + self.robot.gravity(meas.q)
+
+
+class JointPDFeedforward(JointPDGravity):
+    """``τ = M(q_d) q̈_d + C(q_d, q̇_d) q̇_d + G(q_d) + K_p (q_d − q) + K_d (q̇_d − q̇)``: the
+    PD of :class:`JointPDGravity` around the reference's inverse dynamics on the nominal
+    model (computed-torque feedforward; Craig, *Introduction to Robotics*, 3rd ed., §10.6),
+    for tracking a fast joint trajectory (an identification experiment's excitation). The
+    reference must provide ``q``, ``qd`` and ``qdd``."""
+
+    def step(self, t, meas, ref):
+        if ref.q is None or ref.qd is None or ref.qdd is None:
+            raise ValueError("JointPDFeedforward needs a joint reference with q, qd and qdd")
+        return (self.robot.inverse_dynamics(ref.q, ref.qd, ref.qdd)
+                + self.kp * (ref.q - meas.q) + self.kd * (ref.qd - meas.v))

@@ -2,7 +2,10 @@
 recorder reads it (issue 26, part 3).
 
 The arm tracks the excitation (Eq. 2, :mod:`forcelab.identification.excitation`) under a
-joint PD with gravity compensation on the *told* model, sampled by the run's sensors; what
+joint PD around the excitation's inverse dynamics on the *told* model
+(:class:`~forcelab.controllers.JointPDFeedforward`; by default each joint a critically
+damped 30 rad/s mode of the smallest inertia it shows at the start, ``1/(M⁻¹)_ii``, the
+others free: gains on ``M_ii`` made the Panda's light wrist unstable at 1 kHz), sampled by the run's sensors; what
 comes back is what a recorder has: the encoders' angles, the commanded torques (a motor
 current model: the command plus the drive's own noise, ``torque_noise_std``), the sample
 times. Never the plant's true signals. The rates that Eq. (1) needs come from the measured
@@ -19,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, filtfilt
 
-from forcelab.controllers.joint_pd import JointPDGains, JointPDGravity
+from forcelab.controllers.joint_pd import JointPDFeedforward, JointPDGains
 from forcelab.signals import Reference
 from forcelab.sim.simulate import simulate
 from forcelab.sim.stages import MeasurementLog, default_stages
@@ -39,15 +42,18 @@ def record(plant, told, excitation, sensors=None, periods: int = 2, dt: float = 
            gains: JointPDGains | None = None, torque_noise_std: float = 0.0,
            seed: int = 0) -> Recording:
     """Run ``excitation`` for ``periods`` periods on ``plant`` (from its start, at rest)
-    under a joint PD with gravity compensation on ``told`` and the ``sensors``, and keep
-    what a recorder has (see the module)."""
+    under a joint PD with inverse-dynamics feedforward on ``told`` (``gains``, default: see the
+    module) and the ``sensors``, and keep what a recorder has (see the module)."""
     q0 = excitation(0.0)[0]
 
     def reference(t):
         q, qd, qdd = excitation(t)
         return Reference(q=q, qd=qd, qdd=qdd)
 
-    ctl = JointPDGravity(told, gains or JointPDGains(400.0, 40.0))
+    if gains is None:             # each joint a critically damped 30 rad/s mode at the start,
+        m = 1.0 / np.diag(np.linalg.inv(told.mass_matrix(q0)))   # on its smallest inertia
+        gains = JointPDGains(tuple(m * 30.0**2), tuple(2.0 * m * 30.0))
+    ctl = JointPDFeedforward(told, gains)
     result = simulate(plant, ctl, reference, periods * excitation.period, dt, seed=seed,
                       sensors=sensors, q0=q0, stages=[*default_stages(), MeasurementLog()])
     tau = result.signals["tau"]
