@@ -29,6 +29,14 @@ def _torques(robot, friction, Q, V, A):
                      + friction.coulomb * np.sign(v) for q, v, a in zip(Q, V, A)])
 
 
+def _off_by_a_fifth(robot):
+    """``(friction, θ_true, θ_told)``: joint friction 0.2 N m s/rad and 0.5 N m, and a told
+    model with every parameter 20 % off (up for every third, down for the others)."""
+    friction = JointFriction(viscous=0.2, coulomb=0.5)
+    true = parameters(robot, friction)
+    return friction, true, true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+
+
 @pytest.mark.parametrize("arm", ["planar-2dof", "reconfigurable-3dof", "panda", "ur5"])
 def test_the_regressor_times_the_parameters_is_the_inverse_dynamics(arm):
     robot = robots.get(arm)
@@ -83,13 +91,11 @@ def test_base_columns_have_the_rank_of_the_scaled_regressor(arm):
 @pytest.mark.parametrize("arm", ["planar-2dof", "panda"])
 def test_noise_free_torques_give_back_the_base_parameters(arm):
     """From a told model 20 % off (masses, first moments, inertias), noise-free torques: the
-    identified model predicts the true torques of new samples to 1e-6 relative, each
-    identified base combination is the true one, and what is not identified keeps the told
+    identified model predicts the true torques of new samples to 1e-6 relative (so each
+    identified base combination is the true one) and what is not identified keeps the told
     value."""
     robot = robots.get(arm)
-    friction = JointFriction(viscous=0.2, coulomb=0.5)
-    true = parameters(robot, friction)
-    told = true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+    friction, true, told = _off_by_a_fifth(robot)
     Q, V, A = _samples(robot, 80, 4)
     result = fit(robot, Q, V, A, _torques(robot, friction, Q, V, A), told)
     Qn, Vn, An = _samples(robot, 20, 5)
@@ -142,9 +148,7 @@ def test_the_consistent_fit_is_a_body_where_least_squares_is_not(arm):
     from forcelab.identification import consistent_fit, is_physical, pseudo_inertia
 
     robot = robots.get(arm)
-    friction = JointFriction(viscous=0.2, coulomb=0.5)
-    true = parameters(robot, friction)
-    told = true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+    friction, true, told = _off_by_a_fifth(robot)
     Q, V, A = _samples(robot, 100, 4)
     tau = _torques(robot, friction, Q, V, A)
     tau = tau + np.random.default_rng(1).normal(0.0, 0.5, tau.shape)
@@ -166,9 +170,7 @@ def test_the_consistent_fit_of_exact_torques_predicts_new_torques():
     from forcelab.identification import consistent_fit, is_physical
 
     robot = robots.get("planar-2dof")
-    friction = JointFriction(viscous=0.2, coulomb=0.5)
-    true = parameters(robot, friction)
-    told = true * np.where(np.arange(true.size) % 3 == 0, 1.2, 0.8)
+    friction, true, told = _off_by_a_fifth(robot)
     Q, V, A = _samples(robot, 60, 7)
     got = consistent_fit(robot, Q, V, A, _torques(robot, friction, Q, V, A), told)
     Qn, Vn, An = _samples(robot, 20, 8)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forcelab.identification.inertial import parameter_names, stacked
+from forcelab.identification.inertial import parameter_names, problem
 
 #: The lightest mass the fit may give a link [kg] (a massless link makes ``M(q)`` singular).
 MIN_MASS = 1e-4
@@ -75,12 +75,7 @@ def consistent_fit(robot, Q, V, A, tau, told, friction: bool = True,
 
     from forcelab.synthesis.solvers import solve
 
-    Y = stacked(robot, Q, V, A, friction)
-    tau = np.asarray(tau, float).reshape(-1)
-    told = np.asarray(told, float)
-    if tau.shape[0] != Y.shape[0] or told.shape != (Y.shape[1],):
-        raise ValueError(f"tau must be (T, {robot.nq}) like q and told ({Y.shape[1]},), got "
-                         f"{np.shape(tau)} and {told.shape}")
+    Y, tau, told = problem(robot, Q, V, A, tau, told, friction)
     theta = cp.Variable(Y.shape[1])
     size = float(np.linalg.norm(tau)) or 1.0
     pull = float(np.linalg.norm(told)) or 1.0

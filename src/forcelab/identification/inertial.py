@@ -110,6 +110,21 @@ def base_columns(Y: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
     return np.sort(live[piv[:rank]])
 
 
+def problem(robot, Q, V, A, tau, told, friction: bool = True):
+    """``(Y, τ, θ_told)`` of Eq. (1) for a fit: the stacked regressor, the torques as one
+    vector and the told parameters, checked (``ValueError`` for shapes that do not match or
+    a sample that is not finite)."""
+    Y = stacked(robot, Q, V, A, friction)
+    tau = np.asarray(tau, float).reshape(-1)
+    told = np.asarray(told, float)
+    if tau.shape[0] != Y.shape[0] or told.shape != (Y.shape[1],):
+        raise ValueError(f"tau must be (T, {robot.nq}) like q and told ({Y.shape[1]},), got "
+                         f"{np.shape(tau)} and {told.shape}")
+    if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(tau))):
+        raise ValueError("the identification samples are not all finite")
+    return Y, tau, told
+
+
 @dataclass(frozen=True)
 class InertialFit:
     """Eq. (1) fitted: ``theta`` (every parameter: identified where ``identified``, told
@@ -135,14 +150,7 @@ def fit(robot, Q, V, A, tau, told: np.ndarray, friction: bool = True,
     (T, nq), the parameters outside the base columns fixed at ``told``
     (:func:`parameters` of the controller's nominal model). ``ValueError`` for shapes that
     do not match or a non-finite sample."""
-    Y = stacked(robot, Q, V, A, friction)
-    tau = np.asarray(tau, float).reshape(-1)
-    told = np.asarray(told, float)
-    if tau.shape[0] != Y.shape[0] or told.shape != (Y.shape[1],):
-        raise ValueError(f"tau must be (T, {robot.nq}) like q and told ({Y.shape[1]},), got "
-                         f"{np.shape(tau)} and {told.shape}")
-    if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(tau))):
-        raise ValueError("the identification samples are not all finite")
+    Y, tau, told = problem(robot, Q, V, A, tau, told, friction)
     base = base_columns(Y, rtol)
     other = np.setdiff1d(np.arange(Y.shape[1]), base)
     rhs = tau - Y[:, other] @ told[other]
