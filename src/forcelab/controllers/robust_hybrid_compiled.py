@@ -37,6 +37,21 @@ def _mtv(A, v0, v1):
 
 
 @_jit
+def _in_frame(R, Rd, Rdd, v, vd, vdd):
+    """Eq. (3.1) for one base-frame signal and its rates: ``(c, ċ, c̈)``, each a pair,
+    ``c = Rᵀv``, ``ċ = Ṙᵀv + Rᵀv̇``, ``c̈ = R̈ᵀv + 2Ṙᵀv̇ + Rᵀv̈``."""
+    a0, a1 = _mtv(R, v[0], v[1])
+    c = (a0, a1)
+    a0, a1 = _mtv(Rd, v[0], v[1])
+    b0, b1 = _mtv(R, vd[0], vd[1])
+    cd = (a0 + b0, a1 + b1)
+    a0, a1 = _mtv(Rdd, v[0], v[1])
+    b0, b1 = _mtv(Rd, vd[0], vd[1])
+    c0, c1 = _mtv(R, vdd[0], vdd[1])
+    return c, cd, (a0 + 2.0 * b0 + c0, a1 + 2.0 * b1 + c1)
+
+
+@_jit
 def _solve2(a, b, c, d, B, out):
     """``[[a, b], [c, d]]⁻¹ B`` for ``B`` (2, k) into ``out``: partial pivoting, the
     arithmetic of :func:`forcelab.small_linalg.solve`. Returns False if singular."""
@@ -71,24 +86,8 @@ def hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, f
     diagnostics ``(‖η‖, ‖f K sw‖, #saturated)``. Returns False if ``J`` is singular.
     """
     # compliance-frame desired signals, Eq. (3.1): x_c = Rᵀx, ẋ_c = Ṙᵀx + Rᵀẋ, ...
-    a0, a1 = _mtv(R, rx[0], rx[1])
-    xcd = (a0, a1)
-    a0, a1 = _mtv(Rd, rx[0], rx[1])
-    b0, b1 = _mtv(R, rxd[0], rxd[1])
-    xcd_d = (a0 + b0, a1 + b1)
-    a0, a1 = _mtv(Rdd, rx[0], rx[1])
-    b0, b1 = _mtv(Rd, rxd[0], rxd[1])
-    c0, c1 = _mtv(R, rxdd[0], rxdd[1])
-    xcd_dd = (a0 + 2.0 * b0 + c0, a1 + 2.0 * b1 + c1)
-    a0, a1 = _mtv(R, rf[0], rf[1])
-    fcd = (a0, a1)
-    a0, a1 = _mtv(Rd, rf[0], rf[1])
-    b0, b1 = _mtv(R, rfd[0], rfd[1])
-    fcd_d = (a0 + b0, a1 + b1)
-    a0, a1 = _mtv(Rdd, rf[0], rf[1])
-    b0, b1 = _mtv(Rd, rfd[0], rfd[1])
-    c0, c1 = _mtv(R, rfdd[0], rfdd[1])
-    fcd_dd = (a0 + 2.0 * b0 + c0, a1 + 2.0 * b1 + c1)
+    xcd, xcd_d, xcd_dd = _in_frame(R, Rd, Rdd, rx, rxd, rxdd)
+    fcd, fcd_d, fcd_dd = _in_frame(R, Rd, Rdd, rf, rfd, rfdd)
     # the loop's compliance-frame signals and the filters' inputs (Eqs. 4.4–4.11)
     xc = _mtv(R, x[0], x[1])
     a0, a1 = _mtv(Rd, x[0], x[1])
