@@ -183,11 +183,21 @@ class HybridTask:
         m_ax = np.flatnonzero(np.diag(self.S))
         f_ax = np.flatnonzero(np.diag(self.Sp))
         ex, ef = np.empty((len(t), m_ax.size)), np.empty((len(t), f_ax.size))
-        for k, tk in enumerate(t):
-            xcd, _, _, fcd, _, _ = self.desired(tk)
-            R = self.frame.at(tk)[0]
-            ex[k] = (xcd - R.T @ x[k])[m_ax]
-            ef[k] = (fcd - R.T @ f[k])[f_ax]
+        times = np.asarray(t, float)
+        # the desired signals and the frame's angle at every time at once (Signal.sample:
+        # the floats of desired() and at(), bit for bit); R row by row as at() forms it
+        xcd = np.stack([s.sample(times)[0] for s in self.position], axis=1)
+        fcd = np.stack([s.sample(times)[0] for s in self.force], axis=1)
+        planar = type(self.frame) is ComplianceFrame   # at() in its own floats
+        angle = self.frame.angle.sample(times)[0].tolist() if planar else None
+        for k in range(len(times)):
+            if planar:
+                c, s = math.cos(angle[k]), math.sin(angle[k])
+                R = np.array(((c, -s), (s, c)))
+            else:
+                R = self.frame.at(times[k])[0]
+            ex[k] = (xcd[k] - R.T @ x[k])[m_ax]
+            ef[k] = (fcd[k] - R.T @ f[k])[f_ax]
         return ex, ef
 
 
