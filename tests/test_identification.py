@@ -422,3 +422,32 @@ def test_a_payload_is_identified_from_the_arms_own_run():
     assert abs(got.mass - 1.0) < 0.02
     assert np.linalg.norm(got.com - [0.0, 0.0, 0.05]) < 0.005
     np.testing.assert_allclose(got.friction[arm.nq:], 0.05, rtol=0.2)
+
+
+def test_forcelab_identify_writes_the_parameters_and_beats_the_told_model(tmp_path):
+    """``forcelab identify`` on the realistic wall scenario (its controller told masses 10 %
+    low and per-link errors, joint friction it does not model, the realistic sensors): exit
+    0, ``identified.json`` with every parameter, its standard error and told value, the
+    validation period's torque error of the identified model under a tenth of the told one
+    (measured 0.004 against 0.67 N m), and the figure."""
+    import json
+
+    from forcelab.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["identify", "baseline/impedance-wall-realistic", "--out", str(tmp_path)])
+    assert exit_.value.code == 0
+    folder = tmp_path / "baseline_impedance-wall-realistic"
+    record = json.loads((folder / "identified.json").read_text())
+    names = {p["name"] for p in record["parameters"]}
+    assert {"joint2.m", "joint1.b", "joint2.fc"} <= names
+    v = record["validation"]
+    assert v["rms_identified"] < 0.1 * v["rms_told"]
+    assert (folder / "torques.png").stat().st_size > 10_000
+
+
+def test_identify_refuses_a_controller_without_an_arm_model():
+    from forcelab.app.identify import identify
+
+    with pytest.raises(ValueError, match="has no arm model to identify"):
+        identify("robust-hybrid/sat")

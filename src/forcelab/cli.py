@@ -879,6 +879,47 @@ def bench(names: list[str] | None = typer.Argument(
     console.print(f"saved {csv_path}")
 
 
+@app.command()
+def identify(name: str,
+             set_: list[str] | None = typer.Option(None, "--set", help="override key=value"),
+             periods: int = typer.Option(3, min=2, help="excitation periods (the last "
+                                         "validates the fit)"),
+             iterations: int = typer.Option(10, min=1, help="excitation design iterations"),
+             seed: int = typer.Option(0, min=0, help="design and noise seed"),
+             out: Path = typer.Option(Path("forcelab-out/identify"), help="output folder")
+             ) -> None:
+    """Identify a scenario's arm on its own true plant (in free space, with the scenario's
+    sensors): inertial parameters and joint friction with their standard errors, written to
+    identified.json, and the validation period's torques (torques.png)."""
+    from forcelab import scenarios
+    from forcelab.app.identify import identify as run_identify
+    from forcelab.app.identify import write
+    from forcelab.config import parse_assignments
+
+    try:
+        overrides = parse_assignments(set_)
+        scenarios.config(name, overrides)
+        with console.status(f"identifying {name}"):
+            found = run_identify(name, overrides, periods=periods, iterations=iterations,
+                                 seed=seed)
+    except BAD_INPUT as exc:
+        _fail(exc)
+    f = found.fit
+    table = Table(title=f"{name}: identified (base columns; the others keep the told value)")
+    for col in ("parameter", "value", "std. error", "told"):
+        table.add_column(col, no_wrap=col == "parameter")
+    told = list(found.told) + [0.0] * (len(f.theta) - len(found.told))
+    for n, v, e, ok, t in zip(f.names, f.theta, f.stderr, f.identified, told):
+        if ok:
+            table.add_row(n, f"{v:.5g}", f"{e:.2g}", f"{t:.5g}")
+    console.print(table)
+    console.print(f"condition number {f.condition:.3g}; {f.samples} samples; validation "
+                  f"torque RMS error {found.rms_identified:.3g} N m identified, "
+                  f"{found.rms_told:.3g} N m told (torques {found.rms_torque:.3g} N m RMS)")
+    paths = write(found, out / name.replace("/", "_"))
+    console.print("saved " + " and ".join(str(p) for p in paths))
+
+
 def main(argv: list[str] | None = None) -> None:
     """The console entry point: every way the app can fail becomes one stderr line and a status."""
     args = sys.argv[1:] if argv is None else list(argv)

@@ -11,7 +11,8 @@ current model: the command plus the drive's own noise, ``torque_noise_std``), th
 times. Never the plant's true signals. The rates that Eq. (1) needs come from the measured
 angles by a zero-phase low-pass filter and central differences (:func:`joint_rates`), the
 classic offline route (the filter's lag would bias the fit; forward-backward filtering has
-none). Samples slower than ``min_speed`` on a joint are left out of the fit: there the
+none), and the torques pass the same filter (parallel filtering: Eq. (1) is linear in the
+torques and, through the rates, nearly so in the motion). Samples slower than ``min_speed`` on a joint are left out of the fit: there the
 plant's smoothed Coulomb friction is not ``sign q̇``.
 """
 
@@ -62,24 +63,39 @@ def record(plant, told, excitation, sensors=None, periods: int = 2, dt: float = 
     return Recording(result.signals["t"], result.signals["meas/q"], tau)
 
 
-def joint_rates(t, q, cutoff: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(q̂, q̂̇, q̂̈)``: the angles low-passed at ``cutoff`` [Hz] forward and backward
-    (4th-order Butterworth, ``filtfilt``: no lag) and their central differences."""
-    t, q = np.asarray(t, float), np.asarray(q, float)
-    dt = float(np.median(np.diff(t)))
+def low_pass(t, x, cutoff: float) -> np.ndarray:
+    """``x`` (T, ...) low-passed at ``cutoff`` [Hz] forward and backward (4th-order
+    Butterworth, ``filtfilt``: no lag)."""
+    dt = float(np.median(np.diff(np.asarray(t, float))))
     b, a = butter(4, cutoff * 2.0 * dt)
-    qf = filtfilt(b, a, q, axis=0)
+    return filtfilt(b, a, np.asarray(x, float), axis=0)
+
+
+def joint_rates(t, q, cutoff: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q̂, q̂̇, q̂̈)``: the angles :func:`low_pass`'d and their central differences."""
+    dt = float(np.median(np.diff(np.asarray(t, float))))
+    qf = low_pass(t, q, cutoff)
     qd = np.gradient(qf, dt, axis=0)
     return qf, qd, np.gradient(qd, dt, axis=0)
 
 
-def samples(rec: Recording, cutoff: float, min_speed: float = 0.05, trim: float = 0.5,
-            stride: int = 10):
-    """``(Q, V, A, tau)`` for Eq. (1)'s fit: the filtered angles and their rates, every
-    ``stride``-th sample, without the first and last ``trim`` seconds (the filter's ends)
-    and without samples where a joint is slower than ``min_speed`` [rad/s]."""
-    Q, V, A = joint_rates(rec.t, rec.q, cutoff)
+def sample_rows(rec: Recording, V, min_speed: float = 0.05, trim: float = 0.5,
+                stride: int = 10) -> np.ndarray:
+    """The rows of ``rec`` a fit uses: every ``stride``-th sample, without the first and last
+    ``trim`` seconds (the filter's ends) and without samples where a joint of the rates
+    ``V`` is slower than ``min_speed`` [rad/s]."""
     keep = (rec.t >= rec.t[0] + trim) & (rec.t <= rec.t[-1] - trim)
     keep &= np.all(np.abs(V) >= min_speed, axis=1)
-    idx = np.flatnonzero(keep)[::stride]
-    return Q[idx], V[idx], A[idx], rec.tau[idx]
+    return np.flatnonzero(keep)[::stride]
+
+
+def samples(rec: Recording, cutoff: float, min_speed: float = 0.05, trim: float = 0.5,
+            stride: int = 10):
+    """``(Q, V, A, tau)`` for Eq. (1)'s fit: the filtered angles and their rates
+    (:func:`joint_rates`) and the torques through the same filter (what the angles' filter
+    takes out of the motion, the feedback's answer to the sensors' noise, is taken out of
+    the torques too: Eq. (1) is linear, so it holds between the filtered signals), at
+    :func:`sample_rows`."""
+    Q, V, A = joint_rates(rec.t, rec.q, cutoff)
+    idx = sample_rows(rec, V, min_speed, trim, stride)
+    return Q[idx], V[idx], A[idx], low_pass(rec.t, rec.tau, cutoff)[idx]
