@@ -26,8 +26,23 @@ from forcelab.filters import Integrator
 from forcelab.robots.model import RobotModel
 from forcelab.small_linalg import solve_spd
 from forcelab.synthesis.nonfragile_hinf import DOFGains, DOFSynthesis, GainPerturbation
-from forcelab.transmissions.harmonic_drive import HarmonicDrive, torque_from_torsion
+from forcelab.transmissions.harmonic_drive import (_TAN_CAP, HarmonicDrive,
+                                                   torque_from_torsion)
 from forcelab.validation import as_array, choice, count, finite, positive, positive_fields
+
+
+#: :mod:`forcelab.controllers.nonfragile_hinf_compiled` once a controller is reset (a module
+#: global, not an attribute: the controllers pickle).
+_compiled = None
+
+
+def _load_compiled():
+    """Import the compiled kernels (numba) on first use, not with forcelab."""
+    global _compiled
+    if _compiled is None:
+        from forcelab.controllers import nonfragile_hinf_compiled
+        _compiled = nonfragile_hinf_compiled
+    return _compiled
 
 
 @dataclass(frozen=True)
@@ -266,11 +281,16 @@ class NonFragileHinfDecentralized(Controller):
         super().reset(dt)
         # ZOH discretisation of the controller state equation (exact for y held over dt) and
         # the encoder filter pole, both for this period.
+        # The ZOH matrices are kept per period (the gains are fixed at construction): the
+        # (nc+4)² ``expm`` costs about 10 ms, more than the rest of a run's set-up.
         nc, g = self.nc, self._dof
-        big = np.zeros((nc + 4, nc + 4))
-        big[:nc, :nc], big[:nc, nc:] = g.Ac, g.Bc
-        E = expm(big * self.dt)
-        self._Phi, self._Gam = E[:nc, :nc], E[:nc, nc:]
+        zoh = self.__dict__.setdefault("_zoh", {})
+        if self.dt not in zoh:
+            big = np.zeros((nc + 4, nc + 4))
+            big[:nc, :nc], big[:nc, nc:] = g.Ac, g.Bc
+            E = expm(big * self.dt)
+            zoh[self.dt] = (E[:nc, :nc], E[:nc, nc:])
+        self._Phi, self._Gam = zoh[self.dt]
         # [v, s, x_c⁺] = x_c K_x + y K_y per joint (rows): Eq. (39) and s of Eqs. (35)–(38)
         self._Kx = np.column_stack([self._Cc, self._sN, self._Phi.T])
         self._Ky = np.column_stack([self._Dc, self._sY, self._Gam.T])
@@ -290,6 +310,14 @@ class NonFragileHinfDecentralized(Controller):
         self.f_est = None
         self.tau_fe = np.zeros(n)
         self.zeta = None
+        # The compiled tick (numba, imported here: not when forcelab is) and its constants.
+        _load_compiled()
+        eta = self.eta
+        self._consts = np.array([self._vel_a, self.dt, *self.estimator.params, _TAN_CAP,
+                                 eta[1], eta[3], self.g_min, self.leak, self._scale_g[0]], float)
+        self._q_prev_buf = np.zeros(n)
+        self._no_rec = np.zeros(n)
+        self._diag_rows = None
 
     def bound_force_integrals(self, bound):
         """Anti-windup of the force loop's ``ζ = k_F ∫(λ_d − λ̂) dt`` [N] (the force term of
@@ -320,7 +348,28 @@ class NonFragileHinfDecentralized(Controller):
         return np.atleast_2d(self.constraint.jacobian(meas.q))
 
     def _joint_loop(self, t, meas, ref, tau_d):
-        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15).
+        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15), by
+        the compiled kernel :func:`~forcelab.controllers.nonfragile_hinf_compiled.joint_loop`
+        (one call a tick; :meth:`_joint_loop_numpy` is the same law in numpy, equal to
+        rounding: ``tests/test_nonfragile_hinf_compiled.py``)."""
+        rec = None if self.free_space_torque is None else self.free_space_torque(t)
+        first = self.q_prev is None
+        fh, g = self.net_fh, self.net_g
+        out = _compiled.joint_loop(
+            meas.q, meas.aux, self.u_prev, ref.q, ref.qd, ref.qdd, tau_d,
+            self._no_rec if rec is None else np.asarray(rec, float), rec is not None, first,
+            self._q_prev_buf, self.vel, self.acc, self.xc, self.sig, self.w_hat,
+            fh.weights, fh.centres, fh.widths, g.weights, g.centres, g.widths,
+            self._Kx, self._Ky, self._Z_scale, self._eta_fh, self.g0, self._consts)
+        self.q_prev = self._q_prev_buf
+        self.tau_fe = out[3]
+        self._diag_rows = out[:6]                  # s, ĝ, ω̂, τ̂_fe, τ̂_eq, τ_d: the diag
+        self._diag_joint = (out[0], out[1], out[3], out[4], out[5])
+        return out[6], out[4]
+
+    def _joint_loop_numpy(self, t, meas, ref, tau_d):
+        """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15); the
+        numpy form of :meth:`_joint_loop` (kept as its reference).
 
         Each joint is its own subsystem, computed for all joints at once: joint ``i`` is row
         ``i`` of ``y`` (Eq. 39's input), of ``x_c`` and of the RBF banks (its own networks,
@@ -370,6 +419,7 @@ class NonFragileHinfDecentralized(Controller):
         self.sig[:, 0] += dt * (-e)
         self.sig[:, 1] += dt * (-self.leak * self.sig[:, 1] - ed)
         self.tau_fe = tau_fe
+        self._diag_rows = None
         self._diag_joint = (s_all, g_hat, tau_fe, tau_eq, tau_d)
         return u, tau_eq
 
@@ -389,8 +439,25 @@ class NonFragileHinfDecentralized(Controller):
         return u
 
     def _publish_diag(self):
+        if self._diag_rows is not None:            # the compiled tick's rows, in diag order
+            self.diag = self._diag_rows.reshape(-1)
+            return
         s_all, g_all, tau_fe, tau_eq, tau_d = self._diag_joint
         self.diag = np.concatenate([s_all, g_all, self.w_hat, tau_fe, tau_eq, tau_d])
+
+
+def _checked(result, what):
+    """The value of a compiled solve, or ``numpy.linalg.LinAlgError`` where a matrix that
+    must be positive definite is not (``solve_spd``'s error)."""
+    x, info = result
+    if info:
+        raise np.linalg.LinAlgError(f"{what}: matrix not positive definite (leading minor "
+                                    f"{info})")
+    return x
+
+
+def _f64(a):
+    return np.asarray(a, dtype=float)
 
 
 def constraint_multiplier(M, b, J, jdv, tau):
@@ -398,7 +465,15 @@ def constraint_multiplier(M, b, J, jdv, tau):
     (from ``J q̈ + J̇ q̇ = 0`` with ``M q̈ = τ − b − Jᵀλ``): the constrained reading of Paper B's
     Eq. (15) (``zhou-dong-li-nonfragile-hinf-torque-sensorless.txt``), by two Cholesky solves and no inverse. Shared by
     :class:`NonFragileHinfHybrid` and the estimation harness's torsion estimator, so both give
-    the same bits."""
+    the same bits. Compiled (:func:`~forcelab.controllers.nonfragile_hinf_compiled.
+    constraint_multiplier`, one call in place of a dozen numpy ones);
+    :func:`_constraint_multiplier_numpy` is the same law in numpy, equal to rounding."""
+    return _checked(_load_compiled().constraint_multiplier(
+        _f64(M), _f64(b), np.atleast_2d(_f64(J)), _f64(jdv), _f64(tau)), "constraint_multiplier")
+
+
+def _constraint_multiplier_numpy(M, b, J, jdv, tau):
+    """:func:`constraint_multiplier` in numpy (the reference of the compiled form)."""
     MiJt = solve_spd(M, J.T)                           # M⁻¹J_φᵀ
     return solve_spd(J @ MiJt, MiJt.T @ (tau - b) + jdv)
 
@@ -412,7 +487,16 @@ def tangent_split(u_pos, M_e, h_e, J, jdv, force):
     Computed as ``u = u_pos + J_φᵀ (Λ [(M_e⁻¹J_φᵀ)ᵀ(h_e − u_pos) − J̇_φq̇] + f)``: the three
     ``Λ``-terms together, one Cholesky solve with ``Λ⁻¹`` and one with ``M_e`` (``M_e``
     symmetric), no inverse; equal to the form above to rounding
-    (``tests/test_lean_controllers.py``)."""
+    (``tests/test_lean_controllers.py``). Compiled
+    (:func:`~forcelab.controllers.nonfragile_hinf_compiled.tangent_split`);
+    :func:`_tangent_split_numpy` is the same law in numpy."""
+    return _checked(_load_compiled().tangent_split(
+        _f64(u_pos), _f64(M_e), _f64(h_e), np.atleast_2d(_f64(J)), _f64(jdv), _f64(force)),
+        "tangent_split")
+
+
+def _tangent_split_numpy(u_pos, M_e, h_e, J, jdv, force):
+    """:func:`tangent_split` in numpy (the reference of the compiled form)."""
     MiJt = solve_spd(M_e, J.T)                     # M_e⁻¹J_φᵀ
     lam_terms = solve_spd(J @ MiJt, MiJt.T @ (h_e - u_pos) - jdv)
     return u_pos + J.T @ (lam_terms + force)
@@ -509,20 +593,23 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         (q1, d1, u1), (q2, d2, _) = self._hist      # samples k-1, k-2; u_j held before t_j
         self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
         # Current velocity (split and constrained estimate): 2nd-order backward difference.
-        self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
         r = self.robot
         if self.estimate_mode == "constrained":
             # λ of the rigid constraint at t_k⁻ (command u_{k-1}), no acceleration needed:
             # J q̈ + J̇ q̇ = 0 with M q̈ = τ_link − b − Jᵀλ  ⇒  λ = Λ(J M⁻¹(τ_link − b) + J̇ q̇).
-            vk = self._v_now
-            tau_k = (self._tau_f(q, dth, self.u_prev)
-                     + self._df * (3 * dth - 4 * d1 + d2) / (2 * dt))
+            # q̇_k = (3q − 4q_{k−1} + q_{k−2})/(2dt) and τ_link = τ_f(Δθ, u/δ) (Eq. 14) +
+            # d_f (3Δθ − 4Δθ_{k−1} + Δθ_{k−2})/(2dt): one compiled call
+            # (nonfragile_hinf_compiled.constrained_sample, the same operations).
+            vk, tau_k = _compiled.constrained_sample(q, dth, self.u_prev, q1, d1, q2, d2, dt,
+                                                     *self._drive_params, _TAN_CAP, self._df)
+            self._v_now = vk
             # M(q), b(q, q̇_k), J_φ(q), J̇_φq̇_k are those of the split in :meth:`step` (same
             # q, same velocity): computed once here and kept for it (one model pass a tick).
             J = np.atleast_2d(self.constraint.jacobian(q))
             M, b, jdv = r.mass_matrix(q), r.bias(q, vk), self.constraint.jdot_v(q, vk)
             self._model_now = (J, M, b, jdv)
             return constraint_multiplier(M, b, J, jdv, tau_k)
+        self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
         # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
         # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
         tau_f = ((self._tau_f(q2, d2, u1) + self._tau_f(q, dth, self.u_prev)) / 6
@@ -555,6 +642,9 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
             self.zeta = self._zeta.step(lam_d - self.f_est, self.dt * self.force_gain)
         self.u_prev = u
         s_all, g_all, tau_fe, _, _ = self._diag_joint      # log this variant's τ̂_eq, τ_d
-        self._diag_joint = (s_all, g_all, tau_fe, J.T @ self.f_est, J.T @ lam_d)
+        tau_eq, tau_d = J.T @ self.f_est, J.T @ lam_d
+        if self._diag_rows is not None:
+            self._diag_rows[4], self._diag_rows[5] = tau_eq, tau_d
+        self._diag_joint = (s_all, g_all, tau_fe, tau_eq, tau_d)
         self._publish_diag()
         return u

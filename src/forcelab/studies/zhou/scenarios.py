@@ -246,25 +246,38 @@ class ConfigAElbow(Signal):
 
     def __init__(self, q1: Signal, l1: float, l2: float, offset: float):
         self.q1, self.l1, self.l2, self.c = q1, l1, l2, offset
+        self._last = (None, None)
 
-    def _u(self, t):
+    def _eval(self, t):
+        """``(u, u̇, ü, q1d, q̇1d, q̈1d)`` at ``t``, ``u = (offset − l1 cos q1d)/l2``; the last
+        time's kept: a reference tick asks ``value``, ``d1``, ``d2`` at one ``t`` (one
+        evaluation, not three; the same floats)."""
+        t_last, out = self._last
+        if t_last is not None and t == t_last:
+            return out
         q, qd, qdd = self.q1.value(t), self.q1.d1(t), self.q1.d2(t)
         u = (self.c - self.l1 * math.cos(q)) / self.l2
         ud = self.l1 * math.sin(q) * qd / self.l2
         udd = self.l1 * (math.cos(q) * qd**2 + math.sin(q) * qdd) / self.l2
-        return u, ud, udd
+        out = (u, ud, udd, q, qd, qdd)
+        self._last = (t, out)
+        return out
+
+    def _u(self, t):
+        return self._eval(t)[:3]
 
     def value(self, t):
-        return math.acos(self._u(t)[0]) - self.q1.value(t)
+        u, _, _, q, _, _ = self._eval(t)
+        return math.acos(u) - q
 
     def d1(self, t):
-        u, ud, _ = self._u(t)
-        return -ud / math.sqrt(1 - u * u) - self.q1.d1(t)
+        u, ud, _, _, qd, _ = self._eval(t)
+        return -ud / math.sqrt(1 - u * u) - qd
 
     def d2(self, t):
-        u, ud, udd = self._u(t)
+        u, ud, udd, _, _, qdd = self._eval(t)
         w = 1 - u * u
-        return -udd / math.sqrt(w) - u * ud**2 / w**1.5 - self.q1.d2(t)
+        return -udd / math.sqrt(w) - u * ud**2 / w**1.5 - qdd
 
 
 # ------------------------------------------------------------------ builders
