@@ -175,7 +175,16 @@ def test_constrained_sample_kernel_is_the_numpy_differences(rng):
         q, q1, q2 = (rng.normal(size=3) for _ in range(3))
         dth, d1, d2 = (rng.normal(size=3) * 1e-3 for _ in range(3))
         u = rng.normal(size=3) * 50
-        v, tau = constrained_sample(q, dth, u, q1, d1, q2, d2, dt, *d.params, _TAN_CAP, d.df)
+        theta = d.ratio * (q + dth)
+        consts = np.array([*d.params, _TAN_CAP, d.df, dt])
+        dth = theta / d.ratio - q
+        for first in (False, True):
+            got = constrained_sample(q, theta, u, q1, d1, q2, d2, first, consts)
+            _close(got[0], dth, "torsion")
+            if first:     # the current sample stands for the two past ones
+                _close(got[1:], constrained_sample(q, theta, u, q, dth, q, dth, False, consts)[1:],
+                       "first sample")
+        _, v, tau = constrained_sample(q, theta, u, q1, d1, q2, d2, False, consts)
         _close(v, (3 * q - 4 * q1 + q2) / (2 * dt), "velocity")
         _close(tau, torque_from_torsion(dth, u / d.ratio, *d.params)
                + d.df * (3 * dth - 4 * d1 + d2) / (2 * dt), "link torque")

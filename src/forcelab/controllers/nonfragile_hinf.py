@@ -578,6 +578,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         super().reset(dt)
         self._hist = None            # (q, Δθ, u) of the last two samples
         self._n_hist = 0
+        self._sample_consts = np.array([*self._drive_params, _TAN_CAP, self._df, self.dt], float)
 
     def _tau_f(self, q, dth, u):
         """Eq. (14): flexspline torque from the link-side torsion and the held command."""
@@ -585,6 +586,8 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
 
     def _force_estimate(self, q, theta_m):
         """``λ̂`` from the encoders and the command (Eqs. 13–15, our two readings)."""
+        if self.estimate_mode == "constrained":
+            return self._constrained_estimate(q, theta_m)
         dt = self.dt
         dth = theta_m / self._ratio - q
         if self._hist is None:
@@ -592,23 +595,7 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         self._n_hist += 1
         (q1, d1, u1), (q2, d2, _) = self._hist      # samples k-1, k-2; u_j held before t_j
         self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
-        # Current velocity (split and constrained estimate): 2nd-order backward difference.
         r = self.robot
-        if self.estimate_mode == "constrained":
-            # λ of the rigid constraint at t_k⁻ (command u_{k-1}), no acceleration needed:
-            # J q̈ + J̇ q̇ = 0 with M q̈ = τ_link − b − Jᵀλ  ⇒  λ = Λ(J M⁻¹(τ_link − b) + J̇ q̇).
-            # q̇_k = (3q − 4q_{k−1} + q_{k−2})/(2dt) and τ_link = τ_f(Δθ, u/δ) (Eq. 14) +
-            # d_f (3Δθ − 4Δθ_{k−1} + Δθ_{k−2})/(2dt): one compiled call
-            # (nonfragile_hinf_compiled.constrained_sample, the same operations).
-            vk, tau_k = _compiled.constrained_sample(q, dth, self.u_prev, q1, d1, q2, d2, dt,
-                                                     *self._drive_params, _TAN_CAP, self._df)
-            self._v_now = vk
-            # M(q), b(q, q̇_k), J_φ(q), J̇_φq̇_k are those of the split in :meth:`step` (same
-            # q, same velocity): computed once here and kept for it (one model pass a tick).
-            J = np.atleast_2d(self.constraint.jacobian(q))
-            M, b, jdv = r.mass_matrix(q), r.bias(q, vk), self.constraint.jdot_v(q, vk)
-            self._model_now = (J, M, b, jdv)
-            return constraint_multiplier(M, b, J, jdv, tau_k)
         self._v_now = (3 * q - 4 * q1 + q2) / (2 * dt)
         # Inverse dynamics at t_{k-1}: q̈ by the central 2nd difference is the hat-kernel mean
         # of q̈ over [t_{k-2}, t_k]; take the same mean of τ_f (τ_g switching with u).
@@ -620,6 +607,34 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         J = np.atleast_2d(self.constraint.jacobian(q1))
         tau_c = tau_link - r.mass_matrix(q1) @ a - r.bias(q1, v)
         return solve_spd(J @ J.T, J @ tau_c)
+
+    def _constrained_estimate(self, q, theta_m):
+        """``λ̂`` of the rigid constraint at ``t_k⁻`` (command ``u_{k-1}``), no acceleration
+        needed: ``J q̈ + J̇ q̇ = 0`` with ``M q̈ = τ_link − b − Jᵀλ``  ⇒  ``λ = Λ(J M⁻¹(τ_link −
+        b) + J̇ q̇)`` (the ``"constrained"`` reading of Eq. 15)."""
+        first = self._hist is None
+        q1, d1, u1 = q, q, self.u_prev          # (placeholders before the first sample)
+        q2, d2 = q, q
+        if not first:
+            (q1, d1, u1), (q2, d2, _) = self._hist  # samples k-1, k-2; u_j held before t_j
+        # Δθ = θ_m/δ − q, q̇_k = (3q − 4q_{k−1} + q_{k−2})/(2dt) and τ_link = τ_f(Δθ, u/δ)
+        # (Eq. 14) + d_f (3Δθ − 4Δθ_{k−1} + Δθ_{k−2})/(2dt): one compiled call
+        # (nonfragile_hinf_compiled.constrained_sample, the numpy form's operations)
+        dth, vk, tau_k = _compiled.constrained_sample(q, theta_m, self.u_prev, q1, d1, q2, d2,
+                                                      first, self._sample_consts)
+        if first:
+            q1, d1 = q, dth
+        self._n_hist += 1
+        self._hist = [(q, dth, self.u_prev), (q1, d1, u1)]
+        self._v_now = vk
+        # M(q), b(q, q̇_k), J_φ(q), J̇_φq̇_k are those of the split in :meth:`step` (same q,
+        # same velocity): computed once here and kept for it (one model pass a tick).
+        r = self.robot
+        J = np.atleast_2d(self.constraint.jacobian(q))
+        M, b, jdv = r.mass_matrix(q), r.bias(q, vk), self.constraint.jdot_v(q, vk)
+        self._model_now = (J, M, b, jdv)
+        return _checked(_compiled.constraint_multiplier(M, b, J, jdv, tau_k),
+                        "constraint_multiplier")
 
     def step(self, t, meas, ref):
         q = meas.q
@@ -636,15 +651,21 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         if self.zeta is None:
             self.zeta = self._start_zeta(J.shape[0])
-        # M_e = M(q) + δ²J_m I, h_e = b(q, q̇) + δ²b_m q̇: the rigid equivalent of the drive arm
-        u = tangent_split(u_pos, M + self._BI, b + self._D * v, J, jdv, lam_d + self.zeta)
+        rows = self._diag_rows
+        if rows is not None:
+            # M_e = M(q) + δ²J_m I, h_e = b(q, q̇) + δ²b_m q̇, the split (tangent_split) and the
+            # diag's τ̂_eq = J_φᵀλ̂, τ_d = J_φᵀλ_d: one compiled call (the same operations)
+            u = _checked(_compiled.hybrid_split(u_pos, M, self._B, b, self._D, v, J, jdv, lam_d,
+                                                self.zeta, self.f_est, rows), "tangent_split")
+            self._diag_joint = (rows[0], rows[1], rows[3], rows[4], rows[5])
+        else:
+            # M_e = M(q) + δ²J_m I, h_e = b(q, q̇) + δ²b_m q̇: the rigid equivalent of the
+            # drive arm
+            u = tangent_split(u_pos, M + self._BI, b + self._D * v, J, jdv, lam_d + self.zeta)
+            s_all, g_all, tau_fe, _, _ = self._diag_joint    # log this variant's τ̂_eq, τ_d
+            self._diag_joint = (s_all, g_all, tau_fe, J.T @ self.f_est, J.T @ lam_d)
         if self._n_hist > 2:           # the differences need two past samples
             self.zeta = self._zeta.step(lam_d - self.f_est, self.dt * self.force_gain)
         self.u_prev = u
-        s_all, g_all, tau_fe, _, _ = self._diag_joint      # log this variant's τ̂_eq, τ_d
-        tau_eq, tau_d = J.T @ self.f_est, J.T @ lam_d
-        if self._diag_rows is not None:
-            self._diag_rows[4], self._diag_rows[5] = tau_eq, tau_d
-        self._diag_joint = (s_all, g_all, tau_fe, tau_eq, tau_d)
         self._publish_diag()
         return u

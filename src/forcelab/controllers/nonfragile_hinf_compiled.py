@@ -169,19 +169,30 @@ def joint_loop(q, theta_m, u_prev, q_ref, qd_ref, qdd_ref, tau_d, tau_fo_rec, us
     return out
 
 
+#: Layout of :func:`constrained_sample`'s ``consts``: the drive (Eq. 14), the argument's clip,
+#: the torsional damping d_f and the period.
+SAMPLE_CONSTS = ("ratio", "a_f", "L_fo", "a_g", "L_go", "tan_cap", "df", "dt")
+
+
 @numba.njit(cache=True)
-def constrained_sample(q, dth, u_prev, q1, d1, q2, d2, dt, ratio, a_f, L_fo, a_g, L_go, cap,
-                       df):
+def constrained_sample(q, theta_m, u_prev, q1, d1, q2, d2, first, consts):
     """The hybrid's sample at ``t_k⁻`` (``NonFragileHinfHybrid._force_estimate``, the
-    constrained reading): rows ``q̇_k = (3q − 4q_{k−1} + q_{k−2})/(2dt)`` and ``τ̂_link =
-    τ_f(Δθ, u/δ) + d_f (3Δθ − 4Δθ_{k−1} + Δθ_{k−2})/(2dt)`` (Eq. 14 plus the torsional
-    damping, 2nd-order backward differences), a (2, n) array."""
+    constrained reading), a (3, n) array: rows the torsion ``Δθ = θ_m/δ − q``, ``q̇_k =
+    (3q − 4q_{k−1} + q_{k−2})/(2dt)`` and ``τ̂_link = τ_f(Δθ, u/δ) + d_f (3Δθ − 4Δθ_{k−1} +
+    Δθ_{k−2})/(2dt)`` (Eq. 14 plus the torsional damping, 2nd-order backward differences;
+    ``q1, d1, q2, d2``: the past samples' ``q`` and ``Δθ``; ``first``: there are none, the
+    current sample stands for both). ``consts`` as :data:`SAMPLE_CONSTS`."""
+    ratio, a_f, L_fo, a_g, L_go, cap, df, dt = (consts[0], consts[1], consts[2], consts[3],
+                                                consts[4], consts[5], consts[6], consts[7])
     n = q.shape[0]
-    out = np.empty((2, n))
+    out = np.empty((3, n))
     for i in range(n):
-        out[0, i] = (3 * q[i] - 4 * q1[i] + q2[i]) / (2 * dt)
-        out[1, i] = (_tau_f(dth[i], u_prev[i] / ratio, ratio, a_f, L_fo, a_g, L_go, cap)
-                     + df * (3 * dth[i] - 4 * d1[i] + d2[i]) / (2 * dt))
+        dth = theta_m[i] / ratio - q[i]
+        qa, qb, da, db = (q[i], q[i], dth, dth) if first else (q1[i], q2[i], d1[i], d2[i])
+        out[0, i] = dth
+        out[1, i] = (3 * q[i] - 4 * qa + qb) / (2 * dt)
+        out[2, i] = (_tau_f(dth, u_prev[i] / ratio, ratio, a_f, L_fo, a_g, L_go, cap)
+                     + df * (3 * dth - 4 * da + db) / (2 * dt))
     return out
 
 
@@ -280,4 +291,34 @@ def tangent_split(u_pos, M_e, h_e, J, jdv, force):
         for a in range(m):
             acc += J[a, i] * (lam[a] + force[a])
         u[i] = u_pos[i] + acc
+    return u, info
+
+
+@numba.njit(cache=True)
+def hybrid_split(u_pos, M, B, b, D, v, J, jdv, lam_d, zeta, f_est, diag_rows):
+    """:class:`~forcelab.controllers.nonfragile_hinf.NonFragileHinfHybrid`'s command after its
+    joint loop: :func:`tangent_split` with the drive arm's rigid equivalent ``M_e = M + B I``,
+    ``h_e = b + D q̇`` (``B = δ²J_m``, ``D = δ²b_m``) and ``f = λ_d + ζ``; where ``diag_rows``
+    has rows (the joint loop's, :func:`joint_loop`), rows 4 and 5 become this variant's
+    ``τ̂_eq = J_φᵀλ̂`` and ``τ_d = J_φᵀλ_d``. Returns ``(u, info)``."""
+    n, m = J.shape[1], J.shape[0]
+    M_e = np.empty((n, n))
+    h_e = np.empty(n)
+    for i in range(n):
+        for j in range(n):
+            M_e[i, j] = M[i, j] + B if i == j else M[i, j] + 0.0
+        h_e[i] = b[i] + D * v[i]
+    force = np.empty(m)
+    for a in range(m):
+        force[a] = lam_d[a] + zeta[a]
+    u, info = tangent_split(u_pos, M_e, h_e, J, jdv, force)
+    if diag_rows.shape[0] > 5:
+        for i in range(n):
+            te = 0.0
+            td = 0.0
+            for a in range(m):
+                te += J[a, i] * f_est[a]
+                td += J[a, i] * lam_d[a]
+            diag_rows[4, i] = te
+            diag_rows[5, i] = td
     return u, info
