@@ -26,10 +26,8 @@ from forcelab.filters import Integrator
 from forcelab.robots.model import RobotModel
 from forcelab.small_linalg import solve_spd
 from forcelab.synthesis.nonfragile_hinf import DOFGains, DOFSynthesis, GainPerturbation
-from forcelab.transmissions.harmonic_drive import (_TAN_CAP, HarmonicDrive,
-                                                   torque_from_torsion)
+from forcelab.transmissions.harmonic_drive import _TAN_CAP, HarmonicDrive, torque_from_torsion
 from forcelab.validation import as_array, choice, count, finite, positive, positive_fields
-
 
 #: :mod:`forcelab.controllers.nonfragile_hinf_compiled` once a controller is reset (a module
 #: global, not an attribute: the controllers pickle).

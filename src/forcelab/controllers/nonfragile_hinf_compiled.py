@@ -38,7 +38,7 @@ def _sign(x):
         return 1.0
     if x < 0.0:
         return -1.0
-    return x * 0.0 if x != x else 0.0
+    return x if math.isnan(x) else 0.0
 
 
 @numba.njit(cache=True)
@@ -143,7 +143,7 @@ def joint_loop(q, theta_m, u_prev, q_ref, qd_ref, qdd_ref, tau_d, tau_fo_rec, us
             xi_g[j] = math.exp(-(d0 * d0) / B_g[i, j]**2)
             g_out += W_g[i, j, 0] * xi_g[j]
         g_hat = g0[i] + g_out
-        if g_hat < g_min:                                  # np.maximum (NaN passes)
+        if g_hat < g_min:  # noqa: PLR1730 (np.maximum's NaN passes, as here)
             g_hat = g_min
         # Eq. (39): u = (q̈_d + v − f̂ − ĥ − ω̂)/ĝ + τ_d
         u = (qdd_ref[i] + v - f_hat - h_hat - w_hat[i]) / g_hat + tau_d[i]
