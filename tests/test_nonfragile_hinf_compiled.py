@@ -157,6 +157,13 @@ def test_multiplier_and_split_kernels_are_the_numpy_forms(rng, nq, m):
                            nfh._tangent_split_numpy(u_pos, M, h, J, jdv, f))):
             np.testing.assert_allclose(fast, ref, rtol=0,
                                        atol=1e-14 * cond * (1 + np.abs(ref).max()))
+        from forcelab.controllers.nonfragile_hinf_compiled import projected_force
+        from forcelab.small_linalg import solve_spd
+
+        f_ref = solve_spd(J @ J.T, J @ tau)
+        np.testing.assert_allclose(projected_force(J, tau)[0], f_ref, rtol=0,
+                                   atol=1e-14 * np.linalg.cond(J @ J.T)
+                                   * (1 + np.abs(f_ref).max()))
     if nq == 2:      # solve_spd's closed forms: the same operations, the same bits
         assert np.array_equal(nfh.constraint_multiplier(M, b, J, jdv, tau),
                               nfh._constraint_multiplier_numpy(M, b, J, jdv, tau))

@@ -425,8 +425,8 @@ class NonFragileHinfDecentralized(Controller):
         J = self._constraint_jacobian(meas)
         lam_d = np.zeros(J.shape[0]) if ref.f is None else ref.f
         u, tau_eq = self._joint_loop(t, meas, ref, J.T @ lam_d)
-        JJt = J @ J.T
-        self.f_est = solve_spd(JJt, J @ tau_eq)       # (J_φ J_φᵀ)⁻¹ J_φ τ̂_eq, Cholesky
+        # (J_φ J_φᵀ)⁻¹ J_φ τ̂_eq, Cholesky, compiled (numpy: solve_spd(J @ J.T, J @ tau_eq))
+        self.f_est = _checked(_compiled.projected_force(J, tau_eq), "f_est")
         if self.force_gain:
             if self.zeta is None:
                 self.zeta = self._start_zeta(J.shape[0])

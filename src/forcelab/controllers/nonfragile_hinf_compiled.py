@@ -322,3 +322,24 @@ def hybrid_split(u_pos, M, B, b, D, v, J, jdv, lam_d, zeta, f_est, diag_rows):
             diag_rows[4, i] = te
             diag_rows[5, i] = td
     return u, info
+
+
+@numba.njit(cache=True)
+def projected_force(J, tau):
+    """``f_est = (J_φ J_φᵀ)⁻¹ J_φ τ̂_eq`` (the decentralised controller's force from Eq. 15's
+    ``τ̂_eq``) by a Cholesky solve; ``(f, info)``."""
+    m, n = J.shape
+    S = np.empty((m, m))
+    rhs = np.empty((m, 1))
+    for a in range(m):
+        for b in range(m):
+            acc = 0.0
+            for i in range(n):
+                acc += J[a, i] * J[b, i]
+            S[a, b] = acc
+        acc = 0.0
+        for i in range(n):
+            acc += J[a, i] * tau[i]
+        rhs[a, 0] = acc
+    x, info = spd_solve(S, rhs)
+    return x[:, 0], info
