@@ -195,3 +195,16 @@ def test_constrained_sample_kernel_is_the_numpy_differences(rng):
         _close(v, (3 * q - 4 * q1 + q2) / (2 * dt), "velocity")
         _close(tau, torque_from_torsion(dth, u / d.ratio, *d.params)
                + d.df * (3 * dth - 4 * d1 + d2) / (2 * dt), "link torque")
+
+
+def test_free_space_torque_table_is_the_strided_interpolation(rng):
+    """Eq. (15)'s recorded ``τ_fo(t)`` from contiguous columns: bit for bit ``np.interp`` on
+    the record's columns, inside, at the nodes and beyond both ends."""
+    from forcelab.estimators import FreeSpaceTorqueTable
+
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 2001))
+    tau = rng.normal(size=(t.size, 3))
+    table = FreeSpaceTorqueTable(t, tau)
+    for x in [*rng.uniform(t[0] - 0.1, t[-1] + 0.1, 500), *t[::97], t[0], t[-1]]:
+        ref = np.array([np.interp(x, t, col) for col in tau.T])
+        assert np.array_equal(table(x), ref), x
