@@ -208,3 +208,26 @@ def test_free_space_torque_table_is_the_strided_interpolation(rng):
     for x in [*rng.uniform(t[0] - 0.1, t[-1] + 0.1, 500), *t[::97], t[0], t[-1]]:
         ref = np.array([np.interp(x, t, col) for col in tau.T])
         assert np.array_equal(table(x), ref), x
+
+
+@pytest.mark.parametrize("name", ["zhou/config-a-hybrid", "zhou/config-b-hybrid"])
+def test_constraint_terms_kernel_is_the_constraints_functions(rng, name):
+    """Paper B's plane and cylinder by their declared closed form, compiled, against the
+    controller's own constraint's ``jacobian`` and ``jdot_v``; a constraint whose functions
+    were replaced is evaluated by its functions."""
+    from forcelab.controllers.nonfragile_hinf_compiled import CONSTRAINT_KINDS
+
+    c = _controller(name)
+    assert c._constraint_form is not None and c._constraint_form[0] in CONSTRAINT_KINDS.values()
+    for _ in range(200):
+        q, v = rng.uniform(-np.pi, np.pi, 2), rng.normal(size=2) * 5
+        J, jdv = c._constraint_terms(q, v)
+        _close(J, c.constraint.jacobian(q), "J_phi")
+        _close(jdv, c.constraint.jdot_v(q, v), "Jdot_phi v")
+        meas = Measurement(0.0, q, v, v, np.zeros(1), q)
+        _close(c._constraint_jacobian(meas), c.constraint.jacobian(q), "J_phi (step)")
+    c.constraint = copy.copy(c.constraint)          # (not the scenario's object)
+    c.constraint.jac_fn = lambda q: np.array([[1.0, 2.0]])
+    c.reset(c.dt)
+    assert c._constraint_form is None
+    np.testing.assert_array_equal(c._constraint_terms(q, v)[0], [[1.0, 2.0]])

@@ -316,6 +316,13 @@ class NonFragileHinfDecentralized(Controller):
         self._q_prev_buf = np.zeros(n)
         self._no_rec = np.zeros(n)
         self._diag_rows = None
+        # Paper B's two constraints by their declared closed form, compiled (the constraint's
+        # own functions otherwise: any other constraint, or one whose functions changed)
+        form = getattr(self.constraint, "closed_form_of", lambda: None)()
+        self._constraint_form, self._zeros_v = None, np.zeros(n)
+        if form is not None and form[0] in _compiled.CONSTRAINT_KINDS and n == 2:
+            self._constraint_form = (_compiled.CONSTRAINT_KINDS[form[0]],
+                                     np.array(form[1], float))
 
     def bound_force_integrals(self, bound):
         """Anti-windup of the force loop's ``ζ = k_F ∫(λ_d − λ̂) dt`` [N] (the force term of
@@ -343,7 +350,21 @@ class NonFragileHinfDecentralized(Controller):
         return self.vel
 
     def _constraint_jacobian(self, meas):
+        form = self._constraint_form
+        if form is not None:                       # compiled: see _constraint_terms
+            return _compiled.constraint_terms(form[0], form[1], meas.q, self._zeros_v)[0]
         return np.atleast_2d(self.constraint.jacobian(meas.q))
+
+    def _constraint_terms(self, q, v):
+        """``J_φ(q)`` (m, nq) and ``J̇_φ v`` (m,) of the controller's own constraint: Paper B's
+        plane and cylinder by the compiled closed form
+        (:func:`~forcelab.controllers.nonfragile_hinf_compiled.constraint_terms`, the
+        operations of ``environments/zhou_constraints.py``'s functions), any other by its
+        functions."""
+        form = self._constraint_form
+        if form is not None:
+            return _compiled.constraint_terms(form[0], form[1], q, v)
+        return np.atleast_2d(self.constraint.jacobian(q)), self.constraint.jdot_v(q, v)
 
     def _joint_loop(self, t, meas, ref, tau_d):
         """Eqs. (13)–(15), (22)–(39) per joint: the command ``u`` and ``τ̂_eq`` (Eq. 15), by
@@ -628,8 +649,8 @@ class NonFragileHinfHybrid(NonFragileHinfDecentralized):
         # M(q), b(q, q̇_k), J_φ(q), J̇_φq̇_k are those of the split in :meth:`step` (same q,
         # same velocity): computed once here and kept for it (one model pass a tick).
         r = self.robot
-        J = np.atleast_2d(self.constraint.jacobian(q))
-        M, b, jdv = r.mass_matrix(q), r.bias(q, vk), self.constraint.jdot_v(q, vk)
+        J, jdv = self._constraint_terms(q, vk)
+        M, b = r.mass_matrix(q), r.bias(q, vk)
         self._model_now = (J, M, b, jdv)
         return _checked(_compiled.constraint_multiplier(M, b, J, jdv, tau_k),
                         "constraint_multiplier")

@@ -343,3 +343,28 @@ def projected_force(J, tau):
         rhs[a, 0] = acc
     x, info = spd_solve(S, rhs)
     return x[:, 0], info
+
+
+#: The closed-form constraints :func:`constraint_terms` evaluates, by the names of
+#: ``environments/zhou_constraints.py``'s ``declare_closed_form``: kind 1, 2.
+CONSTRAINT_KINDS = {"zhou-config-a-plane": 1, "zhou-config-b-cylinder": 2}
+
+
+@numba.njit(cache=True)
+def constraint_terms(kind, params, q, v):
+    """``J_φ(q)`` (1, 2) and ``J̇_φ(q, v) v`` (1,) of Paper B's two constraints, the
+    operations of ``zhou_constraints``' functions: kind 1, the plane of configuration a,
+    ``φ = l1 cos q1 + l2 cos(q1 + q2) − offset``; kind 2, the cylinder of configuration b,
+    ``φ = l1 + l2 cos q2 − radius`` (``params = (l1, l2, offset or radius)``)."""
+    l1, l2 = params[0], params[1]
+    J = np.empty((1, 2))
+    jdv = np.empty(1)
+    if kind == 1:
+        s1, s12 = math.sin(q[0]), math.sin(q[0] + q[1])
+        J[0, 0], J[0, 1] = -l1 * s1 - l2 * s12, -l2 * s12
+        w12 = v[0] + v[1]
+        jdv[0] = -l1 * math.cos(q[0]) * v[0] ** 2 - l2 * math.cos(q[0] + q[1]) * w12 ** 2
+    else:
+        J[0, 0], J[0, 1] = 0.0, -l2 * math.sin(q[1])
+        jdv[0] = -l2 * math.cos(q[1]) * v[1] ** 2
+    return J, jdv
