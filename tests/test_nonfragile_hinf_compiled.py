@@ -231,3 +231,24 @@ def test_constraint_terms_kernel_is_the_constraints_functions(rng, name):
     c.reset(c.dt)
     assert c._constraint_form is None
     np.testing.assert_array_equal(c._constraint_terms(q, v)[0], [[1.0, 2.0]])
+
+
+def test_the_kernels_refuse_inputs_of_the_wrong_size(rng):
+    """A per-joint input of the wrong length is a one-line ``ValueError`` (no indexing past
+    an array's end), as numpy's broadcasting error was."""
+    from forcelab.controllers import nonfragile_hinf as nfh
+
+    c = _controller("zhou/config-a")
+    meas, ref = _random_tick(rng, 2, 0.0, 1.0)
+    bad = Measurement(0.0, meas.q, meas.v, meas.tau_joint, meas.f, meas.aux[:1])
+    with pytest.raises(ValueError, match="one entry per joint"):
+        c._joint_loop(0.0, bad, ref, np.zeros(2))
+    with pytest.raises(ValueError, match="one entry per joint"):
+        c._joint_loop(0.0, meas, ref._replace(qdd=np.zeros(3)), np.zeros(2))
+    M, J = np.eye(2), np.ones((1, 2))
+    with pytest.raises(ValueError, match="constraint_multiplier"):
+        nfh.constraint_multiplier(M, np.zeros(2), J, np.zeros(1), np.zeros(3))
+    with pytest.raises(ValueError, match="tangent_split"):
+        nfh.tangent_split(np.zeros(3), M, np.zeros(2), J, np.zeros(1), np.zeros(1))
+    with pytest.raises(ValueError, match="constraint solve"):
+        nfh.constraint_multiplier(np.eye(3), np.zeros(2), J, np.zeros(1), np.zeros(2))

@@ -83,6 +83,12 @@ def joint_loop(q, theta_m, u_prev, q_ref, qd_ref, qdd_ref, tau_d, tau_fo_rec, us
      scale_g) = (consts[0], consts[1], consts[2], consts[3], consts[4], consts[5], consts[6],
                  consts[7], consts[8], consts[9], consts[10], consts[11], consts[12])
     n = q.shape[0]
+    if (theta_m.shape[0] != n or u_prev.shape[0] != n or q_ref.shape[0] != n
+            or qd_ref.shape[0] != n or qdd_ref.shape[0] != n or tau_d.shape[0] != n
+            or tau_fo_rec.shape[0] != n or vel.shape[0] != n or xc.shape[0] != n
+            or W_fh.shape[0] != 2 * n or W_g.shape[0] != n or g0.shape[0] != n):
+        raise ValueError("Paper B's joint loop: q, the motor angles, the command, the "
+                         "reference's q, qd, qdd and tau_d need one entry per joint")
     nc = xc.shape[1]
     nk = Kx.shape[1]
     m_fh = W_fh.shape[1]
@@ -185,6 +191,10 @@ def constrained_sample(q, theta_m, u_prev, q1, d1, q2, d2, first, consts):
     ratio, a_f, L_fo, a_g, L_go, cap, df, dt = (consts[0], consts[1], consts[2], consts[3],
                                                 consts[4], consts[5], consts[6], consts[7])
     n = q.shape[0]
+    if (theta_m.shape[0] != n or u_prev.shape[0] != n or q1.shape[0] != n
+            or d1.shape[0] != n or q2.shape[0] != n or d2.shape[0] != n):
+        raise ValueError("constrained_sample: q, the motor angles, the command and the past "
+                         "samples need one entry per joint")
     out = np.empty((3, n))
     for i in range(n):
         dth = theta_m[i] / ratio - q[i]
@@ -246,6 +256,9 @@ def _lambda_terms(M, J, r, sgn, add):
     core of :func:`constraint_multiplier` and :func:`tangent_split`. Returns
     ``(x, info)``."""
     n, m = J.shape[1], J.shape[0]
+    if M.shape[0] != n or M.shape[1] != n or r.shape[0] != n or add.shape[0] != m:
+        raise ValueError("Paper B's constraint solve: M must be (nq, nq), the torques (nq,) "
+                         "and J_phi_dot v (m,) for J_phi (m, nq)")
     MiJt, info = spd_solve(M, J.T.copy())               # M⁻¹J_φᵀ (n, m)
     if info:
         return np.empty(m), info
@@ -270,6 +283,8 @@ def constraint_multiplier(M, b, J, jdv, tau):
     """``λ = Λ_l (J M⁻¹(τ − b) + J̇ q̇)``, ``Λ_l⁻¹ = J M⁻¹ Jᵀ`` (the constrained reading of
     Paper B's Eq. 15); ``(λ, info)``."""
     n = b.shape[0]
+    if tau.shape[0] != n:
+        raise ValueError("constraint_multiplier: tau and b need one entry per joint")
     r = np.empty(n)
     for i in range(n):
         r[i] = tau[i] - b[i]
@@ -281,6 +296,9 @@ def tangent_split(u_pos, M_e, h_e, J, jdv, force):
     """The hybrid split ``u = u_pos + J_φᵀ (Λ [(M_e⁻¹J_φᵀ)ᵀ(h_e − u_pos) − J̇_φq̇] + f)``,
     ``Λ = (J_φ M_e⁻¹ J_φᵀ)⁻¹`` (ours, ``docs/zhou.md`` §7); ``(u, info)``."""
     n, m = J.shape[1], J.shape[0]
+    if h_e.shape[0] != n or u_pos.shape[0] != n or force.shape[0] != m:
+        raise ValueError("tangent_split: u_pos, h_e need one entry per joint and f one per "
+                         "constraint")
     r = np.empty(n)
     for i in range(n):
         r[i] = h_e[i] - u_pos[i]
@@ -302,6 +320,11 @@ def hybrid_split(u_pos, M, B, b, D, v, J, jdv, lam_d, zeta, f_est, diag_rows):
     has rows (the joint loop's, :func:`joint_loop`), rows 4 and 5 become this variant's
     ``τ̂_eq = J_φᵀλ̂`` and ``τ_d = J_φᵀλ_d``. Returns ``(u, info)``."""
     n, m = J.shape[1], J.shape[0]
+    if (M.shape[0] != n or M.shape[1] != n or b.shape[0] != n or v.shape[0] != n
+            or lam_d.shape[0] != m or zeta.shape[0] != m or f_est.shape[0] != m
+            or (diag_rows.shape[0] > 5 and diag_rows.shape[1] != n)):
+        raise ValueError("hybrid_split: M (nq, nq), b, v (nq,), lambda_d, zeta, f_est (m,) "
+                         "for J_phi (m, nq)")
     M_e = np.empty((n, n))
     h_e = np.empty(n)
     for i in range(n):
@@ -329,6 +352,8 @@ def projected_force(J, tau):
     """``f_est = (J_φ J_φᵀ)⁻¹ J_φ τ̂_eq`` (the decentralised controller's force from Eq. 15's
     ``τ̂_eq``) by a Cholesky solve; ``(f, info)``."""
     m, n = J.shape
+    if tau.shape[0] != n:
+        raise ValueError("projected_force: tau needs one entry per column of J_phi")
     S = np.empty((m, m))
     rhs = np.empty((m, 1))
     for a in range(m):
@@ -356,6 +381,8 @@ def constraint_terms(kind, params, q, v):
     operations of ``zhou_constraints``' functions: kind 1, the plane of configuration a,
     ``φ = l1 cos q1 + l2 cos(q1 + q2) − offset``; kind 2, the cylinder of configuration b,
     ``φ = l1 + l2 cos q2 − radius`` (``params = (l1, l2, offset or radius)``)."""
+    if q.shape[0] != 2 or v.shape[0] != 2:
+        raise ValueError("constraint_terms: Paper B's constraints need q and v of 2 joints")
     l1, l2 = params[0], params[1]
     J = np.empty((1, 2))
     jdv = np.empty(1)
