@@ -117,14 +117,11 @@ def write(found: Identified, out_dir) -> list[Path]:
 
 
 def _plot(found: Identified, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from forcelab.sim.plot import new_figure
 
     t, tau, pred, told = found.validation
     n = tau.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(8, 1.6 * n + 1), sharex=True, squeeze=False)
+    fig, axes = new_figure(n, 1, figsize=(8, 1.6 * n + 1), sharex=True, squeeze=False)
     for j, ax in enumerate(axes[:, 0]):
         ax.plot(t, tau[:, j], ".", ms=2, color="0.4", label="measured")
         ax.plot(t, pred[:, j], ".", ms=2, color="C0", label="identified")
@@ -136,5 +133,4 @@ def _plot(found: Identified, path: Path) -> Path:
                  f"{found.rms_identified:.3g}, told {found.rms_told:.3g} N m)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
