@@ -123,9 +123,10 @@ class Group:
 
     ``claims``: the :class:`~forcelab.report.claims.Claim` objects its report judges, so that a
     group that fails before judging them still lists them, as not measured. ``cost``: the
-    group's reproduce time relative to the others' (measured, ``docs/performance.md``): a
-    parallel reproduce starts the costliest groups first, so that the longest is not the
-    last to start; it changes nothing of what is written."""
+    group's reproduce time in minutes on the 2-core development machine (measured
+    2026-12-22, ``docs/performance.md``; only their order matters): a parallel reproduce
+    starts the costliest groups first, so that the longest is not the last to start; it
+    changes nothing of what is written."""
 
     name: str
     summary: str

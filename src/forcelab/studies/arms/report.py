@@ -113,4 +113,4 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
 
 GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "
               "parallel force/position and operational-space control", reproduce, CLAIMS,
-              cost=1.0)
+              cost=0.96)

@@ -33,4 +33,4 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
 
 
 GROUP = Group("baseline", "textbook impedance and parallel force control on the wall task",
-              reproduce, cost=0.3)
+              reproduce, cost=0.2)

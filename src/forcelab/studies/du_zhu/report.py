@@ -319,4 +319,4 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
 
 
 GROUP = Group("du-zhu", "Paper A: soft-sensor hybrid and impedance control, Tables 1-2", reproduce,
-              CLAIMS, cost=2.0)
+              CLAIMS, cost=1.93)

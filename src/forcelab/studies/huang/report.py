@@ -221,4 +221,4 @@ def _human_overrides(k: int) -> dict:
 
 
 GROUP = Group("huang", "adaptive admittance control of a 2-DOF exoskeleton with simulated "
-              "subjects at 25 Hz (Paper D)", reproduce, CLAIMS, cost=1.5)
+              "subjects at 25 Hz (Paper D)", reproduce, CLAIMS, cost=0.98)

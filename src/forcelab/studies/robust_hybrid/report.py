@@ -190,4 +190,4 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
 
 
 GROUP = Group("robust-hybrid", "Paper C: robust hybrid motion/force control, Figs. 3-6",
-              reproduce, CLAIMS, cost=1.2)
+              reproduce, CLAIMS, cost=1.05)

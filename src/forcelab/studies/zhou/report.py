@@ -301,4 +301,4 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
 
 
 GROUP = Group("zhou", "Paper B: Figs. 6–11 on both configurations, LMI γ and verification, "
-              "printed gains, torque-estimate RMS", reproduce, CLAIMS, cost=3.0)
+              "printed gains, torque-estimate RMS", reproduce, CLAIMS, cost=2.44)
