@@ -451,3 +451,33 @@ def test_identify_refuses_a_controller_without_an_arm_model():
 
     with pytest.raises(ValueError, match="has no arm model to identify"):
         identify("robust-hybrid/sat")
+
+
+def test_a_scenario_runs_its_controller_on_an_identified_model_file(tmp_path):
+    """``--set nominal.model_file=identified.json``: the controller's links carry the file's
+    parameters, the plant keeps the true arm; a missing file, a file that is not one and a
+    file of another arm are refused by the key's name."""
+    import json
+
+    import forcelab
+    from forcelab.identification import parameter_names
+
+    name = "baseline/impedance-wall"
+    told = forcelab.scenarios.build(name).controller.robot
+    values = parameters(told, None) * np.where(np.arange(12 * told.nq) < 10 * told.nq, 1.1, 1.0)
+    path = tmp_path / "identified.json"
+    path.write_text(json.dumps({"parameters": [
+        {"name": n, "value": float(v)} for n, v in zip(parameter_names(told), values)]}))
+    b = forcelab.scenarios.build(name, {"nominal.model_file": str(path)})
+    np.testing.assert_allclose(parameters(b.controller.robot, False), values[:10 * told.nq],
+                               rtol=1e-12)
+    np.testing.assert_allclose(parameters(b.plant.robot, False), parameters(told, False),
+                               rtol=1e-12)
+    (tmp_path / "junk.json").write_text("{")
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"parameters": [{"name": "panda_joint1.m", "value": 1.0}]}))
+    for bad, match in ((tmp_path / "none.json", "no such file"),
+                       (tmp_path / "junk.json", "not an identified.json"),
+                       (other, "are not those of")):
+        with pytest.raises(ValueError, match=rf"nominal.model_file = .*{match}"):
+            forcelab.scenarios.build(name, {"nominal.model_file": str(bad)})

@@ -148,6 +148,8 @@ class NominalConfig:
                               "per axis (seeded by nominal.seed)", check=NONNEG)
     seed: int = param(0, "", "seed of the per-link errors (the same seed, the same model)",
                       check=NATURAL)
+    model_file: str = param("", "", "an identified.json of forcelab identify: the controller's "
+                            "links carry its parameters (empty: the told model)")
 
 
 @dataclass(frozen=True)
@@ -185,11 +187,42 @@ def nominal_robot(robot, nominal: NominalConfig):
     """The controller's own :class:`~forcelab.robots.RobotModel` (never the plant's object):
     a copy of the true arm with its masses and inertias scaled by ``nominal.mass_scale``
     and, where the section says so, each link's mass and centre of mass off by
-    :func:`link_errors`."""
+    :func:`link_errors`; with ``model_file``, those links' parameters replaced by the
+    identified ones (:func:`identified_model`)."""
     if not (nominal.mass_spread or nominal.com_offset):
-        return robot.scaled(nominal.mass_scale)
-    factors, offsets = link_errors(nominal, len(robot.model.inertias) - 1)
-    return robot.perturbed(factors, offsets)
+        told = robot.scaled(nominal.mass_scale)
+    else:
+        factors, offsets = link_errors(nominal, len(robot.model.inertias) - 1)
+        told = robot.perturbed(factors, offsets)
+    model_file = getattr(nominal, "model_file", "")
+    return identified_model(told, model_file) if model_file else told
+
+
+def identified_model(told, path: str):
+    """``told`` with its links' parameters from ``path``, an ``identified.json`` of
+    ``forcelab identify`` (the identified values, the others as that run was told); a
+    ``ValueError`` naming ``nominal.model_file`` where the file is missing, is not one, or
+    holds another arm's parameters."""
+    import json
+    from pathlib import Path
+
+    from forcelab.identification import parameter_names, with_parameters
+
+    key = f"nominal.model_file = {path!r}"
+    try:
+        record = json.loads(Path(path).read_text())
+        values = {p["name"]: float(p["value"]) for p in record["parameters"]}
+    except FileNotFoundError:
+        raise ValueError(f"{key}: no such file") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{key}: not an identified.json of forcelab identify "
+                         f"({type(exc).__name__})") from None
+    links = parameter_names(told, friction=False)
+    missing = [n for n in links if n not in values]
+    if missing:
+        raise ValueError(f"{key}: its parameters are not those of {told.name!r} (no "
+                         f"{missing[0]!r})")
+    return with_parameters(told, [values[n] for n in links])
 
 
 def believed_offset(offset: float, nominal) -> float:
