@@ -164,3 +164,29 @@ def test_simulate_rejects_bad_timing(kw, match):
     with pytest.raises(ValueError, match=match):
         simulate(ModelPlant(r), JointPDGravity(r, JointPDGains(1, 1)), TrajectoryReference(joint=[0, 0]),
                  **args)
+
+
+@pytest.mark.parametrize("cause", [KeyboardInterrupt, ValueError])
+def test_ctrl_c_inside_a_compiled_kernel_is_an_interrupt(cause):
+    """Ctrl-C that lands while a numba kernel boxes its result surfaces as a ``SystemError``
+    ("returned a result with an exception set") caused by the ``KeyboardInterrupt``; the loop
+    raises it as the interrupt it is (the CLI's exit 130), and any other ``SystemError``
+    unchanged."""
+    import forcelab
+    from forcelab.sim import simulate
+
+    b = forcelab.scenarios.build("baseline/impedance-wall", {"sim.duration": 0.1})
+    real, calls = b.plant.step, []
+
+    def step(u, dt, substeps):
+        calls.append(1)
+        if len(calls) == 20:
+            try:
+                raise cause
+            except cause as exc:
+                raise SystemError("returned a result with an exception set") from exc
+        return real(u, dt, substeps)
+
+    b.plant.step = step
+    with pytest.raises(KeyboardInterrupt if cause is KeyboardInterrupt else SystemError):
+        simulate(b.plant, b.controller, b.reference, 0.1, q0=b.q0)

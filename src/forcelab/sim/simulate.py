@@ -266,6 +266,13 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                     hook(k, t)
             if progress is not None and k % every == 0:
                 progress(k, n)
+    except SystemError as exc:
+        # Ctrl-C that lands while a compiled kernel boxes its result (numba calls Python
+        # there) comes back as "returned a result with an exception set", the interrupt as
+        # its cause: it is the interrupt
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise KeyboardInterrupt from exc
+        raise
     finally:
         for hook in on_close:
             hook()
