@@ -174,14 +174,21 @@ def _general_rbf_step(net, z, e, dt, eta_w, eta_c, eta_b, xi):
                   -eta_b * g * net.dbasis_dwidths(z, xi) if eta_b else None)
 
 
+def _twin_networks(rng, n):
+    """Two equal random 5-node networks of ``n`` inputs, their arguments, an input ``z``, a
+    scalar ``e`` and Eq. (6)'s rates ``(η_w, η_c, η_b)`` (η_c, η_b zero or not)."""
+    args = dict(centres=rng.normal(size=(5, n)), widths=rng.uniform(0.5, 2.0, 5),
+                weights=rng.normal(size=(5, 1)))
+    fast, slow = RBFNetwork(n, 5, 1, **args), RBFNetwork(n, 5, 1, **args)
+    z, e = rng.normal(size=n), float(rng.normal())
+    eta = (rng.uniform(1, 50), rng.choice([0.0, 0.5]), rng.choice([0.0, 0.7]))
+    return fast, slow, args, z, e, eta
+
+
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_rbf_gradient_step_fast_scalar_form_is_bitwise_the_law_as_written(rng, n):
     for _ in range(50):
-        args = dict(centres=rng.normal(size=(5, n)), widths=rng.uniform(0.5, 2.0, 5),
-                    weights=rng.normal(size=(5, 1)))
-        fast, slow = RBFNetwork(n, 5, 1, **args), RBFNetwork(n, 5, 1, **args)
-        z, e = rng.normal(size=n), float(rng.normal())
-        eta = (rng.uniform(1, 50), rng.choice([0.0, 0.5]), rng.choice([0.0, 0.7]))
+        fast, slow, args, z, e, eta = _twin_networks(rng, n)
         xi = fast.basis(z)
         rbf_gradient_step(fast, z, e, 1e-3, *eta, xi=xi)
         _general_rbf_step(slow, z, e, 1e-3, *eta, xi)
@@ -234,11 +241,7 @@ def test_rbf_gradient_step_forming_xi_matches_the_numpy_law(rng, n):
     """``xi=None``: the kernel forms ξ (Appendix I), returns ``Ŵᵀξ`` before the step and steps
     W, c, b as Eq. (6) written in numpy, 1e-12 relative."""
     for _ in range(50):
-        args = dict(centres=rng.normal(size=(5, n)), widths=rng.uniform(0.5, 2.0, 5),
-                    weights=rng.normal(size=(5, 1)))
-        fast, slow = RBFNetwork(n, 5, 1, **args), RBFNetwork(n, 5, 1, **args)
-        z, e = rng.normal(size=n), float(rng.normal())
-        eta = (rng.uniform(1, 50), rng.choice([0.0, 0.5]), rng.choice([0.0, 0.7]))
+        fast, slow, args, z, e, eta = _twin_networks(rng, n)
         y_before = float(slow(z)[0])
         y = rbf_gradient_step(fast, z, e, 1e-2, *eta)
         assert y == pytest.approx(y_before, rel=1e-12)

@@ -908,8 +908,7 @@ def identify(name: str,
     table = Table(title=f"{name}: identified (base columns; the others keep the told value)")
     for col in ("parameter", "value", "std. error", "told"):
         table.add_column(col, no_wrap=col == "parameter")
-    told = list(found.told) + [0.0] * (len(f.theta) - len(found.told))
-    for n, v, e, ok, t in zip(f.names, f.theta, f.stderr, f.identified, told):
+    for n, v, e, ok, t in zip(f.names, f.theta, f.stderr, f.identified, found.told):
         if ok:
             table.add_row(n, f"{v:.5g}", f"{e:.2g}", f"{t:.5g}")
     console.print(table)

@@ -194,8 +194,7 @@ def nominal_robot(robot, nominal: NominalConfig):
     else:
         factors, offsets = link_errors(nominal, len(robot.model.inertias) - 1)
         told = robot.perturbed(factors, offsets)
-    model_file = getattr(nominal, "model_file", "")
-    return identified_model(told, model_file) if model_file else told
+    return identified_model(told, nominal.model_file) if nominal.model_file else told
 
 
 def identified_model(told, path: str):

@@ -21,14 +21,14 @@ import numpy as np
 
 from forcelab.files import atomic_write_text
 from forcelab.identification import design_excitation, fit, parameters, stacked
-from forcelab.identification.experiment import joint_rates, low_pass, record, sample_rows
+from forcelab.identification.experiment import record, selected
 from forcelab.scenarios import catalog
 
 
 @dataclass(frozen=True)
 class Identified:
     """What ``identify`` found: the :class:`~forcelab.identification.InertialFit`, the told
-    parameters, and the validation period's torque RMS errors [N m] of the identified and
+    parameters (its friction entries zero: no controller models friction), and the validation period's torque RMS errors [N m] of the identified and
     the told model (``rms_identified``, ``rms_told``) against the measured torques' RMS
     (``rms_torque``)."""
 
@@ -79,10 +79,8 @@ def identify(name: str, overrides: dict | None = None, periods: int = 3,
     e = design_excitation(told, start, period=period, iterations=iterations, seed=seed)
     rec = record(free_space(setup.plant), told, e, setup.sensors, periods=int(periods),
                  torque_noise_std=torque_noise_std, seed=seed)
-    Q, V, A = joint_rates(rec.t, rec.q, cutoff)
-    idx = sample_rows(rec, V)
-    tau = low_pass(rec.t, rec.tau, cutoff)[idx]       # as samples() filters them
-    Q, V, A, times = Q[idx], V[idx], A[idx], rec.t[idx]
+    rows, Q, V, A, tau = selected(rec, cutoff)
+    times = rec.t[rows]
     fit_rows = times < rec.t[0] + (int(periods) - 1) * e.period   # the last period validates
     told_theta = parameters(told, None)
     result = fit(told, Q[fit_rows], V[fit_rows], A[fit_rows], tau[fit_rows], told_theta)
@@ -105,9 +103,7 @@ def write(found: Identified, out_dir) -> list[Path]:
                "parameters": [{"name": n, "value": float(v), "stderr": float(s),
                                "identified": bool(i), "told": float(t)}
                               for n, v, s, i, t in zip(f.names, f.theta, f.stderr,
-                                                       f.identified,
-                                                       np.r_[found.told, np.zeros(
-                                                           len(f.theta) - len(found.told))])],
+                                                       f.identified, found.told)],
                "condition": f.condition, "samples": f.samples,
                "validation": {"rms_identified": found.rms_identified,
                               "rms_told": found.rms_told, "rms_torque": found.rms_torque}}

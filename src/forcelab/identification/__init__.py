@@ -10,13 +10,11 @@ from forcelab.identification.consistent import (ConsistentFit, consistent_fit, i
                                                 pseudo_inertia)
 from forcelab.identification.excitation import FourierExcitation, design_excitation
 from forcelab.identification.ft_sensor import ToolFit, choose_poses, compensate, fit_tool
-from forcelab.identification.payload import LoadFit, fit_load
 from forcelab.identification.inertial import (InertialFit, base_columns, fit, parameter_names,
                                               parameters, regressor, stacked, with_parameters)
+from forcelab.identification.payload import LoadFit, fit_load
 
 __all__ = ["ConsistentFit", "FourierExcitation", "InertialFit", "LoadFit", "ToolFit",
-           "base_columns", "fit_load",
-           "choose_poses", "compensate", "consistent_fit", "design_excitation", "fit",
-           "fit_tool",
-           "is_physical", "parameter_names", "parameters", "pseudo_inertia", "regressor",
-           "stacked", "with_parameters"]
+           "base_columns", "choose_poses", "compensate", "consistent_fit", "design_excitation",
+           "fit", "fit_load", "fit_tool", "is_physical", "parameter_names", "parameters",
+           "pseudo_inertia", "regressor", "stacked", "with_parameters"]

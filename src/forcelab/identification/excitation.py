@@ -14,7 +14,8 @@ points of a period (:mod:`forcelab.identification.inertial`), subject to, at tho
 the position limits shrunk by ``margin``, the velocity limits times ``speed`` and the effort
 limits times ``effort`` of the told model's torques; and ``q̇(0) = q̈(0) = 0``, so the motion
 starts from rest. SciPy's SLSQP from a seeded start: the same design on every machine to
-the optimiser's tolerance, not bit for bit.
+the optimiser's tolerance, not bit for bit. Its result is then put exactly at rest and,
+where it ends past a limit, shrunk towards the start until it is inside.
 """
 
 from __future__ import annotations
@@ -74,8 +75,7 @@ def design_excitation(robot, start, harmonics: int = 4, period: float = 8.0,
     ``start`` is not inside the shrunk limits or the optimiser ends outside the limits."""
     n, L = robot.nq, int(harmonics)
     start = np.asarray(start, float)
-    lo, hi = robot.limits.lower + margin, robot.limits.upper - margin
-    lo, hi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    lo, hi = joint_box(robot, margin)
     if start.shape != (n,) or np.any(start < lo) or np.any(start > hi):
         raise ValueError(f"the excitation's start {np.round(start, 4).tolist()} rad must lie "
                          f"inside the joint limits shrunk by {margin} rad")
@@ -112,13 +112,11 @@ def design_excitation(robot, start, harmonics: int = 4, period: float = 8.0,
     res = minimize(cost, x0, method="SLSQP", options={"maxiter": int(iterations)},
                    constraints=[{"type": "ineq", "fun": inside},
                                 {"type": "eq", "fun": at_rest}])
-    x = res.x
+    x = _rest(res.x, n, L)       # at rest exactly (SLSQP meets it to its tolerance)
     for _ in range(60):          # an iterate past a limit: shrunk towards the start until in
-        if np.min(inside(x)) >= 0.0 and np.max(np.abs(at_rest(x))) <= 1e-9 * (
-                1.0 + np.max(np.abs(x))):
+        if np.min(inside(x)) >= 0.0:
             return _unpack(x, n, L, start, omega)
-        x = 0.9 * x if np.max(np.abs(at_rest(x))) <= 1e-9 * (1.0 + np.max(np.abs(x))) \
-            else _rest(x0 if x is res.x else x, n, L)
+        x = 0.9 * x              # the rest conditions are linear: a scaled x keeps them
     raise ValueError(f"no excitation for {robot.name!r} inside its limits from "
                      f"{np.round(start, 4).tolist()} ({res.message})")
 
@@ -129,12 +127,18 @@ def condition(Yb: np.ndarray) -> float:
     return float(sv[0] / sv[-1])
 
 
+def joint_box(robot, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)``: the position limits shrunk by ``margin`` [rad], ±π for a joint
+    without one."""
+    lo, hi = robot.limits.lower + margin, robot.limits.upper - margin
+    return np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+
+
 def _structural_base(robot, friction, seed) -> np.ndarray:
     """The base columns at 200 random states: the columns that are independent for a
     generic motion (a property of the arm, not of one trajectory)."""
     rng = np.random.default_rng(seed)
-    lo, hi = robot.limits.lower, robot.limits.upper
-    lo, hi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    lo, hi = joint_box(robot)
     size = (200, robot.nq)
     Y = stacked(robot, rng.uniform(lo, hi, size), rng.uniform(-1.0, 1.0, size),
                 rng.uniform(-1.0, 1.0, size), friction)

@@ -95,7 +95,13 @@ def samples(rec: Recording, cutoff: float, min_speed: float = 0.05, trim: float 
     (:func:`joint_rates`) and the torques through the same filter (what the angles' filter
     takes out of the motion, the feedback's answer to the sensors' noise, is taken out of
     the torques too: Eq. (1) is linear, so it holds between the filtered signals), at
-    :func:`sample_rows`."""
+    :func:`sample_rows`; :func:`selected` gives the rows too."""
+    return selected(rec, cutoff, min_speed, trim, stride)[1:]
+
+
+def selected(rec: Recording, cutoff: float, min_speed: float = 0.05, trim: float = 0.5,
+             stride: int = 10):
+    """``(rows, Q, V, A, tau)``: :func:`samples` and the rows of ``rec`` they are at."""
     Q, V, A = joint_rates(rec.t, rec.q, cutoff)
     idx = sample_rows(rec, V, min_speed, trim, stride)
-    return Q[idx], V[idx], A[idx], low_pass(rec.t, rec.tau, cutoff)[idx]
+    return idx, Q[idx], V[idx], A[idx], low_pass(rec.t, rec.tau, cutoff)[idx]

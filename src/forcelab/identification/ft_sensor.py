@@ -22,10 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-
-def _skew(g) -> np.ndarray:
-    return np.array([[0.0, -g[2], g[1]], [g[2], 0.0, -g[0]], [-g[1], g[0], 0.0]])
+import pinocchio as pin
 
 
 def tool_regressor(g) -> np.ndarray:
@@ -33,7 +30,7 @@ def tool_regressor(g) -> np.ndarray:
     g = np.asarray(g, float)
     A = np.zeros((6, 10))
     A[:3, 0] = g
-    A[3:, 1:4] = -_skew(g)
+    A[3:, 1:4] = -pin.skew(g)
     A[:3, 4:7] = np.eye(3)
     A[3:, 7:10] = np.eye(3)
     return A

@@ -153,25 +153,33 @@ def fit(robot, Q, V, A, tau, told: np.ndarray, friction: bool = True,
     Y, tau, told = problem(robot, Q, V, A, tau, told, friction)
     base = base_columns(Y, rtol)
     other = np.setdiff1d(np.arange(Y.shape[1]), base)
-    rhs = tau - Y[:, other] @ told[other]
+    theta, stderr, identified, r, cond = base_least_squares(Y, tau - Y[:, other] @ told[other],
+                                                            base, told)
+    return InertialFit(theta, stderr, identified, parameter_names(robot, friction), cond,
+                       float(np.sqrt(np.mean(r * r))), int(np.atleast_2d(Q).shape[0]))
+
+
+def base_least_squares(Y, y, base, fill):
+    """``y ≈ Y[:, base] x`` by least squares on the columns scaled to unit norm:
+    ``(θ, stderr, identified, residual, condition)``, ``θ`` the solution at ``base`` and
+    ``fill`` elsewhere, its OLS standard errors (``σ̂² (Y_bᵀ Y_b)⁻¹``, ``σ̂²`` over
+    ``N − p_b`` degrees of freedom; 0 elsewhere), the mask of ``base``, the residual and
+    the scaled columns' condition number (Eqs. 1 and 4 of the identification modules)."""
     Yb = Y[:, base]
     scale = np.linalg.norm(Yb, axis=0)
-    sol, *_ = np.linalg.lstsq(Yb / scale, rhs, rcond=None)
-    theta = told.copy()
-    theta[base] = sol / scale
-    r = rhs - Yb @ theta[base]
-    dof = max(Y.shape[0] - base.size, 1)
-    sigma2 = float(r @ r) / dof
     Ys = Yb / scale
+    sol, *_ = np.linalg.lstsq(Ys, y, rcond=None)
+    theta = np.array(fill, float)
+    theta[base] = sol / scale
+    r = y - Yb @ theta[base]
+    sigma2 = float(r @ r) / max(Y.shape[0] - base.size, 1)
     cov = sigma2 * np.linalg.inv(Ys.T @ Ys) / np.outer(scale, scale)
     stderr = np.zeros_like(theta)
     stderr[base] = np.sqrt(np.maximum(np.diag(cov), 0.0))
     identified = np.zeros(theta.shape, bool)
     identified[base] = True
     sv = np.linalg.svd(Ys, compute_uv=False)
-    return InertialFit(theta, stderr, identified, parameter_names(robot, friction),
-                       float(sv[0] / sv[-1]), float(np.sqrt(np.mean(r * r))),
-                       int(np.atleast_2d(Q).shape[0]))
+    return theta, stderr, identified, r, float(sv[0] / sv[-1])
 
 
 def with_parameters(robot, theta: np.ndarray):

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from forcelab.identification.inertial import base_columns, stacked
+from forcelab.identification.inertial import (base_columns, base_least_squares, parameters,
+                                              stacked)
 
 
 def frame_map(placement: pin.SE3) -> np.ndarray:
@@ -39,13 +40,13 @@ def frame_map(placement: pin.SE3) -> np.ndarray:
     return X
 
 
-def load_columns(robot, Q, V, A) -> np.ndarray:
-    """Eq. (4)'s load columns, (T nq, 10): the regressor of a body fixed to ``robot``'s
-    end-effector frame, its parameters in that frame."""
+def load_columns(robot, Y) -> np.ndarray:
+    """Eq. (4)'s load columns, (T nq, 10), from the stacked regressor ``Y`` of ``robot``
+    (:func:`~forcelab.identification.inertial.stacked`): the regressor of a body fixed to
+    the end-effector frame, its parameters in that frame."""
     frame = robot.model.frames[robot.ee_id]
     j = frame.parentJoint
-    Y = stacked(robot, Q, V, A, friction=False)[:, 10 * (j - 1): 10 * j]
-    return Y @ frame_map(frame.placement)
+    return Y[:, 10 * (j - 1): 10 * j] @ frame_map(frame.placement)
 
 
 @dataclass(frozen=True)
@@ -67,34 +68,19 @@ class LoadFit:
 def fit_load(robot, Q, V, A, tau, friction: bool = True, rtol: float = 1e-9) -> LoadFit:
     """Least squares of Eq. (4): ``robot`` is the arm's model without the load (its own
     torques are subtracted), ``tau`` the measured torques (T, nq)."""
-    Q, V, A = (np.atleast_2d(np.asarray(x, float)) for x in (Q, V, A))
-    arm = np.array([robot.inverse_dynamics(q, v, a) for q, v, a in zip(Q, V, A)]).reshape(-1)
-    cols = load_columns(robot, Q, V, A)
+    n = robot.nq
+    Y = stacked(robot, Q, V, A, friction)          # the arm's columns, then its friction
+    arm = Y[:, :10 * n] @ parameters(robot, False)  # the arm's own torques, Eq. (1)
+    cols = load_columns(robot, Y)
     if friction:
-        F = stacked(robot, Q, V, A)[:, 10 * robot.nq:]
-        cols = np.hstack([cols, F])
+        cols = np.hstack([cols, Y[:, 10 * n:]])
     y = np.asarray(tau, float).reshape(-1) - arm
     base = base_columns(cols, rtol)
-    Yb = cols[:, base]
-    scale = np.linalg.norm(Yb, axis=0)
-    sol, *_ = np.linalg.lstsq(Yb / scale, y, rcond=None)
-    theta = np.zeros(cols.shape[1])
-    theta[base] = sol / scale
-    r = y - Yb @ theta[base]
-    sigma2 = float(r @ r) / max(len(y) - base.size, 1)
-    cov = sigma2 * np.linalg.inv((Yb / scale).T @ (Yb / scale)) / np.outer(scale, scale)
-    stderr = np.zeros_like(theta)
-    stderr[base] = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    identified = np.zeros(theta.shape, bool)
-    identified[base] = True
+    theta, stderr, identified, _, _ = base_least_squares(cols, y, base, np.zeros(cols.shape[1]))
     p = theta[:10]
     m = float(p[0])
     com = p[1:4] / m if m > 0.0 else np.full(3, np.nan)
     I_E = np.array([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]])
-    inertia = I_E + m * _skew(com) @ _skew(com) if m > 0.0 else I_E   # about the centre
+    inertia = I_E + m * pin.skew(com) @ pin.skew(com) if m > 0.0 else I_E   # about the centre
     return LoadFit(m, com, inertia, p, stderr[:10], identified[:10],
                    theta[10:] if friction else None)
-
-
-def _skew(c) -> np.ndarray:
-    return np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
