@@ -36,7 +36,7 @@ LAYERS = (
     ("report",),                     # generic figures, tables, claims, conditions
     ("tasks",),                      # tasks several studies share
     ("scenario",),
-    ("sections", "verdicts"),
+    ("sections", "verdicts", "identified"),
     REUSABLE + ("files", "provenance", "rotations", "safety"),
 )
 

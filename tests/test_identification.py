@@ -481,3 +481,30 @@ def test_a_scenario_runs_its_controller_on_an_identified_model_file(tmp_path):
                        (other, "are not those of")):
         with pytest.raises(ValueError, match=rf"nominal.model_file = .*{match}"):
             forcelab.scenarios.build(name, {"nominal.model_file": str(bad)})
+
+
+def test_nominal_source_identified_gives_the_controller_the_identified_arm():
+    """``nominal.source = "identified"``: the controller's model comes from the identification
+    on the true plant (its torques at random states within 5 % of the told model's error
+    against the true arm; measured 0.3 %), the plant keeps its own arm, and the run's meta
+    carries the validation errors; with a ``model_file`` as well, or an unknown source, it
+    is refused by the key's name."""
+    import forcelab
+
+    name = "baseline/impedance-wall-realistic"
+    told = forcelab.scenarios.build(name)
+    b = forcelab.scenarios.build(name, {"nominal.source": "identified"})
+    rng = np.random.default_rng(3)
+    states = rng.uniform(-2, 2, (20, 3, 2))
+    err = lambda robot: np.sqrt(np.mean([(robot.inverse_dynamics(*s) - b.plant.robot.  # noqa: E731
+                                          inverse_dynamics(*s)) ** 2 for s in states]))
+    assert err(b.controller.robot) < 0.05 * err(told.controller.robot)
+    np.testing.assert_array_equal(parameters(b.plant.robot, False),
+                                  parameters(told.plant.robot, False))
+    meta = b.meta["identification"]
+    assert meta["rms_identified"] < 0.1 * meta["rms_told"]
+    with pytest.raises(ValueError, match="nominal.source = 'identified'.*model_file"):
+        forcelab.scenarios.build(name, {"nominal.source": "identified",
+                                        "nominal.model_file": "x.json"})
+    with pytest.raises(ValueError, match="nominal.source"):
+        forcelab.scenarios.build(name, {"nominal.source": "guessed"})

@@ -886,11 +886,15 @@ def identify(name: str,
                                          "validates the fit)"),
              iterations: int = typer.Option(10, min=1, help="excitation design iterations"),
              seed: int = typer.Option(0, min=0, help="design and noise seed"),
+             plant: str = typer.Option("model", help="the true plant identified: model or "
+                                       "mujoco (rigid joints)"),
              out: Path = typer.Option(Path("forcelab-out/identify"), help="output folder")
              ) -> None:
     """Identify a scenario's arm on its own true plant (in free space, with the scenario's
     sensors): inertial parameters and joint friction with their standard errors, written to
-    identified.json, and the validation period's torques (torques.png)."""
+    identified.json, and the validation period's torques (torques.png). Reuse it with
+    --set nominal.model_file=.../identified.json, or identify before each run with
+    --set nominal.source=identified."""
     from forcelab import scenarios
     from forcelab.app.identify import identify as run_identify
     from forcelab.app.identify import write
@@ -901,7 +905,7 @@ def identify(name: str,
         scenarios.config(name, overrides)
         with console.status(f"identifying {name}"):
             found = run_identify(name, overrides, periods=periods, iterations=iterations,
-                                 seed=seed)
+                                 seed=seed, plant=plant)
     except BAD_INPUT as exc:
         _fail(exc)
     f = found.fit

@@ -15,6 +15,7 @@ import numpy as np
 
 from forcelab.config import apply_overrides, flatten, to_dict, validate
 from forcelab.faults import Faults
+from forcelab.identified import identified_setup
 from forcelab.safety import Safety
 from forcelab.sections import PLANTS
 from forcelab.sim.simulate import simulate
@@ -71,14 +72,16 @@ class Scenario:
 
     def setup(self, cfg=None, plant: str = "model") -> Setup:
         """The closed loop built from ``cfg`` (default: the scenario's own configuration),
-        after every field is checked against its declared range (:func:`validate`), with the
-        configuration's ``faults`` and ``safety`` attached (``ValueError`` where a fault
+        after every field is checked against its declared range (:func:`validate`), on the
+        identified model where ``nominal.source = "identified"``
+        (:func:`~forcelab.identified.identified_setup`), with the configuration's ``faults``
+        and ``safety`` attached (``ValueError`` where a fault
         does not apply)."""
         choice(plant, self.plants, "plant")
         cfg = validate(self.config if cfg is None else cfg)
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise"):
-                setup = self.build(cfg, plant)
+                setup = identified_setup(self.build, cfg, plant, self.name)
         except (FloatingPointError, OverflowError, ZeroDivisionError) as exc:
             changed = ", ".join(f"{k} = {v!r}" for k, v in changed_values(self.config, cfg))
             raise ValueError(f"{self.name}: no finite closed loop can be built ({exc}) with "

@@ -150,6 +150,9 @@ class NominalConfig:
                       check=NATURAL)
     model_file: str = param("", "", "an identified.json of forcelab identify: the controller's "
                             "links carry its parameters (empty: the told model)")
+    source: str = param("told", "", "'told': the model these keys describe; 'identified': "
+                        "identified on the true plant before the run (forcelab identify), "
+                        "its parameters in the controller's links")
 
 
 @dataclass(frozen=True)
