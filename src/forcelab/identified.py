@@ -57,9 +57,11 @@ def identified_setup(build, cfg, plant: str, label: str):
 
 
 def identification_record(cfg, plant: str, setup, label: str) -> dict:
-    """The ``identified.json`` record of ``setup``'s arm (identified once per configuration
-    and plant in this process)."""
-    key = (label, plant, json.dumps(to_dict(cfg), sort_keys=True, default=str))
+    """The ``identified.json`` record of ``setup``'s arm (identified once per task, plant
+    and configuration but the controller's section, in this process)."""
+    # the controller's gains do not enter the experiment (it tracks with its own joint PD)
+    told = {k: v for k, v in to_dict(cfg).items() if k != "controller"}
+    key = (label.split("/")[0], plant, json.dumps(told, sort_keys=True, default=str))
     if key not in _RECORDS:
         from forcelab.identification.procedure import (identify_arm, record_of,  # scipy, cvxpy
                                                        told_robot)

@@ -473,6 +473,7 @@ INDEX = {
         'baseline',
         'du-zhu',
         'huang',
+        'identification',
         'robust-hybrid',
         'zhou',
     ],

@@ -11,6 +11,7 @@ from forcelab import robots
 from forcelab.report.claims import Claim, at_most, write_claims
 from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.figures import draw_bound, method_colour, new_figure, save_figure
+from forcelab.report.identification import HEADER as ID_HEADER, Entry, identification_row
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
@@ -35,6 +36,11 @@ KEYS = tuple(Key(name, {"worst force error, last 1 s": (_metric("force_error_pct
                                               "≤ 2° (our target)")})
              for name in ("panda-press/impedance", "panda-press/parallel", "ur5-press/osc"))
 
+
+#: The identification table's rows (``docs/identification.md``): the realistic condition,
+#: and the exact model beside it (the realistic twin with the model's errors removed).
+EXACT_MODEL = {"nominal.mass_scale": 1.0, "nominal.mass_spread": 0.0, "nominal.com_offset": 0.0}
+IDENTIFIED = tuple(f"{arm}-press/{c}-realistic" for arm in ARMS for c in ("impedance", "osc"))
 
 DOC = "docs/real-arms.md"
 PRESS = ("panda-press/impedance", "panda-press/parallel", "ur5-press/osc")
@@ -106,9 +112,16 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     runs = RunCache(SCENARIOS, progress)
     cond_md = write_conditions(out_dir, KEYS, runs, plant)
     claims_md = write_claims(out_dir, CLAIMS, runs, plant)
+    error = _metric("force_error_pct")
+    id_rows = [identification_row(Entry(SCENARIOS[n], {}, EXACT_MODEL, lambda r: error(r, None),
+                                        "worst force error, last 1 s [%]"), plant, progress)
+               for n in IDENTIFIED]
+    write_table(out_dir / "identification", ID_HEADER, id_rows)
     return (markdown_table(HEADER, rows) + "\n### Four conditions (true signals)\n\n"
             + cond_md
-            + "\n### Targets (true signals)\n\n" + claims_md)
+            + "\n### Targets (true signals)\n\n" + claims_md
+            + "\n### Told, identified and exact model, realistic condition (true signals)\n\n"
+            + markdown_table(ID_HEADER, id_rows))
 
 
 GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "

@@ -25,6 +25,7 @@ from forcelab.report.claims import (
 from forcelab.report.conditions import Key, RunCache, write_conditions
 from forcelab.report.departures import write_departures
 from forcelab.report.figures import method_colour, new_figure, plot_run, save_figure
+from forcelab.report.identification import HEADER as ID_HEADER, Entry, identification_row
 from forcelab.report.tables import markdown_table, write_table
 from forcelab.scenario import Group
 from forcelab.sim.simulate import SimulationDiverged
@@ -266,6 +267,18 @@ def observer_bandwidth_rows(bandwidths=(20.0, 50.0, 400.0), progress=None,
     return rows
 
 
+#: The identification table's rows (``docs/identification.md``): the methods whose soft
+#: sensor learns from a model (the improved variants' momentum-observer teacher), told every
+#: mass 10 % low, against their run on the model identified on the true plant.
+IDENTIFIED = ("du-zhu/method1-2dof-improved", "du-zhu/method2-2dof-improved")
+TOLD_10 = {"nominal.mass_scale": 1.0 / 1.1}
+
+
+def _force_iae(result) -> float:
+    e_f = task_errors(result)[1]
+    return iae(result.t, e_f)
+
+
 def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     out = Path(out_dir)
     write_departures(out, departures.DOC, departures.DEPARTURES)
@@ -312,6 +325,12 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
     bw_rows = observer_bandwidth_rows(progress=progress, plant=plant)
     write_table(out / "observer_bandwidth", bw_header, bw_rows)
     md.append("### baseline observer gain sensitivity\n\n" + markdown_table(bw_header, bw_rows))
+    id_rows = [identification_row(Entry(SCENARIOS[n], TOLD_10, {"nominal.mass_scale": 1.0},
+                                        _force_iae, "force IAE [N s]"), plant, progress)
+               for n in IDENTIFIED]
+    write_table(out / "identification", ID_HEADER, id_rows)
+    md.append("### told masses 10 % low: told, identified and exact model (true signals)\n\n"
+              + markdown_table(ID_HEADER, id_rows))
     md.append("### Four conditions (true signals)\n\n"
               + write_conditions(out, KEYS, runs, plant))
     md.append("### the paper's claims (true signals)\n\n" + write_claims(out, CLAIMS, runs, plant))
