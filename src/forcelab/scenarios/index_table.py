@@ -473,7 +473,6 @@ INDEX = {
         'baseline',
         'du-zhu',
         'huang',
-        'identification',
         'robust-hybrid',
         'zhou',
     ],
