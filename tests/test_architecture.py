@@ -36,7 +36,8 @@ LAYERS = (
     ("report",),                     # generic figures, tables, claims, conditions
     ("tasks",),                      # tasks several studies share
     ("scenario",),
-    ("sections", "verdicts", "identified"),
+    ("identified",),                 # nominal.source and the wrist tool, identified first
+    ("sections", "verdicts"),
     REUSABLE + ("files", "provenance", "rotations", "safety"),
 )
 

@@ -51,7 +51,7 @@ from forcelab.controllers.robust_hybrid import (
 )
 from forcelab.references import Constant
 from forcelab.robots.regressors import planar_2r_regressor
-from forcelab.sensors import Channel
+from forcelab.sensors import Channel, WristSensor
 from forcelab.studies.zhou.problem import ZHOU_PRINTED_GAINS
 
 HOSTILE = ("nan", "inf", "-inf", "nan-entry", "wrong-shape", "string", "None")
@@ -344,6 +344,9 @@ SPECS = [
     Spec("BezierFit", references.BezierFit, {"size": 2, "dt": 0.04}, legal={"dt": OPTIONAL}),
     # --------------------------------------------------------------------- sensors
     Spec("sensors.Channel", Channel, {"noise_std": 0.01, "bias": 0.1, "dropout": 0.1}),
+    Spec("sensors.WristSensor", WristSensor, {"noise_std": 0.01, "bias": 0.1, "dropout": 0.1,
+                                              "tool_mass": 1.0, "tool_com": (0.0, 0.0, 0.05),
+                                              "tip": (0.0, 0.0, 0.1)}),
 ]
 
 #: Public classes that are not built by a spec, and why.

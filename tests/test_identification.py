@@ -508,3 +508,91 @@ def test_nominal_source_identified_gives_the_controller_the_identified_arm():
                                         "nominal.model_file": "x.json"})
     with pytest.raises(ValueError, match="nominal.source"):
         forcelab.scenarios.build(name, {"nominal.source": "guessed"})
+
+
+# ---------------------------------------------------------------- the wrist sensor and its tool
+
+READY_PANDA = (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)
+
+
+def _panda_truth(q, f):
+    from forcelab.plants import ModelPlant
+    from forcelab.robots import get
+
+    plant = ModelPlant(get("panda"))
+    plant.reset(q, np.zeros(7))
+    return plant.observe(np.zeros(7))._replace(f_contact=np.asarray(f, float))
+
+
+def test_the_tool_compensation_inverts_the_wrist_sensor_exactly():
+    """A :class:`WristSensor` reading (tool 1.2 kg off-centre, bias on every axis, no noise)
+    passed through :class:`ToolCompensation` with the tool and bias known is the contact
+    force again (1e-12), at any pose; with nothing known (``frame``) it is off by the weight
+    and the bias turned into the world."""
+    from forcelab.identification import ToolCompensation
+    from forcelab.robots import get
+    from forcelab.sensors import WristSensor
+
+    robot, rng = get("panda"), np.random.default_rng(0)
+    sensor = WristSensor(bias=0.3, tool_mass=1.2, tool_com=(0.01, -0.02, 0.06))
+    known = ToolCompensation(robot, 1.2, (0.3, 0.3, 0.3))
+    for _ in range(5):
+        q = np.array(READY_PANDA) + rng.uniform(-0.5, 0.5, 7)
+        f = rng.normal(0, 10, 3)
+        F = sensor.read(_panda_truth(q, f), rng)
+        np.testing.assert_allclose(known(q, F), f, atol=1e-12)
+        off = ToolCompensation(robot)(q, F) - f
+        R = robot.pose(q)[1]
+        np.testing.assert_allclose(off, -1.2 * np.array([0, 0, -9.81]) - R @ [0.3, 0.3, 0.3],
+                                   atol=1e-12)
+
+
+def test_the_tool_and_bias_come_back_from_static_poses():
+    """``identify_tool`` on the Panda's free-space plant: exact readings give the tool's mass,
+    centre of mass and both biases to 1e-9; with 0.05 N of noise the mass within 2 % and the
+    centre of mass within 5 mm, and the condition number reported."""
+    from forcelab.identification.procedure import identify_tool
+    from forcelab.plants import ModelPlant
+    from forcelab.robots import get
+    from forcelab.sensors import TORQUE_PER_FORCE, WristSensor
+
+    robot = get("panda")
+    q0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    com = (0.01, -0.02, 0.05)
+    exact = identify_tool(ModelPlant(robot.with_payload(1.0, com)),
+                          WristSensor(bias=0.1, tool_mass=1.0, tool_com=com), robot, q0)
+    np.testing.assert_allclose([exact.mass, *exact.com, *exact.force_bias, *exact.torque_bias],
+                               [1.0, *com, 0.1, 0.1, 0.1, *[0.1 * TORQUE_PER_FORCE] * 3],
+                               atol=1e-9)
+    assert 1.0 < exact.condition < 100.0
+    noisy = identify_tool(ModelPlant(robot), WristSensor(0.05, 0.1, tool_mass=1.0,
+                                                         tool_com=com), robot, q0, seed=1)
+    assert abs(noisy.mass - 1.0) < 0.02 and np.linalg.norm(noisy.com - com) < 5e-3
+
+
+def test_a_press_with_a_tool_holds_its_force_only_when_the_tool_is_identified():
+    """``panda-press/parallel-realistic`` with a 1 kg tool on the wrist sensor: with the tool
+    and bias identified before the run, the worst force error over the last second is as
+    without a tool (measured 3.9 % against 5.5 %); with the reading only turned into the task
+    frame the tool's weight doubles the force (measured 103 %). A planar arm's wrist sensor
+    and an unknown compensation are refused by name."""
+    import forcelab
+    from forcelab.robots import get
+    from forcelab.tasks.press import press_metrics
+
+    def error(**over):
+        r = forcelab.run("panda-press/parallel-realistic",
+                         {"sim.duration": 4.0, **{f"sensors.{k}": v for k, v in over.items()}})
+        return press_metrics(r, get("panda"))["force_error_pct"]
+
+    bare, identified = error(), error(tool_mass=1.0)
+    assert identified < 2.0 * bare and identified < 10.0, (bare, identified)
+    assert error(tool_mass=1.0, tool_compensation="frame") > 80.0
+    with pytest.raises(ValueError, match="sensors.tool_compensation"):
+        forcelab.scenarios.build("panda-press/parallel", {"sensors.tool_mass": 1.0,
+                                                           "sensors.tool_compensation": "x"})
+    from forcelab.sensors import WristSensor
+
+    truth = _panda_truth(READY_PANDA, np.zeros(3))._replace(quat=np.zeros(0))
+    with pytest.raises(ValueError, match="spatial arm"):
+        WristSensor(tool_mass=1.0).read(truth, np.random.default_rng(0))

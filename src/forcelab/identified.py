@@ -39,7 +39,7 @@ def identified_setup(build, cfg, plant: str, label: str):
     module). ``ValueError`` where the section also names a ``model_file``, or the
     controller has no arm model."""
     if source(cfg) == "told":
-        return build(cfg, plant)
+        return with_tool_stage(build(cfg, plant), cfg, plant, label)
     if cfg.nominal.model_file:
         raise ValueError(f"nominal.source = 'identified' identifies the model itself; "
                          f"nominal.model_file = {cfg.nominal.model_file!r} gives one: set one")
@@ -53,15 +53,52 @@ def identified_setup(build, cfg, plant: str, label: str):
     rebuilt.meta = {**rebuilt.meta, "identification": {**record["validation"],
                                                        "condition": record["condition"],
                                                        "samples": record["samples"]}}
-    return rebuilt
+    return with_tool_stage(rebuilt, cfg, plant, label)
+
+
+def with_tool_stage(setup, cfg, plant: str, label: str):
+    """``setup`` with its sensor suite's ``stage`` set where its wrist sensor carries a tool
+    (:class:`~forcelab.sensors.WristSensor`): ``sensors.tool_compensation = "identified"``,
+    the tool and bias identified from static poses on the true plant
+    (:func:`~forcelab.identification.procedure.identify_tool`, once per task, plant and
+    configuration in a process; its fit in ``meta["tool"]``); ``"frame"``, the reading only
+    turned into the task frame. Either from the controller's kinematics."""
+    from forcelab.sensors import WristSensor
+
+    sensors = setup.sensors
+    if sensors is None or not isinstance(sensors.force, WristSensor):
+        return setup
+    from forcelab.identification.ft_sensor import ToolCompensation
+    from forcelab.sections import TOOL_COMPENSATION
+
+    robot = setup.controller.robot
+    if choice(cfg.sensors.tool_compensation, TOOL_COMPENSATION,
+              "sensors.tool_compensation") == "frame":
+        sensors.stage = ToolCompensation(robot)
+        return setup
+    key = ("tool", *_key(cfg, plant, label))
+    if key not in _RECORDS:
+        from forcelab.identification.procedure import identify_tool
+
+        _RECORDS[key] = identify_tool(setup.plant, sensors.force, robot, setup.q0)
+    fit = _RECORDS[key]
+    sensors.stage = ToolCompensation.from_fit(robot, fit)
+    setup.meta = {**setup.meta, "tool": {"mass": fit.mass, "com": fit.com.tolist(),
+                                         "force_bias": fit.force_bias.tolist(),
+                                         "condition": fit.condition}}
+    return setup
+
+
+def _key(cfg, plant: str, label: str) -> tuple:
+    # the controller's gains enter no identification (the experiment tracks with its own PD)
+    told = {k: v for k, v in to_dict(cfg).items() if k != "controller"}
+    return (label.split("/")[0], plant, json.dumps(told, sort_keys=True, default=str))
 
 
 def identification_record(cfg, plant: str, setup, label: str) -> dict:
     """The ``identified.json`` record of ``setup``'s arm (identified once per task, plant
     and configuration but the controller's section, in this process)."""
-    # the controller's gains do not enter the experiment (it tracks with its own joint PD)
-    told = {k: v for k, v in to_dict(cfg).items() if k != "controller"}
-    key = (label.split("/")[0], plant, json.dumps(told, sort_keys=True, default=str))
+    key = _key(cfg, plant, label)
     if key not in _RECORDS:
         from forcelab.identification.procedure import (identify_arm, record_of,  # scipy, cvxpy
                                                        told_robot)

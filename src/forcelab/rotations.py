@@ -46,6 +46,14 @@ def to_quaternion(R: np.ndarray) -> np.ndarray:
     return out if out[0] >= 0 else -out
 
 
+def from_quaternion(quat) -> np.ndarray:
+    """The rotation matrix of the unit quaternion ``(w, x, y, z)`` (normalised first)."""
+    w, x, y, z = np.asarray(quat, float) / math.sqrt(float(np.dot(quat, quat)))
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
 def quaternion_angles(quats: np.ndarray, reference=None) -> np.ndarray:
     """Angle [rad] of each row of ``quats`` (T, 4) from ``reference`` (default: the first
     row): ``2 acos |⟨q_ref, q⟩|``, the orientation drift of a logged run."""

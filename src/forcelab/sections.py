@@ -9,7 +9,7 @@ import numpy as np
 from forcelab.config import NATURAL, NONNEG, POSITIVE, UNIT_OPEN, param
 from forcelab.environments.wall import SLIP_VELOCITY, SpringWall
 from forcelab.plants import JointFriction, ModelPlant, SinusoidalDisturbance
-from forcelab.sensors import Channel, Sensors
+from forcelab.sensors import Channel, Sensors, WristSensor
 from forcelab.validation import choice
 
 #: The true plants a scenario can run on: the rigid-body model, MuJoCo with the calibrated
@@ -38,6 +38,24 @@ class SensorsConfig:
     velocity_from_encoders: bool = param(False, "", "velocity estimate = backward difference "
                                          "of the encoder samples (True) or the true velocity "
                                          "plus velocity_noise_std (False)")
+
+
+#: What ``sensors.tool_compensation`` may say.
+TOOL_COMPENSATION = ("identified", "frame")
+
+
+@dataclass(frozen=True)
+class WristSensorsConfig(SensorsConfig):
+    """The sensors of a spatial arm whose wrist sensor carries a tool (``tool_mass`` > 0:
+    a :class:`~forcelab.sensors.WristSensor`, read in its own frame, its bias there)."""
+
+    tool_mass: float = param(0.0, "kg", "mass of the tool the wrist sensor carries (0: the "
+                             "sensor reads the contact alone, in the task frame)", check=NONNEG)
+    tool_com: float = param(0.05, "m", "the tool's centre of mass along the sensor's z axis")
+    tool_compensation: str = param("identified", "", "what the driver removes from the wrist "
+                                   "sensor's reading: 'identified' (tool and bias from static "
+                                   "poses before the run) or 'frame' (nothing: the reading "
+                                   "only turned into the task frame)")
 
 
 @dataclass(frozen=True)
@@ -82,15 +100,20 @@ class WallConfig:
 
 def make_sensors(cfg: SensorsConfig, motor_encoder_noise_std: float | None = None) -> Sensors:
     """The sensor suite of ``cfg``; an arm with motor-side encoders (a compliant drive) gives
-    their noise, and they drop out like the others."""
+    their noise, and they drop out like the others. A wrist sensor carrying a tool
+    (:class:`WristSensorsConfig`'s ``tool_mass`` > 0) is a :class:`WristSensor`; its
+    ``stage`` is set when the scenario is built (:mod:`forcelab.identified`)."""
     d = cfg.dropout
     aux = Channel() if motor_encoder_noise_std is None else Channel(motor_encoder_noise_std,
                                                                       0.0, d)
+    tool = getattr(cfg, "tool_mass", 0.0)
+    force = (WristSensor(cfg.force_noise_std, cfg.force_bias, d, tool_mass=tool,
+                         tool_com=(0.0, 0.0, cfg.tool_com)) if tool
+             else Channel(cfg.force_noise_std, cfg.force_bias, d))
     return Sensors(encoder=Channel(cfg.encoder_noise_std, 0.0, d),
                    velocity=Channel(cfg.velocity_noise_std, 0.0, d),
                    joint_torque=Channel(cfg.torque_noise_std, 0.0, d),
-                   force=Channel(cfg.force_noise_std, cfg.force_bias, d), aux=aux,
-                   differentiate=cfg.velocity_from_encoders)
+                   force=force, aux=aux, differentiate=cfg.velocity_from_encoders)
 
 
 def make_plant(kind: str, robot, environment, cfg: PlantConfig, transmission=None):

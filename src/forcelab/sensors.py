@@ -18,8 +18,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from forcelab.rotations import from_quaternion
 from forcelab.signals import Measurement, Truth
-from forcelab.validation import all_finite, finite, positive
+from forcelab.validation import all_finite, as_vector, finite, positive
+
+#: Gravity in the world (task) frame of the spatial arms [m/s²].
+GRAVITY = np.array([0.0, 0.0, -9.81])
+#: A six-axis sensor's torque noise and bias per unit of its force noise and bias [m]: the
+#: ratio of an ATI Mini45's torque to force resolution (1/752 N m against 1/16 N).
+TORQUE_PER_FORCE = 0.02
 
 #: The channels of a :class:`Sensors` suite, in :class:`~forcelab.signals.Measurement` order.
 CHANNELS = ("encoder", "velocity", "joint_torque", "force", "aux")
@@ -59,6 +66,59 @@ class Channel:
 
 
 @dataclass
+class WristSensor(Channel):
+    """A six-axis force/torque sensor at the flange carrying a tool, read in its own frame
+    ``S`` (the end effector's; ``R`` its orientation in the world, ``truth.quat``).
+
+    It reads what the tool side exerts on it: the tool's weight and the reaction of what
+    the tool touches, plus offsets that stay in ``S`` (a sensor zeroed some time ago)::
+
+        F = Rᵀ (m g − f) + b_F,    T = c × Rᵀ m g − r × Rᵀ f + b_T
+
+    with ``f`` the force the robot exerts on the environment (``truth.f_contact``), ``m`` and
+    ``c`` the tool's mass [kg] and centre of mass (``S``) [m], ``r`` (``tip``) where the
+    contact acts, and ``b_F = bias``, ``b_T = TORQUE_PER_FORCE · bias`` on every axis; white
+    noise ``noise_std`` on ``F`` and ``TORQUE_PER_FORCE · noise_std`` on ``T``. The tool's
+    own acceleration is left out (a slow tool; the press slides at 0.08 m/s). In the loop
+    it is the force channel and delivers ``F`` (dropout held as any channel);
+    :meth:`wrench` gives ``[F, T]``, what a static identification reads
+    (:func:`~forcelab.identification.procedure.identify_tool`). A controller sees the
+    reading through the suite's ``stage`` (:class:`~forcelab.identification.ToolCompensation`):
+    turned into the world frame, with the weight and bias that stage knows removed.
+    """
+
+    tool_mass: float = 0.0
+    tool_com: tuple = (0.0, 0.0, 0.0)
+    tip: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        super().__post_init__()
+        self.tool_mass = positive(self.tool_mass, "tool_mass [kg]", allow_zero=True)
+        self.tool_com = as_vector(self.tool_com, 3, "tool_com [m]")
+        self.tip = as_vector(self.tip, 3, "tip [m]")
+
+    def _loads(self, truth: Truth):
+        if not truth.quat.size:
+            raise ValueError("a wrist sensor in its own frame needs a spatial arm (the "
+                             "truth's orientation); this plant is planar")
+        Rt = from_quaternion(truth.quat).T
+        return Rt @ (self.tool_mass * GRAVITY), Rt @ truth.f_contact
+
+    def read(self, truth: Truth, rng: np.random.Generator) -> np.ndarray:
+        """The force ``F`` (3,) of one sample (the loop's force channel)."""
+        weight, f = self._loads(truth)
+        return self(weight - f, rng)
+
+    def wrench(self, truth: Truth, rng: np.random.Generator) -> np.ndarray:
+        """``[F, T]`` (6,) of one sample, no dropout."""
+        weight, f = self._loads(truth)
+        F = weight - f + self.bias + rng.normal(0.0, self.noise_std, 3)
+        T = (np.cross(self.tool_com, weight) - np.cross(self.tip, f)
+             + TORQUE_PER_FORCE * (self.bias + rng.normal(0.0, self.noise_std, 3)))
+        return np.concatenate([F, T])
+
+
+@dataclass
 class Sensors:
     """The sensor suite of one robot.
 
@@ -67,6 +127,12 @@ class Sensors:
     encoder, velocity, joint_torque, force, aux : Channel
         Link encoders [rad], velocity estimate [rad/s], joint-torque sensors [N m], wrist
         force/torque sensor (task frame) [N], transmission-side encoders [rad].
+    stage : callable, optional
+        ``stage(q, F) -> f``: what the cell's driver makes of the force channel's sample
+        before the controller sees it, from the encoders' ``q`` (a
+        :class:`~forcelab.identification.ToolCompensation` for a :class:`WristSensor`: the
+        reading in the world frame with the tool's weight and the bias removed). Built from
+        the controller's own model and what was identified, never from the plant.
     differentiate : bool
         ``True``: the velocity estimate is the backward difference of the encoder samples,
         ``(q̃_k − q̃_{k−1}) / (t_k − t_{k−1})`` (zero at the first sample), as a drive without
@@ -81,6 +147,7 @@ class Sensors:
     force: Channel = None
     aux: Channel = None
     differentiate: bool = False
+    stage: object = None
 
     def __post_init__(self):
         for name in ("encoder", "velocity", "joint_torque", "force", "aux"):
@@ -100,7 +167,8 @@ class Sensors:
         self._previous = None
         #: Every channel exact (no bias, noise or dropout) and no differencing: a sample is
         #: a copy of the true signal, with no random draw (what the channels would give).
-        self._exact = (not self.differentiate and type(self).samples is Sensors.samples
+        self._exact = (not self.differentiate and self.stage is None
+                       and type(self).samples is Sensors.samples
                        and all(type(ch) is Channel and not (ch.bias or ch.noise_std or ch.dropout)
                                for ch in chans))
 
@@ -122,9 +190,13 @@ class Sensors:
         """The raw samples of every channel, in :data:`CHANNELS` order: what :meth:`measure`
         delivers, with the same random draws (so injected faults leave the noise unchanged)."""
         q = self.encoder(truth.q, rng)
-        return [q, self.velocity(self._velocity(truth.t, q, truth.v), rng),
-                self.joint_torque(truth.tau_joint, rng), self.force(truth.f_contact, rng),
-                self.aux(truth.aux, rng)]
+        v = self.velocity(self._velocity(truth.t, q, truth.v), rng)
+        tau = self.joint_torque(truth.tau_joint, rng)
+        f = (self.force.read(truth, rng) if isinstance(self.force, WristSensor)
+             else self.force(truth.f_contact, rng))
+        if self.stage is not None:
+            f = self.stage(q, f)
+        return [q, v, tau, f, self.aux(truth.aux, rng)]
 
 
 class SensorDriver:

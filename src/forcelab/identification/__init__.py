@@ -9,12 +9,14 @@ static poses (:mod:`forcelab.identification.ft_sensor`); a load at the flange
 from forcelab.identification.consistent import (ConsistentFit, consistent_fit, is_physical,
                                                 pseudo_inertia)
 from forcelab.identification.excitation import FourierExcitation, design_excitation
-from forcelab.identification.ft_sensor import ToolFit, choose_poses, compensate, fit_tool
+from forcelab.identification.ft_sensor import (ToolCompensation, ToolFit, choose_poses,
+                                               compensate, fit_tool)
 from forcelab.identification.inertial import (InertialFit, base_columns, fit, parameter_names,
                                               parameters, regressor, stacked, with_parameters)
 from forcelab.identification.payload import LoadFit, fit_load
 
-__all__ = ["ConsistentFit", "FourierExcitation", "InertialFit", "LoadFit", "ToolFit",
+__all__ = ["ConsistentFit", "FourierExcitation", "InertialFit", "LoadFit", "ToolCompensation",
+           "ToolFit",
            "base_columns", "choose_poses", "compensate", "consistent_fit", "design_excitation",
            "fit", "fit_load", "fit_tool", "is_physical", "parameter_names", "parameters",
            "pseudo_inertia", "regressor", "stacked", "with_parameters"]

@@ -119,3 +119,31 @@ def choose_poses(gravity_candidates, count: int) -> np.ndarray:
         rest = [i for i in range(G.shape[0]) if i not in chosen]
         chosen.append(min(rest, key=lambda i: cond(chosen + [i])))
     return np.array(chosen)
+
+
+class ToolCompensation:
+    """A wrist sensor's force reading as the force the tool exerts on what it touches, in the
+    world (task) frame: the sensor suite's ``stage`` (:class:`~forcelab.sensors.Sensors`),
+    so that any controller reading ``meas.f`` gets the contact alone.
+
+    ``f̂ = m̂ g − R(q) (F − b̂_F)``, Eq. (3)'s force rows inverted for a reading with a contact
+    (:class:`~forcelab.sensors.WristSensor`'s model), with ``R(q)`` the sensor's orientation
+    from ``robot``'s kinematics at the encoders' ``q`` (the controller's own model, never the
+    plant's) and ``m̂``, ``b̂_F`` the tool's mass and the force bias (``from_fit``: a
+    :class:`ToolFit`'s; the defaults, zero: the reading only turned into the world frame,
+    what a cell that never identified its tool has).
+    """
+
+    def __init__(self, robot, mass: float = 0.0, force_bias=(0.0, 0.0, 0.0),
+                 gravity=(0.0, 0.0, -9.81)):
+        self.robot = robot
+        self.weight = float(mass) * np.asarray(gravity, float)
+        self.force_bias = np.asarray(force_bias, float).reshape(3)
+
+    @classmethod
+    def from_fit(cls, robot, fit: ToolFit, gravity=(0.0, 0.0, -9.81)) -> "ToolCompensation":
+        return cls(robot, fit.mass, fit.force_bias, gravity)
+
+    def __call__(self, q, F) -> np.ndarray:
+        R = self.robot.pose(q)[1]
+        return self.weight - R @ (np.asarray(F, float) - self.force_bias)

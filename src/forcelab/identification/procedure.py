@@ -21,6 +21,7 @@ import numpy as np
 
 from forcelab.identification.excitation import design_excitation
 from forcelab.identification.experiment import record, selected
+from forcelab.identification.ft_sensor import ToolFit, choose_poses, fit_tool
 from forcelab.identification.inertial import fit, parameters, stacked
 
 
@@ -125,3 +126,35 @@ def record_of(found: Identified) -> dict:
             "condition": f.condition, "samples": f.samples,
             "validation": {"rms_identified": found.rms_identified,
                            "rms_told": found.rms_told, "rms_torque": found.rms_torque}}
+
+
+def wrist_poses(told, q0, count: int, rng) -> np.ndarray:
+    """``count`` joint configurations (rows) that turn the wrist: ``q0`` with its last three
+    joints drawn uniformly inside their limits (0.2 rad in), the others kept."""
+    lo, hi = told.limits.lower[-3:], told.limits.upper[-3:]
+    lo = np.where(np.isfinite(lo), lo + 0.2, -np.pi)
+    hi = np.where(np.isfinite(hi), hi - 0.2, np.pi)
+    Q = np.tile(np.asarray(q0, float), (int(count), 1))
+    Q[:, -3:] = rng.uniform(lo, hi, (int(count), 3))
+    return Q
+
+
+def identify_tool(plant, sensor, told, q0, *, poses: int = 8, candidates: int = 40,
+                  seed: int = 0) -> ToolFit:
+    """A wrist sensor's tool and bias from static poses (Eq. 3 of
+    :mod:`~forcelab.identification.ft_sensor`): ``candidates`` wrist configurations
+    (:func:`wrist_poses`), of which :func:`~forcelab.identification.choose_poses` keeps
+    ``poses`` for the condition number on the gravity directions ``told``'s kinematics give;
+    at each the arm rests in free space (:func:`free_space`) and ``sensor``
+    (:class:`~forcelab.sensors.WristSensor`) reads its wrench. The fit's ``condition``
+    reports how well the poses pose it."""
+    rng = np.random.default_rng([seed, 2])
+    Q = wrist_poses(told, q0, candidates, rng)
+    G = np.array([told.pose(q)[1].T @ np.array([0.0, 0.0, -9.81]) for q in Q])
+    keep = choose_poses(G, poses)
+    free = free_space(plant)
+    wrenches = []
+    for q in Q[keep]:
+        free.reset(q, np.zeros_like(q))
+        wrenches.append(sensor.wrench(free.observe(np.zeros_like(q)), rng))
+    return fit_tool(G[keep], np.array(wrenches))

@@ -431,8 +431,9 @@ class RobotModel:
         return RobotModel(model, self.ee_frame, self.R_TW, self.p_WT,
                           f"{self.name} (per-link errors)")
 
-    def with_payload(self, mass: float) -> "RobotModel":
-        """A copy carrying a point mass [kg] at the end effector (for the *true* plant only).
+    def with_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> "RobotModel":
+        """A copy carrying a point mass [kg] at ``offset`` [m] from the end effector, in its
+        frame (for the *true* plant only: a payload, or the tool a wrist sensor carries).
 
         Always a new object with its own Pinocchio ``Data``, also for ``mass = 0``, so a plant
         built from it never shares scratch memory with a controller's model.
@@ -443,7 +444,8 @@ class RobotModel:
             return self.copy()
         model = copy.deepcopy(self.model)
         frame = model.frames[self.ee_id]
-        point = pin.Inertia(float(mass), frame.placement.translation.copy(), np.zeros((3, 3)))
+        at = frame.placement.translation + frame.placement.rotation @ np.asarray(offset, float)
+        point = pin.Inertia(float(mass), at, np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
         return RobotModel(model, self.ee_frame, self.R_TW, self.p_WT, self.name + "+payload")
 

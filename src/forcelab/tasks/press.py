@@ -27,7 +27,7 @@ from forcelab.references import Constant, Sine, TrajectoryReference
 from forcelab.robots.example_robots import READY
 from forcelab.rotations import angle_between, quaternion_angles
 from forcelab.safety import Safety
-from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, SurfaceNominal
+from forcelab.sections import PlantConfig, SimConfig, SurfaceNominal, WristSensorsConfig
 
 MOTION_AXES, FORCE_AXES = [0, 1], [2]
 #: The arms this task runs on.
@@ -61,7 +61,7 @@ class PressScenarioConfig:
 
     sim: PressSimConfig = section(PressSimConfig)
     environment: TableConfig = section(TableConfig)
-    sensors: SensorsConfig = section(SensorsConfig)
+    sensors: WristSensorsConfig = section(WristSensorsConfig)
     plant: PlantConfig = section(PlantConfig)
     task: PressTaskConfig = section(PressTaskConfig)
     nominal: SurfaceNominal = section(SurfaceNominal)

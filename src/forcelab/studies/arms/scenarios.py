@@ -49,8 +49,10 @@ def _osc(nominal, q0, modal):
 
 def _setup(arm, make, cfg, plant_kind) -> Setup:
     robot, table, ref, q0 = press_task(arm, cfg)
-    nominal = nominal_robot(robot, cfg.nominal)
-    return Setup(make_plant(plant_kind, robot, table, cfg.plant), make(nominal, q0,
+    nominal = nominal_robot(robot, cfg.nominal)     # told the arm without the tool it carries
+    true = (robot.with_payload(cfg.sensors.tool_mass, (0.0, 0.0, cfg.sensors.tool_com))
+            if cfg.sensors.tool_mass else robot)
+    return Setup(make_plant(plant_kind, true, table, cfg.plant), make(nominal, q0,
                                                                         cfg.controller),
                  ref, cfg.sim.duration, cfg.sim.dt_control, cfg.sim.substeps,
                  make_sensors(cfg.sensors), q0=q0,
