@@ -16,8 +16,8 @@ SRC = Path(forcelab.__file__).parent
 REUSABLE = ("adaptive_laws", "approximators", "controllers", "environments", "estimators",
             "faults", "filters", "identification", "metrics", "plants", "references", "robots",
             "robust_terms",
-            "sensors", "signals", "sim", "small_linalg", "synthesis", "transmissions", "validation",
-            "config")
+            "sensors", "signals", "sim", "small_linalg", "stability", "synthesis", "transmissions",
+            "validation", "config")
 APPLICATION = ("forcelab.studies", "forcelab.scenarios", "forcelab.report", "forcelab.cli",
                "forcelab.tasks")
 

@@ -21,8 +21,8 @@ __version__ = "0.1.0"
 SUBMODULES = ("adaptive_laws", "approximators", "config", "controllers", "environments",
               "estimators", "faults", "filters", "metrics", "plants", "provenance",
               "references", "report", "robots", "robust_terms", "safety", "scenario",
-              "scenarios", "sections", "sensors", "signals", "sim", "studies", "synthesis",
-              "tasks", "transmissions", "validation")
+              "scenarios", "sections", "sensors", "signals", "sim", "stability", "studies",
+              "synthesis", "tasks", "transmissions", "validation")
 
 #: Entry points: name -> (module, attribute).
 ENTRY_POINTS = {

@@ -81,10 +81,11 @@ def _run_warnings(seen: list):
     from forcelab.controllers.task_space import GainWarning
     from forcelab.sim.checks import ContactWarning
     from forcelab.sim.simulate import LimitWarning
+    from forcelab.stability.check import StabilityWarning
 
     pid = os.getpid()
     with warnings.catch_warnings():
-        for category in (ContactWarning, GainWarning, LimitWarning):
+        for category in (ContactWarning, GainWarning, LimitWarning, StabilityWarning):
             warnings.simplefilter("always", category)
         shown = warnings.showwarning
 
@@ -280,7 +281,10 @@ def run(name: str,
                                   "own contact)"),
         out: Path = typer.Option(Path("forcelab-out/runs"), help="output folder"),
         seed: int = typer.Option(0, min=0, help="noise seed"),
-        plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
+        plot: bool = typer.Option(False, "--plot", help="write the standard figure"),
+        strict: bool = typer.Option(False, "--strict", help="refuse gains whose linearised "
+                                    "loop is unstable or short of margin (docs/stability.md) "
+                                    "instead of warning")) -> None:
     """Run one scenario; save NPZ, CSV and MAT results (and a figure with --plot)."""
     from forcelab import SafeStop, SimulationDiverged, scenarios
     from forcelab.config import parse_assignments
@@ -296,7 +300,8 @@ def run(name: str,
         with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             bar.start(name)
-            result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar)
+            result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar,
+                                   stability="strict" if strict else "warn")
     except ValueError as exc:  # the library's refusal of a parameter it checks at build time
         _fail(exc)
     except (SimulationDiverged, SafeStop) as exc:

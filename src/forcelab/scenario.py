@@ -8,6 +8,7 @@ Nothing here knows a paper.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
@@ -16,8 +17,9 @@ import numpy as np
 from forcelab.config import apply_overrides, flatten, to_dict, validate
 from forcelab.faults import Faults
 from forcelab.safety import Safety
-from forcelab.sections import PLANTS
+from forcelab.sections import PLANTS, told_stiffness
 from forcelab.sim.simulate import simulate
+from forcelab.stability.core import Contact
 from forcelab.validation import choice
 
 
@@ -28,7 +30,10 @@ class Setup:
     ``faults`` (a :class:`~forcelab.faults.Faults`, ``None``: none), ``safety`` (a
     :class:`~forcelab.safety.Safety`, ``None``: the defaults of the plant's arm) and
     ``max_speed`` (the divergence bound [rad/s]) are attached by :meth:`Scenario.setup`
-    from the configuration's ``faults``, ``safety`` and ``sim`` sections.
+    from the configuration's ``faults``, ``safety`` and ``sim`` sections; ``contact`` (a
+    :class:`~forcelab.stability.Contact`, the environment the pre-run stability check is
+    told about) from its ``environment`` section (:func:`told_contact`), and ``stability``
+    (``"warn"``, ``"strict"`` or ``False``) is :func:`forcelab.simulate`'s.
     """
 
     plant: Any
@@ -44,6 +49,8 @@ class Setup:
     faults: Any = None
     safety: Any = None
     max_speed: float = 200.0
+    contact: Any = None
+    stability: Any = "warn"
 
     def simulate(self, seed: int = 0, progress=None, meta: dict | None = None):
         """Run this closed loop once with :func:`forcelab.simulate` (same arguments), under
@@ -52,7 +59,8 @@ class Setup:
                         self.dt_control, self.substeps, seed=seed, sensors=self.sensors,
                         q0=self.q0, v0=self.v0, progress=progress,
                         meta={**self.meta, **(meta or {})}, faults=self.faults,
-                        safety=self.safety, max_speed=self.max_speed)
+                        safety=self.safety, max_speed=self.max_speed,
+                        stability=self.stability, contact=self.contact)
 
 
 @dataclass(frozen=True)
@@ -95,20 +103,44 @@ class Scenario:
             setup.safety = safety if isinstance(safety, Safety) else Safety.from_config(safety)
         sim = getattr(cfg, "sim", None)
         setup.max_speed = getattr(sim, "max_speed", setup.max_speed)
+        if setup.contact is None:
+            setup.contact = told_contact(cfg)
         return setup
 
     def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,
-            progress=None):
+            progress=None, stability="warn"):
         """Configure (overrides applied once), build and simulate; a :class:`SimResult`.
+        ``stability`` is :func:`forcelab.simulate`'s (the pre-run check: ``"warn"``,
+        ``"strict"`` or ``False``).
 
-        Raises ``ValueError`` for an unknown plant or override key, and
+        Raises ``ValueError`` for an unknown plant or override key (and, under
+        ``stability="strict"``, :class:`~forcelab.stability.check.UnstableGains` for gains
+        the check finds unstable or short of margin), and
         :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges,
         :class:`~forcelab.SafeStop` (likewise) if injected faults stop it.
         """
         cfg = self.configure(overrides)
         setup = self.setup(cfg, plant)
+        setup.stability = stability
         return setup.simulate(seed, progress, {"scenario": self.name, "plant": plant,
                                                "config": to_dict(cfg)})
+
+
+def told_contact(cfg) -> Contact | None:
+    """The contact a scenario's configuration describes, as the controller is told it: the
+    ``environment`` section's ``stiffness`` [N/m] (× ``nominal.stiffness_scale`` where the
+    section has one, :func:`~forcelab.sections.told_stiffness`) and ``damping`` [N s/m];
+    ``None`` where the section states no stiffness (a rigid constraint, a human arm, free
+    space). Read from the configuration, never from the plant."""
+    env = getattr(cfg, "environment", None)
+    k = getattr(env, "stiffness", None)
+    if isinstance(k, bool) or not isinstance(k, (int, float)) or not 0 < k < math.inf:
+        return None
+    d = getattr(env, "damping", 0.0)
+    ok = isinstance(d, (int, float)) and not isinstance(d, bool) and 0 <= d < math.inf
+    nominal = getattr(cfg, "nominal", None)
+    told = told_stiffness(k, nominal) if hasattr(nominal, "stiffness_scale") else float(k)
+    return Contact(told, float(d) if ok else 0.0) if 0 < told < math.inf else None
 
 
 def changed_values(default, cfg) -> list[tuple[str, Any]]:

@@ -97,3 +97,12 @@ class Controller:
         The safety layer calls it before each run (``safety.force_integral``, see
         :mod:`forcelab.safety`); the clamp is :class:`~forcelab.filters.Integrator`'s. A
         law without a force integral ignores it (this default)."""
+
+    def linear_core(self, q):
+        """The law linearised at the configuration ``q`` from its *nominal* model, a
+        :class:`~forcelab.stability.core.LinearCore` (task-space inertia, position-loop
+        gains, force loop), which the pre-run stability check
+        (:mod:`forcelab.stability`) analyses; ``None`` (this default) for a law without one
+        (the check then skips it and says so). It reads, never changes, the controller's
+        state."""
+        return None

@@ -11,6 +11,7 @@ from forcelab.config import POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.controllers.task_space import (ModalGains, PoseTask, rotation_gains,
                                              scaled_posture, tracks, warn_if_unstable)
+from forcelab.stability.core import LinearCore
 from forcelab.validation import positive, positive_definite, positive_vector
 
 
@@ -156,6 +157,21 @@ class CartesianImpedance(Controller):
         """The force added to the translational rows (planar and full-pose law alike):
         Hogan's feed-forward ``f_d``."""
         return ref.f
+
+    def linear_core(self, q):
+        """:class:`~forcelab.stability.core.LinearCore` at ``q``: ``Λ(q)`` of the controlled
+        rows from the nominal model (:meth:`PoseTask.inertia`), ``K``, ``D`` of the pose
+        (``K6``, ``D6``) and the force loop of :meth:`_force_gains` (none here: the law
+        measures no force)."""
+        q = np.asarray(q, float)
+        J = self.robot.pose(q)[2] if self.task.full_pose else self.robot.kinematics(q)[1]
+        kf, ki = self._force_gains()
+        return LinearCore(type(self).__name__, self.task.inertia(q, J)[0], self.K6, self.D6,
+                          kf, ki)
+
+    def _force_gains(self):
+        """``(K_F, K_I)`` of a force loop on the measured force, ``(None, None)`` here."""
+        return None, None
 
     def _check_gains(self, q, J):
         self._checked = True

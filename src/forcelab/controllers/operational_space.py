@@ -10,6 +10,7 @@ from forcelab.controllers.impedance import POSE_DIAG, pose_diagnostics
 from forcelab.controllers.parallel_force import integral_bound, pi_force
 from forcelab.controllers.task_space import ModalForceGains, ModalGains, PoseTask, tracks
 from forcelab.filters import Integrator
+from forcelab.stability.core import LinearCore
 from forcelab.validation import positive, positive_definite, positive_vector
 
 
@@ -99,6 +100,17 @@ class OperationalSpaceControl(Controller):
         """Clamp the force loop's ``∫e_f`` so that ``|K_I ∫e_f| ≤ bound`` [N] per axis."""
         if self.force_loop:
             self._integral.set_limit(integral_bound(bound, self.Ki))
+
+    def linear_core(self, q):
+        """:class:`~forcelab.stability.core.LinearCore` at ``q``: ``Λ(q)`` from the nominal
+        model, the position loop ``K = Λ Ω²``, ``D = 2 Λ Z Ω`` it makes there, and the PI
+        force loop where it has one."""
+        q = np.asarray(q, float)
+        J = self.robot.pose(q)[2] if self.task.full_pose else self.robot.kinematics(q)[1]
+        Lam = self.task.inertia(q, J)[0]
+        kf, ki = (self.Kf, self.Ki) if self.force_loop else (None, None)
+        return LinearCore(type(self).__name__, Lam, Lam @ self.Kw, Lam @ self.Dw, kf, ki,
+                          modal=True)
 
     def step(self, t, meas, ref):
         q, v, task = meas.q, meas.v, self.task

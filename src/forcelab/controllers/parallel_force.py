@@ -98,6 +98,10 @@ class ParallelForcePosition(CartesianImpedance):
         """Clamp ``∫e_f`` so that ``|K_I ∫e_f| ≤ bound`` [N] per axis (:func:`integral_bound`)."""
         self._integral.set_limit(integral_bound(bound, self.Ki))
 
+    def _force_gains(self):
+        """The PI force loop's ``(K_F, K_I)`` (for :meth:`linear_core`)."""
+        return self.Kf, self.Ki
+
     def _task_force(self, meas, ref):
         """The force loop, :func:`pi_force`, on the translational rows."""
         return pi_force(self, meas, ref)

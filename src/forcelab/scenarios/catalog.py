@@ -250,14 +250,16 @@ def build(name: str, overrides: dict | None = None, plant: str = "model"):
 
 
 def run(name: str, overrides: dict | None = None, plant: str = "model", seed: int = 0,
-        progress=None):
+        progress=None, stability="warn"):
     """Build and simulate a scenario; returns a :class:`~forcelab.SimResult`.
+    ``stability``: the pre-run check's mode (:func:`forcelab.simulate`).
 
-    Raises ``ValueError`` for an unknown scenario, plant or override key, and
+    Raises ``ValueError`` for an unknown scenario, plant or override key (and under
+    ``stability="strict"`` for gains the check refuses), and
     :class:`~forcelab.SimulationDiverged` (with the partial result) if the run diverges,
     :class:`~forcelab.SafeStop` (likewise) if injected faults stop it.
     """
-    return get(name).run(overrides, plant, seed, progress)
+    return get(name).run(overrides, plant, seed, progress, stability)
 
 
 def _group_scenarios(group: str) -> dict[str, Scenario]:

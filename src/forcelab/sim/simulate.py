@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 
@@ -13,6 +14,7 @@ from forcelab.sim.result import SimResult
 from forcelab.sim.stages import HOOKS, Run, Stage, default_stages, hooks, with_faults
 from forcelab.sim.stages import (LimitWarning, SimulationDiverged,  # noqa: F401 (re-exported)
                                  summarize_violations)
+from forcelab.stability.check import StabilityWarning, UnstableGains, check_mode, pre_run
 from forcelab.validation import positive
 
 #: The longest run :func:`simulate` accepts (its log holds about 30 floats a tick).
@@ -56,7 +58,8 @@ def check_stages(stages, max_speed, safety) -> None:
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
              substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
              max_speed: float = 200.0, progress=None, meta: dict | None = None,
-             faults=None, safety=None, stages=None) -> SimResult:
+             faults=None, safety=None, stages=None, stability="warn",
+             contact=None) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` seconds, sample-and-hold.
 
     At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
@@ -122,6 +125,20 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
 
         A stage stops the run by raising (``SafeStop`` or ``SimulationDiverged`` with
         ``run.partial(rows)`` as its result).
+    stability : "warn", "strict" or False
+        The pre-run stability check (:mod:`forcelab.stability.check`, ``docs/stability.md``):
+        before the first tick the controller is linearised at the start configuration
+        (``controller.linear_core``, its nominal model) and its sampled loop closed against
+        ``contact`` with this ``dt_control`` and the faults' command delay; a loop that is
+        unstable or short of margin gives a :class:`~forcelab.stability.check.StabilityWarning`
+        (``"warn"``, the default; kept in ``meta["warnings"]``) or raises
+        :class:`~forcelab.stability.check.UnstableGains` before the first tick
+        (``"strict"``); ``False``: no check. It reads, never changes: the run is bitwise the
+        same either way. A controller without a linear core is skipped.
+    contact : forcelab.stability.Contact, optional
+        The environment the check is told about (stiffness and damping from the
+        scenario's configuration, never the plant's object; normal along the reference's
+        ``f`` at ``t = 0`` unless given); ``None``: the loop is checked in free space.
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
     :class:`~forcelab.plants.limits.LimitMonitor`, as ``ModelPlant`` and
@@ -144,8 +161,10 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         safety layer (``.cause`` set) stopped the run; partial result attached.
     ValueError
         A fault that does not apply to this plant (``contact_loss`` on a rigid constraint);
-        a reference out of the arm's reach.
+        a reference out of the arm's reach; under ``stability="strict"``, a loop unstable or
+        short of margin (:class:`~forcelab.stability.check.UnstableGains`).
     """
+    stability = check_mode(stability)
     if stages is not None:
         check_stages(stages, max_speed, safety)
     duration = positive(duration, "sim.duration [s]")
@@ -174,6 +193,15 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     ref0 = reference(0.0)
     k_dim, f_dim = truth.x.shape[0], truth.f_contact.shape[0]
     check_reference(ref0, {"x": k_dim, "f": f_dim, "q": nq})
+    gains_warning = None
+    if stability:                 # before any stage starts: nothing has run yet
+        delay = int(getattr(faults, "delay_ticks", 0) or 0) if faults is not None else 0
+        finding = pre_run(controller, truth.q, dt, contact, ref0.f, delay)
+        if finding.message is not None:
+            if stability == "strict":
+                raise UnstableGains(finding.message)
+            gains_warning = finding.message
+            warnings.warn(finding.message, StabilityWarning, stacklevel=2)
     logs = {
         "t": np.empty(n), "q": np.empty((n, nq)), "v": np.empty((n, nq)),
         "tau": np.empty((n, nq)), "x": np.empty((n, k_dim)), "x_des": np.empty((n, k_dim)),
@@ -198,7 +226,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         bound(None)
     for stage in stages:
         stage.start(run)
-    record(meta, run.warnings)
+    record(meta, run.warnings + [gains_warning])
     truth = run.truth                # a stage's start may read tick 0 again (FaultInjection)
     diag_names = run.diag_names = tuple(controller.diag_names)
     diag = run.diag = np.empty((n, len(diag_names)))
