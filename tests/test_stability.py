@@ -282,3 +282,47 @@ def test_cli_run_strict_refuses_and_plain_run_warns_in_one_line(tmp_path):
     assert res.exit_code == 0
     lines = [ln for ln in res.output.splitlines() if "warning:" in ln]
     assert len(lines) == 1 and "spectral radius 1.0163" in lines[0]
+
+
+def test_the_stability_map_predicts_and_simulates_each_cell_serially_and_on_dask(tmp_path):
+    from forcelab.app.stability_map import HEADER, stability_map, write_map
+    from forcelab.scenarios.sweeps import open_client
+
+    grid = {"controller.force_ki": [(30.0, 0.0), (300.0, 0.0)]}
+    fixed = {"sim.duration": 1.0}
+    cells = stability_map("baseline/parallel-force-wall", grid, fixed)
+    assert [(c.predicted, c.outcome) for c in cells] == [("stable", "settled"),
+                                                         ("unstable", "lost contact")]
+    assert cells[0].margin_db == pytest.approx(20 * math.log10(7.27), abs=0.05)
+    assert cells[1].margin_db < 0
+    with open_client(None, 2) as client:
+        remote = stability_map("baseline/parallel-force-wall", grid, fixed, client)
+    assert [(c.overrides, c.margin_db, c.outcome) for c in remote] == \
+        [(c.overrides, c.margin_db, c.outcome) for c in cells]
+    paths = write_map(tmp_path / "map", cells, grid, fixed, title="t")
+    assert [p.suffix for p in paths] == [".csv", ".md", ".png"]
+    header = paths[0].read_text().splitlines()[0].split(",")
+    assert header == ["controller.force_ki", *HEADER]
+    with pytest.raises(ValueError, match="one or two --grid keys"):
+        stability_map("baseline/parallel-force-wall", {"a": [1], "b": [2], "c": [3]})
+
+
+def test_cli_stability_writes_the_map_and_refuses_bad_grids_in_one_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+
+    res = CliRunner().invoke(app, ["stability", "baseline/parallel-force-wall", "--grid",
+                                   "environment.stiffness=1000,20000", "--set",
+                                   "sim.duration=0.5", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    folder = tmp_path / "baseline_parallel-force-wall"
+    assert sorted(p.name for p in folder.iterdir()) == ["stability.csv", "stability.md",
+                                                        "stability.png"]
+    assert "Fixed: sim.duration = 0.5" in (folder / "stability.md").read_text()
+    for args, msg in ((["--grid", "nosuch.key=1,2"], "nosuch.key"),
+                      ([], "give --grid"),
+                      (["--grid", "environment.stiffness=-1,2"], "environment.stiffness")):
+        res = CliRunner().invoke(app, ["stability", "baseline/parallel-force-wall", *args,
+                                       "--out", str(tmp_path)])
+        assert res.exit_code == 2 and msg in res.output, res.output

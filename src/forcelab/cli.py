@@ -924,6 +924,87 @@ def identify(name: str,
     console.print("saved " + " and ".join(str(p) for p in paths))
 
 
+def _top_level(item: str) -> str:
+    """``key=(1,2),(3,4)`` with the commas inside brackets replaced by ``\x00`` in the
+    values, so that :func:`_parse_grid` splits only between values (a tuple-valued key
+    such as ``controller.force_ki``); put back by :func:`_untuple`."""
+    depth, out = 0, []
+    for ch in item:
+        depth += ch in "([" and 1 or 0
+        depth -= ch in ")]" and 1 or 0
+        out.append("\x00" if ch == "," and depth > 0 else ch)
+    return "".join(out)
+
+
+def _untuple(spec: dict) -> dict:
+    return {k: [_literal(v.replace("\x00", ",")) if isinstance(v, str) else v for v in vals]
+            for k, vals in spec.items()}
+
+
+@app.command()
+def stability(name: str = typer.Argument(..., help="scenario (any catalog name)"),
+              grid: list[str] | None = typer.Option(
+                  None, "--grid", help="key=v1,v2,... (one or two; e.g. environment."
+                  "stiffness, a controller gain, faults.delay_ticks, sim.dt_control)"),
+              set_: list[str] | None = typer.Option(None, "--set",
+                                                    help="fixed override key=value"),
+              plant: str = typer.Option("model", help="true plant of the simulated cells"),
+              scheduler: str | None = typer.Option(
+                  None, help="run the cells on an existing dask cluster: tcp://HOST:PORT"),
+              workers: int | None = typer.Option(
+                  None, min=1, help="local worker processes (1: serial; default: serial, "
+                                    "or one per core with --dask)"),
+              dask: bool = typer.Option(False, "--dask", help="run on a local dask cluster"),
+              plot: bool = typer.Option(True, "--plot/--no-plot", help="write the heat map"),
+              out: Path = typer.Option(Path("forcelab-out/stability"),
+                                       help="output folder")) -> None:
+    """A stability map: the predicted margin of NAME's linearised loop over one or two
+    parameters (a heat map, the predicted boundary at 0 dB outlined) with each cell's
+    simulated outcome (settled, oscillating, lost contact, diverged) drawn on it; the
+    table beside it as CSV and Markdown. Cells run like a sweep's points (serially, or on
+    dask). See docs/stability.md."""
+    from forcelab.app.stability_map import stability_map, write_map
+    from forcelab.config import flatten, parse_assignments
+    from forcelab.scenarios.catalog import config, get
+    from forcelab.scenarios.sweeps import check_address, open_client
+
+    try:
+        if not grid:
+            raise ValueError("give --grid key=v1,v2,... (one or two)")
+        spec = _untuple(_parse_grid([_top_level(item) for item in grid]))
+        fixed = parse_assignments(set_)
+        both = [k for k in fixed if k in spec]
+        if both:
+            raise ValueError(f"{both[0]!r} is given both in --set and in --grid")
+        if plant not in get(name).plants:
+            raise ValueError(f"plant {plant!r}: {name} runs on {', '.join(get(name).plants)}")
+        held = {p.key: p.value for p in flatten(config(name, fixed))}
+        fixed = {k: held[k] for k in fixed}  # as the configuration holds them: 2.0, not "2"
+        if scheduler is not None:
+            check_address(scheduler)
+    except BAD_INPUT as exc:
+        _fail(exc)
+    n_workers = workers if workers is not None else (None if dask else 1)
+    _cluster_env(n_workers != 1 and scheduler is None)
+    seen: list[str] = []
+    try:
+        with open_client(scheduler, n_workers) as client, _progress() as prog, \
+                _run_warnings(seen):
+            bar = _Bar(prog)
+            bar.start(f"stability {name}")
+            cells = stability_map(name, spec, fixed, client, bar, plant)
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
+    except ValueError as exc:
+        _fail(exc)
+    _show_warnings(seen)
+    folder = fresh_folder(out / name.replace("/", "_"))
+    paths = write_map(folder / "stability", cells, spec, fixed, title=name, plot=plot)
+    console.print(paths[1].read_text(), markup=False, highlight=False, soft_wrap=True)
+    console.print("saved " + ", ".join(str(p) for p in paths), soft_wrap=True,
+                  highlight=False)
+
+
 def main(argv: list[str] | None = None) -> None:
     """The console entry point: every way the app can fail becomes one stderr line and a status."""
     args = sys.argv[1:] if argv is None else list(argv)

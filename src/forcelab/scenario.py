@@ -19,6 +19,7 @@ from forcelab.faults import Faults
 from forcelab.safety import Safety
 from forcelab.sections import PLANTS, told_stiffness
 from forcelab.sim.simulate import simulate
+from forcelab.stability.check import pre_run
 from forcelab.stability.core import Contact
 from forcelab.validation import choice
 
@@ -61,6 +62,18 @@ class Setup:
                         meta={**self.meta, **(meta or {})}, faults=self.faults,
                         safety=self.safety, max_speed=self.max_speed,
                         stability=self.stability, contact=self.contact)
+
+
+    def check_stability(self):
+        """The pre-run stability check's :class:`~forcelab.stability.check.Finding` for this
+        closed loop, as :func:`forcelab.simulate` makes it before the first tick: the
+        controller linearised at the start configuration (``q0``, else the plant's present
+        one) against the told ``contact``, with ``dt_control`` and the faults' command
+        delay. Reads, never changes, the controller and the plant."""
+        q = self.q0 if self.q0 is not None else self.plant.observe(np.zeros(self.plant.nq)).q
+        ref0 = self.reference(0.0)
+        delay = int(getattr(self.faults, "delay_ticks", 0) or 0) if self.faults else 0
+        return pre_run(self.controller, q, self.dt_control, self.contact, ref0.f, delay)
 
 
 @dataclass(frozen=True)
