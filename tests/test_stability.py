@@ -326,3 +326,47 @@ def test_cli_stability_writes_the_map_and_refuses_bad_grids_in_one_line(tmp_path
         res = CliRunner().invoke(app, ["stability", "baseline/parallel-force-wall", *args,
                                        "--out", str(tmp_path)])
         assert res.exit_code == 2 and msg in res.output, res.output
+
+
+def test_the_position_margin_is_where_the_scaled_position_gains_lose_stability():
+    c = Contact(2e4, 50.0, (1.0, 0.0))
+    core = _core(k_xx=400.0, d_xx=5.0)
+    m = analyse(core, c, 1e-3)
+    assert m.stable and 1 < m.position_margin < 1e3
+
+    def rho(g):
+        return spectral_radius(closed_loop(replace(core, stiffness=g * core.stiffness,
+                                                   damping=g * core.damping), c, 1e-3))
+
+    assert rho(0.99 * m.position_margin) < 1 <= rho(1.01 * m.position_margin)
+
+
+def test_a_stiff_lightly_damped_impedance_is_warned_with_the_modal_setting():
+    from forcelab.controllers.impedance import CartesianImpedance, ImpedanceGains
+
+    s = catalog.get("panda-press/impedance").setup()
+    s.controller = CartesianImpedance(s.controller.robot, ImpedanceGains(
+        stiffness=(2000.0,) * 3, damping=(0.5,) * 3, rotational_stiffness=50.0,
+        rotational_damping=0.01))
+    f = s.check_stability()
+    assert f.verdict == "unstable" and f.margin_db < 0
+    assert "ModalGains(natural_frequency=(" in f.message and "damping_ratio=1" in f.message
+    # the suggested damping, given, is stable with its position margin
+    damping = [float(v) for v in f.message.split("damping = (")[1].split(")")[0].split(",")]
+    rot = float(f.message.split("rotational damping ")[1].split()[0])
+    s.controller = CartesianImpedance(s.controller.robot, ImpedanceGains(
+        stiffness=(2000.0,) * 3, damping=tuple(damping), rotational_stiffness=50.0,
+        rotational_damping=rot))
+    good = s.check_stability()
+    assert good.verdict == "stable" and good.margins.position_margin >= 2.0
+
+
+def test_the_comparison_rows_carry_the_prediction_and_strict_fails_a_refused_pair():
+    from forcelab.app.compare import compare
+
+    rows = compare(["wall-slide-2dof/osc", "wall-slide-2dof/parallel-force"], duration=0.2)
+    got = {r.controller: (r.stability, round(r.margin, 1)) for r in rows}
+    assert got == {"osc": ("short of margin", 4.2), "parallel-force": ("stable", 17.2)}
+    assert "StabilityWarning" in next(r for r in rows if r.controller == "osc").warnings
+    strict = compare(["wall-slide-2dof/osc"], duration=0.2, stability="strict")
+    assert strict[0].verdict == "failed" and "phase margin of 11.2 deg" in strict[0].status

@@ -723,7 +723,10 @@ def compare(entries: list[str] | None = typer.Argument(
             estimator_names: str | None = typer.Option(
                 None, "--estimator-names", help="with --estimators: comma-separated "
                 "estimators (default: every estimator)"),
-            out: Path = typer.Option(Path("forcelab-out/compare"), help="output folder")) -> None:
+            out: Path = typer.Option(Path("forcelab-out/compare"), help="output folder"),
+            strict: bool = typer.Option(False, "--strict", help="refuse (a failed row) a run "
+                                        "whose linearised loop is unstable or short of "
+                                        "margin, instead of warning")) -> None:
     """Every controller on the common tasks (or, with --estimators, every force estimator
     against the true contact force); write one table (CSV, Markdown) and one plot per task.
 
@@ -777,7 +780,7 @@ def compare(entries: list[str] | None = typer.Argument(
         _fail(exc)
     rows = _batch("compare", lambda progress: run_compare(
         entries, names(tasks), names(controllers), plants, duration=duration,
-        progress=progress, common=common))
+        progress=progress, common=common, stability="strict" if strict else "warn"))
     paths = write_comparison(out, rows)
     console.print(ranked_summary(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")

@@ -44,7 +44,7 @@ def entry(name: str) -> tuple[str, str, object]:
 def compare(names=(), tasks=None, controllers=None, plants=("model",),
             duration: float | None = None, progress: Callable | None = None, *,
             overrides: dict | None = None, common: dict | None = None, seed: int = 0,
-            criteria: Criteria = DEFAULT) -> list[cmp.ComparisonRow]:
+            criteria: Criteria = DEFAULT, stability="warn") -> list[cmp.ComparisonRow]:
     """The comparison's rows: the grid of ``tasks`` × ``controllers`` (as
     :func:`forcelab.comparison.compare`; with ``names`` and neither given, no grid) and one
     row per catalog name of ``names`` per plant, each in its group (:func:`entry`); the rows
@@ -54,7 +54,9 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
     ``overrides`` maps a controller, a ``"task/controller"`` or a catalog name of ``names`` to
     dotted-key overrides; ``common`` (``forcelab compare --set``) are dotted-key overrides
     for every run whose configuration has the key (:func:`spread`). Every name is checked
-    before anything runs (``ValueError`` naming the unknown one, with close matches)."""
+    before anything runs (``ValueError`` naming the unknown one, with close matches).
+    ``stability``: the pre-run check's mode for every run (``"strict"``: a refused one is
+    a failed row)."""
     names = [names] if isinstance(names, str) else list(names or ())
     tasks = [tasks] if isinstance(tasks, str) else tasks
     controllers = [controllers] if isinstance(controllers, str) else controllers
@@ -92,7 +94,7 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
             progress(done[0], total, label)
 
     rows = (cmp.compare(tasks, controllers, plants, duration, tick, overrides=grid_over,
-                        seed=seed, criteria=criteria) if grid else [])
+                        seed=seed, criteria=criteria, stability=stability) if grid else [])
     for name, group, label, axes in placed:
         sc = catalog.get(name)
         over = {**overrides.get(label.removesuffix(catalog.TWIN), {}),
@@ -102,7 +104,8 @@ def compare(names=(), tasks=None, controllers=None, plants=("model",),
                       if axes is not None else None)
             row = (cmp.ComparisonRow(group, label, p, f"not supported: {reason}",
                                      "not supported") if reason is not None else
-                   cmp.run_scenario(sc, group, label, p, duration, over, seed, criteria, axes))
+                   cmp.run_scenario(sc, group, label, p, duration, over, seed, criteria, axes,
+                                    stability))
             rows.append(row)
             tick(0, 0, f"{name} on {p}: {row.status}")
     order = list(dict.fromkeys(r.task for r in rows))

@@ -12,7 +12,8 @@ run_points`: serially, or on a dask cluster), and each returns a small dict.
 Written: ``<stem>.csv`` and ``.md`` (one row a cell: the grid's values, the spectral radius,
 the force loop's gain, integral and phase margins, the plotted margin, the predicted
 verdict, the simulated outcome, the warning) and ``<stem>.png``, the heat map of the
-predicted margin with each cell's outcome drawn on it.
+predicted margin (``Finding.margin_db``: the smallest of the position, gain and integral
+margins, in dB) with each cell's outcome drawn on it.
 """
 
 from __future__ import annotations
@@ -65,20 +66,6 @@ def outcome(result) -> str:
     return "oscillating" if e[-quarter:].max() > e[:quarter].max() else "settled"
 
 
-def plotted_margin(summary: dict) -> float:
-    """The heat map's value [dB]: ``20 log10`` of the force loop's smaller margin (gain
-    margin, integral margin) where the law has one in contact, else of ``1/ρ`` (the
-    position loop's decay per tick; ``0 dB``: on the unit circle). Negative: predicted
-    unstable."""
-    rho = summary.get("spectral_radius", math.nan)
-    gm, im = summary.get("gain_margin"), summary.get("integral_margin")
-    if gm is not None:
-        m = min(gm, im) if (im is not None and rho < 1.0) else gm
-        return 20.0 * math.log10(max(m, 1e-6)) if rho < 1.0 else min(
-            20.0 * math.log10(max(m, 1e-6)), -20.0 * math.log10(rho))
-    return -20.0 * math.log10(rho) if rho > 0 else math.inf
-
-
 @dataclass(frozen=True)
 class Cell:
     """One cell: its overrides, the check's summary (``Finding.summary``), the plotted
@@ -92,11 +79,8 @@ class Cell:
 
     @property
     def predicted(self) -> str:
-        if not self.prediction.get("checked"):
-            return "not checked"
-        if self.prediction["spectral_radius"] >= 1.0:
-            return "unstable"
-        return "short of margin" if self.prediction.get("warning") else "stable"
+        """The check's verdict (``Finding.verdict``)."""
+        return self.prediction["verdict"]
 
 
 def run_cell(name: str, overrides: dict, plant: str = "model") -> Cell:
@@ -104,7 +88,8 @@ def run_cell(name: str, overrides: dict, plant: str = "model") -> Cell:
     sc = get(name)
     cfg = sc.configure(overrides)
     setup = sc.setup(cfg, plant)
-    summary = setup.check_stability().summary()
+    finding = setup.check_stability()
+    summary = finding.summary()
     setup.stability = False
     note = ""
     try:
@@ -114,8 +99,7 @@ def run_cell(name: str, overrides: dict, plant: str = "model") -> Cell:
         what = outcome(result)
     except (SimulationDiverged, SafeStop) as exc:
         what, note = "diverged", " ".join(str(exc).split())
-    margin = plotted_margin(summary) if summary.get("checked") else math.nan
-    return Cell(dict(overrides), summary, margin, what, note)
+    return Cell(dict(overrides), summary, finding.margin_db, what, note)
 
 
 def stability_map(name: str, grid: dict, fixed: dict | None = None, client=None,
@@ -144,8 +128,8 @@ def stability_map(name: str, grid: dict, fixed: dict | None = None, client=None,
                  c.note) for c in out]
 
 
-HEADER = ("spectral_radius", "gain_margin", "integral_margin", "phase_margin [deg]",
-          "margin [dB]", "predicted", "simulated", "warning")
+HEADER = ("spectral_radius", "position_margin", "gain_margin", "integral_margin",
+          "phase_margin [deg]", "margin [dB]", "predicted", "simulated", "warning")
 
 
 def rows(cells: list[Cell], keys) -> list[list]:
@@ -157,7 +141,8 @@ def rows(cells: list[Cell], keys) -> list[list]:
     for c in cells:
         p = c.prediction
         out.append([c.overrides[k] for k in keys] + [
-            num(p.get("spectral_radius")), num(p.get("gain_margin")),
+            num(p.get("spectral_radius")), num(p.get("position_margin")),
+            num(p.get("gain_margin")),
             num(p.get("integral_margin")), num(p.get("phase_margin")), c.margin_db,
             c.predicted, c.outcome + (f" ({c.note})" if c.note else ""),
             p.get("warning") or p.get("reason") or ""])

@@ -24,6 +24,7 @@ import numpy as np
 
 from forcelab import metrics
 from forcelab.comparison.registry import get_task, position_unit, scenario, supported
+from forcelab.config import to_dict
 from forcelab.faults import SafeStop
 from forcelab.report.tables import write_table
 from forcelab.sections import PLANTS
@@ -37,7 +38,8 @@ HEADER = ("task", "controller", "plant", "status", "verdict", "position on",
           "position RMS [unit]", "force IAE [N s]", "force RMS [N]",
           "final force error [N]", "peak impact force [N]", "contact losses",
           "control effort [N^2 m^2 s]", "chattering [N m/s]", "wall-clock [s]", "warnings",
-          "force overshoot [%]", "peak force [N]", "motion RMS / tolerance")
+          "force overshoot [%]", "peak force [N]", "motion RMS / tolerance",
+          "predicted stability", "predicted margin [dB]")
 #: The share of the run at its end over which the final force error is averaged.
 FINAL_SHARE = 0.2
 
@@ -58,7 +60,10 @@ class ComparisonRow:
     that finished (``"ok"``, ``"degraded: 41 contact losses"``, ``"unsafe: …"``), else why it
     did not; ``verdict`` the status word alone (``ok``/``degraded``/``unsafe``, or
     ``not supported``/``diverged``/``stopped``/``failed``); ``overshoot`` [%], ``peak_force``
-    [N] and ``lag`` (motion RMS over the task's tolerance) the verdict's numbers."""
+    [N] and ``lag`` (motion RMS over the task's tolerance) the verdict's numbers;
+    ``stability`` and ``margin`` [dB] the pre-run check's prediction at the start (``stable``,
+    ``short of margin``, ``unstable`` or ``not checked``: a law without a linear core;
+    :func:`predicted`, ``docs/stability.md``)."""
 
     task: str
     controller: str
@@ -80,6 +85,8 @@ class ComparisonRow:
     overshoot: float = math.nan
     peak_force: float = math.nan
     lag: float = math.nan
+    stability: str = ""
+    margin: float = math.nan
     trace: Trace | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -97,7 +104,8 @@ class ComparisonRow:
                 self.position_on, self.iae_position, self.rms_position, self.iae_force,
                 self.rms_force, self.final_force_error, self.peak_impact_force,
                 self.contact_losses, self.control_effort, self.chattering, self.wall_clock,
-                self.warnings, self.overshoot, self.peak_force, self.lag)
+                self.warnings, self.overshoot, self.peak_force, self.lag, self.stability,
+                self.margin)
 
 
 def _names(asked, known, what) -> list[str]:
@@ -169,28 +177,38 @@ def axes_unit(axes) -> str:
     return "task " + ", ".join("xyz"[j] for j in axes.motion_axes) + " [m]"
 
 
+def predicted(setup) -> tuple[str, float]:
+    """``(verdict, margin [dB])`` of the pre-run check of ``setup``
+    (:meth:`~forcelab.scenario.Setup.check_stability`: ``Finding.verdict``,
+    ``Finding.margin_db``, ``docs/stability.md``)."""
+    f = setup.check_stability()
+    return f.verdict, f.margin_db
+
+
 def run_one(task: str, controller: str, plant: str, duration: float | None = None,
             overrides: dict | None = None, seed: int = 0,
-            criteria: Criteria = DEFAULT) -> ComparisonRow:
+            criteria: Criteria = DEFAULT, stability="warn") -> ComparisonRow:
     """One row: run ``controller`` on ``task`` on ``plant`` (``duration`` [s]: the task's
     own if ``None``; ``overrides``: dotted keys of the pair's scenario), judged with
-    ``criteria``."""
+    ``criteria``; ``stability`` the pre-run check's mode (``"strict"``: a pair it refuses
+    is a failed row naming why)."""
     reason = supported(task, controller, plant)
     if reason is not None:
         return ComparisonRow(task, controller, plant, f"not supported: {reason}",
                              "not supported")
     return run_scenario(scenario(task, controller), task, controller, plant, duration,
-                        overrides, seed, criteria, get_task(task))
+                        overrides, seed, criteria, get_task(task), stability)
 
 
 def run_scenario(sc, task: str, controller: str, plant: str, duration: float | None = None,
                  overrides: dict | None = None, seed: int = 0, criteria: Criteria = DEFAULT,
-                 axes=None) -> ComparisonRow:
+                 axes=None, stability="warn") -> ComparisonRow:
     """One row of any scenario ``sc`` (a pair's, a catalog entry's), labelled ``task`` and
     ``controller`` in the table: run on ``plant`` (a plant ``sc`` does not run on is a
     "not supported" row) with ``overrides`` and ``duration`` [s] (``None``: its own), judged
     with ``criteria``; its metrics on ``axes`` (a comparison task, an :class:`Axes`;
-    ``None``: the run's own, :func:`run_axes`)."""
+    ``None``: the run's own, :func:`run_axes`); its predicted stability (:func:`predicted`)
+    from the same closed loop, checked before it runs under ``stability``."""
     if plant not in sc.plants:
         return ComparisonRow(task, controller, plant,
                              f"not supported: {sc.name} runs on {', '.join(sc.plants)} only",
@@ -204,7 +222,13 @@ def run_scenario(sc, task: str, controller: str, plant: str, duration: float | N
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            result = sc.run(over, plant, seed)
+            # Scenario.run's three steps, the setup kept for its prediction
+            cfg = sc.configure(over)
+            setup = sc.setup(cfg, plant)
+            row.stability, row.margin = predicted(setup)
+            setup.stability = stability
+            result = setup.simulate(seed, None, {"scenario": sc.name, "plant": plant,
+                                                 "config": to_dict(cfg)})
         except SimulationDiverged as exc:
             row.status, row.verdict = f"diverged at t = {exc.t:.3f} s", "diverged"
             result = None
@@ -235,7 +259,8 @@ def run_scenario(sc, task: str, controller: str, plant: str, duration: float | N
 
 def compare(tasks=None, controllers=None, plants=("model",), duration: float | None = None,
             progress: Callable | None = None, *, overrides: dict | None = None,
-            seed: int = 0, criteria: Criteria = DEFAULT) -> list[ComparisonRow]:
+            seed: int = 0, criteria: Criteria = DEFAULT,
+            stability="warn") -> list[ComparisonRow]:
     """One :class:`ComparisonRow` for every (task, controller, plant) asked (``None``: all
     tasks, all controllers; ``plants``: any of ``"model"``, ``"mujoco"``, ``"mujoco-native"``), in
     that order.
@@ -244,7 +269,7 @@ def compare(tasks=None, controllers=None, plants=("model",), duration: float | N
     ``"task/controller"``) to dotted-key overrides of its scenario. ``progress(k, n,
     label)`` is called after each row. Names are checked before anything runs
     (``ValueError`` naming the unknown one). Each finished run is judged with ``criteria``
-    (:mod:`forcelab.verdicts`).
+    (:mod:`forcelab.verdicts`). ``stability``: the pre-run check's mode for every run.
     """
     from forcelab.comparison.registry import CONTROLLERS, TASKS
 
@@ -262,7 +287,7 @@ def compare(tasks=None, controllers=None, plants=("model",), duration: float | N
     rows = []
     for k, (t, c, p) in enumerate(combos, start=1):
         over = {**overrides.get(c, {}), **overrides.get(f"{t}/{c}", {})}
-        rows.append(run_one(t, c, p, duration, over, seed, criteria))
+        rows.append(run_one(t, c, p, duration, over, seed, criteria, stability))
         if progress is not None:
             progress(k, len(combos), f"{t}/{c} on {p}: {rows[-1].status}")
     return rows

@@ -11,9 +11,11 @@ space without a contact) with the run's control period and command delay
 stated margin, a one-paragraph message naming the axis and the margin and suggesting a
 setting that has it:
 
-- unstable (``ρ ≥ 1``) with the position loop to blame: the damping-ratio-1 setting of
-  ``ModalGains`` at this ``Λ`` (each axis at its own natural frequency ``√(K_ii/Λ_ii)``,
-  lowered until the sampled loop is stable), as stiffness and damping;
+- unstable (``ρ ≥ 1``) with the position loop to blame, or its position margin (the factor
+  on ``K`` and ``D``) below :data:`~forcelab.stability.margins.MIN_GAIN_MARGIN`: the
+  damping-ratio-1 setting of ``ModalGains`` at this ``Λ`` (each axis at its own natural
+  frequency ``√(K_ii/Λ_ii)``, lowered until its position margin is 2), as stiffness and
+  damping;
 - the force loop's gain margin below :data:`~forcelab.stability.margins.MIN_GAIN_MARGIN`, its
   integral margin (the factor on ``K_I`` alone) below the same, or its phase margin below
   :data:`~forcelab.stability.margins.MIN_PHASE_MARGIN`: the ``force_ki`` that has the
@@ -36,7 +38,8 @@ import numpy as np
 from forcelab.stability.core import Contact, LinearCore, unit
 from forcelab.stability.linearise import force_loop
 from forcelab.stability.margins import (MIN_GAIN_MARGIN, MIN_PHASE_MARGIN, UNSTABLE, Margins,
-                                        analyse, largest_stable_force_ki, spectral_radius)
+                                        analyse, largest_stable_force_ki, position_margin,
+                                        spectral_radius)
 
 #: ``simulate(stability=...)``: warn (the default), raise, or no check.
 MODES = ("warn", "strict", False)
@@ -62,15 +65,41 @@ class Finding:
     skipped: str | None = None
     integral_margin: float | None = None
 
+    @property
+    def verdict(self) -> str:
+        """``"stable"``, ``"short of margin"`` (warned, stable), ``"unstable"`` or ``"not
+        checked"`` (no linear core)."""
+        if self.margins is None:
+            return "not checked"
+        if not self.margins.stable:
+            return "unstable"
+        return "short of margin" if self.message else "stable"
+
+    @property
+    def margin_db(self) -> float:
+        """One number for a table or a map [dB]: ``20 log10`` of the smallest of the
+        position, gain and integral margins; for an unstable loop (every factor below 1:
+        the factor its gains must shrink by), of the largest (the easier remedy), so below
+        0 dB; NaN where not checked."""
+        m = self.margins
+        if m is None:
+            return math.nan
+        factors = [m.position_margin] + [v for v in (m.gain_margin, self.integral_margin)
+                                         if v is not None]
+        pick = min(factors) if m.stable else max(factors)
+        return 20.0 * math.log10(max(pick, 1e-6))
+
     def summary(self) -> dict:
         """The finding as plain numbers (a table's row, a JSON record)."""
         m = self.margins
         if m is None:
-            return {"checked": False, "reason": self.skipped}
+            return {"checked": False, "reason": self.skipped, "verdict": self.verdict,
+                    "margin_db": self.margin_db}
         return {"checked": True, "spectral_radius": m.spectral_radius, "axis": m.axis,
-                "gain_margin": m.gain_margin, "integral_margin": self.integral_margin,
-                "phase_margin": m.phase_margin, "force_axis": m.force_axis,
-                "warning": self.message}
+                "position_margin": m.position_margin, "gain_margin": m.gain_margin,
+                "integral_margin": self.integral_margin, "phase_margin": m.phase_margin,
+                "force_axis": m.force_axis, "verdict": self.verdict,
+                "margin_db": self.margin_db, "warning": self.message}
 
 
 def check_mode(mode):
@@ -143,7 +172,12 @@ def message(core: LinearCore, m: Margins, integral_margin, contact, dt,
         else:
             short.append(f"the linearised loop is unstable on axis {m.axis} (spectral "
                          f"radius {m.spectral_radius:.4f} >= 1)")
-    elif m.gain_margin is not None:
+    else:
+        if m.position_margin < MIN_GAIN_MARGIN:
+            short.append(f"the position loop's K and D may grow only "
+                         f"{m.position_margin:.3g}× before it is unstable (< "
+                         f"{MIN_GAIN_MARGIN:g})")
+    if m.stable and m.gain_margin is not None:
         if m.gain_margin < MIN_GAIN_MARGIN:
             short.append(f"the force loop along {m.force_axis} has a gain margin of "
                          f"{m.gain_margin:.3g} (K_F and K_I together; < {MIN_GAIN_MARGIN:g})")
@@ -166,7 +200,8 @@ def _rho(core, contact, dt, delay_ticks) -> float:
 def suggest(core: LinearCore, m: Margins, contact, dt, delay_ticks) -> str:
     """A setting with the margin (see the module)."""
     free = replace(core, force_kp=None, force_ki=None)
-    if _rho(free, contact, dt, delay_ticks) >= UNSTABLE:
+    if _rho(free, contact, dt, delay_ticks) >= UNSTABLE or (
+            m.stable and m.position_margin < MIN_GAIN_MARGIN) or m.gain_margin is None:
         return _modal(core, contact, dt, delay_ticks)
     k = core.task_dim
     ax = core.axes.index(m.force_axis) if m.force_axis in core.axes[:k] else 0
@@ -182,13 +217,14 @@ def suggest(core: LinearCore, m: Margins, contact, dt, delay_ticks) -> str:
 
 
 def _modal(core: LinearCore, contact, dt, delay_ticks) -> str:
-    """The damping-ratio-1 ``ModalGains`` setting at this ``Λ``, lowered until stable."""
+    """The damping-ratio-1 ``ModalGains`` setting at this ``Λ``, lowered until its position
+    margin is :data:`~forcelab.stability.margins.MIN_GAIN_MARGIN`."""
     lam = np.diag(core.inertia)
     w = np.sqrt(np.maximum(np.diag(core.stiffness), 1e-12) / lam)
     for _ in range(40):
         K, D = np.diag(lam * w * w), np.diag(2.0 * w * lam)
         c = replace(core, stiffness=K, damping=D)
-        if _rho(c, contact, dt, delay_ticks) < UNSTABLE:
+        if position_margin(c, contact, dt, delay_ticks) >= MIN_GAIN_MARGIN:
             break
         w = w * 0.7
     else:

@@ -11,7 +11,10 @@ command delay, and returns a :class:`Margins`:
   :func:`~forcelab.stability.linearise.force_loop`; found on the closed loop's spectral
   radius by a scan and bisection, so it holds for a loop with several crossings too); below
   1 when the loop is unstable as given (the factor that would stabilise it);
-- its **phase margin** [deg]: ``180° + ∠L`` where the return ratio ``L = −C (zI − A)⁻¹ B``
+- the **position margin**: the factor on the position loop's ``K`` and ``D`` together at
+  which it loses stability (every law has one; the only margin of a law without a force
+  loop);
+- the force loop's **phase margin** [deg]: ``180° + ∠L`` where the return ratio ``L = −C (zI − A)⁻¹ B``
   crosses ``|L| = 1`` on the unit circle (the smallest over the crossings; ``inf`` where
   ``|L|`` never reaches 1), the phase a delay or filter may add before the loop
   oscillates; ``None`` where the broken loop is itself unstable (the position loop with
@@ -54,6 +57,7 @@ class Margins:
     axis: str
     gain_margin: float | None
     phase_margin: float | None
+    position_margin: float
     force_axis: str | None
     crossover: float | None
     contact: Contact | None
@@ -71,8 +75,9 @@ class Margins:
                                         20.0 * math.log10(max(gm, 1e-300)))
 
     def short(self) -> str:
-        """One line: ``ρ``, and the force loop's margins where it has one."""
-        s = f"rho = {self.spectral_radius:.4f}"
+        """One line: ``ρ``, the position margin, and the force loop's margins where it has
+        one."""
+        s = f"rho = {self.spectral_radius:.4f}, position margin {_num(self.position_margin)}"
         if self.gain_margin is not None:
             s += f", force-loop gain margin {_num(self.gain_margin)}"
             if self.phase_margin is not None:
@@ -103,9 +108,27 @@ def gain_margin(loop: SampledLoop) -> float:
     """The force-measurement gain factor at which the closed loop first becomes unstable
     (``inf`` if none up to :data:`MAX_FACTOR`); for a loop unstable at 1, the largest
     factor below 1 that is stable (0 if none)."""
-    def rho(g):
-        return spectral_radius(loop.A + g * (loop.B @ loop.C))
+    BC = loop.B @ loop.C
+    return factor_margin(lambda g: spectral_radius(loop.A + g * BC))
 
+
+def position_margin(core: LinearCore, contact: Contact | None, dt: float,
+                    delay_ticks: int = 0) -> float:
+    """:func:`factor_margin` of the position loop: the factor on ``K`` and ``D`` together
+    (the force loop as given) at which the sampled loop first loses stability. The closed
+    loop is affine in that factor (``u`` is linear in ``K``, ``D``): two loops give all."""
+    one = force_loop(core, contact, dt, delay_ticks).closed
+    two = force_loop(replace(core, stiffness=2.0 * core.stiffness,
+                             damping=2.0 * core.damping), contact, dt, delay_ticks).closed
+    slope = two - one
+    return factor_margin(lambda g: spectral_radius(one + (g - 1.0) * slope))
+
+
+def factor_margin(rho: Callable[[float], float]) -> float:
+    """For ``rho(g)``, the spectral radius with some gains scaled by ``g``: the smallest
+    ``g > 1`` with ``rho ≥ 1`` (``inf`` if none up to :data:`MAX_FACTOR`), by a geometric
+    scan and bisection; where ``rho(1) ≥ 1``, the largest ``g < 1`` that is stable (0 if
+    none down to 1e-4)."""
     if rho(1.0) < UNSTABLE:
         grid = np.geomspace(1.0, MAX_FACTOR, 41)
         ok = 1.0
@@ -187,8 +210,9 @@ def analyse(core: LinearCore, contact: Contact | None, dt: float,
         if spectral_radius(loop.A) <= 1.0 + 1e-9:
             pm, wc = phase_margin(loop)
         force_axis = core.axes[int(np.argmax(np.abs(contact.normal)))]
-    return Margins(core.name, poles, rho, worst_axis(loop, core), gm, pm, force_axis,
-                   wc, contact, float(dt), int(delay_ticks))
+    return Margins(core.name, poles, rho, worst_axis(loop, core), gm, pm,
+                   position_margin(core, contact, dt, delay_ticks), force_axis, wc, contact,
+                   float(dt), int(delay_ticks))
 
 
 def stable_limit(rho: Callable[[float], float], lo: float, hi: float,

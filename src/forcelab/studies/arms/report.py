@@ -20,7 +20,8 @@ from forcelab.tasks.press import ARMS, press_metrics
 DURATION = 20.0
 HEADER = ["scenario", "plant", "force held, last 1 s [N]", "worst force error [%]",
           "orientation drift over 20 s [deg]", "smallest joint margin [rad] (joint)",
-          "null-space speed, last 1 s [rad/s]", "RMS slide error [m]", "wall [s]"]
+          "null-space speed, last 1 s [rad/s]", "RMS slide error [m]", "wall [s]",
+          "predicted margin [dB] (docs/stability.md)"]
 
 
 def _metric(name: str):
@@ -56,13 +57,18 @@ CLAIMS = (
 )
 
 
-def _row(name, result, plant) -> list:
+def _row(name, result, plant, finding) -> list:
     arm = result.meta["arm"]
     m = press_metrics(result, robots.get(arm))
     return [name, plant, f"{m['force_mean']:.3f} ({m['force_min']:.2f}..{m['force_max']:.2f})",
             m["force_error_pct"], m["orientation_drift_deg"],
             f"{m['joint_margin']:.3f} (q{m['joint_margin_joint'] + 1})", m["null_space_speed"],
-            m["rms_slide"], result.meta["wall_time_s"]]
+            m["rms_slide"], result.meta["wall_time_s"], _margin(finding)]
+
+
+def _margin(finding) -> str:
+    """The pre-run check's margin and verdict (``Finding.margin_db``, ``.verdict``)."""
+    return f"{finding.margin_db:.1f} ({finding.verdict})"
 
 
 def _figure(arm, runs, out_dir: Path, plant: str) -> None:
@@ -93,14 +99,18 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
         for name, sc in SCENARIOS.items():
             if not name.startswith(f"{arm}-press/") or name.endswith("-realistic"):
                 continue
+            # the prediction from the same closed loop as built for the run
+            finding = sc.setup(sc.configure({"sim.duration": DURATION}),
+                               plant).check_stability()
             try:
                 result = sc.run({"sim.duration": DURATION}, plant, progress=progress)
             except SimulationDiverged as exc:
-                rows.append([name, plant, f"diverged at {exc.t:.2f} s", *[""] * 6])
+                rows.append([name, plant, f"diverged at {exc.t:.2f} s", *[""] * 7,
+                             _margin(finding)])
                 continue
             result.save(out_dir / name.replace("/", "_"))
             runs.append((name, result))
-            rows.append(_row(name, result, plant))
+            rows.append(_row(name, result, plant, finding))
         _figure(arm, runs, out_dir, plant)
     write_table(out_dir / "arms_press", HEADER, rows)
     runs = RunCache(SCENARIOS, progress)
