@@ -370,3 +370,17 @@ def test_the_comparison_rows_carry_the_prediction_and_strict_fails_a_refused_pai
     assert "StabilityWarning" in next(r for r in rows if r.controller == "osc").warnings
     strict = compare(["wall-slide-2dof/osc"], duration=0.2, stability="strict")
     assert strict[0].verdict == "failed" and "phase margin of 11.2 deg" in strict[0].status
+
+
+def test_a_loop_stable_in_contact_but_not_in_free_space_is_warned_before_contact():
+    class Stub:
+        def linear_core(self, q):
+            # negative damping the wall's 50 N s/m outweighs in contact, not in free space
+            return LinearCore("Stub", np.diag([1.0, 1.0]), np.diag([100.0, 100.0]),
+                              np.diag([-5.0, 20.0]))
+
+    f = pre_run(Stub(), None, 1e-3, Contact(5000.0, 50.0), f_desired=(1.0, 0.0))
+    assert f.margins.stable and f.verdict == "short of margin"
+    assert f.message.startswith("Stub: the linearised loop is unstable on axis x")
+    assert "in free space" in f.message and "against the told contact" not in f.message
+    assert pre_run(Stub(), None, 1e-3, None).margins.spectral_radius > 1

@@ -5,7 +5,8 @@ stable, with margin, at the start configuration against the told contact?
 (``controller.linear_core(q)``, from its nominal model: the check never sees the plant's
 objects), closes the sampled loop against the told :class:`~forcelab.stability.core.Contact`
 (its normal along the reference's desired force at ``t = 0`` where it does not say; free
-space without a contact) with the run's control period and command delay
+space without a contact), and in free space too, as it is before contact (without the
+force loop, which is open there), with the run's control period and command delay
 (:mod:`forcelab.stability.linearise`), and returns a :class:`Finding`: the
 :class:`~forcelab.stability.margins.Margins` and, where the loop is unstable or below a
 stated margin, a one-paragraph message naming the axis and the margin and suggesting a
@@ -139,6 +140,10 @@ def pre_run(controller, q, dt: float, contact: Contact | None = None, f_desired=
                                      "the form τ = Jᵀ F + G)")
     contact = oriented(contact, f_desired, core.task_dim)
     m = analyse(core, contact, dt, delay_ticks)
+    free = None
+    if contact is not None:      # and before contact: the same law in free space
+        fm = analyse(replace(core, force_kp=None, force_ki=None), None, dt, delay_ticks)
+        free = message(core, fm, None, None, dt, delay_ticks)
     im = None
     if m.gain_margin is not None and m.force_axis is not None:
         ax = core.axes.index(m.force_axis)
@@ -146,7 +151,10 @@ def pre_run(controller, q, dt: float, contact: Contact | None = None, f_desired=
         if ki > 0 and m.stable:
             im = largest_stable_force_ki(core, contact, dt, ax, delay_ticks,
                                          hi=ki * 1e4) / ki
-    return Finding(m, message(core, m, im, contact, dt, delay_ticks), integral_margin=im)
+    text = message(core, m, im, contact, dt, delay_ticks)
+    if free is not None:
+        text = free if text is None else f"{text} And before contact: {free}"
+    return Finding(m, text, integral_margin=im)
 
 
 def _where(core: LinearCore, contact, dt, delay_ticks) -> str:
