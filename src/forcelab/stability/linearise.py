@@ -59,13 +59,28 @@ class SampledLoop:
         return self.A + self.B @ self.C
 
 
+#: The latest discretisations (:func:`zoh`), by their matrices' bytes: a check evaluates
+#: the same plant under many gains (the margins' scans), and ``expm`` costs more than the
+#: rest of a loop's build.
+_ZOH_CACHE: dict = {}
+_ZOH_KEEP = 16
+
+
 def zoh(A, B, dt: float):
-    """``(Φ, Γ)``: ``ẋ = A x + B u`` sampled with the input held over ``dt`` (exact)."""
-    n, m = A.shape[0], B.shape[1]
-    aug = np.zeros((n + m, n + m))
-    aug[:n, :n], aug[:n, n:] = A * dt, B * dt
-    E = expm(aug)
-    return E[:n, :n], E[:n, n:]
+    """``(Φ, Γ)``: ``ẋ = A x + B u`` sampled with the input held over ``dt`` (exact;
+    copies of a cached result for the same ``A``, ``B``, ``dt``)."""
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), float(dt))
+    hit = _ZOH_CACHE.get(key)
+    if hit is None:
+        n, m = A.shape[0], B.shape[1]
+        aug = np.zeros((n + m, n + m))
+        aug[:n, :n], aug[:n, n:] = A * dt, B * dt
+        E = expm(aug)
+        hit = (E[:n, :n], E[:n, n:])
+        if len(_ZOH_CACHE) >= _ZOH_KEEP:
+            _ZOH_CACHE.pop(next(iter(_ZOH_CACHE)))
+        _ZOH_CACHE[key] = hit
+    return hit[0].copy(), hit[1].copy()
 
 
 def force_loop(core: LinearCore, contact: Contact | None, dt: float,
