@@ -384,3 +384,27 @@ def test_a_loop_stable_in_contact_but_not_in_free_space_is_warned_before_contact
     assert f.message.startswith("Stub: the linearised loop is unstable on axis x")
     assert "in free space" in f.message and "against the told contact" not in f.message
     assert pre_run(Stub(), None, 1e-3, None).margins.spectral_radius > 1
+
+
+def test_the_maps_outcome_reads_the_true_force():
+    from types import SimpleNamespace
+
+    from forcelab.app.stability_map import outcome
+
+    t = np.linspace(0.0, 2.0, 2001)
+    fd = np.full((t.size, 1), 10.0)
+
+    def run(f):
+        return SimpleNamespace(t=t, f_contact=f.reshape(-1, 1), f_des=fd,
+                               x=np.zeros((t.size, 1)), x_des=np.zeros((t.size, 1)))
+
+    decay = 10.0 + 5.0 * np.exp(-5 * t) * np.cos(60 * t)
+    assert outcome(run(decay)) == "settled"
+    ring = 10.0 + 2.5 * np.cos(60 * t)                     # 25 % of f_d to the end
+    assert outcome(run(ring)) == "oscillating"
+    assert outcome(run(10.0 + 1.5 * np.cos(60 * t))) == "settled"    # 15 %: below 20 %
+    bounce = np.maximum(0.0, 10.0 + 12.0 * np.cos(60 * t))
+    assert outcome(run(bounce)) == "lost contact"
+    early = decay.copy()
+    early[:100] = 0.0                                      # reaching the wall at 0.1 s
+    assert outcome(run(early)) == "settled"
