@@ -183,22 +183,29 @@ def _all_names():
 
 
 def test_every_shipped_scenario_passes_the_check_or_its_doc_says_why():
-    """The whole catalog through simulate's own path (stability="strict", one tick): only
-    the documented pairs (EXPECTED_TO_WARN) fail it, and each of them does."""
+    """The whole catalog (papers' scenarios, pairs, aliases, twins) through the check
+    simulate makes (Setup.check_stability): only the documented pairs (EXPECTED_TO_WARN)
+    warn, and each of them does; and through simulate itself (stability="strict", one
+    tick) the same for one expected pair and two that pass."""
     warned, checked = set(), 0
     for name in _all_names():
+        f = catalog.get(name).setup().check_stability()
+        checked += f.margins is not None
+        if f.message is not None:
+            warned.add(name)
+    assert warned == EXPECTED_TO_WARN
+    assert checked >= 40                               # the task-space laws' entries
+    for name in ("wall-slide-2dof/osc", "panda-press/parallel", "ur5-press/osc"):
         s = catalog.get(name).setup()
         s.duration, s.stability = s.dt_control, "strict"
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
                 s.simulate()
+                refused = False
             except UnstableGains:
-                warned.add(name)
-        checked += getattr(s.controller, "linear_core", lambda q: None)(
-            s.q0 if s.q0 is not None else s.plant.observe(np.zeros(s.plant.nq)).q) is not None
-    assert warned == EXPECTED_TO_WARN
-    assert checked >= 40                               # the task-space laws' entries
+                refused = True
+        assert refused == (name in EXPECTED_TO_WARN), name
 
 
 def test_the_check_changes_nothing_of_a_run_bitwise():
