@@ -63,7 +63,6 @@ class Setup:
                         safety=self.safety, max_speed=self.max_speed,
                         stability=self.stability, contact=self.contact)
 
-
     def check_stability(self):
         """The pre-run stability check's :class:`~forcelab.stability.check.Finding` for this
         closed loop, as :func:`forcelab.simulate` makes it before the first tick: the

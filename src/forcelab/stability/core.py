@@ -125,7 +125,7 @@ class Contact:
         if self.normal is not None:
             object.__setattr__(self, "normal", tuple(unit(self.normal, "contact normal")))
 
-    def along(self, normal) -> "Contact":
+    def along(self, normal) -> Contact:
         """This contact with its normal set (``normal`` a task-frame direction)."""
         return Contact(self.stiffness, self.damping, tuple(unit(normal, "contact normal")))
 

@@ -27,8 +27,8 @@ command delay, and returns a :class:`Margins`:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Callable
 
 import numpy as np
 
