@@ -415,3 +415,39 @@ def test_the_maps_outcome_reads_the_true_force():
     early = decay.copy()
     early[:100] = 0.0                                      # reaching the wall at 0.1 s
     assert outcome(run(early)) == "settled"
+
+
+def test_the_expected_osc_warning_is_borne_out_in_simulation():
+    """docs/stability.md, "Expected warnings": wall-slide-2dof/osc's integral margin is 1.63;
+    its shipped K_I holds contact, 1.8× it loses contact (measured: lost at 1.55×)."""
+    sc = catalog.get("wall-slide-2dof/osc")
+    f = sc.setup().check_stability()
+    assert f.integral_margin == pytest.approx(1.63, abs=0.05)
+    ki = np.array(sc.config.controller.force_ki)
+    for factor, lost in ((1.0, False), (1.8, True)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = sc.run({"controller.force_ki": tuple(factor * ki), "sim.duration": 3.0},
+                       stability=False)
+        fx = r.f_contact[:, 0]
+        assert bool(np.any(fx[r.t > 0.5] <= 0.0)) == lost, factor
+
+
+def test_a_strict_sweep_runs_no_point_the_check_refuses(tmp_path):
+    from typer.testing import CliRunner
+
+    from forcelab.cli import app
+    from forcelab.scenarios.sweeps import sweep
+
+    grid = {"controller.force_ki": [(30.0, 0.0), (400.0, 0.0)]}
+    points = sweep("baseline/parallel-force-wall", grid, fixed={"sim.duration": 0.2},
+                   stability="strict")
+    assert points[0].error is None and points[0].metrics
+    assert points[1].metrics is None and points[1].error.startswith(
+        "refused: ParallelForcePosition: the force loop along x makes")
+    res = CliRunner().invoke(app, ["sweep", "baseline/parallel-force-wall", "--grid",
+                                   "controller.force_ki=(30,0)", "--strict", "--set",
+                                   "sim.duration=0.2", "--out", str(tmp_path), "--no-plot"])
+    assert res.exit_code == 0, res.output
+    res = CliRunner().invoke(app, ["sweep", "wall-slide-2dof", "--samples", "2", "--strict"])
+    assert res.exit_code == 2 and "--strict applies to grid sweeps" in res.output

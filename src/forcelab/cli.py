@@ -426,6 +426,23 @@ def _literal(text: str):
         return text
 
 
+def _top_level(item: str) -> str:
+    """``key=(1,2),(3,4)`` with the commas inside brackets replaced by ``\x00`` in the
+    values, so that :func:`_parse_grid` splits only between values (a tuple-valued key
+    such as ``controller.force_ki``); put back by :func:`_untuple`."""
+    depth, out = 0, []
+    for ch in item:
+        depth += ch in "([" and 1 or 0
+        depth -= ch in ")]" and 1 or 0
+        out.append("\x00" if ch == "," and depth > 0 else ch)
+    return "".join(out)
+
+
+def _untuple(spec: dict) -> dict:
+    return {k: [_literal(v.replace("\x00", ",")) if isinstance(v, str) else v for v in vals]
+            for k, vals in spec.items()}
+
+
 def _sweep_table(stem: Path, spec: dict, points: list, units: dict) -> Path:
     from forcelab.report.tables import write_table
     from forcelab.scenarios.sweeps import METRIC_UNITS, with_unit
@@ -480,7 +497,10 @@ def sweep(name: str = typer.Argument(
           plot: bool = typer.Option(True, "--plot/--no-plot", help="write the figure"),
           out: Path | None = typer.Option(
               None, help="grid: output folder (default forcelab-out/sweeps); Monte Carlo: the "
-                         "sweep's folder (default forcelab-out/sweeps/NAME-montecarlo)")) -> None:
+                         "sweep's folder (default forcelab-out/sweeps/NAME-montecarlo)"),
+          strict: bool = typer.Option(
+              False, "--strict", help="grid: do not run a point whose linearised loop is "
+                                      "unstable or short of margin (its error says why)")) -> None:
     """Sweep a scenario over a grid (--grid), or controllers over random conditions (--samples).
 
     Grid: a CSV/Markdown table of true-signal metrics (units in the header) and a figure;
@@ -497,10 +517,13 @@ def sweep(name: str = typer.Argument(
         if controllers or resume:
             _fail(f"{'--controllers' if controllers else '--resume'} applies to Monte Carlo "
                   "sweeps (--samples N), not to --grid")
-        _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out)
+        _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out,
+                    "strict" if strict else "warn")
     else:
         if grid:
             _fail("give either --grid (a grid sweep) or --samples (Monte Carlo), not both")
+        if strict:
+            _fail("--strict applies to grid sweeps (--grid), not to --samples")
         _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resume, plot,
                     out)
 
@@ -526,14 +549,15 @@ def _cluster_env(local: bool) -> None:
         os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
 
 
-def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) -> None:
+def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out,
+                stability="warn") -> None:
     from forcelab import scenarios
     from forcelab.config import flatten, parse_assignments
     from forcelab.scenarios.sweeps import check_address, grid_points, open_client, plot_grid
     from forcelab.scenarios.sweeps import sweep as run_sweep
 
     try:
-        spec = _parse_grid(grid)
+        spec = _untuple(_parse_grid([_top_level(item) for item in grid]))
         fixed = parse_assignments(set_)
         both = [k for k in fixed if k in spec]
         if both:
@@ -565,7 +589,7 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
             bar = _Bar(prog)
             bar.start(f"sweep {name}")
             points = run_sweep(name, spec, range(seeds), client=client, progress=bar,
-                               out=points_dir, fixed=fixed)
+                               out=points_dir, fixed=fixed, stability=stability)
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:  # a value the library checks only when it builds a point
@@ -580,10 +604,14 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
     console.print(f"saved {csv_path}" + _kept_note(wanted, stem, "sweep"), soft_wrap=True,
                   highlight=False)
     _refresh_page(stem.parent)
-    diverged = sum(1 for p in points if p.error)
-    if diverged:
-        _fail(f"{diverged} of {len(points)} sweep points diverged; see the error column of "
-              f"{csv_path}", 3)
+    refused = sum(1 for p in points if p.error and p.error.startswith("refused: "))
+    diverged = sum(1 for p in points if p.error) - refused
+    if diverged or refused:
+        what = " and ".join(w for n, w in ((diverged, f"{diverged} of {len(points)} sweep "
+                                                      "points diverged"),
+                                           (refused, f"{refused} of {len(points)} were "
+                                                     "refused as unstable (--strict)")) if n)
+        _fail(f"{what}; see the error column of {csv_path}", 3)
 
 
 def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resume, plot,
@@ -925,23 +953,6 @@ def identify(name: str,
                   f"{found.rms_told:.3g} N m told (torques {found.rms_torque:.3g} N m RMS)")
     paths = write(found, out / name.replace("/", "_"))
     console.print("saved " + " and ".join(str(p) for p in paths))
-
-
-def _top_level(item: str) -> str:
-    """``key=(1,2),(3,4)`` with the commas inside brackets replaced by ``\x00`` in the
-    values, so that :func:`_parse_grid` splits only between values (a tuple-valued key
-    such as ``controller.force_ki``); put back by :func:`_untuple`."""
-    depth, out = 0, []
-    for ch in item:
-        depth += ch in "([" and 1 or 0
-        depth -= ch in ")]" and 1 or 0
-        out.append("\x00" if ch == "," and depth > 0 else ch)
-    return "".join(out)
-
-
-def _untuple(spec: dict) -> dict:
-    return {k: [_literal(v.replace("\x00", ",")) if isinstance(v, str) else v for v in vals]
-            for k, vals in spec.items()}
 
 
 @app.command()

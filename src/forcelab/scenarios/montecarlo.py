@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +40,7 @@ from forcelab.scenario import Scenario
 from forcelab.scenarios import catalog
 from forcelab.scenarios.sweeps import METRIC_UNITS, run_points, sweep_metrics, with_unit
 from forcelab.sim.simulate import SimulationDiverged
+from forcelab.stability.check import StabilityWarning
 from forcelab.validation import choice
 from forcelab.verdicts import STATUSES, judge
 
@@ -233,9 +235,14 @@ def plan(ents: list[Entry], samples: int, seed: int) -> list[Plan]:
 
 def _run(ref, fixed: dict, overrides: dict, run_seed: int) -> tuple:
     """A point, wherever it runs: ``(outcome, metrics, error, verdict)``: a finished run's
-    outcome is its verdict's status and ``verdict`` its one-line text."""
+    outcome is its verdict's status and ``verdict`` its one-line text. The pre-run
+    stability check's warning is not shown for a point (a random condition whose loop is
+    short of margin is what the verdicts measure; on a dask worker it would print in
+    Python's two-line form); the run is bitwise the same either way."""
     try:
-        result = _find(ref).run({**fixed, **overrides}, seed=run_seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", StabilityWarning)
+            result = _find(ref).run({**fixed, **overrides}, seed=run_seed)
     except SafeStop as exc:
         cause = getattr(exc, "cause", None)
         return "stopped", None, f"[{cause}] {exc}" if cause else str(exc), None

@@ -29,6 +29,7 @@ from forcelab.files import atomic_write_text, jsonable
 from forcelab.metrics import axes, summary, task_errors
 from forcelab.scenarios.catalog import config, run
 from forcelab.sim.simulate import SimulationDiverged
+from forcelab.stability.check import UnstableGains
 
 #: The unit of every metric :func:`sweep_metrics` returns (tables print it in the header).
 METRIC_UNITS = {"iae_position": "m s", "rms_position": "m", "iae_joint": "rad s",
@@ -255,13 +256,16 @@ def grid_points(grid: dict) -> list[dict]:
     return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
 
 
-def _run_point(name: str, overrides: dict, seed: int, fixed: dict | None = None) -> SweepPoint:
+def _run_point(name: str, overrides: dict, seed: int, fixed: dict | None = None,
+               stability="warn") -> SweepPoint:
     fixed = dict(fixed or {})
     try:
-        result = run(name, {**fixed, **overrides}, seed=seed)
+        result = run(name, {**fixed, **overrides}, seed=seed, stability=stability)
         return SweepPoint(overrides, seed, sweep_metrics(result), fixed=fixed)
     except (SimulationDiverged, SafeStop) as exc:      # a point's outcome, not an error
         return SweepPoint(overrides, seed, None, str(exc), fixed=fixed)
+    except UnstableGains as exc:                        # stability="strict": not run
+        return SweepPoint(overrides, seed, None, f"refused: {exc}", fixed=fixed)
 
 
 def point_path(out, k: int) -> Path:
@@ -276,7 +280,7 @@ def _write_point(out, name: str, k: int, point: SweepPoint) -> None:
 
 
 def sweep(name: str, grid: dict, seeds=(0,), client=None, progress=None,
-          out=None, fixed: dict | None = None) -> list[SweepPoint]:
+          out=None, fixed: dict | None = None, stability="warn") -> list[SweepPoint]:
     """Run ``name`` at every point of ``grid`` × ``seeds``.
 
     Parameters
@@ -295,6 +299,9 @@ def sweep(name: str, grid: dict, seeds=(0,), client=None, progress=None,
         overrides, seed, metrics, error, fixed) as soon as it finishes, atomically.
     fixed : dict, optional
         Overrides every point shares (a grid key wins over a fixed one).
+    stability : "warn", "strict" or False
+        The pre-run stability check of every point (:func:`forcelab.simulate`);
+        ``"strict"``: a point it refuses is not run, its error ``"refused: ..."``.
 
     Returns
     -------
@@ -318,7 +325,7 @@ def sweep(name: str, grid: dict, seeds=(0,), client=None, progress=None,
         if progress is not None:
             progress(finished, len(points))
 
-    args = [(name, p, s, fixed) for p, s in points]
+    args = [(name, p, s, fixed, stability) for p, s in points]
     if client == "dask":
         with open_client() as own:
             return run_points(_run_point, args, own, done)
