@@ -81,10 +81,11 @@ def _run_warnings(seen: list):
     from forcelab.controllers.task_space import GainWarning
     from forcelab.sim.checks import ContactWarning
     from forcelab.sim.simulate import LimitWarning
+    from forcelab.stability.check import StabilityWarning
 
     pid = os.getpid()
     with warnings.catch_warnings():
-        for category in (ContactWarning, GainWarning, LimitWarning):
+        for category in (ContactWarning, GainWarning, LimitWarning, StabilityWarning):
             warnings.simplefilter("always", category)
         shown = warnings.showwarning
 
@@ -280,7 +281,10 @@ def run(name: str,
                                   "own contact)"),
         out: Path = typer.Option(Path("forcelab-out/runs"), help="output folder"),
         seed: int = typer.Option(0, min=0, help="noise seed"),
-        plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
+        plot: bool = typer.Option(False, "--plot", help="write the standard figure"),
+        strict: bool = typer.Option(False, "--strict", help="refuse gains whose linearised "
+                                    "loop is unstable or short of margin (docs/stability.md) "
+                                    "instead of warning")) -> None:
     """Run one scenario; save NPZ, CSV and MAT results (and a figure with --plot)."""
     from forcelab import SafeStop, SimulationDiverged, scenarios
     from forcelab.config import parse_assignments
@@ -296,7 +300,8 @@ def run(name: str,
         with _progress() as prog, _run_warnings(seen):
             bar = _Bar(prog)
             bar.start(name)
-            result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar)
+            result = scenarios.run(name, overrides, plant=plant, seed=seed, progress=bar,
+                                   stability="strict" if strict else "warn")
     except ValueError as exc:  # the library's refusal of a parameter it checks at build time
         _fail(exc)
     except (SimulationDiverged, SafeStop) as exc:
@@ -421,6 +426,23 @@ def _literal(text: str):
         return text
 
 
+def _top_level(item: str) -> str:
+    """``key=(1,2),(3,4)`` with the commas inside brackets replaced by ``\x00`` in the
+    values, so that :func:`_parse_grid` splits only between values (a tuple-valued key
+    such as ``controller.force_ki``); put back by :func:`_untuple`."""
+    depth, out = 0, []
+    for ch in item:
+        depth += ch in "([" and 1 or 0
+        depth -= ch in ")]" and 1 or 0
+        out.append("\x00" if ch == "," and depth > 0 else ch)
+    return "".join(out)
+
+
+def _untuple(spec: dict) -> dict:
+    return {k: [_literal(v.replace("\x00", ",")) if isinstance(v, str) else v for v in vals]
+            for k, vals in spec.items()}
+
+
 def _sweep_table(stem: Path, spec: dict, points: list, units: dict) -> Path:
     from forcelab.report.tables import write_table
     from forcelab.scenarios.sweeps import METRIC_UNITS, with_unit
@@ -475,7 +497,10 @@ def sweep(name: str = typer.Argument(
           plot: bool = typer.Option(True, "--plot/--no-plot", help="write the figure"),
           out: Path | None = typer.Option(
               None, help="grid: output folder (default forcelab-out/sweeps); Monte Carlo: the "
-                         "sweep's folder (default forcelab-out/sweeps/NAME-montecarlo)")) -> None:
+                         "sweep's folder (default forcelab-out/sweeps/NAME-montecarlo)"),
+          strict: bool = typer.Option(
+              False, "--strict", help="grid: do not run a point whose linearised loop is "
+                                      "unstable or short of margin (its error says why)")) -> None:
     """Sweep a scenario over a grid (--grid), or controllers over random conditions (--samples).
 
     Grid: a CSV/Markdown table of true-signal metrics (units in the header) and a figure;
@@ -492,10 +517,13 @@ def sweep(name: str = typer.Argument(
         if controllers or resume:
             _fail(f"{'--controllers' if controllers else '--resume'} applies to Monte Carlo "
                   "sweeps (--samples N), not to --grid")
-        _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out)
+        _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out,
+                    "strict" if strict else "warn")
     else:
         if grid:
             _fail("give either --grid (a grid sweep) or --samples (Monte Carlo), not both")
+        if strict:
+            _fail("--strict applies to grid sweeps (--grid), not to --samples")
         _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resume, plot,
                     out)
 
@@ -521,14 +549,15 @@ def _cluster_env(local: bool) -> None:
         os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
 
 
-def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) -> None:
+def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out,
+                stability="warn") -> None:
     from forcelab import scenarios
     from forcelab.config import flatten, parse_assignments
     from forcelab.scenarios.sweeps import check_address, grid_points, open_client, plot_grid
     from forcelab.scenarios.sweeps import sweep as run_sweep
 
     try:
-        spec = _parse_grid(grid)
+        spec = _untuple(_parse_grid([_top_level(item) for item in grid]))
         fixed = parse_assignments(set_)
         both = [k for k in fixed if k in spec]
         if both:
@@ -560,7 +589,7 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
             bar = _Bar(prog)
             bar.start(f"sweep {name}")
             points = run_sweep(name, spec, range(seeds), client=client, progress=bar,
-                               out=points_dir, fixed=fixed)
+                               out=points_dir, fixed=fixed, stability=stability)
     except KeyboardInterrupt:
         _fail(f"interrupted; {kept()}", 130)
     except ValueError as exc:  # a value the library checks only when it builds a point
@@ -575,10 +604,14 @@ def _grid_sweep(name, grid, set_, seeds, dask, scheduler, workers, plot, out) ->
     console.print(f"saved {csv_path}" + _kept_note(wanted, stem, "sweep"), soft_wrap=True,
                   highlight=False)
     _refresh_page(stem.parent)
-    diverged = sum(1 for p in points if p.error)
-    if diverged:
-        _fail(f"{diverged} of {len(points)} sweep points diverged; see the error column of "
-              f"{csv_path}", 3)
+    refused = sum(1 for p in points if p.error and p.error.startswith("refused: "))
+    diverged = sum(1 for p in points if p.error) - refused
+    if diverged or refused:
+        what = " and ".join(w for n, w in ((diverged, f"{diverged} of {len(points)} sweep "
+                                                      "points diverged"),
+                                           (refused, f"{refused} of {len(points)} were "
+                                                     "refused as unstable (--strict)")) if n)
+        _fail(f"{what}; see the error column of {csv_path}", 3)
 
 
 def _montecarlo(name, controllers, set_, samples, seed, scheduler, workers, resume, plot,
@@ -718,7 +751,10 @@ def compare(entries: list[str] | None = typer.Argument(
             estimator_names: str | None = typer.Option(
                 None, "--estimator-names", help="with --estimators: comma-separated "
                 "estimators (default: every estimator)"),
-            out: Path = typer.Option(Path("forcelab-out/compare"), help="output folder")) -> None:
+            out: Path = typer.Option(Path("forcelab-out/compare"), help="output folder"),
+            strict: bool = typer.Option(False, "--strict", help="refuse (a failed row) a run "
+                                        "whose linearised loop is unstable or short of "
+                                        "margin, instead of warning")) -> None:
     """Every controller on the common tasks (or, with --estimators, every force estimator
     against the true contact force); write one table (CSV, Markdown) and one plot per task.
 
@@ -772,7 +808,7 @@ def compare(entries: list[str] | None = typer.Argument(
         _fail(exc)
     rows = _batch("compare", lambda progress: run_compare(
         entries, names(tasks), names(controllers), plants, duration=duration,
-        progress=progress, common=common))
+        progress=progress, common=common, stability="strict" if strict else "warn"))
     paths = write_comparison(out, rows)
     console.print(ranked_summary(rows), markup=False, highlight=False, soft_wrap=True)
     console.print(f"saved {', '.join(str(p) for p in paths)}")
@@ -921,6 +957,70 @@ def identify(name: str,
                   f"{found.rms_told:.3g} N m told (torques {found.rms_torque:.3g} N m RMS)")
     paths = write(found, out / name.replace("/", "_"))
     console.print("saved " + " and ".join(str(p) for p in paths))
+
+
+@app.command()
+def stability(name: str = typer.Argument(..., help="scenario (any catalog name)"),
+              grid: list[str] | None = typer.Option(
+                  None, "--grid", help="key=v1,v2,... (one or two; e.g. environment."
+                  "stiffness, a controller gain, faults.delay_ticks, sim.dt_control)"),
+              set_: list[str] | None = typer.Option(None, "--set",
+                                                    help="fixed override key=value"),
+              plant: str = typer.Option("model", help="true plant of the simulated cells"),
+              scheduler: str | None = typer.Option(
+                  None, help="run the cells on an existing dask cluster: tcp://HOST:PORT"),
+              workers: int | None = typer.Option(
+                  None, min=1, help="local worker processes (1: serial; default: serial, "
+                                    "or one per core with --dask)"),
+              dask: bool = typer.Option(False, "--dask", help="run on a local dask cluster"),
+              plot: bool = typer.Option(True, "--plot/--no-plot", help="write the heat map"),
+              out: Path = typer.Option(Path("forcelab-out/stability"),
+                                       help="output folder")) -> None:
+    """A stability map: the predicted margin of NAME's linearised loop over one or two
+    parameters (a heat map, the predicted boundary at 0 dB outlined) with each cell's
+    simulated outcome (settled, oscillating, lost contact, diverged) drawn on it; the
+    table beside it as CSV and Markdown. Cells run like a sweep's points (serially, or on
+    dask). See docs/stability.md."""
+    from forcelab.app.stability_map import stability_map, write_map
+    from forcelab.config import flatten, parse_assignments
+    from forcelab.scenarios.catalog import config, get
+    from forcelab.scenarios.sweeps import check_address, open_client
+
+    try:
+        if not grid:
+            raise ValueError("give --grid key=v1,v2,... (one or two)")
+        spec = _untuple(_parse_grid([_top_level(item) for item in grid]))
+        fixed = parse_assignments(set_)
+        both = [k for k in fixed if k in spec]
+        if both:
+            raise ValueError(f"{both[0]!r} is given both in --set and in --grid")
+        if plant not in get(name).plants:
+            raise ValueError(f"plant {plant!r}: {name} runs on {', '.join(get(name).plants)}")
+        held = {p.key: p.value for p in flatten(config(name, fixed))}
+        fixed = {k: held[k] for k in fixed}  # as the configuration holds them: 2.0, not "2"
+        if scheduler is not None:
+            check_address(scheduler)
+    except BAD_INPUT as exc:
+        _fail(exc)
+    n_workers = workers if workers is not None else (None if dask else 1)
+    _cluster_env(n_workers != 1 and scheduler is None)
+    seen: list[str] = []
+    try:
+        with open_client(scheduler, n_workers) as client, _progress() as prog, \
+                _run_warnings(seen):
+            bar = _Bar(prog)
+            bar.start(f"stability {name}")
+            cells = stability_map(name, spec, fixed, client, bar, plant)
+    except KeyboardInterrupt:
+        _fail("interrupted; nothing saved", 130)
+    except ValueError as exc:
+        _fail(exc)
+    _show_warnings(seen)
+    folder = fresh_folder(out / name.replace("/", "_"))
+    paths = write_map(folder / "stability", cells, spec, fixed, title=name, plot=plot)
+    console.print(paths[1].read_text(), markup=False, highlight=False, soft_wrap=True)
+    console.print("saved " + ", ".join(str(p) for p in paths), soft_wrap=True,
+                  highlight=False)
 
 
 def main(argv: list[str] | None = None) -> None:
