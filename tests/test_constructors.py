@@ -439,7 +439,7 @@ def test_corpus_size():
 
 # --------------------------------------------------------------------------- robots.get
 N_JOINTS = {"planar-2dof": 2, "reconfigurable-3dof": 3, "config-a": 2, "config-b": 2,
-            "vertical-2link-point-mass": 2, "exoskeleton-2dof": 2, "panda": 7, "ur5": 6}
+            "vertical-2link-point-mass": 2, "exoskeleton-2dof": 2, "panda": 7, "ur5": 6, "fr3": 7}
 
 
 @pytest.mark.parametrize("name", robots.names())

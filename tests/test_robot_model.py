@@ -99,7 +99,8 @@ def test_inverse_kinematics_round_trip(rng):
 
 def test_assembly_and_names():
     assert set(robots.names()) == {"planar-2dof", "reconfigurable-3dof", "config-a", "config-b",
-                                   "vertical-2link-point-mass", "exoskeleton-2dof", "panda", "ur5"}
+                                   "vertical-2link-point-mass", "exoskeleton-2dof", "panda", "ur5",
+                                   "fr3"}
     assert robots.get("panda").nq == 7 and robots.get("ur5").nq == 6
     r = robots.get("vertical-2link-point-mass")
     q = np.zeros(2)
@@ -112,7 +113,7 @@ def test_assembly_and_names():
 
 
 @pytest.mark.parametrize("call, match", [
-    (lambda: robots.get("nope"), "unknown robot 'nope' \\(8 are known\\)"),
+    (lambda: robots.get("nope"), "unknown robot 'nope' \\(9 are known\\)"),
     (lambda: robots.get("planar-2dof", colour="red"), "unknown parameter 'colour'"),
     (lambda: robots.get("planar-2dof", masses=(-1.0, 1.0)), "link mass must be >= 0"),
     (lambda: assemble([LinkModule()]), "alternate"),

@@ -41,7 +41,7 @@ NATIVE_FRICTION = 0.5
 #: Radius [m] of the native contact's tool sphere, per arm: the Panda's finger collision
 #: capsules (``panda_collision.urdf``, 0.015 m); the UR5's ``ee_link`` collision box of 1 cm
 #: (half its side); every other arm a point tool of :data:`EE_RADIUS`.
-TOOL_RADIUS = {"panda": 0.015, "ur5": 0.005}
+TOOL_RADIUS = {"panda": 0.015, "ur5": 0.005, "fr3": 0.015}
 #: Per-arm time constants [s] where MuJoCo's default gives a contact more than 10× stiffer
 #: than the arm's task's surface: the smallest of the 1-2-5 series (0.02, 0.05, 0.1, …) that
 #: brings it within 10× (the planar 2-dof wall, 5 kN/m: 15.7× at 0.02 s, 2.6× at 0.05 s;

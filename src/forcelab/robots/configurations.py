@@ -11,6 +11,7 @@ import inspect
 import numpy as np
 
 from forcelab.robots.example_robots import panda, ur5
+from forcelab.robots.franka import fr3
 from forcelab.robots.model import RobotModel
 from forcelab.robots.modules import JointModule, LinkModule, assemble
 from forcelab.validation import as_vector, choice, finite, positive
@@ -144,11 +145,12 @@ _BUILDERS = {
     "exoskeleton-2dof": exoskeleton_2dof,
     "panda": panda,       # real arms, from example-robot-data
     "ur5": ur5,
+    "fr3": fr3,           # Franka Research 3, franka_description (robots/data/fr3)
 }
 
 
 def names() -> list[str]:
-    """Names of the arms: the papers' and the real ones (``panda``, ``ur5``)."""
+    """Names of the arms: the papers' and the real ones (``panda``, ``ur5``, ``fr3``)."""
     return sorted(_BUILDERS)
 
 

@@ -2,8 +2,9 @@
 
 Each Pinocchio joint becomes a MuJoCo body at the same placement with a hinge (or slide)
 joint on the same axis and the same inertial parameters, so ``mj_fullM`` and ``qfrc_bias``
-are an independent route to ``M(q)`` and ``C(q, v) v + G(q)``. The end effector is a site
-``ee``. MuJoCo rejects singular body inertias, so principal moments are floored at
+are an independent route to ``M(q)`` and ``C(q, v) v + G(q)`` (a joint's ``armature``, the
+reflected rotor inertia, goes with it; none is written where the model has none). The end
+effector is a site ``ee``. MuJoCo rejects singular body inertias, so principal moments are floored at
 ``1e-9`` kg m² (a thin rod's axial moment, which a planar arm never excites). The ``ee``
 site carries the end-effector frame's placement, position and orientation, so MuJoCo's
 ``site_xmat`` is the end effector's rotation.
@@ -54,6 +55,11 @@ def to_mjcf(robot, timestep: float = 1e-3, integrator: str = "RK4", limits: bool
              f'  <option timestep="{timestep}" gravity="{_vec(g)}" integrator="{integrator}"/>',
              '  <worldbody>']
     ee = model.frames[robot.ee_id]
+    rotor = np.asarray(model.armature, float)
+
+    def armature(j) -> str:      # the reflected rotor inertia, written only where it is set
+        return f' armature="{rotor[j]:.12g}"' if rotor[j] else ""
+
     depth = 0
     for i in range(1, model.njoints):
         if model.parents[i] != i - 1:
@@ -76,7 +82,8 @@ def to_mjcf(robot, timestep: float = 1e-3, integrator: str = "RK4", limits: bool
                   f'quat="{_quat(M.rotation)}">',
                   f'{ind}  <joint name="{model.names[i]}" type="{kind}" axis="{_vec(axis)}" '
                   f'range="{lo:.9g} {hi:.9g}" limited="{limited}" '
-                  f'damping="{damping[i - 1]:.12g}" frictionloss="{frictionloss[i - 1]:.12g}"/>',
+                  f'damping="{damping[i - 1]:.12g}" frictionloss="{frictionloss[i - 1]:.12g}"'
+                  f'{armature(i - 1)}/>',
                   f'{ind}  <inertial pos="{_vec(I.lever)}" '
                   f'mass="{max(I.mass, _MIN_INERTIA):.12g}" fullinertia="{inertia}"/>']
         if i == ee.parentJoint:

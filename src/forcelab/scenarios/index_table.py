@@ -119,6 +119,33 @@ INDEX = {
             '0.9091, mass_spread 0.05, com_offset 0.005, surface_offset 0.002, force_bias 0.1, '
             'viscous_friction 0.02, coulomb_friction 0.05, encoder_noise_std 1e-05, '
             'force_noise_std 0.05, velocity_noise_std 0.014, torque_noise_std 0.02)',
+        'fr3-press/impedance':
+            'Cartesian impedance, full pose + null-space posture, no force sensor: fr3 presses '
+            'a table at 10 N while sliding',
+        'fr3-press/impedance-realistic':
+            'Cartesian impedance, full pose + null-space posture, no force sensor: fr3 presses '
+            'a table at 10 N while sliding — realistic condition (mass_scale 0.9091, '
+            'mass_spread 0.05, com_offset 0.005, surface_offset 0.002, force_bias 0.1, '
+            'viscous_friction 0.02, coulomb_friction 0.05, encoder_noise_std 1e-05, '
+            'force_noise_std 0.05, velocity_noise_std 0.014, torque_noise_std 0.02)',
+        'fr3-press/osc':
+            'operational-space control shaped by Λ(q), with the PI force loop: fr3 presses a '
+            'table at 10 N while sliding',
+        'fr3-press/osc-realistic':
+            'operational-space control shaped by Λ(q), with the PI force loop: fr3 presses a '
+            'table at 10 N while sliding — realistic condition (mass_scale 0.9091, mass_spread '
+            '0.05, com_offset 0.005, surface_offset 0.002, force_bias 0.1, viscous_friction '
+            '0.02, coulomb_friction 0.05, encoder_noise_std 1e-05, force_noise_std 0.05, '
+            'velocity_noise_std 0.014, torque_noise_std 0.02)',
+        'fr3-press/parallel':
+            'parallel force/position (PI force + full-pose PD): fr3 presses a table at 10 N '
+            'while sliding',
+        'fr3-press/parallel-realistic':
+            'parallel force/position (PI force + full-pose PD): fr3 presses a table at 10 N '
+            'while sliding — realistic condition (mass_scale 0.9091, mass_spread 0.05, '
+            'com_offset 0.005, surface_offset 0.002, force_bias 0.1, viscous_friction 0.02, '
+            'coulomb_friction 0.05, encoder_noise_std 1e-05, force_noise_std 0.05, '
+            'velocity_noise_std 0.014, torque_noise_std 0.02)',
         'huang/ablation-no-dob':
             'Paper D ablation: disturbance observer off (Subject 1, improved observer)',
         'huang/ablation-no-dob-realistic':

@@ -1,10 +1,11 @@
 """The table press on a real arm: press a compliant table at 10 N while sliding along it.
 
-A Panda or a UR5 (``example-robot-data``) starts in its tool-down ``READY`` pose with the tool
-point on the table's surface. It presses down with ``f_d = 10`` N (the force it exerts on the
+A Panda or a UR5 (``example-robot-data``) or an FR3 (``franka_description``,
+:mod:`forcelab.robots.franka`) starts in its tool-down ``READY`` pose with the tool point on the
+table's surface. It presses down with ``f_d = 10`` N (the force it exerts on the
 table points along −z) while sliding ``0.1`` m back and forth along world x
 (``x_d = x₀ + 0.05 sin(ω t)``), holding its start orientation (``ref.R``) and, on the Panda,
-its elbow posture in the null space. Motion axes: task x, y (0, 1); force axis: z (2).
+its elbow posture in the null space (the Panda's and the FR3's). Motion axes: task x, y (0, 1); force axis: z (2).
 
 The table is a Kelvin–Voigt plane (:class:`~forcelab.environments.SpringWall`), 20 kN/m: a
 padded bench top or a compliant fixture, soft enough for a Jacobian-transpose law without
@@ -31,7 +32,7 @@ from forcelab.sections import PlantConfig, SensorsConfig, SimConfig, SurfaceNomi
 
 MOTION_AXES, FORCE_AXES = [0, 1], [2]
 #: The arms this task runs on.
-ARMS = ("panda", "ur5")
+ARMS = ("panda", "ur5", "fr3")
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,7 @@ class PressScenarioConfig:
 
 
 def press_task(arm: str, cfg: PressScenarioConfig):
-    """``(robot, table, reference, q0)`` of the press task on ``arm`` (``"panda"``/``"ur5"``)."""
+    """``(robot, table, reference, q0)`` of the press task on ``arm`` (``"panda"``/``"ur5"``/``"fr3"``)."""
     robot = robots.get(arm)
     q0 = np.array(READY[arm])
     x0, R0, _ = robot.pose(q0)
