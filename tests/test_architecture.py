@@ -37,6 +37,7 @@ LAYERS = (
     ("tasks",),                      # tasks several studies share
     ("scenario",),
     ("sections", "verdicts"),
+    ("hardware",),                   # the loop on a real arm (reusable parts only below it)
     REUSABLE + ("files", "provenance", "rotations", "safety"),
 )
 

@@ -19,7 +19,7 @@ __version__ = "0.1.0"
 
 #: Public subpackages and modules, importable as attributes of ``forcelab``.
 SUBMODULES = ("adaptive_laws", "approximators", "config", "controllers", "environments",
-              "estimators", "faults", "filters", "metrics", "plants", "provenance",
+              "estimators", "faults", "filters", "hardware", "metrics", "plants", "provenance",
               "references", "report", "robots", "robust_terms", "safety", "scenario",
               "scenarios", "sections", "sensors", "signals", "sim", "studies", "synthesis",
               "tasks", "transmissions", "validation")
