@@ -238,3 +238,15 @@ def test_robot_must_be_an_address_or_a_link():
     s = _setup()
     with pytest.raises(ValueError, match="IP address or a link object"):
         run(s.controller, s.reference, 42, 1.0, model=s.controller.robot)
+
+
+def test_cli_robot_options_are_checked_before_any_work():
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "forcelab", "run", "fr3-press/osc", "--dry-run"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "--dry-run needs --robot" in p.stderr
+    p = subprocess.run([sys.executable, "-m", "forcelab", "run", "panda-press/osc", "--robot",
+                        "127.0.0.1", "--dry-run"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "is not the FR3" in p.stderr, p.stderr

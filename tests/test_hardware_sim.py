@@ -166,3 +166,22 @@ def test_dry_run_on_franky_sim(sim):
     assert rep.ok, text
     # franky-sim's kinematics and mass matrix are the same URDF's: measured 0 mm, 2.6e-9
     assert "gravity torques vs the robot's: not compared" in text
+
+
+def test_cli_runs_a_scenario_on_the_robot(sim, tmp_path):
+    """``forcelab run fr3-press/osc --robot IP``: the dry run, then a 1 s run saved like a
+    simulated one (measured: 1001 ticks, compute median 0.39 ms)."""
+    import subprocess
+    import sys
+
+    from forcelab.sim.result import SimResult
+
+    base = [sys.executable, "-m", "forcelab", "run", "fr3-press/osc", "--robot", sim.ip,
+            "--realtime", "ignore"]
+    p = subprocess.run([*base, "--dry-run"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and "every check passed; nothing moved" in p.stdout, p.stderr
+    p = subprocess.run([*base, "--force", "observer", "--set", "sim.duration=1.0", "--out",
+                        str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and "1001 ticks" in p.stdout, (p.stdout, p.stderr)
+    r = SimResult.load(tmp_path / "fr3-press_osc-robot")
+    assert r.t.size == 1001 and r.meta["scenario"] == "fr3-press/osc"

@@ -280,8 +280,24 @@ def run(name: str,
                                   "own contact)"),
         out: Path = typer.Option(Path("forcelab-out/runs"), help="output folder"),
         seed: int = typer.Option(0, min=0, help="noise seed"),
-        plot: bool = typer.Option(False, "--plot", help="write the standard figure")) -> None:
-    """Run one scenario; save NPZ, CSV and MAT results (and a figure with --plot)."""
+        plot: bool = typer.Option(False, "--plot", help="write the standard figure"),
+        robot: str | None = typer.Option(None, "--robot", help="run on a real robot at this "
+                                         "IP address (Franka FR3 through pylibfranka; "
+                                         "docs/hardware.md) instead of a plant"),
+        dry_run: bool = typer.Option(False, "--dry-run", help="with --robot: check the "
+                                     "connection, model agreement, limits and gains; no motion"),
+        force: str = typer.Option("robot", help="with --robot: force source, robot (its "
+                                  "wrench estimate), observer (forcelab's momentum observer) "
+                                  "or none"),
+        start: str = typer.Option("move", help="with --robot: move to the scenario's start "
+                                  "pose (slowly) or refuse"),
+        realtime: str = typer.Option("enforce", help="with --robot: libfranka's real-time "
+                                     "check, enforce (a real robot) or ignore (a simulator)")
+        ) -> None:
+    """Run one scenario; save NPZ, CSV and MAT results (and a figure with --plot).
+
+    With --robot the scenario's controller, nominal model, reference and start pose drive
+    the robot at that address (its log saved the same way; --dry-run checks only)."""
     from forcelab import SafeStop, SimulationDiverged, scenarios
     from forcelab.config import parse_assignments
     from forcelab.metrics import summary
@@ -291,6 +307,11 @@ def run(name: str,
         scenarios.config(name, overrides)  # refuse bad values here, before any work
     except BAD_INPUT as exc:
         _fail(exc)
+    if dry_run and robot is None:
+        _fail("--dry-run needs --robot (the dry run checks a robot)")
+    if robot is not None:
+        _run_on_robot(name, overrides, robot, dry_run, force, start, realtime, out, plot)
+        return
     seen: list[str] = []
     try:
         with _progress() as prog, _run_warnings(seen):
@@ -316,6 +337,58 @@ def run(name: str,
     console.print(table)
     console.print(f"saved in {d} ({result.meta['wall_time_s']:.2f} s wall)"
                   + _kept_note(wanted, d, "run"), soft_wrap=True, highlight=False)
+
+
+def _run_on_robot(name, overrides, robot, dry, force, start, realtime, out, plot) -> None:
+    """``forcelab run NAME --robot IP``: :func:`forcelab.hardware.run` (or ``dry_run``) with
+    the scenario's controller, nominal model, reference and ``q0``; the log saved as a
+    simulated run's, a stop's partial log beside it (exit 4)."""
+    from forcelab import SafeStop, scenarios
+    from forcelab.hardware import dry_run, run
+
+    try:
+        s = scenarios.build(name, overrides)
+    except ValueError as exc:
+        _fail(exc)
+    model = getattr(s.controller, "robot", None)
+    if model is None or not str(getattr(model, "name", "")).startswith("fr3"):
+        _fail(f"{name}: its controller's model is not the FR3; --robot drives an FR3 "
+              "(fr3-press/*)")
+    kw = dict(model=model, q0=s.q0, start=start, realtime=realtime)
+    try:
+        if dry:
+            report = dry_run(s.controller, s.reference, robot, s.duration, **kw)
+            for line in report.lines:
+                console.print(line, highlight=False, soft_wrap=True)
+            if not report.ok:
+                _fail(f"dry run: {len(report.problems)} problem(s); nothing moved")
+            console.print("dry run: every check passed; nothing moved", highlight=False)
+            return
+        result = run(s.controller, s.reference, robot, s.duration, force=force,
+                     meta=dict(s.meta, scenario=name), **kw)
+    except SafeStop as exc:
+        if exc.result is None:
+            _fail(f"stopped safely: {exc}; nothing logged", 4)
+        _diverged(exc, out / (name.replace("/", "_") + "-robot-partial"))
+    except (ValueError, ImportError) as exc:     # refused before any motion
+        _fail(exc)
+    except KeyboardInterrupt:
+        _fail("interrupted before the motion; nothing saved", 130)
+    except Exception as exc:
+        if type(exc).__module__.split(".")[0] != "pylibfranka":
+            raise
+        _fail(f"robot at {robot}: {type(exc).__name__}: {_text(exc)}")
+    wanted = out / (name.replace("/", "_") + "-robot")
+    d = result.save(fresh_folder(wanted))
+    if plot:
+        result.plot(d / "run.png")
+    t = result.meta["timing"]
+    console.print(f"{name} on {robot}: {t['ticks']} ticks, compute median "
+                  f"{t['compute_median_ms']:.3f} ms, p99 {t['compute_p99_ms']:.3f} ms, max "
+                  f"{t['compute_max_ms']:.3f} ms, {t['missed_deadlines']} over the "
+                  f"{t['budget_ms']:g} ms budget, success rate >= {t['success_rate_min']:.3g}; "
+                  f"saved in {d}" + _kept_note(wanted, d, "run"), highlight=False,
+                  soft_wrap=True)
 
 
 @app.command()
