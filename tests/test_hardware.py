@@ -250,3 +250,14 @@ def test_cli_robot_options_are_checked_before_any_work():
     p = subprocess.run([sys.executable, "-m", "forcelab", "run", "panda-press/osc", "--robot",
                         "127.0.0.1", "--dry-run"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "is not the FR3" in p.stderr, p.stderr
+
+
+def test_the_scenarios_safety_section_sets_the_robots_limits():
+    from forcelab.cli import robot_limits
+
+    cfg = scenarios.config("fr3-press/osc", {"safety.force_cap": 25.0,
+                                             "safety.workspace": (0, -1, 0, 1, 1, 1)})
+    lim = robot_limits(cfg)
+    assert lim.force_cap == 25.0 and lim.workspace == (0, -1, 0, 1, 1, 1)
+    assert lim.torque_rate == 1000.0          # the FR3's, where the scenario sets none
+    assert robot_limits(scenarios.config("fr3-press/osc")) == HardwareLimits()

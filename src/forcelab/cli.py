@@ -339,6 +339,24 @@ def run(name: str,
                   + _kept_note(wanted, d, "run"), soft_wrap=True, highlight=False)
 
 
+def robot_limits(cfg):
+    """The hardware loop's limits (:class:`forcelab.hardware.HardwareLimits`, its defaults)
+    with what the scenario's ``safety`` section sets: ``safety.force_cap`` (a finite value
+    > 0), ``safety.workspace``, ``safety.torque_rate`` (> 0), so ``--set safety.force_cap=25``
+    caps the robot's force as it caps the simulated one."""
+    from forcelab.hardware import HardwareLimits
+
+    safety, changes = getattr(cfg, "safety", None), {}
+    if safety is not None:
+        if 0.0 < safety.force_cap < float("inf"):
+            changes["force_cap"] = safety.force_cap
+        if safety.workspace:
+            changes["workspace"] = safety.workspace
+        if safety.torque_rate > 0.0:
+            changes["torque_rate"] = safety.torque_rate
+    return HardwareLimits(**changes)
+
+
 def _run_on_robot(name, overrides, robot, dry, force, start, realtime, out, plot) -> None:
     """``forcelab run NAME --robot IP``: :func:`forcelab.hardware.run` (or ``dry_run``) with
     the scenario's controller, nominal model, reference and ``q0``; the log saved as a
@@ -354,7 +372,8 @@ def _run_on_robot(name, overrides, robot, dry, force, start, realtime, out, plot
     if model is None or not str(getattr(model, "name", "")).startswith("fr3"):
         _fail(f"{name}: its controller's model is not the FR3; --robot drives an FR3 "
               "(fr3-press/*)")
-    kw = dict(model=model, q0=s.q0, start=start, realtime=realtime)
+    kw = dict(model=model, q0=s.q0, start=start, realtime=realtime,
+              limits=robot_limits(scenarios.config(name, overrides)))
     try:
         if dry:
             report = dry_run(s.controller, s.reference, robot, s.duration, **kw)
