@@ -338,10 +338,9 @@ def _result(logs, rows, meta, monitor, controller) -> SimResult:
                         "slow_periods": meta.get("slow_periods"),
                         "success_rate_min": float(np.nanmin(sr)) if sr.size else None,
                         "success_rate_last": float(sr[-1]) if sr.size else None},
-                limits=monitor.guard.meta or {k: getattr(monitor.limits, k) for k in
-                                              ("force_cap", "joint_speed", "cartesian_speed",
-                                               "workspace", "joint_margin", "torque_rate",
-                                               "budget", "misses")},
+                limits={k: getattr(monitor.limits, k) for k in
+                        ("force_cap", "joint_speed", "cartesian_speed", "workspace",
+                         "joint_margin", "torque_rate", "budget", "misses")},
                 rate_limited_ticks=monitor.guard.rate_limited)
     return SimResult(signals, meta)
 
