@@ -209,15 +209,19 @@ def test_dry_run_checks_without_moving():
     s = _setup()
     start = np.array(s.q0) + 0.1
     link = _link(s, q0=start)
-    rep = dry_run(s.controller, s.reference, link, 10.0, model=s.controller.robot, q0=s.q0)
+    rep = dry_run(s.controller, s.reference, link, 10.0, model=s.controller.robot, q0=s.q0,
+                  force="ft", ft=lambda sample: np.array([0.0, 0.0, -0.5]))
     text = "\n".join(rep.lines)
     assert rep.ok, text
     assert "start move: 0.1000 rad" in text and "mass matrix" in text and "force cap" in text
+    assert "force source 'ft': [0.0, 0.0, -0.5] N at rest" in text
     assert link.time == 0.0 and not link.sent                 # nothing was commanded
     np.testing.assert_allclose(link.read().q, start)
     bad = dry_run(s.controller, s.reference, _link(s, q0=start), model=s.controller.robot,
                   q0=s.q0, start="refuse")
-    assert not bad.ok and "refuse to start" in bad.problems[0]
+    assert not bad.ok and any("refuse to start" in p for p in bad.problems)
+    # the fake reports the plant's contact as the robot's estimate: zero while only touching
+    assert any("reads exactly zero" in p for p in bad.problems)
 
 
 @pytest.mark.parametrize("kw, message", [

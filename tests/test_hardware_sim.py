@@ -161,9 +161,13 @@ def test_each_stop_on_franky_sim(sim, cause):
 def test_dry_run_on_franky_sim(sim):
     s = scenarios.build("fr3-press/osc")
     rep = dry_run(s.controller, s.reference, sim.ip, model=s.controller.robot, q0=s.q0,
-                  realtime="ignore")
+                  force="observer", realtime="ignore")
     text = "\n".join(rep.lines)
     assert rep.ok, text
+    # the robot's estimate is not simulated: the dry run says so, for force="robot"
+    bad = dry_run(s.controller, s.reference, sim.ip, model=s.controller.robot, q0=s.q0,
+                  force="robot", realtime="ignore")
+    assert not bad.ok and "reads exactly zero" in bad.problems[0]
     # franky-sim's kinematics and mass matrix are the same URDF's: measured 0 mm, 2.6e-9
     assert "gravity torques vs the robot's: not compared" in text
 
@@ -178,7 +182,8 @@ def test_cli_runs_a_scenario_on_the_robot(sim, tmp_path):
 
     base = [sys.executable, "-m", "forcelab", "run", "fr3-press/osc", "--robot", sim.ip,
             "--realtime", "ignore"]
-    p = subprocess.run([*base, "--dry-run"], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([*base, "--dry-run", "--force", "observer"], capture_output=True,
+                       text=True, timeout=120)
     assert p.returncode == 0 and "every check passed; nothing moved" in p.stdout, p.stderr
     p = subprocess.run([*base, "--force", "observer", "--set", "sim.duration=1.0", "--out",
                         str(tmp_path)], capture_output=True, text=True, timeout=120)

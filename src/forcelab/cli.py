@@ -376,7 +376,7 @@ def _run_on_robot(name, overrides, robot, dry, force, start, realtime, out, plot
               limits=robot_limits(scenarios.config(name, overrides)))
     try:
         if dry:
-            report = dry_run(s.controller, s.reference, robot, s.duration, **kw)
+            report = dry_run(s.controller, s.reference, robot, s.duration, force=force, **kw)
             for line in report.lines:
                 console.print(line, highlight=False, soft_wrap=True)
             if not report.ok:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from forcelab.hardware.agreement import ModelMismatch, Tolerances, check as check_agreement
+from forcelab.hardware.force import ForceSource
 from forcelab.hardware.limits import HardwareLimits, Monitor
 from forcelab.hardware.loop import (DT, MAX_START_DISTANCE, START_TOLERANCE, _limits, anchor,
                                     connect, start_distance)
@@ -42,17 +43,28 @@ class DryRun:
 
 
 def dry_run(controller, reference, robot, duration: float = 10.0, *, model, q0=None,
-            start: str = "move", limits: HardwareLimits | dict | None = None,
+            start: str = "move", force: str = "robot", ft=None,
+            limits: HardwareLimits | dict | None = None,
             tolerances: Tolerances = Tolerances(),
             realtime: str = "enforce") -> DryRun:
-    """The checks of :func:`forcelab.hardware.run` (same arguments), no motion."""
+    """The checks of :func:`forcelab.hardware.run` (same arguments), no motion; with
+    ``force="robot"`` a wrench estimate that reads exactly zero is a problem (franky-sim does
+    not simulate it: the controller's force loop would push without feedback)."""
     limits = _limits(limits)
+    source = ForceSource(force, model, ft)
     report = DryRun()
     link = connect(robot, realtime)
     try:
         sample = link.read()
         report.add(f"connected: robot clock {sample.time:.3f} s, control command success rate "
                    f"{sample.success_rate:.3g}")
+        if force == "robot" and not np.any(sample.O_F_ext):
+            report.add("the robot's wrench estimate O_F_ext_hat_K reads exactly zero (a "
+                       "simulator that does not estimate it?): use force='observer' or an "
+                       "F/T sensor", problem=True)
+        elif force != "none":
+            f = source.read(sample, 0.0)
+            report.add(f"force source {force!r}: {np.round(f, 3).tolist()} N at rest")
         try:
             a = check_agreement(model, sample, link.vendor_model(), tolerances)
             for line in a.lines():
