@@ -1,5 +1,6 @@
-"""The real-arms reproduce group: every press scenario on one plant, 20 s, its success
-measures (force held, orientation drift, joint margins, null-space rest) and figures."""
+"""The real-arms reproduce group (Panda, UR5, FR3): every press scenario on one plant, 20 s,
+its success measures (force held, orientation drift, joint margins, null-space rest) and
+figures. The claims stay the Panda's and the UR5's (``PRESS``)."""
 
 from __future__ import annotations
 
@@ -111,6 +112,6 @@ def reproduce(out_dir, progress=None, plant: str = "model") -> str:
             + "\n### Targets (true signals)\n\n" + claims_md)
 
 
-GROUP = Group("arms", "Panda and UR5 press a table at 10 N while sliding: impedance, "
+GROUP = Group("arms", "Panda, UR5 and FR3 press a table at 10 N while sliding: impedance, "
               "parallel force/position and operational-space control", reproduce, CLAIMS,
               cost=0.96)

@@ -1,7 +1,7 @@
-"""Table-press scenarios on the Panda and the UR5 (:mod:`forcelab.tasks.press`).
+"""Table-press scenarios on the Panda, the UR5 and the FR3 (:mod:`forcelab.tasks.press`).
 
 One gain setting, given as natural frequency and damping ratio (:class:`ModalGains`), for
-every controller and both arms:
+every controller and every arm:
 
 - ``<arm>-press/impedance``: :class:`CartesianImpedance` (fixed gains from the setting at the
   start pose, :meth:`ImpedanceGains.from_modal`), no force sensor;
