@@ -80,8 +80,9 @@ def _still(sim):
 @pytest.mark.parametrize("name", ["fr3-press/osc", "fr3-press/parallel"])
 def test_press_and_slide_on_franky_sim_with_the_observer(sim, name):
     """The same controller objects and gains as ``fr3-press``, through pylibfranka: measured
-    (5 s, last 1 s, 50 ms mean of the server's force) worst error 9.5 % (osc) and 9.8 %
-    (parallel), mean 10.37 / 10.34 N; drift 0.57° / 1.07°; joint margin 0.61 rad."""
+    (5 s, last 1 s, 50 ms mean of the server's force) worst error 9.5–10.9 % over six runs
+    (osc and parallel), mean 10.34–10.37 N; drift 0.57–0.62° / 1.07°; joint margin 0.61 rad.
+    The bound is the issue's 15 % for the observer."""
     s, r, contact = _press(sim, name, limits=HardwareLimits(**LOOSE))
     raw, mean = _server_force_last_second(r, contact)
     assert raw.size > 900 and mean.size > 800
