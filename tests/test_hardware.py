@@ -265,3 +265,20 @@ def test_the_scenarios_safety_section_sets_the_robots_limits():
     assert lim.force_cap == 25.0 and lim.workspace == (0, -1, 0, 1, 1, 1)
     assert lim.torque_rate == 1000.0          # the FR3's, where the scenario sets none
     assert robot_limits(scenarios.config("fr3-press/osc")) == HardwareLimits()
+
+
+def test_a_failure_of_forcelabs_own_code_mid_motion_still_stops_the_arm():
+    """An F/T callable that fails after 0.3 s: cause ``error``, the log kept, the arm still
+    (only what the link itself raises is ``libfranka``)."""
+    s = _setup()
+    link = _link(s)
+
+    def ft(sample):
+        if sample.time > 0.3:
+            raise OSError("F/T sensor unplugged")
+        return np.array([0.0, 0.0, -10.0])
+    with pytest.raises(SafeStop, match="forcelab: OSError: F/T sensor unplugged") as info:
+        run(s.controller, s.reference, link, 2.0, model=s.controller.robot, q0=s.q0,
+            force="ft", ft=ft, limits=HardwareLimits(budget=0.05, misses=100))
+    assert info.value.cause == "error" and 290 < info.value.result.t.size < 310
+    assert np.abs(link.plant.observe(np.zeros(7)).v).max() < 0.01

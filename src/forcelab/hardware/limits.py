@@ -19,6 +19,8 @@ cause               what trips it (defaults: :class:`HardwareLimits`)
 ``controller``      the controller raised (its exception named)
 ``libfranka``       the robot link raised (a reflex, a lost connection: libfranka's message)
 ``interrupt``       Ctrl-C
+``error``           forcelab's own code raised mid-motion (a bug: named, the arm still
+                    stopped)
 ==================  ========================================================================
 
 The torque rate is limited, never stopped: each joint's command changes by at most

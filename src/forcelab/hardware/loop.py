@@ -184,24 +184,34 @@ class _Tick:
         self.t = 0.0
 
 
+class _LinkError(Exception):
+    """An exception from the robot link (libfranka's), carried past the loop's own."""
+
+
 class _Session:
     """The torque session with libfranka's order kept: every write follows a read (a read
     after a read first writes a zero command, one period of gravity only; a finish after a
-    write first reads)."""
+    write first reads). What the link raises comes out as :class:`_LinkError`."""
 
     def __init__(self, ctrl):
         self.ctrl, self.pending = ctrl, False
         self.last = None
 
     def read(self):
-        if self.pending:
-            self.ctrl.write(np.zeros(7))
-        self.last = self.ctrl.read()
+        try:
+            if self.pending:
+                self.ctrl.write(np.zeros(7))
+            self.last = self.ctrl.read()
+        except Exception as exc:
+            raise _LinkError(exc) from exc
         self.pending = True
         return self.last
 
     def write(self, tau) -> None:
-        self.ctrl.write(tau)
+        try:
+            self.ctrl.write(tau)
+        except Exception as exc:
+            raise _LinkError(exc) from exc
         self.pending = False
 
     def finish(self) -> None:
@@ -270,8 +280,9 @@ def _drive(link, controller, reference, model, duration, q0, dist, source, monit
             if u.shape != (model.nq,) or not np.all(np.isfinite(u)):
                 raise SafeStop(f"controller: command {np.round(u, 4).tolist()} is not a finite "
                                f"({model.nq},) vector at t = {t:.3f} s", cause="controller")
-            sent = monitor.limit(u - model.gravity(q))
-            source.record(sent + model.gravity(q))
+            g = model.gravity(q)
+            sent = monitor.limit(u - g)
+            source.record(sent + g)
             logs["tau"][k], logs["tau_sent"][k] = u, sent
             f_est = controller.f_est
             logs["f_est"][k] = nan3 if f_est is None else f_est
@@ -293,12 +304,20 @@ def _drive(link, controller, reference, model, duration, q0, dist, source, monit
     except SafeStop as stop:
         _stop(ctrl, model, stop, tick, logs, monitor, controller, meta, link_ok=True)
         raise
+    except _LinkError as err:
+        if finished:
+            raise err.__cause__ from None
+        # an exception from the link (libfranka: a reflex, a lost connection)
+        exc = err.__cause__
+        stop = SafeStop(f"libfranka: {type(exc).__name__}: {exc}", cause="libfranka")
+        _stop(ctrl, model, stop, tick, logs, monitor, controller, meta, link_ok=False)
+        raise stop from exc
     except Exception as exc:
         if finished:
             raise
-        # an exception from the link (libfranka: a reflex, a lost connection)
-        stop = SafeStop(f"libfranka: {type(exc).__name__}: {exc}", cause="libfranka")
-        _stop(ctrl, model, stop, tick, logs, monitor, controller, meta, link_ok=False)
+        # forcelab's own failure mid-motion: the arm is still stopped cleanly
+        stop = SafeStop(f"forcelab: {type(exc).__name__}: {exc}", cause="error")
+        _stop(ctrl, model, stop, tick, logs, monitor, controller, meta, link_ok=True)
         raise stop from exc
 
 
