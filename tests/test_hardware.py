@@ -108,6 +108,10 @@ def test_start_move_then_anchored_reference():
     # 0.2 rad at 0.2 rad/s peak: T = 1.875 s, + 0.3 s settling
     assert 2.1 < r.meta["start_move_s"] < 2.3
     assert np.abs(r.meta["anchor_dx"]).max() < 5e-3
+    with pytest.raises(SafeStop, match="leaves the workspace") as info:   # checked moving too
+        run(s.controller, s.reference, _link(s, q0=start), 0.2, model=s.controller.robot,
+            q0=s.q0, limits=HardwareLimits(workspace=(0, -1, 0, 0.3, 1, 1)))
+    assert info.value.cause == "workspace" and info.value.result is None   # nothing logged
     with pytest.raises(StartPoseError, match=r"0\.2000 rad \(joint 0\)"):
         run(s.controller, s.reference, _link(s, q0=start), 0.2, model=s.controller.robot,
             q0=s.q0, start="refuse")

@@ -13,7 +13,9 @@ cause               what trips it (defaults: :class:`HardwareLimits`)
 ``joint_velocity``  a joint faster than ``joint_speed`` × its datasheet limit
 ``cartesian_speed`` the tool point faster than ``cartesian_speed`` [m/s] (nominal ``J q̇``)
 ``workspace``       the tool point (the robot's ``O_T_EE``) out of the ``workspace`` box
-``joint_limit``     a joint closer than ``joint_margin`` [rad] to a datasheet limit
+``joint_limit``     a joint closer than ``joint_margin`` [rad] to a datasheet limit (the
+                    robot's pose and ``q0`` are checked before anything moves; every
+                    check but the force cap acts during the move to the start too)
 ``deadline``        ``misses`` consecutive ticks whose compute time (state read → torque
                     written) exceeded ``budget`` [s]
 ``controller``      the controller raised (its exception named)

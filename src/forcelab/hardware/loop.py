@@ -404,8 +404,10 @@ def _move(ctrl, sample, model, q0, monitor):
     """A minimum-jerk joint motion from ``sample``'s pose to ``q0`` at peak speed
     ``limits.start_speed``, joint PD on the nominal ``M``'s diagonal (gravity is the
     robot's), then 0.3 s to settle; the time it took [s] and the last sample. ``SafeStop``
-    where the monitor's joint limits trip on the way."""
+    where the monitor's limits trip on the way (all but the force cap: no force is read
+    while moving; the times in its messages are the move's)."""
     qa = sample.q.copy()
+    no_force = np.zeros(3)
     dq = q0 - qa
     T = max(1.0, 1.875 * float(np.abs(dq).max()) / monitor.limits.start_speed)
     t = 0.0
@@ -417,7 +419,7 @@ def _move(ctrl, sample, model, q0, monitor):
         m = np.diag(model.mass_matrix(sample.q))
         tau = m * (MOVE_OMEGA ** 2 * (q_d - sample.q) + 2 * MOVE_ZETA * MOVE_OMEGA
                    * (v_d - sample.dq))
-        monitor.check_pose(sample.q, f"during the move to the start pose (t = {t:.3f} s)")
+        monitor.check(t, sample.q, sample.dq, sample.O_T_EE[:3, 3], no_force)
         ctrl.write(np.clip(tau, -model.limits.effort, model.limits.effort))
         sample, period = ctrl.read()
         t += period
