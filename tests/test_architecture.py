@@ -38,6 +38,7 @@ LAYERS = (
     ("scenario",),
     ("identified",),                 # nominal.source and the wrist tool, identified first
     ("sections", "verdicts"),
+    ("hardware",),                   # the loop on a real arm (reusable parts only below it)
     REUSABLE + ("files", "provenance", "rotations", "safety"),
 )
 
