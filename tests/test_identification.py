@@ -596,3 +596,25 @@ def test_a_press_with_a_tool_holds_its_force_only_when_the_tool_is_identified():
     truth = _panda_truth(READY_PANDA, np.zeros(3))._replace(quat=np.zeros(0))
     with pytest.raises(ValueError, match="spatial arm"):
         WristSensor(tool_mass=1.0).read(truth, np.random.default_rng(0))
+
+
+def test_an_arm_with_rotor_inertia_is_identified_with_its_armature_told():
+    """The FR3's drives' reflected rotor inertia (``armature``) adds to ``M``'s diagonal and
+    has no regressor column: told, its torques are taken out before the fit, and the
+    identified model predicts new samples' exact torques to 1e-9 relative (measured 5e-16)."""
+    from forcelab.identification.inertial import rotor_torques
+    from forcelab.robots import get
+
+    robot, rng = get("fr3"), np.random.default_rng(0)
+    assert np.any(robot.model.armature > 0)
+
+    def samples(n):
+        S = (rng.uniform(robot.limits.lower, robot.limits.upper, (n, 7)),
+             rng.normal(size=(n, 7)), rng.normal(size=(n, 7)))
+        return S, np.array([robot.inverse_dynamics(*s) for s in zip(*S)])
+
+    (Q, V, A), tau = samples(150)
+    found = fit(robot, Q, V, A, tau, parameters(robot.scaled(0.8), None))
+    (Q, V, A), tau = samples(20)
+    pred = stacked(robot, Q, V, A) @ found.theta + rotor_torques(robot, A)
+    assert np.abs(pred - tau.reshape(-1)).max() < 1e-9 * np.abs(tau).max()

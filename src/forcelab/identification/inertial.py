@@ -110,12 +110,24 @@ def base_columns(Y: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
     return np.sort(live[piv[:rank]])
 
 
+def rotor_torques(robot, A) -> np.ndarray:
+    """``diag(I_a) q̈`` of the samples ``A`` (T, nq) stacked as :func:`stacked`'s rows: the
+    torques of the drives' reflected rotor inertia (Pinocchio's ``armature``). Our reading:
+    it is a drive's datasheet value (rotor inertia × gear ratio²), told, not identified: it
+    adds to the diagonal of ``M`` only and the regressor has no column for it, so Eq. (1) is
+    fitted on the torques less it (zero on an arm without one)."""
+    rotor = np.asarray(robot.model.armature, float)
+    return (np.atleast_2d(np.asarray(A, float)) * rotor).reshape(-1)
+
+
 def problem(robot, Q, V, A, tau, told, friction: bool = True):
     """``(Y, τ, θ_told)`` of Eq. (1) for a fit: the stacked regressor, the torques as one
-    vector and the told parameters, checked (``ValueError`` for shapes that do not match or
+    vector (less the told rotor inertia's, :func:`rotor_torques`) and the told parameters, checked (``ValueError`` for shapes that do not match or
     a sample that is not finite)."""
     Y = stacked(robot, Q, V, A, friction)
     tau = np.asarray(tau, float).reshape(-1)
+    if tau.shape[0] == Y.shape[0]:
+        tau = tau - rotor_torques(robot, A)
     told = np.asarray(told, float)
     if tau.shape[0] != Y.shape[0] or told.shape != (Y.shape[1],):
         raise ValueError(f"tau must be (T, {robot.nq}) like q and told ({Y.shape[1]},), got "

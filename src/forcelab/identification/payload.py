@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from forcelab.identification.inertial import (base_columns, base_least_squares, parameters,
-                                              stacked)
+                                              rotor_torques, stacked)
 
 
 def frame_map(placement: pin.SE3) -> np.ndarray:
@@ -74,7 +74,7 @@ def fit_load(robot, Q, V, A, tau, friction: bool = True, rtol: float = 1e-9) -> 
     cols = load_columns(robot, Y)
     if friction:
         cols = np.hstack([cols, Y[:, 10 * n:]])
-    y = np.asarray(tau, float).reshape(-1) - arm
+    y = np.asarray(tau, float).reshape(-1) - arm - rotor_torques(robot, A)
     base = base_columns(cols, rtol)
     theta, stderr, identified, _, _ = base_least_squares(cols, y, base, np.zeros(cols.shape[1]))
     p = theta[:10]

@@ -22,7 +22,7 @@ import numpy as np
 from forcelab.identification.excitation import design_excitation
 from forcelab.identification.experiment import record, selected
 from forcelab.identification.ft_sensor import ToolFit, choose_poses, fit_tool
-from forcelab.identification.inertial import fit, parameters, stacked
+from forcelab.identification.inertial import fit, parameters, rotor_torques, stacked
 
 
 @dataclass(frozen=True)
@@ -102,7 +102,8 @@ def identify_arm(plant, told, sensors=None, q0=None, *, periods: int = 3,
     result = fit(told, Q[fitting], V[fitting], A[fitting], tau[fitting], told_theta)
     Yv = stacked(told, Q[~fitting], V[~fitting], A[~fitting])
     measured = tau[~fitting].reshape(-1)
-    pred_id, pred_told = Yv @ result.theta, Yv @ told_theta
+    rotor = rotor_torques(told, A[~fitting])
+    pred_id, pred_told = Yv @ result.theta + rotor, Yv @ told_theta + rotor
     return Identified(label, result, told_theta, _rms(pred_id - measured),
                       _rms(pred_told - measured), _rms(measured),
                       (times[~fitting], tau[~fitting], pred_id.reshape(-1, told.nq),
