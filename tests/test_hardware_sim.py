@@ -191,3 +191,32 @@ def test_cli_runs_a_scenario_on_the_robot(sim, tmp_path):
     assert p.returncode == 0 and "1001 ticks" in p.stdout, (p.stdout, p.stderr)
     r = SimResult.load(tmp_path / "fr3-press_osc-robot")
     assert r.t.size == 1001 and r.meta["scenario"] == "fr3-press/osc"
+
+
+def test_the_connection_leaves_the_threads_scheduling_as_it_found_it(sim):
+    """libfranka's ``Robot`` puts the calling thread on SCHED_FIFO at priority 99 and leaves it
+    there (measured: policy 0 → 1); a worker pool forked afterwards then spun forever in
+    its BLAS threads (CI hung in ``tests/test_reproduce_parallel.py`` after this file).
+    ``close`` puts the thread back, and a forked pool's work then finishes."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    before = os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+    link = FrankaLink(sim.ip, "ignore")
+    try:
+        during = os.sched_getscheduler(0)
+        link.read()
+    finally:
+        link.close()
+    assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
+    if during == before[0]:
+        pytest.skip("libfranka could not raise this thread's priority here (not root)")
+    with ProcessPoolExecutor(2) as pool:       # what test_reproduce_parallel does
+        done = [pool.submit(_inverse_in_child) for _ in range(2)]
+        assert all(f.result(timeout=60) for f in done)
+
+
+def _inverse_in_child() -> bool:
+    from scipy.linalg import expm
+
+    return bool(np.isfinite(expm(0.1 * np.eye(6) + 0.01)).all())

@@ -19,6 +19,7 @@ forcelab plant the same way (unit tests, rehearsals). Nothing above this module 
 
 from __future__ import annotations
 
+import os
 from typing import NamedTuple
 
 import numpy as np
@@ -96,6 +97,12 @@ class FrankaLink:
     scheduling; what a real robot needs, with a PREEMPT_RT kernel) or ``"ignore"`` (any
     kernel: the simulator, a dry run). Raises ``ImportError`` without ``pylibfranka`` and
     libfranka's own exception (``NetworkException``, ...) when it cannot connect.
+
+    libfranka's ``Robot`` puts the calling thread on ``SCHED_FIFO`` at the highest priority
+    where it may (under either setting; measured with pylibfranka 0.21.3) and leaves it
+    there after the connection ends: :meth:`close` puts back the thread's own scheduling, so
+    that what the process does afterwards (a worker pool it forks, whose spinning BLAS
+    threads would otherwise never yield) runs as before the robot was connected.
     """
 
     def __init__(self, ip: str, realtime: str = "enforce"):
@@ -109,7 +116,12 @@ class FrankaLink:
         cfg = (pylibfranka.RealtimeConfig.kEnforce if realtime == "enforce"
                else pylibfranka.RealtimeConfig.kIgnore)
         self.ip = ip
-        self._robot = pylibfranka.Robot(ip, cfg)
+        self._scheduling = _scheduling()
+        try:
+            self._robot = pylibfranka.Robot(ip, cfg)
+        except BaseException:
+            _restore(self._scheduling)
+            raise
         self._raw = None
 
     def read(self) -> RobotSample:
@@ -124,5 +136,26 @@ class FrankaLink:
 
     def close(self) -> None:
         """Drop the connection (a stop's traceback may outlive this object: it must not
-        keep the robot, which serves one client at a time)."""
+        keep the robot, which serves one client at a time), and put back the thread's
+        scheduling."""
         self._robot = self._raw = None
+        _restore(self._scheduling)
+
+
+def _scheduling():
+    """The calling thread's scheduling policy and priority (``None`` where the OS has no
+    ``sched_getscheduler``)."""
+    if not hasattr(os, "sched_getscheduler"):
+        return None
+    return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+
+
+def _restore(saved) -> None:
+    """Put the calling thread back on ``saved`` (:func:`_scheduling`) where it has moved.
+    Lowering a thread's own priority is always permitted; a failure leaves it as it is."""
+    if saved is None or _scheduling() == saved:
+        return
+    try:
+        os.sched_setscheduler(0, saved[0], os.sched_param(saved[1]))
+    except OSError:
+        pass
