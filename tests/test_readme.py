@@ -13,8 +13,13 @@ from forcelab.cli import app
 README = (Path(__file__).parents[1] / "README.md").read_text()
 BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, flags=re.S)
 PYTHON = [code for lang, code in BLOCKS if lang == "python"]
-COMMANDS = [line.split("#")[0].strip() for lang, code in BLOCKS if lang == "bash"
-            for line in code.splitlines() if line.startswith("forcelab ")]
+ALL_COMMANDS = [line.split("#")[0].strip() for lang, code in BLOCKS if lang == "bash"
+                for line in code.splitlines() if line.startswith("forcelab ")]
+#: A command that drives a real robot (``--robot IP``) needs one: its options are parsed
+#: here, and the same commands run against franky-sim in tests/test_hardware_sim.py
+#: (``test_cli_runs_a_scenario_on_the_robot``, with the simulator's address and options).
+ROBOT = [c for c in ALL_COMMANDS if "--robot" in shlex.split(c)]
+COMMANDS = [c for c in ALL_COMMANDS if c not in ROBOT]
 
 
 def test_the_readme_has_examples():
@@ -32,6 +37,19 @@ def test_cli_example_runs(command, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     res = CliRunner().invoke(app, shlex.split(command)[1:])
     assert res.exit_code == 0, res.output
+
+
+def test_the_readme_has_robot_commands_and_they_parse():
+    """Each ``--robot`` command's arguments parse as ``forcelab run``'s (a misspelt option or
+    a missing value fails here), without connecting to anything."""
+    from typer.main import get_command
+
+    assert len(ROBOT) >= 2
+    run = get_command(app).commands["run"]
+    for command in ROBOT:
+        args = shlex.split(command)[2:]
+        ctx = run.make_context("run", list(args))
+        assert ctx.params["robot"] == args[args.index("--robot") + 1], command
 
 
 def test_the_readme_and_the_help_list_every_exit_status():
