@@ -190,3 +190,28 @@ def test_ctrl_c_inside_a_compiled_kernel_is_an_interrupt(cause):
     b.plant.step = step
     with pytest.raises(KeyboardInterrupt if cause is KeyboardInterrupt else SystemError):
         simulate(b.plant, b.controller, b.reference, 0.1, q0=b.q0)
+
+
+def test_ctrl_c_in_a_kernel_before_the_loop_or_in_a_build_is_an_interrupt(monkeypatch):
+    """The same interrupt landing in the plant's first observation (before the loop: CI once
+    saw ``forcelab sweep`` exit 1 with "SystemError: CPUDispatcher(_observe_out) returned
+    a result with an exception set" instead of 130), or while a scenario is built
+    (``Scenario.run``), is the interrupt too."""
+    import forcelab
+    from forcelab.scenarios import catalog
+    from forcelab.sim import simulate
+
+    def interrupted(*args, **kwargs):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("returned a result with an exception set") from exc
+
+    b = forcelab.scenarios.build("baseline/impedance-wall", {"sim.duration": 0.1})
+    b.plant.observe = interrupted
+    with pytest.raises(KeyboardInterrupt):
+        simulate(b.plant, b.controller, b.reference, 0.1, q0=b.q0)
+    scenario = catalog.get("baseline/impedance-wall")
+    monkeypatch.setattr(type(scenario), "setup", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        scenario.run({"sim.duration": 0.1})

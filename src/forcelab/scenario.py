@@ -19,7 +19,7 @@ from forcelab.faults import Faults
 from forcelab.identified import identified_setup
 from forcelab.safety import Safety
 from forcelab.sections import PLANTS, told_stiffness
-from forcelab.sim.simulate import simulate
+from forcelab.sim.simulate import interrupts_kept, simulate
 from forcelab.stability.check import pre_run
 from forcelab.stability.core import Contact
 from forcelab.validation import choice
@@ -122,6 +122,7 @@ class Scenario:
             setup.contact = told_contact(cfg)
         return setup
 
+    @interrupts_kept
     def run(self, overrides: dict | None = None, plant: str = "model", seed: int = 0,
             progress=None, stability="warn"):
         """Configure (overrides applied once), build and simulate; a :class:`SimResult`.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 
@@ -55,6 +56,23 @@ def check_stages(stages, max_speed, safety) -> None:
                              "(forcelab.sim.stages.Stage)")
 
 
+def interrupts_kept(fn):
+    """``fn`` with a Ctrl-C that lands while a compiled kernel boxes its result (numba calls
+    Python there) raised as the ``KeyboardInterrupt`` it is: CPython reports it as a
+    ``SystemError`` ("returned a result with an exception set") whose cause is the
+    interrupt, wherever the kernel was called (the loop, or a plant observed before it)."""
+    @functools.wraps(fn)
+    def kept(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except SystemError as exc:
+            if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+                raise KeyboardInterrupt from exc
+            raise
+    return kept
+
+
+@interrupts_kept
 def simulate(plant, controller, reference, duration: float, dt_control: float = 1e-3,
              substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
              max_speed: float = 200.0, progress=None, meta: dict | None = None,
@@ -294,13 +312,6 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                     hook(k, t)
             if progress is not None and k % every == 0:
                 progress(k, n)
-    except SystemError as exc:
-        # Ctrl-C that lands while a compiled kernel boxes its result (numba calls Python
-        # there) comes back as "returned a result with an exception set", the interrupt as
-        # its cause: it is the interrupt
-        if isinstance(exc.__cause__, KeyboardInterrupt):
-            raise KeyboardInterrupt from exc
-        raise
     finally:
         for hook in on_close:
             hook()
