@@ -81,8 +81,10 @@ def _mj_step_us(setup, ticks: int, repeats: int) -> float:
 
 
 def _loop_us(setup, ticks: int, repeats: int) -> float:
-    """A closed-loop tick of ``simulate`` (sensors, controller, log, plant), median."""
-    short = replace(setup, duration=(ticks - 1) * setup.dt_control)
+    """A closed-loop tick of ``simulate`` (sensors, controller, log, plant), median. The
+    pre-run stability check is a cost per run, not per tick (3 ms on the 2-link arms, 6 µs
+    a tick of a 500-tick block): it is left out here and counted in :func:`_run_us`."""
+    short = replace(setup, duration=(ticks - 1) * setup.dt_control, stability=False)
     return _median_us(short.simulate, 1, repeats) / ticks
 
 
