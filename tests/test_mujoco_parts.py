@@ -78,6 +78,11 @@ def test_rotor_coupling_applies_the_drives_law_as_a_torque_pair():
     np.testing.assert_allclose(d.qfrc_applied[rot.rotor_v], -tau / drive.ratio, rtol=1e-15)
     np.testing.assert_array_equal(d.ctrl, u / drive.ratio)
     assert np.abs(tau).max() > 1e-3
+    # the compiled pair's link torque is the one the observation reads; a command of the
+    # wrong size is refused by name (the kernel does not check bounds)
+    np.testing.assert_array_equal(rot.link_torque(d, u), tau)
+    with pytest.raises(ValueError, match=r"command u must have shape \(2,\)"):
+        rot.apply(d, np.zeros(3))
 
 
 def test_applied_force_is_minus_jacobian_transpose_of_the_environments_force():

@@ -6,13 +6,44 @@ damping ``b_m``, on a body of the world, actuated with ``u/δ``), coupled to its
 drive's own Eqs. (7)–(14) law (:meth:`HarmonicDrive.link_torque`), applied as a torque pair
 at every physics step and integrated by MuJoCo (semi-implicit Euler). :class:`RotorCoupling`
 is that part: the rotors' MJCF, their state in MuJoCo's ``qpos``/``qvel``, and the pair.
+
+The pair is computed at every physics step (ten a 1 ms tick at Paper B's 0.1 ms step), so it
+is one compiled call (:func:`_coupling`): the model plant's own kernel of the drive's law,
+:func:`forcelab.plants.serial_chain._link_torque` (:meth:`HarmonicDrive.link_torque`'s
+operations in its order), on the state read from ``qpos``/``qvel``, and the writes into
+``ctrl`` and ``qfrc_applied``. In numpy the same step cost about 25 µs of Python calls.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
+from forcelab.plants.serial_chain import _link_torque, drive_parameters
 from forcelab.transmissions.harmonic_drive import HarmonicDrive
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def _coupling(T, qpos, qvel, rq, rv, u, y, tl, apply, ctrl, qfrc):
+    """The drive's link torque into ``tl`` at MuJoCo's state (``y`` scratch, ``4n``: the
+    state ``[q, v, θ_m, ω_m]`` of :func:`_link_torque`); with ``apply``, the motor command
+    ``ctrl = u/δ`` and the pair ``qfrc[:n] += τ``, ``qfrc[rv] −= τ/δ``, as
+    :meth:`RotorCoupling.apply` states them."""
+    n = u.shape[0]
+    for i in range(n):
+        y[i] = qpos[i]
+        y[n + i] = qvel[i]
+        y[2 * n + i] = qpos[rq[i]]
+        y[3 * n + i] = qvel[rv[i]]
+    _link_torque(T, y, u, n, tl)
+    if apply:
+        delta = T[1]
+        for i in range(n):
+            ctrl[i] = u[i] / delta
+            qfrc[i] += tl[i]
+            qfrc[rv[i]] -= tl[i] / delta
 
 
 class RotorCoupling:
@@ -21,8 +52,10 @@ class RotorCoupling:
     def __init__(self, drive: HarmonicDrive, nq: int):
         self.drive = drive
         self.nq = nq
-        self.rotor_q = np.array([], int)
-        self.rotor_v = np.array([], int)
+        self.rotor_q = np.array([], np.int64)
+        self.rotor_v = np.array([], np.int64)
+        self._T = drive_parameters(drive)
+        self._y, self._tau = np.empty(4 * nq), np.empty(nq)
 
     def bodies_xml(self) -> list[str]:
         """One rotor body per joint on the world (far below the arm: they touch nothing)."""
@@ -43,9 +76,12 @@ class RotorCoupling:
         """Find the rotors' ``qpos``/``qvel`` addresses in the compiled ``model``."""
         m = model
         self.rotor_q = np.array([m.jnt_qposadr[m.joint(f"rotor{i}").id]
-                                 for i in range(self.nq)], int)
+                                 for i in range(self.nq)], np.int64)
         self.rotor_v = np.array([m.jnt_dofadr[m.joint(f"rotor{i}").id]
-                                 for i in range(self.nq)], int)
+                                 for i in range(self.nq)], np.int64)
+        if m.nu != self.nq:      # ctrl holds the rotors' motors only
+            raise ValueError(f"the MuJoCo model has {m.nu} actuators; the drive's coupling "
+                             f"expects one motor per rotor ({self.nq})")
 
     def state(self, data) -> np.ndarray:
         """Harmonic-drive states ``[θ_m, ω_m]`` (motor side), as the transmission defines."""
@@ -58,15 +94,20 @@ class RotorCoupling:
         data.qpos[self.rotor_q], data.qvel[self.rotor_v] = z[:n], z[n:]
 
     def link_torque(self, data, u) -> np.ndarray:
-        """The torque the drive transmits to the links [N m] under command ``u``."""
-        n = self.nq
-        return self.drive.link_torque(data.qpos[:n], data.qvel[:n], self.state(data), u)
+        """The torque the drive transmits to the links [N m] under command ``u``
+        (:meth:`HarmonicDrive.link_torque` at MuJoCo's state; a new array)."""
+        self._couple(data, u, False)
+        return self._tau.copy()
 
     def apply(self, data, u) -> None:
         """The motor command ``u/δ`` and the coupling pair (links ``+τ``, rotors ``−τ/δ``);
         ``data.qfrc_applied`` is expected zeroed by the caller."""
-        n = self.nq
-        tau = self.link_torque(data, u)
-        data.ctrl[:] = u / self.drive.ratio
-        data.qfrc_applied[:n] += tau
-        data.qfrc_applied[self.rotor_v] -= tau / self.drive.ratio
+        self._couple(data, u, True)
+
+    def _couple(self, data, u, apply: bool) -> None:
+        if type(u) is not np.ndarray or u.dtype != np.float64 or u.shape != (self.nq,):
+            u = np.ascontiguousarray(u, dtype=float)
+            if u.shape != (self.nq,):
+                raise ValueError(f"command u must have shape ({self.nq},), got {u.shape}")
+        _coupling(self._T, data.qpos, data.qvel, self.rotor_q, self.rotor_v, u, self._y,
+                  self._tau, apply, data.ctrl, data.qfrc_applied)
