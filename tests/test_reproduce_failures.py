@@ -148,6 +148,41 @@ def test_ctrl_c_stops_the_parallel_groups_at_once(tmp_path, monkeypatch):
     assert not (tmp_path / "summary.md").exists()
 
 
+@pytest.mark.skipif(threading.current_thread() is not threading.main_thread(),
+                    reason="SIGINT interrupts the main thread only")
+def test_ctrl_c_delivered_to_another_thread_still_stops_the_parallel_groups(tmp_path,
+                                                                           monkeypatch):
+    """A Ctrl-C is the process's: the kernel may hand it to any thread that does not block it
+    (a BLAS or a library thread), whose C handler only sets Python's flag. The parent's wait
+    for its groups must return to the interpreter for the main thread to act on it (CI once
+    waited out a group's whole minute): here a helper thread takes the SIGINT itself
+    (``pthread_kill``) once the groups sleep."""
+    def slow(name):
+        def reproduce(out_dir, progress, plant):
+            time.sleep(60)
+            return name
+        return Group(name, name, reproduce)
+
+    groups = {"a": slow("a"), "b": slow("b")}
+    monkeypatch.setattr(catalog, "groups", lambda: groups)
+
+    def interrupt_this_thread():
+        time.sleep(1.0)
+        signal.pthread_kill(threading.get_ident(), signal.SIGINT)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    helper = threading.Thread(target=interrupt_this_thread, daemon=True)
+    start = time.monotonic()
+    try:
+        helper.start()
+        with pytest.raises(KeyboardInterrupt):
+            catalog.reproduce(None, tmp_path, workers=2)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        helper.join(5)
+    assert time.monotonic() - start < 30
+
+
 def _claim(cid: str, run: str = "baseline/parallel-force-wall") -> Claim:
     return Claim(cid, f"claim {cid}", "< 1 N", "N", (run,), lambda rs: 0.5, below(1.0))
 

@@ -512,7 +512,7 @@ def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
     A worker that dies (``BrokenProcessPool``) fails the groups it leaves unfinished. On
     Ctrl-C (or any other ``BaseException``) the queued groups are cancelled and the workers
     stopped before it propagates, instead of waiting for the running groups to finish."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
 
     outcomes: dict[str, tuple] = {}
     pool = ProcessPoolExecutor(max_workers=workers)
@@ -523,7 +523,7 @@ def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
                 announce(g)
             futures[pool.submit(_reproduce_group, g.name, out / g.name, plant,
                                 (per_group or {}).get(g.name, {}))] = g.name
-        for k, fut in enumerate(as_completed(futures)):
+        for k, fut in enumerate(_completed(futures)):
             try:
                 outcomes[futures[fut]] = fut.result()
             except Exception as exc:            # the pool's own failure, not the group's
@@ -535,6 +535,21 @@ def _reproduce_parallel(selected, out: Path, progress, announce, plant, workers,
         raise
     pool.shutdown()
     return [outcomes[g.name] for g in selected]
+
+
+def _completed(futures, poll: float = 0.2):
+    """``futures`` as they finish, like ``concurrent.futures.as_completed``, but never blocked
+    for more than ``poll`` seconds: a Ctrl-C that the kernel delivers to another of this
+    process's threads (a BLAS or a library thread; the signal is the process's) only sets
+    Python's flag, which the main thread acts on at its next bytecode, and a wait without a
+    timeout has none until a group finishes. Measured in CI: the interrupt then waited out a
+    group's whole minute."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    pending = set(futures)
+    while pending:
+        done, pending = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
+        yield from done
 
 
 def _stop(pool) -> None:
