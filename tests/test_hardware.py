@@ -19,6 +19,7 @@ from forcelab.hardware.loop import anchor
 from forcelab.metrics import summary
 from forcelab.sim.result import SimResult
 from forcelab.tasks.press import press_metrics
+from provoke import Provoke
 
 
 def _setup(name="fr3-press/osc"):
@@ -27,25 +28,6 @@ def _setup(name="fr3-press/osc"):
 
 def _link(s, q0=None, **kw):
     return PlantLink(s.plant, q0=s.q0 if q0 is None else q0, **kw)
-
-
-class Provoke:
-    """``inner`` with ``action(k)`` called at each tick ``k`` before its step."""
-
-    def __init__(self, inner, action):
-        self.inner, self.action, self.k = inner, action, 0
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-    def reset(self, dt):
-        self.k = 0
-        self.inner.reset(dt)
-
-    def step(self, t, meas, ref):
-        self.action(self.k)
-        self.k += 1
-        return self.inner.step(t, meas, ref)
 
 
 def test_press_through_the_loop_matches_the_simulation():

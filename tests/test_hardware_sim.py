@@ -32,6 +32,7 @@ from forcelab.hardware.link import FrankaLink
 from forcelab.hardware.simulator import FrankySim, Table
 from forcelab.metrics import summary
 from forcelab.tasks.press import press_metrics
+from provoke import Provoke
 
 pytestmark = pytest.mark.timeout(180)    # a hung connection fails, it does not stall CI
 
@@ -111,23 +112,6 @@ def _boom(k):
 def _interrupt(k):
     if k == 250:
         signal.raise_signal(signal.SIGINT)
-
-
-class Provoke:
-    def __init__(self, inner, action):
-        self.inner, self.action, self.k = inner, action, 0
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-    def reset(self, dt):
-        self.k = 0
-        self.inner.reset(dt)
-
-    def step(self, t, meas, ref):
-        self.action(self.k)
-        self.k += 1
-        return self.inner.step(t, meas, ref)
 
 
 @pytest.mark.parametrize("cause", ["force_cap", "workspace", "deadline", "controller",
