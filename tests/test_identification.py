@@ -300,7 +300,8 @@ def test_poses_that_only_turn_about_gravity_are_refused():
 def test_the_measurement_log_keeps_what_the_controller_saw_and_changes_nothing():
     """``MeasurementLog`` records the sensors' samples (here the encoders' noise: their
     difference from the true angles has the channel's spread) and the run is bitwise the
-    run without it."""
+    run without it (both on the Python loop: a stage of its own keeps a run off the compiled
+    loop, which agrees with it to rounding, ``tests/test_compiled_run.py``)."""
     import forcelab
     from forcelab.sim import simulate
     from forcelab.sim.stages import MeasurementLog, default_stages
@@ -310,7 +311,8 @@ def test_the_measurement_log_keeps_what_the_controller_saw_and_changes_nothing()
                                      {"sim.duration": 0.5, "sensors.encoder_noise_std": 1e-4})
         return simulate(b.plant, b.controller, b.reference, b.duration, b.dt_control,
                         b.substeps, sensors=b.sensors, q0=b.q0, v0=b.v0,
-                        stages=[*default_stages(b.max_speed, b.safety), *extra])
+                        stages=[*default_stages(b.max_speed, b.safety), *extra],
+                        compiled=False)
 
     plain, logged = run([]), run([MeasurementLog()])
     for key, value in plain.signals.items():

@@ -1,7 +1,6 @@
 """Joint limits on both plants (stops, effort saturation, velocity logging, the violation log
 in ``meta["limit_violations"]``) and the true end-effector orientation ``Truth.quat``."""
 
-import copy
 import warnings
 
 import numpy as np
@@ -13,12 +12,12 @@ from forcelab.plants import ModelPlant, MujocoPlant
 from forcelab.plants.joint_stops import STOP_BAND
 from forcelab.plants.limits import LimitMonitor
 from forcelab.plants.model_plant import STOP_OMEGA_H
-from forcelab.robots.model import RobotModel
 from forcelab.rotations import to_quaternion
 from forcelab.signals import Reference
 from forcelab.sim import simulate
 from forcelab.sim.simulate import LimitWarning
 from forcelab.transmissions import HarmonicDrive
+from arm_limits import with_limits
 
 PANDA = robots.get("panda")
 PLANTS = {"model": ModelPlant, "mujoco": MujocoPlant}
@@ -63,16 +62,6 @@ def run(plant, push, q0, v0=None, duration=1.0, robot=PANDA, const=False):
 
 def records(res, kind):
     return {r["joint"]: r for r in res.meta["limit_violations"] if r["kind"] == kind}
-
-
-def with_limits(robot, **arrays):
-    """A copy of ``robot`` whose Pinocchio model declares other limits."""
-    model = copy.deepcopy(robot.model)
-    for name, attr in (("lower", "lowerPositionLimit"), ("upper", "upperPositionLimit"),
-                       ("velocity", "velocityLimit"), ("effort", "effortLimit")):
-        if name in arrays:
-            setattr(model, attr, np.asarray(arrays[name], float))
-    return RobotModel(model, robot.ee_frame, robot.R_TW, robot.p_WT, robot.name)
 
 
 def start():

@@ -34,8 +34,9 @@ class Setup:
     ``max_speed`` (the divergence bound [rad/s]) are attached by :meth:`Scenario.setup`
     from the configuration's ``faults``, ``safety`` and ``sim`` sections; ``contact`` (a
     :class:`~forcelab.stability.Contact`, the environment the pre-run stability check is
-    told about) from its ``environment`` section (:func:`told_contact`), and ``stability``
-    (``"warn"``, ``"strict"`` or ``False``) is :func:`forcelab.simulate`'s.
+    told about) from its ``environment`` section (:func:`told_contact`); ``stability``
+    (``"warn"``, ``"strict"`` or ``False``) and ``compiled`` (the whole-run kernel where the
+    run allows it) are :func:`forcelab.simulate`'s.
     """
 
     plant: Any
@@ -53,6 +54,7 @@ class Setup:
     max_speed: float = 200.0
     contact: Any = None
     stability: Any = "warn"
+    compiled: bool = True
 
     def simulate(self, seed: int = 0, progress=None, meta: dict | None = None):
         """Run this closed loop once with :func:`forcelab.simulate` (same arguments), under
@@ -62,7 +64,8 @@ class Setup:
                         q0=self.q0, v0=self.v0, progress=progress,
                         meta={**self.meta, **(meta or {})}, faults=self.faults,
                         safety=self.safety, max_speed=self.max_speed,
-                        stability=self.stability, contact=self.contact)
+                        stability=self.stability, contact=self.contact,
+                        compiled=self.compiled)
 
     def check_stability(self):
         """The pre-run stability check's :class:`~forcelab.stability.check.Finding` for this

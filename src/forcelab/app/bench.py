@@ -36,6 +36,9 @@ class BenchRow:
     plant_step_us: float
     tick_us: float
     tick_x: float
+    loop: str
+    python_tick_us: float
+    python_tick_x: float
     run_tick_us: float
     run_tick_x: float
     mujoco_plant_step_us: float
@@ -80,12 +83,16 @@ def _mj_step_us(setup, ticks: int, repeats: int) -> float:
     return _median_us(lambda: mujoco.mj_step(m, d), ticks, repeats) * setup.substeps
 
 
-def _loop_us(setup, ticks: int, repeats: int) -> float:
-    """A closed-loop tick of ``simulate`` (sensors, controller, log, plant), median. The
+def _loop_us(setup, ticks: int, repeats: int, compiled: bool = True) -> tuple[float, str]:
+    """A closed-loop tick of ``simulate`` (sensors, controller, log, plant), median, and
+    the loop that ran it (``meta["loop"]``: ``compiled`` where the whole-run kernel covers
+    the run, :mod:`forcelab.sim.compiled_run`; ``compiled=False``: the Python loop). The
     pre-run stability check is a cost per run, not per tick (3 ms on the 2-link arms, 6 µs
     a tick of a 500-tick block): it is left out here and counted in :func:`_run_us`."""
-    short = replace(setup, duration=(ticks - 1) * setup.dt_control, stability=False)
-    return _median_us(short.simulate, 1, repeats) / ticks
+    short = replace(setup, duration=(ticks - 1) * setup.dt_control, stability=False,
+                    compiled=compiled)
+    loop = short.simulate().meta["loop"]           # also the kernels' first load
+    return _median_us(short.simulate, 1, repeats) / ticks, loop
 
 
 def _run_us(name: str, ticks: int, repeats: int, dt: float) -> float:
@@ -112,12 +119,14 @@ def bench_one(name: str, ticks: int = 500, repeats: int = 7) -> BenchRow:
                           repeats)
     plant.y = y0
     mj = _mj_step_us(setup, ticks, repeats)
-    tick = _loop_us(setup, ticks, repeats)
+    tick, loop = _loop_us(setup, ticks, repeats)
+    python_tick = _loop_us(setup, ticks, repeats, compiled=False)[0]
     run = _run_us(name, ticks, max(3, repeats // 2), setup.dt_control)
     mj_plant, mj_tick = _mujoco(sc, ticks, repeats)
     return BenchRow(name, type(ctl).__name__, mj, float(np.median(each)),
-                    float(np.percentile(each, 99)), plant_us, tick, tick / mj, run, run / mj,
-                    mj_plant, mj_tick, mj_tick / mj)
+                    float(np.percentile(each, 99)), plant_us, tick, tick / mj, loop,
+                    python_tick, python_tick / mj, run, run / mj, mj_plant, mj_tick,
+                    mj_tick / mj)
 
 
 def _mujoco(sc, ticks: int, repeats: int) -> tuple[float, float]:
@@ -128,7 +137,7 @@ def _mujoco(sc, ticks: int, repeats: int) -> tuple[float, float]:
         plant.reset(setup.q0, setup.v0)
     u = np.zeros(plant.nq)
     step = _median_us(lambda: plant.step(u, setup.dt_control, setup.substeps), ticks, repeats)
-    return step, _loop_us(setup, ticks, repeats)
+    return step, _loop_us(setup, ticks, repeats)[0]
 
 
 def bench(names: Sequence[str], ticks: int = 500, repeats: int = 7,

@@ -42,6 +42,14 @@ def check_reference(ref, sizes: dict) -> None:
                                  f"{arr.tolist()}")
 
 
+def compiled_plan(run, stages, substeps, rng):
+    """The run's :class:`~forcelab.sim.compiled_run.Plan`, or ``None`` where the kernel does
+    not cover it (:func:`~forcelab.sim.compiled_run.plan`'s reason)."""
+    from forcelab.sim.compiled_run import plan       # numba: imported with the first run
+    found = plan(run, {h: hooks(stages, h) for h in (*HOOKS, "close")}, substeps, rng)
+    return None if isinstance(found, str) else found
+
+
 def check_stages(stages, max_speed, safety) -> None:
     """``TypeError`` unless ``stages`` holds :class:`~forcelab.sim.stages.Stage` instances;
     ``ValueError`` when ``max_speed`` or ``safety`` is given with them (only the default
@@ -77,7 +85,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
              substeps: int = 1, seed: int = 0, sensors: Sensors | None = None, q0=None, v0=None,
              max_speed: float = 200.0, progress=None, meta: dict | None = None,
              faults=None, safety=None, stages=None, stability="warn",
-             contact=None) -> SimResult:
+             contact=None, compiled: bool = True) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` seconds, sample-and-hold.
 
     At each control tick ``k`` (time ``t_k = k·dt_control``): the plant's true signals are
@@ -157,6 +165,14 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         The environment the check is told about (stiffness and damping from the
         scenario's configuration, never the plant's object; normal along the reference's
         ``f`` at ``t = 0`` unless given); ``None``: the loop is checked in free space.
+    compiled : bool
+        Run the whole loop as compiled calls where every part of the run has a compiled
+        form (:mod:`forcelab.sim.compiled_run`: the model plant's chain, a law with a fast
+        form, a tabulated reference, ideal sensors, the default stages with nothing to do);
+        a run whose kernel flags a stop, a limit or a divergence is run again by the Python
+        loop, so the outcome is the Python loop's. The results agree to rounding;
+        ``meta["loop"]`` says which loop ran (``"compiled"`` or ``"python"``). ``False``:
+        the Python loop always.
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
     :class:`~forcelab.plants.limits.LimitMonitor`, as ``ModelPlant`` and
@@ -183,6 +199,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         short of margin (:class:`~forcelab.stability.check.UnstableGains`).
     """
     stability = check_mode(stability)
+    if not isinstance(compiled, bool):
+        raise ValueError(f"simulate: compiled must be True or False, got {compiled!r}")
     if stages is not None:
         check_stages(stages, max_speed, safety)
     duration = positive(duration, "sim.duration [s]")
@@ -256,6 +274,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
     every = max(1, n // 100)
     run.t_wall = time.perf_counter()
+    fast = compiled_plan(run, stages, substeps, rng) if compiled and len(measures) < 2 else None
+    meta["loop"] = "compiled" if fast is not None and fast.run(rng, progress) else "python"
 
     # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
     log_t, log_q, log_v, log_tau = logs["t"], logs["q"], logs["v"], logs["tau"]
@@ -266,7 +286,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         if len(measures) > 1:
             raise ValueError(f"simulate: at most one stage may measure; {len(measures)} do "
                              f"({', '.join(type(m.__self__).__name__ for m in measures)})")
-        for k in range(n):
+        for k in range(n if meta["loop"] == "python" else 0):
             t = k * dt
             if k:
                 for hook in on_ticking:     # before the plant is observed (contact loss)

@@ -1,0 +1,110 @@
+"""The planar Cartesian impedance law as one compiled call (numba), for the whole-run kernel.
+
+:class:`~forcelab.controllers.impedance.CartesianImpedance` on a planar or non-redundant
+arm computes, per tick, ``τ = Jᵀ [K (x_d − x) + D (ẋ_d − J q̇) + f_d] + G(q)`` (Hogan 1985;
+``ẋ_d`` taken as zero in the ``"velocity"`` damping form) from its nominal model's
+kinematics and gravity, about a dozen numpy and Pinocchio calls on 2-vectors. :func:`law` is
+that sum in one kernel, on the nominal arm's packed parameters
+(:func:`~forcelab.plants.serial_chain.chain_parameters` of the controller's own model, never
+the plant's): the kinematics of :func:`~forcelab.plants.serial_chain._kinematics` (Pinocchio's
+frame Jacobian, world-aligned, in the task frame) and ``G(q)`` by the recursive Newton–Euler
+algorithm at rest (:func:`~forcelab.plants.serial_chain._rnea`, what
+``pin.computeGeneralizedGravity`` runs). The numpy form stays the reference
+(``tests/test_compiled_run.py`` checks the two against each other on whole runs); only the
+order of the short sums differs, in the last bits.
+
+:func:`compiled_law` gives the kernel's parameters for a controller it covers, or the reason
+it does not (:mod:`forcelab.sim.compiled_run` then runs the Python loop).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from forcelab.environments.base import FreeSpace
+from forcelab.plants.serial_chain import (_kinematics, _local, _rnea, chain_parameters,
+                                          unsupported)
+from forcelab.transmissions.rigid import RigidTransmission
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+def scratch(n: int, k: int) -> np.ndarray:
+    """The work memory :func:`law` needs for ``n`` joints and ``k`` task rows."""
+    return np.zeros(12 * n + 9 + 15 * n + 3 + k + k * n + 3 * k + 2 * n + 18 * n + 12)
+
+
+@_jit
+def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, tau, S):
+    """``τ`` (n,) into ``tau``: ``Jᵀ [K (x_r − x) + D (ẋ_r − J v) + f_r] + G(q)`` on the
+    nominal arm ``P``, ``ẋ_r`` read only where ``tracking``; ``f_r``'s first ``nf`` rows
+    added to the task force (none: ``nf = 0``). ``S``: :func:`scratch`."""
+    n, k = int(P[0]), int(P[1])
+    R = S[0: 9 * n].reshape(n, 3, 3)
+    p = S[9 * n: 12 * n].reshape(n, 3)
+    o = 12 * n
+    Rq = S[o: o + 9].reshape(3, 3)
+    o += 9
+    oR = S[o: o + 9 * n].reshape(n, 3, 3)
+    op = S[o + 9 * n: o + 12 * n].reshape(n, 3)
+    Jw = S[o + 12 * n: o + 15 * n].reshape(3, n)
+    pe = S[o + 15 * n: o + 15 * n + 3]
+    o += 15 * n + 3
+    x = S[o: o + k]
+    J = S[o + k: o + k + k * n].reshape(k, n)
+    o += k + k * n
+    e, ed, F = S[o: o + k], S[o + k: o + 2 * k], S[o + 2 * k: o + 3 * k]
+    o += 3 * k
+    zero = S[o: o + n]
+    G = S[o + n: o + 2 * n]
+    W = S[o + 2 * n:]
+    _local(P, q, R, p, Rq)
+    _kinematics(P, R, p, x, J, oR, op, Jw, pe)
+    for r in range(k):
+        e[r] = xr[r] - x[r]
+        acc = 0.0
+        for j in range(n):
+            acc += J[r, j] * v[j]
+        ed[r] = (xdr[r] - acc) if tracking else (0.0 - acc)
+    for r in range(k):
+        a, b = 0.0, 0.0
+        for c in range(k):
+            a += K[r, c] * e[c]
+            b += D[r, c] * ed[c]
+        F[r] = a + b
+    for r in range(nf):
+        F[r] += fr[r]
+    for j in range(n):
+        zero[j] = 0.0
+    _rnea(P, R, p, zero, zero, 1.0, G, W)        # G(q): Newton–Euler at rest
+    for j in range(n):
+        acc = 0.0
+        for r in range(k):
+            acc += J[r, j] * F[r]
+        tau[j] = acc + G[j]
+
+
+def compiled_law(ctrl, meas, ref0):
+    """``(P, K, D, tracking)`` of ``ctrl``'s law for :func:`law`, or a string saying why
+    the kernel does not cover it: only :class:`CartesianImpedance` itself (a subclass's
+    task force differs) on an arm without orientation rows or null space, whose nominal
+    model the packed chain covers. Once covered, the first tick's Python side is done here
+    as :meth:`CartesianImpedance.step` does it (the posture held, the gain check with its
+    warning) at the first measurement ``meas`` and the reference ``ref0``."""
+    from forcelab.controllers.impedance import CartesianImpedance
+    if type(ctrl) is not CartesianImpedance:
+        return f"the controller {type(ctrl).__name__}"
+    if ctrl.task.full_pose or ctrl.task.redundant:
+        return "a full-pose or redundant impedance task"
+    reason = unsupported(ctrl.robot, FreeSpace(), RigidTransmission(), None, False)
+    if reason is not None:
+        return f"the controller's model: {reason}"
+    J = ctrl.task.errors(meas.q, meas.v, ref0)[0]
+    if not ctrl._checked:
+        ctrl._check_gains(meas.q, J)
+    return (chain_parameters(ctrl.robot), np.ascontiguousarray(ctrl.K6, dtype=float),
+            np.ascontiguousarray(ctrl.D6, dtype=float), bool(ctrl.tracking))
+
+
+__all__ = ["compiled_law", "law", "scratch"]

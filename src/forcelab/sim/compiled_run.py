@@ -1,0 +1,356 @@
+"""A whole run as compiled calls: the plant, the law and the loop's checks in one kernel.
+
+:func:`forcelab.simulate`'s Python loop spends about 55 µs of a 2-link tick outside the
+plant's compiled step (``docs/performance.md``): the observation, the sensors, the reference,
+the law's numpy calls, the stages' hooks and the log's row copies, no piece above 13 µs.
+Where a run's parts all have a compiled form, :func:`plan` packs them and :class:`Plan`
+runs the same schedule (observe, law, log, RK4 step with the command held) in blocks of
+ticks inside one kernel (:func:`_loop`):
+
+- the plant: a :class:`~forcelab.plants.ModelPlant` on its compiled chain
+  (:mod:`forcelab.plants.serial_chain`'s ``_observe_out`` and ``_rk4``, the kernels its own
+  ``observe`` and ``step`` call), rigid joints, free space or a spring wall, planar;
+- the law: one whose module gives a compiled form on the controller's own nominal model
+  (:func:`forcelab.controllers.impedance_compiled.compiled_law`; never the plant's objects);
+- the reference: a :class:`~forcelab.references.TrajectoryReference`, tabulated at the
+  ticks' times by its signals' ``sample`` (the floats ``reference(t)`` gives, bit for bit);
+- the sensors: ideal (the controller reads the true ``q, v``);
+- the stages: the default ones, with nothing for them to do in a quiet run (no fault, no
+  active safety guard): the kernel raises a flag where any of them, or the plant's limit
+  watch, would act, at the tick it happens: a non-finite state or command, a joint speed
+  past the divergence bound, a joint near or past a declared position or velocity limit
+  (the plant's stop scan, :meth:`~forcelab.plants.joint_stops.JointStops.scan`) or a command
+  past an effort limit.
+
+A flagged run is run again from its start by the Python loop (the kernel touched neither
+the plant, the controller nor the generator), so a stop, a warning, a limit's record or a
+partial result is exactly what the Python loop makes. Anything else, or
+``simulate(compiled=False)``, is the Python loop; ``meta["loop"]`` says which ran.
+The results equal the Python loop's to rounding (the law's sums in another order:
+``tests/test_compiled_run.py``).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numba
+import numpy as np
+
+from forcelab.controllers.impedance_compiled import compiled_law, law, scratch
+from forcelab.plants.joint_stops import STOP_BAND, JointStops
+from forcelab.plants.serial_chain import _observe_out, _rk4
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def _quiet(y, n, lo, hi, vmax, band_rate):
+    """:meth:`JointStops.scan`'s ``0``: every joint farther than ``2|v| dt + STOP_BAND``
+    from its position limits and inside its velocity limit (``±inf``: none)."""
+    for i in range(n):
+        x, s = y[i], y[n + i]
+        if x > hi[i] or x < lo[i] or s > vmax[i] or s < -vmax[i]:
+            return False
+        m = abs(s) * band_rate + STOP_BAND
+        if x - lo[i] < m or hi[i] - x < m:
+            return False
+    return True
+
+
+@_jit
+def _measure(y, nq, t, Z, i, noise, bias, col, differentiate, prev, qm, vm):
+    """The encoders' ``q̃`` and the velocity estimate ``ṽ`` into ``qm, vm``: each channel
+    ``(x + b) + σ z`` (:meth:`Channel.__call__`: the bias, then ``normal(0, σ)``; ``z`` row
+    ``i`` of the block ``Z`` from column ``col[c]``, ``-1``: no noise, no draw), the
+    velocity from the true ``v`` or, ``differentiate``, the encoders' backward difference
+    (zero at the first sample; ``prev = [t, q̃]`` of the last one, ``t = NaN`` before)."""
+    for j in range(nq):
+        z = (0.0 + noise[0] * Z[i, col[0] + j]) if col[0] >= 0 else 0.0
+        qm[j] = (y[j] + bias[0]) + z
+    first = not (t > prev[0])
+    for j in range(nq):
+        if not differentiate:
+            base = y[nq + j]
+        elif first:
+            base = 0.0
+        else:
+            base = (qm[j] - prev[1 + j]) / (t - prev[0])
+        z = (0.0 + noise[1] * Z[i, col[1] + j]) if col[1] >= 0 else 0.0
+        vm[j] = (base + bias[1]) + z
+    if differentiate:
+        prev[0] = t
+        for j in range(nq):
+            prev[1 + j] = qm[j]
+
+
+@_jit
+def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN, K, D,
+          tracking, nf, S, X, XD, FR, Z, noise, bias, col, differentiate, prev, delay, lo, hi,
+          vmax, eff, watch, band_rate, speed2, log_q, log_v, log_tau, log_x, log_f, log_tj,
+          log_applied):
+    """Ticks ``k0 … k1 − 1`` of an ``n``-tick run from the plant state ``y`` at plant time
+    ``clock[0]`` under the held command ``u`` (all three advanced in place; ``Z``: the
+    block's noise draws, a row a tick): ``-1``, or the tick at which a check flagged the run
+    (its row not written). ``delay > 0``: the plant gets the command of ``delay`` ticks ago
+    (the first one before that), logged in ``log_applied``."""
+    nq = int(PC[0])
+    tau = np.empty(nq)
+    qm, vm = np.empty(nq), np.empty(nq)
+    for k in range(k0, k1):
+        for i in range(y.shape[0]):
+            if not math.isfinite(y[i]):
+                return k
+        if watch and not _quiet(y, nq, lo, hi, vmax, band_rate):
+            return k
+        x, xd, f, RE, tl, ok = _observe_out(PC, E, T, offset, clock[0], y, u, W, Dist)
+        _measure(y, nq, clock[0], Z, k - k0, noise, bias, col, differentiate, prev, qm, vm)
+        law(PN, K, D, tracking, qm, vm, X[k], XD[k], FR[k], nf, tau, S)
+        s2 = 0.0
+        for j in range(nq):
+            s2 += y[nq + j] * y[nq + j]
+            if not math.isfinite(tau[j]) or abs(tau[j]) > eff[j]:
+                return k
+        if s2 > speed2:
+            return k
+        for j in range(nq):
+            log_q[k, j] = y[j]
+            log_v[k, j] = y[nq + j]
+            log_tau[k, j] = tau[j]
+            log_tj[k, j] = tl[j]
+        for r in range(x.shape[0]):
+            log_x[k, r] = x[r]
+        for r in range(f.shape[0]):
+            log_f[k, r] = f[r]
+        if delay:
+            for j in range(nq):
+                log_applied[k, j] = log_tau[max(k - delay, 0), j]
+        if k < n - 1:
+            applied = log_applied[k] if delay else tau
+            y1, t1, ok = _rk4(PC, E, T, offset, y, clock[0], applied, h, substeps, W, Dist, H)
+            y[:] = y1
+            clock[0] = t1
+            u[:] = applied
+    return -1
+
+
+def _limits(plant):
+    """``(lo, hi, vmax, eff, watch)`` of the plant's scanned limits (``±inf``: none)."""
+    n = plant.nq
+    lo, hi, vmax = np.full(n, -np.inf), np.full(n, np.inf), np.full(n, np.inf)
+    for i, _, a, b, s in plant.stops._scanned:
+        lo[i], hi[i], vmax[i] = a, b, s
+    eff = plant.monitor.effort_bound if plant._effort else np.full(n, np.inf)
+    return lo, hi, vmax, np.ascontiguousarray(eff, dtype=float), bool(plant.stops.watch)
+
+
+def _plant_reason(plant):
+    """Why the kernel does not cover ``plant`` (a phrase), else ``None``."""
+    from forcelab.environments.wall import SpringWall
+    from forcelab.environments.base import FreeSpace
+    from forcelab.plants.model_plant import ModelPlant
+    if type(plant) is not ModelPlant:
+        return f"the plant {type(plant).__name__}"
+    if plant.compiled is None:
+        return f"the plant's Pinocchio path ({plant.compiled_reason})"
+    if type(plant.environment) not in (FreeSpace, SpringWall):
+        return f"the environment {type(plant.environment).__name__}"
+    if not plant._no_aux or plant.friction is not None or plant._spatial:
+        return "a drive, joint friction or a spatial task"
+    replaced = [m for m in ("observe", "step") if m in vars(plant)]
+    if replaced:                       # a wrapper (a test's, a user's) must see every call
+        return f"the plant's {replaced[0]} replaced on the instance"
+    if type(plant.stops) is not JointStops:
+        return f"the joint stops {type(plant.stops).__name__}"
+    return None
+
+
+def _reference_table(reference, times, sizes):
+    """``(X, XD, F, Q)`` of a :class:`TrajectoryReference` at ``times`` (``F``, ``Q``:
+    ``None`` where not given), or a reason string."""
+    from forcelab.references.trajectory import TrajectoryReference
+    if type(reference) is not TrajectoryReference or reference.position is None:
+        return "a reference other than a TrajectoryReference with a position"
+
+    def table(signals, derivative=False):
+        cols = [s.sample(times) for s in signals]
+        X = np.ascontiguousarray(np.column_stack([c[0] for c in cols]))
+        if derivative:
+            return X, np.ascontiguousarray(np.column_stack([c[1] for c in cols]))
+        return X
+
+    X, XD = table(reference.position, True)
+    F = None if reference.force is None else table(reference.force)
+    Q = None if reference.joint is None else table(reference.joint)
+    if X.shape[1] != sizes[0] or (F is not None and F.shape[1] > sizes[1]):
+        return "a reference of another size"
+    return X, XD, F, Q
+
+
+#: The stages whose per-tick hooks the kernel's flags stand for, by hook
+#: (:class:`FaultInjection` only with a command delay and no other fault: :func:`_delay`).
+_COVERED = {"ticking": ("FaultInjection",), "observed": ("Divergence",),
+            "measure": ("FaultInjection",), "logged": ("FaultInjection", "LimitLog",
+                                                        "Divergence"),
+            "stepping": ("FaultInjection",), "stepped": ("LimitLog",),
+            "close": ("FaultInjection",)}
+#: The faults the kernel has: the command delay alone.
+_DELAY_ONLY = ("dropout_burst", "nan_rate", "stuck_sensor", "jitter", "torque_limit",
+               "force_saturation", "contact_loss")
+
+
+def _stages_reason(hook_lists: dict):
+    """Why the stages' per-tick hooks are not the kernel's (a phrase), else ``None``."""
+    for name, fns in hook_lists.items():
+        allowed = _COVERED.get(name, ())
+        for fn in fns:
+            owner = type(getattr(fn, "__self__", fn)).__name__
+            if owner not in allowed:
+                return f"the stage {owner}'s {name} hook"
+    return None
+
+
+def _delay(hook_lists: dict):
+    """The command delay [ticks] of the run's :class:`FaultInjection` (0: none), or a reason
+    where it injects another fault."""
+    stages = {type(fn.__self__).__name__: fn.__self__ for fns in hook_lists.values()
+              for fn in fns}
+    stage = stages.get("FaultInjection")
+    if stage is None:
+        return 0
+    faults = stage.faults
+    other = [name for name in _DELAY_ONLY if getattr(faults, name)]
+    return f"the fault {other[0]}" if other else int(faults.delay_ticks)
+
+
+def _sensors(sensors, sizes):
+    """``(noise, bias, col, differentiate, draws)`` of the sensors for :func:`_measure`:
+    per channel (:data:`~forcelab.sensors.CHANNELS` order) its σ, its bias and the first
+    column of its draws in a tick's row (``-1``: no draw), and the draws a tick makes; or a
+    reason string (dropout, a driver stage, a wrist sensor, another ``Sensors``)."""
+    from forcelab.sensors import Channel, Sensors
+    chans = (sensors.encoder, sensors.velocity, sensors.joint_torque, sensors.force,
+             sensors.aux)
+    if type(sensors) is not Sensors or sensors.stage is not None:
+        return "sensors with a driver stage or of their own type"
+    if any(type(c) is not Channel or c.dropout for c in chans):
+        return "a sensor with dropout or of its own law (a wrist sensor)"
+    noise = np.array([float(c.noise_std) for c in chans])
+    bias = np.array([float(c.bias) for c in chans])
+    col, at = np.full(5, -1, dtype=np.int64), 0
+    for i, (c, size) in enumerate(zip(chans, sizes)):
+        if c.noise_std and size:
+            col[i], at = at, at + size
+    return noise, bias, col, bool(sensors.differentiate), at
+
+
+class Plan:
+    """One run packed for :func:`_loop`: built by :func:`plan`, run by :meth:`run`."""
+
+    def __init__(self, run, law_args, S, tables, substeps, speed2, sensing, delay):
+        plant = run.plant
+        chain = plant.compiled
+        self.run_, self.n = run, run.n
+        self.plant_args = (chain.chain, chain.env, chain.drive, chain._offset(),
+                           chain.disturbance, chain._no_rows, chain.scratch)
+        self.law = law_args
+        self.S = S
+        self.X, self.XD, self.F, self.Q = tables
+        self.nf = 0 if self.F is None else self.F.shape[1]
+        self.FR = self.F if self.F is not None else np.zeros((run.n, 1))
+        self.h, self.substeps = run.dt / substeps, substeps
+        *self.sensing, self.draws = sensing
+        self.delay = delay
+        self.applied = run.logs["tau_applied"] if delay else np.zeros((1, plant.nq))
+        lo, hi, vmax, eff, watch = _limits(plant)
+        self.checks = (lo, hi, vmax, eff, watch, 2.0 * run.dt, speed2)
+
+    def run(self, rng, progress=None) -> bool:
+        """Run the whole log in blocks of 1 % (``progress`` called after each as the
+        Python loop calls it; the sensors' noise drawn from ``rng`` a block at a time, in
+        the order the channels draw it tick by tick); ``False`` where a check flagged the
+        run: nothing changed, ``rng`` put back."""
+        run, n = self.run_, self.n
+        plant, logs = run.plant, run.logs
+        y, clock, u = plant.y.copy(), np.array([plant.t]), np.zeros(plant.nq)
+        prev = np.full(1 + plant.nq, np.nan)          # no sample yet
+        PN, K, D, tracking = self.law
+        state = rng.bit_generator.state
+        every = max(1, n // 100)
+        cols = (logs["q"], logs["v"], logs["tau"], logs["x"], logs["f_contact"],
+                logs["tau_joint"], self.applied)
+        for k0 in range(0, n, every):
+            k1 = min(n, k0 + every)
+            Z = rng.standard_normal((k1 - k0, self.draws))
+            flagged = _loop(k0, k1, n, self.h, self.substeps, y, clock, u, *self.plant_args,
+                            PN, K, D, tracking, self.nf, self.S, self.X, self.XD, self.FR, Z,
+                            *self.sensing, prev, self.delay, *self.checks, *cols)
+            if flagged >= 0:
+                rng.bit_generator.state = state
+                return False
+            if progress is not None:
+                progress(k0, n)
+        self._finish(y, clock[0])
+        return True
+
+    def _finish(self, y, t) -> None:
+        """The log's reference columns and the plant's state, as the Python loop leaves
+        them."""
+        run, n = self.run_, self.n
+        logs = run.logs
+        logs["t"][:] = np.arange(n) * run.dt
+        logs["x_des"][:] = self.X
+        logs["f_des"][:] = np.nan
+        if self.F is not None:
+            logs["f_des"][:, : self.nf] = self.F
+        logs["q_des"][:] = np.nan if self.Q is None else self.Q
+        logs["f_est"][:] = np.nan
+        plant = run.plant
+        plant.y, plant.t, plant._quiet_y = y, t, None
+        plant.monitor.quiet()
+
+
+def _first_measurement(run, rng):
+    """What the sensors will deliver at the first tick, drawn from a copy of ``rng`` by a
+    copy of the sensors (neither of the run's changes)."""
+    peek = np.random.Generator(type(rng.bit_generator)())
+    peek.bit_generator.state = rng.bit_generator.state
+    return copy.deepcopy(run.sensors).measure(run.truth, peek)
+
+
+def plan(run, hook_lists: dict, substeps: int, rng):
+    """A :class:`Plan` of ``run`` (a :class:`~forcelab.sim.stages.Run` whose stages have
+    started; ``hook_lists``: hook name → the stages' bound hooks; ``rng``: the run's
+    generator, read, not drawn from), or a string saying why the kernel does not cover it.
+    Reasons are checked before the controller's first-tick work (its gain check at the
+    first measurement) is done, so a refused plan changes nothing."""
+    plant, controller, truth = run.plant, run.controller, run.truth
+    reason = _plant_reason(plant) or _stages_reason(hook_lists)
+    if reason:
+        return reason
+    delay = _delay(hook_lists)
+    sensing = _sensors(run.sensors, (truth.q.size, truth.v.size, truth.tau_joint.size,
+                                     truth.f_contact.size, truth.aux.size))
+    for found in (delay, sensing):
+        if isinstance(found, str):
+            return found
+    if "step" in vars(controller):
+        return "the controller's step replaced on the instance"
+    if controller.f_est is not None or len(controller.diag_names):
+        return "a controller with a force estimate or diagnostics"
+    times = np.arange(run.n) * run.dt
+    tables = _reference_table(run.reference, times, (truth.x.size, truth.f_contact.size))
+    if isinstance(tables, str):
+        return tables
+    law_args = compiled_law(controller, _first_measurement(run, rng), run.ref0)
+    if isinstance(law_args, str):
+        return law_args
+    div = [fn.__self__ for fn in hook_lists.get("logged", ())
+           if type(fn.__self__).__name__ == "Divergence"]
+    speed2 = div[0].max_speed ** 2 if div else np.inf
+    S = scratch(controller.robot.nq, controller.robot.task_dim)
+    return Plan(run, law_args, S, tables, substeps, speed2, sensing, delay)
+
+
+__all__ = ["Plan", "plan"]

@@ -1,0 +1,228 @@
+"""The whole-run kernel (:mod:`forcelab.sim.compiled_run`) against the Python loop: the same
+runs to rounding, the same stops, limits and warnings (a flagged run is the Python loop's),
+and the route refused wherever a part has no compiled form."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import forcelab
+from forcelab import robots
+from forcelab.controllers import impedance_compiled
+from forcelab.controllers.impedance import CartesianImpedance, ImpedanceGains
+from forcelab.environments import SpringWall
+from forcelab.plants import ModelPlant
+from forcelab.references import TrajectoryReference
+from forcelab.references.signals import Ramp, Sine
+from forcelab.sensors import Channel, Sensors
+from forcelab.signals import Measurement
+from forcelab.sim import simulate
+from forcelab.sim.simulate import LimitWarning, SimulationDiverged
+from arm_limits import with_limits
+
+
+def build(name="baseline/impedance-wall", duration=1.0, **overrides):
+    return forcelab.scenarios.build(name, {"sim.duration": duration, **overrides})
+
+
+def both(b, **kw):
+    """The run of setup-maker ``b`` on the compiled and on the Python loop (a fresh build
+    each: nothing carries over)."""
+    out = {}
+    for compiled in (True, False):
+        s = b()
+        args = dict(duration=s.duration, dt_control=s.dt_control, substeps=s.substeps,
+                    q0=s.q0, v0=s.v0, sensors=s.sensors, stability=False,
+                    faults=getattr(s, "faults", None)) | kw
+        out[compiled] = simulate(s.plant, s.controller, s.reference, compiled=compiled,
+                                 **args)
+    return out[True], out[False]
+
+
+def assert_close(a, b, rtol=1e-11):
+    """Every logged signal of ``a`` equals ``b``'s to ``rtol`` of its own scale (NaN where
+    ``b`` has NaN); the same columns."""
+    assert set(a.signals) == set(b.signals)
+    for name, x in a.signals.items():
+        y = b.signals[name]
+        assert x.shape == y.shape, name
+        assert np.array_equal(np.isnan(x), np.isnan(y)), name
+        scale = max(np.nanmax(np.abs(y), initial=0.0), 1e-300)
+        assert np.nanmax(np.abs(x - y), initial=0.0) <= rtol * scale, name
+
+
+def test_the_compiled_loop_runs_the_python_loops_run_to_rounding():
+    fast, slow = both(lambda: build(duration=2.0))
+    assert fast.meta["loop"] == "compiled" and slow.meta["loop"] == "python"
+    # measured: 1e-15 of each signal's scale (the law's sums in another order)
+    assert_close(fast, slow)
+    assert fast.meta["limit_violations"] == slow.meta["limit_violations"] == []
+
+
+@pytest.mark.parametrize("form", ["tracking", "velocity"])
+def test_a_moving_reference_a_force_and_either_damping_form_agree(form):
+    """A sliding, oscillating reference with a force feed-forward on a stiffer wall, the
+    controller's own masses 20 % off the plant's (the kernel uses the nominal model)."""
+    arm = robots.get("planar-2dof")
+    model = arm.scaled(1.2)
+
+    def make():
+        class S:
+            pass
+        s = S()
+        s.plant = ModelPlant(arm, SpringWall((1.0, 0.0), 1.2, 20000.0, 5.0, friction=0.3))
+        s.controller = CartesianImpedance(model, ImpedanceGains(
+            stiffness=(150.0, 1500.0), damping=(50.0, 80.0), damping_form=form))
+        s.reference = TrajectoryReference(position=[1.2, Sine(0.3, 0.1, 3.0)],
+                                          force=[Ramp(1.0, 2.0), 0.0])
+        s.duration, s.dt_control, s.substeps = 1.5, 1e-3, 0
+        s.q0, s.v0, s.sensors = [0.4, 1.2], None, Sensors()
+        return s
+
+    fast, slow = both(make)
+    assert fast.meta["loop"] == "compiled"
+    assert np.nanmax(fast.signals["f_contact"]) > 1.0          # it did press the wall
+    assert_close(fast, slow)
+
+
+@pytest.mark.parametrize("overrides", [
+    {"sensors.encoder_noise_std": 2e-5, "sensors.force_noise_std": 0.1,
+     "sensors.force_bias": 0.2, "sensors.velocity_noise_std": 1e-3, "faults.delay_ticks": 2},
+    {"sensors.encoder_noise_std": 1e-5, "sensors.velocity_from_encoders": True,
+     "sensors.torque_noise_std": 0.05, "faults.delay_ticks": 1},
+], ids=["noise-bias-delay", "differenced-delay"])
+def test_noisy_sensors_and_a_command_delay_draw_the_python_loops_noise(overrides):
+    """The Monte Carlo's conditions: the kernel draws the sensors' noise from the run's
+    generator a block at a time in the order the channels draw it tick by tick, so the
+    controller sees the same samples; the delayed command is logged as applied."""
+    fast, slow = both(lambda: build("wall-slide-2dof/impedance", 1.0, **overrides), seed=7)
+    assert fast.meta["loop"] == "compiled"
+    assert "tau_applied" in fast.signals and fast.meta["faults"] == slow.meta["faults"]
+    d = overrides["faults.delay_ticks"]
+    np.testing.assert_array_equal(fast.signals["tau_applied"][d:], fast.tau[:-d])
+    assert_close(fast, slow)
+    other = both(lambda: build("wall-slide-2dof/impedance", 1.0, **overrides), seed=8)[0]
+    assert np.abs(other.tau - fast.tau).max() > 1e-6        # the seed does reach the noise
+
+
+def test_a_diverging_run_stops_as_the_python_loop_stops_it():
+    """The kernel flags the divergence; the Python loop reruns the run and stops it with its
+    own message and partial result."""
+    def make():
+        s = build(duration=1.0)
+        s.controller = CartesianImpedance(s.controller.robot, ImpedanceGains(
+            stiffness=(1e7, 1e7), damping=(1.0, 1.0)))
+        return s
+
+    errors = []
+    for compiled in (True, False):
+        s = make()
+        with pytest.raises(SimulationDiverged) as exc, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            simulate(s.plant, s.controller, s.reference, s.duration, q0=s.q0,
+                     stability=False, compiled=compiled)
+        errors.append(exc.value)
+    assert str(errors[0]) == str(errors[1])
+    assert errors[0].result.meta["loop"] == "python"
+    assert_close(errors[0].result, errors[1].result, rtol=0.0)
+
+
+def test_a_run_into_a_joint_limit_is_the_python_loops_with_its_record():
+    s = build(duration=1.0)
+    q = simulate(s.plant, s.controller, s.reference, 1.0, q0=s.q0, stability=False).q
+    lo, hi = q[:, 0].min(), q[:, 0].max()
+
+    def make():
+        b = build(duration=1.0)
+        arm = with_limits(b.plant.robot, lower=[-3.0, -3.0], upper=[0.5 * (lo + hi), 3.0])
+        b.plant = ModelPlant(arm, b.plant.environment)
+        return b
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LimitWarning)
+        fast, slow = both(make)
+    assert fast.meta["loop"] == "python"
+    assert fast.meta["limit_violations"] and (
+        fast.meta["limit_violations"] == slow.meta["limit_violations"])
+    assert_close(fast, slow, rtol=0.0)
+
+
+def test_progress_is_reported_as_the_python_loop_reports_it():
+    calls = {}
+    for compiled in (True, False):
+        s = build(duration=0.5)
+        seen = calls[compiled] = []
+        simulate(s.plant, s.controller, s.reference, 0.5, q0=s.q0, stability=False,
+                 compiled=compiled, progress=lambda k, n: seen.append((k, n)))
+    assert calls[True] == calls[False] and calls[True][-1] == (501, 501)
+
+
+def test_the_plant_is_left_where_the_python_loop_leaves_it():
+    """A second run from the plant's current state (no ``q0``) continues the first."""
+    ends = []
+    for compiled in (True, False):
+        s = build(duration=0.3)
+        simulate(s.plant, s.controller, s.reference, 0.3, q0=s.q0, stability=False,
+                 compiled=compiled)
+        ends.append((s.plant.y.copy(), s.plant.t))
+        again = simulate(s.plant, s.controller, s.reference, 0.1, stability=False,
+                         compiled=compiled)
+        ends.append(again.q[0])
+    np.testing.assert_allclose(ends[0][0], ends[2][0], rtol=1e-12, atol=1e-14)
+    assert ends[0][1] == ends[2][1]
+    np.testing.assert_allclose(ends[1], ends[3], rtol=1e-12)
+
+
+@pytest.mark.parametrize("change", ["dropout", "controller", "stage", "wrapped", "fault"])
+def test_what_the_kernel_does_not_cover_runs_on_the_python_loop(change):
+    from forcelab.sim.stages import Stage, default_stages
+    s = build(duration=0.2)
+    kw = {}
+    if change == "dropout":
+        kw["sensors"] = Sensors(encoder=Channel(noise_std=1e-6, dropout=0.01))
+    elif change == "fault":
+        kw["faults"] = forcelab.Faults(delay_ticks=1, torque_limit=50.0)
+    elif change == "controller":
+        class Sub(CartesianImpedance):
+            pass
+        s.controller = Sub(s.controller.robot)
+    elif change == "stage":
+        class Count(Stage):
+            def logged(self, k, t, truth, u):
+                pass
+        kw["stages"] = [*default_stages(), Count()]
+    else:
+        real = s.plant.step
+        s.plant.step = lambda u, dt, substeps: real(u, dt, substeps)
+    res = simulate(s.plant, s.controller, s.reference, 0.2, q0=s.q0, stability=False, **kw)
+    assert res.meta["loop"] == "python"
+
+
+def test_the_law_kernel_is_the_controllers_law_on_its_own_nominal_model():
+    """:func:`impedance_compiled.law` at random states equals ``CartesianImpedance.step``
+    (its numpy form), on a nominal model whose masses differ from any plant's."""
+    arm = robots.get("planar-2dof").with_payload(0.7)       # the controller's own model
+    ctl = CartesianImpedance(arm, ImpedanceGains(stiffness=(300.0, 900.0),
+                                                 damping=(40.0, 70.0)))
+    ctl.reset(1e-3)
+    rng = np.random.default_rng(3)
+    ref = TrajectoryReference(position=[1.1, 0.2], force=[3.0, 0.0])
+    r0 = ref(0.0)
+    P, K, D, tracking = impedance_compiled.compiled_law(
+        ctl, Measurement(0.0, np.array([0.3, 1.0]), np.zeros(2), np.zeros(2), np.zeros(2),
+                         np.zeros(0)), r0)
+    S = impedance_compiled.scratch(2, 2)
+    tau = np.empty(2)
+    for _ in range(20):
+        q, v = rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2)
+        want = ctl.step(0.0, Measurement(0.0, q, v, np.zeros(2), np.zeros(2), np.zeros(0)),
+                        r0)
+        impedance_compiled.law(P, K, D, tracking, q, v, r0.x, r0.xd, r0.f, 2, tau, S)
+        np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_must_be_a_bool():
+    s = build(duration=0.1)
+    with pytest.raises(ValueError, match="compiled must be True or False"):
+        simulate(s.plant, s.controller, s.reference, 0.1, compiled="yes")
