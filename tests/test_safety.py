@@ -98,6 +98,24 @@ def test_a_hand_built_unreachable_reference_is_refused_with_the_numbers():
         simulate(ModelPlant(planar), w.controller, far, 0.1)
 
 
+def test_a_reference_that_leaves_the_reach_late_is_refused_at_the_first_sample_beyond():
+    """The check samples a :class:`TrajectoryReference` in one vectorised pass
+    (``table``): the time it names is the first of the 201 samples a call-a-time scan
+    finds beyond the reach."""
+    from forcelab.references.signals import Ramp
+    from forcelab.safety import REACH_SLACK, SAMPLES, reference_reach
+    planar = robots.get("planar-2dof")
+    centre, radius = reach_ball(planar)
+    ref = TrajectoryReference(position=[Ramp(0.5 * radius, radius), Constant(0.0)])
+    times = np.linspace(0.0, 1.0, SAMPLES)
+    first = next(t for t in times
+                 if np.linalg.norm(ref(float(t)).x - centre) > radius * (1 + REACH_SLACK))
+    assert 0.4 < first < 0.6
+    with pytest.raises(ValueError, match=rf"at t = {first:.3f} s"):
+        reference_reach(planar, ref, 1.0)
+    reference_reach(planar, ref, 0.9 * first)        # within the reach until then
+
+
 def test_a_wall_beyond_reach_warns_before_the_run():
     planar = robots.get("planar-2dof")
     centre, radius = reach_ball(planar)

@@ -265,7 +265,15 @@ def reference_reach(robot, reference, duration: float, samples: int = SAMPLES) -
     if ball is None:
         return
     centre, radius = ball
-    for t in np.linspace(0.0, duration, samples):
+    times = np.linspace(0.0, duration, samples)
+    table = _table(reference, times)
+    if table is not None:               # the same samples, one vectorised pass to the first out
+        if table.x is None or table.x.shape[1:] != centre.shape:
+            return
+        far = np.flatnonzero(np.linalg.norm(table.x - centre, axis=1)
+                             > radius * (1.0 + REACH_SLACK) * (1.0 - 1e-12))
+        times = times[far]              # the candidates, rechecked below one by one
+    for t in times:
         x = reference(float(t)).x
         if x is None or np.shape(x) != centre.shape:
             return
@@ -294,10 +302,22 @@ def environment_reach(robot, environment) -> str | None:
             f"{radius:.4g} m of {robot.name!r}: no contact is possible")
 
 
+def _table(reference, times):
+    """``reference.table(times)`` of a :class:`~forcelab.references.TrajectoryReference`
+    (its exact samples, vectorised), else ``None`` (sampled a call a time)."""
+    from forcelab.references.trajectory import TrajectoryReference
+    return reference.table(times) if type(reference) is TrajectoryReference else None
+
+
 def _peak_force(reference, duration: float, samples: int = SAMPLES) -> float:
     """The largest ``‖f_d(t)‖`` [N] of ``reference`` over the run (0 without a force)."""
+    times = np.linspace(0.0, duration, samples)
+    table = _table(reference, times)
+    if table is not None:
+        return 0.0 if table.f is None else max(
+            float(np.linalg.norm(f)) for f in table.f)      # the scalar norm, bit for bit
     peak = 0.0
-    for t in np.linspace(0.0, duration, samples):
+    for t in times:
         f = reference(float(t)).f
         if f is not None:
             peak = max(peak, float(np.linalg.norm(f)))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 import numpy as np
 
@@ -77,6 +78,32 @@ class TrajectoryReference:
         if self.orientation is None:
             return Reference(x, xd, xdd, f, q, qd, qdd)
         return Reference(x, xd, xdd, f, q, qd, qdd, R=self.orientation)
+
+    def table(self, times) -> "Table":
+        """The reference at each of ``times`` (a float array), a row a time: the floats
+        ``self(t)`` gives, bit for bit (each signal's ``sample``), far cheaper than a call a
+        time; ``None`` for a part not given."""
+        times = np.asarray(times, dtype=float)
+
+        def rows(signals):
+            if signals is None:
+                return None, None
+            cols = [s.sample(times) for s in signals]
+            return tuple(np.ascontiguousarray(np.column_stack([c[i] for c in cols]))
+                         for i in (0, 1))
+
+        x, xd = rows(self.position)
+        return Table(x, xd, rows(self.force)[0], rows(self.joint)[0])
+
+
+class Table(NamedTuple):
+    """:meth:`TrajectoryReference.table`: ``x, xd, f, q`` (T, ·) at the sampled times, or
+    ``None`` where the reference has no such part."""
+
+    x: np.ndarray | None
+    xd: np.ndarray | None
+    f: np.ndarray | None
+    q: np.ndarray | None
 
 
 _NONE = (None, None, None)

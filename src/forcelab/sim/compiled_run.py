@@ -167,23 +167,14 @@ def _plant_reason(plant):
 
 
 def _reference_table(reference, times, sizes):
-    """``(X, XD, F, Q)`` of a :class:`TrajectoryReference` at ``times`` (``F``, ``Q``:
-    ``None`` where not given), or a reason string."""
+    """``(X, XD, F, Q)`` of a :class:`TrajectoryReference` at ``times``
+    (:meth:`~forcelab.references.TrajectoryReference.table`; ``F``, ``Q``: ``None`` where
+    not given), or a reason string."""
     from forcelab.references.trajectory import TrajectoryReference
     if type(reference) is not TrajectoryReference or reference.position is None:
         return "a reference other than a TrajectoryReference with a position"
-
-    def table(signals, derivative=False):
-        cols = [s.sample(times) for s in signals]
-        X = np.ascontiguousarray(np.column_stack([c[0] for c in cols]))
-        if derivative:
-            return X, np.ascontiguousarray(np.column_stack([c[1] for c in cols]))
-        return X
-
-    X, XD = table(reference.position, True)
-    F = None if reference.force is None else table(reference.force)
-    Q = None if reference.joint is None else table(reference.joint)
-    if X.shape[1] != sizes[0] or (F is not None and F.shape[1] > sizes[1]):
+    X, XD, F, Q = reference.table(times)
+    if X.shape[1] != sizes[0] or (F is not None and F.shape[1] != sizes[1]):
         return "a reference of another size"
     return X, XD, F, Q
 
