@@ -174,8 +174,13 @@ def test_the_plant_is_left_where_the_python_loop_leaves_it():
     np.testing.assert_allclose(ends[1], ends[3], rtol=1e-12)
 
 
-@pytest.mark.parametrize("change", ["dropout", "controller", "stage", "wrapped", "fault"])
-def test_what_the_kernel_does_not_cover_runs_on_the_python_loop(change):
+@pytest.mark.parametrize("change, loop", [
+    ("dropout", "compiled plant"), ("controller", "compiled plant"), ("stage", "python"),
+    ("wrapped", "python"), ("fault", "python")])
+def test_what_the_kernels_do_not_cover_runs_on_the_python_loop(change, loop):
+    """A law or sensors without a compiled form keep the compiled plant (their Python code
+    called each tick); a stage of its own, a wrapped plant or a fault other than the delay
+    keep the Python loop."""
     from forcelab.sim.stages import Stage, default_stages
     s = build(duration=0.2)
     kw = {}
@@ -196,7 +201,7 @@ def test_what_the_kernel_does_not_cover_runs_on_the_python_loop(change):
         real = s.plant.step
         s.plant.step = lambda u, dt, substeps: real(u, dt, substeps)
     res = simulate(s.plant, s.controller, s.reference, 0.2, q0=s.q0, stability=False, **kw)
-    assert res.meta["loop"] == "python"
+    assert res.meta["loop"] == loop
 
 
 def test_the_law_kernel_is_the_controllers_law_on_its_own_nominal_model():
@@ -226,3 +231,95 @@ def test_compiled_must_be_a_bool():
     s = build(duration=0.1)
     with pytest.raises(ValueError, match="compiled must be True or False"):
         simulate(s.plant, s.controller, s.reference, 0.1, compiled="yes")
+
+
+# ------------------------------------------------------------------ the compiled plant
+@pytest.mark.parametrize("name", [
+    "baseline/parallel-force-wall", "du-zhu/method1-2dof", "du-zhu/method2-2dof-improved-realistic",
+    "zhou/config-a", "zhou/config-a-hybrid", "robust-hybrid/sign", "du-zhu/observer-2dof"])
+def test_a_python_law_on_the_compiled_plant_runs_the_python_loops_run(name):
+    """Papers A-C's laws (force estimates, diagnostics, a harmonic drive's motor encoders,
+    joint friction and noisy differenced sensors, Paper B's rigid constraint) each tick on
+    the compiled plant: the Python loop's run to rounding (measured: bitwise)."""
+    fast, slow = both(lambda: build(name, 0.6))
+    assert fast.meta["loop"] == "compiled plant" and "python_from" not in fast.meta
+    assert_close(fast, slow, rtol=1e-12)
+
+
+def test_a_reference_that_is_a_function_is_called_each_tick():
+    from forcelab.signals import Reference
+
+    def make():
+        s = build("baseline/parallel-force-wall", 0.3)
+        table = s.reference
+        s.reference = lambda t: Reference(*table(t)[:7])
+        return s
+
+    fast, slow = both(make)
+    assert fast.meta["loop"] == "compiled plant"
+    assert_close(fast, slow, rtol=0.0)
+
+
+def test_a_divergence_on_the_compiled_plant_is_handed_to_the_python_loop_at_its_tick():
+    def make():
+        s = build("baseline/parallel-force-wall", 1.0)
+        s.controller = forcelab.controllers.ParallelForcePosition(
+            s.controller.robot, forcelab.controllers.ParallelForceGains(
+                stiffness=(1e7, 1e7), damping=(1.0, 1.0)))
+        return s
+
+    errors = []
+    for compiled in (True, False):
+        s = make()
+        with pytest.raises(SimulationDiverged) as exc, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            simulate(s.plant, s.controller, s.reference, s.duration, q0=s.q0,
+                     stability=False, compiled=compiled)
+        errors.append(exc.value)
+    assert str(errors[0]) == str(errors[1])
+    meta = errors[0].result.meta
+    assert meta["loop"] == "compiled plant" and meta["python_from"] > 1
+    assert_close(errors[0].result, errors[1].result, rtol=0.0)
+
+
+def test_a_command_past_its_effort_limit_is_the_python_loops_record():
+    """The plant clips and records a command past a declared effort limit: the tick is
+    handed over with its command (the law does not run twice). Paper C's elbow torque
+    (0.29 N m at the first tick) passes 1 N m at the third (measured)."""
+    def make():
+        b = build("robust-hybrid/sign", 1.0)
+        arm = with_limits(b.plant.robot, effort=[np.inf, 1.0])
+        b.plant = ModelPlant(arm, b.plant.environment)
+        return b
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LimitWarning)
+        fast, slow = both(make)
+    assert fast.meta["loop"] == "compiled plant" and fast.meta["python_from"] == 2
+    records = fast.meta["limit_violations"]
+    assert [r["kind"] for r in records] == ["effort"] and records == slow.meta[
+        "limit_violations"]
+    assert_close(fast, slow, rtol=0.0)
+
+
+def test_a_safe_stop_from_the_law_keeps_the_rows_before_it():
+    from forcelab.faults import SafeStop
+
+    class StopAt(forcelab.controllers.ParallelForcePosition):
+        def step(self, t, meas, ref):
+            if t >= 0.25:
+                raise SafeStop("stopped by the law")
+            return super().step(t, meas, ref)
+
+    stops = []
+    for compiled in (True, False):
+        s = build("baseline/parallel-force-wall", 0.5)
+        ctl = StopAt(s.controller.robot)
+        with pytest.raises(SafeStop) as exc, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            simulate(s.plant, ctl, s.reference, 0.5, q0=s.q0, stability=False,
+                     compiled=compiled)
+        stops.append(exc.value)
+    assert stops[0].t == stops[1].t == 0.25
+    assert stops[0].result.meta["loop"] == "compiled plant"
+    assert_close(stops[0].result, stops[1].result, rtol=0.0)

@@ -13,8 +13,9 @@ algorithm at rest (:func:`~forcelab.plants.serial_chain._rnea`, what
 (``tests/test_compiled_run.py`` checks the two against each other on whole runs); only the
 order of the short sums differs, in the last bits.
 
-:func:`compiled_law` gives the kernel's parameters for a controller it covers, or the reason
-it does not (:mod:`forcelab.sim.compiled_run` then runs the Python loop).
+:func:`law_reason` says why the kernel does not cover a controller (then
+:mod:`forcelab.sim.compiled_run` calls its Python ``step``), :func:`compiled_law` gives the
+kernel's parameters for one it covers.
 """
 
 from __future__ import annotations
@@ -85,21 +86,24 @@ def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, tau, S):
         tau[j] = acc + G[j]
 
 
-def compiled_law(ctrl, meas, ref0):
-    """``(P, K, D, tracking)`` of ``ctrl``'s law for :func:`law`, or a string saying why
-    the kernel does not cover it: only :class:`CartesianImpedance` itself (a subclass's
-    task force differs) on an arm without orientation rows or null space, whose nominal
-    model the packed chain covers. Once covered, the first tick's Python side is done here
-    as :meth:`CartesianImpedance.step` does it (the posture held, the gain check with its
-    warning) at the first measurement ``meas`` and the reference ``ref0``."""
+def law_reason(ctrl):
+    """Why :func:`law` does not cover ``ctrl`` (a phrase), else ``None``: only
+    :class:`CartesianImpedance` itself (a subclass's task force differs) on an arm without
+    orientation rows or null space, whose nominal model the packed chain covers."""
     from forcelab.controllers.impedance import CartesianImpedance
     if type(ctrl) is not CartesianImpedance:
         return f"the controller {type(ctrl).__name__}"
     if ctrl.task.full_pose or ctrl.task.redundant:
         return "a full-pose or redundant impedance task"
     reason = unsupported(ctrl.robot, FreeSpace(), RigidTransmission(), None, False)
-    if reason is not None:
-        return f"the controller's model: {reason}"
+    return None if reason is None else f"the controller's model: {reason}"
+
+
+def compiled_law(ctrl, meas, ref0):
+    """``(P, K, D, tracking)`` of ``ctrl``'s law for :func:`law` (one :func:`law_reason`
+    covers), after the first tick's Python side as :meth:`CartesianImpedance.step` does it
+    (the posture held, the gain check with its warning) at the first measurement ``meas``
+    and the reference ``ref0``."""
     J = ctrl.task.errors(meas.q, meas.v, ref0)[0]
     if not ctrl._checked:
         ctrl._check_gains(meas.q, J)
@@ -107,4 +111,4 @@ def compiled_law(ctrl, meas, ref0):
             np.ascontiguousarray(ctrl.D6, dtype=float), bool(ctrl.tracking))
 
 
-__all__ = ["compiled_law", "law", "scratch"]
+__all__ = ["compiled_law", "law", "law_reason", "scratch"]

@@ -81,29 +81,46 @@ class TrajectoryReference:
 
     def table(self, times) -> "Table":
         """The reference at each of ``times`` (a float array), a row a time: the floats
-        ``self(t)`` gives, bit for bit (each signal's ``sample``), far cheaper than a call a
-        time; ``None`` for a part not given."""
+        ``self(t)`` gives, bit for bit (each signal's ``sample`` for the values and first
+        derivatives, its ``d2`` for the second), far cheaper than a call a time; ``None``
+        for a part not given. ``Table.at(k)`` is the :class:`Reference` at ``times[k]``."""
         times = np.asarray(times, dtype=float)
 
-        def rows(signals):
+        def rows(signals, second=True):
             if signals is None:
-                return None, None
+                return None, None, None
             cols = [s.sample(times) for s in signals]
-            return tuple(np.ascontiguousarray(np.column_stack([c[i] for c in cols]))
-                         for i in (0, 1))
+            out = [np.ascontiguousarray(np.column_stack([c[i] for c in cols]))
+                   for i in (0, 1)]
+            d2 = (np.array([[s.d2(t) for s in signals] for t in times.tolist()]).reshape(
+                times.size, len(signals)) if second else None)
+            return (*out, d2)
 
-        x, xd = rows(self.position)
-        return Table(x, xd, rows(self.force)[0], rows(self.joint)[0])
+        x, xd, xdd = rows(self.position)
+        q, qd, qdd = rows(self.joint)
+        return Table(x, xd, xdd, rows(self.force, False)[0], q, qd, qdd, self.orientation)
 
 
 class Table(NamedTuple):
-    """:meth:`TrajectoryReference.table`: ``x, xd, f, q`` (T, ·) at the sampled times, or
-    ``None`` where the reference has no such part."""
+    """:meth:`TrajectoryReference.table`: ``x, ẋ, ẍ, f, q, q̇, q̈`` (T, ·) at the sampled
+    times, ``None`` where the reference has no such part, and the constant orientation
+    ``R`` (or ``None``)."""
 
     x: np.ndarray | None
     xd: np.ndarray | None
+    xdd: np.ndarray | None
     f: np.ndarray | None
     q: np.ndarray | None
+    qd: np.ndarray | None
+    qdd: np.ndarray | None
+    R: np.ndarray | None = None
+
+    def at(self, k: int) -> Reference:
+        """The :class:`Reference` of row ``k`` (what the reference gives at that time)."""
+        def row(a):
+            return None if a is None else a[k]
+        return Reference(row(self.x), row(self.xd), row(self.xdd), row(self.f), row(self.q),
+                         row(self.qd), row(self.qdd), R=self.R)
 
 
 _NONE = (None, None, None)

@@ -34,13 +34,17 @@ from __future__ import annotations
 
 import copy
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from forcelab.controllers.impedance_compiled import compiled_law, law, scratch
+from forcelab.controllers.impedance_compiled import compiled_law, law, law_reason, scratch
+from forcelab.faults import SafeStop
 from forcelab.plants.joint_stops import STOP_BAND, JointStops
 from forcelab.plants.serial_chain import _observe_out, _rk4
+from forcelab.signals import Reference, Truth
+from forcelab.validation import all_finite
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -135,6 +139,45 @@ def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN,
     return -1
 
 
+@_jit
+def _tick(k, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, lo, hi, vmax, watch,
+          band_rate, speed2, log_q, log_v, log_x, log_f, log_tj, xd):
+    """Tick ``k`` of a run whose law is Python's (:class:`Ticks`): for ``k > 0`` the plant
+    stepped over the last period under the held ``u`` (``y``, ``clock[0]`` advanced in
+    place), then its true signals at tick ``k`` in the log's rows (and ``ẋ`` in ``xd``).
+    Returns 0; 1 where a check flags the tick (a non-finite state, a joint near or past a
+    declared limit, a joint speed past the divergence bound; the row not written); 2 or 3
+    where the rigid constraint's KKT system is singular in the step or at the sample."""
+    if k > 0:
+        y1, t1, ok = _rk4(PC, E, T, offset, y, clock[0], u, h, substeps, W, Dist, H)
+        if not ok:
+            return 2
+        y[:] = y1
+        clock[0] = t1
+    nq = int(PC[0])
+    s2 = 0.0
+    for i in range(y.shape[0]):
+        if not math.isfinite(y[i]):
+            return 1
+    for j in range(nq):
+        s2 += y[nq + j] * y[nq + j]
+    if s2 > speed2 or (watch and not _quiet(y, nq, lo, hi, vmax, band_rate)):
+        return 1
+    x, xdot, f, RE, tl, ok = _observe_out(PC, E, T, offset, clock[0], y, u, W, Dist)
+    if not ok:
+        return 3
+    for j in range(nq):
+        log_q[k, j] = y[j]
+        log_v[k, j] = y[nq + j]
+        log_tj[k, j] = tl[j]
+    for r in range(x.shape[0]):
+        log_x[k, r] = x[r]
+        xd[r] = xdot[r]
+    for r in range(f.shape[0]):
+        log_f[k, r] = f[r]
+    return 0
+
+
 def _limits(plant):
     """``(lo, hi, vmax, eff, watch)`` of the plant's scanned limits (``±inf``: none)."""
     n = plant.nq
@@ -145,24 +188,31 @@ def _limits(plant):
     return lo, hi, vmax, np.ascontiguousarray(eff, dtype=float), bool(plant.stops.watch)
 
 
-def _plant_reason(plant):
-    """Why the kernel does not cover ``plant`` (a phrase), else ``None``."""
-    from forcelab.environments.wall import SpringWall
+def _plant_reason(plant, law_in_kernel: bool):
+    """Why the kernel does not cover ``plant`` (a phrase), else ``None``: a model plant on
+    its compiled chain, planar, its methods not replaced, its own joint stops; besides,
+    for a law in the kernel (:class:`Plan`), rigid joints without friction on a wall or in
+    free space (a :class:`Ticks` run also takes a drive, joint friction and a rigid
+    constraint: their signals are read in Python)."""
     from forcelab.environments.base import FreeSpace
+    from forcelab.environments.human import HumanArm
+    from forcelab.environments.wall import SpringWall
     from forcelab.plants.model_plant import ModelPlant
     if type(plant) is not ModelPlant:
         return f"the plant {type(plant).__name__}"
     if plant.compiled is None:
         return f"the plant's Pinocchio path ({plant.compiled_reason})"
-    if type(plant.environment) not in (FreeSpace, SpringWall):
-        return f"the environment {type(plant.environment).__name__}"
-    if not plant._no_aux or plant.friction is not None or plant._spatial:
-        return "a drive, joint friction or a spatial task"
+    if plant._spatial or isinstance(plant.environment, HumanArm):
+        return "a spatial task or a human"
     replaced = [m for m in ("observe", "step") if m in vars(plant)]
     if replaced:                       # a wrapper (a test's, a user's) must see every call
         return f"the plant's {replaced[0]} replaced on the instance"
     if type(plant.stops) is not JointStops:
         return f"the joint stops {type(plant.stops).__name__}"
+    if law_in_kernel and type(plant.environment) not in (FreeSpace, SpringWall):
+        return f"the environment {type(plant.environment).__name__}"
+    if law_in_kernel and (not plant._no_aux or plant.friction is not None):
+        return "a drive or joint friction"
     return None
 
 
@@ -173,7 +223,8 @@ def _reference_table(reference, times, sizes):
     from forcelab.references.trajectory import TrajectoryReference
     if type(reference) is not TrajectoryReference or reference.position is None:
         return "a reference other than a TrajectoryReference with a position"
-    X, XD, F, Q = reference.table(times)
+    table = reference.table(times)
+    X, XD, F, Q = table.x, table.xd, table.f, table.q
     if X.shape[1] != sizes[0] or (F is not None and F.shape[1] != sizes[1]):
         return "a reference of another size"
     return X, XD, F, Q
@@ -236,6 +287,16 @@ def _sensors(sensors, sizes):
     return noise, bias, col, bool(sensors.differentiate), at
 
 
+class Resume(NamedTuple):
+    """Where :func:`forcelab.simulate`'s Python loop takes a run over: at tick ``k`` (``n``:
+    the run is done), the plant holding ``u`` (the last command applied), and ``given``,
+    the command tick ``k``'s law already gave (``None``: the loop computes it)."""
+
+    k: int
+    u: np.ndarray
+    given: np.ndarray | None = None
+
+
 class Plan:
     """One run packed for :func:`_loop`: built by :func:`plan`, run by :meth:`run`."""
 
@@ -257,11 +318,14 @@ class Plan:
         lo, hi, vmax, eff, watch = _limits(plant)
         self.checks = (lo, hi, vmax, eff, watch, 2.0 * run.dt, speed2)
 
-    def run(self, rng, progress=None) -> bool:
+    loop = "compiled"
+
+    def run(self, rng, progress=None) -> Resume:
         """Run the whole log in blocks of 1 % (``progress`` called after each as the
         Python loop calls it; the sensors' noise drawn from ``rng`` a block at a time, in
-        the order the channels draw it tick by tick); ``False`` where a check flagged the
-        run: nothing changed, ``rng`` put back."""
+        the order the channels draw it tick by tick): ``Resume(n, u)``, or ``Resume(0, 0)``
+        where a check flagged the run (nothing changed, ``rng`` put back: the Python loop
+        runs it from the start)."""
         run, n = self.run_, self.n
         plant, logs = run.plant, run.logs
         y, clock, u = plant.y.copy(), np.array([plant.t]), np.zeros(plant.nq)
@@ -279,11 +343,11 @@ class Plan:
                             *self.sensing, prev, self.delay, *self.checks, *cols)
             if flagged >= 0:
                 rng.bit_generator.state = state
-                return False
+                return Resume(0, np.zeros(plant.nq))
             if progress is not None:
                 progress(k0, n)
         self._finish(y, clock[0])
-        return True
+        return Resume(n, u)
 
     def _finish(self, y, t) -> None:
         """The log's reference columns and the plant's state, as the Python loop leaves
@@ -302,6 +366,131 @@ class Plan:
         plant.monitor.quiet()
 
 
+class Ticks:
+    """A run whose law stays Python's on a compiled plant: each tick one kernel call
+    (:func:`_tick`: the step over the last period, the sample, the default stages' checks,
+    the plant's rows of the log), then the sensors and the controller's ``step`` as the
+    Python loop calls them, the reference from its table where it is a
+    :class:`~forcelab.references.TrajectoryReference`. A flagged tick (or a command that
+    is not finite or past an effort limit) is handed to the Python loop there, with the
+    plant's state, so the stages act on it as they would have. ``loop``: ``meta["loop"]``'s
+    name of this route."""
+
+    loop = "compiled plant"
+
+    def __init__(self, run, substeps, speed2):
+        plant = run.plant
+        chain = plant.compiled
+        self.run_ = run
+        self.plant_args = (chain.chain, chain.env, chain.drive, chain._offset(),
+                           chain.disturbance, chain._no_rows, chain.scratch)
+        self.h, self.substeps = run.dt / substeps, substeps
+        lo, hi, vmax, eff, watch = _limits(plant)
+        self.eff = None if not plant._effort else eff
+        self.checks = (lo, hi, vmax, watch, 2.0 * run.dt, speed2)
+
+    def run(self, rng, progress=None) -> Resume:
+        """Run the ticks until done or handed over; the plant is left where the Python loop
+        would have it at that point."""
+        run = self.run_
+        plant, controller, sensors, logs, n, dt = (run.plant, run.controller, run.sensors,
+                                                   run.logs, run.n, run.dt)
+        nq = plant.nq
+        y, clock, u = plant.y.copy(), np.array([plant.t]), np.zeros(nq)
+        refs = _References(run.reference, n, dt, run.ref0)
+        per_tick = refs.table is None          # else the reference columns at the end
+        cols = (logs["q"], logs["v"], logs["x"], logs["f_contact"], logs["tau_joint"])
+        log_q, log_v, log_x, log_f, log_tj = cols
+        log_t, log_tau, log_fe, diag = logs["t"], logs["tau"], logs["f_est"], run.diag
+        log_diag = diag.shape[1] > 0
+        log_xd, log_fd, log_qd = logs["x_des"], logs["f_des"], logs["q_des"]
+        log_aux = logs.get("aux")
+        nan_x, nan_f = np.full(log_x.shape[1], np.nan), np.full(log_f.shape[1], np.nan)
+        nan_q = np.full(nq, np.nan)
+        xd = np.empty(log_x.shape[1])
+        aux = plant.transmission.aux if not plant._no_aux else None
+        friction, empty = plant.friction, np.zeros(0)
+        every = max(1, n // 100)
+        k = 0
+        try:
+            for k in range(n):
+                t = k * dt
+                flag = _tick(k, self.h, self.substeps, y, clock, u, *self.plant_args,
+                             *self.checks, *cols, xd)
+                if flag:
+                    if flag > 1:
+                        raise plant.compiled._singular()
+                    return Resume(k, u)
+                q, v = log_q[k], log_v[k]
+                if friction is not None:
+                    log_tj[k] -= friction(v)
+                truth = Truth(clock[0], q, v, log_x[k], xd, log_f[k], log_tj[k],
+                              empty if aux is None else aux(q, v, y[2 * nq:]), empty)
+                ref = refs(k, t)
+                try:
+                    c = np.asarray(controller.step(t, sensors.measure(truth, rng), ref),
+                                   dtype=float)
+                except SafeStop as exc:
+                    refs.log(logs, k)
+                    exc.result, exc.t = run.partial(k), t
+                    raise
+                if not all_finite(c) or (self.eff is not None and np.any(np.abs(c) > self.eff)):
+                    return Resume(k, u, c)
+                log_t[k] = t
+                if per_tick:
+                    log_xd[k] = nan_x if ref.x is None else ref.x
+                    log_fd[k] = nan_f if ref.f is None else ref.f
+                    log_qd[k] = nan_q if ref.q is None else ref.q
+                if log_aux is not None:
+                    log_aux[k] = truth.aux
+                log_tau[k] = c
+                f_est = controller.f_est
+                log_fe[k] = nan_f if f_est is None else f_est
+                if log_diag:
+                    diag[k] = controller.diag
+                u = c
+                if progress is not None and k % every == 0:
+                    progress(k, n)
+            k = n
+            return Resume(n, u)
+        finally:               # the rows before k are the compiled route's (the loop's after)
+            refs.log(logs, k)
+            plant.y, plant.t, plant._quiet_y = y, clock[0], None
+            plant.monitor.quiet()
+
+
+class _References:
+    """The reference at each tick of a run: rows of its table for a
+    :class:`TrajectoryReference` (the floats ``reference(t)`` gives; split into row views
+    once, a tick then costs one ``Reference``), else ``reference(t)`` (``ref0`` at 0);
+    :meth:`log` writes the log's reference columns of the ticks before ``k`` at once."""
+
+    def __init__(self, reference, n, dt, ref0):
+        from forcelab.references.trajectory import TrajectoryReference
+        self.reference, self.ref0 = reference, ref0
+        self.table = None
+        if type(reference) is TrajectoryReference:
+            self.table = table = reference.table(np.arange(n) * dt)
+            parts = [table.x, table.xd, table.xdd, table.f, table.q, table.qd, table.qdd]
+            self.rows = [[None] * n if a is None else list(a) for a in parts]
+
+    def __call__(self, k: int, t: float):
+        if self.table is None:
+            return self.ref0 if k == 0 else self.reference(t)
+        r = self.rows
+        return Reference(r[0][k], r[1][k], r[2][k], r[3][k], r[4][k], r[5][k], r[6][k],
+                         R=self.table.R)
+
+    def log(self, logs, k: int) -> None:
+        """``x_des``, ``f_des``, ``q_des`` of ticks ``0 … k − 1`` from the table (NaN where
+        not given), as the Python loop writes them tick by tick."""
+        if self.table is None:
+            return
+        for name, a in (("x_des", self.table.x), ("f_des", self.table.f),
+                        ("q_des", self.table.q)):
+            logs[name][:k] = np.nan if a is None else a[:k]
+
+
 def _first_measurement(run, rng):
     """What the sensors will deliver at the first tick, drawn from a copy of ``rng`` by a
     copy of the sensors (neither of the run's changes)."""
@@ -313,11 +502,37 @@ def _first_measurement(run, rng):
 def plan(run, hook_lists: dict, substeps: int, rng):
     """A :class:`Plan` of ``run`` (a :class:`~forcelab.sim.stages.Run` whose stages have
     started; ``hook_lists``: hook name → the stages' bound hooks; ``rng``: the run's
-    generator, read, not drawn from), or a string saying why the kernel does not cover it.
-    Reasons are checked before the controller's first-tick work (its gain check at the
-    first measurement) is done, so a refused plan changes nothing."""
+    generator, read, not drawn from) where its law has a compiled form, else a
+    :class:`Ticks` where its plant and stages are covered, else a string saying why
+    neither. Reasons are checked before the controller's first-tick work (its gain check
+    at the first measurement) is done, so a refused plan changes nothing."""
     plant, controller, truth = run.plant, run.controller, run.truth
-    reason = _plant_reason(plant) or _stages_reason(hook_lists)
+    reason = _plant_reason(plant, False) or _stages_reason(hook_lists)
+    if reason:
+        return reason
+    div = [fn.__self__ for fn in hook_lists.get("logged", ())
+           if type(fn.__self__).__name__ == "Divergence"]
+    speed2 = div[0].max_speed ** 2 if div else np.inf
+    times = np.arange(run.n) * run.dt
+    full = _full_reason(run, hook_lists, times)
+    if isinstance(full, str):
+        delay = _delay(hook_lists)
+        if delay:
+            return f"{full}, and a command delay"
+        return Ticks(run, substeps, speed2)
+    delay, sensing, tables = full
+    law_args = compiled_law(controller, _first_measurement(run, rng), run.ref0)
+    if isinstance(law_args, str):
+        return law_args
+    S = scratch(controller.robot.nq, controller.robot.task_dim)
+    return Plan(run, law_args, S, tables, substeps, speed2, sensing, delay)
+
+
+def _full_reason(run, hook_lists, times):
+    """``(delay, sensing, tables)`` for a :class:`Plan`, or why the law's kernel does not
+    take this run (before the law itself is asked)."""
+    plant, controller, truth = run.plant, run.controller, run.truth
+    reason = _plant_reason(plant, True)
     if reason:
         return reason
     delay = _delay(hook_lists)
@@ -330,18 +545,10 @@ def plan(run, hook_lists: dict, substeps: int, rng):
         return "the controller's step replaced on the instance"
     if controller.f_est is not None or len(controller.diag_names):
         return "a controller with a force estimate or diagnostics"
-    times = np.arange(run.n) * run.dt
     tables = _reference_table(run.reference, times, (truth.x.size, truth.f_contact.size))
     if isinstance(tables, str):
         return tables
-    law_args = compiled_law(controller, _first_measurement(run, rng), run.ref0)
-    if isinstance(law_args, str):
-        return law_args
-    div = [fn.__self__ for fn in hook_lists.get("logged", ())
-           if type(fn.__self__).__name__ == "Divergence"]
-    speed2 = div[0].max_speed ** 2 if div else np.inf
-    S = scratch(controller.robot.nq, controller.robot.task_dim)
-    return Plan(run, law_args, S, tables, substeps, speed2, sensing, delay)
+    return law_reason(controller) or (delay, sensing, tables)
 
 
-__all__ = ["Plan", "plan"]
+__all__ = ["Plan", "Resume", "Ticks", "plan"]

@@ -170,8 +170,12 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         form (:mod:`forcelab.sim.compiled_run`: the model plant's chain, a law with a fast
         form, a tabulated reference, ideal sensors, the default stages with nothing to do);
         a run whose kernel flags a stop, a limit or a divergence is run again by the Python
-        loop, so the outcome is the Python loop's. The results agree to rounding;
-        ``meta["loop"]`` says which loop ran (``"compiled"`` or ``"python"``). ``False``:
+        loop, so the outcome is the Python loop's. A law without a fast form runs on the
+        compiled plant (one kernel call a tick: the step, the sample, the checks, the
+        plant's log rows; the sensors and the law in Python), a flagged tick handed to the
+        Python loop there. The results agree to rounding; ``meta["loop"]`` says which loop
+        ran (``"compiled"``, ``"compiled plant"`` or ``"python"``) and
+        ``meta["python_from"]`` the tick the Python loop took over at, where it did. ``False``:
         the Python loop always.
 
     Limits and orientation: a plant that watches its arm's limits (its ``monitor``, a
@@ -274,8 +278,6 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     nan_x, nan_f, nan_q = np.full(k_dim, np.nan), np.full(f_dim, np.nan), np.full(nq, np.nan)
     every = max(1, n // 100)
     run.t_wall = time.perf_counter()
-    fast = compiled_plan(run, stages, substeps, rng) if compiled and len(measures) < 2 else None
-    meta["loop"] = "compiled" if fast is not None and fast.run(rng, progress) else "python"
 
     # the log's columns as locals: a dict lookup per signal per tick costs more than the copy
     log_t, log_q, log_v, log_tau = logs["t"], logs["q"], logs["v"], logs["tau"]
@@ -286,7 +288,16 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         if len(measures) > 1:
             raise ValueError(f"simulate: at most one stage may measure; {len(measures)} do "
                              f"({', '.join(type(m.__self__).__name__ for m in measures)})")
-        for k in range(n if meta["loop"] == "python" else 0):
+        start, given = 0, None
+        fast = compiled_plan(run, stages, substeps, rng) if compiled else None
+        meta["loop"] = "python" if fast is None else fast.loop
+        if fast is not None:           # where it hands over, the Python loop goes on
+            start, u, given = fast.run(rng, progress)
+            if start == 0:
+                meta["loop"] = "python"
+            elif start < n:
+                meta["python_from"] = start
+        for k in range(start, n):
             t = k * dt
             if k:
                 for hook in on_ticking:     # before the plant is observed (contact loss)
@@ -295,13 +306,16 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             for hook in on_observed:        # a non-finite state is caught here (Divergence)
                 hook(k, t, truth)
             ref = ref0 if k == 0 else reference(t)
-            try:
-                meas = sensors.measure(truth, rng) if measure is None else measure(k, t, truth,
-                                                                                  rng)
-                u = np.asarray(controller.step(t, meas, ref), dtype=float)
-            except SafeStop as exc:
-                exc.result, exc.t = run.partial(k), t
-                raise
+            if given is not None:           # the handing-over tick's law has already run
+                u, given = given, None
+            else:
+                try:
+                    meas = (sensors.measure(truth, rng) if measure is None
+                            else measure(k, t, truth, rng))
+                    u = np.asarray(controller.step(t, meas, ref), dtype=float)
+                except SafeStop as exc:
+                    exc.result, exc.t = run.partial(k), t
+                    raise
             for hook in on_command:
                 u = hook(k, t, u)
 
