@@ -123,6 +123,33 @@ class Table(NamedTuple):
                          row(self.qd), row(self.qdd), R=self.R)
 
 
+#: The longest run whose reference :class:`TickReference` tabulates (about 60 floats a tick
+#: for a planar task; a longer run evaluates it a tick at a time).
+TABLE_TICKS = 2_000_000
+
+
+class TickReference:
+    """``reference`` at the ticks ``k`` of a run (``t = k dt``, ``n`` ticks): for a
+    :class:`TrajectoryReference` rows of its :meth:`~TrajectoryReference.table` (the
+    floats ``reference(t)`` gives, split into row views once, so a tick costs one
+    :class:`Reference`: about 1 µs against 4–5 µs a call), else ``reference(t)``, ``ref0``
+    (its value at 0) at the first tick. ``table``: the :class:`Table`, or ``None``."""
+
+    def __init__(self, reference, n: int, dt: float, ref0):
+        self.reference, self.ref0, self.table = reference, ref0, None
+        if type(reference) is TrajectoryReference and n <= TABLE_TICKS:
+            self.table = table = reference.table(np.arange(n) * dt)
+            parts = (table.x, table.xd, table.xdd, table.f, table.q, table.qd, table.qdd)
+            self._rows = [[None] * n if a is None else list(a) for a in parts]
+
+    def __call__(self, k: int, t: float) -> Reference:
+        if self.table is None:
+            return self.ref0 if k == 0 else self.reference(t)
+        r = self._rows
+        return Reference(r[0][k], r[1][k], r[2][k], r[3][k], r[4][k], r[5][k], r[6][k],
+                         R=self.table.R)
+
+
 _NONE = (None, None, None)
 
 

@@ -1,11 +1,13 @@
-"""A whole run as compiled calls: the plant, the law and the loop's checks in one kernel.
+"""A run as compiled calls: the plant, the law and the loop's checks in numba kernels.
 
 :func:`forcelab.simulate`'s Python loop spends about 55 µs of a 2-link tick outside the
 plant's compiled step (``docs/performance.md``): the observation, the sensors, the reference,
 the law's numpy calls, the stages' hooks and the log's row copies, no piece above 13 µs.
-Where a run's parts all have a compiled form, :func:`plan` packs them and :class:`Plan`
-runs the same schedule (observe, law, log, RK4 step with the command held) in blocks of
-ticks inside one kernel (:func:`_loop`):
+:func:`plan` gives one of two compiled routes where a run's parts allow it.
+
+:class:`Plan` (``meta["loop"] == "compiled"``) runs the whole schedule (observe, measure,
+law, log, RK4 step with the command held) in blocks of ticks inside one kernel
+(:func:`_loop`) where every part has a compiled form:
 
 - the plant: a :class:`~forcelab.plants.ModelPlant` on its compiled chain
   (:mod:`forcelab.plants.serial_chain`'s ``_observe_out`` and ``_rk4``, the kernels its own
@@ -14,19 +16,26 @@ ticks inside one kernel (:func:`_loop`):
   (:func:`forcelab.controllers.impedance_compiled.compiled_law`; never the plant's objects);
 - the reference: a :class:`~forcelab.references.TrajectoryReference`, tabulated at the
   ticks' times by its signals' ``sample`` (the floats ``reference(t)`` gives, bit for bit);
-- the sensors: ideal (the controller reads the true ``q, v``);
-- the stages: the default ones, with nothing for them to do in a quiet run (no fault, no
-  active safety guard): the kernel raises a flag where any of them, or the plant's limit
-  watch, would act, at the tick it happens: a non-finite state or command, a joint speed
-  past the divergence bound, a joint near or past a declared position or velocity limit
-  (the plant's stop scan, :meth:`~forcelab.plants.joint_stops.JointStops.scan`) or a command
-  past an effort limit.
+- the sensors: bias and white noise per channel (drawn from the run's generator a block at
+  a time, in the order the channels draw it tick by tick), the encoders' differenced
+  velocity; no dropout, no driver stage;
+- the stages: the default ones, and a :class:`~forcelab.sim.stages.FaultInjection` that
+  only delays the command. The kernel raises a flag where any stage, or the plant's limit
+  watch, would act: a non-finite state or command, a joint speed past the divergence
+  bound, a joint near or past a declared position or velocity limit (the plant's stop
+  scan, :meth:`~forcelab.plants.joint_stops.JointStops.scan`) or a command past an effort
+  limit. A flagged run is run again from its start by the Python loop (the kernel touched
+  neither the plant, the controller nor the generator's state), so a stop, a warning, a
+  limit's record or a partial result is exactly what the Python loop makes.
 
-A flagged run is run again from its start by the Python loop (the kernel touched neither
-the plant, the controller nor the generator), so a stop, a warning, a limit's record or a
-partial result is exactly what the Python loop makes. Anything else, or
-``simulate(compiled=False)``, is the Python loop; ``meta["loop"]`` says which ran.
-The results equal the Python loop's to rounding (the law's sums in another order:
+:class:`Ticks` (``"compiled plant"``) keeps a law without a compiled form in Python: each
+tick one kernel call (:func:`_tick`: the step over the last period, the sample, the same
+checks, the plant's log rows), then the sensors and the controller's ``step``; a flagged
+tick is handed to the Python loop at that tick (:class:`Resume`). It also takes a drive,
+joint friction and a rigid constraint, but no fault.
+
+Anything else, or ``simulate(compiled=False)``, is the Python loop. The results equal the
+Python loop's to rounding (the law's sums in another order; :class:`Ticks` bitwise:
 ``tests/test_compiled_run.py``).
 """
 
@@ -43,7 +52,8 @@ from forcelab.controllers.impedance_compiled import compiled_law, law, law_reaso
 from forcelab.faults import SafeStop
 from forcelab.plants.joint_stops import STOP_BAND, JointStops
 from forcelab.plants.serial_chain import _observe_out, _rk4
-from forcelab.signals import Reference, Truth
+from forcelab.references.trajectory import TABLE_TICKS, TickReference, TrajectoryReference
+from forcelab.signals import Truth
 from forcelab.validation import all_finite
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -220,9 +230,10 @@ def _reference_table(reference, times, sizes):
     """``(X, XD, F, Q)`` of a :class:`TrajectoryReference` at ``times``
     (:meth:`~forcelab.references.TrajectoryReference.table`; ``F``, ``Q``: ``None`` where
     not given), or a reason string."""
-    from forcelab.references.trajectory import TrajectoryReference
     if type(reference) is not TrajectoryReference or reference.position is None:
         return "a reference other than a TrajectoryReference with a position"
+    if times.size > TABLE_TICKS:
+        return f"a run of more than {TABLE_TICKS} ticks (its reference is not tabulated)"
     table = reference.table(times)
     X, XD, F, Q = table.x, table.xd, table.f, table.q
     if X.shape[1] != sizes[0] or (F is not None and F.shape[1] != sizes[1]):
@@ -297,15 +308,22 @@ class Resume(NamedTuple):
     given: np.ndarray | None = None
 
 
+def _chain_args(chain) -> tuple:
+    """The compiled chain's arrays in the kernels' order: arm, environment, drive, wall
+    offset, disturbance, human rows (a placeholder), scratch."""
+    return (chain.chain, chain.env, chain.drive, chain._offset(), chain.disturbance,
+            chain._no_rows, chain.scratch)
+
+
 class Plan:
     """One run packed for :func:`_loop`: built by :func:`plan`, run by :meth:`run`."""
 
+    loop = "compiled"
+
     def __init__(self, run, law_args, S, tables, substeps, speed2, sensing, delay):
         plant = run.plant
-        chain = plant.compiled
         self.run_, self.n = run, run.n
-        self.plant_args = (chain.chain, chain.env, chain.drive, chain._offset(),
-                           chain.disturbance, chain._no_rows, chain.scratch)
+        self.plant_args = _chain_args(plant.compiled)
         self.law = law_args
         self.S = S
         self.X, self.XD, self.F, self.Q = tables
@@ -317,8 +335,6 @@ class Plan:
         self.applied = run.logs["tau_applied"] if delay else np.zeros((1, plant.nq))
         lo, hi, vmax, eff, watch = _limits(plant)
         self.checks = (lo, hi, vmax, eff, watch, 2.0 * run.dt, speed2)
-
-    loop = "compiled"
 
     def run(self, rng, progress=None) -> Resume:
         """Run the whole log in blocks of 1 % (``progress`` called after each as the
@@ -380,10 +396,8 @@ class Ticks:
 
     def __init__(self, run, substeps, speed2):
         plant = run.plant
-        chain = plant.compiled
         self.run_ = run
-        self.plant_args = (chain.chain, chain.env, chain.drive, chain._offset(),
-                           chain.disturbance, chain._no_rows, chain.scratch)
+        self.plant_args = _chain_args(plant.compiled)
         self.h, self.substeps = run.dt / substeps, substeps
         lo, hi, vmax, eff, watch = _limits(plant)
         self.eff = None if not plant._effort else eff
@@ -397,7 +411,7 @@ class Ticks:
                                                    run.logs, run.n, run.dt)
         nq = plant.nq
         y, clock, u = plant.y.copy(), np.array([plant.t]), np.zeros(nq)
-        refs = _References(run.reference, n, dt, run.ref0)
+        refs = TickReference(run.reference, n, dt, run.ref0)
         per_tick = refs.table is None          # else the reference columns at the end
         cols = (logs["q"], logs["v"], logs["x"], logs["f_contact"], logs["tau_joint"])
         log_q, log_v, log_x, log_f, log_tj = cols
@@ -431,7 +445,7 @@ class Ticks:
                     c = np.asarray(controller.step(t, sensors.measure(truth, rng), ref),
                                    dtype=float)
                 except SafeStop as exc:
-                    refs.log(logs, k)
+                    _log_references(refs, logs, k)
                     exc.result, exc.t = run.partial(k), t
                     raise
                 if not all_finite(c) or (self.eff is not None and np.any(np.abs(c) > self.eff)):
@@ -454,41 +468,19 @@ class Ticks:
             k = n
             return Resume(n, u)
         finally:               # the rows before k are the compiled route's (the loop's after)
-            refs.log(logs, k)
+            _log_references(refs, logs, k)
             plant.y, plant.t, plant._quiet_y = y, clock[0], None
             plant.monitor.quiet()
 
 
-class _References:
-    """The reference at each tick of a run: rows of its table for a
-    :class:`TrajectoryReference` (the floats ``reference(t)`` gives; split into row views
-    once, a tick then costs one ``Reference``), else ``reference(t)`` (``ref0`` at 0);
-    :meth:`log` writes the log's reference columns of the ticks before ``k`` at once."""
-
-    def __init__(self, reference, n, dt, ref0):
-        from forcelab.references.trajectory import TrajectoryReference
-        self.reference, self.ref0 = reference, ref0
-        self.table = None
-        if type(reference) is TrajectoryReference:
-            self.table = table = reference.table(np.arange(n) * dt)
-            parts = [table.x, table.xd, table.xdd, table.f, table.q, table.qd, table.qdd]
-            self.rows = [[None] * n if a is None else list(a) for a in parts]
-
-    def __call__(self, k: int, t: float):
-        if self.table is None:
-            return self.ref0 if k == 0 else self.reference(t)
-        r = self.rows
-        return Reference(r[0][k], r[1][k], r[2][k], r[3][k], r[4][k], r[5][k], r[6][k],
-                         R=self.table.R)
-
-    def log(self, logs, k: int) -> None:
-        """``x_des``, ``f_des``, ``q_des`` of ticks ``0 … k − 1`` from the table (NaN where
-        not given), as the Python loop writes them tick by tick."""
-        if self.table is None:
-            return
-        for name, a in (("x_des", self.table.x), ("f_des", self.table.f),
-                        ("q_des", self.table.q)):
-            logs[name][:k] = np.nan if a is None else a[:k]
+def _log_references(refs, logs, k: int) -> None:
+    """``x_des``, ``f_des``, ``q_des`` of ticks ``0 … k − 1`` from ``refs``' table (NaN
+    where not given), as the Python loop writes them tick by tick; nothing without one."""
+    table = refs.table
+    if table is None:
+        return
+    for name, a in (("x_des", table.x), ("f_des", table.f), ("q_des", table.q)):
+        logs[name][:k] = np.nan if a is None else a[:k]
 
 
 def _first_measurement(run, rng):

@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 
 from forcelab.faults import SafeStop
+from forcelab.references.trajectory import TickReference
 from forcelab.sensors import Sensors
 from forcelab.sim.checks import contact_substeps, record
 from forcelab.sim.result import SimResult
@@ -297,6 +298,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 meta["loop"] = "python"
             elif start < n:
                 meta["python_from"] = start
+        if start < n:                                     # its table, where it has one
+            refs = TickReference(reference, n, dt, ref0)
         for k in range(start, n):
             t = k * dt
             if k:
@@ -305,7 +308,7 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
                 truth = plant.observe(u)
             for hook in on_observed:        # a non-finite state is caught here (Divergence)
                 hook(k, t, truth)
-            ref = ref0 if k == 0 else reference(t)
+            ref = refs(k, t)
             if given is not None:           # the handing-over tick's law has already run
                 u, given = given, None
             else:
