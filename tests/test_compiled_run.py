@@ -86,6 +86,45 @@ def test_a_moving_reference_a_force_and_either_damping_form_agree(form):
     assert_close(fast, slow)
 
 
+@pytest.mark.parametrize("overrides", [{}, {
+    "sensors.force_noise_std": 0.05, "sensors.force_bias": 0.2,
+    "sensors.encoder_noise_std": 1e-5, "faults.delay_ticks": 1}], ids=["ideal", "noisy"])
+def test_the_parallel_force_law_in_the_kernel_is_the_python_loops(overrides):
+    """Chiaverini & Sciavicco's PI force loop on the measured (noisy, biased) wrist force:
+    the same run, the same measured force logged as ``f_est``, the same ``‖∫e_f‖``, and the
+    controller's integral left where its own steps leave it."""
+    runs, integrals = [], []
+    for compiled in (True, False):
+        s = build("baseline/parallel-force-wall", 1.0, **overrides)
+        runs.append(simulate(s.plant, s.controller, s.reference, 1.0, q0=s.q0, seed=4,
+                             sensors=s.sensors, faults=s.faults, stability=False,
+                             compiled=compiled))
+        integrals.append((s.controller._integral.y.copy(), s.controller.f_est.copy()))
+    fast, slow = runs
+    assert fast.meta["loop"] == "compiled" and slow.meta["loop"] == "python"
+    assert np.abs(fast.signals["diag/force_integral_norm"]).max() > 1e-3
+    # measured: 8e-13 of each signal's scale
+    assert_close(fast, slow)
+    np.testing.assert_allclose(integrals[0][0], integrals[1][0], rtol=1e-11, atol=1e-15)
+    np.testing.assert_array_equal(integrals[0][1], fast.signals["f_est"][-1])
+
+
+def test_the_force_integrals_bound_holds_in_the_kernel():
+    """The safety layer's anti-windup bound (``safety.force_integral``, the integral's clamp
+    ``|K_I ∫e_f| ≤ 0.5 N``) acts in the kernel as in :class:`~forcelab.filters.Integrator`."""
+    runs = []
+    for compiled in (True, False):
+        s = build("baseline/parallel-force-wall", 1.0)
+        runs.append(simulate(s.plant, s.controller, s.reference, 1.0, q0=s.q0,
+                             stability=False, safety=forcelab.Safety(force_integral=0.5),
+                             compiled=compiled))
+    fast, slow = runs
+    bound = 0.5 / 30.0                           # K_I = 30 1/s on the normal
+    norm = fast.signals["diag/force_integral_norm"]
+    assert fast.meta["loop"] == "compiled" and norm.max() == pytest.approx(bound, rel=1e-12)
+    assert_close(fast, slow)
+
+
 @pytest.mark.parametrize("overrides", [
     {"sensors.encoder_noise_std": 2e-5, "sensors.force_noise_std": 0.1,
      "sensors.force_bias": 0.2, "sensors.velocity_noise_std": 1e-3, "faults.delay_ticks": 2},
@@ -214,16 +253,18 @@ def test_the_law_kernel_is_the_controllers_law_on_its_own_nominal_model():
     rng = np.random.default_rng(3)
     ref = TrajectoryReference(position=[1.1, 0.2], force=[3.0, 0.0])
     r0 = ref(0.0)
-    P, K, D, tracking = impedance_compiled.compiled_law(
+    L = impedance_compiled.compiled_law(
         ctl, Measurement(0.0, np.array([0.3, 1.0]), np.zeros(2), np.zeros(2), np.zeros(2),
                          np.zeros(0)), r0)
+    assert not L.pi
     S = impedance_compiled.scratch(2, 2)
-    tau = np.empty(2)
+    tau, norm = np.empty(2), np.zeros(1)
     for _ in range(20):
         q, v = rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2)
         want = ctl.step(0.0, Measurement(0.0, q, v, np.zeros(2), np.zeros(2), np.zeros(0)),
                         r0)
-        impedance_compiled.law(P, K, D, tracking, q, v, r0.x, r0.xd, r0.f, 2, tau, S)
+        impedance_compiled.law(L.P, L.K, L.D, L.tracking, q, v, r0.x, r0.xd, r0.f, 2, L.pi,
+                               L.Kf, L.Ki, np.zeros(2), L.integ, L.lim, 0.0, norm, tau, S)
         np.testing.assert_allclose(tau, want, rtol=1e-12, atol=1e-12)
 
 
@@ -235,7 +276,7 @@ def test_compiled_must_be_a_bool():
 
 # ------------------------------------------------------------------ the compiled plant
 @pytest.mark.parametrize("name", [
-    "baseline/parallel-force-wall", "du-zhu/method1-2dof", "du-zhu/method2-2dof-improved-realistic",
+    "du-zhu/method1-2dof", "du-zhu/method2-2dof-improved-realistic",
     "zhou/config-a", "zhou/config-a-hybrid", "robust-hybrid/sign", "du-zhu/observer-2dof"])
 def test_a_python_law_on_the_compiled_plant_runs_the_python_loops_run(name):
     """Papers A-C's laws (force estimates, diagnostics, a harmonic drive's motor encoders,
@@ -251,7 +292,7 @@ def test_a_reference_that_is_a_function_is_called_each_tick():
 
     def make():
         s = build("baseline/parallel-force-wall", 0.3)
-        table = s.reference
+        table = s.reference                 # a function, not a TrajectoryReference
         s.reference = lambda t: Reference(*table(t)[:7])
         return s
 
@@ -261,11 +302,13 @@ def test_a_reference_that_is_a_function_is_called_each_tick():
 
 
 def test_a_divergence_on_the_compiled_plant_is_handed_to_the_python_loop_at_its_tick():
+    class Parallel(forcelab.controllers.ParallelForcePosition):
+        """The parallel law as a subclass: no fast form (its task force could differ)."""
+
     def make():
         s = build("baseline/parallel-force-wall", 1.0)
-        s.controller = forcelab.controllers.ParallelForcePosition(
-            s.controller.robot, forcelab.controllers.ParallelForceGains(
-                stiffness=(1e7, 1e7), damping=(1.0, 1.0)))
+        s.controller = Parallel(s.controller.robot, forcelab.controllers.ParallelForceGains(
+            stiffness=(1e7, 1e7), damping=(1.0, 1.0)))
         return s
 
     errors = []

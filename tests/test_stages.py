@@ -1,6 +1,9 @@
 """The loop's stages (``forcelab.sim.stages``), each alone: what it adds to a run, and that
 leaving it out leaves the rest of the run as it was; the default stages are today's loop,
-bitwise; a user stage logs a signal and stops a run."""
+bitwise; a user stage logs a signal and stops a run. A stage of its own keeps a run on the
+Python loop: where a test compares such a run bitwise with one without it, both are on
+that loop (``compiled=False``; the compiled routes agree with it to rounding,
+``tests/test_compiled_run.py``)."""
 
 import warnings
 
@@ -269,7 +272,7 @@ def test_faults_given_twice_or_two_measuring_stages_are_refused():
             return self.sensors.measure(truth, rng)
 
     alone, _ = wall_task(duration=0.05, stages=[Ideal()])
-    bare, _ = wall_task(duration=0.05, stages=[])
+    bare, _ = wall_task(duration=0.05, stages=[], compiled=False)   # bitwise: the same loop
     same(alone, bare)
     with pytest.raises(ValueError, match=r"at most one stage may measure; 2 do "
                                          r"\(FaultInjection, Ideal\)"):
@@ -295,7 +298,7 @@ def test_a_user_stage_logs_a_signal_and_stops_the_run():
     part = stop.value.result
     np.testing.assert_array_equal(part["gap"][:, 0], OFFSET - part.x[:, 0])
     assert part.f_contact[-1, 0] > 1.0 >= part.f_contact[:-1, 0].max()
-    full, _ = wall_task()
+    full, _ = wall_task(compiled=False)      # the loop the user stage keeps the run on
     same(part, type(full)({k: v[:len(part)] for k, v in full.signals.items()}, full.meta),
          skip=["gap"])
 

@@ -1,9 +1,12 @@
-"""The planar Cartesian impedance law as one compiled call (numba), for the whole-run kernel.
+"""The planar Cartesian impedance law (and its parallel force loop) as one compiled call
+(numba), for the whole-run kernel.
 
 :class:`~forcelab.controllers.impedance.CartesianImpedance` on a planar or non-redundant
 arm computes, per tick, ``τ = Jᵀ [K (x_d − x) + D (ẋ_d − J q̇) + f_d] + G(q)`` (Hogan 1985;
 ``ẋ_d`` taken as zero in the ``"velocity"`` damping form) from its nominal model's
-kinematics and gravity, about a dozen numpy and Pinocchio calls on 2-vectors. :func:`law` is
+kinematics and gravity, about a dozen numpy and Pinocchio calls on 2-vectors;
+:class:`~forcelab.controllers.parallel_force.ParallelForcePosition` adds Chiaverini &
+Sciavicco's PI loop on the measured force to the task force. :func:`law` is
 that sum in one kernel, on the nominal arm's packed parameters
 (:func:`~forcelab.plants.serial_chain.chain_parameters` of the controller's own model, never
 the plant's): the kinematics of :func:`~forcelab.plants.serial_chain._kinematics` (Pinocchio's
@@ -19,6 +22,9 @@ kernel's parameters for one it covers.
 """
 
 from __future__ import annotations
+
+import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -37,10 +43,15 @@ def scratch(n: int, k: int) -> np.ndarray:
 
 
 @_jit
-def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, tau, S):
-    """``τ`` (n,) into ``tau``: ``Jᵀ [K (x_r − x) + D (ẋ_r − J v) + f_r] + G(q)`` on the
-    nominal arm ``P``, ``ẋ_r`` read only where ``tracking``; ``f_r``'s first ``nf`` rows
-    added to the task force (none: ``nf = 0``). ``S``: :func:`scratch`."""
+def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, pi, Kf, Ki, fm, integ, lim, elapsed, norm,
+        tau, S):
+    """``τ`` (n,) into ``tau``: ``Jᵀ [K (x_r − x) + D (ẋ_r − J v) + f] + G(q)`` on the
+    nominal arm ``P``, ``ẋ_r`` read only where ``tracking``, ``f`` on the first ``nf`` rows
+    (none: ``nf = 0``): Hogan's feed-forward ``f_r``, or with ``pi`` Chiaverini &
+    Sciavicco's force loop ``f_r + K_F e_f + K_I ∫e_f`` on the measured ``fm``
+    (:func:`~forcelab.controllers.parallel_force.pi_force`: ``e_f = f_r − fm``, the integral
+    ``integ`` advanced in place by ``elapsed · e_f`` and clamped to ``±lim``, as
+    :class:`~forcelab.filters.Integrator`; ``norm[0] = ‖∫e_f‖``). ``S``: :func:`scratch`."""
     n, k = int(P[0]), int(P[1])
     R = S[0: 9 * n].reshape(n, 3, 3)
     p = S[9 * n: 12 * n].reshape(n, 3)
@@ -74,8 +85,29 @@ def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, tau, S):
             a += K[r, c] * e[c]
             b += D[r, c] * ed[c]
         F[r] = a + b
-    for r in range(nf):
-        F[r] += fr[r]
+    if pi:
+        for r in range(nf):
+            ef = fr[r] - fm[r]
+            e[r] = ef                              # e is free now: e_f
+            y = integ[r] + elapsed * ef
+            if y > lim[r]:                         # np.clip's values (NaN passes)
+                y = lim[r]
+            elif y < -lim[r]:
+                y = -lim[r]
+            integ[r] = y
+        acc = 0.0
+        for r in range(nf):
+            acc += integ[r] * integ[r]
+        norm[0] = math.sqrt(acc)
+        for r in range(nf):
+            a, b = 0.0, 0.0
+            for c in range(nf):
+                a += Kf[r, c] * e[c]
+                b += Ki[r, c] * integ[c]
+            F[r] += (fr[r] + a) + b
+    else:
+        for r in range(nf):
+            F[r] += fr[r]
     for j in range(n):
         zero[j] = 0.0
     _rnea(P, R, p, zero, zero, 1.0, G, W)        # G(q): Newton–Euler at rest
@@ -88,10 +120,12 @@ def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, tau, S):
 
 def law_reason(ctrl):
     """Why :func:`law` does not cover ``ctrl`` (a phrase), else ``None``: only
-    :class:`CartesianImpedance` itself (a subclass's task force differs) on an arm without
-    orientation rows or null space, whose nominal model the packed chain covers."""
+    :class:`CartesianImpedance` and :class:`ParallelForcePosition` themselves (a subclass's
+    task force differs) on an arm without orientation rows or null space, whose nominal
+    model the packed chain covers."""
     from forcelab.controllers.impedance import CartesianImpedance
-    if type(ctrl) is not CartesianImpedance:
+    from forcelab.controllers.parallel_force import ParallelForcePosition
+    if type(ctrl) not in (CartesianImpedance, ParallelForcePosition):
         return f"the controller {type(ctrl).__name__}"
     if ctrl.task.full_pose or ctrl.task.redundant:
         return "a full-pose or redundant impedance task"
@@ -99,16 +133,50 @@ def law_reason(ctrl):
     return None if reason is None else f"the controller's model: {reason}"
 
 
-def compiled_law(ctrl, meas, ref0):
-    """``(P, K, D, tracking)`` of ``ctrl``'s law for :func:`law` (one :func:`law_reason`
-    covers), after the first tick's Python side as :meth:`CartesianImpedance.step` does it
-    (the posture held, the gain check with its warning) at the first measurement ``meas``
-    and the reference ``ref0``."""
+class Law(NamedTuple):
+    """:func:`law`'s parameters for one controller: the nominal arm ``P``, ``K, D``, the
+    damping form, and the force loop (``pi``; ``Kf, Ki``, the integral's start ``integ``
+    and bound ``lim``, ``inf`` for none; zeros without one)."""
+
+    P: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    tracking: bool
+    pi: bool
+    Kf: np.ndarray
+    Ki: np.ndarray
+    integ: np.ndarray
+    lim: np.ndarray
+
+
+def compiled_law(ctrl, meas, ref0) -> Law:
+    """:class:`Law` of ``ctrl`` (one :func:`law_reason` covers), after the first tick's
+    Python side as :meth:`CartesianImpedance.step` does it (the posture held, the gain check
+    with its warning) at the first measurement ``meas`` and the reference ``ref0``."""
     J = ctrl.task.errors(meas.q, meas.v, ref0)[0]
     if not ctrl._checked:
         ctrl._check_gains(meas.q, J)
-    return (chain_parameters(ctrl.robot), np.ascontiguousarray(ctrl.K6, dtype=float),
-            np.ascontiguousarray(ctrl.D6, dtype=float), bool(ctrl.tracking))
+    k = ctrl.robot.task_dim
+    integral = getattr(ctrl, "_integral", None)
+    pi = integral is not None
+    zero = np.zeros((k, k))
+    lim = (np.full(k, np.inf) if not pi or integral.limit is None
+           else np.asarray(integral.limit, float).copy())
+    return Law(chain_parameters(ctrl.robot), np.ascontiguousarray(ctrl.K6, dtype=float),
+               np.ascontiguousarray(ctrl.D6, dtype=float), bool(ctrl.tracking), pi,
+               np.ascontiguousarray(ctrl.Kf if pi else zero, dtype=float),
+               np.ascontiguousarray(ctrl.Ki if pi else zero, dtype=float),
+               integral.y.copy() if pi else np.zeros(k), lim)
 
 
-__all__ = ["compiled_law", "law", "law_reason", "scratch"]
+def store(ctrl, law_args: Law, fm, norm) -> None:
+    """Leave ``ctrl`` as its own steps would have at the end of a run: the force loop's
+    integral, the last measured force and diagnostics (the parallel law), ticked."""
+    if law_args.pi:
+        ctrl._integral.y = law_args.integ.copy()
+        ctrl._ticked = True
+        ctrl.f_est = fm.copy()
+        ctrl.diag[0] = norm[0]
+
+
+__all__ = ["Law", "compiled_law", "law", "law_reason", "scratch", "store"]

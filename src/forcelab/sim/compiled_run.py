@@ -48,7 +48,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from forcelab.controllers.impedance_compiled import compiled_law, law, law_reason, scratch
+from forcelab.controllers.impedance_compiled import (compiled_law, law, law_reason, scratch,
+                                                     store)
 from forcelab.faults import SafeStop
 from forcelab.plants.joint_stops import STOP_BAND, JointStops
 from forcelab.plants.serial_chain import _observe_out, _rk4
@@ -74,8 +75,9 @@ def _quiet(y, n, lo, hi, vmax, band_rate):
 
 
 @_jit
-def _measure(y, nq, t, Z, i, noise, bias, col, differentiate, prev, qm, vm):
-    """The encoders' ``q̃`` and the velocity estimate ``ṽ`` into ``qm, vm``: each channel
+def _measure(y, nq, t, f, Z, i, noise, bias, col, differentiate, prev, qm, vm, fm):
+    """The encoders' ``q̃``, the velocity estimate ``ṽ`` and the wrist's ``f̃`` (of the true
+    ``f``) into ``qm, vm, fm``: each channel
     ``(x + b) + σ z`` (:meth:`Channel.__call__`: the bias, then ``normal(0, σ)``; ``z`` row
     ``i`` of the block ``Z`` from column ``col[c]``, ``-1``: no noise, no draw), the
     velocity from the true ``v`` or, ``differentiate``, the encoders' backward difference
@@ -97,21 +99,26 @@ def _measure(y, nq, t, Z, i, noise, bias, col, differentiate, prev, qm, vm):
         prev[0] = t
         for j in range(nq):
             prev[1 + j] = qm[j]
+    for j in range(fm.shape[0]):                 # the wrist's channel, on the true force
+        z = (0.0 + noise[3] * Z[i, col[3] + j]) if col[3] >= 0 else 0.0
+        fm[j] = (f[j] + bias[3]) + z
 
 
 @_jit
 def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN, K, D,
-          tracking, nf, S, X, XD, FR, Z, noise, bias, col, differentiate, prev, delay, lo, hi,
-          vmax, eff, watch, band_rate, speed2, log_q, log_v, log_tau, log_x, log_f, log_tj,
-          log_applied):
+          tracking, pi, Kf, Ki, integ, lim, dt, nf, S, X, XD, FR, Z, noise, bias, col,
+          differentiate, prev, delay, lo, hi, vmax, eff, watch, band_rate, speed2, log_q,
+          log_v, log_tau, log_x, log_f, log_tj, log_applied, log_fe, log_dg):
     """Ticks ``k0 … k1 − 1`` of an ``n``-tick run from the plant state ``y`` at plant time
     ``clock[0]`` under the held command ``u`` (all three advanced in place; ``Z``: the
     block's noise draws, a row a tick): ``-1``, or the tick at which a check flagged the run
     (its row not written). ``delay > 0``: the plant gets the command of ``delay`` ticks ago
-    (the first one before that), logged in ``log_applied``."""
+    (the first one before that), logged in ``log_applied``; a force loop (``pi``) logs the
+    measured force in ``log_fe`` and ``‖∫e_f‖`` in ``log_dg``."""
     nq = int(PC[0])
     tau = np.empty(nq)
-    qm, vm = np.empty(nq), np.empty(nq)
+    qm, vm, fm = np.empty(nq), np.empty(nq), np.empty(log_f.shape[1])
+    norm = np.zeros(1)
     for k in range(k0, k1):
         for i in range(y.shape[0]):
             if not math.isfinite(y[i]):
@@ -119,8 +126,10 @@ def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN,
         if watch and not _quiet(y, nq, lo, hi, vmax, band_rate):
             return k
         x, xd, f, RE, tl, ok = _observe_out(PC, E, T, offset, clock[0], y, u, W, Dist)
-        _measure(y, nq, clock[0], Z, k - k0, noise, bias, col, differentiate, prev, qm, vm)
-        law(PN, K, D, tracking, qm, vm, X[k], XD[k], FR[k], nf, tau, S)
+        _measure(y, nq, clock[0], f, Z, k - k0, noise, bias, col, differentiate, prev, qm,
+                 vm, fm)
+        law(PN, K, D, tracking, qm, vm, X[k], XD[k], FR[k], nf, pi, Kf, Ki, fm, integ, lim,
+            0.0 if k == 0 else dt, norm, tau, S)
         s2 = 0.0
         for j in range(nq):
             s2 += y[nq + j] * y[nq + j]
@@ -137,6 +146,10 @@ def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN,
             log_x[k, r] = x[r]
         for r in range(f.shape[0]):
             log_f[k, r] = f[r]
+        if pi:
+            for r in range(fm.shape[0]):
+                log_fe[k, r] = fm[r]
+            log_dg[k, 0] = norm[0]
         if delay:
             for j in range(nq):
                 log_applied[k, j] = log_tau[max(k - delay, 0), j]
@@ -346,23 +359,28 @@ class Plan:
         plant, logs = run.plant, run.logs
         y, clock, u = plant.y.copy(), np.array([plant.t]), np.zeros(plant.nq)
         prev = np.full(1 + plant.nq, np.nan)          # no sample yet
-        PN, K, D, tracking = self.law
+        L = self.law
+        integ = L.integ.copy()                        # the controller's own: only at the end
         state = rng.bit_generator.state
         every = max(1, n // 100)
+        diag = run.diag if L.pi else np.zeros((1, 1))
         cols = (logs["q"], logs["v"], logs["tau"], logs["x"], logs["f_contact"],
-                logs["tau_joint"], self.applied)
+                logs["tau_joint"], self.applied, logs["f_est"], diag)
         for k0 in range(0, n, every):
             k1 = min(n, k0 + every)
             Z = rng.standard_normal((k1 - k0, self.draws))
             flagged = _loop(k0, k1, n, self.h, self.substeps, y, clock, u, *self.plant_args,
-                            PN, K, D, tracking, self.nf, self.S, self.X, self.XD, self.FR, Z,
-                            *self.sensing, prev, self.delay, *self.checks, *cols)
+                            L.P, L.K, L.D, L.tracking, L.pi, L.Kf, L.Ki, integ, L.lim, run.dt,
+                            self.nf, self.S, self.X, self.XD, self.FR, Z, *self.sensing, prev,
+                            self.delay, *self.checks, *cols)
             if flagged >= 0:
                 rng.bit_generator.state = state
                 return Resume(0, np.zeros(plant.nq))
             if progress is not None:
                 progress(k0, n)
         self._finish(y, clock[0])
+        store(run.controller, L._replace(integ=integ), logs["f_est"][n - 1],
+              diag[n - 1] if L.pi else None)
         return Resume(n, u)
 
     def _finish(self, y, t) -> None:
@@ -376,7 +394,8 @@ class Plan:
         if self.F is not None:
             logs["f_des"][:, : self.nf] = self.F
         logs["q_des"][:] = np.nan if self.Q is None else self.Q
-        logs["f_est"][:] = np.nan
+        if not self.law.pi:                          # the impedance law measures no force
+            logs["f_est"][:] = np.nan
         plant = run.plant
         plant.y, plant.t, plant._quiet_y = y, t, None
         plant.monitor.quiet()
@@ -535,12 +554,14 @@ def _full_reason(run, hook_lists, times):
             return found
     if "step" in vars(controller):
         return "the controller's step replaced on the instance"
-    if controller.f_est is not None or len(controller.diag_names):
-        return "a controller with a force estimate or diagnostics"
     tables = _reference_table(run.reference, times, (truth.x.size, truth.f_contact.size))
     if isinstance(tables, str):
         return tables
-    return law_reason(controller) or (delay, sensing, tables)
+    reason = law_reason(controller)
+    if reason is None and hasattr(controller, "_integral") and (
+            tables[2] is None or tables[2].shape[1] != truth.x.size):
+        reason = "a force loop without a desired force on every task axis"
+    return reason or (delay, sensing, tables)
 
 
 __all__ = ["Plan", "Resume", "Ticks", "plan"]
