@@ -55,6 +55,7 @@ def assert_close(a, b, rtol=1e-11):
 def test_the_compiled_loop_runs_the_python_loops_run_to_rounding():
     fast, slow = both(lambda: build(duration=2.0))
     assert fast.meta["loop"] == "compiled" and slow.meta["loop"] == "python"
+    assert "loop_reason" not in fast.meta and slow.meta["loop_reason"] == "compiled=False"
     # measured: 1e-15 of each signal's scale (the law's sums in another order)
     assert_close(fast, slow)
     assert fast.meta["limit_violations"] == slow.meta["limit_violations"] == []
@@ -164,6 +165,7 @@ def test_a_diverging_run_stops_as_the_python_loop_stops_it():
         errors.append(exc.value)
     assert str(errors[0]) == str(errors[1])
     assert errors[0].result.meta["loop"] == "python"
+    assert errors[0].result.meta["loop_reason"].startswith("the compiled run flagged tick")
     assert_close(errors[0].result, errors[1].result, rtol=0.0)
 
 
@@ -213,6 +215,13 @@ def test_the_plant_is_left_where_the_python_loop_leaves_it():
     np.testing.assert_allclose(ends[1], ends[3], rtol=1e-12)
 
 
+#: What ``meta["loop_reason"]`` names for each change.
+WHY = {"dropout": "a sensor with dropout or of its own law (a wrist sensor)",
+       "controller": "the controller Sub", "stage": "the stage Count's logged hook",
+       "wrapped": "the plant's step replaced on the instance",
+       "fault": "the fault torque_limit"}
+
+
 @pytest.mark.parametrize("change, loop", [
     ("dropout", "compiled plant"), ("controller", "compiled plant"), ("stage", "python"),
     ("wrapped", "python"), ("fault", "python")])
@@ -241,6 +250,7 @@ def test_what_the_kernels_do_not_cover_runs_on_the_python_loop(change, loop):
         s.plant.step = lambda u, dt, substeps: real(u, dt, substeps)
     res = simulate(s.plant, s.controller, s.reference, 0.2, q0=s.q0, stability=False, **kw)
     assert res.meta["loop"] == loop
+    assert res.meta["loop_reason"] == WHY[change]
 
 
 def test_the_law_kernel_is_the_controllers_law_on_its_own_nominal_model():

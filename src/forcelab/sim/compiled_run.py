@@ -332,6 +332,7 @@ class Plan:
     """One run packed for :func:`_loop`: built by :func:`plan`, run by :meth:`run`."""
 
     loop = "compiled"
+    reason = None
 
     def __init__(self, run, law_args, S, tables, substeps, speed2, sensing, delay):
         plant = run.plant
@@ -375,6 +376,9 @@ class Plan:
                             self.delay, *self.checks, *cols)
             if flagged >= 0:
                 rng.bit_generator.state = state
+                self.reason = (f"the compiled run flagged tick {flagged} (a divergence, a "
+                               "joint near its limit or an effort past it): run again by "
+                               "the Python loop")
                 return Resume(0, np.zeros(plant.nq))
             if progress is not None:
                 progress(k0, n)
@@ -409,13 +413,13 @@ class Ticks:
     :class:`~forcelab.references.TrajectoryReference`. A flagged tick (or a command that
     is not finite or past an effort limit) is handed to the Python loop there, with the
     plant's state, so the stages act on it as they would have. ``loop``: ``meta["loop"]``'s
-    name of this route."""
+    name of this route; ``reason``: why the law is not in the kernel."""
 
     loop = "compiled plant"
 
-    def __init__(self, run, substeps, speed2):
+    def __init__(self, run, substeps, speed2, reason: str):
         plant = run.plant
-        self.run_ = run
+        self.run_, self.reason = run, reason
         self.plant_args = _chain_args(plant.compiled)
         self.h, self.substeps = run.dt / substeps, substeps
         lo, hi, vmax, eff, watch = _limits(plant)
@@ -528,13 +532,13 @@ def plan(run, hook_lists: dict, substeps: int, rng):
     full = _full_reason(run, hook_lists, times)
     if isinstance(full, str):
         delay = _delay(hook_lists)
+        if isinstance(delay, str):                # a fault neither route has
+            return delay
         if delay:
-            return f"{full}, and a command delay"
-        return Ticks(run, substeps, speed2)
+            return f"{full}, with a command delay (only the whole-run kernel has it)"
+        return Ticks(run, substeps, speed2, full)
     delay, sensing, tables = full
     law_args = compiled_law(controller, _first_measurement(run, rng), run.ref0)
-    if isinstance(law_args, str):
-        return law_args
     S = scratch(controller.robot.nq, controller.robot.task_dim)
     return Plan(run, law_args, S, tables, substeps, speed2, sensing, delay)
 

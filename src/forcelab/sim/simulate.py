@@ -44,11 +44,12 @@ def check_reference(ref, sizes: dict) -> None:
 
 
 def compiled_plan(run, stages, substeps, rng):
-    """The run's :class:`~forcelab.sim.compiled_run.Plan`, or ``None`` where the kernel does
-    not cover it (:func:`~forcelab.sim.compiled_run.plan`'s reason)."""
+    """``(route, reason)``: the run's compiled route
+    (:func:`~forcelab.sim.compiled_run.plan`'s ``Plan`` or ``Ticks``) and why it is not the
+    whole run in one kernel (``None`` where it is), or ``(None, why neither)``."""
     from forcelab.sim.compiled_run import plan       # numba: imported with the first run
     found = plan(run, {h: hooks(stages, h) for h in (*HOOKS, "close")}, substeps, rng)
-    return None if isinstance(found, str) else found
+    return (None, found) if isinstance(found, str) else (found, found.reason)
 
 
 def check_stages(stages, max_speed, safety) -> None:
@@ -175,7 +176,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
         compiled plant (one kernel call a tick: the step, the sample, the checks, the
         plant's log rows; the sensors and the law in Python), a flagged tick handed to the
         Python loop there. The results agree to rounding; ``meta["loop"]`` says which loop
-        ran (``"compiled"``, ``"compiled plant"`` or ``"python"``) and
+        ran (``"compiled"``, ``"compiled plant"`` or ``"python"``), ``meta["loop_reason"]``
+        why not the whole run in one kernel (the first part it does not cover) and
         ``meta["python_from"]`` the tick the Python loop took over at, where it did. ``False``:
         the Python loop always.
 
@@ -290,14 +292,18 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
             raise ValueError(f"simulate: at most one stage may measure; {len(measures)} do "
                              f"({', '.join(type(m.__self__).__name__ for m in measures)})")
         start, given = 0, None
-        fast = compiled_plan(run, stages, substeps, rng) if compiled else None
+        fast, why = compiled_plan(run, stages, substeps, rng) if compiled else (
+            None, "compiled=False")
         meta["loop"] = "python" if fast is None else fast.loop
         if fast is not None:           # where it hands over, the Python loop goes on
             start, u, given = fast.run(rng, progress)
+            why = fast.reason
             if start == 0:
                 meta["loop"] = "python"
             elif start < n:
                 meta["python_from"] = start
+        if why is not None:
+            meta["loop_reason"] = why
         if start < n:                                     # its table, where it has one
             refs = TickReference(reference, n, dt, ref0)
         for k in range(start, n):
