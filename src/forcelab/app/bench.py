@@ -69,6 +69,23 @@ def _each_us(fn: Callable, calls: int) -> np.ndarray:
     return out
 
 
+def _plant_us(plant, u, setup, ticks: int, repeats: int) -> float:
+    """The plant's step under the command ``u`` held (the bench holds the arm's own gravity
+    at the start: at rest, the step a run takes), each block from the run's start; a zero
+    command dropped an arm into its joint stops within a block, which timed the stops'
+    Pinocchio path on the Panda and the UR5 (74–98 µs) instead of the compiled step.
+    Median."""
+    q0 = np.array(setup.q0 if setup.q0 is not None else plant.q, dtype=float)
+    v0 = None if setup.v0 is None else np.array(setup.v0, dtype=float)
+    samples = []
+    for _ in range(repeats):
+        plant.reset(q0, v0)
+        samples.append(_median_us(lambda: plant.step(u, setup.dt_control, setup.substeps),
+                                  ticks, 1))
+    plant.reset(q0, v0)
+    return statistics.median(samples)
+
+
 def _mj_step_us(setup, ticks: int, repeats: int) -> float:
     """``mj_step`` of the scenario's bare arm at its plant step (no contact, no drive)."""
     import mujoco
@@ -114,29 +131,26 @@ def bench_one(name: str, ticks: int = 500, repeats: int = 7) -> BenchRow:
     meas = setup.sensors.measure(truth, np.random.default_rng(0))
     ref = setup.reference(0.0)
     each = _each_us(lambda: ctl.step(0.0, meas, ref), ticks * repeats)
-    y0 = plant.y.copy()
-    plant_us = _median_us(lambda: plant.step(u, setup.dt_control, setup.substeps), ticks,
-                          repeats)
-    plant.y = y0
+    hold = plant.robot.gravity(truth.q)      # the arm held at rest: away from its stops
+    plant_us = _plant_us(plant, hold, setup, ticks, repeats)
     mj = _mj_step_us(setup, ticks, repeats)
     tick, loop = _loop_us(setup, ticks, repeats)
     python_tick = _loop_us(setup, ticks, repeats, compiled=False)[0]
     run = _run_us(name, ticks, max(3, repeats // 2), setup.dt_control)
-    mj_plant, mj_tick = _mujoco(sc, ticks, repeats)
+    mj_plant, mj_tick = _mujoco(sc, hold, ticks, repeats)
     return BenchRow(name, type(ctl).__name__, mj, float(np.median(each)),
                     float(np.percentile(each, 99)), plant_us, tick, tick / mj, loop,
                     python_tick, python_tick / mj, run, run / mj, mj_plant, mj_tick,
                     mj_tick / mj)
 
 
-def _mujoco(sc, ticks: int, repeats: int) -> tuple[float, float]:
-    """The MuJoCo plant's step and closed-loop tick [µs]."""
+def _mujoco(sc, hold, ticks: int, repeats: int) -> tuple[float, float]:
+    """The MuJoCo plant's step (under the command ``hold``, as :func:`_plant_us`) and
+    closed-loop tick [µs]."""
     setup = sc.setup(sc.config, "mujoco")
-    plant = setup.plant
     if setup.q0 is not None:
-        plant.reset(setup.q0, setup.v0)
-    u = np.zeros(plant.nq)
-    step = _median_us(lambda: plant.step(u, setup.dt_control, setup.substeps), ticks, repeats)
+        setup.plant.reset(setup.q0, setup.v0)
+    step = _plant_us(setup.plant, hold, setup, ticks, repeats)
     return step, _loop_us(setup, ticks, repeats)[0]
 
 
