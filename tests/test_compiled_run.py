@@ -165,7 +165,8 @@ def test_a_diverging_run_stops_as_the_python_loop_stops_it():
         errors.append(exc.value)
     assert str(errors[0]) == str(errors[1])
     assert errors[0].result.meta["loop"] == "python"
-    assert errors[0].result.meta["loop_reason"].startswith("the compiled run flagged tick")
+    assert errors[0].result.meta["loop_reason"].startswith("a check flagged tick")
+    assert errors[0].result.meta["loop_reason"].endswith("ran it again from the start")
     assert_close(errors[0].result, errors[1].result, rtol=0.0)
 
 
@@ -376,3 +377,32 @@ def test_a_safe_stop_from_the_law_keeps_the_rows_before_it():
     assert stops[0].t == stops[1].t == 0.25
     assert stops[0].result.meta["loop"] == "compiled plant"
     assert_close(stops[0].result, stops[1].result, rtol=0.0)
+
+
+@pytest.mark.parametrize("name", ["panda-press/osc", "ur5-press/impedance"])
+def test_a_spatial_arm_on_the_compiled_plant_runs_the_python_loops_run(name):
+    """The real arms (their orientation logged as ``quat``, the safety guard's check of
+    every row called as the loop calls it) on the compiled plant: bitwise the Python
+    loop's run."""
+    fast, slow = both(lambda: build(name, 0.4))
+    assert fast.meta["loop"] == "compiled plant" and "quat" in fast.signals
+    assert fast.meta["loop_reason"] == "a spatial task"
+    assert_close(fast, slow, rtol=0.0)
+
+
+def test_the_safety_guards_stop_on_the_compiled_plant_is_the_python_loops():
+    """A force cap below the press's 10 N: the guard stops the run at the same tick, with
+    the same cause and the same rows, whichever loop ran it."""
+    stops = []
+    for compiled in (True, False):
+        s = build("panda-press/impedance", 1.0)
+        with pytest.raises(forcelab.SafeStop) as exc, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            simulate(s.plant, s.controller, s.reference, 1.0, q0=s.q0, v0=s.v0,
+                     sensors=s.sensors, stability=False, compiled=compiled,
+                     safety=forcelab.Safety(force_cap=2.0))
+        stops.append(exc.value)
+    fast, slow = stops
+    assert fast.cause == slow.cause and fast.t == slow.t and str(fast) == str(slow)
+    assert fast.result.meta["loop"] == "compiled plant"
+    assert_close(fast.result, slow.result, rtol=0.0)

@@ -31,8 +31,9 @@ law, log, RK4 step with the command held) in blocks of ticks inside one kernel
 :class:`Ticks` (``"compiled plant"``) keeps a law without a compiled form in Python: each
 tick one kernel call (:func:`_tick`: the step over the last period, the sample, the same
 checks, the plant's log rows), then the sensors and the controller's ``step``; a flagged
-tick is handed to the Python loop at that tick (:class:`Resume`). It also takes a drive,
-joint friction and a rigid constraint, but no fault.
+tick is handed to the Python loop at that tick (:class:`Resume`). It also takes a spatial
+arm, a drive, joint friction, a rigid constraint and the safety guard's check of each row
+(called in Python), but no fault.
 
 Anything else, or ``simulate(compiled=False)``, is the Python loop. The results equal the
 Python loop's to rounding (the law's sums in another order; :class:`Ticks` bitwise:
@@ -54,6 +55,7 @@ from forcelab.faults import SafeStop
 from forcelab.plants.joint_stops import STOP_BAND, JointStops
 from forcelab.plants.serial_chain import _observe_out, _rk4
 from forcelab.references.trajectory import TABLE_TICKS, TickReference, TrajectoryReference
+from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
 from forcelab.validation import all_finite
 
@@ -164,10 +166,11 @@ def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN,
 
 @_jit
 def _tick(k, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, lo, hi, vmax, watch,
-          band_rate, speed2, log_q, log_v, log_x, log_f, log_tj, xd):
+          band_rate, speed2, log_q, log_v, log_x, log_f, log_tj, xd, RE):
     """Tick ``k`` of a run whose law is Python's (:class:`Ticks`): for ``k > 0`` the plant
     stepped over the last period under the held ``u`` (``y``, ``clock[0]`` advanced in
-    place), then its true signals at tick ``k`` in the log's rows (and ``ẋ`` in ``xd``).
+    place), then its true signals at tick ``k`` in the log's rows (``ẋ`` in ``xd``, the end
+    effector's orientation in the task frame ``R_TE`` in ``RE``).
     Returns 0; 1 where a check flags the tick (a non-finite state, a joint near or past a
     declared limit, a joint speed past the divergence bound; the row not written); 2 or 3
     where the rigid constraint's KKT system is singular in the step or at the sample."""
@@ -186,9 +189,12 @@ def _tick(k, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, lo, hi, vma
         s2 += y[nq + j] * y[nq + j]
     if s2 > speed2 or (watch and not _quiet(y, nq, lo, hi, vmax, band_rate)):
         return 1
-    x, xdot, f, RE, tl, ok = _observe_out(PC, E, T, offset, clock[0], y, u, W, Dist)
+    x, xdot, f, R_TE, tl, ok = _observe_out(PC, E, T, offset, clock[0], y, u, W, Dist)
     if not ok:
         return 3
+    for r in range(R_TE.shape[0]):
+        for c in range(3):
+            RE[r, c] = R_TE[r, c]
     for j in range(nq):
         log_q[k, j] = y[j]
         log_v[k, j] = y[nq + j]
@@ -213,10 +219,10 @@ def _limits(plant):
 
 def _plant_reason(plant, law_in_kernel: bool):
     """Why the kernel does not cover ``plant`` (a phrase), else ``None``: a model plant on
-    its compiled chain, planar, its methods not replaced, its own joint stops; besides,
-    for a law in the kernel (:class:`Plan`), rigid joints without friction on a wall or in
-    free space (a :class:`Ticks` run also takes a drive, joint friction and a rigid
-    constraint: their signals are read in Python)."""
+    its compiled chain, without a human, its methods not replaced, its own joint stops;
+    besides, for a law in the kernel (:class:`Plan`), planar, rigid joints without friction
+    on a wall or in free space (a :class:`Ticks` run also takes a spatial arm, a drive,
+    joint friction and a rigid constraint: their signals are read in Python)."""
     from forcelab.environments.base import FreeSpace
     from forcelab.environments.human import HumanArm
     from forcelab.environments.wall import SpringWall
@@ -225,8 +231,10 @@ def _plant_reason(plant, law_in_kernel: bool):
         return f"the plant {type(plant).__name__}"
     if plant.compiled is None:
         return f"the plant's Pinocchio path ({plant.compiled_reason})"
-    if plant._spatial or isinstance(plant.environment, HumanArm):
-        return "a spatial task or a human"
+    if isinstance(plant.environment, HumanArm):
+        return "a human (its rows per RK4 stage are Python's)"
+    if law_in_kernel and plant._spatial:
+        return "a spatial task"
     replaced = [m for m in ("observe", "step") if m in vars(plant)]
     if replaced:                       # a wrapper (a test's, a user's) must see every call
         return f"the plant's {replaced[0]} replaced on the instance"
@@ -266,15 +274,28 @@ _DELAY_ONLY = ("dropout_burst", "nan_rate", "stuck_sensor", "jitter", "torque_li
                "force_saturation", "contact_loss")
 
 
-def _stages_reason(hook_lists: dict):
-    """Why the stages' per-tick hooks are not the kernel's (a phrase), else ``None``."""
+#: What :class:`Ticks` also takes: the safety guard's check of the true state after each
+#: row (called in Python, as the loop calls it).
+_CALLED = {"logged": ("SafetyGuard",)}
+
+
+def _stages_reason(hook_lists: dict, called: dict | None = None):
+    """Why the stages' per-tick hooks are neither the kernel's flags nor (``called``) hooks
+    the route calls itself (a phrase), else ``None``."""
+    called = called or {}
     for name, fns in hook_lists.items():
-        allowed = _COVERED.get(name, ())
+        allowed = _COVERED.get(name, ()) + called.get(name, ())
         for fn in fns:
             owner = type(getattr(fn, "__self__", fn)).__name__
             if owner not in allowed:
                 return f"the stage {owner}'s {name} hook"
     return None
+
+
+def _guards(hook_lists: dict) -> list:
+    """The safety guard's ``logged`` hooks among the run's (what :class:`Ticks` calls)."""
+    return [fn for fn in hook_lists.get("logged", ())
+            if type(fn.__self__).__name__ in _CALLED["logged"]]
 
 
 def _delay(hook_lists: dict):
@@ -376,9 +397,8 @@ class Plan:
                             self.delay, *self.checks, *cols)
             if flagged >= 0:
                 rng.bit_generator.state = state
-                self.reason = (f"the compiled run flagged tick {flagged} (a divergence, a "
-                               "joint near its limit or an effort past it): run again by "
-                               "the Python loop")
+                self.reason = _handed_reason(flagged, "the Python loop ran it again from "
+                                                      "the start")
                 return Resume(0, np.zeros(plant.nq))
             if progress is not None:
                 progress(k0, n)
@@ -417,14 +437,19 @@ class Ticks:
 
     loop = "compiled plant"
 
-    def __init__(self, run, substeps, speed2, reason: str):
+    def __init__(self, run, substeps, speed2, reason: str, guards=()):
         plant = run.plant
-        self.run_, self.reason = run, reason
+        self.run_, self.reason, self.guards = run, reason, list(guards)
         self.plant_args = _chain_args(plant.compiled)
         self.h, self.substeps = run.dt / substeps, substeps
         lo, hi, vmax, eff, watch = _limits(plant)
         self.eff = None if not plant._effort else eff
         self.checks = (lo, hi, vmax, watch, 2.0 * run.dt, speed2)
+
+    def _handed(self, k, u, given=None) -> Resume:
+        if k == 0:                     # the whole run is the Python loop's: say why
+            self.reason = _handed_reason(0, "the Python loop ran it")
+        return Resume(k, u, given)
 
     def run(self, rng, progress=None) -> Resume:
         """Run the ticks until done or handed over; the plant is left where the Python loop
@@ -435,7 +460,8 @@ class Ticks:
         nq = plant.nq
         y, clock, u = plant.y.copy(), np.array([plant.t]), np.zeros(nq)
         refs = TickReference(run.reference, n, dt, run.ref0)
-        per_tick = refs.table is None          # else the reference columns at the end
+        guards = self.guards                   # a guard's stop keeps the rows up to it:
+        per_tick = refs.table is None or bool(guards)   # else the reference at the end
         cols = (logs["q"], logs["v"], logs["x"], logs["f_contact"], logs["tau_joint"])
         log_q, log_v, log_x, log_f, log_tj = cols
         log_t, log_tau, log_fe, diag = logs["t"], logs["tau"], logs["f_est"], run.diag
@@ -445,6 +471,8 @@ class Ticks:
         nan_x, nan_f = np.full(log_x.shape[1], np.nan), np.full(log_f.shape[1], np.nan)
         nan_q = np.full(nq, np.nan)
         xd = np.empty(log_x.shape[1])
+        RE = np.zeros((log_x.shape[1], 3))
+        log_quat = logs.get("quat")            # a spatial arm's orientation, as observe's
         aux = plant.transmission.aux if not plant._no_aux else None
         friction, empty = plant.friction, np.zeros(0)
         every = max(1, n // 100)
@@ -453,16 +481,17 @@ class Ticks:
             for k in range(n):
                 t = k * dt
                 flag = _tick(k, self.h, self.substeps, y, clock, u, *self.plant_args,
-                             *self.checks, *cols, xd)
+                             *self.checks, *cols, xd, RE)
                 if flag:
                     if flag > 1:
                         raise plant.compiled._singular()
-                    return Resume(k, u)
+                    return self._handed(k, u)
                 q, v = log_q[k], log_v[k]
                 if friction is not None:
                     log_tj[k] -= friction(v)
+                quat = empty if log_quat is None else to_quaternion(RE)
                 truth = Truth(clock[0], q, v, log_x[k], xd, log_f[k], log_tj[k],
-                              empty if aux is None else aux(q, v, y[2 * nq:]), empty)
+                              empty if aux is None else aux(q, v, y[2 * nq:]), quat)
                 ref = refs(k, t)
                 try:
                     c = np.asarray(controller.step(t, sensors.measure(truth, rng), ref),
@@ -472,7 +501,7 @@ class Ticks:
                     exc.result, exc.t = run.partial(k), t
                     raise
                 if not all_finite(c) or (self.eff is not None and np.any(np.abs(c) > self.eff)):
-                    return Resume(k, u, c)
+                    return self._handed(k, u, c)
                 log_t[k] = t
                 if per_tick:
                     log_xd[k] = nan_x if ref.x is None else ref.x
@@ -485,6 +514,10 @@ class Ticks:
                 log_fe[k] = nan_f if f_est is None else f_est
                 if log_diag:
                     diag[k] = controller.diag
+                if log_quat is not None:
+                    log_quat[k] = quat
+                for hook in guards:            # may stop the run, the row kept
+                    hook(k, t, truth, c)
                 u = c
                 if progress is not None and k % every == 0:
                     progress(k, n)
@@ -493,7 +526,14 @@ class Ticks:
         finally:               # the rows before k are the compiled route's (the loop's after)
             _log_references(refs, logs, k)
             plant.y, plant.t, plant._quiet_y = y, clock[0], None
-            plant.monitor.quiet()
+            if k > 0:          # ticks 1 … k − 1 were quiet; tick 0's record is observe's own
+                plant.monitor.quiet()
+
+
+def _handed_reason(k: int, then: str) -> str:
+    """``meta["loop_reason"]`` of a run a check handed to the Python loop."""
+    return (f"a check flagged tick {k} (a divergence, a joint near its limit, an effort "
+            f"past it): {then}")
 
 
 def _log_references(refs, logs, k: int) -> None:
@@ -522,7 +562,7 @@ def plan(run, hook_lists: dict, substeps: int, rng):
     neither. Reasons are checked before the controller's first-tick work (its gain check
     at the first measurement) is done, so a refused plan changes nothing."""
     plant, controller, truth = run.plant, run.controller, run.truth
-    reason = _plant_reason(plant, False) or _stages_reason(hook_lists)
+    reason = _plant_reason(plant, False) or _stages_reason(hook_lists, _CALLED)
     if reason:
         return reason
     div = [fn.__self__ for fn in hook_lists.get("logged", ())
@@ -536,7 +576,7 @@ def plan(run, hook_lists: dict, substeps: int, rng):
             return delay
         if delay:
             return f"{full}, with a command delay (only the whole-run kernel has it)"
-        return Ticks(run, substeps, speed2, full)
+        return Ticks(run, substeps, speed2, full, _guards(hook_lists))
     delay, sensing, tables = full
     law_args = compiled_law(controller, _first_measurement(run, rng), run.ref0)
     S = scratch(controller.robot.nq, controller.robot.task_dim)
@@ -547,7 +587,7 @@ def _full_reason(run, hook_lists, times):
     """``(delay, sensing, tables)`` for a :class:`Plan`, or why the law's kernel does not
     take this run (before the law itself is asked)."""
     plant, controller, truth = run.plant, run.controller, run.truth
-    reason = _plant_reason(plant, True)
+    reason = _plant_reason(plant, True) or _stages_reason(hook_lists)
     if reason:
         return reason
     delay = _delay(hook_lists)
