@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 from forcelab.environments.base import FreeSpace
-from forcelab.plants.serial_chain import (_kinematics, _local, _rnea, chain_parameters,
+from forcelab.plants.serial_chain import (_forward, _rnea, chain_parameters, forward_scratch,
                                           unsupported)
 from forcelab.transmissions.rigid import RigidTransmission
 
@@ -38,8 +38,10 @@ _jit = numba.njit(cache=True, nogil=True)
 
 
 def scratch(n: int, k: int) -> np.ndarray:
-    """The work memory :func:`law` needs for ``n`` joints and ``k`` task rows."""
-    return np.zeros(12 * n + 9 + 15 * n + 3 + k + k * n + 3 * k + 2 * n + 18 * n + 12)
+    """The work memory :func:`law` needs for ``n`` joints and ``k`` task rows: the
+    kinematics' (:func:`~forcelab.plants.serial_chain.forward_scratch`), ``x``, ``J``, the
+    errors and the task force, gravity's and :func:`_rnea`'s ``18 n + 12``."""
+    return np.zeros(forward_scratch(n) + k + k * n + 3 * k + 2 * n + 18 * n + 12)
 
 
 @_jit
@@ -53,16 +55,7 @@ def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, pi, Kf, Ki, fm, integ, lim, el
     ``integ`` advanced in place by ``elapsed · e_f`` and clamped to ``±lim``, as
     :class:`~forcelab.filters.Integrator`; ``norm[0] = ‖∫e_f‖``). ``S``: :func:`scratch`."""
     n, k = int(P[0]), int(P[1])
-    R = S[0: 9 * n].reshape(n, 3, 3)
-    p = S[9 * n: 12 * n].reshape(n, 3)
-    o = 12 * n
-    Rq = S[o: o + 9].reshape(3, 3)
-    o += 9
-    oR = S[o: o + 9 * n].reshape(n, 3, 3)
-    op = S[o + 9 * n: o + 12 * n].reshape(n, 3)
-    Jw = S[o + 12 * n: o + 15 * n].reshape(3, n)
-    pe = S[o + 15 * n: o + 15 * n + 3]
-    o += 15 * n + 3
+    o = forward_scratch(n)
     x = S[o: o + k]
     J = S[o + k: o + k + k * n].reshape(k, n)
     o += k + k * n
@@ -71,8 +64,7 @@ def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, pi, Kf, Ki, fm, integ, lim, el
     zero = S[o: o + n]
     G = S[o + n: o + 2 * n]
     W = S[o + 2 * n:]
-    _local(P, q, R, p, Rq)
-    _kinematics(P, R, p, x, J, oR, op, Jw, pe)
+    R, p = _forward(P, q, x, J, S)
     for r in range(k):
         e[r] = xr[r] - x[r]
         acc = 0.0

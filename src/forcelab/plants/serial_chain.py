@@ -834,6 +834,29 @@ def _rk4(P, E, T, offset, y0, t, u, h, substeps, W, D, H):
     return y, t, True
 
 @_jit
+def _forward(P, q, x, J, W):
+    """``x``, ``J`` at ``q`` (:func:`_local`, then :func:`_kinematics`) with their work arrays
+    in ``W``'s first ``27 n + 12`` floats (:func:`forward_scratch`); returns the joints'
+    placements ``(R, p)``, views of ``W``, for what follows (gravity, dynamics)."""
+    n = int(P[0])
+    R = W[0: 9 * n].reshape(n, 3, 3)
+    p = W[9 * n: 12 * n].reshape(n, 3)
+    o = 12 * n
+    _local(P, q, R, p, W[o: o + 9].reshape(3, 3))
+    o += 9
+    _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
+                W[o + 9 * n: o + 12 * n].reshape(n, 3), W[o + 12 * n: o + 15 * n].reshape(3, n),
+                W[o + 15 * n: o + 15 * n + 3])
+    return R, p
+
+
+@_jit
+def forward_scratch(n):
+    """The floats :func:`_forward` uses at the start of its scratch, for ``n`` joints."""
+    return 27 * n + 12
+
+
+@_jit
 def _intention_rows(P, Hq, W):
     """Rows ``(K_h, q_h, q̇_h)`` to ``(K_h, x_h, ẋ_h)``: ``x_h = fk(q_h)``, ``ẋ_h = J(q_h) q̇_h``
     on the intention's arm ``P`` (:meth:`JointSpaceIntention.__call__`)."""
@@ -841,18 +864,8 @@ def _intention_rows(P, Hq, W):
     out = np.empty((Hq.shape[0], 1 + 2 * k))
     x = np.empty(k)
     J = np.empty((k, n))
-    R = W[0: 9 * n].reshape(n, 3, 3)
-    p = W[9 * n: 12 * n].reshape(n, 3)
-    o = 12 * n
-    Rq = W[o: o + 9].reshape(3, 3)
-    o += 9
-    oR = W[o: o + 9 * n].reshape(n, 3, 3)
-    op = W[o + 9 * n: o + 12 * n].reshape(n, 3)
-    Jw = W[o + 12 * n: o + 15 * n].reshape(3, n)
-    pe = W[o + 15 * n: o + 15 * n + 3]
     for s in range(Hq.shape[0]):
-        _local(P, Hq[s, 1: 1 + n], R, p, Rq)
-        _kinematics(P, R, p, x, J, oR, op, Jw, pe)
+        _forward(P, Hq[s, 1: 1 + n], x, J, W)
         out[s, 0] = Hq[s, 0]
         for r in range(k):
             out[s, 1 + r] = x[r]
@@ -874,14 +887,7 @@ def _kinematics_out(P, q, W):
     n, k = int(P[0]), int(P[1])
     x = np.empty(k)
     J = np.empty((k, n))
-    R = W[0: 9 * n].reshape(n, 3, 3)
-    p = W[9 * n: 12 * n].reshape(n, 3)
-    o = 12 * n
-    _local(P, q, R, p, W[o: o + 9].reshape(3, 3))
-    o += 9
-    _kinematics(P, R, p, x, J, W[o: o + 9 * n].reshape(n, 3, 3),
-                W[o + 9 * n: o + 12 * n].reshape(n, 3), W[o + 12 * n: o + 15 * n].reshape(3, n),
-                W[o + 15 * n: o + 15 * n + 3])
+    _forward(P, q, x, J, W)
     return x, J
 
 
@@ -1066,5 +1072,5 @@ def compiled_chain(robot, environment, friction=None, disturbance=None, transmis
 
 
 __all__ = ["CompiledChain", "chain_parameters", "compiled_chain", "disturbance_parameters",
-           "drive_parameters", "environment_parameters", "human_rows", "intention_chain",
-           "scratch_size", "stage_times", "unsupported"]
+           "drive_parameters", "environment_parameters", "forward_scratch", "human_rows",
+           "intention_chain", "scratch_size", "stage_times", "unsupported"]
