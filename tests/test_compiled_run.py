@@ -40,6 +40,20 @@ def both(b, **kw):
     return out[True], out[False]
 
 
+def diverged_both(make):
+    """The :class:`SimulationDiverged` of setup-maker ``make``'s run on the compiled and on
+    the Python loop (a fresh build each)."""
+    errors = []
+    for compiled in (True, False):
+        s = make()
+        with pytest.raises(SimulationDiverged) as exc, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            simulate(s.plant, s.controller, s.reference, s.duration, q0=s.q0,
+                     stability=False, compiled=compiled)
+        errors.append(exc.value)
+    return errors
+
+
 def assert_close(a, b, rtol=1e-11):
     """Every logged signal of ``a`` equals ``b``'s to ``rtol`` of its own scale (NaN where
     ``b`` has NaN); the same columns."""
@@ -155,14 +169,7 @@ def test_a_diverging_run_stops_as_the_python_loop_stops_it():
             stiffness=(1e7, 1e7), damping=(1.0, 1.0)))
         return s
 
-    errors = []
-    for compiled in (True, False):
-        s = make()
-        with pytest.raises(SimulationDiverged) as exc, warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            simulate(s.plant, s.controller, s.reference, s.duration, q0=s.q0,
-                     stability=False, compiled=compiled)
-        errors.append(exc.value)
+    errors = diverged_both(make)
     assert str(errors[0]) == str(errors[1])
     assert errors[0].result.meta["loop"] == "python"
     assert errors[0].result.meta["loop_reason"].startswith("a check flagged tick")
@@ -322,14 +329,7 @@ def test_a_divergence_on_the_compiled_plant_is_handed_to_the_python_loop_at_its_
             stiffness=(1e7, 1e7), damping=(1.0, 1.0)))
         return s
 
-    errors = []
-    for compiled in (True, False):
-        s = make()
-        with pytest.raises(SimulationDiverged) as exc, warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            simulate(s.plant, s.controller, s.reference, s.duration, q0=s.q0,
-                     stability=False, compiled=compiled)
-        errors.append(exc.value)
+    errors = diverged_both(make)
     assert str(errors[0]) == str(errors[1])
     meta = errors[0].result.meta
     assert meta["loop"] == "compiled plant" and meta["python_from"] > 1
