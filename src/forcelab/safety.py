@@ -314,8 +314,8 @@ def _peak_force(reference, duration: float, samples: int = SAMPLES) -> float:
     times = np.linspace(0.0, duration, samples)
     table = _table(reference, times)
     if table is not None:
-        return 0.0 if table.f is None else max(
-            float(np.linalg.norm(f)) for f in table.f)      # the scalar norm, bit for bit
+        return 0.0 if table.f is None else max(   # from 0, as the scan: the scalar norm
+            0.0, *(float(np.linalg.norm(f)) for f in table.f))
     peak = 0.0
     for t in times:
         f = reference(float(t)).f

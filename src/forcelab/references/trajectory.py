@@ -83,7 +83,7 @@ class TrajectoryReference:
         """The reference at each of ``times`` (a float array), a row a time: the floats
         ``self(t)`` gives, bit for bit (each signal's ``sample`` for the values and first
         derivatives, its ``d2`` for the second), far cheaper than a call a time; ``None``
-        for a part not given. ``Table.at(k)`` is the :class:`Reference` at ``times[k]``."""
+        for a part not given (:class:`TickReference` gives the :class:`Reference` of a row)."""
         times = np.asarray(times, dtype=float)
 
         def rows(signals, second=True):
@@ -114,13 +114,6 @@ class Table(NamedTuple):
     qd: np.ndarray | None
     qdd: np.ndarray | None
     R: np.ndarray | None = None
-
-    def at(self, k: int) -> Reference:
-        """The :class:`Reference` of row ``k`` (what the reference gives at that time)."""
-        def row(a):
-            return None if a is None else a[k]
-        return Reference(row(self.x), row(self.xd), row(self.xdd), row(self.f), row(self.q),
-                         row(self.qd), row(self.qdd), R=self.R)
 
 
 #: The longest run whose reference :class:`TickReference` tabulates (about 60 floats a tick

@@ -247,19 +247,17 @@ def _plant_reason(plant, law_in_kernel: bool):
     return None
 
 
-def _reference_table(reference, times, sizes):
+def _reference_table(reference, times):
     """``(X, XD, F, Q)`` of a :class:`TrajectoryReference` at ``times``
     (:meth:`~forcelab.references.TrajectoryReference.table`; ``F``, ``Q``: ``None`` where
-    not given), or a reason string."""
+    not given; their sizes are the task's: :func:`~forcelab.sim.simulate.check_reference`
+    checked them at ``t = 0``), or a reason string."""
     if type(reference) is not TrajectoryReference or reference.position is None:
         return "a reference other than a TrajectoryReference with a position"
     if times.size > TABLE_TICKS:
         return f"a run of more than {TABLE_TICKS} ticks (its reference is not tabulated)"
     table = reference.table(times)
-    X, XD, F, Q = table.x, table.xd, table.f, table.q
-    if X.shape[1] != sizes[0] or (F is not None and F.shape[1] != sizes[1]):
-        return "a reference of another size"
-    return X, XD, F, Q
+    return table.x, table.xd, table.f, table.q
 
 
 #: The stages whose per-tick hooks the kernel's flags stand for, by hook
@@ -598,7 +596,7 @@ def _full_reason(run, hook_lists, times):
             return found
     if "step" in vars(controller):
         return "the controller's step replaced on the instance"
-    tables = _reference_table(run.reference, times, (truth.x.size, truth.f_contact.size))
+    tables = _reference_table(run.reference, times)
     if isinstance(tables, str):
         return tables
     reason = law_reason(controller)

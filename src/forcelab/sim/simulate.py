@@ -170,7 +170,8 @@ def simulate(plant, controller, reference, duration: float, dt_control: float = 
     compiled : bool
         Run the whole loop as compiled calls where every part of the run has a compiled
         form (:mod:`forcelab.sim.compiled_run`: the model plant's chain, a law with a fast
-        form, a tabulated reference, ideal sensors, the default stages with nothing to do);
+        form, a tabulated reference, sensors with bias and noise but no dropout, the default
+        stages and a command delay, nothing else);
         a run whose kernel flags a stop, a limit or a divergence is run again by the Python
         loop, so the outcome is the Python loop's. A law without a fast form runs on the
         compiled plant (one kernel call a tick: the step, the sample, the checks, the
