@@ -209,6 +209,25 @@ def test_planar_reference_matches_the_numpy_form(angle):
         assert fast.q is None and slow.q is None
 
 
+@pytest.mark.parametrize("angle", [0.0, Sine(0.6, 0.4, math.pi / 4)])
+def test_the_table_is_the_calls_bit_for_bit(angle):
+    """``HybridTask.table`` (what a run's ticks read, ``TickReference``) gives the floats a
+    call a time gives, every field at every one of 3,000 ticks, on a frame that rotates
+    (Ṙ, R̈ ≠ 0) and with a cosine on a motion and a force axis; a subclass, whose calls
+    may differ, has none."""
+    task = HybridTask(ComplianceFrame(angle), [0.2, Cosine(0.5, 0.2, math.pi / 2)],
+                      [Cosine(1.0, 0.5, math.pi / 2), 0.3], [0.0, 1.0], surface=[1.0, 0.2],
+                      stiffness=1000.0)
+    times = np.arange(3000) * 1e-3
+    table = task.table(times)
+    for name in REFERENCE_FIELDS:
+        want = np.array([getattr(task(t), name) for t in times])
+        np.testing.assert_array_equal(getattr(table, name), want, err_msg=name)
+    assert table.q is None and table.R is None
+    assert type("Mine", (HybridTask,), {})(ComplianceFrame(angle), [0.0, 0.0], [0.0, 0.0],
+                                           [0.0, 1.0]).table(times) is None
+
+
 @pytest.mark.parametrize("variant, eps", [("sat", 0.05), ("sat", 30.0), ("sign", 0.05)])
 @pytest.mark.parametrize("angle", [0.0, Sine(0.6, 0.4, math.pi / 4)])
 def test_compiled_law_matches_the_numpy_law(variant, eps, angle):

@@ -29,6 +29,7 @@ from forcelab.config import NONNEG, POSITIVE, param
 from forcelab.controllers.base import Controller
 from forcelab.filters import FirstOrderLag
 from forcelab.references.signals import as_signal, as_signals
+from forcelab.references.trajectory import Table
 from forcelab.signals import Reference
 from forcelab.small_linalg import solve
 from forcelab.validation import (
@@ -171,6 +172,50 @@ class HybridTask:
                     (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
         a = np.array(out, float)
         return Reference(x=a[0], xd=a[1], xdd=a[2], f=a[3], fd=a[4], fdd=a[5])
+
+    def table(self, times) -> Table | None:
+        """:meth:`__call__` at each of ``times`` as a :class:`~forcelab.references.trajectory.
+        Table` (``x, ẋ, ẍ, f, ḟ, f̈``), the floats of :meth:`_planar` bit for bit: the same
+        formulas elementwise, each signal's ``sample`` for its values and first derivatives
+        (bitwise its ``value`` and ``d1``), ``d2`` a time at a time, the frame's sines by
+        ``math``. ``None`` but for a planar :class:`ComplianceFrame` on this very class (a
+        subclass, or another frame, may give other values than these formulas)."""
+        if type(self) is not HybridTask or type(self.frame) is not ComplianceFrame:
+            return None
+        times = np.asarray(times, dtype=float)
+        tl = times.tolist()
+
+        def rows(signal):
+            value, d1 = signal.sample(times)
+            return value, d1, np.array([signal.d2(t) for t in tl])
+
+        a, ad, add = rows(self.frame.angle)
+        c = np.array([math.cos(v) for v in a.tolist()])
+        s = np.array([math.sin(v) for v in a.tolist()])
+        ad2 = ad * ad            # ComplianceFrame.at's entries, array by array
+        R = ((c, -s), (s, c))
+        Rd = ((ad * -s, ad * -c), (ad * c, ad * -s))
+        Rdd = ((add * -s - ad2 * c, add * -c - ad2 * -s),
+               (add * c - ad2 * s, add * -s - ad2 * c))
+        (p0, p1), (f0, f1) = (rows(p) for p in self.position), (rows(f) for f in self.force)
+        (s0, s1), (q0, q1), ke = self._s2, self._sp2, self.stiffness
+        e0, e1 = self._surface2
+        xc = (s0 * p0[0] + q0 * (e0 + f0[0] / ke), s1 * p1[0] + q1 * (e1 + f1[0] / ke))
+        xc_d = (s0 * p0[1] + q0 * (f0[1] / ke), s1 * p1[1] + q1 * (f1[1] / ke))
+        xc_dd = (s0 * p0[2] + q0 * (f0[2] / ke), s1 * p1[2] + q1 * (f1[2] / ke))
+        fc, fc_d, fc_dd = ((q0 * f0[i], q1 * f1[i]) for i in range(3))
+
+        def mv(A, v):
+            return A[0][0] * v[0] + A[0][1] * v[1], A[1][0] * v[0] + A[1][1] * v[1]
+
+        out = []
+        for y, y_d, y_dd in ((xc, xc_d, xc_dd), (fc, fc_d, fc_dd)):
+            u, ud, udd = mv(R, y), mv(R, y_d), mv(R, y_dd)
+            w, wd, w2 = mv(Rd, y), mv(Rd, y_d), mv(Rdd, y)
+            out += [u, (ud[0] + w[0], ud[1] + w[1]),
+                    (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
+        x, xd, xdd, f, fd, fdd = (np.ascontiguousarray(np.column_stack(o)) for o in out)
+        return Table(x, xd, xdd, f, None, None, None, fd=fd, fdd=fdd)
 
     def errors(self, t, x, f):
         """True compliance-frame errors ``e_xc = S(x_cd − x_c)``, ``e_fc = S'(F_cd − F_c)``.

@@ -103,8 +103,9 @@ class TrajectoryReference:
 
 class Table(NamedTuple):
     """:meth:`TrajectoryReference.table`: ``x, ẋ, ẍ, f, q, q̇, q̈`` (T, ·) at the sampled
-    times, ``None`` where the reference has no such part, and the constant orientation
-    ``R`` (or ``None``)."""
+    times, ``None`` where the reference has no such part, the constant orientation ``R`` (or
+    ``None``), and the force's rates ``ḟ, f̈`` where the reference gives them (a hybrid
+    task's, :meth:`forcelab.controllers.robust_hybrid.HybridTask.table`)."""
 
     x: np.ndarray | None
     xd: np.ndarray | None
@@ -114,6 +115,19 @@ class Table(NamedTuple):
     qd: np.ndarray | None
     qdd: np.ndarray | None
     R: np.ndarray | None = None
+    fd: np.ndarray | None = None
+    fdd: np.ndarray | None = None
+
+
+def tabulated(reference, times) -> Table | None:
+    """``reference``'s :class:`Table` at ``times``, or ``None`` where it has none: a
+    :class:`TrajectoryReference`, or a reference whose ``table(times)`` method gives one
+    (the floats its calls give, bit for bit; it returns ``None`` where it cannot, e.g. for
+    a subclass that may change what a call gives)."""
+    if type(reference) is TrajectoryReference:
+        return reference.table(times)
+    table = getattr(reference, "table", None)
+    return table(times) if callable(table) else None
 
 
 #: The longest run whose reference :class:`TickReference` tabulates (about 60 floats a tick
@@ -122,17 +136,19 @@ TABLE_TICKS = 2_000_000
 
 
 class TickReference:
-    """``reference`` at the ticks ``k`` of a run (``t = k dt``, ``n`` ticks): for a
-    :class:`TrajectoryReference` rows of its :meth:`~TrajectoryReference.table` (the
-    floats ``reference(t)`` gives, split into row views once, so a tick costs one
-    :class:`Reference`: about 1 µs against 4–5 µs a call), else ``reference(t)``, ``ref0``
-    (its value at 0) at the first tick. ``table``: the :class:`Table`, or ``None``."""
+    """``reference`` at the ticks ``k`` of a run (``t = k dt``, ``n`` ticks): rows of its
+    :func:`tabulated` table where it has one (the floats ``reference(t)`` gives, split
+    into row views once, so a tick costs one :class:`Reference`: about 1 µs against 4–25 µs
+    a call), else ``reference(t)``, ``ref0`` (its value at 0) at the first tick.
+    ``table``: the :class:`Table`, or ``None``."""
 
     def __init__(self, reference, n: int, dt: float, ref0):
         self.reference, self.ref0, self.table = reference, ref0, None
-        if type(reference) is TrajectoryReference and n <= TABLE_TICKS:
-            self.table = table = reference.table(np.arange(n) * dt)
-            parts = (table.x, table.xd, table.xdd, table.f, table.q, table.qd, table.qdd)
+        if n <= TABLE_TICKS:
+            self.table = table = tabulated(reference, np.arange(n) * dt)
+        if self.table is not None:
+            parts = (table.x, table.xd, table.xdd, table.f, table.q, table.qd, table.qdd,
+                     table.fd, table.fdd)
             self._rows = [[None] * n if a is None else list(a) for a in parts]
 
     def __call__(self, k: int, t: float) -> Reference:
@@ -140,7 +156,7 @@ class TickReference:
             return self.ref0 if k == 0 else self.reference(t)
         r = self._rows
         return Reference(r[0][k], r[1][k], r[2][k], r[3][k], r[4][k], r[5][k], r[6][k],
-                         R=self.table.R)
+                         r[7][k], r[8][k], self.table.R)
 
 
 _NONE = (None, None, None)
