@@ -42,14 +42,20 @@ class FirstOrderLag:
         self.y = a * self.y + (1.0 - a) * u
         return self.y
 
+    def factor(self, dt: float) -> float:
+        """The first channel's ZOH factor ``e^{−λ dt}`` (numpy's ``exp``, cached per
+        period): what :meth:`step_scalar` weighs the state by, for a compiled caller that
+        does the same update."""
+        if dt != self._a_dt or self.lam is not self._a_lam:
+            self._a, self._a_dt, self._a_lam = np.exp(-self.lam * dt), dt, self.lam
+            self._a0 = float(self._a[0])
+        return self._a0
+
     def step_scalar(self, u: float, dt: float) -> float:
         """:meth:`step` of a one-channel lag for a float input, in floats: the same
         arithmetic on the same values (bitwise), without numpy's per-call cost on a
         1-vector. Returns the new state (also in :attr:`y`, a new 1-vector)."""
-        if dt != self._a_dt or self.lam is not self._a_lam:
-            self._a, self._a_dt, self._a_lam = np.exp(-self.lam * dt), dt, self.lam
-            self._a0 = float(self._a[0])
-        a = self._a0
+        a = self.factor(dt)
         y = a * float(self.y[0]) + (1.0 - a) * u
         self.y = np.array([y])
         return y

@@ -22,6 +22,18 @@ from forcelab.small_linalg import solve
 from forcelab.validation import indices, positive
 
 
+_kernels = None  # forcelab.controllers.decentralized_compiled (numba), imported on first use
+
+
+def kernels():
+    """:mod:`forcelab.controllers.decentralized_compiled`, the subsystems' compiled ticks
+    (numba is imported at the first compiled step, not when forcelab is)."""
+    global _kernels
+    if _kernels is None:
+        import forcelab.controllers.decentralized_compiled as _kernels
+    return _kernels
+
+
 class TaskSignals(NamedTuple):
     """One tick's task-space signals, split per direction by the subsystems."""
 

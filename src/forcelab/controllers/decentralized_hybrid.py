@@ -3,15 +3,18 @@ force soft sensor (`du-zhu-soft-sensor-force-position.txt`, §3.1, Eqs. (4)–(6
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from forcelab.adaptive_laws import rbf_gradient_step
 from forcelab.approximators import RBFNetwork
+from forcelab.approximators.rbf import MIN_WIDTH
 from forcelab.config import NONNEG, POSITIVE, param, section
 from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
                                                 TeacherGains)
+from forcelab.controllers.decentralized import kernels as _compiled
 from forcelab.estimators import RBFForceSoftSensor
 from forcelab.filters import Integrator
 from forcelab.robust_terms import switch
@@ -113,6 +116,8 @@ class HybridSubsystem:
                              f"{self.h.n} -> {self.h.p}")
         self._int = Integrator(1)
         self._zh = np.zeros(2)
+        self.compiled = True      # one kernel a tick (False: the Python form, its reference)
+        self._c = None
         self.reset()
 
     def bound_force_integral(self, bound: float | None) -> None:
@@ -134,7 +139,11 @@ class HybridSubsystem:
 
     def step(self, dt: float, x: float, xdot: float, x_d: float, xdot_d: float, f_d: float,
              f_u: float, f_ext: float | None = None, f_teacher: float | None = None) -> float:
-        """The task-space command ``F_j`` [N] of this direction."""
+        """The task-space command ``F_j`` [N] of this direction: one compiled call
+        (:func:`~forcelab.controllers.decentralized_compiled.hybrid_step`), bitwise the
+        Python form below."""
+        if self.compiled:
+            return self._step_compiled(dt, x, xdot, x_d, xdot_d, f_d, f_u, f_ext, f_teacher)
         g = self.g
         e_p = x - x_d
         if self.force:
@@ -155,6 +164,36 @@ class HybridSubsystem:
              - g.k_tau * abs(self.F - f_u) * sw)
         if self.sensor is not None:
             self.sensor.adapt(s, dt, f_teacher)
+        self.s, self.F = s, F
+        return F
+
+    def _constants(self) -> np.ndarray:
+        """:data:`~forcelab.controllers.decentralized_compiled.HYBRID_CONSTS`."""
+        if self._c is None:
+            g, sn = self.g, self.sensor
+            values = {n: getattr(g, n) for n in ("k_p", "lam", "k_f", "gamma", "m", "e_f",
+                                                   "e_h", "k_tau", "eta_h", "eta_hc",
+                                                   "eta_hb", "eps")}
+            values.update(min_width=MIN_WIDTH,
+                          **{f"sensor_{n}": 0.0 if sn is None else getattr(sn, n)
+                             for n in ("eta_w", "eta_c", "eta_b")})
+            self._c = np.array([values[n] for n in _compiled().HYBRID_CONSTS], float)
+        return self._c
+
+    def _step_compiled(self, dt, x, xdot, x_d, xdot_d, f_d, f_u, f_ext, f_teacher):
+        sn, h, lim = self.sensor, self.h, self._int.limit
+        net = h if sn is None else sn.net              # (unused arrays without a sensor)
+        F, s, f_hat = _compiled().hybrid_step(
+            dt, x, xdot, x_d, xdot_d, f_d, f_u, self.s, self.F, self.force, sn is not None,
+            0.0 if f_ext is None else float(f_ext), self._constants(), self._int.y,
+            math.inf if lim is None else float(lim[0]), self._zh, h.centres, h.widths,
+            h.weights, h.xi, self._zh if sn is None else sn._z, net.centres, net.widths,
+            net.weights, h.xi if sn is None else sn._xi)
+        if sn is not None:
+            sn.value = f_hat
+            sn.teach(dt, f_teacher)     # the supervised term, as adapt ends with it
+        if self.force:
+            self.f_hat = f_hat
         self.s, self.F = s, F
         return F
 

@@ -13,6 +13,7 @@ from forcelab.approximators import APPENDIX_II_CENTRES, FuzzyBasis
 from forcelab.config import NONNEG, POSITIVE, UNIT_OPEN, param, section
 from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
                                                 TeacherGains)
+from forcelab.controllers.decentralized import kernels as _compiled
 from forcelab.estimators import FuzzyForceSoftSensor
 from forcelab.filters import FirstOrderLag
 from forcelab.robust_terms import switch
@@ -202,6 +203,9 @@ class ImpedanceSubsystem:
         self.M, self.G = FuzzyBasis(1), FuzzyBasis(1)
         self.C, self.Ff, self.Z = FuzzyBasis(2), FuzzyBasis(2), FuzzyBasis(2)
         self._z1, self._z2 = np.zeros(1), np.zeros(2)
+        self.compiled = True      # one kernel a tick (False: the Python form, its reference)
+        self._c_dt, self._none = None, (np.zeros(0), np.zeros((0, 1)), np.zeros(0),
+                                        np.zeros(0))
         self.reset()
 
     def reset(self) -> None:
@@ -213,6 +217,13 @@ class ImpedanceSubsystem:
 
     def step(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_ext=None,
              f_teacher=None) -> float:
+        """One tick; returns the direction's ``F``. Without an ``f_ext`` (Method 2's own
+        soft sensor, or none) one compiled call
+        (:func:`~forcelab.controllers.decentralized_compiled.subsystem_step`), bitwise
+        the Python form below."""
+        if self.compiled and f_ext is None:
+            return self._step_compiled(dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u,
+                                       f_teacher)
         g = self.g
         e_p = x - x_ref
         if self.force:
@@ -248,6 +259,39 @@ class ImpedanceSubsystem:
         self._mu.step_scalar(self.eta * e_f / self.k, dt)
         self._p.step_scalar(self.lam * e_p / self.k, dt)
         self.sigma, self.F = sigma, F
+        return F
+
+    def _constants(self, dt) -> np.ndarray:
+        """:data:`~forcelab.controllers.decentralized_compiled.CONSTS` for period ``dt``
+        (formed again when it changes)."""
+        if dt != self._c_dt:
+            g, s = self.g, self.sensor
+            values = dict(
+                (n, getattr(g, n)) for n in ("m", "d_m", "d_c", "d_g", "d_f", "d_z", "d_fc",
+                                             "k_a", "eta_m", "eta_c", "eta_g", "eta_z",
+                                             "eta_f", "eps"))
+            values.update(eta=self.eta, k=self.k, lam=self.lam, a_mu=self._mu.factor(dt),
+                          a_p=self._p.factor(dt), spread1=self.M.spread,
+                          spread2=self.C.spread,
+                          sensor_spread=0.0 if s is None else s.basis.spread,
+                          sensor_eta=0.0 if s is None else s.eta)
+            self._c = np.array([values[n] for n in _compiled().CONSTS], float)
+            self._c_dt = dt
+        return self._c
+
+    def _step_compiled(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_teacher):
+        s = self.sensor
+        sc, st, sxi, sz = self._none if s is None else (s.basis.centres, s.basis.theta,
+                                                        s._xi, s._z)
+        F, sigma, f_hat = _compiled().subsystem_step(
+            dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, self.sigma, self.F, self.force,
+            s is not None, self._constants(dt), self._mu.y, self._p.y, self.M.centres,
+            self.C.centres, self.M.theta, self.G.theta, self.C.theta, self.Ff.theta,
+            self.Z.theta, self.M.xi, self.C.xi, sc, st, sxi, sz)
+        if s is not None:
+            s.value = f_hat
+            s.teach(dt, f_teacher)     # the supervised term, as adapt ends with it
+        self.f_hat, self.sigma, self.F = f_hat, sigma, F
         return F
 
 

@@ -60,6 +60,11 @@ class FuzzyForceSoftSensor:
     def adapt(self, sigma: float, dt: float, teacher: float | None = None) -> None:
         """One step of Eq. (13-e) at the inputs of the last :meth:`estimate`."""
         fuzzy_gradient_step(self.basis, self._xi, sigma, dt, self.eta)
+        self.teach(dt, teacher)
+
+    def teach(self, dt: float, teacher: float | None) -> None:
+        """The supervised term alone (``eta_teacher > 0`` and a ``teacher`` given), at the
+        inputs and estimate of the last :meth:`estimate`."""
         if self.eta_teacher and teacher is not None:
             rate = self.eta_teacher / (self._xi @ self._xi + 1e-3)
             fuzzy_gradient_step(self.basis, self._xi, self.value - teacher, dt, rate)

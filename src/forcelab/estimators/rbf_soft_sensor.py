@@ -71,6 +71,11 @@ class RBFForceSoftSensor:
         """One step of Eq. (6-a, c, d) at the inputs of the last :meth:`estimate`."""
         rbf_gradient_step(self.net, self._z, s, dt, self.eta_w, self.eta_c, self.eta_b,
                           self._xi)
+        self.teach(dt, teacher)
+
+    def teach(self, dt: float, teacher: float | None) -> None:
+        """The supervised term alone (``eta_teacher > 0`` and a ``teacher`` given), at the
+        inputs and estimate of the last :meth:`estimate`."""
         if self.eta_teacher and teacher is not None:
             rate = self.eta_teacher / (self._xi @ self._xi + 1e-3)
             rbf_gradient_step(self.net, self._z, self.value - teacher, dt, rate, xi=self._xi)
