@@ -123,6 +123,7 @@ class CartesianImpedance(Controller):
         self.K0 = positive_vector(gains.posture_stiffness, robot.nq, "posture_stiffness")
         self.D0 = positive_vector(gains.posture_damping, robot.nq, "posture_damping")
         self._checked = False
+        self.compiled = True   # the full pose in one kernel call (False: the numpy form)
 
     @property
     def diag_names(self) -> tuple:
@@ -137,6 +138,14 @@ class CartesianImpedance(Controller):
         # One code path on every arm: PoseTask gives the position rows alone on a planar or
         # non-redundant arm (then K6, D6 are K, D and there is no null space).
         q, v = meas.q, meas.v
+        if self.compiled and self._checked:    # a full pose: one compiled call (rounding)
+            kf = self._force_gains()[0]
+            fast = self.task.compiled_law(q, v, ref, self.K6, self.D6, shaped=False,
+                                          K0=self.K0, D0=self.D0, scaled=False, ctrl=self,
+                                          pi=kf is not None, f_m=meas.f)
+            if fast is not None:
+                pose_diagnostics(self, fast[1], q, first=self._pose_diag_first)
+                return fast[0]
         J, e, ed = self.task.errors(q, v, ref)
         if not self._checked:
             self._check_gains(q, J)

@@ -78,6 +78,8 @@ class OperationalSpaceControl(Controller):
         self.Kw = positive_definite(w * w, rows, "natural frequency squared")
         self.Dw = positive_definite(2.0 * z * w, rows, "2 ζ ω_n")
         self.k0, self.d0 = w0 * w0, 2.0 * z0 * w0
+        self._k0v, self._d0v = np.full(robot.nq, self.k0), np.full(robot.nq, self.d0)
+        self.compiled = True   # the full pose in one kernel call (False: the numpy form)
         if self.force_loop:
             self.Kf, self.Ki, self._integral = kf, ki, Integrator(k)
 
@@ -113,7 +115,17 @@ class OperationalSpaceControl(Controller):
                           modal=True)
 
     def step(self, t, meas, ref):
+        """The law above; on a full pose after the first tick one compiled call
+        (:meth:`~forcelab.controllers.task_space.PoseTask.compiled_law`, equal to this numpy
+        form to rounding)."""
         q, v, task = meas.q, meas.v, self.task
+        pi = self.force_loop and ref.f is not None
+        fast = task.compiled_law(q, v, ref, self.Kw, self.Dw, shaped=True, K0=self._k0v,
+                                 D0=self._d0v, scaled=True, ctrl=self, pi=pi,
+                                 f_m=meas.f) if self.compiled else None
+        if fast is not None:
+            pose_diagnostics(self, fast[1], q, first=int(self.force_loop))
+            return fast[0]
         J, e, ed = task.errors(q, v, ref)
         inertia = task.inertia(q, J)
         Lam, M = inertia[0], inertia[1]

@@ -57,6 +57,16 @@ def tracks(form: str) -> bool:
     return choice(form, DAMPING_FORMS, "damping_form") == "tracking"
 
 
+_kernels = None  # forcelab.controllers.task_space_compiled (numba), imported on first use
+
+
+def _compiled_kernels():
+    global _kernels
+    if _kernels is None:
+        import forcelab.controllers.task_space_compiled as _kernels
+    return _kernels
+
+
 class GainWarning(UserWarning):
     """A gain set that the sampled closed loop cannot keep stable on this arm."""
 
@@ -122,6 +132,8 @@ class PoseTask:
         self.redundant = robot.nq > self.rows
         self.posture_given = None if posture is None else as_vector(posture, robot.nq,
                                                                     "posture")
+        self._zeros3, self._zeros33 = np.zeros(3), np.zeros((3, 3))
+        self._inf3, self._norm = np.full(3, np.inf), np.zeros(1)
         self.reset()
 
     def reset(self) -> None:
@@ -152,6 +164,48 @@ class PoseTask:
         twist = J @ v
         e = np.concatenate([ref.x - x, -orientation_error(R, R_d)])
         return J, e, np.concatenate([xd - twist[:3], -twist[3:]])
+
+    def compiled_law(self, q, v, ref, K, D, *, shaped, K0, D0, scaled, ctrl=None,
+                     pi=False, f_m=None):
+        """``(τ, e)`` of a full-pose law in one compiled call
+        (:func:`~forcelab.controllers.task_space_compiled.pose_law`, equal to the numpy
+        forms to rounding), or ``None`` where it does not apply (not a full pose, a
+        reference without a position or with a force of other rows, the first tick: the
+        numpy form takes it, holding the posture and the orientation).
+
+        ``K, D`` (6, 6): the pose gains; ``shaped``: ``F = Λ(K e + D ė)``; ``K0, D0`` (nq,)
+        the posture gains, times ``diag M`` where ``scaled``; the task force is ``ref.f``,
+        or with ``pi`` the PI loop of ``ctrl`` on the measured force ``f_m`` (its ``Kf``,
+        ``Ki``, ``_integral``, as :func:`~forcelab.controllers.parallel_force.pi_force`:
+        ``diag[0]`` and ``f_est`` set)."""
+        if (not self.full_pose or self.posture is None or ref.x is None
+                or (ref.R is None and self.R_hold is None)
+                or (ref.f is not None and ref.f.shape != (3,)) or (pi and ref.f is None)):
+            return None
+        k = _compiled_kernels()
+        Jw, pWE, RWE, Mu, G = self.robot.world_terms(q)
+        z3 = self._zeros3
+        tracking = self.tracking and ref.xd is not None
+        feed = shaped and self.tracking and ref.xdd is not None
+        nf = 0 if ref.f is None else 3
+        elapsed, integ, lim, Kf, Ki = 0.0, z3, z3, self._zeros33, self._zeros33
+        if pi:
+            elapsed, integral = ctrl._elapsed(), ctrl._integral
+            integ, Kf, Ki = integral.y, ctrl.Kf, ctrl.Ki
+            lim = self._inf3 if integral.limit is None else integral.limit
+        tau, e = np.empty(self.robot.nq), np.empty(6)
+        ok = k.pose_law(Jw, pWE, RWE, self.robot.R_TW, self.robot.p_WT, Mu, G, q, v, ref.x,
+                        ref.xd if tracking else z3, ref.xdd if feed else z3,
+                        self.R_hold if ref.R is None else ref.R,
+                        z3 if ref.f is None else ref.f, f_m if pi else z3, K, D,
+                        shaped, tracking, feed, nf, pi, Kf, Ki, integ, lim, elapsed,
+                        self.redundant, self.posture, K0, D0, scaled,
+                        SINGULAR_DAMPING ** 2, tau, e, self._norm)
+        if not ok:
+            raise np.linalg.LinAlgError("the nominal mass matrix is not positive definite")
+        if pi:
+            ctrl.diag[0], ctrl.f_est = self._norm[0], f_m
+        return tau, e
 
     def inertia(self, q, J, M=None):
         """``(Λ, M, M⁻¹Jᵀ)``: the task-space inertia of the controlled rows,

@@ -291,6 +291,21 @@ class RobotModel:
         np.matmul(R_TW, J6[3:], out=Jt[3:])
         return R_TW @ (M.translation - self.p_WT), R_TW @ M.rotation, Jt
 
+    def world_terms(self, q) -> tuple:
+        """``(J_W, p_WE, R_WE, M_u, G)``: Pinocchio's own results at ``q`` for a compiled law
+        (:mod:`forcelab.controllers.task_space_compiled`): the end effector's (6, nq)
+        world-aligned frame Jacobian, its position and orientation in the world, ``M(q)``
+        with only its upper triangle filled (``crba``'s) and ``G(q)``, one pass each and
+        nothing rearranged (:meth:`pose`'s task-frame rows cost more than the passes)."""
+        try:
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_id, _LWA)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
+        placement = self._ee_placement
+        return (J, placement.translation, placement.rotation,
+                pin.crba(self.model, self.data, q),
+                pin.computeGeneralizedGravity(self.model, self.data, q))
+
     def task_space_inertia(self, q, J=None) -> np.ndarray:
         """Operational-space inertia ``Λ(q) = (J M⁻¹ Jᵀ)⁻¹`` [kg (or kg m² for rotation
         rows)] of the task Jacobian ``J`` (default: the translational one, :meth:`jacobian`;
