@@ -277,3 +277,37 @@ def test_one_name_per_class_across_the_controllers_and_estimators():
                     seen.setdefault(name, set()).add(mod.__name__)
     clashes = {name: sorted(mods) for name, mods in seen.items() if len(mods) > 1}
     assert not clashes, clashes
+
+
+def _kernel_modules() -> set[str]:
+    """The modules that define numba kernels."""
+    return {m for m, p in MODULES.items() if "njit(" in p.read_text()}
+
+
+def _digest(module: str) -> str:
+    import hashlib
+    return hashlib.sha256(MODULES[module].read_bytes()).hexdigest()[:12]
+
+
+def test_a_kernel_module_names_the_kernel_sources_it_compiles_in():
+    """numba's cache of a kernel is keyed by its own file's stamp only: a kernel that
+    compiles in another module's kernels (or constants) would keep the old code after that
+    module changes (a git pull, an edit). Each such module declares the digests of those
+    sources (``KERNEL_SOURCES``), so that a change there changes it too; this test fails,
+    with the values to write, when one is missing or stale."""
+    import importlib
+    kernels, stale = _kernel_modules(), []
+    for m in sorted(kernels):
+        needed = {d for d in imports(m) if d in kernels and d != m}
+        declared = getattr(importlib.import_module(m), "KERNEL_SOURCES", {})
+        want = {d: _digest(d) for d in sorted(needed | set(declared))}
+        if declared != want:
+            stale.append(f"{m}: KERNEL_SOURCES = {want}")
+    assert not stale, "\n".join(stale)
+
+
+def test_the_kernel_sources_check_sees_a_stale_digest(monkeypatch):
+    import forcelab.sim.compiled_run as cr
+    monkeypatch.setitem(cr.KERNEL_SOURCES, "forcelab.plants.serial_chain", "0" * 12)
+    with pytest.raises(AssertionError, match="compiled_run"):
+        test_a_kernel_module_names_the_kernel_sources_it_compiles_in()

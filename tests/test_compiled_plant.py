@@ -18,7 +18,7 @@ from forcelab.robots import JointModule, LinkModule, assemble
 from forcelab.transmissions.harmonic_drive import HarmonicDrive
 
 ARMS = ["planar-2dof", "config-b", "reconfigurable-3dof", "exoskeleton-2dof",
-        "vertical-2link-point-mass", "panda", "ur5"]
+        "vertical-2link-point-mass", "panda", "ur5", "fr3"]   # fr3: with its armature
 TOL = 1e-12
 
 

@@ -32,6 +32,13 @@ from forcelab.approximators.compiled import (dot_first, fuzzy_basis, fuzzy_step,
 
 _jit = numba.njit(cache=True, nogil=True)
 
+#: The sources this module's kernels compile in (their digests): numba's cache sees only
+#: this file's own stamp, so a change there must change this file too
+#: (``tests/test_architecture.py`` checks them; the failure gives the new values).
+KERNEL_SOURCES = {
+    "forcelab.approximators.compiled": "4d8962a3e283",
+}
+
 #: The order of :func:`hybrid_step`'s ``c``: the gains of Eqs. (5)–(6), the RBF networks'
 #: smallest width and the soft sensor's rates of Eq. (6-a, c, d).
 HYBRID_CONSTS = ("k_p", "lam", "k_f", "gamma", "m", "e_f", "e_h", "k_tau", "eta_h", "eta_hc",

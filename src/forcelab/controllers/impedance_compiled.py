@@ -36,6 +36,13 @@ from forcelab.transmissions.rigid import RigidTransmission
 
 _jit = numba.njit(cache=True, nogil=True)
 
+#: The sources this module's kernels compile in (their digests): numba's cache sees only
+#: this file's own stamp, so a change there must change this file too
+#: (``tests/test_architecture.py`` checks them; the failure gives the new values).
+KERNEL_SOURCES = {
+    "forcelab.plants.serial_chain": "1ec45ed50ba2",
+}
+
 
 def scratch(n: int, k: int) -> np.ndarray:
     """The work memory :func:`law` needs for ``n`` joints and ``k`` task rows: the

@@ -34,7 +34,7 @@ The results equal the Pinocchio path's to rounding (a different order of the sam
 ~1e-15 relative; ``tests/test_compiled_plant.py`` checks 1e-12 on the catalog's arms, the
 Panda and the UR5; Paper B's plant, drive and constraints, to ~1e-15, and a whole 1 s
 zhou/config-a run to 4e-13 of each signal's scale). What the kernels cover is stated by
-:func:`unsupported` (revolute joints in a chain, no armature, rigid joints or a harmonic
+:func:`unsupported` (revolute joints in a chain, with their armature, rigid joints or a harmonic
 drive, no disturbance or a sinusoidal one, free space, a
 :class:`~forcelab.environments.SpringWall`, a :class:`~forcelab.environments.HumanArm` or
 one of Paper B's constraints); the plant takes its Pinocchio path for anything else, and for
@@ -84,8 +84,10 @@ from forcelab.transmissions.rigid import RigidTransmission
 #: joint friction ``τ_f = b v + f_c tanh(v / v_s)``: ``b, f_c, v_s`` (0, 0, 1 without).
 _HEAD = 9
 #: Per joint: placement rotation (9, row-major), translation (3), axis (3), spatial inertia
-#: (36, row-major, ``[linear; angular]`` ordering as Pinocchio's).
-_JOINT = 51
+#: (36, row-major, ``[linear; angular]`` ordering as Pinocchio's), armature (1: the drive's
+#: reflected rotor inertia, added to ``M``'s diagonal as Pinocchio's ``crba``, ``rnea`` and
+#: ``aba`` add it).
+_JOINT = 52
 _ALIGNED = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
             "JointModelRZ": (0.0, 0.0, 1.0)}
 
@@ -103,7 +105,7 @@ def _revolute_axis(joint):
 def unsupported(robot, environment, transmission, disturbance, constraint: bool):
     """Why the compiled step does not cover this plant (a short phrase), else ``None``.
 
-    Covered: a revolute serial chain (no armature, end effector on a moving joint), rigid
+    Covered: a revolute serial chain (armature included, end effector on a moving joint), rigid
     joints or a :class:`~forcelab.transmissions.HarmonicDrive` per joint (Paper B's drive),
     with or without joint friction; free space, a :class:`SpringWall`, a
     :class:`~forcelab.environments.HumanArm` (Paper D's subject: its time-only side, the
@@ -136,8 +138,6 @@ def unsupported(robot, environment, transmission, disturbance, constraint: bool)
             return "a branched kinematic tree"
         if _revolute_axis(m.joints[i]) is None:
             return f"joint {m.names[i]!r} ({m.joints[i].shortname()}), not revolute"
-    if np.any(np.asarray(m.armature)):
-        return "joint armature"
     if m.frames[robot.ee_id].parentJoint == 0:
         return "an end effector fixed to the base"
     if constraint and m.nv != 2:
@@ -160,7 +160,8 @@ def chain_parameters(robot, friction=None) -> np.ndarray:
     for i in range(1, m.njoints):
         P = m.jointPlacements[i]
         out += [np.asarray(P.rotation, float).ravel(), np.asarray(P.translation, float),
-                _revolute_axis(m.joints[i]), np.asarray(m.inertias[i].matrix(), float).ravel()]
+                _revolute_axis(m.joints[i]), np.asarray(m.inertias[i].matrix(), float).ravel(),
+                np.asarray(m.armature, float)[m.joints[i].idx_v:m.joints[i].idx_v + 1]]
     out += [np.asarray(frame.placement.rotation, float).ravel(),
             np.asarray(frame.placement.translation, float), robot.R_TW.ravel(), robot.p_WT]
     return np.ascontiguousarray(np.concatenate(out), dtype=float)
@@ -264,6 +265,13 @@ def human_rows(human, times, chain=None, scratch=None) -> np.ndarray:
 
 
 _jit = numba.njit(cache=True, nogil=True)
+
+#: The sources this module's kernels compile in (their digests): numba's cache sees only
+#: this file's own stamp, so a change there must change this file too
+#: (``tests/test_architecture.py`` checks them; the failure gives the new values).
+KERNEL_SOURCES = {
+    "forcelab.transmissions.harmonic_drive": "06fcab739c0d",
+}
 
 @_jit
 def _rot(axis, q, R):
@@ -421,7 +429,7 @@ def _aba(P, R, p, v, tau, qdd, W):
         ax = P[o + 12: o + 15]
         for a in range(6):
             U[i, a] = IA[i, a, 3] * ax[0] + IA[i, a, 4] * ax[1] + IA[i, a, 5] * ax[2]
-        D[i] = ax[0] * U[i, 3] + ax[1] * U[i, 4] + ax[2] * U[i, 5]
+        D[i] = ax[0] * U[i, 3] + ax[1] * U[i, 4] + ax[2] * U[i, 5] + P[o + 51]  # + armature
         uu[i] = tau[i] - (ax[0] * PA[i, 3] + ax[1] * PA[i, 4] + ax[2] * PA[i, 5])
         if i == 0:
             continue
@@ -603,7 +611,7 @@ def _rnea(P, R, p, v, qdd, gravity, tau, W):
     for i in range(n - 1, -1, -1):
         o = _HEAD + i * _JOINT
         ax = P[o + 12: o + 15]
-        tau[i] = ax[0] * F[i, 3] + ax[1] * F[i, 4] + ax[2] * F[i, 5]
+        tau[i] = ax[0] * F[i, 3] + ax[1] * F[i, 4] + ax[2] * F[i, 5] + P[o + 51] * qdd[i]
         if i == 0:
             continue
         # the parent's force += Xᵀ f = (R f_lin, p × (R f_lin) + R f_ang)

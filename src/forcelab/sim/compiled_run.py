@@ -61,6 +61,14 @@ from forcelab.validation import all_finite
 
 _jit = numba.njit(cache=True, nogil=True)
 
+#: The sources this module's kernels compile in (their digests): numba's cache sees only
+#: this file's own stamp, so a change there must change this file too
+#: (``tests/test_architecture.py`` checks them; the failure gives the new values).
+KERNEL_SOURCES = {
+    "forcelab.controllers.impedance_compiled": "8a9be10eb730",
+    "forcelab.plants.serial_chain": "1ec45ed50ba2",
+}
+
 
 @_jit
 def _quiet(y, n, lo, hi, vmax, band_rate):
