@@ -406,3 +406,22 @@ def test_the_safety_guards_stop_on_the_compiled_plant_is_the_python_loops():
     assert fast.cause == slow.cause and fast.t == slow.t and str(fast) == str(slow)
     assert fast.result.meta["loop"] == "compiled plant"
     assert_close(fast.result, slow.result, rtol=0.0)
+
+
+def test_the_kernels_quaternion_is_to_quaternion_bit_for_bit(rng):
+    """The compiled plant's tick logs a spatial arm's quaternion (Eigen's conversion, which
+    ``pin.Quaternion`` runs) as ``to_quaternion`` gives it, bit for bit: 4,000 rotations,
+    half within 0.5 rad of a half turn (the largest-diagonal branch), and the half turns."""
+    import math
+
+    from forcelab.rotations import exp3, to_quaternion
+    from forcelab.sim.compiled_run import _quaternion
+    out, rotations = np.empty(4), [np.diag(d) for d in ([1.0, -1, -1], [-1.0, 1, -1],
+                                                        [-1.0, -1, 1], [1.0, 1, 1])]
+    for k in range(4000):
+        u = rng.normal(size=3)
+        theta = rng.uniform(0, math.pi) if k % 2 else math.pi - 10 ** rng.uniform(-9, -0.3)
+        rotations.append(exp3(theta * u / np.linalg.norm(u)))
+    for R in rotations:
+        _quaternion(R, out)
+        assert np.array_equal(out, to_quaternion(R)), R

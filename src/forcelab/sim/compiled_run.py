@@ -55,7 +55,6 @@ from forcelab.faults import SafeStop
 from forcelab.plants.joint_stops import STOP_BAND, JointStops
 from forcelab.plants.serial_chain import _observe_out, _rk4
 from forcelab.references.trajectory import TABLE_TICKS, TickReference, TrajectoryReference
-from forcelab.rotations import to_quaternion
 from forcelab.signals import Truth
 from forcelab.validation import all_finite
 
@@ -173,12 +172,43 @@ def _loop(k0, k1, n, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, PN,
 
 
 @_jit
+def _quaternion(R, out):
+    """:func:`forcelab.rotations.to_quaternion` of ``R`` (3, 3) into ``out``, ``(w, x, y, z)``
+    with ``w ≥ 0``: Eigen's conversion (what ``pin.Quaternion(R)`` runs: Shepperd's method,
+    the trace's branch or the largest diagonal's), the same operations, bit for bit."""
+    t = R[0, 0] + (R[1, 1] + R[2, 2])        # Eigen's trace sums it so
+    if t > 0.0:
+        t = math.sqrt(t + 1.0)
+        w = 0.5 * t
+        t = 0.5 / t
+        c = ((R[2, 1] - R[1, 2]) * t, (R[0, 2] - R[2, 0]) * t, (R[1, 0] - R[0, 1]) * t)
+    else:
+        i = 0
+        if R[1, 1] > R[0, 0]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        j, m = (i + 1) % 3, (i + 2) % 3
+        t = math.sqrt(R[i, i] - R[j, j] - R[m, m] + 1.0)
+        v = np.empty(3)
+        v[i] = 0.5 * t
+        t = 0.5 / t
+        w = (R[m, j] - R[j, m]) * t
+        v[j] = (R[j, i] + R[i, j]) * t
+        v[m] = (R[m, i] + R[i, m]) * t
+        c = (v[0], v[1], v[2])
+    sign = -1.0 if w < 0.0 else 1.0
+    out[0], out[1], out[2], out[3] = sign * w, sign * c[0], sign * c[1], sign * c[2]
+
+
+@_jit
 def _tick(k, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, lo, hi, vmax, watch,
-          band_rate, speed2, log_q, log_v, log_x, log_f, log_tj, xd, RE):
+          band_rate, speed2, log_q, log_v, log_x, log_f, log_tj, xd, RE, log_quat):
     """Tick ``k`` of a run whose law is Python's (:class:`Ticks`): for ``k > 0`` the plant
     stepped over the last period under the held ``u`` (``y``, ``clock[0]`` advanced in
     place), then its true signals at tick ``k`` in the log's rows (``ẋ`` in ``xd``, the end
-    effector's orientation in the task frame ``R_TE`` in ``RE``).
+    effector's orientation in the task frame ``R_TE`` in ``RE``, its quaternion in
+    ``log_quat``'s row where that has one per tick: a spatial arm's).
     Returns 0; 1 where a check flags the tick (a non-finite state, a joint near or past a
     declared limit, a joint speed past the divergence bound; the row not written); 2 or 3
     where the rigid constraint's KKT system is singular in the step or at the sample."""
@@ -212,6 +242,8 @@ def _tick(k, h, substeps, y, clock, u, PC, E, T, offset, Dist, H, W, lo, hi, vma
         xd[r] = xdot[r]
     for r in range(f.shape[0]):
         log_f[k, r] = f[r]
+    if log_quat.shape[0] > k:
+        _quaternion(RE, log_quat[k])
     return 0
 
 
@@ -479,6 +511,7 @@ class Ticks:
         xd = np.empty(log_x.shape[1])
         RE = np.zeros((log_x.shape[1], 3))
         log_quat = logs.get("quat")            # a spatial arm's orientation, as observe's
+        quats = np.zeros((0, 4)) if log_quat is None else log_quat
         aux = plant.transmission.aux if not plant._no_aux else None
         friction, empty = plant.friction, np.zeros(0)
         every = max(1, n // 100)
@@ -487,7 +520,7 @@ class Ticks:
             for k in range(n):
                 t = k * dt
                 flag = _tick(k, self.h, self.substeps, y, clock, u, *self.plant_args,
-                             *self.checks, *cols, xd, RE)
+                             *self.checks, *cols, xd, RE, quats)
                 if flag:
                     if flag > 1:
                         raise plant.compiled._singular()
@@ -495,7 +528,7 @@ class Ticks:
                 q, v = log_q[k], log_v[k]
                 if friction is not None:
                     log_tj[k] -= friction(v)
-                quat = empty if log_quat is None else to_quaternion(RE)
+                quat = empty if log_quat is None else log_quat[k]   # the kernel's
                 truth = Truth(clock[0], q, v, log_x[k], xd, log_f[k], log_tj[k],
                               empty if aux is None else aux(q, v, y[2 * nq:]), quat)
                 ref = refs(k, t)
@@ -520,8 +553,6 @@ class Ticks:
                 log_fe[k] = nan_f if f_est is None else f_est
                 if log_diag:
                     diag[k] = controller.diag
-                if log_quat is not None:
-                    log_quat[k] = quat
                 for hook in guards:            # may stop the run, the row kept
                     hook(k, t, truth, c)
                 u = c
