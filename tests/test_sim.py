@@ -215,3 +215,21 @@ def test_ctrl_c_in_a_kernel_before_the_loop_or_in_a_build_is_an_interrupt(monkey
     monkeypatch.setattr(type(scenario), "setup", interrupted)
     with pytest.raises(KeyboardInterrupt):
         scenario.run({"sim.duration": 0.1})
+
+
+@pytest.mark.parametrize("name", ["zhou/config-a-hybrid", "baseline/impedance-wall",
+                                  "du-zhu/method1-2dof"])
+def test_a_reference_table_is_its_calls_bit_for_bit(name):
+    """``TrajectoryReference.table`` (what a run's ticks read) gives every field a call a
+    time gives, at 3,000 ticks: joint references with Paper B's elbow signal (its values and
+    derivatives from one evaluation, ``sample3``), positions, forces."""
+    from forcelab.scenarios import get
+    ref = get(name).setup().reference
+    times = np.arange(3000) * 1e-3
+    table = ref.table(times)
+    for field in ("x", "xd", "xdd", "f", "q", "qd", "qdd"):
+        rows = [getattr(ref(t), field) for t in times]
+        if rows[0] is None:
+            assert getattr(table, field) is None, field
+        else:
+            np.testing.assert_array_equal(getattr(table, field), np.array(rows), err_msg=field)

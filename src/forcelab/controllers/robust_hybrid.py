@@ -176,20 +176,13 @@ class HybridTask:
     def table(self, times) -> Table | None:
         """:meth:`__call__` at each of ``times`` as a :class:`~forcelab.references.trajectory.
         Table` (``x, ẋ, ẍ, f, ḟ, f̈``), the floats of :meth:`_planar` bit for bit: the same
-        formulas elementwise, each signal's ``sample`` for its values and first derivatives
-        (bitwise its ``value`` and ``d1``), ``d2`` a time at a time, the frame's sines by
-        ``math``. ``None`` but for a planar :class:`ComplianceFrame` on this very class (a
+        formulas elementwise, each signal's ``sample3`` (bitwise its ``value``, ``d1``,
+        ``d2``), the frame's sines by ``math``. ``None`` but for a planar :class:`ComplianceFrame` on this very class (a
         subclass, or another frame, may give other values than these formulas)."""
         if type(self) is not HybridTask or type(self.frame) is not ComplianceFrame:
             return None
         times = np.asarray(times, dtype=float)
-        tl = times.tolist()
-
-        def rows(signal):
-            value, d1 = signal.sample(times)
-            return value, d1, np.array([signal.d2(t) for t in tl])
-
-        a, ad, add = rows(self.frame.angle)
+        a, ad, add = self.frame.angle.sample3(times)
         c = np.array([math.cos(v) for v in a.tolist()])
         s = np.array([math.sin(v) for v in a.tolist()])
         ad2 = ad * ad            # ComplianceFrame.at's entries, array by array
@@ -197,7 +190,8 @@ class HybridTask:
         Rd = ((ad * -s, ad * -c), (ad * c, ad * -s))
         Rdd = ((add * -s - ad2 * c, add * -c - ad2 * -s),
                (add * c - ad2 * s, add * -s - ad2 * c))
-        (p0, p1), (f0, f1) = (rows(p) for p in self.position), (rows(f) for f in self.force)
+        (p0, p1), (f0, f1) = ((s.sample3(times) for s in signals)
+                              for signals in (self.position, self.force))
         (s0, s1), (q0, q1), ke = self._s2, self._sp2, self.stiffness
         e0, e1 = self._surface2
         xc = (s0 * p0[0] + q0 * (e0 + f0[0] / ke), s1 * p1[0] + q1 * (e1 + f1[0] / ke))

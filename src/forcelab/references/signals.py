@@ -36,6 +36,12 @@ class Signal:
         return (np.array([self.value(t) for t in times.tolist()]),
                 np.array([self.d1(t) for t in times.tolist()]))
 
+    def sample3(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(value, d1, d2)`` at each of ``times``: :meth:`sample` and :meth:`d2` a time at
+        a time, bit for bit (a signal whose three share one evaluation gives them at once)."""
+        value, d1 = self.sample(times)
+        return value, d1, np.array([self.d2(t) for t in times.tolist()])
+
     def __add__(self, other: "Signal") -> "Signal":
         return Sum((self, as_signal(other)))
 

@@ -81,20 +81,17 @@ class TrajectoryReference:
 
     def table(self, times) -> "Table":
         """The reference at each of ``times`` (a float array), a row a time: the floats
-        ``self(t)`` gives, bit for bit (each signal's ``sample`` for the values and first
-        derivatives, its ``d2`` for the second), far cheaper than a call a time; ``None``
+        ``self(t)`` gives, bit for bit (each signal's ``sample3``: its values and
+        derivatives, as its calls give them), far cheaper than a call a time; ``None``
         for a part not given (:class:`TickReference` gives the :class:`Reference` of a row)."""
         times = np.asarray(times, dtype=float)
 
         def rows(signals, second=True):
             if signals is None:
                 return None, None, None
-            cols = [s.sample(times) for s in signals]
-            out = [np.ascontiguousarray(np.column_stack([c[i] for c in cols]))
-                   for i in (0, 1)]
-            d2 = (np.array([[s.d2(t) for s in signals] for t in times.tolist()]).reshape(
-                times.size, len(signals)) if second else None)
-            return (*out, d2)
+            cols = [s.sample3(times) if second else s.sample(times) for s in signals]
+            return tuple(np.ascontiguousarray(np.column_stack([c[i] for c in cols]))
+                         if i < len(cols[0]) else None for i in (0, 1, 2))
 
         x, xd, xdd = rows(self.position)
         q, qd, qdd = rows(self.joint)

@@ -136,7 +136,7 @@ class RobotModel:
         self._axes = None if np.any(self.p_WT) else _axis_selection(rows)
         self._ee_placement = self.data.oMf[self.ee_id]   # a reference into Data, kept current
         self._zero = np.zeros(model.nv)
-        self._lower = np.tril_indices(model.nv, -1)
+        self._lower = np.tril(np.ones((model.nv, model.nv), bool), -1)   # strictly lower
         self.limits = JointLimits(
             lower=np.array(model.lowerPositionLimit, float),
             upper=np.array(model.upperPositionLimit, float),
@@ -177,7 +177,7 @@ class RobotModel:
             M = pin.crba(self.model, self.data, q)
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q) from None
-        M[self._lower] = M.T[self._lower]       # crba fills the upper triangle only
+        np.copyto(M, M.T, where=self._lower)    # crba fills the upper triangle only
         return M
 
     def coriolis_matrix(self, q, v) -> np.ndarray:

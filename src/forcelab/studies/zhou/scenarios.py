@@ -279,6 +279,17 @@ class ConfigAElbow(Signal):
         w = 1 - u * u
         return -udd / math.sqrt(w) - u * ud**2 / w**1.5 - qdd
 
+    def sample3(self, times):
+        """``value``, ``d1``, ``d2`` at each of ``times`` from one evaluation a time (the
+        same floats as the three calls)."""
+        out = np.empty((3, times.size))
+        for i, t in enumerate(times.tolist()):
+            out[0, i], out[1, i], out[2, i] = self.value(t), self.d1(t), self.d2(t)
+        return out[0], out[1], out[2]
+
+    def sample(self, times):
+        return self.sample3(times)[:2]
+
 
 # ------------------------------------------------------------------ builders
 def make_drive(cfg: DriveConfig, compliance_scale: float = 1.0) -> HarmonicDrive:
