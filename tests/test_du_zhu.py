@@ -105,6 +105,25 @@ def test_observer_recovers_a_static_contact_force(cls):
     np.testing.assert_allclose(est, f, atol=1e-6)
 
 
+@pytest.mark.parametrize("arm", ["planar-2dof", "reconfigurable-3dof"])
+def test_the_compiled_momentum_update_is_the_numpy_form(rng, arm):
+    """``MomentumObserver.update`` in one compiled call (``estimators/momentum_compiled``)
+    against its numpy form: ``τ̂_c`` and the integral within 1e-12 of their scale over 500
+    random ticks (the products' sums in another order)."""
+    r = robots.get(arm)
+    q0 = r.neutral() + 0.3
+    fast, slow = MomentumObserver(r, 80.0), MomentumObserver(r, 80.0)
+    slow.compiled = False
+    for obs in (fast, slow):
+        obs.reset(q0, np.full(r.nq, 0.2))
+    for _ in range(500):
+        q, v = q0 + rng.normal(0, 0.2, r.nq), rng.normal(0, 1.0, r.nq)
+        tau = rng.normal(0, 20.0, r.nq)
+        a, b = fast.update(q, v, tau, 1e-3), slow.update(q, v, tau, 1e-3)
+        for x, y in ((a, b), (fast.tau_c, slow.tau_c), (fast._w, slow._w)):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * max(1.0, np.abs(y).max()))
+
+
 def test_momentum_observer_sees_no_force_in_free_motion():
     """Free-space motion under an arbitrary torque: the full-model residual stays ≈ 0."""
     from forcelab.plants import ModelPlant

@@ -46,8 +46,28 @@ class MomentumObserver(ContactTorqueObserver):
             v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
             self._p0 = self.robot.mass_matrix(np.asarray(q0, float)) @ v0
 
+    #: The update in one compiled call (False: the numpy form below, its reference).
+    compiled = True
+
     def update(self, q, v, tau, dt: float, J=None) -> np.ndarray:
         r = self.robot
+        if self.compiled:      # momentum_compiled.momentum_update: equal to rounding
+            tau_c = np.empty(r.nq)
+            _kernel()(self._w, np.asarray(tau, float), r.coriolis_matrix(q, v), v,
+                      r.gravity(q), self.tau_c, dt, self.L, self._p0,
+                      r.mass_matrix_upper(q), tau_c)
+            self.tau_c = tau_c
+            return self._to_task(q, J)
         self._w += dt * (tau + r.coriolis_matrix(q, v).T @ v - r.gravity(q) - self.tau_c)
         self.tau_c = self.L * (self._p0 - r.mass_matrix(q) @ v + self._w)
         return self._to_task(q, J)
+
+
+_update = None  # forcelab.estimators.momentum_compiled.momentum_update, on first use
+
+
+def _kernel():
+    global _update
+    if _update is None:
+        from forcelab.estimators.momentum_compiled import momentum_update as _update
+    return _update

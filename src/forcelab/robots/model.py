@@ -180,6 +180,14 @@ class RobotModel:
         np.copyto(M, M.T, where=self._lower)    # crba fills the upper triangle only
         return M
 
+    def mass_matrix_upper(self, q) -> np.ndarray:
+        """``M(q)`` with only its upper triangle filled (``crba``'s own result), for a
+        compiled caller that reads that triangle (the lower one is not ``M``'s)."""
+        try:
+            return pin.crba(self.model, self.data, q)
+        except (TypeError, ValueError) as e:
+            raise self._bad_input(e, q=q) from None
+
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """Coriolis/centrifugal matrix ``C(q, v)`` in Christoffel form, shape (nq, nq)."""
         try:
@@ -302,8 +310,7 @@ class RobotModel:
         except (TypeError, ValueError) as e:
             raise self._bad_input(e, q=q) from None
         placement = self._ee_placement
-        return (J, placement.translation, placement.rotation,
-                pin.crba(self.model, self.data, q),
+        return (J, placement.translation, placement.rotation, self.mass_matrix_upper(q),
                 pin.computeGeneralizedGravity(self.model, self.data, q))
 
     def task_space_inertia(self, q, J=None) -> np.ndarray:
