@@ -41,9 +41,12 @@ def _state(sub):
     return arrays + lags + [np.array([sig, sub.F, sub.f_hat])]
 
 
-def _drive(fast, slow, rng, ticks=300, f_ext=False, teacher=False):
-    """Both subsystems on the same random inputs; assert equal after every tick."""
+def _drive(fast, slow, rng, ticks=300, f_ext=False, teacher=False, midway=None):
+    """Both subsystems on the same random inputs; assert equal after every tick
+    (``midway(sub)`` applied to both half-way: a change the kernel's cached arrays see)."""
     for k in range(ticks):
+        if midway is not None and k == ticks // 2:
+            midway(fast), midway(slow)
         x, xdot = rng.normal(0.5, 0.05), rng.normal(0, 0.2)
         refs = rng.normal(0.5, 0.05), rng.normal(0, 0.1)
         f_d, f_u = rng.normal(5, 2), rng.normal(5, 5)
@@ -70,7 +73,8 @@ def test_method1_subsystem_is_its_python_form(rng, mode, sensor, eps, bound):
     sub = HybridSubsystem(mode, gains, RBFSensorGains().sensor(400.0) if sensor else None)
     sub.bound_force_integral(bound)
     fast, slow = _twins(sub)
-    _drive(fast, slow, rng, f_ext=mode == "force" and not sensor, teacher=sensor)
+    _drive(fast, slow, rng, f_ext=mode == "force" and not sensor, teacher=sensor,
+           midway=lambda s: s.bound_force_integral(0.05))       # a tighter clamp, mid-run
 
 
 @pytest.mark.parametrize("mode, sensor, eps", [("force", True, 0.0), ("force", True, 0.05),

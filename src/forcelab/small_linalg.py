@@ -73,7 +73,7 @@ def solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         return B / a
     if n != 2:
         return lapack_solve(A, B)
-    a, b, c, d = float(A[0, 0]), float(A[0, 1]), float(A[1, 0]), float(A[1, 1])
+    (a, b), (c, d) = A.tolist()
     swap = abs(c) > abs(a)
     if swap:                                   # pivot: the larger first-column entry on top
         a, b, c, d = c, d, a, b
@@ -83,6 +83,12 @@ def solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     r = d - m * b
     if r == 0.0 or not math.isfinite(r):
         raise np.linalg.LinAlgError("Singular matrix")
+    if B.ndim == 1:                            # a vector (the hot path): in floats
+        b0, b1 = B.tolist()
+        if swap:
+            b0, b1 = b1, b0
+        x1 = (b1 - m * b0) / r
+        return np.array(((b0 - b * x1) / a, x1))
     out = np.empty(B.shape)
     cols = ((slice(None),) if B.ndim == 1 else
             tuple((slice(None), k) for k in range(B.shape[1])))

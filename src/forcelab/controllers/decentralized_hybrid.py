@@ -127,6 +127,7 @@ class HybridSubsystem:
         force integral: left unbounded."""
         if self.force:
             self._int.set_limit(None if bound is None else bound / (self.g.m * self.g.gamma))
+            self._args = None        # the kernel's copy of the bound
 
     def reset(self) -> None:
         self._int.reset()
@@ -136,6 +137,7 @@ class HybridSubsystem:
         self.s = 0.0
         self.F = 0.0
         self.f_hat = 0.0
+        self._args = None        # the kernel's arrays: formed again at the next step
 
     def step(self, dt: float, x: float, xdot: float, x_d: float, xdot_d: float, f_d: float,
              f_u: float, f_ext: float | None = None, f_teacher: float | None = None) -> float:
@@ -144,6 +146,7 @@ class HybridSubsystem:
         Python form below."""
         if self.compiled:
             return self._step_compiled(dt, x, xdot, x_d, xdot_d, f_d, f_u, f_ext, f_teacher)
+        self._args = None        # the integral's state becomes a new array below
         g = self.g
         e_p = x - x_d
         if self.force:
@@ -180,15 +183,23 @@ class HybridSubsystem:
             self._c = np.array([values[n] for n in _compiled().HYBRID_CONSTS], float)
         return self._c
 
-    def _step_compiled(self, dt, x, xdot, x_d, xdot_d, f_d, f_u, f_ext, f_teacher):
+    def _kernel_args(self) -> tuple:
+        """The kernel's arguments after ``f_ext``: the constants, the integral and its bound,
+        and the networks' arrays it reads and adapts in place (the same until a reset)."""
         sn, h, lim = self.sensor, self.h, self._int.limit
         net = h if sn is None else sn.net              # (unused arrays without a sensor)
+        return (self._constants(), self._int.y, math.inf if lim is None else float(lim[0]),
+                self._zh, h.centres, h.widths, h.weights, h.xi,
+                self._zh if sn is None else sn._z, net.centres, net.widths, net.weights,
+                h.xi if sn is None else sn._xi)
+
+    def _step_compiled(self, dt, x, xdot, x_d, xdot_d, f_d, f_u, f_ext, f_teacher):
+        if self._args is None:
+            self._args = self._kernel_args()
+        sn = self.sensor
         F, s, f_hat = _compiled().hybrid_step(
             dt, x, xdot, x_d, xdot_d, f_d, f_u, self.s, self.F, self.force, sn is not None,
-            0.0 if f_ext is None else float(f_ext), self._constants(), self._int.y,
-            math.inf if lim is None else float(lim[0]), self._zh, h.centres, h.widths,
-            h.weights, h.xi, self._zh if sn is None else sn._z, net.centres, net.widths,
-            net.weights, h.xi if sn is None else sn._xi)
+            0.0 if f_ext is None else float(f_ext), *self._args)
         if sn is not None:
             sn.value = f_hat
             sn.teach(dt, f_teacher)     # the supervised term, as adapt ends with it

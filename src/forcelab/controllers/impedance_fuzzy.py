@@ -214,6 +214,7 @@ class ImpedanceSubsystem:
         if self.sensor is not None:
             self.sensor.reset()
         self.sigma = self.F = self.f_hat = 0.0
+        self._args = None        # the kernel's arrays: formed again at the next step
 
     def step(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_ext=None,
              f_teacher=None) -> float:
@@ -224,6 +225,7 @@ class ImpedanceSubsystem:
         if self.compiled and f_ext is None:
             return self._step_compiled(dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u,
                                        f_teacher)
+        self._args = None        # the lags' states become new arrays below
         g = self.g
         e_p = x - x_ref
         if self.force:
@@ -279,15 +281,22 @@ class ImpedanceSubsystem:
             self._c_dt = dt
         return self._c
 
-    def _step_compiled(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_teacher):
+    def _kernel_args(self, dt) -> tuple:
+        """The kernel's arguments after ``σ⁻, F⁻``: the flags, constants and the arrays it
+        reads and adapts in place (the same arrays until a reset)."""
         s = self.sensor
         sc, st, sxi, sz = self._none if s is None else (s.basis.centres, s.basis.theta,
                                                         s._xi, s._z)
+        return (self.force, s is not None, self._constants(dt), self._mu.y, self._p.y,
+                self.M.centres, self.C.centres, self.M.theta, self.G.theta, self.C.theta,
+                self.Ff.theta, self.Z.theta, self.M.xi, self.C.xi, sc, st, sxi, sz)
+
+    def _step_compiled(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_teacher):
+        if self._args is None or dt != self._c_dt:
+            self._args = self._kernel_args(dt)
         F, sigma, f_hat = _compiled().subsystem_step(
-            dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, self.sigma, self.F, self.force,
-            s is not None, self._constants(dt), self._mu.y, self._p.y, self.M.centres,
-            self.C.centres, self.M.theta, self.G.theta, self.C.theta, self.Ff.theta,
-            self.Z.theta, self.M.xi, self.C.xi, sc, st, sxi, sz)
+            dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, self.sigma, self.F, *self._args)
+        s = self.sensor
         if s is not None:
             s.value = f_hat
             s.teach(dt, f_teacher)     # the supervised term, as adapt ends with it
