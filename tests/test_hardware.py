@@ -79,6 +79,31 @@ def test_observer_force_source_on_a_redundant_arm():
         RedundantMomentumObserver(s.controller.robot, bandwidth=-1.0)
 
 
+def test_the_compiled_kernels_are_loaded_before_the_motion(monkeypatch):
+    """The loop runs the controller's and the observer's first ticks before the robot moves
+    (``loop._warm``), then resets both: the first motion tick already finds the kernels of
+    the compiled law and of the observer loaded (a first call inside the 1 kHz loop held the
+    last command 0.2 s on franky-sim's FR3 and pressed 100 N into the table), and the run is
+    the one without the warm-up, bit for bit."""
+    from forcelab.controllers import task_space_compiled
+    from forcelab.estimators import momentum_compiled
+    from forcelab.hardware import loop
+    runs, calls, law = [], [], task_space_compiled.pose_law
+    monkeypatch.setattr(task_space_compiled, "pose_law", lambda *a: calls.append(1) or law(*a))
+    for warm in (True, False):
+        s = _setup()
+        if not warm:
+            monkeypatch.setattr(loop, "_warm", lambda *a: 0.0)
+        runs.append(run(s.controller, s.reference, _link(s, wrench=False), 0.05,
+                        model=s.controller.robot, q0=s.q0, force="observer",
+                        limits=HardwareLimits(budget=0.05, misses=100)))
+        if warm:
+            assert runs[0].meta["warm_s"] > 0 and len(calls) == 2 + 50   # 2 warm-up ticks
+            assert momentum_compiled.momentum_update.signatures
+    for k in ("q", "tau", "f_contact"):
+        np.testing.assert_array_equal(getattr(runs[0], k), getattr(runs[1], k))
+
+
 def test_start_move_then_anchored_reference():
     """A start 0.2 rad away is reached by the slow move; the reference is anchored there."""
     s = _setup()

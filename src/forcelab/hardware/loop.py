@@ -170,10 +170,40 @@ def run(controller, reference, robot, duration: float = 10.0, *, model, q0=None,
                                  + "; move it there first" + ("" if start == "move" else
                                                               " or use start='move'"))
         monitor.check_pose(q0, "at the start pose q0")
+        warm = _warm(controller, anchor(reference, model, sample.q), source, sample)
         return _drive(link, controller, reference, model, duration, q0, dist, source, monitor,
-                      dict(meta or {}, agreement=agree.__dict__, force_source=force))
+                      dict(meta or {}, agreement=agree.__dict__, force_source=force,
+                           warm_s=warm))
     finally:
         link.close()
+
+
+#: Controller ticks run before the motion (:func:`_warm`): the task-space laws take their
+#: compiled path from their second tick.
+WARM_TICKS = 3
+
+
+def _warm(controller, reference, source, sample) -> float:
+    """The controller's and the force source's first ticks, run on the robot's current
+    sample before the motion starts (nothing sent), then both reset: the first call of a
+    compiled kernel loads its code from numba's cache (or compiles it: 0.05–5 s), which
+    inside the 1 kHz loop would hold the last command that long (measured on franky-sim's
+    FR3 before this warm-up: the first compiled tick stalled 0.2 s and the arm pressed
+    100 N into the table). ``reference``: anchored as the motion's is (the same array types:
+    numba compiles one version per type, a read-only array's included). Returns the seconds
+    it took (``meta["warm_s"]``)."""
+    t0 = time.perf_counter()
+    ref = reference(0.0)
+    controller.reset(DT)
+    source.reset()
+    for k in range(WARM_TICKS):
+        f = source.read(sample, DT if k else 0.0)
+        u = controller.step(k * DT, Measurement(k * DT, sample.q, sample.dq, sample.tau_J, f,
+                                                np.zeros(0)), ref)
+        source.record(np.asarray(u, float))
+    controller.reset(DT)
+    source.reset()
+    return time.perf_counter() - t0
 
 
 class _Tick:
