@@ -160,17 +160,7 @@ class HybridTask:
         xc_d = (s0 * p0.d1(t) + q0 * (b0 / ke), s1 * p1.d1(t) + q1 * (b1 / ke))
         xc_dd = (s0 * p0.d2(t) + q0 * (c0 / ke), s1 * p1.d2(t) + q1 * (c1 / ke))
         fc, fc_d, fc_dd = (q0 * a0, q1 * a1), (q0 * b0, q1 * b1), (q0 * c0, q1 * c1)
-
-        def mv(A, v):
-            return A[0][0] * v[0] + A[0][1] * v[1], A[1][0] * v[0] + A[1][1] * v[1]
-
-        out = []
-        for y, y_d, y_dd in ((xc, xc_d, xc_dd), (fc, fc_d, fc_dd)):
-            u, ud, udd = mv(R, y), mv(R, y_d), mv(R, y_dd)
-            w, wd, w2 = mv(Rd, y), mv(Rd, y_d), mv(Rdd, y)
-            out += [u, (ud[0] + w[0], ud[1] + w[1]),
-                    (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
-        a = np.array(out, float)
+        a = np.array(_in_base((R, Rd, Rdd), (xc, xc_d, xc_dd), (fc, fc_d, fc_dd)), float)
         return Reference(x=a[0], xd=a[1], xdd=a[2], f=a[3], fd=a[4], fdd=a[5])
 
     def table(self, times) -> Table | None:
@@ -198,17 +188,8 @@ class HybridTask:
         xc_d = (s0 * p0[1] + q0 * (f0[1] / ke), s1 * p1[1] + q1 * (f1[1] / ke))
         xc_dd = (s0 * p0[2] + q0 * (f0[2] / ke), s1 * p1[2] + q1 * (f1[2] / ke))
         fc, fc_d, fc_dd = ((q0 * f0[i], q1 * f1[i]) for i in range(3))
-
-        def mv(A, v):
-            return A[0][0] * v[0] + A[0][1] * v[1], A[1][0] * v[0] + A[1][1] * v[1]
-
-        out = []
-        for y, y_d, y_dd in ((xc, xc_d, xc_dd), (fc, fc_d, fc_dd)):
-            u, ud, udd = mv(R, y), mv(R, y_d), mv(R, y_dd)
-            w, wd, w2 = mv(Rd, y), mv(Rd, y_d), mv(Rdd, y)
-            out += [u, (ud[0] + w[0], ud[1] + w[1]),
-                    (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
-        x, xd, xdd, f, fd, fdd = (np.ascontiguousarray(np.column_stack(o)) for o in out)
+        x, xd, xdd, f, fd, fdd = (np.ascontiguousarray(np.column_stack(o)) for o in _in_base(
+            (R, Rd, Rdd), (xc, xc_d, xc_dd), (fc, fc_d, fc_dd)))
         return Table(x, xd, xdd, f, None, None, None, fd=fd, fdd=fdd)
 
     def errors(self, t, x, f):
@@ -238,6 +219,26 @@ class HybridTask:
             ex[k] = (xcd[k] - R.T @ x[k])[m_ax]
             ef[k] = (fcd[k] - R.T @ f[k])[f_ax]
         return ex, ef
+
+
+def _in_base(frame, position, force):
+    """Eq. (3.1) inverted for a planar frame, entry by entry (a 2×2 product's two terms
+    summed left to right): ``(x, ẋ, ẍ, F, Ḟ, F̈)`` in the base frame, each a pair, from the
+    frame's ``(R, Ṙ, R̈)`` (nested pairs) and the compliance-frame signals ``(y, ẏ, ÿ)`` of
+    the position and of the force: ``R y``, ``R ẏ + Ṙ y``, ``R ÿ + 2Ṙ ẏ + R̈ y``. Floats or
+    arrays alike (a call's floats, a table's columns: the same operations)."""
+    R, Rd, Rdd = frame
+
+    def mv(A, v):
+        return A[0][0] * v[0] + A[0][1] * v[1], A[1][0] * v[0] + A[1][1] * v[1]
+
+    out = []
+    for y, y_d, y_dd in (position, force):
+        u, ud, udd = mv(R, y), mv(R, y_d), mv(R, y_dd)
+        w, wd, w2 = mv(Rd, y), mv(Rd, y_d), mv(Rdd, y)
+        out += [u, (ud[0] + w[0], ud[1] + w[1]),
+                (udd[0] + 2.0 * wd[0] + w2[0], udd[1] + 2.0 * wd[1] + w2[1])]
+    return out
 
 
 # ------------------------------------------------------------------------------- regressor
