@@ -68,3 +68,14 @@ def fuzzy_gradient_step(basis, xi: np.ndarray, e: float, dt: float, eta: float,
         (_k or _kernels()).fuzzy_step(basis.theta, xi, float(c), dt)
     else:
         basis.integrate(dt, c * xi)
+
+
+#: ``ε`` of the normalised supervised laws' ``η_T / (ξᵀξ + ε)``.
+NORMALISED_EPS = 1e-3
+
+
+def normalised_rate(eta: float, xi: np.ndarray) -> float:
+    """``η / (ξᵀξ + ε)``, the rate of a normalised-gradient (supervised) law, with ``ξᵀξ``
+    summed in index order (:func:`~forcelab.approximators.compiled.sum_squares`, the float
+    the compiled subsystems form)."""
+    return eta / ((_k or _kernels()).sum_squares(xi) + NORMALISED_EPS)

@@ -143,3 +143,13 @@ def dot_first(theta, xi):
     for l in range(xi.size):
         y += theta[l, 0] * xi[l]
     return y
+
+
+@_jit
+def sum_squares(x):
+    """``Σ_l x_l²`` summed in index order (the normalised laws' ``ξᵀξ``: the same float in
+    every kernel and on every machine, where a BLAS dot product's order is its kernel's)."""
+    s = 0.0
+    for v in x:
+        s += v * v
+    return s

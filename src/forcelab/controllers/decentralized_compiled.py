@@ -14,9 +14,10 @@ dispatch, 10–25 µs a direction. Each kernel here is one subsystem's tick in o
 
 They call the same kernels of :mod:`forcelab.approximators.compiled` on the same arrays,
 with the floats in the same order, so their results are the Python forms' bit for bit
-(``tests/test_decentralized_compiled.py``). The soft sensors' supervised term (the
-``-improved`` variants' teacher, a dot product numpy forms) stays with the caller; it
-touches only the sensor's parameters, which nothing after it in the tick reads.
+(``tests/test_decentralized_compiled.py``), the soft sensors' supervised term (the
+``-improved`` variants' teacher, ``teacher``: NaN for none) included: its ``ξᵀξ`` is
+:func:`~forcelab.approximators.compiled.sum_squares` in both forms
+(:func:`forcelab.adaptive_laws.normalised_rate`).
 
 ``cache=True``: compiled once per machine and environment; a subsystem imports this module
 at its first compiled step.
@@ -28,7 +29,7 @@ import numba
 import numpy as np
 
 from forcelab.approximators.compiled import (dot_first, fuzzy_basis, fuzzy_step,
-                                             gaussian_output, rbf_gradient_step)
+                                             gaussian_output, rbf_gradient_step, sum_squares)
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -36,20 +37,21 @@ _jit = numba.njit(cache=True, nogil=True)
 #: this file's own stamp, so a change there must change this file too
 #: (``tests/test_architecture.py`` checks them; the failure gives the new values).
 KERNEL_SOURCES = {
-    "forcelab.approximators.compiled": "4d8962a3e283",
+    "forcelab.approximators.compiled": "bf66c4f010a7",
 }
 
 #: The order of :func:`hybrid_step`'s ``c``: the gains of Eqs. (5)–(6), the RBF networks'
 #: smallest width and the soft sensor's rates of Eq. (6-a, c, d).
 HYBRID_CONSTS = ("k_p", "lam", "k_f", "gamma", "m", "e_f", "e_h", "k_tau", "eta_h", "eta_hc",
-                 "eta_hb", "eps", "min_width", "sensor_eta_w", "sensor_eta_c", "sensor_eta_b")
+                 "eta_hb", "eps", "min_width", "sensor_eta_w", "sensor_eta_c", "sensor_eta_b",
+                 "sensor_eta_teacher", "normalised_eps")
 
 #: The order of :func:`subsystem_step`'s ``c``: the gains of Eqs. (12)–(13), the
 #: filter constants ``η, k, λ`` of Eq. (10), the lags' ZOH factors ``e^{−k dt}`` and the
 #: fuzzy systems' and the soft sensor's membership spreads and rates.
 CONSTS = ("m", "d_m", "d_c", "d_g", "d_f", "d_z", "d_fc", "k_a", "eta_m", "eta_c", "eta_g",
           "eta_z", "eta_f", "eps", "eta", "k", "lam", "a_mu", "a_p", "spread1", "spread2",
-          "sensor_spread", "sensor_eta")
+          "sensor_spread", "sensor_eta", "sensor_eta_teacher", "normalised_eps")
 
 
 @_jit
@@ -63,9 +65,9 @@ def _switch(x, eps):
 
 
 @_jit
-def subsystem_step(dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, sigma_prev, F_prev, force,
-                   sensed, c, mu, p, centres1, centres2, theta_m, theta_g, theta_c, theta_f,
-                   theta_z, xi1, xi2, s_centres, s_theta, s_xi, s_z):
+def subsystem_step(dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, teacher, sigma_prev, F_prev,
+                   force, sensed, c, mu, p, centres1, centres2, theta_m, theta_g, theta_c,
+                   theta_f, theta_z, xi1, xi2, s_centres, s_theta, s_xi, s_z):
     """One tick of Eqs. (9)–(13) for one direction; returns ``(F, σ, F̂_c)``.
 
     ``force``: a force direction (``e_f = F̂_c − F_d``; else 0); ``sensed``: it has a soft
@@ -103,6 +105,9 @@ def subsystem_step(dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, sigma_prev, F_
     fuzzy_step(theta_f, xi2, -c[12] * sigma * 1.0, dt)
     if sensed:
         fuzzy_step(s_theta, s_xi, -c[22] * sigma * 1.0, dt)   # Eq. (13-e)
+        if c[23] != 0.0 and teacher == teacher:              # the supervised term
+            rate = c[23] / (sum_squares(s_xi) + c[24])
+            fuzzy_step(s_theta, s_xi, -rate * (f_hat - teacher) * 1.0, dt)
     a = c[17]                                                # FirstOrderLag.step_scalar
     mu[0] = a * m0 + (1.0 - a) * (eta * e_f / k)
     a = c[18]
@@ -123,8 +128,8 @@ def _integral(y, u, dt, lim):
 
 
 @_jit
-def hybrid_step(dt, x, xdot, x_d, xdot_d, f_d, f_u, s_prev, F_prev, force, sensed, f_ext, c,
-                integ, lim, zh, h_c, h_w, h_W, h_xi, s_z, s_c, s_w, s_W, s_xi):
+def hybrid_step(dt, x, xdot, x_d, xdot_d, f_d, f_u, teacher, s_prev, F_prev, force, sensed,
+                f_ext, c, integ, lim, zh, h_c, h_w, h_W, h_xi, s_z, s_c, s_w, s_W, s_xi):
     """One tick of Eqs. (5)–(6) for one direction; returns ``(F, s, F̂_c)``.
 
     ``force``: a force direction (``e_f = F̂_c − F_d``, ``s = ẋ + k_f e_f + γ∫e_f``; else
@@ -150,4 +155,8 @@ def hybrid_step(dt, x, xdot, x_d, xdot_d, f_d, f_u, s_prev, F_prev, force, sense
     F = f_hat + h_hat - c[4] * s - (c[5] + c[6]) * sw - c[7] * abs(F_prev - f_u) * sw
     if sensed:                                     # Eq. (6-a, c, d) at the estimate's ξ
         rbf_gradient_step(s_z, s_c, s_w, s_W, s_xi, s, dt, c[13], c[14], c[15], c[12], False)
+        if c[16] != 0.0 and teacher == teacher:       # the supervised term
+            rate = c[16] / (sum_squares(s_xi) + c[17])
+            rbf_gradient_step(s_z, s_c, s_w, s_W, s_xi, f_hat - teacher, dt, rate, 0.0, 0.0,
+                              c[12], False)
     return F, s, f_hat

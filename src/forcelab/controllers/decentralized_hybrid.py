@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forcelab.adaptive_laws import rbf_gradient_step
+from forcelab.adaptive_laws import NORMALISED_EPS, rbf_gradient_step
 from forcelab.approximators import RBFNetwork
 from forcelab.approximators.rbf import MIN_WIDTH
 from forcelab.config import NONNEG, POSITIVE, param, section
@@ -177,9 +177,9 @@ class HybridSubsystem:
             values = {n: getattr(g, n) for n in ("k_p", "lam", "k_f", "gamma", "m", "e_f",
                                                    "e_h", "k_tau", "eta_h", "eta_hc",
                                                    "eta_hb", "eps")}
-            values.update(min_width=MIN_WIDTH,
+            values.update(min_width=MIN_WIDTH, normalised_eps=NORMALISED_EPS,
                           **{f"sensor_{n}": 0.0 if sn is None else getattr(sn, n)
-                             for n in ("eta_w", "eta_c", "eta_b")})
+                             for n in ("eta_w", "eta_c", "eta_b", "eta_teacher")})
             self._c = np.array([values[n] for n in _compiled().HYBRID_CONSTS], float)
         return self._c
 
@@ -198,11 +198,11 @@ class HybridSubsystem:
             self._args = self._kernel_args()
         sn = self.sensor
         F, s, f_hat = _compiled().hybrid_step(
-            dt, x, xdot, x_d, xdot_d, f_d, f_u, self.s, self.F, self.force, sn is not None,
-            0.0 if f_ext is None else float(f_ext), *self._args)
+            dt, x, xdot, x_d, xdot_d, f_d, f_u,
+            math.nan if f_teacher is None else float(f_teacher), self.s, self.F, self.force,
+            sn is not None, 0.0 if f_ext is None else float(f_ext), *self._args)
         if sn is not None:
             sn.value = f_hat
-            sn.teach(dt, f_teacher)     # the supervised term, as adapt ends with it
         if self.force:
             self.f_hat = f_hat
         self.s, self.F = s, F

@@ -4,11 +4,12 @@ prediction and an adaptive-fuzzy force soft sensor (`du-zhu-soft-sensor-force-po
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from forcelab.adaptive_laws import fuzzy_gradient_step
+from forcelab.adaptive_laws import NORMALISED_EPS, fuzzy_gradient_step
 from forcelab.approximators import APPENDIX_II_CENTRES, FuzzyBasis
 from forcelab.config import NONNEG, POSITIVE, UNIT_OPEN, param, section
 from forcelab.controllers.decentralized import (DecentralizedTaskController, MomentumTaught,
@@ -276,7 +277,9 @@ class ImpedanceSubsystem:
                           a_p=self._p.factor(dt), spread1=self.M.spread,
                           spread2=self.C.spread,
                           sensor_spread=0.0 if s is None else s.basis.spread,
-                          sensor_eta=0.0 if s is None else s.eta)
+                          sensor_eta=0.0 if s is None else s.eta,
+                          sensor_eta_teacher=0.0 if s is None else s.eta_teacher,
+                          normalised_eps=NORMALISED_EPS)
             self._c = np.array([values[n] for n in _compiled().CONSTS], float)
             self._c_dt = dt
         return self._c
@@ -295,11 +298,11 @@ class ImpedanceSubsystem:
         if self._args is None or dt != self._c_dt:
             self._args = self._kernel_args(dt)
         F, sigma, f_hat = _compiled().subsystem_step(
-            dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, self.sigma, self.F, *self._args)
-        s = self.sensor
-        if s is not None:
-            s.value = f_hat
-            s.teach(dt, f_teacher)     # the supervised term, as adapt ends with it
+            dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u,
+            math.nan if f_teacher is None else float(f_teacher), self.sigma, self.F,
+            *self._args)
+        if self.sensor is not None:
+            self.sensor.value = f_hat
         self.f_hat, self.sigma, self.F = f_hat, sigma, F
         return F
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.adaptive_laws import fuzzy_gradient_step
+from forcelab.adaptive_laws import fuzzy_gradient_step, normalised_rate
 from forcelab.approximators import APPENDIX_II_CENTRES, APPENDIX_II_SPREAD, FuzzyBasis
 from forcelab.validation import positive
 
@@ -66,5 +66,5 @@ class FuzzyForceSoftSensor:
         """The supervised term alone (``eta_teacher > 0`` and a ``teacher`` given), at the
         inputs and estimate of the last :meth:`estimate`."""
         if self.eta_teacher and teacher is not None:
-            rate = self.eta_teacher / (self._xi @ self._xi + 1e-3)
+            rate = normalised_rate(self.eta_teacher, self._xi)
             fuzzy_gradient_step(self.basis, self._xi, self.value - teacher, dt, rate)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcelab.adaptive_laws import rbf_gradient_step
+from forcelab.adaptive_laws import normalised_rate, rbf_gradient_step
 from forcelab.approximators import RBFNetwork
 from forcelab.validation import positive
 
@@ -77,5 +77,5 @@ class RBFForceSoftSensor:
         """The supervised term alone (``eta_teacher > 0`` and a ``teacher`` given), at the
         inputs and estimate of the last :meth:`estimate`."""
         if self.eta_teacher and teacher is not None:
-            rate = self.eta_teacher / (self._xi @ self._xi + 1e-3)
+            rate = normalised_rate(self.eta_teacher, self._xi)
             rbf_gradient_step(self.net, self._z, self.value - teacher, dt, rate, xi=self._xi)
