@@ -504,3 +504,28 @@ def test_variant_is_a_controller_key(name, variant):
     np.testing.assert_allclose(off.theta0, [3.3, 3.3 / 2500, 1.1, 1.1 / 2500], rtol=1e-15)
     other = "sat" if variant == "sign" else "sign"
     assert forcelab.scenarios.build(name, {"controller.variant": other}).controller.variant == other
+
+
+@pytest.mark.parametrize("name", ["robust-hybrid/sign", "robust-hybrid/sat"])
+def test_the_whole_tick_kernel_runs_the_numpy_laws_run(name):
+    """On the point-mass arm in a ComplianceFrame the whole tick is one kernel call
+    (``robust_hybrid_compiled.hybrid_tick``: the filters' advance, the frame, the regressor,
+    the law): a whole run within 1e-11 of each signal's scale of the numpy form's (measured
+    4e-13, the sign law's switching included); a subclassed frame keeps the per-step form."""
+    from forcelab.scenarios import get
+    sc = get(name)
+    runs = []
+    for flag in (True, False):
+        setup = sc.setup(sc.configure({"sim.duration": 2.0}), "model")
+        setup.controller.compiled = flag
+        assert setup.controller._whole_tick is flag
+        runs.append(setup.simulate())
+    a, b = runs
+    assert np.max(np.abs(b.f_contact)) > 1.0
+    for k in ("q", "v", "tau", "f_contact"):
+        want = getattr(b, k)
+        np.testing.assert_allclose(getattr(a, k), want, rtol=0,
+                                   atol=1e-11 * np.max(np.abs(want)), err_msg=k)
+    frame = type("MyFrame", (ComplianceFrame,), {})(0.0)
+    assert not make_controller(RobustHybridConfig(), HybridTask(
+        frame, [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]))._whole_tick

@@ -454,6 +454,15 @@ class RobustHybridMotionForce(Controller):
             self._fl = np.stack([self._zm.lam, self._z0.lam, self._z1.lam])
             self._wbuf = np.zeros((3, n))
             self._wrows = (self._wbuf[0], self._wbuf[1], self._wbuf[2])
+            self._kernels, self._A, self._A_h = compiled, np.zeros((3, n)), None
+        # ... and the whole tick (filters, frame, regressor) on the point-mass arm in a
+        # planar ComplianceFrame, the classes whose formulas the kernel has
+        self._tick_kernel = (self.compiled and type(regressor) is PointMass2LinkRegressor
+                             and type(frame) is ComplianceFrame)
+
+    @property
+    def _whole_tick(self) -> bool:
+        return self.compiled and self._tick_kernel
 
     def reset(self, dt) -> None:
         super().reset(dt)
@@ -539,6 +548,8 @@ class RobustHybridMotionForce(Controller):
         A planar task (``frame.dim == 2``) runs the sequence below in one compiled call
         (:func:`~forcelab.controllers.robust_hybrid_compiled.hybrid_law`, equal to it to
         rounding: ``tests/test_robust_hybrid.py``)."""
+        if self._whole_tick:
+            return self._tick_compiled(t, meas, ref)
         self._advance()
         q, qd, F = meas.q, meas.v, meas.f
         terms = self.regressor.terms(q, qd)
@@ -576,6 +587,29 @@ class RobustHybridMotionForce(Controller):
             raise np.linalg.LinAlgError("Singular matrix")
         self._w = self._wrows
         self.f_est = F
+        return tau
+
+    def _tick_compiled(self, t, meas, ref):
+        """:meth:`step` as one kernel call on the point-mass arm in a
+        :class:`ComplianceFrame` (:func:`~forcelab.controllers.robust_hybrid_compiled.
+        hybrid_tick`: the filters' advance, the frame, the regressor and the law)."""
+        if ref.fdd is None or ref.fd is None or ref.f is None or ref.xdd is None or \
+                ref.xd is None or ref.x is None:
+            self.desired(ref, *self.frame.at(t))  # raises, naming the missing fields
+        h, angle, reg = self._elapsed(), self.frame.angle, self.regressor
+        if h and h != self._A_h:                  # e^{−λh} of each filter, numpy's exp
+            self._A = np.stack([np.exp(-z.lam * h) for z in (self._zm, self._z0, self._z1)])
+            self._A_h = h
+        tau = np.empty(2)
+        ok = self._kernels.hybrid_tick(
+            meas.q, meas.v, meas.f, angle.value(t), angle.d1(t), angle.d2(t), h, self._A,
+            reg.l1, reg.l2, reg.g, ref.x, ref.xd, ref.xdd, ref.f, ref.fd, ref.fdd, self._zm.y,
+            self._z0.y, self._z1.y, self._fl, self._s, self._sp, self._G4, self.theta0, self.K,
+            self.lam, self.ke_hat, self.eps, self.variant == "sat", self._wbuf, tau, self.diag)
+        if not ok:
+            raise np.linalg.LinAlgError("Singular matrix")
+        self._w = self._wrows
+        self.f_est = meas.f
         return tau
 
     def _advance(self):

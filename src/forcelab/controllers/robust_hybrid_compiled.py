@@ -187,3 +187,42 @@ def hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, f
     diag[1] = math.sqrt(rb0 * rb0 + rb1 * rb1)
     diag[2] = n_sat
     return True
+
+
+@_jit
+def hybrid_tick(q, qd, F, a, ad, add, h, A, l1, l2, grav, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0,
+                y1, fl, s, sp, G4, theta0, K, lam, ke, eps, use_sat, w, tau, diag):
+    """A whole tick of :meth:`RobustHybridMotionForce.step` on the two-link point-mass arm
+    in a :class:`ComplianceFrame`: the filters advanced over ``h`` with last tick's inputs
+    ``w`` held (``y ← A y + (1 − A) w``, ``A = e^{−λh}`` per filter and channel; nothing at
+    ``h = 0``), the frame ``R, Ṙ, R̈`` at the angle ``(α, α̇, α̈)`` (Eq. 3.1, as
+    ``ComplianceFrame.at``), the regressor's per-mass ``M_i, C_i, g_i``, ``J``, ``J̇`` and the
+    tip ``x``, ``ẋ = J q̇`` (``PointMass2LinkRegressor.terms`` and ``fk``, lengths ``l1, l2``,
+    gravity ``grav``), then :func:`hybrid_law`. Returns its flag (False: ``J`` singular)."""
+    if h != 0.0:
+        for i, y in enumerate((ym, y0, y1)):
+            for c in range(2):
+                y[c] = A[i, c] * y[c] + (1.0 - A[i, c]) * w[i, c]
+    co, si = math.cos(a), math.sin(a)
+    ad2 = ad * ad
+    R = np.array(((co, -si), (si, co)))
+    Rd = np.array(((ad * -si, ad * -co), (ad * co, ad * -si)))
+    Rdd = np.array(((add * -si - ad2 * co, add * -co - ad2 * -si),
+                    (add * co - ad2 * si, add * -si - ad2 * co)))
+    c1, s1 = math.cos(q[0]), math.sin(q[0])
+    c2, s2 = math.cos(q[1]), math.sin(q[1])
+    c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
+    w1, w12 = qd[0], qd[0] + qd[1]
+    hh = -l1 * l2 * s2
+    m12 = l2 * l2 + l1 * l2 * c2
+    Ms = np.array((((l1 * l1, 0.0), (0.0, 0.0)),
+                   ((l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12), (m12, l2 * l2))))
+    Cs = np.array((((0.0, 0.0), (0.0, 0.0)), ((hh * qd[1], hh * w12), (hh * -qd[0], hh * 0.0))))
+    gs = np.array(((grav * l1 * c1, 0.0), (grav * (l1 * c1 + l2 * c12), grav * l2 * c12)))
+    J = np.array(((-l1 * s1 - l2 * s12, -l2 * s12), (l1 * c1 + l2 * c12, l2 * c12)))
+    Jd = np.array(((-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12),
+                   (-l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12)))
+    x = np.array((l1 * c1 + l2 * c12, l1 * s1 + l2 * s12))
+    xd = np.array((J[0, 0] * qd[0] + J[0, 1] * qd[1], J[1, 0] * qd[0] + J[1, 1] * qd[1]))
+    return hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, fl, Ms,
+                      Cs, gs, J, Jd, s, sp, G4, theta0, K, lam, ke, eps, use_sat, w, tau, diag)
