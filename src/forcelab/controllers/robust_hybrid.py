@@ -241,6 +241,16 @@ def _in_base(frame, position, force):
     return out
 
 
+_kernels = None  # forcelab.controllers.robust_hybrid_compiled (numba), on first use
+
+
+def _compiled():
+    global _kernels
+    if _kernels is None:
+        import forcelab.controllers.robust_hybrid_compiled as _kernels
+    return _kernels
+
+
 # ------------------------------------------------------------------------------- regressor
 class PointMass2LinkRegressor:
     """Joint-space dynamics of the two-link arm with point masses, split per mass (§V).
@@ -267,22 +277,11 @@ class PointMass2LinkRegressor:
     def terms(self, q, qd):
         """``(Ms, Cs, gs, J, J̇)``: the per-mass matrices stacked, ``Ms[i]`` and ``Cs[i]``
         (2, 2), ``gs[i]`` (2,), and the Jacobian pair (views of one array)."""
-        l1, l2, g = self.l1, self.l2, self.g
-        c1, s1 = math.cos(q[0]), math.sin(q[0])
-        c2, s2 = math.cos(q[1]), math.sin(q[1])
-        c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
-        w1, w12 = qd[0], qd[0] + qd[1]
-        h = -l1 * l2 * s2
-        m12 = l2 * l2 + l1 * l2 * c2
-        # one array of every entry, the matrices views of it (one allocation, not eight)
-        a = np.array((l1 * l1, 0.0, 0.0, 0.0,                                      # M1
-                      l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12, m12, l2 * l2,      # M2
-                      0.0, 0.0, 0.0, 0.0,                                          # C1
-                      h * qd[1], h * w12, h * -qd[0], h * 0.0,                     # C2
-                      g * l1 * c1, 0.0, g * (l1 * c1 + l2 * c12), g * l2 * c12,    # g1, g2
-                      -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12,  # J
-                      -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12,             # J̇
-                      -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12), float)
+        # one array of every entry, the matrices views of it (one allocation, not eight),
+        # filled by the kernel the whole-tick kernel calls too (one formula)
+        a = np.empty(28)
+        _compiled().point_mass_terms(np.asarray(q, float), np.asarray(qd, float), self.l1,
+                                     self.l2, self.g, a)
         return (a[:8].reshape(2, 2, 2), a[8:16].reshape(2, 2, 2), a[16:20].reshape(2, 2),
                 a[20:24].reshape(2, 2), a[24:28].reshape(2, 2))
 

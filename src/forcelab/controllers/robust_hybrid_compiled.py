@@ -190,6 +190,30 @@ def hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, f
 
 
 @_jit
+def point_mass_terms(q, qd, l1, l2, g, a):
+    """:meth:`~forcelab.controllers.robust_hybrid.PointMass2LinkRegressor.terms` into ``a``
+    (28,): ``M_1, M_2, C_1, C_2`` (2, 2) each, ``g_1, g_2``, ``J``, ``J̇`` row-major, the
+    point-mass arm's per-mass dynamics (§V; ``docs/robust-hybrid.md``), for the regressor's
+    own ``terms`` and :func:`hybrid_tick` alike."""
+    c1, s1 = math.cos(q[0]), math.sin(q[0])
+    c2, s2 = math.cos(q[1]), math.sin(q[1])
+    c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
+    w1, w12 = qd[0], qd[0] + qd[1]
+    h = -l1 * l2 * s2
+    m12 = l2 * l2 + l1 * l2 * c2
+    a[0], a[1], a[2], a[3] = l1 * l1, 0.0, 0.0, 0.0                           # M1
+    a[4], a[5], a[6], a[7] = l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12, m12, l2 * l2  # M2
+    a[8], a[9], a[10], a[11] = 0.0, 0.0, 0.0, 0.0                             # C1
+    a[12], a[13], a[14], a[15] = h * qd[1], h * w12, h * -qd[0], h * 0.0      # C2
+    a[16], a[17] = g * l1 * c1, 0.0                                           # g1
+    a[18], a[19] = g * (l1 * c1 + l2 * c12), g * l2 * c12                     # g2
+    a[20], a[21] = -l1 * s1 - l2 * s12, -l2 * s12                             # J
+    a[22], a[23] = l1 * c1 + l2 * c12, l2 * c12
+    a[24], a[25] = -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12            # J̇
+    a[26], a[27] = -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12
+
+
+@_jit
 def hybrid_tick(q, qd, F, a, ad, add, h, A, l1, l2, grav, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0,
                 y1, fl, s, sp, G4, theta0, K, lam, ke, eps, use_sat, w, tau, diag):
     """A whole tick of :meth:`RobustHybridMotionForce.step` on the two-link point-mass arm
@@ -209,19 +233,12 @@ def hybrid_tick(q, qd, F, a, ad, add, h, A, l1, l2, grav, rx, rxd, rxdd, rf, rfd
     Rd = np.array(((ad * -si, ad * -co), (ad * co, ad * -si)))
     Rdd = np.array(((add * -si - ad2 * co, add * -co - ad2 * -si),
                     (add * co - ad2 * si, add * -si - ad2 * co)))
+    T = np.empty(28)
+    point_mass_terms(q, qd, l1, l2, grav, T)
+    Ms, Cs, gs = T[:8].reshape(2, 2, 2), T[8:16].reshape(2, 2, 2), T[16:20].reshape(2, 2)
+    J, Jd = T[20:24].reshape(2, 2), T[24:28].reshape(2, 2)
     c1, s1 = math.cos(q[0]), math.sin(q[0])
-    c2, s2 = math.cos(q[1]), math.sin(q[1])
     c12, s12 = math.cos(q[0] + q[1]), math.sin(q[0] + q[1])
-    w1, w12 = qd[0], qd[0] + qd[1]
-    hh = -l1 * l2 * s2
-    m12 = l2 * l2 + l1 * l2 * c2
-    Ms = np.array((((l1 * l1, 0.0), (0.0, 0.0)),
-                   ((l1 * l1 + l2 * l2 + 2 * l1 * l2 * c2, m12), (m12, l2 * l2))))
-    Cs = np.array((((0.0, 0.0), (0.0, 0.0)), ((hh * qd[1], hh * w12), (hh * -qd[0], hh * 0.0))))
-    gs = np.array(((grav * l1 * c1, 0.0), (grav * (l1 * c1 + l2 * c12), grav * l2 * c12)))
-    J = np.array(((-l1 * s1 - l2 * s12, -l2 * s12), (l1 * c1 + l2 * c12, l2 * c12)))
-    Jd = np.array(((-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12),
-                   (-l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12)))
     x = np.array((l1 * c1 + l2 * c12, l1 * s1 + l2 * s12))
     xd = np.array((J[0, 0] * qd[0] + J[0, 1] * qd[1], J[1, 0] * qd[0] + J[1, 1] * qd[1]))
     return hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, fl, Ms,
