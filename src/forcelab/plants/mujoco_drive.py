@@ -63,6 +63,7 @@ class RotorCoupling:
         self.rotor_v = np.array([], np.int64)
         self._T = drive_parameters(drive)
         self._y, self._tau = np.empty(4 * nq), np.empty(nq)
+        self._data = self._views = None
 
     def bodies_xml(self) -> list[str]:
         """One rotor body per joint on the world (far below the arm: they touch nothing)."""
@@ -116,5 +117,9 @@ class RotorCoupling:
             u = np.ascontiguousarray(u, dtype=float)
             if u.shape != (self.nq,):
                 raise ValueError(f"command u must have shape ({self.nq},), got {u.shape}")
-        _coupling(self._T, data.qpos, data.qvel, self.rotor_q, self.rotor_v, u, self._y,
-                  self._tau, apply, data.ctrl, data.qfrc_applied)
+        if data is not self._data:     # MjData's arrays never move: their views, kept
+            self._data = data
+            self._views = (data.qpos, data.qvel, data.ctrl, data.qfrc_applied)
+        qpos, qvel, ctrl, qfrc = self._views
+        _coupling(self._T, qpos, qvel, self.rotor_q, self.rotor_v, u, self._y, self._tau,
+                  apply, ctrl, qfrc)

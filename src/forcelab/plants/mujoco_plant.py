@@ -236,6 +236,7 @@ class MujocoPlant:
         #: A wall whose stiffness follows a schedule is recalibrated as it steps.
         self._scheduled = bool(getattr(self.environment, "stiffness_steps", ()))
         self.data = mujoco.MjData(self.model)
+        self._applied_data = None
         m = self.model
         if self.rotors is not None:
             self.rotors.bind(m)
@@ -459,7 +460,9 @@ class MujocoPlant:
     def _apply(self, u) -> None:
         """Actuation and applied forces for the current instant (held over one step)."""
         d, n = self.data, self.nq
-        d.qfrc_applied[:] = 0.0
+        if d is not self._applied_data:  # MjData's arrays never move: the view, kept
+            self._applied_data, self._qfrc_applied = d, d.qfrc_applied
+        self._qfrc_applied.fill(0.0)
         if self.drive is None:
             d.ctrl[:] = u
         else:
