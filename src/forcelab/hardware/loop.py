@@ -10,7 +10,9 @@
    joint PD scaled by the nominal ``M``'s diagonal), or refused with the distance
    (``start="refuse"``); the reference is then anchored at the actual start (its position
    shifted and its orientation turned by the difference between the robot's pose and the
-   reference's at ``t = 0``);
+   reference's at ``t = 0``); the controller's and the force source's first ticks run once
+   on the robot's sample, nothing sent, and both are reset (:func:`_warm`: a compiled
+   kernel's first call loads its code, which the 1 kHz loop has no time for);
 4. per tick: read the state into the controller's :class:`~forcelab.signals.Measurement`
    (``q``, ``q̇``, the measured joint torques, the force from the :class:`ForceSource`),
    check the :class:`~forcelab.hardware.limits.Monitor`'s limits, call the controller,
