@@ -300,3 +300,36 @@ def test_a_point_refused_on_a_dask_worker_is_one_line_exit_2(tmp_path):
     assert proc.returncode == 2, proc.stderr
     line = _one_error_line(proc)
     assert "leaves the workspace" in line and "sweep points in" in line
+
+
+def test_the_first_compile_is_announced_once_on_a_terminal_only():
+    """A fresh machine's first run compiles forcelab's kernels (30–60 s of silence): on a
+    terminal the CLI says so once, at the first compile of a forcelab function (not of
+    another package's); where stderr is not a terminal it installs nothing, so piped runs
+    and the tests above keep a clean stderr."""
+    import io
+
+    import numba
+    from numba.core import event
+
+    from forcelab.cli import _compile_notice
+    assert _compile_notice() is None               # pytest's stderr is not a terminal
+    out = io.StringIO()
+    notice = _compile_notice(out)
+    try:
+        def other(x):
+            return x + 1
+
+        def probe(x):
+            return x + 2
+
+        def probe2(x):
+            return x + 3
+        probe.__module__ = probe2.__module__ = "forcelab.probe"
+        numba.njit(other)(1)
+        assert out.getvalue() == ""
+        numba.njit(probe)(1)
+        numba.njit(probe2)(1)
+        assert out.getvalue().count("compiling the numba kernels") == 1, out.getvalue()
+    finally:
+        event.unregister("numba:compile", notice)

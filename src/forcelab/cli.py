@@ -72,6 +72,35 @@ def _warning(message) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
+def _compile_notice(stream=None):
+    """On a terminal, say once when numba starts compiling forcelab's kernels (a fresh
+    machine or environment: 30–60 s before a first run, cached afterwards), so that the
+    first run's silence is explained; nothing where stderr is not a terminal (a pipe, a
+    test, a log keeps its lines as they were). Returns the listener (``stream``: where it
+    writes, for a test), or ``None`` when none is installed."""
+    if stream is None and not sys.stderr.isatty():
+        return None
+    from numba.core import event       # the first simulate imports numba anyway
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            d = (ev.data or {}).get("dispatcher")
+            module = getattr(getattr(d, "py_func", None), "__module__", "") or ""
+            if not self.said and module.startswith("forcelab."):
+                self.said = True
+                print(f"{PROG}: compiling the numba kernels for this machine (once: 30-60 s; "
+                      "cached afterwards)", file=stream or sys.stderr, flush=True)
+
+        def on_end(self, ev):
+            pass
+
+    notice = Notice()
+    event.register("numba:compile", notice)
+    return notice
+
+
 @contextlib.contextmanager
 def _run_warnings(seen: list):
     """Collect into ``seen`` the warnings forcelab issues in this process (its own classes:
@@ -302,6 +331,7 @@ def run(name: str,
 
     With --robot the scenario's controller, nominal model, reference and start pose drive
     the robot at that address (its log saved the same way; --dry-run checks only)."""
+    _compile_notice()
     from forcelab import SafeStop, SimulationDiverged, scenarios
     from forcelab.config import parse_assignments
     from forcelab.metrics import summary
@@ -434,6 +464,7 @@ def reproduce(group: str | None = typer.Argument(None, help="group (default: all
     none of them has is refused before any work. A group that fails does not stop the
     others: each failed group is one error line, the page lists it, and the exit status is 5.
     """
+    _compile_notice()
     out = out or (Path("forcelab-out") / plant if plant != "model" else Path("forcelab-out"))
     from forcelab import scenarios
     from forcelab.config import parse_assignments
@@ -603,6 +634,7 @@ def sweep(name: str = typer.Argument(
     folder holding an earlier sweep is never overwritten: a numbered one beside it is used
     (and named), except with --resume. See docs/sweeps.md.
     """
+    _compile_notice()
     if samples is None:
         if not grid:
             _fail("give --grid key=v1,v2,... (a grid sweep) or --samples N (Monte Carlo)")
@@ -797,6 +829,7 @@ def faults(names: list[str] | None = typer.Argument(
     force and motion errors against the fault-free run's; docs/verdicts.md), stopped safely,
     diverged, or the fault does not apply.
     """
+    _compile_notice()
     from forcelab import scenarios
     from forcelab.app.faults import (
         EVERY_CONTROLLER,
@@ -861,6 +894,7 @@ def compare(entries: list[str] | None = typer.Argument(
     no pair in a group named after its study. With --tasks/--controllers too, the grid's rows
     come first in each group (docs/comparison.md).
     """
+    _compile_notice()
     names = (lambda text: None if text is None else _split(text))
     entries = list(entries or ())
     if estimators:
@@ -981,6 +1015,7 @@ def bench(names: list[str] | None = typer.Argument(
           out: Path = typer.Option(Path("forcelab-out/bench"), help="output folder")) -> None:
     """Time each controller's step, each plant's step and each closed-loop tick, as
     multiples of MuJoCo's mj_step on the same arm measured in the same run."""
+    _compile_notice()
     from forcelab import scenarios
     from forcelab.app.bench import bench as run_bench
     from forcelab.app.bench import bench_reproduce
@@ -1023,6 +1058,7 @@ def identify(name: str,
     identified.json, and the validation period's torques (torques.png). Reuse it with
     --set nominal.model_file=.../identified.json, or identify before each run with
     --set nominal.source=identified."""
+    _compile_notice()
     from forcelab import scenarios
     from forcelab.app.identify import identify as run_identify
     from forcelab.app.identify import write
@@ -1073,6 +1109,7 @@ def stability(name: str = typer.Argument(..., help="scenario (any catalog name)"
     simulated outcome (settled, oscillating, lost contact, diverged) drawn on it; the
     table beside it as CSV and Markdown. Cells run like a sweep's points (serially, or on
     dask). See docs/stability.md."""
+    _compile_notice()
     from forcelab.app.stability_map import stability_map, write_map
     from forcelab.config import flatten, parse_assignments
     from forcelab.scenarios.catalog import config, get
