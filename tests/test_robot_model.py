@@ -178,3 +178,25 @@ def test_a_massless_link_with_mass_beyond_it_is_a_regular_arm():
         assemble([JointModule("z"), LinkModule(1.0, 1.0),
                   JointModule("z"), LinkModule(1.0, 0.0, inertia=np.zeros((3, 3)))],
                  gravity=(0, 0, 0))
+
+
+@pytest.mark.parametrize("name", ["planar-2dof", "panda"])
+def test_a_deep_copy_computes_as_the_original(name):
+    """``copy.deepcopy`` of a model (or of a controller holding one) reads its own Pinocchio
+    data: the same kinematics, pose and dynamics as the original, and independent of it (a
+    plain deep copy once kept the placement of the original's data: zeros)."""
+    import copy
+    r = robots.panda() if name == "panda" else robots.get(name)
+    c = copy.deepcopy(r)
+    q = r.neutral() + 0.3
+    for a, b in zip(r.kinematics(q), c.kinematics(q)):
+        np.testing.assert_array_equal(a, b)
+    if r.spatial:
+        for a, b in zip(r.pose(q), c.pose(q)):
+            np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(r.mass_matrix(q), c.mass_matrix(q))
+    before = r._ee_placement.translation.copy()
+    c.kinematics(q + 0.5)                  # the copy's data moves, the original's does not
+    np.testing.assert_array_equal(r._ee_placement.translation, before)
+    assert not np.array_equal(c._ee_placement.translation, before)
+    assert c.data is not r.data and c._ee_placement is not r._ee_placement

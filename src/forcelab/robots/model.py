@@ -413,6 +413,18 @@ class RobotModel:
         return bool(np.all(q >= self.limits.lower - 1e-12) and np.all(q <= self.limits.upper + 1e-12))
 
     # -------------------------------------------------------------- variants
+    def __deepcopy__(self, memo) -> "RobotModel":
+        """Every attribute deep-copied, and the end effector's placement re-bound to the
+        copy's own ``Data`` (a plain deep copy left it on a detached copy of the original's
+        placement: the copy's ``kinematics`` and ``pose`` then read zeros)."""
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            if key != "_ee_placement":
+                setattr(new, key, copy.deepcopy(value, memo))
+        new._ee_placement = new.data.oMf[new.ee_id]
+        return new
+
     def copy(self) -> "RobotModel":
         """An independent copy: its own Pinocchio ``Model`` and ``Data``."""
         return RobotModel(copy.deepcopy(self.model), self.ee_frame, self.R_TW, self.p_WT,
