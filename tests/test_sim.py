@@ -233,3 +233,23 @@ def test_a_reference_table_is_its_calls_bit_for_bit(name):
             assert getattr(table, field) is None, field
         else:
             np.testing.assert_array_equal(getattr(table, field), np.array(rows), err_msg=field)
+
+
+def test_a_reference_with_a_table_attribute_of_its_own_is_called_a_tick_at_a_time():
+    """Only a ``TrajectoryReference`` or a class declaring ``TABULATED = True`` is
+    tabulated: a user's reference whose ``table`` means something else is called as
+    before."""
+    from forcelab.references.trajectory import TickReference, tabulated
+    base = TrajectoryReference([0.5, 0.1])
+
+    class Lookup:
+        table = np.zeros((3, 2))                      # its own data, not the protocol
+
+        def table_at(self, t):
+            return base(t)
+
+        def __call__(self, t):
+            return base(t)
+    assert tabulated(Lookup(), np.arange(3) * 1e-3) is None
+    refs = TickReference(Lookup(), 3, 1e-3, base(0.0))
+    assert refs.table is None and np.array_equal(refs(2, 2e-3).x, base(2e-3).x)

@@ -96,6 +96,9 @@ class HybridTask:
         force axes, ``x_des = x_ec + F_cd / k_e``; the controller never uses either.
     """
 
+    #: Its :meth:`table` gives what its calls give (``references.trajectory.tabulated``).
+    TABULATED = True
+
     def __init__(self, frame, position, force, selection, surface=0.0, stiffness=1.0):
         n = frame.dim
         self.frame = frame

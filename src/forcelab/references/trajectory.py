@@ -118,13 +118,15 @@ class Table(NamedTuple):
 
 def tabulated(reference, times) -> Table | None:
     """``reference``'s :class:`Table` at ``times``, or ``None`` where it has none: a
-    :class:`TrajectoryReference`, or a reference whose ``table(times)`` method gives one
-    (the floats its calls give, bit for bit; it returns ``None`` where it cannot, e.g. for
-    a subclass that may change what a call gives)."""
+    :class:`TrajectoryReference`, or a reference whose class declares ``TABULATED = True``
+    and whose ``table(times)`` gives one (the floats its calls give, bit for bit; ``None``
+    where it cannot, e.g. for a subclass that may change what a call gives). A reference
+    that declares nothing is called a tick at a time, whatever its attributes."""
     if type(reference) is TrajectoryReference:
         return reference.table(times)
-    table = getattr(reference, "table", None)
-    return table(times) if callable(table) else None
+    if getattr(type(reference), "TABULATED", False) is True:
+        return reference.table(times)
+    return None
 
 
 #: The longest run whose reference :class:`TickReference` tabulates (about 60 floats a tick
