@@ -137,7 +137,7 @@ class HybridSubsystem:
         self.s = 0.0
         self.F = 0.0
         self.f_hat = 0.0
-        self._args = None        # the kernel's arrays: formed again at the next step
+        self._args = self._c = None   # the kernel's arrays and constants: formed again
 
     def step(self, dt: float, x: float, xdot: float, x_d: float, xdot_d: float, f_d: float,
              f_u: float, f_ext: float | None = None, f_teacher: float | None = None) -> float:

@@ -215,7 +215,7 @@ class ImpedanceSubsystem:
         if self.sensor is not None:
             self.sensor.reset()
         self.sigma = self.F = self.f_hat = 0.0
-        self._args = None        # the kernel's arrays: formed again at the next step
+        self._args = self._c_dt = None   # the kernel's arrays and constants: formed again
 
     def step(self, dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, f_ext=None,
              f_teacher=None) -> float:
