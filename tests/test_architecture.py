@@ -289,6 +289,23 @@ def _digest(module: str) -> str:
     return hashlib.sha256(MODULES[module].read_bytes()).hexdigest()[:12]
 
 
+def _compiled_in(module: str) -> set[str]:
+    """The forcelab modules whose names ``module``'s jitted functions use (a kernel it
+    calls, a constant numba freezes into the compiled code)."""
+    tree = ast.parse(MODULES[module].read_text())
+    origin = {}
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("forcelab"):
+            for alias in node.names:
+                origin[alias.asname or alias.name] = _resolve(node.module)
+    used = set()
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and any(
+                "jit" in ast.unparse(d) for d in node.decorator_list):
+            used |= {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+    return {origin[n] for n in used if n in origin and origin[n] != module}
+
+
 def test_a_kernel_module_names_the_kernel_sources_it_compiles_in():
     """numba's cache of a kernel is keyed by its own file's stamp only: a kernel that
     compiles in another module's kernels (or constants) would keep the old code after that
@@ -298,7 +315,7 @@ def test_a_kernel_module_names_the_kernel_sources_it_compiles_in():
     import importlib
     kernels, stale = _kernel_modules(), []
     for m in sorted(kernels):
-        needed = {d for d in imports(m) if d in kernels and d != m}
+        needed = _compiled_in(m)
         declared = getattr(importlib.import_module(m), "KERNEL_SOURCES", {})
         want = {d: _digest(d) for d in sorted(needed | set(declared))}
         if declared != want:
@@ -311,3 +328,13 @@ def test_the_kernel_sources_check_sees_a_stale_digest(monkeypatch):
     monkeypatch.setitem(cr.KERNEL_SOURCES, "forcelab.plants.serial_chain", "0" * 12)
     with pytest.raises(AssertionError, match="compiled_run"):
         test_a_kernel_module_names_the_kernel_sources_it_compiles_in()
+
+
+def test_the_kernel_sources_check_sees_constants_and_kernels_compiled_in():
+    """``compiled_run``'s kernels use ``joint_stops.STOP_BAND`` (a constant numba freezes)
+    and ``serial_chain``'s kernels; a name used only outside the jitted functions (its
+    ``JointStops`` class) would not count."""
+    got = _compiled_in("forcelab.sim.compiled_run")
+    assert {"forcelab.plants.joint_stops", "forcelab.plants.serial_chain",
+            "forcelab.controllers.impedance_compiled"} <= got
+    assert "forcelab.signals" not in got            # Truth: built in Python only

@@ -65,6 +65,7 @@ _jit = numba.njit(cache=True, nogil=True)
 #: (``tests/test_architecture.py`` checks them; the failure gives the new values).
 KERNEL_SOURCES = {
     "forcelab.controllers.impedance_compiled": "8a9be10eb730",
+    "forcelab.plants.joint_stops": "0c1337ec16fc",
     "forcelab.plants.serial_chain": "1ec45ed50ba2",
 }
 
