@@ -303,10 +303,11 @@ def environment_reach(robot, environment) -> str | None:
 
 
 def _table(reference, times):
-    """``reference.table(times)`` of a :class:`~forcelab.references.TrajectoryReference`
-    (its exact samples, vectorised), else ``None`` (sampled a call a time)."""
-    from forcelab.references.trajectory import TrajectoryReference
-    return reference.table(times) if type(reference) is TrajectoryReference else None
+    """The reference's exact samples at ``times``, vectorised, where it has a table
+    (:func:`forcelab.references.trajectory.tabulated`, as the run's ticks read it), else
+    ``None`` (sampled a call a time)."""
+    from forcelab.references.trajectory import tabulated
+    return tabulated(reference, times)
 
 
 def _peak_force(reference, duration: float, samples: int = SAMPLES) -> float:
