@@ -23,12 +23,12 @@ kernel's parameters for one it covers.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numba
 import numpy as np
 
+from forcelab.controllers.parallel_force_compiled import pi_force_rows
 from forcelab.environments.base import FreeSpace
 from forcelab.plants.serial_chain import (_forward, _rnea, chain_parameters, forward_scratch,
                                           unsupported)
@@ -40,6 +40,7 @@ _jit = numba.njit(cache=True, nogil=True)
 #: this file's own stamp, so a change there must change this file too
 #: (``tests/test_architecture.py`` checks them; the failure gives the new values).
 KERNEL_SOURCES = {
+    "forcelab.controllers.parallel_force_compiled": "fc4bf34c3a4c",
     "forcelab.plants.serial_chain": "1ec45ed50ba2",
 }
 
@@ -85,25 +86,7 @@ def law(P, K, D, tracking, q, v, xr, xdr, fr, nf, pi, Kf, Ki, fm, integ, lim, el
             b += D[r, c] * ed[c]
         F[r] = a + b
     if pi:
-        for r in range(nf):
-            ef = fr[r] - fm[r]
-            e[r] = ef                              # e is free now: e_f
-            y = integ[r] + elapsed * ef
-            if y > lim[r]:                         # np.clip's values (NaN passes)
-                y = lim[r]
-            elif y < -lim[r]:
-                y = -lim[r]
-            integ[r] = y
-        acc = 0.0
-        for r in range(nf):
-            acc += integ[r] * integ[r]
-        norm[0] = math.sqrt(acc)
-        for r in range(nf):
-            a, b = 0.0, 0.0
-            for c in range(nf):
-                a += Kf[r, c] * e[c]
-                b += Ki[r, c] * integ[c]
-            F[r] += (fr[r] + a) + b
+        pi_force_rows(fr, fm, Kf, Ki, integ, lim, elapsed, nf, e, F, norm)   # e is free now
     else:
         for r in range(nf):
             F[r] += fr[r]

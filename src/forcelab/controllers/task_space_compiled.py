@@ -37,7 +37,16 @@ import math
 import numba
 import numpy as np
 
+from forcelab.controllers.parallel_force_compiled import pi_force_rows
+
 _jit = numba.njit(cache=True, nogil=True)
+
+#: The sources this module's kernels compile in (their digests): numba's cache sees only
+#: this file's own stamp, so a change there must change this file too
+#: (``tests/test_architecture.py`` checks them; the failure gives the new values).
+KERNEL_SOURCES = {
+    "forcelab.controllers.parallel_force_compiled": "fc4bf34c3a4c",
+}
 
 #: Where the logarithm takes its axis from the symmetric part (within this of π [rad]).
 NEAR_PI = 1e-2
@@ -112,6 +121,48 @@ def _chol_solve(L, B):
 
 
 @_jit
+def _mm(A, B, out):
+    """``A B`` into ``out``, each entry summed in index order."""
+    for r in range(A.shape[0]):
+        for c in range(B.shape[1]):
+            a = 0.0
+            for k in range(A.shape[1]):
+                a += A[r, k] * B[k, c]
+            out[r, c] = a
+
+
+@_jit
+def _mtm(A, B, out):
+    """``Aᵀ B`` into ``out``, each entry summed in index order."""
+    for r in range(A.shape[1]):
+        for c in range(B.shape[1]):
+            a = 0.0
+            for k in range(A.shape[0]):
+                a += A[k, r] * B[k, c]
+            out[r, c] = a
+
+
+@_jit
+def _mv(A, x, out):
+    """``A x`` into ``out``, each entry summed in index order."""
+    for r in range(A.shape[0]):
+        a = 0.0
+        for c in range(A.shape[1]):
+            a += A[r, c] * x[c]
+        out[r] = a
+
+
+@_jit
+def _mtv(A, x, out):
+    """``Aᵀ x`` into ``out``, each entry summed in index order."""
+    for c in range(A.shape[1]):
+        a = 0.0
+        for r in range(A.shape[0]):
+            a += A[r, c] * x[r]
+        out[c] = a
+
+
+@_jit
 def pose_law(Jw, pWE, RWE, RTW, pWT, Mu, G, q, v, xr, xdr, xdd, Rd, fr, fm, K, D, shaped,
              tracking, feed, nf, pi, Kf, Ki, integ, lim, elapsed, redundant, qn, K0, D0,
              scaled, mu2, tau, e, norm):
@@ -136,32 +187,17 @@ def pose_law(Jw, pWE, RWE, RTW, pWT, Mu, G, q, v, xr, xdr, xdd, Rd, fr, fm, K, D
                 b += RTW[r, c] * Jw[3 + c, j]
             J[r, j], J[3 + r, j] = a, b
     R, E = np.empty((3, 3)), np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            a = 0.0
-            for k in range(3):
-                a += RTW[r, k] * RWE[k, c]
-            R[r, c] = a
-    for r in range(3):
-        for c in range(3):
-            a = 0.0
-            for k in range(3):
-                a += Rd[k, r] * R[k, c]                # R_dᵀ R
-            E[r, c] = a
-    w = np.empty(3)
+    _mm(RTW, RWE, R)                                   # R_TE
+    _mtm(Rd, R, E)                                     # R_dᵀ R
+    w, x, Rw = np.empty(3), np.empty(3), np.empty(3)
     log3(E, w)
-    ed = np.empty(6)
+    _mv(RTW, pWE - pWT, x)
+    _mv(R, w, Rw)
+    twist, ed = np.empty(6), np.empty(6)
+    _mv(J, v, twist)
     for r in range(3):
-        a, b = 0.0, 0.0
-        for k in range(3):
-            a += RTW[r, k] * (pWE[k] - pWT[k])
-            b += R[r, k] * w[k]
-        e[r], e[3 + r] = xr[r] - a, -b
-    for r in range(6):
-        a = 0.0
-        for j in range(n):
-            a += J[r, j] * v[j]
-        ed[r] = ((xdr[r] if tracking else 0.0) - a) if r < 3 else -a
+        e[r], e[3 + r] = xr[r] - x[r], -Rw[r]
+        ed[r], ed[3 + r] = (xdr[r] if tracking else 0.0) - twist[r], -twist[3 + r]
     acc = np.empty(6)
     for r in range(6):
         a = 0.0
@@ -174,75 +210,39 @@ def pose_law(Jw, pWE, RWE, RTW, pWT, Mu, G, q, v, xr, xdr, xdd, Rd, fr, fm, K, D
         L = np.zeros((n, n))
         if not _cholesky(Mu, L):
             return False
-        for j in range(n):
-            for r in range(6):
-                MiJt[j, r] = J[r, j]
+        MiJt[:, :] = J.T
         _chol_solve(L, MiJt)                           # M⁻¹ Jᵀ
         A = np.empty((6, 6))
-        for r in range(6):
-            for c in range(6):
-                a = 0.0
-                for j in range(n):
-                    a += J[r, j] * MiJt[j, c]
-                A[r, c] = a
+        _mm(J, MiJt, A)                                # J M⁻¹ Jᵀ
         for r in range(6):
             for c in range(6):
                 Lam[r, c] = 0.5 * (A[r, c] + A[c, r]) + (mu2 if r == c else 0.0)
         L6 = np.zeros((6, 6))
         if not _cholesky(Lam, L6):
             return False
-        for r in range(6):
-            for c in range(6):
-                Lam[r, c] = 1.0 if r == c else 0.0
+        Lam[:, :] = np.eye(6)
         _chol_solve(L6, Lam)                           # Λ = (J M⁻¹ Jᵀ + μ² I)⁻¹
     F = np.empty(6)
-    for r in range(6):
-        if shaped:
-            a = 0.0
-            for c in range(6):
-                a += Lam[r, c] * acc[c]
-            F[r] = a
-        else:
-            F[r] = acc[r]
+    if shaped:
+        _mv(Lam, acc, F)
+    else:
+        F[:] = acc
     if nf > 0 and pi:
-        s = 0.0
-        ef = np.empty(nf)
-        for r in range(nf):
-            ef[r] = fr[r] - fm[r]
-            y = integ[r] + elapsed * ef[r]
-            integ[r] = min(max(y, -lim[r]), lim[r]) if y == y else y
-            s += integ[r] * integ[r]
-        norm[0] = math.sqrt(s)
-        for r in range(nf):
-            a = 0.0
-            for c in range(nf):
-                a += Kf[r, c] * ef[c] + Ki[r, c] * integ[c]
-            F[r] += fr[r] + a
+        pi_force_rows(fr, fm, Kf, Ki, integ, lim, elapsed, nf, np.empty(nf), F, norm)
     elif nf > 0:
         for r in range(nf):
             F[r] += fr[r]
+    _mtv(J, F, tau)
     for j in range(n):
-        a = 0.0
-        for r in range(6):
-            a += J[r, j] * F[r]
-        tau[j] = a + G[j]
-    if redundant:
-        t0 = np.empty(n)
+        tau[j] += G[j]
+    if redundant:                                      # + Nᵀτ₀ = τ₀ − Jᵀ Λ (M⁻¹Jᵀ)ᵀ τ₀
+        t0, y, z, Jz = np.empty(n), np.empty(6), np.empty(6), np.empty(n)
         for j in range(n):
             m = Mu[j, j] if scaled else 1.0
             t0[j] = (K0[j] * m) * (qn[j] - q[j]) - (D0[j] * m) * v[j]
-        y = np.empty(6)
-        for r in range(6):                             # J̄ᵀ τ₀ = Λ (M⁻¹Jᵀ)ᵀ τ₀
-            a = 0.0
-            for j in range(n):
-                a += MiJt[j, r] * t0[j]
-            y[r] = a
+        _mtv(MiJt, t0, y)
+        _mv(Lam, y, z)                                 # J̄ᵀ τ₀, once
+        _mtv(J, z, Jz)
         for j in range(n):
-            a = 0.0
-            for r in range(6):
-                b = 0.0
-                for c in range(6):
-                    b += Lam[r, c] * y[c]
-                a += J[r, j] * b
-            tau[j] += t0[j] - a
+            tau[j] += t0[j] - Jz[j]
     return True

@@ -64,7 +64,7 @@ _jit = numba.njit(cache=True, nogil=True)
 #: this file's own stamp, so a change there must change this file too
 #: (``tests/test_architecture.py`` checks them; the failure gives the new values).
 KERNEL_SOURCES = {
-    "forcelab.controllers.impedance_compiled": "8a9be10eb730",
+    "forcelab.controllers.impedance_compiled": "eec35e71c0b1",
     "forcelab.plants.joint_stops": "0c1337ec16fc",
     "forcelab.plants.serial_chain": "1ec45ed50ba2",
 }
