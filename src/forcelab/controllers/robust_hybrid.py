@@ -244,6 +244,13 @@ def _in_base(frame, position, force):
     return out
 
 
+def _incomplete(ref) -> bool:
+    """A field the compiled forms read (``ref.x … ref.fdd``) is ``None`` (then
+    :meth:`RobustHybridMotionForce.desired` raises the error naming it)."""
+    return (ref.x is None or ref.xd is None or ref.xdd is None or ref.f is None
+            or ref.fd is None or ref.fdd is None)
+
+
 _kernels = None  # forcelab.controllers.robust_hybrid_compiled (numba), on first use
 
 
@@ -574,8 +581,7 @@ class RobustHybridMotionForce(Controller):
 
     def _step_compiled(self, x, xd, F, R, Rd, Rdd, ref, terms):
         """:meth:`step`'s law for a planar task, one call to the kernel."""
-        if ref.fdd is None or ref.fd is None or ref.f is None or ref.xdd is None or \
-                ref.xd is None or ref.x is None:
+        if _incomplete(ref):
             self.desired(ref, R, Rd, Rdd)  # raises, naming the missing fields
         Ms, Cs, gs, J, Jd = terms
         tau = np.empty(2)
@@ -595,8 +601,7 @@ class RobustHybridMotionForce(Controller):
         """:meth:`step` as one kernel call on the point-mass arm in a
         :class:`ComplianceFrame` (:func:`~forcelab.controllers.robust_hybrid_compiled.
         hybrid_tick`: the filters' advance, the frame, the regressor and the law)."""
-        if ref.fdd is None or ref.fd is None or ref.f is None or ref.xdd is None or \
-                ref.xd is None or ref.x is None:
+        if _incomplete(ref):
             self.desired(ref, *self.frame.at(t))  # raises, naming the missing fields
         h, angle, reg = self._elapsed(), self.frame.angle, self.regressor
         if h and h != self._A_h:                  # e^{−λh} of each filter, numpy's exp
