@@ -117,7 +117,6 @@ class HybridSubsystem:
         self._int = Integrator(1)
         self._zh = np.zeros(2)
         self.compiled = True      # one kernel a tick (False: the Python form, its reference)
-        self._c = None
         self.reset()
 
     def bound_force_integral(self, bound: float | None) -> None:

@@ -205,8 +205,7 @@ class ImpedanceSubsystem:
         self.C, self.Ff, self.Z = FuzzyBasis(2), FuzzyBasis(2), FuzzyBasis(2)
         self._z1, self._z2 = np.zeros(1), np.zeros(2)
         self.compiled = True      # one kernel a tick (False: the Python form, its reference)
-        self._c_dt, self._none = None, (np.zeros(0), np.zeros((0, 1)), np.zeros(0),
-                                        np.zeros(0))
+        self._none = (np.zeros(0), np.zeros((0, 1)), np.zeros(0), np.zeros(0))  # no sensor
         self.reset()
 
     def reset(self) -> None:
