@@ -173,10 +173,7 @@ class RobotModel:
     # Pinocchio's algorithms return new arrays, not views of Data: nothing below copies them.
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia ``M(q)`` [kg m^2], symmetric, shape (nq, nq)."""
-        try:
-            M = pin.crba(self.model, self.data, q)
-        except (TypeError, ValueError) as e:
-            raise self._bad_input(e, q=q) from None
+        M = self.mass_matrix_upper(q)
         np.copyto(M, M.T, where=self._lower)    # crba fills the upper triangle only
         return M
 
@@ -311,7 +308,7 @@ class RobotModel:
             raise self._bad_input(e, q=q) from None
         placement = self._ee_placement
         return (J, placement.translation, placement.rotation, self.mass_matrix_upper(q),
-                pin.computeGeneralizedGravity(self.model, self.data, q))
+                self.gravity(q))
 
     def task_space_inertia(self, q, J=None) -> np.ndarray:
         """Operational-space inertia ``Λ(q) = (J M⁻¹ Jᵀ)⁻¹`` [kg (or kg m² for rotation
