@@ -15,7 +15,7 @@ SRC = Path(forcelab.__file__).parent
 #: Reusable parts: they must not import a study, the catalog, the report or the CLI.
 REUSABLE = ("adaptive_laws", "approximators", "controllers", "environments", "estimators",
             "faults", "filters", "identification", "metrics", "plants", "references", "robots",
-            "robust_terms",
+            "robust_terms", "robust_terms_compiled",
             "sensors", "signals", "sim", "small_linalg", "stability", "synthesis", "transmissions",
             "validation", "config")
 APPLICATION = ("forcelab.studies", "forcelab.scenarios", "forcelab.report", "forcelab.cli",

@@ -30,6 +30,7 @@ import numpy as np
 
 from forcelab.approximators.compiled import (dot_first, fuzzy_basis, fuzzy_step,
                                              gaussian_output, rbf_gradient_step, sum_squares)
+from forcelab.robust_terms_compiled import switch
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -38,6 +39,7 @@ _jit = numba.njit(cache=True, nogil=True)
 #: (``tests/test_architecture.py`` checks them; the failure gives the new values).
 KERNEL_SOURCES = {
     "forcelab.approximators.compiled": "bf66c4f010a7",
+    "forcelab.robust_terms_compiled": "019d07471488",
 }
 
 #: The order of :func:`hybrid_step`'s ``c``: the gains of Eqs. (5)–(6), the RBF networks'
@@ -52,16 +54,6 @@ HYBRID_CONSTS = ("k_p", "lam", "k_f", "gamma", "m", "e_f", "e_h", "k_tau", "eta_
 CONSTS = ("m", "d_m", "d_c", "d_g", "d_f", "d_z", "d_fc", "k_a", "eta_m", "eta_c", "eta_g",
           "eta_z", "eta_f", "eps", "eta", "k", "lam", "a_mu", "a_p", "spread1", "spread2",
           "sensor_spread", "sensor_eta", "sensor_eta_teacher", "normalised_eps")
-
-
-@_jit
-def _switch(x, eps):
-    """:func:`forcelab.robust_terms.switch` of a float: ``sign`` (``eps == 0``, NaN kept,
-    ``x·0`` at 0) or ``sat(x/eps)``."""
-    if eps == 0.0:
-        return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else x * 0.0)
-    v = x / eps
-    return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
 
 
 @_jit
@@ -94,7 +86,7 @@ def subsystem_step(dt, x, xdot, x_ref, xd_ref, xdd_ref, f_d, f_u, teacher, sigma
     c_hat = fuzzy_basis(z2, centres2, c[20], theta_c, xi2)
     g_hat = dot_first(theta_g, xi1)
     ff_z = dot_first(theta_f, xi2) + dot_first(theta_z, xi2)
-    sw = _switch(sigma, c[13])
+    sw = switch(sigma, c[13])
     u_c = -(c[1] * abs(xdd_eq) + c[2] * abs(xd_eq) + c[3] + c[4] + c[5] + c[6]) * sw
     F = (f_hat + c_hat * xd_eq + g_hat + ff_z + m_hat * xdd_eq - c[0] * sigma + u_c
          - c[7] * abs(F_prev - f_u) * sw)
@@ -151,7 +143,7 @@ def hybrid_step(dt, x, xdot, x_d, xdot_d, f_d, f_u, teacher, s_prev, F_prev, for
         s = (xdot - xdot_d) + c[0] * e_p + c[1] * _integral(integ, e_p, dt, lim)
     zh[0], zh[1] = abs(e_p), s
     h_hat = rbf_gradient_step(zh, h_c, h_w, h_W, h_xi, s, dt, c[8], c[9], c[10], c[12], True)
-    sw = _switch(s, c[11])
+    sw = switch(s, c[11])
     F = f_hat + h_hat - c[4] * s - (c[5] + c[6]) * sw - c[7] * abs(F_prev - f_u) * sw
     if sensed:                                     # Eq. (6-a, c, d) at the estimate's ξ
         rbf_gradient_step(s_z, s_c, s_w, s_W, s_xi, s, dt, c[13], c[14], c[15], c[12], False)

@@ -21,7 +21,16 @@ import math
 import numba
 import numpy as np
 
+from forcelab.robust_terms_compiled import switch
+
 _jit = numba.njit(cache=True, nogil=True)
+
+#: The sources this module's kernels compile in (their digests): numba's cache sees only
+#: this file's own stamp, so a change there must change this file too
+#: (``tests/test_architecture.py`` checks them; the failure gives the new values).
+KERNEL_SOURCES = {
+    "forcelab.robust_terms_compiled": "019d07471488",
+}
 
 
 @_jit
@@ -166,14 +175,7 @@ def hybrid_law(x, xd, F, R, Rd, Rdd, rx, rxd, rxdd, rf, rfd, rfdd, ym, y0, y1, f
     n_sat = 0
     for k in range(m):
         sk = f[0, k] * eta[0] + f[1, k] * eta[1]
-        if use_sat:
-            sw = sk / eps
-            if sw < -1.0:
-                sw = -1.0
-            elif sw > 1.0:
-                sw = 1.0
-        else:
-            sw = 1.0 if sk > 0.0 else (-1.0 if sk < 0.0 else sk * 0.0)
+        sw = switch(sk, eps if use_sat else 0.0)
         if abs(sw) >= 1.0:
             n_sat += 1
         ks = K[k] * sw
